@@ -1,0 +1,14 @@
+"""shiftnmf: motion primitives from unsegmented movement recordings.
+
+Learn short primitives with a shift-invariant semi-NMF (:class:`ShiftSemiNMF`),
+model the timing of their activations per class, and generate new movements.
+"""
+
+from ._validation import pad_trajectories, unpad_trajectories
+
+__version__ = "0.1.0.dev0"
+
+__all__ = [
+    "pad_trajectories",
+    "unpad_trajectories",
+]
