@@ -4,11 +4,13 @@ Learn short primitives with a shift-invariant semi-NMF (:class:`ShiftSemiNMF`),
 model the timing of their activations per class, and generate new movements.
 """
 
+from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
+    "ShiftSemiNMF",
     "pad_trajectories",
     "unpad_trajectories",
 ]

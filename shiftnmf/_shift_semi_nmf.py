@@ -1,0 +1,407 @@
+"""The primitive-learning layer: shift-invariant semi-NMF with local competition."""
+
+import warnings
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.utils import check_random_state
+from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils.validation import check_array, check_is_fitted
+
+from . import _solver
+from ._convolution import reconstruct
+from ._validation import validate_trajectories
+
+
+class ShiftSemiNMF(TransformerMixin, BaseEstimator):
+    r"""Shift-invariant semi-NMF: signed motion primitives, sparse positive codes.
+
+    Each trajectory ``V[n]`` (channels x time) is explained as a sum of a few
+    short primitives ``W[k]`` placed at the times and with the amplitudes of
+    non-negative activations ``H[n, k, t]``. The objective is
+
+    .. math::
+
+        F = \tfrac12 \lVert V - R \rVert^2 + \alpha \sum H
+            + \lambda_h\, h(H), \qquad
+        R_{ndt} = \sum_k \sum_{t'} H_{nkt'} \hat W_{kd,t-t'},
+
+    with :math:`\hat W_k = W_k / \lVert W_k \rVert` (unit norm jointly over
+    channels and lags) and the local competition penalty
+
+    .. math::
+
+        h(H) = \sum_{n,k,t} H_{nkt} \sum_{k',t'} z(k,k',t-t') H_{nk't'},
+        \qquad z(k,k',\Delta) = \max(0, 1 - 2|\Delta|/w),
+
+    where the single term :math:`k = k', \Delta = 0` is excluded. The
+    competition makes activations isolated spikes instead of smeared traces.
+    It is minimised by alternating projected gradient steps on ``H`` (clipped
+    at 0, per-sample step sizes found by backtracking) and gradient steps on
+    ``W`` through the normalisation, with all convolutions done by FFT.
+
+    Read more in the :ref:`User Guide <user_guide>`.
+
+    Parameters
+    ----------
+    n_components : int, default=20
+        Number of primitives ``K``.
+    atom_length : int, default=32
+        Length ``L`` of every primitive, in time steps (160 ms at 200 Hz).
+    alpha : float, default=0.3
+        Weight :math:`\lambda_g` of the L1 penalty on the activations. It is in
+        the units of the data: the default assumes channels scaled to unit
+        variance (as in Character Trajectories). For data with standard deviation
+        ``s``, either divide the data by ``s`` or multiply ``alpha`` by ``s``.
+    competition : float, default=0.1
+        Weight :math:`\lambda_h` of the local competition penalty; 0 switches it
+        off. It is scale-free (it grows with the square of the data, like the
+        reconstruction term). Values from about 0.05 give spike-like codes;
+        below about 0.03 the codes become smeared traces.
+    competition_width : float, default=None
+        Full width ``w`` (in time steps) of the triangular competition kernel: two
+        activations compete when they are less than ``w / 2`` steps apart. None
+        means ``2 * atom_length``: activations compete while their primitives
+        overlap.
+    init : {"random", "windows"}, default="random"
+        Initial primitives: Gaussian noise (the method's choice) or randomly
+        chosen windows of the data. Initial codes are small positive noise.
+    max_iter : int, default=500
+        Maximum number of outer iterations (one code step and one primitive
+        step each) in :meth:`fit`.
+    tol : float, default=1e-4
+        :meth:`fit` stops when an iteration lowers the objective by less than
+        ``tol`` times its value. 0 runs exactly ``max_iter`` iterations.
+    transform_max_iter : int, default=300
+        Maximum number of code steps per sample in :meth:`transform`.
+    transform_tol : float, default=1e-5
+        A sample's encoding stops when a step lowers its own objective by less
+        than ``transform_tol`` times its value.
+    n_jobs : int, default=None
+        Threads used by :mod:`scipy.fft`. None means 1; -1 means all cores.
+    random_state : int, RandomState instance or None, default=None
+        Seeds the initialisation of :meth:`fit` (:meth:`transform` is
+        deterministic).
+    verbose : int, default=0
+        Print the objective every ``verbose`` iterations (0: silent).
+
+    Attributes
+    ----------
+    components_ : ndarray of shape (n_components, n_channels, atom_length)
+        The primitives, each of unit norm jointly over channels and lags.
+    n_iter_ : int
+        Outer iterations run by :meth:`fit`.
+    objective_ : ndarray of shape (n_iter_ + 1,)
+        The objective ``F`` at the initialisation and after every iteration.
+    reconstruction_err_ : float
+        ``||V - R||_F`` for the training data at the end of fitting.
+    n_reseeded_ : int
+        How often a primitive that had lost all its activations was re-seeded
+        from the largest residual window.
+    n_features_in_ : int
+        Number of channels (3-D input) or of time steps (2-D input) seen in fit.
+
+    See Also
+    --------
+    sklearn.decomposition.NMF : Non-negative matrix factorisation without shifts.
+    sklearn.decomposition.SparseCoder : Sparse coding with a fixed dictionary.
+
+    Notes
+    -----
+    Input is ``(n_samples, n_channels, n_timesteps)``, a 2-D array
+    ``(n_samples, n_timesteps)`` (one channel), or a list of
+    ``(n_channels, T_i)`` arrays, zero-padded at the end to the longest (see
+    :func:`shiftnmf.pad_trajectories` to get the lengths). Series must be at least
+    ``atom_length`` long. A model fitted on 2-D input expects the same number of
+    time steps later (scikit-learn's ``n_features`` rule); one fitted on 3-D
+    input accepts any length.
+
+    References
+    ----------
+    .. [1] B. H. Williams, M. Toussaint and A. J. Storkey, "Modelling motion
+       primitives and their timing in biologically executed movements",
+       Advances in Neural Information Processing Systems 20, 2008.
+
+    Examples
+    --------
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> data = make_motion_primitives(n_samples=30, random_state=0)
+    >>> model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    >>> codes = model.fit_transform(data.data)
+    >>> codes.shape
+    (30, 4, 100)
+    >>> model.components_.shape
+    (4, 2, 16)
+    """
+
+    _parameter_constraints: dict = {
+        "n_components": [Interval(Integral, 1, None, closed="left")],
+        "atom_length": [Interval(Integral, 1, None, closed="left")],
+        "alpha": [Interval(Real, 0, None, closed="left")],
+        "competition": [Interval(Real, 0, None, closed="left")],
+        "competition_width": [Interval(Real, 1, None, closed="left"), None],
+        "init": [StrOptions({"random", "windows"})],
+        "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "tol": [Interval(Real, 0, None, closed="left")],
+        "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
+        "transform_tol": [Interval(Real, 0, None, closed="left")],
+        "n_jobs": [Integral, None],
+        "random_state": ["random_state"],
+        "verbose": ["verbose"],
+    }
+
+    def __init__(
+        self,
+        n_components=20,
+        *,
+        atom_length=32,
+        alpha=0.3,
+        competition=0.1,
+        competition_width=None,
+        init="random",
+        max_iter=500,
+        tol=1e-4,
+        transform_max_iter=300,
+        transform_tol=1e-5,
+        n_jobs=None,
+        random_state=None,
+        verbose=0,
+    ):
+        self.n_components = n_components
+        self.atom_length = atom_length
+        self.alpha = alpha
+        self.competition = competition
+        self.competition_width = competition_width
+        self.init = init
+        self.max_iter = max_iter
+        self.tol = tol
+        self.transform_max_iter = transform_max_iter
+        self.transform_tol = transform_tol
+        self.n_jobs = n_jobs
+        self.random_state = random_state
+        self.verbose = verbose
+
+    def _terms(self, X3):
+        width = (
+            2 * self.atom_length
+            if self.competition_width is None
+            else self.competition_width
+        )
+        return _solver.Terms.build(
+            n_timesteps=X3.shape[2],
+            atom_length=self.atom_length,
+            alpha=self.alpha,
+            competition=self.competition,
+            width=width,
+            dtype=X3.dtype,
+            workers=1 if self.n_jobs is None else self.n_jobs,
+        )
+
+    def _initial_components(self, X3, rng):
+        K, L = self.n_components, self.atom_length
+        if self.init == "random":
+            W = rng.standard_normal((K, X3.shape[1], L))
+        else:
+            starts = rng.randint(0, X3.shape[2] - L + 1, size=K)
+            samples = rng.randint(0, X3.shape[0], size=K)
+            W = np.stack([X3[n, :, s : s + L] for n, s in zip(samples, starts)])
+            # A flat window cannot be normalised; noise keeps it usable.
+            W = W + 1e-3 * rng.standard_normal(W.shape)
+        return _solver.unit_normalize(W.astype(X3.dtype, copy=False))
+
+    def _validate(self, X, *, reset):
+        return validate_trajectories(
+            self, X, reset=reset, min_timesteps=self.atom_length
+        )
+
+    def _encode(self, X3):
+        H, _ = _solver.encode(
+            X3,
+            self.components_.astype(X3.dtype, copy=False),
+            self._terms(X3),
+            max_iter=self.transform_max_iter,
+            tol=self.transform_tol,
+        )
+        return H
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, X, y=None):
+        """Learn the primitives from trajectories X.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_channels, n_timesteps) or \
+                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+            Training trajectories (e.g. velocities).
+        y : Ignored
+            Not used, present for API consistency.
+
+        Returns
+        -------
+        self : object
+            The fitted estimator.
+        """
+        X3, layout, _ = self._validate(X, reset=True)
+        self._fit_primitives(X3, layout)
+        return self
+
+    def fit_transform(self, X, y=None):
+        """Learn the primitives and return the codes of X.
+
+        The codes come from the same routine as :meth:`transform`, run with the
+        final primitives, so ``fit_transform(X)`` equals ``fit(X).transform(X)``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_channels, n_timesteps) or \
+                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+            Training trajectories.
+        y : Ignored
+            Not used, present for API consistency.
+
+        Returns
+        -------
+        H : ndarray of shape (n_samples, n_components, n_timesteps)
+            Non-negative activations.
+        """
+        self.fit(X)
+        X3, _, _ = self._validate(X, reset=False)
+        return self._encode(X3)
+
+    def _fit_primitives(self, X3, layout):
+        rng = check_random_state(self.random_state)
+        W0 = self._initial_components(X3, rng)
+        # Small initial codes: the first code step then behaves as if it started
+        # from zero, while the noise breaks the symmetry between primitives.
+        scale = 1e-3 * float(np.sqrt(np.mean(X3 * X3))) or 1e-3
+        H0 = np.abs(rng.standard_normal((X3.shape[0], self.n_components, X3.shape[2])))
+        H0 = (H0 * scale).astype(X3.dtype, copy=False)
+
+        callback = None
+        if self.verbose:
+            def callback(n_iter, objective):
+                if n_iter % self.verbose == 0:
+                    print(f"Iteration {n_iter:4d}: objective {objective:.6g}")
+
+        W, H, objective, n_iter, n_reseeded = _solver.fit(
+            X3,
+            W0,
+            H0,
+            self._terms(X3),
+            max_iter=self.max_iter,
+            tol=self.tol,
+            callback=callback,
+        )
+        converged = len(objective) >= 2 and (
+            objective[-2] - objective[-1] <= self.tol * abs(objective[-2])
+        )
+        if self.tol > 0 and n_iter == self.max_iter and not converged:
+            warnings.warn(
+                f"ShiftSemiNMF did not converge in max_iter={self.max_iter} "
+                "iterations; increase max_iter or tol.",
+                ConvergenceWarning,
+            )
+        dead = H.max(axis=(0, 2)) <= 0
+        if dead.any():
+            warnings.warn(
+                f"{int(dead.sum())} of {self.n_components} primitives have no "
+                "activations in the training data; lower alpha or competition, or "
+                "use fewer components.",
+                UserWarning,
+            )
+        self.components_ = W
+        self.n_iter_ = n_iter
+        self.objective_ = np.asarray(objective)
+        self.n_reseeded_ = n_reseeded
+        residual = reconstruct(H, W, self._terms(X3).workers) - X3
+        self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
+        self._fit_layout = layout
+
+    def transform(self, X):
+        """Encode X with the fitted primitives.
+
+        Every sample is encoded on its own, deterministically (from zero codes),
+        so a sample gets the same codes alone, in a batch, or in a permuted batch.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_channels, n_timesteps) or \
+                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+            Trajectories with the channels seen in fit.
+
+        Returns
+        -------
+        H : ndarray of shape (n_samples, n_components, n_timesteps)
+            Non-negative activations (zero-padded length for list input).
+        """
+        check_is_fitted(self)
+        X3, _, _ = self._validate(X, reset=False)
+        return self._encode(X3)
+
+    def inverse_transform(self, X):
+        """Trajectories generated by activations X (eq. 2).
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_components, n_timesteps)
+            Non-negative activations. A 2-D array is accepted when
+            ``n_components == 1``.
+
+        Returns
+        -------
+        X_original : ndarray
+            ``(n_samples, n_channels, n_timesteps)``, or ``(n_samples,
+            n_timesteps)`` if the model was fitted on 2-D input.
+        """
+        check_is_fitted(self)
+        H = check_array(
+            X, allow_nd=True, dtype=[np.float64, np.float32], input_name="activations"
+        )
+        if H.ndim == 2 and self.n_components == 1:
+            H = H[:, None, :]
+        if H.ndim != 3 or H.shape[1] != self.n_components:
+            raise ValueError(
+                "Activations must have shape (n_samples, n_components="
+                f"{self.n_components}, n_timesteps); got {H.shape}."
+            )
+        if H.min() < 0:
+            raise ValueError(
+                f"Activations must be >= 0; smallest value found is {H.min():.3g}."
+            )
+        R = reconstruct(H, self.components_.astype(H.dtype, copy=False))
+        return R[:, 0, :] if self._fit_layout == "2d" else R
+
+    def score(self, X, y=None):
+        """Negative mean per-sample squared reconstruction error (higher is better).
+
+        X is encoded with the fitted primitives (:meth:`transform`) and
+        reconstructed; the score is ``-mean_n ||V_n - R_n||^2``, summed over
+        channels and time steps. Because it ignores the sparsity penalties, it
+        keeps improving as ``n_components`` grows: use it to compare models of
+        the same size, or with a held-out criterion to choose ``n_components``.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_channels, n_timesteps) or \
+                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+            Trajectories with the channels seen in fit.
+        y : Ignored
+            Not used, present for API consistency.
+
+        Returns
+        -------
+        score : float
+        """
+        check_is_fitted(self)
+        X3, _, _ = self._validate(X, reset=False)
+        H = self._encode(X3)
+        residual = reconstruct(H, self.components_.astype(X3.dtype, copy=False)) - X3
+        return -float(np.mean(np.einsum("ndt,ndt->n", residual, residual)))
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.input_tags.three_d_array = True
+        return tags

@@ -1,0 +1,359 @@
+"""Alternating projected-gradient solver of the shift-invariant semi-NMF.
+
+Minimises (eqs. 1-8 of the method)
+
+``F(H, W) = 1/2 ||V - R||^2 + alpha * sum(H) + competition * h(H)``,  ``H >= 0``,
+
+where ``R`` convolves the codes with the unit-norm primitives and ``h`` is the
+local competition penalty of :mod:`shiftnmf._competition`.
+
+Step sizes need no tuning: with the primitives fixed the objective separates
+over samples, so every sample keeps its own code step size, found by
+backtracking on the projected-gradient sufficient-decrease condition. This also
+keeps :func:`encode` sample-independent. The primitive step is a backtracking
+(Armijo) step along the gradient with its radial part removed, followed by
+renormalisation.
+"""
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ._competition import (
+    competition_gradient,
+    competition_per_sample,
+    kernel_max_lag,
+    kernel_spectrum,
+    smoothed_total_activity,
+)
+from ._convolution import (
+    convolve_spectra,
+    correlate_spectra_with_atoms,
+    correlate_spectra_with_codes,
+    fft_length,
+    inverse,
+    spectrum,
+)
+
+# Backtracking halves a step at most this often before giving up on a sample for
+# this iteration (its codes then stay as they were, which cannot raise F).
+_MAX_BACKTRACKS = 40
+_GROW = 2.0
+_ARMIJO = 1e-4
+
+
+@dataclass(frozen=True)
+class Terms:
+    """Hyper-parameters and FFT set-up shared by all solver steps."""
+
+    alpha: float
+    competition: float
+    n_timesteps: int
+    atom_length: int
+    n_fft: int
+    z_hat: np.ndarray
+    workers: int | None
+
+    @classmethod
+    def build(
+        cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers
+    ):
+        max_lag = max(atom_length - 1, kernel_max_lag(width)) + 1
+        n_fft = fft_length(n_timesteps, max_lag)
+        return cls(
+            alpha=float(alpha),
+            competition=float(competition),
+            n_timesteps=n_timesteps,
+            atom_length=atom_length,
+            n_fft=n_fft,
+            z_hat=kernel_spectrum(width, n_fft, dtype),
+            workers=workers,
+        )
+
+
+@dataclass
+class State:
+    """Codes with everything derived from them that the next step needs."""
+
+    H: np.ndarray  # (N, K, T)
+    H_hat: np.ndarray  # (N, K, F)
+    E: np.ndarray  # residual R - V, (N, D, T)
+    smoothed: np.ndarray | None  # z * sum_k H[:, k], (N, T)
+    rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
+    pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
+
+    @property
+    def f(self):
+        return self.rec + self.pen
+
+    def take(self, idx):
+        smoothed = None if self.smoothed is None else self.smoothed[idx]
+        return State(
+            self.H[idx],
+            self.H_hat[idx],
+            self.E[idx],
+            smoothed,
+            self.rec[idx],
+            self.pen[idx],
+        )
+
+    def put(self, idx, other):
+        self.H[idx] = other.H
+        self.H_hat[idx] = other.H_hat
+        self.E[idx] = other.E
+        if self.smoothed is not None:
+            self.smoothed[idx] = other.smoothed
+        self.rec[idx] = other.rec
+        self.pen[idx] = other.pen
+
+
+def unit_normalize(W):
+    """Primitives scaled to unit norm jointly over channels and lags."""
+    norms = np.sqrt(np.einsum("kdl,kdl->k", W, W))
+    return W / norms[:, None, None]
+
+
+def half_squared_norms(E):
+    return 0.5 * np.einsum("ndt,ndt->n", E, E, dtype=np.float64)
+
+
+def evaluate(V, H, W_hat, terms):
+    """The state (and per-sample objective) of codes ``H`` for primitives ``W_hat``."""
+    H_hat = spectrum(H, terms.n_fft, terms.workers)
+    E = inverse(convolve_spectra(H_hat, W_hat), terms.n_fft, terms.n_timesteps, terms.workers)
+    E -= V
+    pen = terms.alpha * H.sum(axis=(1, 2), dtype=np.float64)
+    smoothed = None
+    if terms.competition > 0:
+        smoothed = smoothed_total_activity(
+            H_hat, terms.z_hat, terms.n_fft, terms.n_timesteps, terms.workers
+        )
+        pen += terms.competition * competition_per_sample(H, smoothed)
+    return State(H, H_hat, E, smoothed, half_squared_norms(E), pen)
+
+
+def codes_gradient(state, W_hat, terms):
+    """``dF/dH`` of shape ``(N, K, T)``."""
+    E_hat = spectrum(state.E, terms.n_fft, terms.workers)
+    G = inverse(
+        correlate_spectra_with_atoms(E_hat, W_hat),
+        terms.n_fft,
+        terms.n_timesteps,
+        terms.workers,
+    )
+    G += terms.alpha
+    if terms.competition > 0:
+        G += terms.competition * competition_gradient(state.H, state.smoothed)
+    return G
+
+
+def atoms_gradient(state, terms):
+    """``dF/dW_hat`` of shape ``(K, D, L)``, the gradient at the normalised primitives."""
+    E_hat = spectrum(state.E, terms.n_fft, terms.workers)
+    return inverse(
+        correlate_spectra_with_codes(state.H_hat, E_hat),
+        terms.n_fft,
+        terms.atom_length,
+        terms.workers,
+    )
+
+
+def tangent(G, W_hat_time):
+    """``G`` with its radial part along each unit-norm primitive removed."""
+    radial = np.einsum("kdl,kdl->k", G, W_hat_time)
+    return G - radial[:, None, None] * W_hat_time
+
+
+def codes_lipschitz(W_hat, terms, n_components):
+    """Upper bound on the curvature of F in H, used for the first code step."""
+    per_frequency = np.linalg.svd(W_hat.transpose(2, 0, 1), compute_uv=False)
+    bound = float(per_frequency.max()) ** 2
+    if terms.competition > 0:
+        bound += 2 * terms.competition * (n_components * float(terms.z_hat.max()) + 1)
+    return bound
+
+
+def codes_step(V, state, W_hat, step, terms):
+    """One projected-gradient step on the codes of every sample.
+
+    ``step`` (per sample) is shrunk by backtracking until the sufficient-decrease
+    condition ``f(H+) <= f(H) + <G, H+ - H> + ||H+ - H||^2 / (2 step)`` holds, and
+    grown for the next call where the first try was accepted.
+
+    Returns the new state, the new step sizes, and a mask of samples whose codes
+    moved.
+    """
+    G = codes_gradient(state, W_hat, terms)
+    n_samples = state.H.shape[0]
+    step = step.copy()
+    moved = np.ones(n_samples, dtype=bool)
+    todo = np.arange(n_samples)
+    result = None
+    f_old = state.f
+    slack = 16 * np.finfo(state.H.dtype).eps
+    for attempt in range(_MAX_BACKTRACKS + 1):
+        H0, G0 = state.H[todo], G[todo]
+        eta = step[todo].astype(state.H.dtype)[:, None, None]
+        H1 = np.maximum(H0 - eta * G0, 0)
+        cand = evaluate(V[todo], H1, W_hat, terms)
+        delta = H1 - H0
+        model = (
+            f_old[todo]
+            + np.einsum("nkt,nkt->n", G0, delta, dtype=np.float64)
+            + np.einsum("nkt,nkt->n", delta, delta, dtype=np.float64)
+            / (2 * step[todo])
+        )
+        ok = cand.f <= model + slack * np.abs(f_old[todo])
+        if attempt == 0:
+            step[todo[ok]] *= _GROW
+            if ok.all():
+                return cand, step, moved
+            result = State(
+                state.H.copy(),
+                state.H_hat.copy(),
+                state.E.copy(),
+                None if state.smoothed is None else state.smoothed.copy(),
+                state.rec.copy(),
+                state.pen.copy(),
+            )
+        accepted = np.flatnonzero(ok)
+        result.put(todo[accepted], cand.take(accepted))
+        todo = todo[~ok]
+        if todo.size == 0:
+            break
+        step[todo] *= 0.5
+    # Samples still rejected keep their old codes: F cannot go up.
+    moved[todo] = False
+    return result, step, moved
+
+
+def atoms_step(V, state, W, mu, terms):
+    """One gradient step on the unit-norm primitives ``W`` (time domain).
+
+    The gradient's radial component is removed, a step of size ``mu`` taken and
+    the primitives renormalised; ``mu`` is halved until the Armijo condition holds.
+
+    Returns the new primitives, their spectrum, the updated state and step size.
+    """
+    G = tangent(atoms_gradient(state, terms), W)
+    g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
+    W_hat = spectrum(W, terms.n_fft, terms.workers)
+    if g2 == 0.0:
+        return W, W_hat, state, mu
+    rec_old = float(state.rec.sum())
+    slack = 16 * np.finfo(W.dtype).eps * rec_old
+    for attempt in range(_MAX_BACKTRACKS + 1):
+        W1 = unit_normalize(W - W.dtype.type(mu) * G)
+        W1_hat = spectrum(W1, terms.n_fft, terms.workers)
+        E1 = inverse(
+            convolve_spectra(state.H_hat, W1_hat),
+            terms.n_fft,
+            terms.n_timesteps,
+            terms.workers,
+        )
+        E1 -= V
+        rec1 = half_squared_norms(E1)
+        if rec1.sum() <= rec_old - _ARMIJO * mu * g2 + slack:
+            new_state = State(state.H, state.H_hat, E1, state.smoothed, rec1, state.pen)
+            return W1, W1_hat, new_state, mu * (_GROW if attempt == 0 else 1.0)
+        mu *= 0.5
+    return W, W_hat, state, mu
+
+
+def atoms_lipschitz(state):
+    """Upper bound on the curvature of F in W, used for the first primitive step."""
+    power = np.einsum("nkf,nkf->f", state.H_hat, state.H_hat.conj()).real
+    return max(float(power.max()), np.finfo(np.float64).tiny)
+
+
+def reseed_dead_atoms(W, state, dead):
+    """Replace primitives with no activations by the largest residual windows.
+
+    The residual windows are taken from different samples, sign-flipped so that a
+    positive activation explains them; F does not change (those codes are zero).
+    """
+    L = W.shape[2]
+    energy = np.einsum("ndt,ndt->nt", state.E, state.E)
+    cumulative = np.concatenate(
+        [np.zeros((energy.shape[0], 1), energy.dtype), np.cumsum(energy, axis=1)], axis=1
+    )
+    window_energy = cumulative[:, L:] - cumulative[:, :-L]
+    best_start = window_energy.argmax(axis=1)
+    best_energy = window_energy[np.arange(energy.shape[0]), best_start]
+    samples = np.argsort(-best_energy, kind="stable")
+    W = W.copy()
+    for k, n in zip(np.flatnonzero(dead), samples):
+        window = -state.E[n, :, best_start[n] : best_start[n] + L]
+        norm = np.sqrt(np.sum(window * window))
+        if norm > 0:
+            W[k] = window / norm
+    return W
+
+
+def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
+    """Alternate code and primitive steps from ``(W, H)`` until F settles.
+
+    Returns
+    -------
+    W : ndarray (K, D, L), unit-norm primitives
+    H : ndarray (N, K, T), the codes at the last iteration
+    objective : list of float, F before the first and after every iteration
+    n_iter : int
+    n_reseeded : int, primitives re-seeded because they had lost all activations
+    """
+    W_hat = spectrum(W, terms.n_fft, terms.workers)
+    state = evaluate(V, H, W_hat, terms)
+    step = np.full(V.shape[0], 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
+    mu = 1.0 / atoms_lipschitz(state)
+    objective = [float(state.f.sum())]
+    n_reseeded = 0
+    n_iter = 0
+    for n_iter in range(1, max_iter + 1):
+        state, step, _ = codes_step(V, state, W_hat, step, terms)
+        W, W_hat, state, mu = atoms_step(V, state, W, mu, terms)
+        if reseed_interval and n_iter % reseed_interval == 0:
+            dead = state.H.max(axis=(0, 2)) <= 0
+            if dead.any():
+                W = reseed_dead_atoms(W, state, dead)
+                W_hat = spectrum(W, terms.n_fft, terms.workers)
+                n_reseeded += int(dead.sum())
+        objective.append(float(state.f.sum()))
+        if callback is not None:
+            callback(n_iter, objective[-1])
+        previous = objective[-2]
+        if tol > 0 and previous - objective[-1] <= tol * abs(previous):
+            break
+    return W, state.H, objective, n_iter, n_reseeded
+
+
+def encode(V, W, terms, *, max_iter, tol):
+    """Codes of ``V`` for fixed primitives ``W``, every sample solved on its own.
+
+    Starts from zero codes (deterministic) and stops a sample once the relative
+    decrease of its own objective falls below ``tol``.
+
+    Returns
+    -------
+    H : ndarray (N, K, T)
+    n_iter : ndarray of int (N,), iterations used per sample
+    """
+    n_samples = V.shape[0]
+    W_hat = spectrum(W, terms.n_fft, terms.workers)
+    H0 = np.zeros((n_samples, W.shape[0], terms.n_timesteps), dtype=V.dtype)
+    state = evaluate(V, H0, W_hat, terms)
+    step = np.full(n_samples, 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
+    n_iter = np.zeros(n_samples, dtype=int)
+    active = np.arange(n_samples)
+    for _ in range(max_iter):
+        sub = state.take(active)
+        f_before = sub.f
+        new, step_sub, moved = codes_step(V[active], sub, W_hat, step[active], terms)
+        state.put(active, new)
+        step[active] = step_sub
+        n_iter[active] += 1
+        decrease = f_before - new.f
+        keep = moved & (decrease > tol * np.maximum(np.abs(f_before), 1e-300))
+        active = active[keep]
+        if active.size == 0:
+            break
+    return state.H, n_iter

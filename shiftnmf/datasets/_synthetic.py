@@ -1,0 +1,188 @@
+"""Synthetic trajectories built from known primitives at known times."""
+
+from numbers import Integral, Real
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from sklearn.utils import Bunch, check_random_state
+from sklearn.utils._param_validation import Interval, validate_params
+
+from .._convolution import reconstruct
+
+
+def _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness):
+    W = rng.standard_normal((n_components, n_channels, atom_length))
+    W = gaussian_filter1d(W, sigma=smoothness * atom_length, axis=-1, mode="constant")
+    # A Hann taper brings every primitive to zero at both ends, like a stroke.
+    W *= np.hanning(atom_length + 2)[1:-1]
+    return W / np.sqrt(np.einsum("kdl,kdl->k", W, W))[:, None, None]
+
+
+def _event_times(rng, n_events, first, last, min_separation):
+    """``n_events`` sorted times in ``[first, last]`` at least ``min_separation`` apart."""
+    span = last - first - (n_events - 1) * min_separation
+    if span < 0:
+        raise ValueError(
+            f"n_events={n_events} events {min_separation} steps apart do not fit in "
+            f"{last - first + 1} time steps; lower n_events or raise n_timesteps."
+        )
+    gaps = np.sort(rng.randint(0, span + 1, size=n_events))
+    return first + gaps + min_separation * np.arange(n_events)
+
+
+@validate_params(
+    {
+        "n_samples": [Interval(Integral, 1, None, closed="left")],
+        "n_components": [Interval(Integral, 1, None, closed="left")],
+        "n_channels": [Interval(Integral, 1, None, closed="left")],
+        "n_timesteps": [Interval(Integral, 2, None, closed="left")],
+        "atom_length": [Interval(Integral, 2, None, closed="left")],
+        "n_events": [Interval(Integral, 1, None, closed="left")],
+        "min_separation": [Interval(Integral, 0, None, closed="left"), None],
+        "amplitude_range": [tuple],
+        "noise": [Interval(Real, 0, None, closed="left")],
+        "n_classes": [Interval(Integral, 1, None, closed="left"), None],
+        "offset_jitter": [Interval(Real, 0, None, closed="left")],
+        "stretch_jitter": [Interval(Real, 0, 1, closed="left")],
+        "smoothness": [Interval(Real, 0, None, closed="neither")],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def make_motion_primitives(
+    n_samples=100,
+    *,
+    n_components=4,
+    n_channels=2,
+    n_timesteps=100,
+    atom_length=16,
+    n_events=4,
+    min_separation=None,
+    amplitude_range=(0.5, 1.5),
+    noise=0.01,
+    n_classes=None,
+    offset_jitter=3.0,
+    stretch_jitter=0.05,
+    smoothness=0.12,
+    random_state=None,
+):
+    """Trajectories made of known smooth signed primitives at sparse known times.
+
+    Every sample is ``sum_k H[n, k] * W[k]`` (eq. 2 of the method) plus Gaussian
+    noise, with unit-norm primitives ``W`` and ``n_events`` spikes per sample.
+
+    Without classes, the events of a sample use random primitives at random
+    times. With ``n_classes``, every class has its own template sequence of
+    events (primitive, time, amplitude); a sample of that class plays the
+    template with a random start offset (standard deviation ``offset_jitter``
+    steps) and speed (stretch ``1 + N(0, stretch_jitter)``) and amplitudes
+    jittered by 10 %.
+
+    Parameters
+    ----------
+    n_samples : int, default=100
+        Number of trajectories.
+    n_components : int, default=4
+        Number of true primitives.
+    n_channels : int, default=2
+        Channels per trajectory.
+    n_timesteps : int, default=100
+        Length of every trajectory.
+    atom_length : int, default=16
+        Length of the primitives.
+    n_events : int, default=4
+        Events (spikes) per sample.
+    min_separation : int, default=None
+        Smallest distance between two events of one sample (or one class
+        template). None means ``atom_length // 2``.
+    amplitude_range : tuple of float, default=(0.5, 1.5)
+        Event amplitudes are uniform in this range times
+        ``sqrt(n_channels * atom_length)``, which gives the signal about unit
+        scale where a primitive is active (the scale the estimator defaults
+        assume).
+    noise : float, default=0.01
+        Standard deviation of the additive Gaussian noise.
+    n_classes : int, default=None
+        Number of classes with their own event timing; None for no classes.
+    offset_jitter : float, default=3.0
+        Standard deviation of the per-sample start offset (classes only).
+    stretch_jitter : float, default=0.05
+        Standard deviation of the per-sample speed change (classes only).
+    smoothness : float, default=0.12
+        Width of the Gaussian smoothing of the primitives, as a fraction of
+        ``atom_length``.
+    random_state : int, RandomState instance or None, default=None
+        Seed.
+
+    Returns
+    -------
+    data : :class:`~sklearn.utils.Bunch`
+        With fields ``data`` ``(n_samples, n_channels, n_timesteps)``,
+        ``components`` ``(n_components, n_channels, atom_length)`` (unit norm),
+        ``activations`` ``(n_samples, n_components, n_timesteps)``, and with
+        classes also ``target`` (int labels), ``offsets`` and ``stretches``
+        (the planted per-sample timing jitter) and ``templates`` (list of
+        ``(primitive, time, amplitude)`` arrays per class).
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> d = make_motion_primitives(n_samples=5, random_state=0)
+    >>> d.data.shape, d.components.shape, d.activations.shape
+    ((5, 2, 100), (4, 2, 16), (5, 4, 100))
+    >>> int((d.activations > 0).sum())
+    20
+    """
+    rng = check_random_state(random_state)
+    if len(amplitude_range) != 2 or not 0 < amplitude_range[0] <= amplitude_range[1]:
+        raise ValueError(
+            f"amplitude_range must be (low, high) with 0 < low <= high; got "
+            f"{amplitude_range!r}."
+        )
+    if atom_length > n_timesteps:
+        raise ValueError(
+            f"atom_length={atom_length} is longer than n_timesteps={n_timesteps}."
+        )
+    if min_separation is None:
+        min_separation = atom_length // 2
+    W = _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness)
+    scale = np.sqrt(n_channels * atom_length)
+    low, high = amplitude_range
+    last = n_timesteps - atom_length
+    H = np.zeros((n_samples, n_components, n_timesteps))
+    result = Bunch(components=W, activations=H)
+
+    if n_classes is None:
+        for n in range(n_samples):
+            times = _event_times(rng, n_events, 0, last, min_separation)
+            kinds = rng.randint(0, n_components, size=n_events)
+            H[n, kinds, times] += rng.uniform(low, high, size=n_events) * scale
+    else:
+        # Leave room at both ends for the timing jitter.
+        margin = int(np.ceil(3 * offset_jitter + stretch_jitter * n_timesteps))
+        templates = []
+        for _ in range(n_classes):
+            times = _event_times(
+                rng, n_events, margin, last - margin, min_separation
+            ).astype(float)
+            kinds = rng.randint(0, n_components, size=n_events)
+            amps = rng.uniform(low, high, size=n_events) * scale
+            templates.append(np.column_stack([kinds, times, amps]))
+        target = rng.randint(0, n_classes, size=n_samples)
+        offsets = rng.normal(0.0, offset_jitter, size=n_samples)
+        stretches = 1.0 + rng.normal(0.0, stretch_jitter, size=n_samples)
+        for n in range(n_samples):
+            kinds, times, amps = templates[target[n]].T
+            onset = np.rint(offsets[n] + stretches[n] * times).astype(int)
+            onset = np.clip(onset, 0, last)
+            jitter = 1.0 + 0.1 * rng.standard_normal(n_events)
+            np.add.at(H[n], (kinds.astype(int), onset), amps * np.abs(jitter))
+        result.update(
+            target=target, offsets=offsets, stretches=stretches, templates=templates
+        )
+
+    X = reconstruct(H, W) + noise * rng.standard_normal(
+        (n_samples, n_channels, n_timesteps)
+    )
+    result.data = X
+    return result

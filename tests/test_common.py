@@ -1,0 +1,15 @@
+"""scikit-learn compliance of every estimator (one pytest item per check)."""
+
+from sklearn.utils.estimator_checks import parametrize_with_checks
+
+from shiftnmf import ShiftSemiNMF
+
+
+# The checks use series with as few as 1 time step; a two-step primitive is the
+# longest that the others fit, and the 1-step series must (and do) raise ValueError.
+# The one skipped check needs SCIPY_ARRAY_API=1 (array-API input), not supported.
+@parametrize_with_checks(
+    [ShiftSemiNMF(n_components=2, atom_length=2, max_iter=20, random_state=0)]
+)
+def test_sklearn_compatible_estimator(estimator, check):
+    check(estimator)

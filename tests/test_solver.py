@@ -1,0 +1,127 @@
+import numpy as np
+import pytest
+
+from shiftnmf import _solver
+from shiftnmf._convolution import spectrum
+from shiftnmf.datasets import make_motion_primitives
+
+from ._reference import objective as reference_objective
+
+ALPHA, LAM, WIDTH = 0.3, 0.2, 9
+
+
+@pytest.fixture
+def problem():
+    rng = np.random.default_rng(0)
+    V = rng.standard_normal((2, 2, 18))
+    W = rng.standard_normal((3, 2, 5)) * 1.7  # deliberately not unit norm
+    H = np.abs(rng.standard_normal((2, 3, 18)))
+    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, np.float64, None)
+    return V, W, H, terms
+
+
+def _state(V, W, H, terms):
+    W_unit = _solver.unit_normalize(W)
+    return W_unit, _solver.evaluate(V, H, spectrum(W_unit, terms.n_fft), terms)
+
+
+def test_objective_matches_reference(problem):
+    V, W, H, terms = problem
+    _, state = _state(V, W, H, terms)
+    expected = reference_objective(V, H, W, ALPHA, LAM, WIDTH)
+    np.testing.assert_allclose(state.f.sum(), expected, rtol=1e-10)
+
+
+def test_codes_gradient_matches_finite_differences(problem):
+    V, W, H, terms = problem
+    W_unit, state = _state(V, W, H, terms)
+    G = _solver.codes_gradient(state, spectrum(W_unit, terms.n_fft), terms)
+    eps = 1e-6
+    for idx in [(0, 0, 0), (1, 2, 17), (0, 1, 9), (1, 0, 14), (0, 2, 3)]:
+        Hp, Hm = H.copy(), H.copy()
+        Hp[idx] += eps
+        Hm[idx] -= eps
+        numeric = (
+            reference_objective(V, Hp, W, ALPHA, LAM, WIDTH)
+            - reference_objective(V, Hm, W, ALPHA, LAM, WIDTH)
+        ) / (2 * eps)
+        np.testing.assert_allclose(G[idx], numeric, rtol=1e-6, atol=1e-8)
+
+
+def test_atoms_gradient_through_normalisation_matches_finite_differences(problem):
+    # dF/dW for raw W is the tangential part of dF/dW_hat divided by ||W_k||.
+    V, W, H, terms = problem
+    W_unit, state = _state(V, W, H, terms)
+    norms = np.sqrt((W**2).sum(axis=(1, 2)))
+    G = _solver.tangent(_solver.atoms_gradient(state, terms), W_unit)
+    G /= norms[:, None, None]
+    eps = 1e-6
+    for idx in [(0, 0, 0), (1, 1, 4), (2, 0, 2), (2, 1, 3)]:
+        Wp, Wm = W.copy(), W.copy()
+        Wp[idx] += eps
+        Wm[idx] -= eps
+        numeric = (
+            reference_objective(V, H, Wp, ALPHA, LAM, WIDTH)
+            - reference_objective(V, H, Wm, ALPHA, LAM, WIDTH)
+        ) / (2 * eps)
+        np.testing.assert_allclose(G[idx], numeric, rtol=1e-6, atol=1e-8)
+
+
+def test_radial_gradient_is_zero():
+    # Scaling a primitive does not change F, so the gradient has no radial part.
+    rng = np.random.default_rng(3)
+    G, W = rng.standard_normal((2, 3, 2, 6))
+    W = _solver.unit_normalize(W)
+    radial = np.einsum("kdl,kdl->k", _solver.tangent(G, W), W)
+    np.testing.assert_allclose(radial, 0, atol=1e-12)
+
+
+def test_fit_objective_never_increases_and_keeps_unit_norm():
+    d = make_motion_primitives(n_samples=40, random_state=0)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, np.float64, None)
+    rng = np.random.default_rng(0)
+    W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
+    H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
+    W, H, objective, n_iter, _ = _solver.fit(
+        d.data, W0, H0, terms, max_iter=60, tol=0
+    )
+    assert n_iter == 60 and len(objective) == 61
+    steps = np.diff(objective)
+    assert np.all(steps <= 1e-10 * np.abs(objective[:-1])), steps.max()
+    assert objective[-1] < 0.2 * objective[0]
+    np.testing.assert_allclose((W**2).sum(axis=(1, 2)), 1.0, rtol=1e-12)
+    assert H.min() >= 0
+
+
+def test_encode_is_sample_independent():
+    d = make_motion_primitives(n_samples=12, random_state=1)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, np.float64, None)
+    W = d.components
+    H_all, n_iter = _solver.encode(d.data, W, terms, max_iter=100, tol=1e-6)
+    order = np.random.default_rng(0).permutation(12)
+    H_perm, _ = _solver.encode(d.data[order], W, terms, max_iter=100, tol=1e-6)
+    H_one, _ = _solver.encode(d.data[[5]], W, terms, max_iter=100, tol=1e-6)
+    np.testing.assert_allclose(H_perm, H_all[order], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(H_one[0], H_all[5], rtol=1e-9, atol=1e-9)
+    assert len(set(n_iter.tolist())) > 1  # samples do stop on their own
+
+
+def test_dead_atoms_are_reseeded_from_residual():
+    d = make_motion_primitives(n_samples=10, random_state=2)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.0, 32, np.float64, None)
+    W = d.components.copy()
+    H = d.activations.copy()
+    H[:, 3] = 0.0
+    state = _solver.evaluate(d.data, H, spectrum(W, terms.n_fft), terms)
+    dead = np.array([False, False, False, True])
+    W_new = _solver.reseed_dead_atoms(W, state, dead)
+    np.testing.assert_array_equal(W_new[:3], W[:3])
+    assert np.all(np.isfinite(W_new))
+    np.testing.assert_allclose((W_new[3] ** 2).sum(), 1.0)
+    # The residual window is (a shifted piece of) the true primitive it replaces.
+    a, b = W_new[3], d.components[3]
+    best = max(
+        max(abs(np.sum(a[:, : 16 - s] * b[:, s:])), abs(np.sum(a[:, s:] * b[:, : 16 - s])))
+        for s in range(8)
+    )
+    assert best > 0.5
