@@ -4,6 +4,7 @@ Learn short primitives with a shift-invariant semi-NMF (:class:`ShiftSemiNMF`),
 model the timing of their activations per class, and generate new movements.
 """
 
+from ._events import activations_to_events, events_to_activations
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
 
@@ -11,6 +12,8 @@ __version__ = "0.1.0.dev0"
 
 __all__ = [
     "ShiftSemiNMF",
+    "activations_to_events",
+    "events_to_activations",
     "pad_trajectories",
     "unpad_trajectories",
 ]
