@@ -49,8 +49,10 @@ def correlate_spectra_with_atoms(E_hat, W_hat):
 
 def correlate_spectra_with_codes(H_hat, E_hat):
     """Spectrum of ``sum_n sum_s H[n, k, s] E[n, d, s + l]``: ``-> (K, D, F)``."""
-    out = np.matmul(H_hat.conj().transpose(2, 1, 0), E_hat.transpose(2, 0, 1))
-    return out.transpose(1, 2, 0)
+    # conj(H)^T E = conj(H^T conj(E)): conjugating E and the small result avoids
+    # a copy of the large code spectrum.
+    out = np.matmul(H_hat.transpose(2, 1, 0), E_hat.conj().transpose(2, 0, 1))
+    return out.conj().transpose(1, 2, 0)
 
 
 def reconstruct(H, W, workers=None):

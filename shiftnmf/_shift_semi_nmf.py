@@ -74,9 +74,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     tol : float, default=1e-4
         :meth:`fit` stops when an iteration lowers the objective by less than
         ``tol`` times its value. 0 runs exactly ``max_iter`` iterations.
-    transform_max_iter : int, default=300
+    transform_max_iter : int, default=1000
         Maximum number of code steps per sample in :meth:`transform`.
-    transform_tol : float, default=1e-5
+    transform_tol : float, default=1e-7
         A sample's encoding stops when a step lowers its own objective by less
         than ``transform_tol`` times its value.
     n_jobs : int, default=None
@@ -164,8 +164,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         init="random",
         max_iter=500,
         tol=1e-4,
-        transform_max_iter=300,
-        transform_tol=1e-5,
+        transform_max_iter=1000,
+        transform_tol=1e-7,
         n_jobs=None,
         random_state=None,
         verbose=0,

@@ -173,58 +173,72 @@ def codes_lipschitz(W_hat, terms, n_components):
     return bound
 
 
-def codes_step(V, state, W_hat, step, terms):
+def codes_step(V, state, W_hat, step, terms, point=None):
     """One projected-gradient step on the codes of every sample.
 
-    ``step`` (per sample) is shrunk by backtracking until the sufficient-decrease
-    condition ``f(H+) <= f(H) + <G, H+ - H> + ||H+ - H||^2 / (2 step)`` holds, and
-    grown for the next call where the first try was accepted.
+    The step is taken from ``point`` (an extrapolated state, see
+    :func:`extrapolate`; default ``state``). ``step`` (per sample) is halved until
+    the sufficient-decrease condition
+    ``f(H+) <= f(Y) + <G, H+ - Y> + ||H+ - Y||^2 / (2 step)`` holds at the point
+    ``Y``, and grown for the next call where the first try was accepted.
 
-    Returns the new state, the new step sizes, and a mask of samples whose codes
-    moved.
+    Returns the new state, the new step sizes, and a mask of the samples whose
+    codes moved (the others gave up backtracking and keep ``state``).
     """
-    G = codes_gradient(state, W_hat, terms)
-    n_samples = state.H.shape[0]
+    base = state if point is None else point
+    G = codes_gradient(base, W_hat, terms)
     step = step.copy()
-    moved = np.ones(n_samples, dtype=bool)
-    todo = np.arange(n_samples)
+    f_base = base.f
+    slack = 16 * np.finfo(state.H.dtype).eps * np.abs(f_base)
     result = None
-    f_old = state.f
-    slack = 16 * np.finfo(state.H.dtype).eps
-    for attempt in range(_MAX_BACKTRACKS + 1):
-        H0, G0 = state.H[todo], G[todo]
-        eta = step[todo].astype(state.H.dtype)[:, None, None]
-        H1 = np.maximum(H0 - eta * G0, 0)
+    todo = slice(None)
+    for _ in range(_MAX_BACKTRACKS + 1):
+        Y, G0 = base.H[todo], G[todo]
+        eta = step[todo].astype(Y.dtype)[:, None, None]
+        H1 = np.maximum(Y - eta * G0, 0)
         cand = evaluate(V[todo], H1, W_hat, terms)
-        delta = H1 - H0
+        delta = H1 - Y
         model = (
-            f_old[todo]
+            f_base[todo]
             + np.einsum("nkt,nkt->n", G0, delta, dtype=np.float64)
             + np.einsum("nkt,nkt->n", delta, delta, dtype=np.float64)
             / (2 * step[todo])
         )
-        ok = cand.f <= model + slack * np.abs(f_old[todo])
-        if attempt == 0:
-            step[todo[ok]] *= _GROW
-            if ok.all():
-                return cand, step, moved
-            result = State(
-                state.H.copy(),
-                state.H_hat.copy(),
-                state.E.copy(),
-                None if state.smoothed is None else state.smoothed.copy(),
-                state.rec.copy(),
-                state.pen.copy(),
-            )
-        accepted = np.flatnonzero(ok)
-        result.put(todo[accepted], cand.take(accepted))
-        todo = todo[~ok]
+        ok = cand.f <= model + slack[todo]
+        if result is None:
+            result = cand
+            step[ok] *= _GROW
+            todo = np.flatnonzero(~ok)
+        else:
+            accepted = np.flatnonzero(ok)
+            result.put(todo[accepted], cand.take(accepted))
+            todo = todo[~ok]
         if todo.size == 0:
             break
         step[todo] *= 0.5
-    # Samples still rejected keep their old codes: F cannot go up.
-    moved[todo] = False
+    moved = np.ones(state.H.shape[0], dtype=bool)
+    if todo.size:
+        result.put(todo, state.take(todo))
+        moved[todo] = False
     return result, step, moved
+
+
+def extrapolate(state, previous, beta, terms):
+    """The state at ``H + beta (H - H_prev)`` (per-sample ``beta``), without FFTs.
+
+    Everything the code step needs is linear in ``H`` (residual, smoothed
+    activity) or cheap to recompute (objective), so the extrapolated point costs
+    no transforms.
+    """
+    b = beta.astype(state.H.dtype)
+    H = state.H + b[:, None, None] * (state.H - previous.H)
+    E = state.E + b[:, None, None] * (state.E - previous.E)
+    pen = terms.alpha * H.sum(axis=(1, 2), dtype=np.float64)
+    smoothed = None
+    if terms.competition > 0:
+        smoothed = state.smoothed + b[:, None] * (state.smoothed - previous.smoothed)
+        pen += terms.competition * competition_per_sample(H, smoothed)
+    return State(H, None, E, smoothed, half_squared_norms(E), pen)
 
 
 def atoms_step(V, state, W, mu, terms):
@@ -329,31 +343,46 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
 def encode(V, W, terms, *, max_iter, tol):
     """Codes of ``V`` for fixed primitives ``W``, every sample solved on its own.
 
-    Starts from zero codes (deterministic) and stops a sample once the relative
-    decrease of its own objective falls below ``tol``.
+    Accelerated projected gradient (FISTA momentum, per sample) from zero codes,
+    restarted for a sample whenever a step would raise its objective, so the
+    objective of every sample never increases. A sample stops once a step
+    lowers its objective by less than ``tol`` times its value.
 
     Returns
     -------
     H : ndarray (N, K, T)
-    n_iter : ndarray of int (N,), iterations used per sample
+    n_iter : ndarray of int (N,), code steps used per sample
     """
     n_samples = V.shape[0]
     W_hat = spectrum(W, terms.n_fft, terms.workers)
-    H0 = np.zeros((n_samples, W.shape[0], terms.n_timesteps), dtype=V.dtype)
-    state = evaluate(V, H0, W_hat, terms)
-    step = np.full(n_samples, 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
+    H_out = np.zeros((n_samples, W.shape[0], terms.n_timesteps), dtype=V.dtype)
     n_iter = np.zeros(n_samples, dtype=int)
-    active = np.arange(n_samples)
+    rows = np.arange(n_samples)  # which samples the working arrays hold
+    state = evaluate(V, H_out.copy(), W_hat, terms)
+    previous = state
+    step = np.full(n_samples, 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
+    momentum = np.ones(n_samples)
     for _ in range(max_iter):
-        sub = state.take(active)
-        f_before = sub.f
-        new, step_sub, moved = codes_step(V[active], sub, W_hat, step[active], terms)
-        state.put(active, new)
-        step[active] = step_sub
-        n_iter[active] += 1
-        decrease = f_before - new.f
-        keep = moved & (decrease > tol * np.maximum(np.abs(f_before), 1e-300))
-        active = active[keep]
-        if active.size == 0:
+        momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
+        beta = (momentum - 1.0) / momentum_next
+        point = extrapolate(state, previous, beta, terms) if beta.any() else None
+        new, step, moved = codes_step(V[rows], state, W_hat, step, terms, point)
+        n_iter[rows] += 1
+        restart = new.f > state.f
+        if restart.any():
+            new.put(np.flatnonzero(restart), state.take(np.flatnonzero(restart)))
+        decrease = state.f - new.f
+        done = ~restart & (
+            ~moved | (decrease <= tol * np.maximum(np.abs(state.f), 1e-300))
+        )
+        momentum = np.where(restart, 1.0, momentum_next)
+        previous, state = state, new
+        if done.any():
+            H_out[rows[done]] = state.H[done]
+            keep = np.flatnonzero(~done)
+            rows, step, momentum = rows[keep], step[keep], momentum[keep]
+            state, previous = state.take(keep), previous.take(keep)
+        if rows.size == 0:
             break
-    return state.H, n_iter
+    H_out[rows] = state.H
+    return H_out, n_iter
