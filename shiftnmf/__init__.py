@@ -4,13 +4,17 @@ Learn short primitives with a shift-invariant semi-NMF (:class:`ShiftSemiNMF`),
 model the timing of their activations per class, and generate new movements.
 """
 
+from ._aligner import ActivityAligner
 from ._events import activations_to_events, events_to_activations
+from ._sampler import IntegrateFireSampler
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
 
 __version__ = "0.1.0.dev0"
 
 __all__ = [
+    "ActivityAligner",
+    "IntegrateFireSampler",
     "ShiftSemiNMF",
     "activations_to_events",
     "events_to_activations",

@@ -1,0 +1,454 @@
+"""Numerical kernels of the activity alignment: event statistics, warps, optimiser.
+
+Activations ``H`` are ``(n_samples, n_components, n_timesteps)``; their non-zero
+entries are the events ("spikes"). Everything here works on plain arrays and
+knows nothing of estimators.
+
+A sample's warp maps its time ``t`` to aligned (template) time
+
+.. math::
+
+    \\tau = c_n + d_n + b_n (t - c_n),
+
+where :math:`c_n` is the sample's mean spike time, :math:`d_n` the offset (how
+far the spike centroid moves) and :math:`b_n` the stretch (``b > 1`` spreads the
+spikes out, i.e. undoes a faster execution). Pivoting at the centroid keeps
+offset and stretch nearly uncorrelated in the objective, so box bounds on both
+are meaningful and the gradient ascent is well conditioned. Internally the
+optimiser uses :math:`m_n = c_n + d_n` and :math:`\\beta_n = b_n r_n` with
+:math:`r_n = \\max(\\mathrm{std}(t), 1)`, so that both gradient coordinates are
+in time steps.
+
+Per-sample sums use ``np.bincount`` over the spike list, which adds each
+sample's spikes in the same order whatever else is in the batch: results do not
+depend on which other samples are aligned together.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+
+class SpikeTrains(NamedTuple):
+    """The events of a batch of activations, flattened in C order."""
+
+    sample: np.ndarray
+    component: np.ndarray
+    time: np.ndarray
+    amplitude: np.ndarray
+    centre: np.ndarray
+    spread: np.ndarray
+    count: np.ndarray
+    standardised_time: np.ndarray
+    shape: tuple
+
+
+def spike_trains(H):
+    """Collect the events of ``H`` (n_samples, n_components, n_timesteps).
+
+    Returns
+    -------
+    spikes : SpikeTrains
+        Per spike: ``sample``, ``component``, ``time`` (float), ``amplitude``
+        and ``standardised_time`` :math:`(t - c_n) / r_n`; per sample:
+        ``centre`` :math:`c_n` (the middle of the time axis for a sample
+        without spikes), ``spread`` :math:`r_n` and ``count``.
+    """
+    n_samples, _, n_timesteps = H.shape
+    sample, component, time_index = np.nonzero(H)
+    amplitude = H[sample, component, time_index]
+    time = time_index.astype(np.float64)
+    count = np.bincount(sample, minlength=n_samples)
+    total = np.bincount(sample, weights=time, minlength=n_samples)
+    centre = np.full(n_samples, (n_timesteps - 1) / 2)
+    np.divide(total, count, out=centre, where=count > 0)
+    deviation = time - centre[sample]
+    variance = np.zeros(n_samples)
+    np.divide(
+        np.bincount(sample, weights=deviation**2, minlength=n_samples),
+        count,
+        out=variance,
+        where=count > 0,
+    )
+    spread = np.maximum(np.sqrt(variance), 1.0)
+    return SpikeTrains(
+        sample=sample,
+        component=component,
+        time=time,
+        amplitude=amplitude,
+        centre=centre,
+        spread=spread,
+        count=count,
+        standardised_time=deviation / spread[sample],
+        shape=H.shape,
+    )
+
+
+def class_event_statistics(H, class_index, n_classes):
+    """Intensity and scaling matrices of every class (eq. 9).
+
+    Parameters
+    ----------
+    H : ndarray of shape (n_samples, n_components, n_timesteps)
+    class_index : ndarray of int of shape (n_samples,)
+        Class of each sample in ``range(n_classes)``; every class non-empty.
+    n_classes : int
+
+    Returns
+    -------
+    intensity : ndarray of shape (n_classes, n_components, n_timesteps)
+        Fraction of the class's samples with an event of primitive ``k`` at
+        time ``t``.
+    scaling : ndarray of shape (n_classes, n_components, n_timesteps)
+        Mean amplitude of those events; 0 where there are none.
+    counts : ndarray of shape (n_classes, n_components, n_timesteps)
+        Number of events (float).
+    """
+    shape = (n_classes,) + H.shape[1:]
+    counts = np.zeros(shape)
+    sums = np.zeros(shape)
+    for c in range(n_classes):
+        members = H[class_index == c]
+        counts[c] = np.count_nonzero(members, axis=0)
+        sums[c] = members.sum(axis=0, dtype=np.float64)
+    class_sizes = np.bincount(class_index, minlength=n_classes)
+    intensity = counts / class_sizes[:, None, None]
+    scaling = np.zeros(shape)
+    np.divide(sums, counts, out=scaling, where=counts > 0)
+    return intensity, scaling, counts
+
+
+def smooth_templates(intensity, width):
+    """Gaussian-smooth intensity matrices along time (``width`` = sigma, steps).
+
+    The optimiser climbs these: without smoothing a spike a few steps away from
+    a sharp peak feels no gradient at all.
+    """
+    if width == 0:
+        return np.asarray(intensity, dtype=np.float64)
+    return gaussian_filter1d(
+        np.asarray(intensity, dtype=np.float64), width, axis=-1, mode="constant"
+    )
+
+
+def warp_times(spikes, offsets, stretches):
+    """Aligned time of every spike, :math:`c_n + d_n + b_n (t - c_n)`."""
+    s = spikes.sample
+    centre = spikes.centre[s]
+    return centre + offsets[s] + stretches[s] * (spikes.time - centre)
+
+
+def warp_codes(spikes, offsets, stretches, dtype):
+    """Move every spike to the grid point nearest its aligned time.
+
+    Amplitudes landing on the same grid point are summed, so the total amplitude
+    of each primitive is kept except for spikes that land outside
+    ``[0, n_timesteps)``, which are dropped. Halves round up.
+
+    Returns
+    -------
+    aligned : ndarray of shape ``spikes.shape`` and the given dtype
+    """
+    aligned = np.zeros(spikes.shape, dtype=dtype)
+    grid = np.floor(warp_times(spikes, offsets, stretches) + 0.5)
+    inside = (grid >= 0) & (grid < spikes.shape[2])
+    np.add.at(
+        aligned,
+        (
+            spikes.sample[inside],
+            spikes.component[inside],
+            grid[inside].astype(np.intp),
+        ),
+        spikes.amplitude[inside],
+    )
+    return aligned
+
+
+def correlation(spikes, templates, template_index, position, scale):
+    """Normalised cross-correlation of each sample with its template, and gradient.
+
+    The warped binary spike train of sample ``n`` is a sum of unit impulses at
+    :math:`\\tau_s = m_n + \\beta_n z_s`; its cross-correlation with the linearly
+    interpolated template :math:`\\tilde I` is :math:`\\sum_s \\tilde I_{k_s}(\\tau_s)`,
+    divided by :math:`\\sqrt{n_{spikes}}\\,\\lVert \\tilde I \\rVert_F` so that scores
+    of different classes are comparable. The template is 0 outside its time axis.
+
+    Parameters
+    ----------
+    spikes : SpikeTrains
+    templates : ndarray of shape (n_templates, n_components, n_timesteps)
+    template_index : ndarray of int of shape (n_samples,)
+        Template each sample is compared with.
+    position, scale : ndarray of shape (n_samples,)
+        :math:`m_n` and :math:`\\beta_n`.
+
+    Returns
+    -------
+    score : ndarray of shape (n_samples,)
+    gradient : ndarray of shape (n_samples, 2)
+        Derivatives with respect to ``position`` and ``scale`` (right
+        derivatives where the interpolant has a kink).
+    """
+    n_templates, n_components, n_timesteps = templates.shape
+    n_samples = spikes.shape[0]
+    padded = np.zeros((n_templates, n_components, n_timesteps + 2))
+    padded[:, :, 1:-1] = templates
+    padded = padded.reshape(-1)
+
+    s = spikes.sample
+    z = spikes.standardised_time
+    tau = position[s] + scale[s] * z
+    clipped = np.clip(tau, -1.0, n_timesteps)
+    left = np.minimum(np.floor(clipped).astype(np.intp), n_timesteps - 1)
+    frac = clipped - left
+    row = (template_index[s] * n_components + spikes.component) * (n_timesteps + 2)
+    low = padded[row + left + 1]
+    high = padded[row + left + 2]
+    slope = high - low
+    value = low + frac * slope
+    slope[(tau < -1.0) | (tau >= n_timesteps)] = 0.0
+
+    norms = np.sqrt(np.einsum("ckt,ckt->c", templates, templates))
+    denominator = np.sqrt(spikes.count) * norms[template_index]
+    weight = np.zeros(n_samples)
+    np.divide(1.0, denominator, out=weight, where=denominator > 0)
+    score = weight * np.bincount(s, weights=value, minlength=n_samples)
+    gradient = np.stack(
+        [
+            np.bincount(s, weights=slope, minlength=n_samples),
+            np.bincount(s, weights=slope * z, minlength=n_samples),
+        ],
+        axis=1,
+    )
+    return score, gradient * weight[:, None]
+
+
+def warp_grid(offset_bounds, stretch_bounds, grid_size):
+    """Starting points of the coarse search, the identity warp first.
+
+    Offsets are evenly spaced, stretches geometrically; the identity is added
+    when missing. Points are ordered by their distance from the identity, so
+    that among equally good starting points the search keeps the mildest warp.
+
+    Returns
+    -------
+    grid : ndarray of shape (n_points, 2)
+        ``(offset, stretch)`` pairs.
+    """
+    (offset_lo, offset_hi), (stretch_lo, stretch_hi) = offset_bounds, stretch_bounds
+    n_offsets, n_stretches = grid_size
+    offsets = np.union1d(np.linspace(offset_lo, offset_hi, n_offsets), [0.0])
+    stretches = np.union1d(np.geomspace(stretch_lo, stretch_hi, n_stretches), [1.0])
+    offset, stretch = (a.ravel() for a in np.meshgrid(offsets, stretches))
+    log_span = np.log(stretch_hi / stretch_lo)
+    distance = np.abs(offset) / max(offset_hi - offset_lo, 1e-12) + np.abs(
+        np.log(stretch)
+    ) / max(log_span, 1e-12)
+    order = np.argsort(distance, kind="stable")
+    return np.column_stack([offset[order], stretch[order]])
+
+
+def optimise_warps(
+    spikes,
+    templates,
+    template_index,
+    *,
+    offset_bounds,
+    stretch_bounds,
+    grid_size,
+    step_size,
+    max_iter,
+    tol,
+):
+    """Offset and stretch maximising each sample's correlation with its template.
+
+    A coarse grid search (:func:`warp_grid`) picks the starting point; then
+    projected gradient ascent moves ``(m, beta)`` by ``step_size`` time steps
+    along the normalised gradient, keeps a step only if it raises the score and
+    halves the step otherwise, until the step is below ``tol`` or ``max_iter``
+    steps were tried. Each sample is optimised on its own.
+
+    Parameters
+    ----------
+    spikes : SpikeTrains
+    templates : ndarray of shape (n_templates, n_components, n_timesteps)
+        Smoothed intensity matrices.
+    template_index : ndarray of int of shape (n_samples,)
+    offset_bounds, stretch_bounds : tuple of float
+        Box bounds on :math:`d_n` and :math:`b_n`.
+    grid_size : tuple of int
+        Number of offsets and of stretches in the coarse grid.
+    step_size, tol : float
+        In time steps.
+    max_iter : int
+        Gradient steps per sample (0: grid search only).
+
+    Returns
+    -------
+    offsets, stretches, score : ndarray of shape (n_samples,)
+    """
+    centre, spread = spikes.centre, spikes.spread
+    n_samples = centre.shape[0]
+    best_score = np.full(n_samples, -np.inf)
+    position = np.empty(n_samples)
+    scale = np.empty(n_samples)
+    for offset, stretch in warp_grid(offset_bounds, stretch_bounds, grid_size):
+        trial_position = centre + offset
+        trial_scale = spread * stretch
+        trial_score, _ = correlation(
+            spikes, templates, template_index, trial_position, trial_scale
+        )
+        better = trial_score > best_score
+        best_score[better] = trial_score[better]
+        position[better] = trial_position[better]
+        scale[better] = trial_scale[better]
+
+    lower = np.column_stack([centre + offset_bounds[0], spread * stretch_bounds[0]])
+    upper = np.column_stack([centre + offset_bounds[1], spread * stretch_bounds[1]])
+    params = np.column_stack([position, scale])
+    score, gradient = correlation(spikes, templates, template_index, *params.T)
+    step = np.full(n_samples, float(step_size))
+    norm = np.hypot(gradient[:, 0], gradient[:, 1])
+    active = (norm > 0) & (step >= tol)
+    for _ in range(max_iter):
+        if not active.any():
+            break
+        direction = np.zeros_like(gradient)
+        np.divide(gradient, norm[:, None], out=direction, where=active[:, None])
+        trial = np.clip(params + step[:, None] * direction, lower, upper)
+        trial_score, trial_gradient = correlation(
+            spikes, templates, template_index, *trial.T
+        )
+        accept = active & (trial_score > score)
+        params[accept] = trial[accept]
+        score[accept] = trial_score[accept]
+        gradient[accept] = trial_gradient[accept]
+        norm = np.hypot(gradient[:, 0], gradient[:, 1])
+        step[active & ~accept] /= 2.0
+        active &= (norm > 0) & (step >= tol)
+    return params[:, 0] - centre, params[:, 1] / spread, score
+
+
+def normalise_warps(
+    spikes, offsets, stretches, class_index, n_classes, offset_bounds, stretch_bounds
+):
+    """Compose each class's warps with the inverse of their mean warp.
+
+    Written as :math:`\\tau = a_n + b_n t`, the class's mean warp is
+    :math:`\\bar a + \\bar b t` (arithmetic mean intercept, geometric mean
+    stretch); after composing with its inverse the mean warp is the identity, so
+    the aligned frame stays the class's average time frame instead of drifting
+    or shrinking over the iterations. Samples without spikes keep the identity.
+    The result is clipped to the bounds again.
+    """
+    has_spikes = spikes.count > 0
+    weight = has_spikes.astype(np.float64)
+    intercept = spikes.centre + offsets - stretches * spikes.centre
+    members = np.bincount(class_index, weights=weight, minlength=n_classes)
+    sums = np.stack(
+        [
+            np.bincount(class_index, weights=weight * intercept, minlength=n_classes),
+            np.bincount(
+                class_index, weights=weight * np.log(stretches), minlength=n_classes
+            ),
+        ]
+    )
+    means = np.zeros_like(sums)
+    np.divide(sums, members, out=means, where=members > 0)
+    mean_intercept = means[0][class_index]
+    mean_stretch = np.exp(means[1])[class_index]
+    new_stretches = stretches / mean_stretch
+    new_intercept = (intercept - mean_intercept) / mean_stretch
+    new_offsets = new_intercept + (new_stretches - 1.0) * spikes.centre
+    new_offsets = np.where(has_spikes, np.clip(new_offsets, *offset_bounds), 0.0)
+    new_stretches = np.where(has_spikes, np.clip(new_stretches, *stretch_bounds), 1.0)
+    return new_offsets, new_stretches
+
+
+def fit_alignment(
+    H,
+    class_index,
+    n_classes,
+    *,
+    offset_bounds,
+    stretch_bounds,
+    grid_size,
+    step_size,
+    max_warp_iter,
+    max_iter,
+    tol,
+    template_smoothing,
+):
+    """Alternate between aligning the samples and recomputing the templates.
+
+    Iteration ``i`` aligns every sample to the smoothed intensity matrix of its
+    class from iteration ``i - 1`` (the unaligned one first), normalises the
+    warps per class (:func:`normalise_warps`), and recomputes intensity and
+    scaling from the aligned codes. It stops when the spikes' aligned times moved
+    by at most ``tol`` steps on average since the previous iteration.
+
+    Returns
+    -------
+    offsets, stretches : ndarray of shape (n_samples,)
+        The warps that produced the returned matrices.
+    intensity, scaling : ndarray of shape (n_classes, n_components, n_timesteps)
+        Of the aligned codes.
+    n_iter : int
+    converged : bool
+    """
+    spikes = spike_trains(H)
+    intensity, scaling, _ = class_event_statistics(H, class_index, n_classes)
+    previous_times = spikes.time
+    for n_iter in range(1, max_iter + 1):
+        offsets, stretches, _ = optimise_warps(
+            spikes,
+            smooth_templates(intensity, template_smoothing),
+            class_index,
+            offset_bounds=offset_bounds,
+            stretch_bounds=stretch_bounds,
+            grid_size=grid_size,
+            step_size=step_size,
+            max_iter=max_warp_iter,
+            tol=tol,
+        )
+        offsets, stretches = normalise_warps(
+            spikes,
+            offsets,
+            stretches,
+            class_index,
+            n_classes,
+            offset_bounds,
+            stretch_bounds,
+        )
+        aligned = warp_codes(spikes, offsets, stretches, H.dtype)
+        intensity, scaling, _ = class_event_statistics(aligned, class_index, n_classes)
+        times = warp_times(spikes, offsets, stretches)
+        moved = np.abs(times - previous_times).mean() if times.size else 0.0
+        previous_times = times
+        if moved <= tol:
+            return offsets, stretches, intensity, scaling, n_iter, True
+    return offsets, stretches, intensity, scaling, max_iter, False
+
+
+def encode_labels(classes, y):
+    """Indices of the labels ``y`` in the sorted array ``classes``.
+
+    Raises
+    ------
+    ValueError
+        If a label is not one of ``classes``.
+    """
+    y = np.asarray(y)
+    try:
+        index = np.clip(np.searchsorted(classes, y), 0, len(classes) - 1)
+        known = classes[index] == y
+    except TypeError:
+        known = np.zeros(y.shape, dtype=bool)
+    if not np.all(known):
+        unknown = np.unique(y[~known]).tolist()
+        raise ValueError(
+            f"Unknown class label(s) {unknown[:10]}; the estimator was fitted on "
+            f"classes {classes.tolist()}."
+        )
+    return index

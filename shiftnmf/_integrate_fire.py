@@ -1,0 +1,92 @@
+"""Generation kernels: the leaky integrate-and-fire simulation and spike amplitudes.
+
+Arrays are ``(n_samples, n_components, n_timesteps)``: one neuron per sample and
+primitive, all simulated together; only time is looped over.
+"""
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+
+
+def integrate_and_fire(drive, thresholds, *, leak, refractory):
+    """Simulate leaky integrate-and-fire neurons.
+
+    .. math::
+
+        u_t = u_{t-1} - \\nu\\, u_{t-1} + I_t,
+
+    a spike when :math:`u_t > \\theta_t` (and :math:`u_t > 0`: a neuron at rest
+    never fires, even if a threshold draw is negative); after a spike ``u`` is
+    reset to 0 and held there, ignoring the drive, for ``refractory`` steps.
+
+    Parameters
+    ----------
+    drive : ndarray of shape (n_samples, n_components, n_timesteps)
+        Input current :math:`I_t`.
+    thresholds : ndarray of shape (n_samples, n_components, n_timesteps)
+        Threshold :math:`\\theta_t` of every neuron at every step.
+    leak : float
+        :math:`\\nu` in (0, 1).
+    refractory : int
+        Steps held at 0 after each spike.
+
+    Returns
+    -------
+    potential : ndarray of shape (n_samples, n_components, n_timesteps)
+        Membrane potential :math:`u_t` before the reset (so a spike shows as the
+        crossing), 0 while refractory.
+    spikes : ndarray of bool of shape (n_samples, n_components, n_timesteps)
+    """
+    drive = np.asarray(drive, dtype=np.float64)
+    potential = np.zeros_like(drive)
+    spikes = np.zeros(drive.shape, dtype=bool)
+    u = np.zeros(drive.shape[:2])
+    hold = np.zeros(drive.shape[:2], dtype=np.intp)
+    decay = 1.0 - leak
+    for t in range(drive.shape[2]):
+        resting = hold > 0
+        u = np.where(resting, 0.0, decay * u + drive[:, :, t])
+        fire = ~resting & (u > thresholds[:, :, t]) & (u > 0.0)
+        potential[:, :, t] = u
+        spikes[:, :, t] = fire
+        hold = np.where(fire, refractory, np.maximum(hold - 1, 0))
+        u = np.where(fire, 0.0, u)
+    return potential, spikes
+
+
+def smoothed_amplitudes(scaling, counts, width):
+    """Amplitude a spike gets at every time: a local, count-weighted mean.
+
+    .. math::
+
+        \\tilde S_{kt} = \\frac{\\sum_{t'} g(t - t')\\, n_{kt'} S_{kt'}}
+                              {\\sum_{t'} g(t - t')\\, n_{kt'}},
+
+    with ``g`` a Gaussian of standard deviation ``width`` (truncated at 4
+    widths) and :math:`n_{kt}` the number of training events. Generated spikes
+    often land a step or two away from every training event, where the plain
+    scaling matrix is 0; this gives them the amplitude of nearby events instead.
+    Where no event is within reach (or ``width`` is 0 and none fell on the
+    step), the mean amplitude of all the class's events of that primitive is
+    used; a primitive the class never used gets 0.
+
+    Parameters
+    ----------
+    scaling, counts : ndarray of shape (n_classes, n_components, n_timesteps)
+    width : float
+        In time steps.
+
+    Returns
+    -------
+    amplitudes : ndarray of shape (n_classes, n_components, n_timesteps)
+    """
+    sums = scaling * counts
+    totals = counts.sum(axis=-1, keepdims=True)
+    fallback = np.zeros_like(totals)
+    np.divide(sums.sum(axis=-1, keepdims=True), totals, out=fallback, where=totals > 0)
+    if width > 0:
+        sums = gaussian_filter1d(sums, width, axis=-1, mode="constant")
+        counts = gaussian_filter1d(counts, width, axis=-1, mode="constant")
+    amplitudes = np.broadcast_to(fallback, counts.shape).copy()
+    np.divide(sums, counts, out=amplitudes, where=counts > 0)
+    return amplitudes

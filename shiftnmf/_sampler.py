@@ -1,0 +1,269 @@
+"""The generation layer: integrate-and-fire sampling of new activation codes."""
+
+from numbers import Integral, Real
+
+import numpy as np
+from sklearn.base import BaseEstimator, _fit_context
+from sklearn.utils import Bunch, check_random_state
+from sklearn.utils._param_validation import Interval
+from sklearn.utils.validation import check_is_fitted
+
+from . import _alignment, _integrate_fire
+from ._validation import validate_activations
+
+
+class IntegrateFireSampler(BaseEstimator):
+    r"""Generate activation codes of a class with integrate-and-fire neurons.
+
+    :meth:`fit` computes, per class, the intensity matrix :math:`\hat I_{kt}`
+    (fraction of the class's samples with an event of primitive ``k`` at time
+    ``t``) and the scaling matrix :math:`\hat S_{kt}` (mean amplitude of those
+    events) of the codes it is given, which should be aligned (see
+    :class:`ActivityAligner`). To generate a sample of a class, one leaky
+    integrate-and-fire neuron per primitive is driven by that class's intensity,
+
+    .. math::
+
+        u_t = u_{t-1} - \nu\, u_{t-1} + \hat I_t,
+
+    and spikes when :math:`u_t` exceeds a threshold drawn afresh at every step
+    from :math:`\mathcal N(\mu_\theta, \sigma_\theta^2)`; it is then reset to 0
+    and held there for ``refractory`` steps. A neuron at rest never fires. Each
+    spike gets the locally smoothed amplitude :math:`\tilde S_{kt}` (a
+    count-weighted Gaussian average of the amplitudes of nearby training events),
+    since generated spikes often land a step or two away from every training
+    event, where :math:`\hat S` is 0.
+
+    The threshold is absolute, in the units of the intensity: integrated over
+    one of the class's event windows, :math:`\hat I` sums to the fraction of
+    samples having that event (at most 1), and the leak loses a little of it,
+    so the default :math:`\mu_\theta = 0.5` fires about once for an event most
+    samples share and rarely for one few share; the expected number of spikes
+    per primitive then roughly matches the training data's mean count, provided
+    the intensity is concentrated (aligned) within a few ``1 / leak`` steps.
+
+    Parameters
+    ----------
+    leak : float, default=0.15
+        Leak :math:`\nu` in (0, 1); the neuron integrates over about
+        ``1 / leak`` steps.
+    refractory : int, default=2
+        Absolute refractory time, in steps.
+    threshold_mean : float, default=0.5
+        Mean threshold :math:`\mu_\theta`, in units of the intensity.
+    threshold_std : float, default=0.1
+        Standard deviation :math:`\sigma_\theta` of the threshold. Above about
+        a quarter of ``threshold_mean`` the per-step redraws fire many spurious
+        spikes on the low background intensity.
+    amplitude_smoothing : float, default=2.0
+        Standard deviation, in steps, of the Gaussian used for
+        :math:`\tilde S`; 0 uses the mean amplitude at the step itself.
+        Where no training event is within reach, the mean amplitude of the
+        class's events of that primitive is used.
+    random_state : int, RandomState instance or None, default=None
+        Seed of :meth:`sample` and :meth:`simulate` when they are not given
+        one. Pass an int for reproducible output; with an int, repeated calls
+        return the same samples (as in ``GaussianMixture.sample``).
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+        Class labels.
+    class_prior_ : ndarray of shape (n_classes,)
+        Relative frequency of each class in the training data.
+    intensity_ : ndarray of shape (n_classes, n_components, n_timesteps)
+        Intensity matrices :math:`\hat I`, the drive of the neurons.
+    scaling_ : ndarray of shape (n_classes, n_components, n_timesteps)
+        Scaling matrices :math:`\hat S` (0 where no training event fell).
+    smoothed_scaling_ : ndarray of shape (n_classes, n_components, n_timesteps)
+        Amplitudes :math:`\tilde S` given to generated spikes.
+    n_features_in_ : int
+        Number of primitives (``n_timesteps`` for 2-D input).
+
+    See Also
+    --------
+    ActivityAligner : Aligns the codes this sampler is fitted on.
+
+    Notes
+    -----
+    The sampler is a generative model, not a transformer: as the last step of a
+    Pipeline, fit the pipeline and draw with ``pipe[-1].sample(...)``; map the
+    codes to trajectories with ``pipe[:-1].inverse_transform(codes)``.
+
+    An event shared by a fraction ``p`` of a class's samples drives its neuron
+    to about ``p`` (less the leak), so with small threshold noise it is generated
+    almost always when ``p`` is well above ``threshold_mean`` and almost never
+    when well below: samples reproduce the class's typical pattern of events
+    rather than the variability of rare ones.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf import IntegrateFireSampler
+    >>> H = np.zeros((10, 2, 30))
+    >>> H[:5, 0, 5] = 1.0
+    >>> H[:5, 1, 20] = 2.0
+    >>> H[5:, 0, 25] = 3.0
+    >>> y = ["a"] * 5 + ["b"] * 5
+    >>> sampler = IntegrateFireSampler(random_state=0).fit(H, y)
+    >>> codes, labels = sampler.sample(2, y="a")
+    >>> codes.shape, labels.tolist()
+    ((2, 2, 30), ['a', 'a'])
+    >>> [np.flatnonzero(c).tolist() for c in codes[0]], float(codes[0].max())
+    ([[5], [20]], 2.0)
+    """
+
+    _parameter_constraints: dict = {
+        "leak": [Interval(Real, 0, 1, closed="neither")],
+        "refractory": [Interval(Integral, 0, None, closed="left")],
+        "threshold_mean": [Interval(Real, 0, None, closed="neither")],
+        "threshold_std": [Interval(Real, 0, None, closed="left")],
+        "amplitude_smoothing": [Interval(Real, 0, None, closed="left")],
+        "random_state": ["random_state"],
+    }
+
+    def __init__(
+        self,
+        leak=0.15,
+        refractory=2,
+        threshold_mean=0.5,
+        threshold_std=0.1,
+        amplitude_smoothing=2.0,
+        random_state=None,
+    ):
+        self.leak = leak
+        self.refractory = refractory
+        self.threshold_mean = threshold_mean
+        self.threshold_std = threshold_std
+        self.amplitude_smoothing = amplitude_smoothing
+        self.random_state = random_state
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, H, y):
+        """Learn per-class intensity and amplitude matrices.
+
+        Parameters
+        ----------
+        H : array-like of shape (n_samples, n_components, n_timesteps)
+            Non-negative (aligned) activations; a 2-D array is one component.
+        y : array-like of shape (n_samples,)
+            Class labels.
+
+        Returns
+        -------
+        self : object
+            Fitted sampler.
+        """
+        if y is None:
+            raise ValueError(
+                f"{type(self).__name__} requires y to be passed, but the target y "
+                "is None."
+            )
+        H3, y = validate_activations(self, H, reset=True, y=y)
+        self.classes_, class_index = np.unique(y, return_inverse=True)
+        n_classes = len(self.classes_)
+        self.class_prior_ = np.bincount(class_index, minlength=n_classes) / len(y)
+        self.intensity_, self.scaling_, counts = _alignment.class_event_statistics(
+            H3, class_index, n_classes
+        )
+        self.smoothed_scaling_ = _integrate_fire.smoothed_amplitudes(
+            self.scaling_, counts, self.amplitude_smoothing
+        )
+        return self
+
+    def simulate(self, n_samples=1, y=None, random_state=None):
+        """Run the neurons and return every stage of the simulation.
+
+        Parameters
+        ----------
+        n_samples : int, default=1
+            Number of samples to generate.
+        y : label or array-like of shape (n_samples,), default=None
+            Class to generate: one label for all samples, or one per sample.
+            None draws the classes from ``class_prior_``.
+        random_state : int, RandomState instance or None, default=None
+            Seed for this call; None uses the estimator's ``random_state``.
+
+        Returns
+        -------
+        result : Bunch
+            ``drive`` (the intensity each neuron receives), ``threshold``,
+            ``potential`` (membrane potential before reset), ``spikes`` (bool),
+            ``codes`` (spikes times ``smoothed_scaling_``), all of shape
+            (n_samples, n_components, n_timesteps), and ``labels`` of shape
+            (n_samples,).
+        """
+        check_is_fitted(self)
+        if (
+            not isinstance(n_samples, Integral)
+            or isinstance(n_samples, bool)
+            or n_samples < 1
+        ):
+            raise ValueError(
+                f"n_samples must be a positive integer; got {n_samples!r}. The "
+                "sampling requires at least one sample."
+            )
+        rng = check_random_state(
+            self.random_state if random_state is None else random_state
+        )
+        if y is None:
+            class_index = rng.choice(
+                len(self.classes_), size=n_samples, p=self.class_prior_
+            )
+        elif np.ndim(y) == 0:
+            class_index = np.full(
+                n_samples, _alignment.encode_labels(self.classes_, [y])[0]
+            )
+        else:
+            if np.ndim(y) != 1 or len(y) != n_samples:
+                raise ValueError(
+                    f"y must be one label or one label per sample ({n_samples}); "
+                    f"got an array of shape {np.shape(y)}."
+                )
+            class_index = _alignment.encode_labels(self.classes_, y)
+        drive = self.intensity_[class_index]
+        threshold = rng.normal(self.threshold_mean, self.threshold_std, drive.shape)
+        potential, spikes = _integrate_fire.integrate_and_fire(
+            drive, threshold, leak=self.leak, refractory=self.refractory
+        )
+        codes = np.where(spikes, self.smoothed_scaling_[class_index], 0.0)
+        return Bunch(
+            drive=drive,
+            threshold=threshold,
+            potential=potential,
+            spikes=spikes,
+            codes=codes,
+            labels=self.classes_[class_index],
+        )
+
+    def sample(self, n_samples=1, y=None, random_state=None):
+        """Generate activation codes of the requested classes.
+
+        Parameters
+        ----------
+        n_samples : int, default=1
+            Number of samples to generate.
+        y : label or array-like of shape (n_samples,), default=None
+            Class to generate: one label for all samples, or one per sample.
+            None draws the classes from ``class_prior_``.
+        random_state : int, RandomState instance or None, default=None
+            Seed for this call; None uses the estimator's ``random_state``.
+
+        Returns
+        -------
+        codes : ndarray of shape (n_samples, n_components, n_timesteps)
+            Spikes scaled by the smoothed scaling matrix, in the aligned frame;
+            feed them to ``ActivityAligner.inverse_transform`` and
+            ``ShiftSemiNMF.inverse_transform`` to get trajectories.
+        labels : ndarray of shape (n_samples,)
+            Class of each sample.
+        """
+        result = self.simulate(n_samples, y=y, random_state=random_state)
+        return result.codes, result.labels
+
+    def __sklearn_tags__(self):
+        tags = super().__sklearn_tags__()
+        tags.target_tags.required = True
+        tags.input_tags.positive_only = True
+        tags.input_tags.three_d_array = True
+        return tags

@@ -1,0 +1,336 @@
+"""Tests of ActivityAligner and its alignment kernels."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.exceptions import ConvergenceWarning
+
+from shiftnmf import ActivityAligner
+from shiftnmf import _alignment as alignment
+
+from ._timing_data import (
+    make_timing_data,
+    peak_intensity,
+    temporal_spread,
+    within_class_correlation,
+)
+
+
+@pytest.fixture(scope="module")
+def jittered():
+    return make_timing_data(event_noise=0.5, random_state=0)
+
+
+@pytest.fixture(scope="module")
+def fitted(jittered):
+    return ActivityAligner().fit(jittered.H, jittered.y)
+
+
+def _planted_centroid(data):
+    """Planted time of each sample's event centroid."""
+    return 8.0 + data.delay + data.duration * data.event_times[data.class_index].mean(1)
+
+
+def test_alignment_sharpens_intensity_and_recovers_jitter(jittered, fitted):
+    peak = peak_intensity(fitted.intensity_), peak_intensity(fitted.aligned_intensity_)
+    spread = (
+        temporal_spread(fitted.intensity_),
+        temporal_spread(fitted.aligned_intensity_),
+    )
+    index = jittered.class_index
+    stretch_corr = within_class_correlation(
+        fitted.stretches_, 1.0 / jittered.duration, index
+    )
+    offset_corr = within_class_correlation(
+        fitted.offsets_, -_planted_centroid(jittered), index
+    )
+    delay_corr = within_class_correlation(fitted.offsets_, -jittered.delay, index)
+    print(
+        f"peak intensity {peak[0]:.3f} -> {peak[1]:.3f}, temporal spread "
+        f"{spread[0]:.2f} -> {spread[1]:.2f} steps; corr(stretch, 1/duration) "
+        f"{stretch_corr:.3f}, corr(offset, -centroid) {offset_corr:.3f}, "
+        f"corr(offset, -delay) {delay_corr:.3f}"
+    )
+    assert peak[1] > 3 * peak[0]
+    assert spread[1] < 0.25 * spread[0]
+    assert stretch_corr > 0.75
+    assert offset_corr > 0.95
+    assert delay_corr > 0.75
+
+
+def test_fitted_attributes(jittered, fitted):
+    n_classes, n_components, n_timesteps = 3, 4, 80
+    assert_array_equal(fitted.classes_, ["a", "b", "c"])
+    for name in ("intensity_", "aligned_intensity_", "aligned_scaling_"):
+        assert getattr(fitted, name).shape == (n_classes, n_components, n_timesteps)
+    assert fitted.offsets_.shape == fitted.stretches_.shape == (len(jittered.y),)
+    lo, hi = fitted.offset_bounds
+    assert np.all((fitted.offsets_ >= lo) & (fitted.offsets_ <= hi))
+    lo, hi = fitted.stretch_bounds
+    assert np.all((fitted.stretches_ >= lo) & (fitted.stretches_ <= hi))
+    assert 1 <= fitted.n_iter_ <= fitted.max_iter
+    assert fitted.n_features_in_ == n_components
+    # Every sample has one event per primitive: intensity sums to 1 over time.
+    assert_allclose(fitted.intensity_.sum(-1), 1.0)
+
+
+def test_aligned_matrices_are_those_of_the_fitted_warps(jittered, fitted):
+    spikes = alignment.spike_trains(jittered.H)
+    aligned = alignment.warp_codes(
+        spikes, fitted.offsets_, fitted.stretches_, np.float64
+    )
+    intensity, scaling, _ = alignment.class_event_statistics(
+        aligned, jittered.class_index, 3
+    )
+    assert_allclose(fitted.aligned_intensity_, intensity)
+    assert_allclose(fitted.aligned_scaling_, scaling)
+
+
+def test_fit_transform_agrees_with_fit_then_transform(jittered):
+    aligner = ActivityAligner()
+    assert_array_equal(
+        aligner.fit_transform(jittered.H, jittered.y),
+        ActivityAligner().fit(jittered.H, jittered.y).transform(jittered.H, jittered.y),
+    )
+
+
+def test_transform_of_training_data_reproduces_fitted_warps(jittered, fitted):
+    aligned = fitted.transform(jittered.H, jittered.y)
+    intensity, _, _ = alignment.class_event_statistics(aligned, jittered.class_index, 3)
+    # The fit converged, so re-aligning moves at most a few spikes by a step.
+    assert np.abs(intensity - fitted.aligned_intensity_).sum() < 0.1 * 3 * 4
+
+
+def test_transform_moves_whole_spikes(jittered, fitted):
+    H = jittered.H
+    aligned = fitted.transform(H, jittered.y)
+    assert aligned.shape == H.shape and aligned.dtype == H.dtype
+    # Events sit between steps 3 and 60, far enough from the ends to stay inside.
+    assert_allclose(aligned.sum(-1), H.sum(-1))
+    values = np.sort(aligned[aligned > 0])
+    assert np.isin(values, H[H > 0]).mean() > 0.99
+
+
+def test_colliding_spikes_add_up_and_outside_ones_drop():
+    H = np.zeros((1, 1, 10))
+    H[0, 0, [3, 4, 8]] = [1.0, 2.0, 4.0]
+    spikes = alignment.spike_trains(H)
+    # Around the centre 5, stretch 0.1 sends the spikes to 4.8, 4.9 and 5.3.
+    squeezed = alignment.warp_codes(spikes, np.zeros(1), np.full(1, 0.1), float)
+    assert_array_equal(squeezed[0, 0], [0, 0, 0, 0, 0, 7.0, 0, 0, 0, 0])
+    pushed = alignment.warp_codes(spikes, np.full(1, 6.0), np.ones(1), float)
+    assert_array_equal(pushed[0, 0], [0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0])
+
+
+def test_transform_without_labels_uses_best_class(jittered, fitted):
+    with_labels = fitted.transform(jittered.H, jittered.y)
+    without = fitted.transform(jittered.H)
+    same = np.all(with_labels == without, axis=(1, 2))
+    assert same.mean() > 0.9
+
+
+def test_transform_is_sample_independent(jittered, fitted):
+    order = np.random.default_rng(0).permutation(len(jittered.y))
+    full = fitted.transform(jittered.H)
+    assert_array_equal(fitted.transform(jittered.H[order]), full[order])
+    assert_array_equal(fitted.transform(jittered.H[:7]), full[:7])
+
+
+def test_transform_accepts_longer_codes(jittered, fitted):
+    padded = np.concatenate([jittered.H[:6], np.zeros((6, 4, 15))], axis=2)
+    aligned = fitted.transform(padded, jittered.y[:6])
+    assert aligned.shape == (6, 4, 95)
+    assert_array_equal(
+        aligned[:, :, :80], fitted.transform(jittered.H[:6], jittered.y[:6])
+    )
+    assert_array_equal(aligned[:, :, 80:], 0.0)
+
+
+def test_two_dimensional_input_keeps_its_layout():
+    H = np.zeros((5, 20))
+    for n, start in enumerate([4, 5, 6, 7, 8]):
+        H[n, [start, start + 5]] = 1.0
+    aligner = ActivityAligner(offset_bounds=(-3.0, 3.0))
+    aligned = aligner.fit_transform(H, np.zeros(5))
+    assert aligned.shape == H.shape
+    assert_array_equal(np.nonzero(aligned)[1], [6, 11] * 5)
+    assert aligner.inverse_transform(aligned).shape == H.shape
+
+
+def test_inverse_transform_is_a_validated_copy(jittered, fitted):
+    codes = fitted.transform(jittered.H[:4], jittered.y[:4])
+    back = fitted.inverse_transform(codes)
+    assert_array_equal(back, codes)
+    assert not np.shares_memory(back, codes)
+    with pytest.raises(ValueError, match="Negative values"):
+        fitted.inverse_transform(-codes)
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+def test_inputs_are_not_mutated(jittered):
+    H, y = jittered.H.copy(), jittered.y.copy()
+    aligner = ActivityAligner(max_iter=2).fit(H, y)
+    aligner.transform(H)
+    aligner.transform(H, y)
+    aligner.inverse_transform(H)
+    assert_array_equal(H, jittered.H)
+    assert_array_equal(y, jittered.y)
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+def test_fit_is_deterministic(jittered):
+    first = ActivityAligner(max_iter=3).fit(jittered.H, jittered.y)
+    second = ActivityAligner(max_iter=3).fit(jittered.H, jittered.y)
+    assert_array_equal(first.offsets_, second.offsets_)
+    assert_array_equal(first.aligned_intensity_, second.aligned_intensity_)
+
+
+@pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
+def test_integer_labels_and_float32_codes(jittered):
+    H = jittered.H.astype(np.float32)
+    aligner = ActivityAligner(max_iter=3)
+    aligned = aligner.fit_transform(H, jittered.class_index + 10)
+    assert aligned.dtype == np.float32
+    assert_array_equal(aligner.classes_, [10, 11, 12])
+
+
+def test_convergence_warning_when_max_iter_is_hit(jittered):
+    with pytest.warns(ConvergenceWarning, match="Maximum number of iterations 1"):
+        aligner = ActivityAligner(max_iter=1).fit(jittered.H, jittered.y)
+    assert aligner.n_iter_ == 1
+
+
+def test_already_aligned_data_converges_at_once():
+    data = make_timing_data(start_jitter=0.0, speed_jitter=0.0, random_state=2)
+    aligner = ActivityAligner().fit(data.H, data.y)
+    assert aligner.n_iter_ == 1
+    assert_array_equal(aligner.offsets_, 0.0)
+    assert_array_equal(aligner.aligned_intensity_, aligner.intensity_)
+
+
+@pytest.mark.parametrize(
+    "H, y, message",
+    [
+        (-np.ones((2, 1, 5)), [0, 1], "Negative values"),
+        (np.full((2, 1, 5), np.nan), [0, 1], "NaN"),
+        (np.ones((2, 1, 5)), None, "requires y to be passed"),
+        (np.ones((2, 1, 5, 1)), [0, 1], "ndim=4"),
+        (np.ones((2, 1, 5)), [0, 1, 2], "inconsistent numbers of samples"),
+    ],
+)
+def test_fit_rejects_bad_input(H, y, message):
+    with pytest.raises(ValueError, match=message):
+        ActivityAligner().fit(H, y)
+
+
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        ({"offset_bounds": (1.0, 5.0)}, "low <= 0 <= high"),
+        ({"offset_bounds": (-1.0, 0.0, 1.0)}, "pair of numbers"),
+        ({"stretch_bounds": (0.0, 1.5)}, "0 < low <= 1 <= high"),
+        ({"stretch_bounds": (1.1, 1.5)}, "0 < low <= 1 <= high"),
+        ({"grid_size": (0, 3)}, "pair of positive integers"),
+    ],
+)
+def test_fit_rejects_bad_bounds(params, message):
+    with pytest.raises(ValueError, match=message):
+        ActivityAligner(**params).fit(np.ones((2, 1, 5)), [0, 1])
+
+
+def test_transform_rejects_unknown_labels_and_wrong_components(fitted, jittered):
+    with pytest.raises(ValueError, match=r"Unknown class label\(s\) \['z'\]"):
+        fitted.transform(jittered.H[:2], ["a", "z"])
+    with pytest.raises(ValueError, match="Unknown class label"):
+        fitted.transform(jittered.H[:2], [1, 2])
+    with pytest.raises(ValueError, match="features"):
+        fitted.transform(jittered.H[:, :2])
+
+
+def test_correlation_gradient_matches_finite_differences():
+    rng = np.random.default_rng(0)
+    templates = alignment.smooth_templates(rng.random((2, 3, 30)), 1.5)
+    H = (rng.random((4, 3, 30)) < 0.1) * rng.random((4, 3, 30))
+    spikes = alignment.spike_trains(H)
+    template_index = np.array([0, 1, 1, 0])
+    position = spikes.centre + rng.uniform(-2, 2, 4)
+    scale = spikes.spread * rng.uniform(0.9, 1.1, 4)
+    _, gradient = alignment.correlation(
+        spikes, templates, template_index, position, scale
+    )
+    eps = 1e-6
+    for j, (dp, ds) in enumerate([(eps, 0.0), (0.0, eps)]):
+        up, _ = alignment.correlation(
+            spikes, templates, template_index, position + dp, scale + ds
+        )
+        down, _ = alignment.correlation(
+            spikes, templates, template_index, position - dp, scale - ds
+        )
+        assert_allclose(gradient[:, j], (up - down) / (2 * eps), rtol=1e-5)
+
+
+def test_optimiser_recovers_a_planted_warp():
+    times = np.array([5.0, 12.0, 20.0, 31.0])
+    template = np.zeros((1, 1, 40))
+    template[0, 0, times.astype(int)] = 1.0
+    # The sample is the template executed 1.1 times faster, 2 steps later.
+    centre = times.mean()
+    sample_times = centre + 2.0 + (times - centre) / 1.1
+    H = np.zeros((1, 1, 40))
+    H[0, 0, np.floor(sample_times + 0.5).astype(int)] = 1.0
+    spikes = alignment.spike_trains(H)
+    offsets, stretches, score = alignment.optimise_warps(
+        spikes,
+        alignment.smooth_templates(template, 1.0),
+        np.zeros(1, dtype=int),
+        offset_bounds=(-5.0, 5.0),
+        stretch_bounds=(0.8, 1.25),
+        grid_size=(5, 3),
+        step_size=1.0,
+        max_iter=100,
+        tol=1e-3,
+    )
+    aligned = alignment.warp_codes(spikes, offsets, stretches, float)
+    assert_array_equal(np.flatnonzero(aligned), times.astype(int))
+    assert stretches[0] == pytest.approx(1.1, abs=0.05)
+
+
+def test_grid_search_prefers_the_mildest_warp():
+    grid = alignment.warp_grid((-2.0, 4.0), (0.9, 1.2), (4, 3))
+    assert_array_equal(grid[0], [0.0, 1.0])
+    # A sample with no spikes scores 0 everywhere and keeps the identity.
+    spikes = alignment.spike_trains(np.zeros((1, 1, 10)))
+    offsets, stretches, score = alignment.optimise_warps(
+        spikes,
+        np.ones((1, 1, 10)),
+        np.zeros(1, dtype=int),
+        offset_bounds=(-2.0, 4.0),
+        stretch_bounds=(0.9, 1.2),
+        grid_size=(4, 3),
+        step_size=1.0,
+        max_iter=10,
+        tol=0.01,
+    )
+    assert (offsets[0], stretches[0], score[0]) == (0.0, 1.0, 0.0)
+
+
+def test_normalised_warps_average_to_the_identity():
+    rng = np.random.default_rng(1)
+    H = (rng.random((6, 2, 30)) < 0.2).astype(float)
+    spikes = alignment.spike_trains(H)
+    class_index = np.array([0, 0, 0, 1, 1, 1])
+    offsets, stretches = alignment.normalise_warps(
+        spikes,
+        rng.uniform(-1, 3, 6),
+        rng.uniform(0.9, 1.2, 6),
+        class_index,
+        2,
+        (-10.0, 10.0),
+        (0.5, 2.0),
+    )
+    intercept = spikes.centre + offsets - stretches * spikes.centre
+    for c in range(2):
+        assert intercept[class_index == c].mean() == pytest.approx(0.0, abs=1e-12)
+        assert np.log(stretches[class_index == c]).mean() == pytest.approx(
+            0.0, abs=1e-12
+        )

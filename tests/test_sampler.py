@@ -1,0 +1,205 @@
+"""Tests of IntegrateFireSampler and the integrate-and-fire kernels."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.pipeline import make_pipeline
+
+from shiftnmf import ActivityAligner, IntegrateFireSampler
+from shiftnmf import _integrate_fire as integrate_fire
+
+from ._timing_data import make_timing_data
+
+
+@pytest.fixture(scope="module")
+def planted():
+    """Codes as if already aligned: class timing, ±1 step noise, no jitter."""
+    return make_timing_data(
+        n_per_class=40, start_jitter=0.0, speed_jitter=0.0, event_noise=0.7
+    )
+
+
+@pytest.fixture(scope="module")
+def sampler(planted):
+    return IntegrateFireSampler(random_state=0).fit(planted.H, planted.y)
+
+
+def _distance_to_planted(planted, sampler, codes, labels):
+    """Per spike: steps to the planted event of its class and primitive."""
+    class_index = np.searchsorted(sampler.classes_, labels)
+    event_step = np.floor(8.0 + planted.event_times[class_index] + 0.5)
+    sample, component, time = np.nonzero(codes)
+    return np.abs(time - event_step[sample, component])
+
+
+@pytest.mark.parametrize("label", ["a", "b", "c"])
+def test_sampled_spikes_sit_at_the_planted_events(planted, sampler, label):
+    codes, labels = sampler.sample(60, y=label)
+    assert_array_equal(labels, label)
+    distance = _distance_to_planted(planted, sampler, codes, labels)
+    near = (distance <= 2).mean()
+    counts = np.count_nonzero(codes, axis=-1).mean()
+    print(
+        f"class {label}: {near:.1%} of spikes within 2 steps, "
+        f"{counts:.2f} per primitive"
+    )
+    assert near >= 0.8
+    # Every training sample has exactly one event per primitive.
+    assert 0.8 <= counts <= 1.2
+
+
+def test_amplitudes_follow_the_training_events(planted, sampler):
+    codes, labels = sampler.sample(30, y="b")
+    amplitudes = np.where(codes > 0, codes, np.nan)
+    per_primitive = np.nanmean(amplitudes, axis=(0, 2))
+    assert_allclose(per_primitive, planted.amplitudes[1], rtol=0.1)
+
+
+def test_a_high_threshold_std_fires_spurious_spikes(planted):
+    spurious = {}
+    for std in (0.1, 0.3):
+        model = IntegrateFireSampler(threshold_std=std, random_state=0)
+        codes, labels = model.fit(planted.H, planted.y).sample(60)
+        distance = _distance_to_planted(planted, model, codes, labels)
+        spurious[std] = (distance > 3).sum() / 60
+    print(f"spurious spikes per sample: {spurious}")
+    assert spurious[0.1] < 0.1
+    assert spurious[0.3] > 5 * max(spurious[0.1], 0.01)
+
+
+def test_fitted_attributes(planted, sampler):
+    assert_array_equal(sampler.classes_, ["a", "b", "c"])
+    assert_allclose(sampler.class_prior_, 1 / 3)
+    for name in ("intensity_", "scaling_", "smoothed_scaling_"):
+        assert getattr(sampler, name).shape == (3, 4, 80)
+    assert_allclose(sampler.intensity_.sum(-1), 1.0)
+    assert sampler.n_features_in_ == 4
+    # Smoothed amplitudes exist wherever a spike might fall, raw ones only on events.
+    used = sampler.intensity_ > 0
+    assert np.all(sampler.scaling_[~used] == 0)
+    assert np.all(sampler.smoothed_scaling_ > 0)
+
+
+def test_same_random_state_same_samples(planted, sampler):
+    first = sampler.sample(5, random_state=3)
+    second = sampler.sample(5, random_state=3)
+    other = sampler.sample(5, random_state=4)
+    assert_array_equal(first[0], second[0])
+    assert_array_equal(first[1], second[1])
+    assert not np.array_equal(first[0], other[0])
+    # Without a seed for the call, the estimator's own random_state is used.
+    assert_array_equal(sampler.sample(5)[0], sampler.sample(5, random_state=0)[0])
+
+
+def test_simulate_exposes_every_stage(sampler):
+    result = sampler.simulate(4, y=["a", "b", "b", "c"], random_state=1)
+    codes, labels = sampler.sample(4, y=["a", "b", "b", "c"], random_state=1)
+    assert_array_equal(result.codes, codes)
+    assert_array_equal(result.labels, labels)
+    assert_array_equal(result.drive, sampler.intensity_[[0, 1, 1, 2]])
+    for name in ("threshold", "potential", "spikes"):
+        assert result[name].shape == codes.shape
+    assert np.all(result.potential[result.spikes] > result.threshold[result.spikes])
+    assert_array_equal(codes > 0, result.spikes)
+
+
+def test_classes_are_drawn_by_training_frequency():
+    H = np.zeros((40, 1, 10))
+    H[:, 0, 5] = 1.0
+    y = np.array([0] * 30 + [1] * 10)
+    sampler = IntegrateFireSampler(random_state=0).fit(H, y)
+    _, labels = sampler.sample(2000)
+    assert (labels == 0).mean() == pytest.approx(0.75, abs=0.03)
+
+
+def test_inputs_are_not_mutated(planted):
+    H, y = planted.H.copy(), planted.y.copy()
+    labels = ["a", "b"]
+    IntegrateFireSampler(random_state=0).fit(H, y).sample(2, y=labels)
+    assert_array_equal(H, planted.H)
+    assert_array_equal(y, planted.y)
+    assert labels == ["a", "b"]
+
+
+def test_two_dimensional_codes_are_one_component():
+    H = np.zeros((3, 12))
+    H[:, 4] = 2.0
+    codes, _ = IntegrateFireSampler(random_state=0).fit(H, [1, 1, 1]).sample(2)
+    assert codes.shape == (2, 1, 12)
+    assert_array_equal(np.nonzero(codes)[2], [4, 4])
+
+
+@pytest.mark.parametrize(
+    "H, y, message",
+    [
+        (np.full((2, 1, 5), np.nan), [0, 1], "NaN"),
+        (-np.ones((2, 1, 5)), [0, 1], "Negative values"),
+        (np.ones((2, 1, 5, 1)), [0, 1], "ndim=4"),
+        (np.ones((2, 1, 5)), None, "requires y to be passed"),
+    ],
+)
+def test_fit_rejects_bad_input(H, y, message):
+    with pytest.raises(ValueError, match=message):
+        IntegrateFireSampler().fit(H, y)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"n_samples": 0}, "at least one sample"),
+        ({"n_samples": 2.5}, "positive integer"),
+        ({"n_samples": 2, "y": "z"}, r"Unknown class label\(s\) \['z'\]"),
+        ({"n_samples": 2, "y": [0, 1]}, "Unknown class label"),
+        ({"n_samples": 2, "y": ["a", "b", "c"]}, "one label per sample"),
+    ],
+)
+def test_sample_rejects_bad_arguments(sampler, kwargs, message):
+    with pytest.raises(ValueError, match=message):
+        sampler.sample(**kwargs)
+
+
+def test_pipeline_fits_and_samples():
+    data = make_timing_data(n_per_class=20, random_state=3)
+    pipe = make_pipeline(ActivityAligner(), IntegrateFireSampler(random_state=0)).fit(
+        data.H, data.y
+    )
+    codes, labels = pipe[-1].sample(3, y="a")
+    assert_array_equal(pipe[:-1].inverse_transform(codes), codes)
+    assert codes.shape == (3, 4, 80)
+
+
+def test_integrate_and_fire_kernel_by_hand():
+    drive = np.array([[[0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]]])
+    thresholds = np.full(drive.shape, 0.5)
+    potential, spikes = integrate_fire.integrate_and_fire(
+        drive, thresholds, leak=0.5, refractory=1
+    )
+    # u: 0.3, 0.45, 0.525 -> spike, held at 0, then 0.3, 0.45, 0.525 -> spike.
+    assert_allclose(potential[0, 0], [0.3, 0.45, 0.525, 0.0, 0.3, 0.45, 0.525])
+    assert_array_equal(spikes[0, 0], [0, 0, 1, 0, 0, 0, 1])
+
+
+def test_neurons_at_rest_never_fire():
+    drive = np.zeros((2, 3, 20))
+    potential, spikes = integrate_fire.integrate_and_fire(
+        drive, np.full(drive.shape, -1.0), leak=0.2, refractory=0
+    )
+    assert not spikes.any()
+    assert_array_equal(potential, 0.0)
+
+
+def test_smoothed_amplitudes_reach_nearby_steps():
+    scaling = np.zeros((1, 2, 20))
+    counts = np.zeros((1, 2, 20))
+    scaling[0, 0, [5, 6]] = [1.0, 4.0]
+    counts[0, 0, [5, 6]] = [3.0, 1.0]
+    amplitudes = integrate_fire.smoothed_amplitudes(scaling, counts, 1.0)
+    # Next to the events: their count-weighted mean leans towards step 5.
+    assert 1.0 < amplitudes[0, 0, 4] < 1.75 < amplitudes[0, 0, 7] < 4.0
+    # Out of reach: the mean amplitude of all the events, (3 * 1 + 4) / 4.
+    assert amplitudes[0, 0, 19] == pytest.approx(1.75)
+    # A primitive without events gets 0.
+    assert_array_equal(amplitudes[0, 1], 0.0)
+    raw = integrate_fire.smoothed_amplitudes(scaling, counts, 0.0)
+    assert_array_equal(raw[0, 0, [5, 6]], [1.0, 4.0])
+    assert raw[0, 0, 4] == pytest.approx(1.75)
