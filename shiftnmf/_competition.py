@@ -7,7 +7,8 @@ pairs of primitives, except that the self term ``(k = k', dt = 0)`` is zero.
 Because the kernel does not depend on ``(k, k')``, the inner sum is one
 convolution of the activations summed over primitives, ``s = sum_k H[:, k]``:
 
-``h_n = <s_n, z * s_n> - ||H_n||^2``  and  ``dh/dH[n,k,t] = 2 ((z * s_n)[t] - H[n,k,t])``.
+``h_n = <s_n, z * s_n> - ||H_n||^2``  and
+``dh/dH[n,k,t] = 2 ((z * s_n)[t] - H[n,k,t])``.
 """
 
 import math
@@ -30,7 +31,7 @@ def triangular_kernel(width):
 
 
 def kernel_spectrum(width, n_fft, dtype):
-    """Spectrum of the kernel laid out circularly (lag ``dt`` at index ``dt % n_fft``)."""
+    """Spectrum of the kernel laid out circularly (lag ``dt`` at ``dt % n_fft``)."""
     z = triangular_kernel(width)
     m = kernel_max_lag(width)
     circular = np.zeros(n_fft, dtype=dtype)

@@ -207,7 +207,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         else:
             starts = rng.randint(0, X3.shape[2] - L + 1, size=K)
             samples = rng.randint(0, X3.shape[0], size=K)
-            W = np.stack([X3[n, :, s : s + L] for n, s in zip(samples, starts)])
+            W = np.stack(
+                [X3[n, :, s : s + L] for n, s in zip(samples, starts, strict=True)]
+            )
             # A flat window cannot be normalised; noise keeps it usable.
             W = W + 1e-3 * rng.standard_normal(W.shape)
         return _solver.unit_normalize(W.astype(X3.dtype, copy=False))
@@ -282,6 +284,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
         callback = None
         if self.verbose:
+
             def callback(n_iter, objective):
                 if n_iter % self.verbose == 0:
                     print(f"Iteration {n_iter:4d}: objective {objective:.6g}")
@@ -303,6 +306,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 f"ShiftSemiNMF did not converge in max_iter={self.max_iter} "
                 "iterations; increase max_iter or tol.",
                 ConvergenceWarning,
+                stacklevel=3,
             )
         dead = H.max(axis=(0, 2)) <= 0
         if dead.any():
@@ -311,6 +315,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 "activations in the training data; lower alpha or competition, or "
                 "use fewer components.",
                 UserWarning,
+                stacklevel=3,
             )
         self.components_ = W
         self.n_iter_ = n_iter

@@ -55,9 +55,7 @@ class Terms:
     workers: int | None
 
     @classmethod
-    def build(
-        cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers
-    ):
+    def build(cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers):
         max_lag = max(atom_length - 1, kernel_max_lag(width)) + 1
         n_fft = fft_length(n_timesteps, max_lag)
         return cls(
@@ -120,7 +118,9 @@ def half_squared_norms(E):
 def evaluate(V, H, W_hat, terms):
     """The state (and per-sample objective) of codes ``H`` for primitives ``W_hat``."""
     H_hat = spectrum(H, terms.n_fft, terms.workers)
-    E = inverse(convolve_spectra(H_hat, W_hat), terms.n_fft, terms.n_timesteps, terms.workers)
+    E = inverse(
+        convolve_spectra(H_hat, W_hat), terms.n_fft, terms.n_timesteps, terms.workers
+    )
     E -= V
     pen = terms.alpha * H.sum(axis=(1, 2), dtype=np.float64)
     smoothed = None
@@ -148,7 +148,7 @@ def codes_gradient(state, W_hat, terms):
 
 
 def atoms_gradient(state, terms):
-    """``dF/dW_hat`` of shape ``(K, D, L)``, the gradient at the normalised primitives."""
+    """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives."""
     E_hat = spectrum(state.E, terms.n_fft, terms.workers)
     return inverse(
         correlate_spectra_with_codes(state.H_hat, E_hat),
@@ -201,8 +201,7 @@ def codes_step(V, state, W_hat, step, terms, point=None):
         model = (
             f_base[todo]
             + np.einsum("nkt,nkt->n", G0, delta, dtype=np.float64)
-            + np.einsum("nkt,nkt->n", delta, delta, dtype=np.float64)
-            / (2 * step[todo])
+            + np.einsum("nkt,nkt->n", delta, delta, dtype=np.float64) / (2 * step[todo])
         )
         ok = cand.f <= model + slack[todo]
         if result is None:
@@ -289,14 +288,15 @@ def reseed_dead_atoms(W, state, dead):
     L = W.shape[2]
     energy = np.einsum("ndt,ndt->nt", state.E, state.E)
     cumulative = np.concatenate(
-        [np.zeros((energy.shape[0], 1), energy.dtype), np.cumsum(energy, axis=1)], axis=1
+        [np.zeros((energy.shape[0], 1), energy.dtype), np.cumsum(energy, axis=1)],
+        axis=1,
     )
     window_energy = cumulative[:, L:] - cumulative[:, :-L]
     best_start = window_energy.argmax(axis=1)
     best_energy = window_energy[np.arange(energy.shape[0]), best_start]
     samples = np.argsort(-best_energy, kind="stable")
     W = W.copy()
-    for k, n in zip(np.flatnonzero(dead), samples):
+    for k, n in zip(np.flatnonzero(dead), samples, strict=False):
         window = -state.E[n, :, best_start[n] : best_start[n] + L]
         norm = np.sqrt(np.sum(window * window))
         if norm > 0:

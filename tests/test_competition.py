@@ -54,7 +54,7 @@ def test_gradient_matches_finite_differences():
         Hp, Hm = H.copy(), H.copy()
         Hp[idx] += eps
         Hm[idx] -= eps
-        numeric = (reference_competition(Hp, width) - reference_competition(Hm, width)) / (
-            2 * eps
-        )
+        numeric = (
+            reference_competition(Hp, width) - reference_competition(Hm, width)
+        ) / (2 * eps)
         np.testing.assert_allclose(grad[idx], numeric, rtol=1e-6)

@@ -24,7 +24,9 @@ def problem():
 
 def test_reconstruct_matches_direct_convolution(problem):
     H, W, _ = problem
-    np.testing.assert_allclose(reconstruct(H, W), reference_reconstruct(H, W), atol=1e-12)
+    np.testing.assert_allclose(
+        reconstruct(H, W), reference_reconstruct(H, W), atol=1e-12
+    )
 
 
 def test_correlations_are_adjoints_of_the_convolution(problem):

@@ -82,9 +82,7 @@ def test_fit_objective_never_increases_and_keeps_unit_norm():
     rng = np.random.default_rng(0)
     W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
     H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
-    W, H, objective, n_iter, _ = _solver.fit(
-        d.data, W0, H0, terms, max_iter=60, tol=0
-    )
+    W, H, objective, n_iter, _ = _solver.fit(d.data, W0, H0, terms, max_iter=60, tol=0)
     assert n_iter == 60 and len(objective) == 61
     steps = np.diff(objective)
     assert np.all(steps <= 1e-10 * np.abs(objective[:-1])), steps.max()
@@ -121,7 +119,10 @@ def test_dead_atoms_are_reseeded_from_residual():
     # The residual window is (a shifted piece of) the true primitive it replaces.
     a, b = W_new[3], d.components[3]
     best = max(
-        max(abs(np.sum(a[:, : 16 - s] * b[:, s:])), abs(np.sum(a[:, s:] * b[:, : 16 - s])))
+        max(
+            abs(np.sum(a[:, : 16 - s] * b[:, s:])),
+            abs(np.sum(a[:, s:] * b[:, : 16 - s])),
+        )
         for s in range(8)
     )
     assert best > 0.5

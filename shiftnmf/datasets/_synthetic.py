@@ -19,7 +19,7 @@ def _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness):
 
 
 def _event_times(rng, n_events, first, last, min_separation):
-    """``n_events`` sorted times in ``[first, last]`` at least ``min_separation`` apart."""
+    """``n_events`` sorted times in ``[first, last]``, ``min_separation`` apart."""
     span = last - first - (n_events - 1) * min_separation
     if span < 0:
         raise ValueError(

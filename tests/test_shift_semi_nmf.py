@@ -1,0 +1,276 @@
+import pickle
+import warnings
+
+import numpy as np
+import pytest
+from sklearn.exceptions import ConvergenceWarning
+from sklearn.model_selection import GridSearchCV
+
+from shiftnmf import ShiftSemiNMF, pad_trajectories
+from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
+
+
+def best_shift_similarity(a, b):
+    """Largest inner product of two unit-norm primitives over relative shifts."""
+    L = a.shape[1]
+    return max(
+        max(np.sum(a[:, s:] * b[:, : L - s]), np.sum(a[:, : L - s] * b[:, s:]))
+        for s in range(L // 2)
+    )
+
+
+def fraction_in_traces(H, radius=4):
+    """Share of activations with another activation (any primitive) within radius."""
+    active = H > 0
+    n, _, t = np.nonzero(active)
+    per_step = np.pad(active.sum(axis=1), ((0, 0), (radius, radius)))
+    window = np.lib.stride_tricks.sliding_window_view(per_step, 2 * radius + 1, axis=1)
+    neighbours = window.sum(axis=2)[n, t] - 1
+    return float(np.mean(neighbours > 0))
+
+
+@pytest.fixture(scope="module")
+def planted():
+    return make_motion_primitives(n_samples=150, noise=0.01, random_state=0)
+
+
+@pytest.fixture(scope="module")
+def fitted(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    codes = model.fit_transform(planted.data)
+    return model, codes
+
+
+def test_planted_primitives_are_recovered(planted, fitted):
+    model, codes = fitted
+    similarity = np.array(
+        [
+            [best_shift_similarity(t, w) for w in model.components_]
+            for t in planted.components
+        ]
+    )
+    assert similarity.max(axis=1).min() >= 0.9, similarity.round(2)
+    np.testing.assert_allclose((model.components_**2).sum(axis=(1, 2)), 1.0)
+    relative_error = np.sum(
+        (model.inverse_transform(codes) - planted.data) ** 2
+    ) / np.sum(planted.data**2)
+    assert relative_error < 0.02
+    events = (codes > 0).sum(axis=(1, 2)).mean()
+    assert 3 <= events <= 6  # 4 planted events per sample
+
+
+def test_fit_transform_equals_fit_then_transform(planted, fitted):
+    model, codes = fitted
+    np.testing.assert_allclose(model.transform(planted.data), codes, rtol=0, atol=0)
+
+
+def test_objective_trace_is_monotone(fitted):
+    model, _ = fitted
+    objective = model.objective_
+    assert objective.shape == (model.n_iter_ + 1,)
+    assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
+
+
+def test_same_random_state_same_result(planted):
+    kwargs = dict(n_components=3, atom_length=16, max_iter=15, tol=0)
+    a = ShiftSemiNMF(random_state=1, **kwargs).fit(planted.data[:40])
+    b = ShiftSemiNMF(random_state=1, **kwargs).fit(planted.data[:40])
+    c = ShiftSemiNMF(random_state=2, **kwargs).fit(planted.data[:40])
+    np.testing.assert_array_equal(a.components_, b.components_)
+    assert not np.allclose(a.components_, c.components_)
+
+
+def test_transform_codes_samples_independently(planted, fitted):
+    model, codes = fitted
+    order = np.random.default_rng(0).permutation(20)
+    np.testing.assert_allclose(
+        model.transform(planted.data[order]), codes[order], atol=1e-10
+    )
+    np.testing.assert_allclose(
+        model.transform(planted.data[7:8]), codes[7:8], atol=1e-10
+    )
+
+
+def test_variable_length_list_matches_padded_array():
+    d = make_motion_primitives(n_samples=30, n_timesteps=60, random_state=3)
+    rng = np.random.default_rng(0)
+    lengths = rng.integers(40, 61, size=30)
+    series = [x[:, :t] for x, t in zip(d.data, lengths, strict=True)]
+    padded, got_lengths = pad_trajectories(series)
+    np.testing.assert_array_equal(got_lengths, lengths)
+    kwargs = dict(n_components=3, atom_length=12, max_iter=30, random_state=0)
+    from_list = ShiftSemiNMF(**kwargs).fit(series)
+    from_array = ShiftSemiNMF(**kwargs).fit(padded)
+    np.testing.assert_allclose(from_list.components_, from_array.components_)
+    np.testing.assert_allclose(
+        from_list.transform(series), from_array.transform(padded)
+    )
+    assert (
+        from_list.inverse_transform(from_list.transform(series)).shape == padded.shape
+    )
+
+
+def test_float32_stays_float32(planted):
+    X = planted.data[:20].astype(np.float32)
+    model = ShiftSemiNMF(n_components=3, atom_length=16, max_iter=10, random_state=0)
+    codes = model.fit_transform(X)
+    assert model.components_.dtype == np.float32
+    assert codes.dtype == np.float32
+    assert model.inverse_transform(codes).dtype == np.float32
+
+
+def test_two_dimensional_input_is_one_channel(planted):
+    X = planted.data[:20, 0]
+    model = ShiftSemiNMF(n_components=2, atom_length=16, max_iter=10, random_state=0)
+    codes = model.fit_transform(X)
+    assert model.components_.shape == (2, 1, 16)
+    assert codes.shape == (20, 2, 100)
+    assert model.inverse_transform(codes).shape == X.shape
+    with pytest.raises(ValueError, match="fitted on a 2-D array"):
+        model.transform(X[:, None, :])
+
+
+def test_score_is_negative_mean_squared_error(planted, fitted):
+    model, _ = fitted
+    X = planted.data[:10]
+    residual = model.inverse_transform(model.transform(X)) - X
+    assert model.score(X) == pytest.approx(-np.mean(np.sum(residual**2, axis=(1, 2))))
+
+
+def test_grid_search_over_n_components(planted):
+    search = GridSearchCV(
+        ShiftSemiNMF(atom_length=16, max_iter=40, random_state=0),
+        {"n_components": [1, 4]},
+        cv=2,
+        error_score="raise",
+    ).fit(planted.data[:40])
+    scores = search.cv_results_["mean_test_score"]
+    assert scores[1] > scores[0]
+    assert search.best_params_ == {"n_components": 4}
+
+
+def test_convergence_warning_when_max_iter_is_hit(planted):
+    with pytest.warns(ConvergenceWarning, match="max_iter=2"):
+        ShiftSemiNMF(n_components=2, atom_length=16, max_iter=2).fit(planted.data[:10])
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        ShiftSemiNMF(n_components=2, atom_length=16, max_iter=2, tol=0).fit(
+            planted.data[:10]
+        )
+
+
+def test_unused_primitives_are_finite(planted):
+    # Far too many primitives for the data: some lose their activations; they are
+    # re-seeded or reported, never NaN.
+    model = ShiftSemiNMF(
+        n_components=12, atom_length=16, alpha=3.0, max_iter=40, random_state=0
+    )
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        model.fit(planted.data[:20])
+    assert np.all(np.isfinite(model.components_))
+    np.testing.assert_allclose((model.components_**2).sum(axis=(1, 2)), 1.0)
+
+
+def test_pickle_round_trip(planted, fitted):
+    model, codes = fitted
+    clone = pickle.loads(pickle.dumps(model))
+    X = planted.data[:5]
+    np.testing.assert_array_equal(clone.transform(X), model.transform(X))
+
+
+@pytest.mark.parametrize(
+    "X, message",
+    [
+        (np.full((3, 2, 40), np.nan), "NaN"),
+        (np.full((3, 2, 40), np.inf), "infinity"),
+        (np.ones((3, 2, 40), dtype=complex), "[Cc]omplex"),
+        (np.ones((0, 2, 40)), "0 sample"),
+        (np.ones(40), "2D array"),
+        (np.ones((3, 2, 10)), "atom_length = 16"),
+        (np.ones((3, 2, 4, 40)), "ndim=4"),
+        ([np.ones((2, 40)), np.ones((2, 10))], r"trajectory 1.*atom_length = 16"),
+        ([np.ones((2, 40)), np.ones((3, 40))], "channels"),
+    ],
+)
+def test_bad_input_raises_clear_value_error(X, message):
+    with pytest.raises(ValueError, match=message):
+        ShiftSemiNMF(n_components=2, atom_length=16, max_iter=2).fit(X)
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"n_components": 0},
+        {"atom_length": -1},
+        {"alpha": -0.1},
+        {"competition": float("nan")},
+        {"competition": -1.0},
+        {"tol": float("inf")},
+        {"init": "pca"},
+    ],
+)
+def test_bad_parameters_raise_value_error(planted, params):
+    with pytest.raises(ValueError):
+        ShiftSemiNMF(**{"atom_length": 16, **params}).fit(planted.data[:5])
+
+
+def test_channel_mismatch_and_bad_codes(planted, fitted):
+    model, codes = fitted
+    with pytest.raises(ValueError, match="3 channels.*fitted with 2 channels"):
+        model.transform(np.ones((2, 3, 100)))
+    with pytest.raises(ValueError, match=">= 0"):
+        model.inverse_transform(-codes[:2])
+    with pytest.raises(ValueError, match="n_components=4"):
+        model.inverse_transform(codes[:2, :3])
+
+
+def test_inputs_are_not_modified(planted, fitted):
+    model, codes = fitted
+    X = planted.data[:10].copy()
+    X_before, codes_before = X.copy(), codes.copy()
+    ShiftSemiNMF(n_components=2, atom_length=16, max_iter=5).fit_transform(X)
+    model.transform(X)
+    model.score(X)
+    model.inverse_transform(codes)
+    series = [x for x in X]
+    model.transform(series)
+    np.testing.assert_array_equal(X, X_before)
+    np.testing.assert_array_equal(codes, codes_before)
+
+
+@pytest.fixture(scope="module")
+def real_letters(shared_data_dir):
+    X, _ = fetch_character_trajectories(
+        data_home=shared_data_dir / "uea",
+        subset="train",
+        return_X_y=True,
+        download_if_missing=False,
+    )
+    order = np.random.default_rng(0).permutation(len(X))
+    return X[order[:300]], X[order[300:400]]
+
+
+def test_defaults_on_real_letters(real_letters):
+    """Defaults decrease F monotonically and give spikes, as in the paper's Fig. 4."""
+    train, held_out = real_letters
+    model = ShiftSemiNMF(random_state=0, max_iter=150, tol=1e-4)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", ConvergenceWarning)
+        model.fit(train)
+    objective = model.objective_
+    assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
+    assert objective[-1] < 0.5 * objective[0]
+
+    codes = model.transform(held_out)
+    relative_error = np.sum((model.inverse_transform(codes) - held_out) ** 2) / np.sum(
+        held_out**2
+    )
+    events = (codes > 0).sum(axis=(1, 2)).mean()
+    assert relative_error < 0.15
+    assert events < 12
+    assert fraction_in_traces(codes) < 0.15
+
+    smeared = model.set_params(competition=0.0).transform(held_out)
+    assert (smeared > 0).sum(axis=(1, 2)).mean() > 3 * events
+    assert fraction_in_traces(smeared) > 0.5
