@@ -43,19 +43,25 @@ def kernel_spectrum(width, n_fft, dtype):
     return spectrum(circular, n_fft).real.astype(dtype, copy=False)
 
 
-def smoothed_total_activity(H_hat, z_hat, n_fft, n_timesteps, workers=None):
-    """``z * sum_k H[:, k]`` of shape ``(N, T)``, from the codes' spectrum."""
-    return inverse(H_hat.sum(axis=1) * z_hat, n_fft, n_timesteps, workers)
+def smoothed_total_activity(total, z_hat, n_fft, n_timesteps, workers=None):
+    """``z * total`` of shape ``(N, T)`` for ``total = sum_k H[:, k]``."""
+    return inverse(spectrum(total, n_fft, workers) * z_hat, n_fft, n_timesteps, workers)
 
 
-def competition_per_sample(H, smoothed):
-    """``h_n`` for every sample, given ``smoothed = z * sum_k H[:, k]``."""
-    total = H.sum(axis=1)
+def competition_per_sample(H, total, smoothed):
+    """``h_n`` for every sample, given ``total = sum_k H[:, k]`` and ``z * total``."""
     return np.einsum("nt,nt->n", total, smoothed, dtype=np.float64) - np.einsum(
         "nkt,nkt->n", H, H, dtype=np.float64
     )
 
 
-def competition_gradient(H, smoothed):
-    """``dh/dH`` of shape ``(N, K, T)``, given ``smoothed = z * sum_k H[:, k]``."""
-    return 2.0 * (smoothed[:, None, :] - H)
+def competition_gradient(H, smoothed, weight, offset=0.0, *, out):
+    """Add ``weight * dh/dH + offset`` to ``out`` (shape ``(N, K, T)``) in place.
+
+    ``dh/dH = 2 (z * sum_k H[:, k] - H)``; folding the per-step terms into one
+    ``(N, T)`` array first saves passes over the large code arrays.
+    """
+    per_step = (2.0 * weight) * smoothed + offset
+    out += per_step[:, None, :]
+    out -= (2.0 * weight) * H
+    return out

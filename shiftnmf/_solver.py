@@ -122,14 +122,21 @@ def evaluate(V, H, W_hat, terms):
         convolve_spectra(H_hat, W_hat), terms.n_fft, terms.n_timesteps, terms.workers
     )
     E -= V
-    pen = terms.alpha * H.sum(axis=(1, 2), dtype=np.float64)
+    smoothed, pen = _penalties(H, terms)
+    return State(H, H_hat, E, smoothed, half_squared_norms(E), pen)
+
+
+def _penalties(H, terms):
+    """Smoothed total activity (None without competition) and per-sample penalties."""
+    total = H.sum(axis=1)
+    pen = terms.alpha * total.sum(axis=1, dtype=np.float64)
     smoothed = None
     if terms.competition > 0:
         smoothed = smoothed_total_activity(
-            H_hat, terms.z_hat, terms.n_fft, terms.n_timesteps, terms.workers
+            total, terms.z_hat, terms.n_fft, terms.n_timesteps, terms.workers
         )
-        pen += terms.competition * competition_per_sample(H, smoothed)
-    return State(H, H_hat, E, smoothed, half_squared_norms(E), pen)
+        pen += terms.competition * competition_per_sample(H, total, smoothed)
+    return smoothed, pen
 
 
 def codes_gradient(state, W_hat, terms):
@@ -141,9 +148,12 @@ def codes_gradient(state, W_hat, terms):
         terms.n_timesteps,
         terms.workers,
     )
-    G += terms.alpha
     if terms.competition > 0:
-        G += terms.competition * competition_gradient(state.H, state.smoothed)
+        competition_gradient(
+            state.H, state.smoothed, terms.competition, offset=terms.alpha, out=G
+        )
+    else:
+        G += terms.alpha
     return G
 
 
@@ -195,7 +205,9 @@ def codes_step(V, state, W_hat, step, terms, point=None):
     for _ in range(_MAX_BACKTRACKS + 1):
         Y, G0 = base.H[todo], G[todo]
         eta = step[todo].astype(Y.dtype)[:, None, None]
-        H1 = np.maximum(Y - eta * G0, 0)
+        H1 = np.multiply(G0, -eta)
+        H1 += Y
+        np.maximum(H1, 0, out=H1)
         cand = evaluate(V[todo], H1, W_hat, terms)
         delta = H1 - Y
         model = (
@@ -223,20 +235,15 @@ def codes_step(V, state, W_hat, step, terms, point=None):
 
 
 def extrapolate(state, previous, beta, terms):
-    """The state at ``H + beta (H - H_prev)`` (per-sample ``beta``), without FFTs.
+    """The state at ``H + beta (H - H_prev)`` (per-sample ``beta``).
 
-    Everything the code step needs is linear in ``H`` (residual, smoothed
-    activity) or cheap to recompute (objective), so the extrapolated point costs
-    no transforms.
+    The residual is linear in ``H``, so the extrapolated point needs no transform
+    of the codes; only the cheap penalties are recomputed.
     """
     b = beta.astype(state.H.dtype)
     H = state.H + b[:, None, None] * (state.H - previous.H)
     E = state.E + b[:, None, None] * (state.E - previous.E)
-    pen = terms.alpha * H.sum(axis=(1, 2), dtype=np.float64)
-    smoothed = None
-    if terms.competition > 0:
-        smoothed = state.smoothed + b[:, None] * (state.smoothed - previous.smoothed)
-        pen += terms.competition * competition_per_sample(H, smoothed)
+    smoothed, pen = _penalties(H, terms)
     return State(H, None, E, smoothed, half_squared_norms(E), pen)
 
 

@@ -9,7 +9,7 @@ from shiftnmf._competition import (
     smoothed_total_activity,
     triangular_kernel,
 )
-from shiftnmf._convolution import fft_length, spectrum
+from shiftnmf._convolution import fft_length
 
 from ._reference import competition as reference_competition
 
@@ -18,8 +18,10 @@ def _penalty_and_gradient(H, width):
     T = H.shape[2]
     n_fft = fft_length(T, kernel_max_lag(width) + 1)
     z_hat = kernel_spectrum(width, n_fft, H.dtype)
-    smoothed = smoothed_total_activity(spectrum(H, n_fft), z_hat, n_fft, T)
-    return competition_per_sample(H, smoothed), competition_gradient(H, smoothed)
+    total = H.sum(axis=1)
+    smoothed = smoothed_total_activity(total, z_hat, n_fft, T)
+    gradient = competition_gradient(H, smoothed, 1.0, out=np.zeros_like(H))
+    return competition_per_sample(H, total, smoothed), gradient
 
 
 def test_triangular_kernel_shape():
