@@ -6,6 +6,8 @@ model the timing of their activations per class, and generate new movements.
 
 from ._aligner import ActivityAligner
 from ._events import activations_to_events, events_to_activations
+from ._generate import generate
+from ._position import velocity_to_position
 from ._sampler import IntegrateFireSampler
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
@@ -18,6 +20,8 @@ __all__ = [
     "ShiftSemiNMF",
     "activations_to_events",
     "events_to_activations",
+    "generate",
     "pad_trajectories",
     "unpad_trajectories",
+    "velocity_to_position",
 ]
