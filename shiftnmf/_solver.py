@@ -311,8 +311,34 @@ def reseed_dead_atoms(W, state, dead):
     return W
 
 
+def momentum_codes_step(V, state, previous, momentum, W_hat, step, terms):
+    """An accelerated (FISTA) code step for every sample, restarted where it fails.
+
+    The step is taken from ``H + beta (H - H_prev)`` with the per-sample momentum
+    ``beta`` of FISTA. Where the result would raise a sample's objective, that
+    sample keeps its codes and its momentum restarts, so F never increases.
+
+    Returns the new state, momentum, step sizes, and masks of the samples that
+    restarted and of those whose codes moved.
+    """
+    momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
+    beta = (momentum - 1.0) / momentum_next
+    point = extrapolate(state, previous, beta, terms) if beta.any() else None
+    new, step, moved = codes_step(V, state, W_hat, step, terms, point)
+    restart = new.f > state.f
+    if restart.any():
+        rows = np.flatnonzero(restart)
+        new.put(rows, state.take(rows))
+    momentum = np.where(restart, 1.0, momentum_next)
+    return new, momentum, step, restart, moved
+
+
 def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     """Alternate code and primitive steps from ``(W, H)`` until F settles.
+
+    The code steps carry per-sample momentum across primitive steps; the previous
+    codes' residual is recomputed with the new primitives (cheap: their spectrum
+    is kept) so that the extrapolation stays exact.
 
     Returns
     -------
@@ -324,25 +350,39 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     """
     W_hat = spectrum(W, terms.n_fft, terms.workers)
     state = evaluate(V, H, W_hat, terms)
+    previous = state
+    momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
     mu = 1.0 / atoms_lipschitz(state)
     objective = [float(state.f.sum())]
     n_reseeded = 0
     n_iter = 0
     for n_iter in range(1, max_iter + 1):
-        state, step, _ = codes_step(V, state, W_hat, step, terms)
+        new, momentum, step, _, _ = momentum_codes_step(
+            V, state, previous, momentum, W_hat, step, terms
+        )
+        previous, state = state, new
         W, W_hat, state, mu = atoms_step(V, state, W, mu, terms)
+        previous.E = inverse(
+            convolve_spectra(previous.H_hat, W_hat),
+            terms.n_fft,
+            terms.n_timesteps,
+            terms.workers,
+        )
+        previous.E -= V
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = state.H.max(axis=(0, 2)) <= 0
             if dead.any():
                 W = reseed_dead_atoms(W, state, dead)
                 W_hat = spectrum(W, terms.n_fft, terms.workers)
                 n_reseeded += int(dead.sum())
+                # The previous codes may use the replaced primitives: restart.
+                previous, momentum = state, np.ones_like(momentum)
         objective.append(float(state.f.sum()))
         if callback is not None:
             callback(n_iter, objective[-1])
-        previous = objective[-2]
-        if tol > 0 and previous - objective[-1] <= tol * abs(previous):
+        last = objective[-2]
+        if tol > 0 and last - objective[-1] <= tol * abs(last):
             break
     return W, state.H, objective, n_iter, n_reseeded
 
@@ -350,10 +390,9 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
 def encode(V, W, terms, *, max_iter, tol):
     """Codes of ``V`` for fixed primitives ``W``, every sample solved on its own.
 
-    Accelerated projected gradient (FISTA momentum, per sample) from zero codes,
-    restarted for a sample whenever a step would raise its objective, so the
-    objective of every sample never increases. A sample stops once a step
-    lowers its objective by less than ``tol`` times its value.
+    Accelerated projected gradient (:func:`momentum_codes_step`) from zero codes;
+    a sample stops once a step lowers its objective by less than ``tol`` times
+    its value.
 
     Returns
     -------
@@ -370,19 +409,14 @@ def encode(V, W, terms, *, max_iter, tol):
     step = np.full(n_samples, 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
     momentum = np.ones(n_samples)
     for _ in range(max_iter):
-        momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
-        beta = (momentum - 1.0) / momentum_next
-        point = extrapolate(state, previous, beta, terms) if beta.any() else None
-        new, step, moved = codes_step(V[rows], state, W_hat, step, terms, point)
+        new, momentum, step, restart, moved = momentum_codes_step(
+            V[rows], state, previous, momentum, W_hat, step, terms
+        )
         n_iter[rows] += 1
-        restart = new.f > state.f
-        if restart.any():
-            new.put(np.flatnonzero(restart), state.take(np.flatnonzero(restart)))
         decrease = state.f - new.f
         done = ~restart & (
             ~moved | (decrease <= tol * np.maximum(np.abs(state.f), 1e-300))
         )
-        momentum = np.where(restart, 1.0, momentum_next)
         previous, state = state, new
         if done.any():
             H_out[rows[done]] = state.H[done]
