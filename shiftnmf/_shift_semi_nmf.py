@@ -55,11 +55,14 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         the units of the data: the default assumes channels scaled to unit
         variance (as in Character Trajectories). For data with standard deviation
         ``s``, either divide the data by ``s`` or multiply ``alpha`` by ``s``.
-    competition : float, default=0.1
+    competition : float, default=0.2
         Weight :math:`\lambda_h` of the local competition penalty; 0 switches it
         off. It is scale-free (it grows with the square of the data, like the
-        reconstruction term). Values from about 0.05 give spike-like codes;
-        below about 0.03 the codes become smeared traces.
+        reconstruction term). It trades isolated events for reconstruction: on
+        held-out Character Trajectories letters (K = 20) 0.1 gives 5.9 events per
+        letter, 19 % of them with another activation within 4 steps and a relative
+        error of 0.049; 0.2 gives 4.5 events, 7 % and 0.073; 0.3 gives 4.1
+        events, 5 % and 0.086; 0 gives smeared traces of about 100 activations.
     competition_width : float, default=None
         Full width ``w`` (in time steps) of the triangular competition kernel: two
         activations compete when they are less than ``w / 2`` steps apart. None
@@ -159,7 +162,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         *,
         atom_length=32,
         alpha=0.3,
-        competition=0.1,
+        competition=0.2,
         competition_width=None,
         init="random",
         max_iter=500,

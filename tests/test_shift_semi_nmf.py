@@ -269,7 +269,7 @@ def test_defaults_on_real_letters(real_letters):
     events = (codes > 0).sum(axis=(1, 2)).mean()
     assert relative_error < 0.15
     assert events < 12
-    assert fraction_in_traces(codes) < 0.15
+    assert fraction_in_traces(codes) < 0.1
 
     smeared = model.set_params(competition=0.0).transform(held_out)
     assert (smeared > 0).sum(axis=(1, 2)).mean() > 3 * events
