@@ -1,0 +1,629 @@
+r"""Choosing the number of primitives.
+
+Reconstruction error keeps falling as ``n_components`` grows, so the best score
+alone always picks the largest candidate. This module gives principled choices:
+
+* :func:`reconstruction_scorer`: the held-out reconstruction score of a
+  :class:`~shiftnmf.ShiftSemiNMF`, alone or inside a pipeline, usable as
+  ``scoring=`` in :class:`~sklearn.model_selection.GridSearchCV`;
+* :func:`elbow_rule`: the rule of Williams et al. (grow ``K`` until adding
+  primitives lowers the error by less than a given fraction), usable as
+  ``refit=``;
+* :func:`select_n_components`: cross-validated error and the *stability* of the
+  learned primitives across data splits and restarts, a held-out criterion that
+  drops once ``K`` exceeds the number of primitives the data supports;
+* :func:`primitive_similarity` and :func:`match_primitives`: the shift-invariant
+  similarity behind the stability, also useful to compare learned primitives
+  with known ones.
+"""
+
+from numbers import Integral, Real
+
+import numpy as np
+import pandas as pd
+from joblib import Parallel, delayed
+from scipy import fft as sp_fft
+from scipy.optimize import linear_sum_assignment
+from sklearn.base import clone
+from sklearn.model_selection import KFold, check_cv
+from sklearn.pipeline import Pipeline
+from sklearn.utils import check_random_state
+from sklearn.utils._indexing import _safe_indexing
+
+from ._shift_semi_nmf import ShiftSemiNMF
+from ._validation import _is_trajectory_list, pad_trajectories
+
+__all__ = [
+    "elbow_rule",
+    "match_primitives",
+    "primitive_similarity",
+    "reconstruction_scorer",
+    "select_n_components",
+]
+
+
+def _find_shift_nmf(estimator):
+    """Return ``(before, model)``: the steps to apply to X first and the model.
+
+    ``before`` is a list of fitted transformers (possibly nested pipelines
+    flattened in order); ``model`` is the first :class:`ShiftSemiNMF` found.
+    """
+    if isinstance(estimator, ShiftSemiNMF):
+        return [], estimator
+    if isinstance(estimator, Pipeline):
+        before = []
+        for _, step in estimator.steps:
+            if step is None or step == "passthrough":
+                continue
+            try:
+                inner_before, model = _find_shift_nmf(step)
+            except TypeError:
+                before.append(step)
+                continue
+            return before + inner_before, model
+    raise TypeError(
+        "Expected a ShiftSemiNMF or a Pipeline with a ShiftSemiNMF step; got "
+        f"{type(estimator).__name__}."
+    )
+
+
+def reconstruction_scorer(estimator, X, y=None):
+    """Held-out reconstruction score of the ShiftSemiNMF in ``estimator``.
+
+    For a bare :class:`~shiftnmf.ShiftSemiNMF` this is its
+    :meth:`~shiftnmf.ShiftSemiNMF.score`. For a :class:`~sklearn.pipeline.Pipeline`,
+    X is passed through the (fitted) steps before the ShiftSemiNMF step and
+    scored by that step; the steps after it (aligner, sampler) do not take part,
+    since they do not reconstruct X. It has the ``scorer(estimator, X, y)``
+    signature that ``scoring=`` accepts, which :func:`~sklearn.metrics.make_scorer`
+    cannot express because the score needs ``transform``.
+
+    Parameters
+    ----------
+    estimator : ShiftSemiNMF or Pipeline
+        A fitted ShiftSemiNMF, or a fitted pipeline with a ShiftSemiNMF step
+        (possibly inside a nested pipeline).
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Trajectories to score.
+    y : Ignored
+        Not used, present for API consistency.
+
+    Returns
+    -------
+    score : float
+        ``-mean_n ||V_n - R_n||^2``: higher is better, 0 is perfect.
+
+    Raises
+    ------
+    TypeError
+        If ``estimator`` holds no ShiftSemiNMF.
+
+    Examples
+    --------
+    >>> from sklearn.model_selection import GridSearchCV
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.model_selection import reconstruction_scorer
+    >>> X = make_motion_primitives(n_samples=30, n_components=2,
+    ...                            random_state=0).data
+    >>> search = GridSearchCV(ShiftSemiNMF(atom_length=16, random_state=0),
+    ...                       {"n_components": [1, 2]}, cv=3,
+    ...                       scoring=reconstruction_scorer, error_score="raise")
+    >>> search.fit(X).best_params_
+    {'n_components': 2}
+    """
+    before, model = _find_shift_nmf(estimator)
+    for step in before:
+        X = step.transform(X)
+    return model.score(X)
+
+
+def _elbow_choice(errors, rel_tol, relative_to):
+    """Index (into the candidates sorted by K) that the elbow rule picks."""
+    for i in range(len(errors) - 1):
+        reference = errors[0] if relative_to == "first" else errors[i]
+        if reference <= 0 or (errors[i] - errors[i + 1]) / reference < rel_tol:
+            return i
+    return len(errors) - 1
+
+
+def _check_rel_tol(rel_tol):
+    if (
+        not isinstance(rel_tol, Real)
+        or isinstance(rel_tol, bool)
+        or not 0 <= rel_tol < np.inf
+    ):
+        raise ValueError(f"rel_tol must be a finite number >= 0; got {rel_tol!r}.")
+
+
+class _ElbowRule:
+    """The callable :func:`elbow_rule` returns (a class, so searches pickle)."""
+
+    def __init__(self, rel_tol, relative_to, score):
+        self.rel_tol = rel_tol
+        self.relative_to = relative_to
+        self.score = score
+
+    def __repr__(self):
+        return (
+            f"elbow_rule(rel_tol={self.rel_tol!r}, "
+            f"relative_to={self.relative_to!r}, score={self.score!r})"
+        )
+
+    def __call__(self, cv_results):
+        keys = [
+            key
+            for key in cv_results
+            if key.startswith("param_") and key.endswith("n_components")
+        ]
+        if len(keys) != 1:
+            raise ValueError(
+                "elbow_rule needs exactly one searched parameter whose name ends "
+                f"in 'n_components'; found {keys or 'none'}."
+            )
+        score_key = f"mean_test_{self.score}"
+        if score_key not in cv_results:
+            available = [k[10:] for k in cv_results if k.startswith("mean_test_")]
+            raise ValueError(
+                f"cv_results_ has no {score_key!r}; with several metrics pass "
+                f"elbow_rule(score=name) with a name among {available}."
+            )
+        column = cv_results[keys[0]]
+        if np.ma.is_masked(column):
+            raise ValueError(
+                f"{keys[0][6:]} must be set in every candidate of the search."
+            )
+        n_components = np.array([int(k) for k in column])
+        scores = np.asarray(cv_results[score_key], dtype=float)
+        valid = np.isfinite(scores)
+        if not valid.any():
+            raise ValueError("elbow_rule: every candidate has a NaN score.")
+        if np.any(scores[valid] > 0):
+            raise ValueError(
+                "elbow_rule needs a score that is a negated error (<= 0), such as "
+                "reconstruction_scorer or ShiftSemiNMF.score; got positive scores."
+            )
+        # Several candidates per K (other parameters, restarts): each K counts
+        # with its best one.
+        candidates = np.unique(n_components[valid])
+        best = [
+            np.flatnonzero(valid & (n_components == k))[
+                np.argmax(scores[valid & (n_components == k)])
+            ]
+            for k in candidates
+        ]
+        errors = -scores[best]
+        return int(best[_elbow_choice(errors, self.rel_tol, self.relative_to)])
+
+
+def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
+    r"""A ``refit=`` rule for searches over ``n_components``: stop growing ``K``.
+
+    The candidates of the search are sorted by their number of primitives
+    :math:`K_1 < K_2 < \dots < K_m` (the parameter whose name ends in
+    ``n_components``, so ``"n_components"`` for a bare
+    :class:`~shiftnmf.ShiftSemiNMF` and e.g. ``"shiftseminmf__n_components"``
+    in a pipeline). With :math:`e_i = -\text{mean test score}` the
+    cross-validated error of :math:`K_i`, the rule picks the smallest
+    :math:`K_i` after which the next candidate lowers the error by less than
+    ``rel_tol`` of a reference error :math:`e_\text{ref}`,
+
+    .. math::
+
+        \frac{e_i - e_{i+1}}{e_\text{ref}} < \text{rel\_tol},
+
+    and the largest candidate if every step still pays. An error that rises
+    counts as a decrease below ``rel_tol``.
+
+    * ``relative_to="first"``: :math:`e_\text{ref} = e_1`, the error of the
+      smallest candidate. Starting the grid at ``K = 1``, this is nearly all of
+      the data's energy, and the rule reads "stop when the next primitives
+      explain less than ``rel_tol`` of the data", as a scree plot is read.
+    * ``relative_to="previous"``: :math:`e_\text{ref} = e_i`, the current
+      error. Once the true primitives are found the remaining error is small,
+      and extra primitives that fit the last imprecisions of the learned ones
+      still lower it by a large fraction: on synthetic data with a known
+      number of primitives this variant over-shoots by 1 to 2 at
+      ``rel_tol=0.05``, where ``"first"`` is within 1.
+
+    The decrease is per step of the grid, not per primitive: with
+    ``n_components=[5, 10, ...]`` 5 more primitives must earn ``rel_tol``.
+    When several candidates share a ``K`` (other searched parameters, or
+    ``random_state`` restarts, which make the curve less noisy) the best
+    scoring one stands for that ``K`` and is the one refitted. Candidates with
+    NaN scores (failed fits) are left out.
+
+    Parameters
+    ----------
+    rel_tol : float, default=0.05
+        Smallest relative decrease in error that justifies the next candidate.
+    relative_to : {"first", "previous"}, default="first"
+        Reference error of the relative decrease (see above).
+    score : str, default="score"
+        Name of the metric in ``cv_results_``: ``"score"`` for a single
+        ``scoring``, the dict key for multi-metric scoring. The metric must be
+        a negated error (``<= 0``), such as :func:`reconstruction_scorer`.
+
+    Returns
+    -------
+    rule : callable
+        ``rule(cv_results) -> best_index``, for ``GridSearchCV(refit=rule)``.
+        It can be pickled along with the search.
+
+    See Also
+    --------
+    select_n_components : Cross-validated error and primitive stability per K.
+
+    References
+    ----------
+    .. [1] B. H. Williams, M. Toussaint and A. J. Storkey, "Modelling motion
+       primitives and their timing in biologically executed movements",
+       Advances in Neural Information Processing Systems 20, 2008.
+
+    Examples
+    --------
+    >>> from sklearn.model_selection import GridSearchCV
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.model_selection import elbow_rule, reconstruction_scorer
+    >>> X = make_motion_primitives(n_samples=30, n_components=2,
+    ...                            random_state=0).data
+    >>> search = GridSearchCV(ShiftSemiNMF(atom_length=16, random_state=0),
+    ...                       {"n_components": [1, 2, 3]}, cv=3,
+    ...                       scoring=reconstruction_scorer,
+    ...                       refit=elbow_rule(0.05), error_score="raise")
+    >>> search.fit(X).best_params_
+    {'n_components': 2}
+    """
+    _check_rel_tol(rel_tol)
+    if relative_to not in ("first", "previous"):
+        raise ValueError(
+            f"relative_to must be 'first' or 'previous'; got {relative_to!r}."
+        )
+    if not isinstance(score, str):
+        raise TypeError(f"score must be a str; got {type(score).__name__}.")
+    return _ElbowRule(rel_tol, relative_to, score)
+
+
+def _unit(W):
+    W = np.asarray(W, dtype=np.float64)
+    if W.ndim == 2:
+        W = W[None]
+    if W.ndim != 3:
+        raise ValueError(
+            "Primitives must have shape (n_components, n_channels, atom_length); "
+            f"got shape {W.shape}."
+        )
+    norms = np.sqrt(np.einsum("kdl,kdl->k", W, W))
+    # A zero primitive matches nothing: its similarities come out 0.
+    return W / np.where(norms > 0, norms, 1.0)[:, None, None]
+
+
+def _similarity_and_lag(components_a, components_b):
+    """Best normalised cross-correlation of every pair, and the lag that gives it.
+
+    ``lag[i, j] = s`` means ``a_i(t) ~ b_j(t - s)``: ``b_j`` drawn ``s`` steps
+    later lines up with ``a_i``.
+    """
+    A, B = _unit(components_a), _unit(components_b)
+    if A.shape[1] != B.shape[1]:
+        raise ValueError(
+            f"The primitives have {A.shape[1]} and {B.shape[1]} channels; they "
+            "must have the same channels."
+        )
+    n_fft = sp_fft.next_fast_len(A.shape[2] + B.shape[2] - 1, real=True)
+    # Circular cross-correlation; n_fft is long enough that no wrap-around mixes
+    # positive and negative lags.
+    cross = sp_fft.irfft(
+        np.einsum(
+            "adf,bdf->abf",
+            sp_fft.rfft(A, n_fft),
+            np.conj(sp_fft.rfft(B, n_fft)),
+        ),
+        n_fft,
+    )
+    best = cross.argmax(axis=-1)
+    lag = np.where(best < n_fft - B.shape[2] + 1, best, best - n_fft)
+    return np.take_along_axis(cross, best[..., None], axis=-1)[..., 0], lag
+
+
+def primitive_similarity(components_a, components_b):
+    """Shift-invariant similarity of every pair of primitives.
+
+    The similarity of primitives ``a`` and ``b`` is the largest normalised
+    cross-correlation over all relative shifts (zero outside each primitive),
+    summed over channels: ``max_s sum_{d,l} a[d, l] b[d, l + s] / (|a| |b|)``.
+    It is 1 for the same shape at any shift, and keeps the sign, because
+    non-negative activations cannot turn a primitive into its negative.
+
+    Parameters
+    ----------
+    components_a : array-like of shape (n_a, n_channels, length_a)
+        First set of primitives (e.g. ``model.components_``).
+    components_b : array-like of shape (n_b, n_channels, length_b)
+        Second set, with the same channels; lengths may differ.
+
+    Returns
+    -------
+    similarity : ndarray of shape (n_a, n_b)
+        Values in [-1, 1].
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.model_selection import primitive_similarity
+    >>> a = np.zeros((1, 1, 8)); a[0, 0, 2:4] = 1
+    >>> b = np.roll(a, 3, axis=-1)
+    >>> primitive_similarity(a, np.concatenate([b, -b])).round(6)
+    array([[1., 0.]])
+
+    The shifted copy matches exactly; the negated one at best does not overlap.
+    """
+    return _similarity_and_lag(components_a, components_b)[0]
+
+
+def match_primitives(components_a, components_b):
+    """Pair up two sets of primitives one to one, most similar pairs first.
+
+    The pairing maximises the total :func:`primitive_similarity` (Hungarian
+    algorithm, :func:`scipy.optimize.linear_sum_assignment`); with sets of
+    different sizes, ``min(n_a, n_b)`` pairs are formed.
+
+    Parameters
+    ----------
+    components_a : array-like of shape (n_a, n_channels, length_a)
+        First set of primitives, e.g. the true ones.
+    components_b : array-like of shape (n_b, n_channels, length_b)
+        Second set, e.g. learned ones.
+
+    Returns
+    -------
+    index_a : ndarray of shape (n_pairs,)
+        Primitives of the first set, in increasing order.
+    index_b : ndarray of shape (n_pairs,)
+        Their partners in the second set.
+    similarity : ndarray of shape (n_pairs,)
+        Similarity of each pair.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.model_selection import match_primitives
+    >>> W = make_motion_primitives(n_samples=1, random_state=0).components
+    >>> index_a, index_b, similarity = match_primitives(W, W[::-1])
+    >>> index_b.tolist(), similarity.round(6).tolist()
+    ([3, 2, 1, 0], [1.0, 1.0, 1.0, 1.0])
+    """
+    similarity = primitive_similarity(components_a, components_b)
+    index_a, index_b = linear_sum_assignment(similarity, maximize=True)
+    return index_a, index_b, similarity[index_a, index_b]
+
+
+def _fit_and_score(estimator, X, y, train, test, n_components, seed):
+    model = clone(estimator)
+    _, inner = _find_shift_nmf(model)
+    inner.set_params(n_components=n_components, random_state=seed)
+    X_train = _safe_indexing(X, train)
+    if y is None:
+        model.fit(X_train)
+    else:
+        model.fit(X_train, _safe_indexing(y, train))
+    _, fitted = _find_shift_nmf(model)
+    error = -reconstruction_scorer(model, _safe_indexing(X, test))
+    return fitted.objective_[-1], error, fitted.components_
+
+
+def _pairwise_stability(components):
+    values = [
+        match_primitives(components[i], components[j])[2].mean()
+        for i in range(len(components))
+        for j in range(i + 1, len(components))
+    ]
+    return float(np.mean(values)), float(np.std(values))
+
+
+def select_n_components(
+    X,
+    n_components_list,
+    y=None,
+    *,
+    estimator=None,
+    criterion="stability",
+    cv=5,
+    n_init=1,
+    rel_tol=0.05,
+    stability_tol=0.02,
+    n_jobs=None,
+    random_state=None,
+    verbose=0,
+):
+    r"""Cross-validated error and primitive stability for several K.
+
+    For every candidate ``K`` and every split of ``cv``, the estimator is fitted
+    on the training part (the best of ``n_init`` restarts by final training
+    objective) and its reconstruction error is measured on the held-out part.
+    The *stability* of ``K`` is the mean, over all pairs of splits, of the mean
+    similarity of the two models' primitives when they are paired one to one
+    (:func:`match_primitives`). Fits on different data from different starting
+    points find the same primitives when the data supports ``K`` of them; once
+    ``K`` exceeds that, the extra primitives fit noise or split a true one in
+    different ways, and stability drops. Unlike the error, it does not favour
+    the largest ``K``.
+
+    Two rules pick ``K`` from these results:
+
+    * ``"stability"``: the largest ``K`` whose stability is within
+      ``stability_tol`` of the highest stability of all candidates;
+    * ``"elbow"``: :func:`elbow_rule` on the held-out errors, i.e. the smallest
+      ``K`` after which the next candidate lowers the error by less than
+      ``rel_tol`` of the error of the smallest candidate.
+
+    Every fit gets its own seed, drawn from ``random_state``; the seeds of a
+    split are the same for every ``K``, so the candidates differ only in ``K``.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Trajectories (or a list of ``(n_channels, T_i)`` arrays).
+    n_components_list : sequence of int
+        Candidate numbers of primitives, at least two, all distinct.
+    y : array-like of shape (n_samples,), default=None
+        Labels, passed to the estimator's ``fit`` (a pipeline with an aligner
+        needs them) and to ``cv`` (stratified splitters use them).
+    estimator : ShiftSemiNMF or Pipeline, default=None
+        Template whose parameters other than ``n_components`` and
+        ``random_state`` are used; a pipeline is fitted whole and its
+        ShiftSemiNMF step varied. None means ``ShiftSemiNMF()``.
+    criterion : {"stability", "elbow"}, default="stability"
+        Rule that marks the chosen row.
+    cv : int or cross-validation splitter, default=5
+        An int means that many shuffled folds (:class:`~sklearn.model_selection.KFold`
+        seeded from ``random_state``: recordings are often sorted by class).
+        Stability needs at least 2 splits.
+    n_init : int, default=1
+        Restarts per fit; the one with the lowest final training objective is
+        kept. More restarts make the error and stability curves less noisy.
+    rel_tol : float, default=0.05
+        Tolerance of the elbow rule.
+    stability_tol : float, default=0.02
+        Tolerance of the stability rule.
+    n_jobs : int, default=None
+        Fits run in parallel through joblib (None means 1, -1 all cores; a
+        ``joblib.parallel_backend`` context, e.g. Dask, is honoured). Leave the
+        estimator's own ``n_jobs`` at None so workers use one FFT thread each.
+    random_state : int, RandomState instance or None, default=None
+        Seeds the folds and the fits; an int gives the same table every time.
+    verbose : int, default=0
+        Print a line per finished fit (0: silent).
+
+    Returns
+    -------
+    results : pandas.DataFrame
+        One row per candidate, sorted by ``K``, with the columns
+        ``n_components``, ``mean_error`` and ``std_error`` (held-out mean
+        squared error per sample, over splits), ``stability`` and
+        ``std_stability`` (over pairs of splits), and ``chosen`` (bool, the row
+        the ``criterion`` picks). ``results.attrs`` records ``criterion``,
+        ``best_n_components`` and the choice of each rule, ``elbow`` and
+        ``stability``.
+
+    See Also
+    --------
+    elbow_rule : The elbow rule as a ``refit=`` callable for GridSearchCV.
+
+    Examples
+    --------
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.model_selection import select_n_components
+    >>> X = make_motion_primitives(n_samples=30, n_components=2,
+    ...                            random_state=0).data
+    >>> results = select_n_components(
+    ...     X, [1, 2, 3], estimator=ShiftSemiNMF(atom_length=16), cv=3,
+    ...     random_state=0)
+    >>> results.columns.tolist()  # doctest: +NORMALIZE_WHITESPACE
+    ['n_components', 'mean_error', 'std_error', 'stability', 'std_stability',
+     'chosen']
+    >>> results.attrs["best_n_components"]
+    2
+    """
+    try:
+        candidates = [int(k) for k in n_components_list]
+    except TypeError:
+        raise TypeError(
+            "n_components_list must be a sequence of int; got "
+            f"{type(n_components_list).__name__}."
+        ) from None
+    if any(
+        not isinstance(k, Integral) or isinstance(k, bool) or k < 1
+        for k in n_components_list
+    ):
+        raise ValueError(
+            f"n_components_list must hold positive integers; got {n_components_list!r}."
+        )
+    if len(candidates) < 2 or len(set(candidates)) != len(candidates):
+        raise ValueError(
+            "n_components_list must hold at least two distinct values; got "
+            f"{n_components_list!r}."
+        )
+    candidates = sorted(candidates)
+    if criterion not in ("stability", "elbow"):
+        raise ValueError(
+            f"criterion must be 'stability' or 'elbow'; got {criterion!r}."
+        )
+    if not isinstance(n_init, Integral) or isinstance(n_init, bool) or n_init < 1:
+        raise ValueError(f"n_init must be a positive integer; got {n_init!r}.")
+    _check_rel_tol(rel_tol)
+    if (
+        not isinstance(stability_tol, Real)
+        or isinstance(stability_tol, bool)
+        or not 0 <= stability_tol <= 2
+    ):
+        raise ValueError(
+            f"stability_tol must be a number in [0, 2]; got {stability_tol!r}."
+        )
+    estimator = ShiftSemiNMF() if estimator is None else estimator
+    _find_shift_nmf(estimator)
+    if _is_trajectory_list(X):
+        X, _ = pad_trajectories(X)
+    rng = check_random_state(random_state)
+    if isinstance(cv, Integral) and not isinstance(cv, bool):
+        cv = KFold(cv, shuffle=True, random_state=rng.randint(np.iinfo(np.int32).max))
+    splits = list(check_cv(cv, y).split(X, y))
+    if len(splits) < 2:
+        raise ValueError(f"cv must give at least 2 splits; got {len(splits)}.")
+    seeds = rng.randint(np.iinfo(np.int32).max, size=(len(splits), n_init))
+
+    tasks = [
+        (k, s, i) for k in candidates for s in range(len(splits)) for i in range(n_init)
+    ]
+    outputs = Parallel(n_jobs=n_jobs, return_as="generator")(
+        delayed(_fit_and_score)(
+            estimator, X, y, splits[s][0], splits[s][1], k, int(seeds[s, i])
+        )
+        for k, s, i in tasks
+    )
+    best = {}
+    for done, ((k, s, _), (objective, error, components)) in enumerate(
+        zip(tasks, outputs, strict=True), start=1
+    ):
+        if verbose:
+            print(
+                f"[select_n_components] fit {done}/{len(tasks)}: K={k}, split "
+                f"{s + 1}/{len(splits)}, held-out error {error:.4g}",
+                flush=True,
+            )
+        if (k, s) not in best or objective < best[k, s][0]:
+            best[k, s] = (objective, error, components)
+
+    rows = []
+    for k in candidates:
+        errors = [best[k, s][1] for s in range(len(splits))]
+        stability, std_stability = _pairwise_stability(
+            [best[k, s][2] for s in range(len(splits))]
+        )
+        rows.append((k, np.mean(errors), np.std(errors), stability, std_stability))
+    results = pd.DataFrame(
+        rows,
+        columns=[
+            "n_components",
+            "mean_error",
+            "std_error",
+            "stability",
+            "std_stability",
+        ],
+    )
+    stability = results["stability"].to_numpy()
+    choices = {
+        "elbow": candidates[
+            _elbow_choice(results["mean_error"].to_numpy(), rel_tol, "first")
+        ],
+        "stability": candidates[
+            int(np.flatnonzero(stability >= stability.max() - stability_tol)[-1])
+        ],
+    }
+    results["chosen"] = results["n_components"] == choices[criterion]
+    results.attrs.update(
+        criterion=criterion, best_n_components=choices[criterion], **choices
+    )
+    return results
