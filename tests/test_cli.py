@@ -1,0 +1,341 @@
+"""Tests of the ``shiftnmf`` command line."""
+
+import os
+import subprocess
+import sys
+
+import joblib
+import numpy as np
+import pandas as pd
+import pytest
+import scipy.io
+from sklearn.pipeline import make_pipeline
+
+import shiftnmf
+from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
+from shiftnmf._cli import load_data, main, write_trajectories
+from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore::sklearn.exceptions.ConvergenceWarning",
+    "ignore:.*primitives have no activations:UserWarning",
+)
+
+FAST = ["--atom-length", "8", "--max-iter", "15"]
+
+
+@pytest.fixture(scope="module")
+def data():
+    return make_motion_primitives(
+        n_samples=12, n_components=2, n_timesteps=40, atom_length=8, n_events=2,
+        n_classes=2, random_state=0,
+    )  # fmt: skip
+
+
+@pytest.fixture
+def npz(tmp_path, data):
+    path = tmp_path / "data.npz"
+    np.savez(path, X=data.data, y=data.target)
+    return path
+
+
+def _error_of(capsys):
+    captured = capsys.readouterr()
+    assert "Traceback" not in captured.err
+    return captured.err
+
+
+# -------------------------------------------------------------- help, demo
+
+
+def test_help_lists_the_commands(capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(["--help"])
+    assert exit_info.value.code == 0
+    out = capsys.readouterr().out
+    for command in ("demo", "fit", "select-k", "generate"):
+        assert command in out
+
+
+def test_demo_through_python_m(tmp_path):
+    # Run as a user would: no terminal, so no progress on stderr.
+    result = subprocess.run(
+        [sys.executable, "-m", "shiftnmf", "demo", "--out", str(tmp_path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env={**os.environ, "MPLBACKEND": "Agg"},
+    )
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""
+    summary = (tmp_path / "summary.txt").read_text()
+    assert summary in result.stdout
+    assert "events per sample" in summary and "iterations" in summary
+    line = next(x for x in summary.splitlines() if x.startswith("recovered"))
+    assert float(line.split("mean ")[1].split(",")[0]) > 0.95
+    assert (tmp_path / "primitives.png").stat().st_size > 0
+
+
+# --------------------------------------------------------------------- fit
+
+
+def test_fit_npz_saves_a_loadable_model(tmp_path, npz, data, capsys):
+    out = tmp_path / "model.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--out", str(out)]
+    assert main(argv) == 0
+    assert "saved to" in capsys.readouterr().out
+    model = joblib.load(out)
+    assert isinstance(model, ShiftSemiNMF)
+    assert model.n_components == 2 and model.atom_length == 8
+    assert model.transform(data.data).shape == (12, 2, 40)
+    # Same seed, same model.
+    again = tmp_path / "again.joblib"
+    assert main([*argv[:-1], str(again), "--quiet"]) == 0
+    assert capsys.readouterr().out == ""
+    np.testing.assert_array_equal(joblib.load(again).components_, model.components_)
+
+
+def test_fit_shows_progress_only_on_a_terminal(tmp_path, npz, capsys, monkeypatch):
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--tol", "0"]
+    assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 0
+    assert capsys.readouterr().err == ""
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 0
+    captured = capsys.readouterr()
+    assert "Iteration   10" in captured.err and "Iteration" not in captured.out
+    assert main([*argv, "--quiet", "--out", str(tmp_path / "m.joblib")]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_npz_with_a_single_array(tmp_path, data):
+    path = tmp_path / "one.npz"
+    np.savez(path, trajectories=data.data[:, 0])
+    X, y, _ = load_data(str(path))
+    assert X.shape == (12, 1, 40) and y is None
+
+
+def test_csv_round_trip_with_variable_lengths(tmp_path, data):
+    path = tmp_path / "data.csv"
+    X = data.data.copy()
+    X[0, :, 30:] = 0.0
+    write_trajectories(path, X, data.target, ["vx", "vy"])
+    frame = pd.read_csv(path)
+    frame = frame[~((frame["sample"] == 0) & (frame["t"] >= 30))]
+    frame.sample(frac=1, random_state=0).to_csv(path, index=False)
+    X_read, y_read, names = load_data(str(path))
+    np.testing.assert_allclose(X_read, X)
+    np.testing.assert_array_equal(y_read, data.target)
+    assert names == ["vx", "vy"]
+
+
+def test_csv_of_the_loader_frame(tmp_path, shared_data_dir):
+    letters = fetch_character_trajectories(
+        data_home=shared_data_dir / "uci_rebuilt", classes=["c"], as_frame=True
+    )
+    path = tmp_path / "c.csv"
+    letters.frame.to_csv(path, index=False)
+    X, y, names = load_data(str(path))
+    padded = fetch_character_trajectories(
+        data_home=shared_data_dir / "uci_rebuilt", classes=["c"]
+    )
+    np.testing.assert_allclose(X, padded.data)
+    assert set(y) == {"c"} and names == padded.channel_names
+
+
+def _uci_mat(path, data):
+    cells = np.empty((1, len(data.data)), dtype=object)
+    for i, x in enumerate(data.data):
+        # UCI cells: three channels, zero padding at both ends.
+        cells[0, i] = np.pad(np.vstack([x, x[:1]]), ((0, 0), (3, 2)))
+    consts = {"charlabels": (data.target + 1)[None], "key": np.array(["a", "b"])}
+    scipy.io.savemat(path, {"mixout": cells, "consts": consts})
+
+
+def test_mat_in_the_uci_layout(tmp_path, data):
+    path = tmp_path / "letters.mat"
+    _uci_mat(path, data)
+    X, y, names = load_data(str(path))
+    np.testing.assert_allclose(X, data.data, atol=1e-12)
+    np.testing.assert_array_equal(y, np.array(["a", "b"])[data.target])
+    assert names == ["x velocity", "y velocity"]
+    X, _, _ = load_data(str(path), channels=["force"])
+    np.testing.assert_allclose(X[:, 0], data.data[:, 0], atol=1e-12)
+
+
+def test_fit_character_trajectories(tmp_path, shared_data_dir, capsys):
+    out = tmp_path / "ct.joblib"
+    home = str(shared_data_dir / "uci_rebuilt")
+    argv = ["fit", "character-trajectories", "--data-home", home]
+    argv += ["--classes", "c", "-k", "3", "--max-iter", "3", "--out", str(out)]
+    assert main(argv) == 0
+    assert "on 142 samples" in capsys.readouterr().out
+    assert joblib.load(out).components_.shape == (3, 2, 32)
+
+
+# ---------------------------------------------------------------- select-k
+
+
+def test_select_k_prints_the_table(tmp_path, npz, capsys):
+    table = tmp_path / "k.csv"
+    argv = ["select-k", str(npz), "--k", "1:2", *FAST, "--cv", "2"]
+    assert main([*argv, "--out", str(table)]) == 0
+    out = capsys.readouterr().out
+    assert "stability" in out and "chosen n_components =" in out
+    frame = pd.read_csv(table)
+    assert frame["n_components"].tolist() == [1, 2]
+
+
+def test_select_k_progress_on_a_terminal(npz, capsys, monkeypatch):
+    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+    argv = ["select-k", str(npz), "--k", "1,2", *FAST, "--cv", "2"]
+    assert main(argv) == 0
+    captured = capsys.readouterr()
+    assert captured.err.count("[select_n_components] fit") == 4
+    assert "[select_n_components]" not in captured.out
+
+
+# ---------------------------------------------------------------- generate
+
+
+@pytest.fixture
+def pipeline_file(tmp_path, data):
+    model = make_pipeline(
+        ShiftSemiNMF(n_components=2, atom_length=8, max_iter=15, random_state=0),
+        ActivityAligner(),
+        IntegrateFireSampler(random_state=0),
+    ).fit(data.data, np.array(["a", "b"])[data.target])
+    path = tmp_path / "pipeline.joblib"
+    joblib.dump(model, path)
+    return path
+
+
+@pytest.fixture
+def fake_generate(monkeypatch):
+    """Stands in for shiftnmf.generate: its call is what the CLI owes."""
+    calls = []
+
+    def generate(model, y=None, n_samples=1, random_state=None):
+        calls.append((model, y, n_samples, random_state))
+        rng = np.random.RandomState(random_state)
+        return rng.standard_normal((n_samples, 2, 40)), np.full(n_samples, y)
+
+    monkeypatch.setattr(shiftnmf, "generate", generate, raising=False)
+    return calls
+
+
+def test_generate_writes_csv_npz_and_png(tmp_path, pipeline_file, fake_generate):
+    csv = tmp_path / "new.csv"
+    argv = ["generate", str(pipeline_file), "--class", "b", "--n", "3", "--quiet"]
+    assert main([*argv, "--out", str(csv), "--random-state", "5"]) == 0
+    model, label, n_samples, seed = fake_generate[0]
+    assert label == "b" and n_samples == 3 and seed == 5
+    X, y, _ = load_data(str(csv))
+    assert X.shape == (3, 2, 40) and set(y) == {"b"}
+
+    npz, png = tmp_path / "new.npz", tmp_path / "new.png"
+    assert main([*argv, "--out", str(npz), "--figure", str(png)]) == 0
+    with np.load(npz) as saved:
+        assert saved["X"].shape == (3, 2, 40)
+        np.testing.assert_array_equal(saved["y"], ["b"] * 3)
+    assert png.stat().st_size > 0
+
+
+def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
+    model = tmp_path / "model.joblib"
+    assert main(["fit", str(npz), "-k", "2", *FAST, "--out", str(model), "-q"]) == 0
+    status = main(["generate", str(model), "--class", "a", "--out", "x.csv"])
+    assert status == 1
+    assert "IntegrateFireSampler" in _error_of(capsys)
+
+
+def test_generate_rejects_unknown_classes(tmp_path, pipeline_file, capsys):
+    out = tmp_path / "x.csv"
+    argv = ["generate", str(pipeline_file), "--class", "z", "--out", str(out)]
+    assert main(argv) == 1
+    assert "['a', 'b']" in _error_of(capsys)
+    assert not out.exists()
+
+
+# ------------------------------------------------------------- user errors
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        [],
+        ["fit"],
+        ["fit", "data.npz", "-k", "0", "--out", "m"],
+        ["fit", "data.npz", "-k", "two", "--out", "m"],
+        ["select-k", "data.npz", "--k", "5"],
+        ["select-k", "data.npz", "--k", "5:a"],
+        ["select-k", "data.npz", "--k", "3,3"],
+        ["select-k", "data.npz", "--k", "1:4", "--criterion", "best"],
+        ["generate", "m.joblib", "--out", "x.csv"],
+    ],
+)
+def test_bad_arguments_exit_with_status_2(argv, capsys):
+    with pytest.raises(SystemExit) as exit_info:
+        main(argv)
+    assert exit_info.value.code == 2
+    assert "usage: shiftnmf" in _error_of(capsys)
+
+
+def _file(tmp_path, name, content):
+    path = tmp_path / name
+    if isinstance(content, bytes):
+        path.write_bytes(content)
+    else:
+        path.write_text(content)
+    return str(path)
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda tmp: str(tmp / "missing.npz"), "No data file"),
+        (lambda tmp: _file(tmp, "x.txt", "1,2"), "Unknown data file type '.txt'"),
+        (lambda tmp: _file(tmp, "x.npz", b"not a zip"), "Cannot read"),
+        (lambda tmp: _file(tmp, "x.mat", b"not a mat file"), "Could not read"),
+        (lambda tmp: _file(tmp, "x.csv", "a,b\n1,2\n"), "no column ['sample', 't']"),
+        (lambda tmp: _file(tmp, "x.csv", "sample,t\n0,0\n"), "no channel columns"),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n0,0,1\n0,2,1\n"),
+            "t = 0, 1, ...",
+        ),
+        (lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n0,0,a\n"), "must be numeric"),
+    ],
+)
+def test_unreadable_data_is_a_clean_error(tmp_path, make, message, capsys):
+    argv = ["fit", make(tmp_path), "-k", "2", "--out", str(tmp_path / "m.joblib")]
+    assert main(argv) == 1
+    assert message in _error_of(capsys)
+
+
+def test_npz_with_unnamed_arrays_is_a_clean_error(tmp_path, data, capsys):
+    path = tmp_path / "two.npz"
+    np.savez(path, a=data.data, b=data.data)
+    assert main(["fit", str(path), "-k", "2", "--out", str(tmp_path / "m")]) == 1
+    assert "name the trajectories 'X'" in _error_of(capsys)
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--alpha", "-1"], "alpha"),
+        (["--atom-length", "100"], "atom_length"),
+        (["--classes", "a"], "--classes only applies"),
+    ],
+)
+def test_invalid_settings_are_clean_errors(tmp_path, npz, extra, message, capsys):
+    argv = ["fit", str(npz), "-k", "2", *extra, "--out", str(tmp_path / "m")]
+    assert main(argv) == 1
+    assert message in _error_of(capsys)
+
+
+def test_missing_model_and_unwritable_output(tmp_path, npz, capsys):
+    argv = ["generate", str(tmp_path / "nope.joblib"), "--class", "a", "--out", "x"]
+    assert main(argv) == 1
+    assert "No model file" in _error_of(capsys)
+    out = tmp_path / "no" / "such" / "dir" / "m.joblib"
+    assert main(["fit", str(npz), "-k", "2", *FAST, "--out", str(out)]) == 1
+    assert str(out.parent) in _error_of(capsys)
