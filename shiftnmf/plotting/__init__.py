@@ -5,5 +5,17 @@ this package work without it.
 """
 
 from ._model_selection import plot_model_selection
+from ._primitives import plot_activations, plot_primitives, plot_reconstruction
+from ._timing import plot_integrate_fire, plot_intensity
+from ._trajectories import plot_letter_grid, plot_trajectories
 
-__all__ = ["plot_model_selection"]
+__all__ = [
+    "plot_activations",
+    "plot_integrate_fire",
+    "plot_intensity",
+    "plot_letter_grid",
+    "plot_model_selection",
+    "plot_primitives",
+    "plot_reconstruction",
+    "plot_trajectories",
+]
