@@ -9,6 +9,7 @@ and a non-zero exit status, never a traceback.
 import argparse
 import contextlib
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -218,7 +219,7 @@ def _positive_int(text):
 
 @contextlib.contextmanager
 def _progress_to_stderr(enabled):
-    """Send the library's verbose prints to stderr, or nowhere when disabled."""
+    """While enabled, send the library's verbose prints (on stdout) to stderr."""
     if enabled:
         with contextlib.redirect_stdout(sys.stderr):
             yield
@@ -467,18 +468,14 @@ def _cmd_generate(args):
     )
     write_trajectories(args.out, X, y)
     if args.figure:
+        from .plotting import plot_trajectories
         from .plotting._base import import_pyplot
 
         plt = import_pyplot()
-        fig, ax = plt.subplots(figsize=(4, 4))
-        for trajectory in np.asarray(X):
-            # Velocities integrate to the pen path (up to scale).
-            path = np.cumsum(trajectory[:2], axis=1)
-            ax.plot(path[0], path[1], lw=1)
-        ax.set_aspect("equal")
+        ax = plot_trajectories(X, space="pen")
         ax.set_title(f"{args.n} generated samples of class {label}")
-        fig.savefig(args.figure, dpi=100)
-        plt.close(fig)
+        ax.figure.savefig(args.figure, dpi=100)
+        plt.close(ax.figure)
     _say(args, f"wrote {args.n} samples of class {label} to {args.out}")
 
 
@@ -724,12 +721,19 @@ def build_parser():
     return parser
 
 
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    print(f"shiftnmf: warning: {message}", file=sys.stderr if file is None else file)
+
+
 def main(argv=None):
     """Run the ``shiftnmf`` command; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        args.run(args)
+        with warnings.catch_warnings():
+            # One line per warning (e.g. no convergence), not the source line.
+            warnings.showwarning = _show_warning
+            args.run(args)
     except KeyboardInterrupt:
         print("shiftnmf: interrupted", file=sys.stderr)
         return _EXIT_INTERRUPTED

@@ -339,3 +339,30 @@ def test_missing_model_and_unwritable_output(tmp_path, npz, capsys):
     out = tmp_path / "no" / "such" / "dir" / "m.joblib"
     assert main(["fit", str(npz), "-k", "2", *FAST, "--out", str(out)]) == 1
     assert str(out.parent) in _error_of(capsys)
+
+
+def test_generate_with_the_real_generator(tmp_path, pipeline_file, capsys):
+    out = tmp_path / "real.npz"
+    argv = ["generate", str(pipeline_file), "--class", "a", "--n", "4"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert "wrote 4 samples of class a" in capsys.readouterr().out
+    with np.load(out) as saved:
+        X, y = saved["X"], saved["y"]
+    assert X.shape == (4, 2, 40) and set(y) == {"a"}
+    expected, _ = shiftnmf.generate(
+        joblib.load(pipeline_file), 4, y="a", random_state=0
+    )
+    np.testing.assert_array_equal(X, expected)
+
+
+def test_warnings_are_one_line_messages(tmp_path, npz):
+    argv = ["fit", str(npz), "-k", "2", "--atom-length", "8", "--max-iter", "2"]
+    result = subprocess.run(
+        [sys.executable, "-m", "shiftnmf", *argv, "--out", str(tmp_path / "m")],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert result.returncode == 0
+    assert result.stderr.startswith("shiftnmf: warning: ShiftSemiNMF did not converge")
+    assert len(result.stderr.splitlines()) == 1
