@@ -1,0 +1,57 @@
+"""
+New letters of every class (Fig. 8)
+===================================
+
+The whole model, fitted on all 20 classes: primitives
+(:class:`~shiftnmf.ShiftSemiNMF`), the aligned timing of their activations per
+class (:class:`~shiftnmf.ActivityAligner`) and the integrate-and-fire sampler
+(:class:`~shiftnmf.IntegrateFireSampler`). :func:`shiftnmf.generate` draws
+codes for the requested classes and turns them into velocity trajectories;
+integrated, they are new letters.
+"""
+
+# %%
+# Fit the pipeline
+# ----------------
+# ``K = 20`` primitives, learned from 15 letters of each class (300 of the
+# 2858), so that the example runs in about a minute.
+import numpy as np
+from sklearn.model_selection import train_test_split
+from sklearn.pipeline import make_pipeline
+
+from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF, generate
+from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf.plotting import plot_letter_grid
+
+letters = fetch_character_trajectories(download_if_missing=False)
+X, _, y, _ = train_test_split(
+    letters.data,
+    letters.target,
+    train_size=15 * 20,
+    stratify=letters.target,
+    random_state=0,
+)
+pipe = make_pipeline(
+    ShiftSemiNMF(n_components=20, max_iter=300, random_state=0),
+    ActivityAligner(),
+    IntegrateFireSampler(random_state=0),
+).fit(X, y)
+
+# %%
+# Five new letters per class
+# --------------------------
+# One call generates them: ``y`` names the class of every letter to draw.
+classes = pipe[-1].classes_
+generated, labels = generate(
+    pipe, n_samples=5 * len(classes), y=np.repeat(classes, 5), random_state=0
+)
+print(generated.shape)
+
+# %%
+# Beside a real letter
+# --------------------
+# The top row (black) is a real example of each class from the training
+# letters; below it, the generated ones. They vary from one draw to the next,
+# in the timing and presence of events, as handwriting does.
+ax = plot_letter_grid(generated, labels, reference=(X, y))
+ax.set_title("real (top) and generated letters", pad=20)

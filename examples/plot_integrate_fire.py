@@ -1,0 +1,65 @@
+"""
+Generating a letter with integrate-and-fire neurons (Fig. 6)
+============================================================
+
+To write a new letter of a class, :class:`~shiftnmf.IntegrateFireSampler` runs
+one leaky integrate-and-fire neuron per primitive. Each neuron integrates its
+row of the class's aligned intensity matrix; when its membrane potential
+crosses a noisy threshold it fires, and the spike becomes an activation of its
+primitive, scaled by the class's typical amplitude there. The primitives
+placed at those spikes make the new letter.
+"""
+
+# %%
+# The full model as a pipeline
+# ----------------------------
+# Primitives, alignment and sampler are fitted in one go on 30 letters of each
+# of five classes (a subsample, to keep the example short).
+import matplotlib.pyplot as plt
+import numpy as np
+from sklearn.model_selection import train_test_split
+from sklearn.pipeline import make_pipeline
+
+from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
+from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf.plotting import plot_integrate_fire, plot_trajectories
+
+letters = fetch_character_trajectories(classes=5, download_if_missing=False)
+X, _, y, _ = train_test_split(
+    letters.data,
+    letters.target,
+    train_size=30 * 5,
+    stratify=letters.target,
+    random_state=0,
+)
+pipe = make_pipeline(
+    ShiftSemiNMF(n_components=10, max_iter=300, random_state=0),
+    ActivityAligner(),
+    IntegrateFireSampler(random_state=0),
+).fit(X, y)
+
+# %%
+# One run of the neurons for an "a"
+# ---------------------------------
+# :meth:`~shiftnmf.IntegrateFireSampler.simulate` returns every stage: the
+# drive (the aligned intensity of "a"), the membrane potentials with the
+# threshold drawn at each step, and the spikes with their amplitudes.
+simulation = pipe[-1].simulate(1, y="a", random_state=0)
+axes = plot_integrate_fire(simulation)
+print("spikes per primitive:", simulation.spikes[0].sum(axis=1))
+
+# %%
+# From spikes to a letter
+# -----------------------
+# The spikes are codes in the aligned time frame; the steps before the sampler
+# map them back to velocities (the aligner's frame is the class's average time
+# frame, and :meth:`~shiftnmf.ShiftSemiNMF.inverse_transform` places the
+# primitives). Integrated, they draw the new letter, here beside a real one.
+generated = pipe[:-1].inverse_transform(simulation.codes)
+real = np.flatnonzero(y == "a")[:1]
+fig, (left, right) = plt.subplots(1, 2, figsize=(7, 3.5), layout="constrained")
+plot_trajectories(X[real], ax=left, color="black")
+plot_trajectories(generated, ax=right)
+left.set_title('a real "a"')
+right.set_title("generated from the spikes above")
+plt.show()
