@@ -453,7 +453,12 @@ def select_n_components(
     Two rules pick ``K`` from these results:
 
     * ``"stability"``: the largest ``K`` whose stability is within
-      ``stability_tol`` of the highest stability of all candidates;
+      ``stability_tol`` of the highest stability of all candidates. Where no
+      candidate loses stability, this is the largest one: the data supports at
+      least that many reproducible primitives, and a larger grid or the elbow
+      rule must decide (on five letters of Character Trajectories stability
+      stays at 0.92 to 0.94 from ``K = 5`` to ``30``, while the elbow rule
+      picks 10);
     * ``"elbow"``: :func:`elbow_rule` on the held-out errors, i.e. the smallest
       ``K`` after which the next candidate lowers the error by less than
       ``rel_tol`` of the error of the smallest candidate.
