@@ -54,15 +54,18 @@ def main():
     print(f"{os.cpu_count()} cores; {len(grid)} candidates x 4 folds on X {X.shape}")
     print("thread pools in a worker:", Parallel(n_jobs=2)(
         delayed(_worker_threads)() for _ in range(2))[0])  # fmt: skip
-    scores = {}
-    for n_jobs in (1, 2):
-        times = []
-        for _ in range(args.repeats):
+    # Interleaved, so that load from other processes hits both settings alike.
+    times, scores = {1: [], 2: []}, {}
+    for _ in range(args.repeats):
+        for n_jobs in (1, 2):
             start = time.perf_counter()
             result = search(X, n_jobs, grid)
-            times.append(time.perf_counter() - start)
-        scores[n_jobs] = result.cv_results_["mean_test_score"]
-        print(f"n_jobs={n_jobs}: best of {args.repeats} {min(times):.2f} s")
+            times[n_jobs].append(time.perf_counter() - start)
+            scores[n_jobs] = result.cv_results_["mean_test_score"]
+    for n_jobs, runs in times.items():
+        listed = ", ".join(f"{t:.2f}" for t in runs)
+        print(f"n_jobs={n_jobs}: best {min(runs):.2f} s (runs: {listed} s)")
+    print(f"load average after: {os.getloadavg()[0]:.1f}")
     assert (scores[1] == scores[2]).all(), "parallel search changed the scores"
 
 
