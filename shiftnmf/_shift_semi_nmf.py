@@ -7,7 +7,7 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import check_random_state
-from sklearn.utils._param_validation import Interval, StrOptions
+from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_array, check_is_fitted
 
 from . import _solver
@@ -68,9 +68,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         activations compete when they are less than ``w / 2`` steps apart. None
         means ``2 * atom_length``: activations compete while their primitives
         overlap.
-    init : {"random", "windows"}, default="random"
-        Initial primitives: Gaussian noise (the method's choice) or randomly
-        chosen windows of the data. Initial codes are small positive noise.
+    n_init : int, default=1
+        Number of initialisations (Gaussian-noise primitives, small positive
+        noise codes, as in the method); the fit with the lowest final objective
+        is kept. The objective is not convex: a few restarts avoid poor local
+        optima, at ``n_init`` times the cost.
     max_iter : int, default=500
         Maximum number of outer iterations (one code step and one primitive
         step each) in :meth:`fit`.
@@ -85,7 +87,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     n_jobs : int, default=None
         Threads used by :mod:`scipy.fft`. None means 1; -1 means all cores.
     random_state : int, RandomState instance or None, default=None
-        Seeds the initialisation of :meth:`fit` (:meth:`transform` is
+        Seeds the initialisations of :meth:`fit` (:meth:`transform` is
         deterministic).
     verbose : int, default=0
         Print the objective every ``verbose`` iterations (0: silent).
@@ -95,9 +97,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     components_ : ndarray of shape (n_components, n_channels, atom_length)
         The primitives, each of unit norm jointly over channels and lags.
     n_iter_ : int
-        Outer iterations run by :meth:`fit`.
+        Outer iterations run by :meth:`fit` (in the kept initialisation).
     objective_ : ndarray of shape (n_iter_ + 1,)
-        The objective ``F`` at the initialisation and after every iteration.
+        The objective ``F`` at the initialisation and after every iteration
+        (of the kept initialisation).
     reconstruction_err_ : float
         ``||V - R||_F`` for the training data at the end of fitting.
     n_reseeded_ : int
@@ -146,7 +149,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "alpha": [Interval(Real, 0, None, closed="left")],
         "competition": [Interval(Real, 0, None, closed="left")],
         "competition_width": [Interval(Real, 1, None, closed="left"), None],
-        "init": [StrOptions({"random", "windows"})],
+        "n_init": [Interval(Integral, 1, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
         "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
@@ -164,7 +167,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         alpha=0.3,
         competition=0.2,
         competition_width=None,
-        init="random",
+        n_init=1,
         max_iter=500,
         tol=1e-4,
         transform_max_iter=1000,
@@ -178,7 +181,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.alpha = alpha
         self.competition = competition
         self.competition_width = competition_width
-        self.init = init
+        self.n_init = n_init
         self.max_iter = max_iter
         self.tol = tol
         self.transform_max_iter = transform_max_iter
@@ -202,20 +205,6 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             dtype=X3.dtype,
             workers=1 if self.n_jobs is None else self.n_jobs,
         )
-
-    def _initial_components(self, X3, rng):
-        K, L = self.n_components, self.atom_length
-        if self.init == "random":
-            W = rng.standard_normal((K, X3.shape[1], L))
-        else:
-            starts = rng.randint(0, X3.shape[2] - L + 1, size=K)
-            samples = rng.randint(0, X3.shape[0], size=K)
-            W = np.stack(
-                [X3[n, :, s : s + L] for n, s in zip(samples, starts, strict=True)]
-            )
-            # A flat window cannot be normalised; noise keeps it usable.
-            W = W + 1e-3 * rng.standard_normal(W.shape)
-        return _solver.unit_normalize(W.astype(X3.dtype, copy=False))
 
     def _validate(self, X, *, reset):
         return validate_trajectories(
@@ -276,15 +265,23 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         X3, _, _ = self._validate(X, reset=False)
         return self._encode(X3)
 
-    def _fit_primitives(self, X3, layout):
-        rng = check_random_state(self.random_state)
-        W0 = self._initial_components(X3, rng)
+    def _fit_once(self, X3, rng, terms, callback):
+        K, L = self.n_components, self.atom_length
+        W0 = _solver.unit_normalize(
+            rng.standard_normal((K, X3.shape[1], L)).astype(X3.dtype, copy=False)
+        )
         # Small initial codes: the first code step then behaves as if it started
         # from zero, while the noise breaks the symmetry between primitives.
         scale = 1e-3 * float(np.sqrt(np.mean(X3 * X3))) or 1e-3
-        H0 = np.abs(rng.standard_normal((X3.shape[0], self.n_components, X3.shape[2])))
+        H0 = np.abs(rng.standard_normal((X3.shape[0], K, X3.shape[2])))
         H0 = (H0 * scale).astype(X3.dtype, copy=False)
+        return _solver.fit(
+            X3, W0, H0, terms, max_iter=self.max_iter, tol=self.tol, callback=callback
+        )
 
+    def _fit_primitives(self, X3, layout):
+        rng = check_random_state(self.random_state)
+        terms = self._terms(X3)
         callback = None
         if self.verbose:
 
@@ -292,15 +289,15 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 if n_iter % self.verbose == 0:
                     print(f"Iteration {n_iter:4d}: objective {objective:.6g}")
 
-        W, H, objective, n_iter, n_reseeded = _solver.fit(
-            X3,
-            W0,
-            H0,
-            self._terms(X3),
-            max_iter=self.max_iter,
-            tol=self.tol,
-            callback=callback,
-        )
+        best = None
+        for restart in range(self.n_init):
+            if self.verbose and self.n_init > 1:
+                print(f"Initialisation {restart + 1} of {self.n_init}")
+            run = self._fit_once(X3, rng, terms, callback)
+            if best is None or run[2][-1] < best[2][-1]:
+                best = run
+        W, H, objective, n_iter, n_reseeded = best
+
         converged = len(objective) >= 2 and (
             objective[-2] - objective[-1] <= self.tol * abs(objective[-2])
         )
@@ -324,7 +321,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        residual = reconstruct(H, W, self._terms(X3).workers) - X3
+        residual = reconstruct(H, W, terms.workers) - X3
         self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
         self._fit_layout = layout
 

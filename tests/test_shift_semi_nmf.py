@@ -207,7 +207,7 @@ def test_bad_input_raises_clear_value_error(X, message):
         {"competition": float("nan")},
         {"competition": -1.0},
         {"tol": float("inf")},
-        {"init": "pca"},
+        {"n_init": 0},
     ],
 )
 def test_bad_parameters_raise_value_error(planted, params):
@@ -274,3 +274,18 @@ def test_defaults_on_real_letters(real_letters):
     smeared = model.set_params(competition=0.0).transform(held_out)
     assert (smeared > 0).sum(axis=(1, 2)).mean() > 3 * events
     assert fraction_in_traces(smeared) > 0.5
+
+
+def test_n_init_keeps_the_best_initialisation(planted):
+    # The first initialisation of n_init=3 is the n_init=1 fit (same seed stream),
+    # so keeping the best can only lower the final objective.
+    kwargs = dict(n_components=4, atom_length=16, max_iter=30, tol=0, random_state=3)
+    single = ShiftSemiNMF(n_init=1, **kwargs).fit(planted.data[:40])
+    best = ShiftSemiNMF(n_init=3, **kwargs).fit(planted.data[:40])
+    assert best.objective_[-1] <= single.objective_[-1]
+    runs = [single.objective_[-1]]
+    rng = np.random.RandomState(3)
+    for _ in range(3):
+        model = ShiftSemiNMF(n_init=1, **{**kwargs, "random_state": rng})
+        runs.append(model.fit(planted.data[:40]).objective_[-1])
+    assert best.objective_[-1] == pytest.approx(min(runs[1:]))
