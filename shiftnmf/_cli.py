@@ -284,30 +284,81 @@ def _demo_learn(data, random_state, progress, n_init=3):
     """Fit the primitives, keeping the best of ``n_init`` restarts."""
     from .model_selection import match_primitives
 
-    best = None
-    for restart in range(n_init):
-        model = ShiftSemiNMF(
-            n_components=data.components.shape[0],
-            atom_length=data.components.shape[2],
-            random_state=random_state + restart,
-            verbose=10 if progress else 0,
-        )
-        with _progress_to_stderr(progress):
-            model.fit(data.data)
-        if best is None or model.objective_[-1] < best.objective_[-1]:
-            best = model
+    best = ShiftSemiNMF(
+        n_components=data.components.shape[0],
+        atom_length=data.components.shape[2],
+        n_init=n_init,
+        random_state=random_state,
+        verbose=10 if progress else 0,
+    )
+    with _progress_to_stderr(progress):
+        best.fit(data.data)
     codes = best.transform(data.data)
     _, _, similarity = match_primitives(data.components, best.components_)
+    relative_error = (best.reconstruction_err_ / np.linalg.norm(data.data)) ** 2
     summary = [
         f"restarts: {n_init}, best after {best.n_iter_} iterations",
-        "relative reconstruction error: "
-        f"{best.reconstruction_err_ / np.linalg.norm(data.data):.3f}",
+        f"relative reconstruction error ||V - R||^2 / ||V||^2: {relative_error:.3f}",
         f"events per sample: {np.count_nonzero(codes) / len(codes):.2f} "
         f"(true: {np.count_nonzero(data.activations) / len(codes):.2f})",
         "recovered vs true primitive similarity: mean "
         f"{similarity.mean():.3f}, min {similarity.min():.3f}",
     ]
     return best, codes, summary
+
+
+def _demo_generate(data, model, codes, random_state, n_per_class=5):
+    """Align the codes per class, fit the sampler and generate new trajectories.
+
+    The fitted steps are joined into the same Pipeline a user would build with
+    ``make_pipeline``, without refitting the primitives.
+    """
+    from sklearn.pipeline import Pipeline
+
+    from ._aligner import ActivityAligner
+    from ._generate import generate
+    from ._sampler import IntegrateFireSampler
+    from .model_selection import match_primitives
+
+    y = data.target
+    aligner = ActivityAligner()
+    aligned = aligner.fit_transform(codes, y)
+    sampler = IntegrateFireSampler(random_state=random_state).fit(aligned, y)
+    pipe = Pipeline([("primitives", model), ("aligner", aligner), ("sampler", sampler)])
+    labels = np.repeat(aligner.classes_, n_per_class)
+    generated, labels = generate(pipe, len(labels), y=labels, random_state=0)
+    new_codes, _ = sampler.sample(len(labels), y=labels, random_state=0)
+
+    # A generated spike is "on time" when its class's template has an event of
+    # the matching true primitive within 3 steps.
+    index_true, index_learned, _ = match_primitives(data.components, model.components_)
+    true_of_learned = dict(zip(index_learned, index_true, strict=True))
+    on_time = []
+    for n, k, t in np.argwhere(new_codes > 0):
+        kinds, times, _ = data.templates[labels[n]].T
+        near = np.abs(times[kinds == true_of_learned.get(k, -1)] - t) <= 3
+        on_time.append(near.any())
+    summary = [
+        "alignment: peak intensity per class "
+        f"{aligner.intensity_.max(axis=(1, 2)).mean():.2f} unaligned -> "
+        f"{aligner.aligned_intensity_.max(axis=(1, 2)).mean():.2f} aligned",
+        f"generated: {len(labels)} trajectories ({n_per_class} per class), "
+        f"{np.count_nonzero(new_codes) / len(labels):.2f} spikes each, "
+        f"{np.mean(on_time) if on_time else 0.0:.0%} of spikes within 3 steps of "
+        "a planted event of the right primitive",
+    ]
+    return pipe, (generated, labels), summary
+
+
+def _plot_demo_generated(data, generated, labels, path):
+    from .plotting import plot_letter_grid
+    from .plotting._base import import_pyplot
+
+    ax = plot_letter_grid(
+        generated, labels, reference=(data.data, data.target), n_per_class=5
+    )
+    ax.figure.savefig(path, dpi=100)
+    import_pyplot().close(ax.figure)
 
 
 def _plot_demo_primitives(true_components, model, path):
@@ -362,13 +413,19 @@ def run_demo(out_dir, *, random_state=0, progress=False):
         f"{data.data.shape[2]} steps, {data.components.shape[0]} true primitives, "
         f"{len(data.templates)} classes"
     ]
-    model, _, learn_lines = _demo_learn(data, random_state, progress)
+    model, codes, learn_lines = _demo_learn(data, random_state, progress)
     lines += learn_lines
+    _, (generated, labels), generate_lines = _demo_generate(
+        data, model, codes, random_state
+    )
+    lines += generate_lines
     figures = []
     out_dir.mkdir(parents=True, exist_ok=True)
+    np.savez(out_dir / "generated.npz", X=generated, y=labels)
     try:
         _plot_demo_primitives(data.components, model, out_dir / "primitives.png")
-        figures.append("primitives.png")
+        _plot_demo_generated(data, generated, labels, out_dir / "generated.png")
+        figures += ["primitives.png", "generated.png"]
     except ImportError:
         lines.append(
             "figures: skipped (matplotlib missing; pip install shiftnmf[plot])"

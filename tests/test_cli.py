@@ -73,7 +73,13 @@ def test_demo_through_python_m(tmp_path):
     assert "events per sample" in summary and "iterations" in summary
     line = next(x for x in summary.splitlines() if x.startswith("recovered"))
     assert float(line.split("mean ")[1].split(",")[0]) > 0.95
-    assert (tmp_path / "primitives.png").stat().st_size > 0
+    line = next(x for x in summary.splitlines() if x.startswith("generated"))
+    assert float(line.split("spikes each, ")[1].split("%")[0]) >= 80
+    generated = np.load(tmp_path / "generated.npz")
+    assert generated["X"].shape == (15, 2, 100)
+    assert sorted(set(generated["y"].tolist())) == [0, 1, 2]
+    for figure in ("primitives.png", "generated.png"):
+        assert (tmp_path / figure).stat().st_size > 0
 
 
 # --------------------------------------------------------------------- fit
