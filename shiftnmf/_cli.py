@@ -450,20 +450,40 @@ def _cmd_demo(args):
 def _cmd_fit(args):
     from .persistence import save_model
 
-    X, _, _ = _load_data_args(args)
+    X, y, _ = _load_data_args(args)
     model = _model_from_args(args, args.n_components, _shows_progress(args))
+    saved = model
     with _progress_to_stderr(_shows_progress(args)):
-        model.fit(X)
+        if args.generative:
+            if y is None:
+                raise UserError(
+                    "--generative needs class labels: use character-trajectories, "
+                    "a .csv with a letter column, a .mat file, or an .npz with y."
+                )
+            from sklearn.pipeline import make_pipeline
+
+            from ._aligner import ActivityAligner
+            from ._sampler import IntegrateFireSampler
+
+            saved = make_pipeline(
+                model,
+                ActivityAligner(),
+                IntegrateFireSampler(random_state=args.random_state),
+            ).fit(X, y)
+        else:
+            model.fit(X)
     try:
-        save_model(model, args.out)
+        save_model(saved, args.out)
     except ImportError as exc:
         raise UserError(str(exc)) from None
+    relative_error = (model.reconstruction_err_ / np.linalg.norm(X)) ** 2
+    kind = "a generative pipeline with " if args.generative else ""
     _say(
         args,
-        f"fitted {model.n_components} primitives of length {model.atom_length} on "
-        f"{X.shape[0]} samples in {model.n_iter_} iterations; relative "
-        f"reconstruction error {model.reconstruction_err_ / np.linalg.norm(X):.3f}; "
-        f"saved to {args.out}",
+        f"fitted {kind}{model.n_components} primitives of length "
+        f"{model.atom_length} on {X.shape[0]} samples in {model.n_iter_} "
+        f"iterations; relative reconstruction error ||V - R||^2 / ||V||^2 "
+        f"{relative_error:.3f}; saved to {args.out}",
     )
 
 
@@ -682,13 +702,20 @@ def build_parser():
     fit = commands.add_parser(
         "fit",
         parents=[common],
-        help="fit a ShiftSemiNMF and save it",
+        help="fit a ShiftSemiNMF (or, with --generative, the whole model) and save it",
         description="Fit ShiftSemiNMF to DATA and save it to MODEL (.skops: safe "
         "to load, needs shiftnmf[persist]; any other name: a joblib pickle).",
     )
     _data_arguments(fit)
     _model_arguments(fit, with_k=True)
     fit.add_argument("--out", required=True, metavar="MODEL", help="model file")
+    fit.add_argument(
+        "--generative",
+        action="store_true",
+        help="fit the whole model (primitives, per-class alignment and the "
+        "integrate-and-fire sampler) so that `shiftnmf generate MODEL` works; "
+        "needs class labels in DATA",
+    )
     fit.set_defaults(run=_cmd_fit)
 
     select = commands.add_parser(

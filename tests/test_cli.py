@@ -254,6 +254,27 @@ def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
     assert "IntegrateFireSampler" in _error_of(capsys)
 
 
+def test_fit_generative_then_generate_from_the_command_line(tmp_path, npz):
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main([*argv, "-q"]) == 0
+    assert isinstance(joblib.load(model)[-1], IntegrateFireSampler)
+    out = tmp_path / "new.npz"
+    argv = ["generate", str(model), "--class", "1", "--n", "4", "--out", str(out)]
+    assert main([*argv, "-q"]) == 0
+    with np.load(out) as saved:
+        assert saved["X"].shape == (4, 2, 40)
+        assert set(saved["y"].tolist()) == {1}
+
+
+def test_fit_generative_needs_labels(tmp_path, data, capsys):
+    path = tmp_path / "unlabelled.npz"
+    np.savez(path, X=data.data)
+    argv = ["fit", str(path), "-k", "2", *FAST, "--generative", "--out", "m"]
+    assert main(argv) == 1
+    assert "needs class labels" in _error_of(capsys)
+
+
 def test_generate_rejects_unknown_classes(tmp_path, pipeline_file, capsys):
     out = tmp_path / "x.csv"
     argv = ["generate", str(pipeline_file), "--class", "z", "--out", str(out)]
