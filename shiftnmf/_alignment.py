@@ -142,9 +142,11 @@ def warp_times(spikes, offsets, stretches):
 def warp_codes(spikes, offsets, stretches, dtype):
     """Move every spike to the grid point nearest its aligned time.
 
-    Amplitudes landing on the same grid point are summed, so the total amplitude
-    of each primitive is kept except for spikes that land outside
-    ``[0, n_timesteps)``, which are dropped. Halves round up.
+    Amplitudes landing on the same grid point are summed. Spikes that land
+    outside ``[0, n_timesteps)`` are put on the nearest end: letters start with
+    a primitive at or near ``t = 0``, and a sample aligned a few steps earlier
+    than its recording would otherwise lose its first stroke. The total
+    amplitude of each primitive is therefore kept exactly. Halves round up.
 
     Returns
     -------
@@ -152,16 +154,8 @@ def warp_codes(spikes, offsets, stretches, dtype):
     """
     aligned = np.zeros(spikes.shape, dtype=dtype)
     grid = np.floor(warp_times(spikes, offsets, stretches) + 0.5)
-    inside = (grid >= 0) & (grid < spikes.shape[2])
-    np.add.at(
-        aligned,
-        (
-            spikes.sample[inside],
-            spikes.component[inside],
-            grid[inside].astype(np.intp),
-        ),
-        spikes.amplitude[inside],
-    )
+    grid = np.clip(grid, 0, spikes.shape[2] - 1).astype(np.intp)
+    np.add.at(aligned, (spikes.sample, spikes.component, grid), spikes.amplitude)
     return aligned
 
 

@@ -1,11 +1,13 @@
-"""Generation kernels: the leaky integrate-and-fire simulation and spike amplitudes.
+"""Generation kernels: integrate-and-fire simulation, spike amplitudes, neighbourhoods.
 
 Arrays are ``(n_samples, n_components, n_timesteps)``: one neuron per sample and
 primitive, all simulated together; only time is looped over.
 """
 
 import numpy as np
+from scipy import sparse
 from scipy.ndimage import gaussian_filter1d
+from sklearn.neighbors import NearestNeighbors
 
 
 def integrate_and_fire(drive, thresholds, *, leak, refractory):
@@ -90,3 +92,46 @@ def smoothed_amplitudes(scaling, counts, width):
     amplitudes = np.broadcast_to(fallback, counts.shape).copy()
     np.divide(sums, counts, out=amplitudes, where=counts > 0)
     return amplitudes
+
+
+def class_neighbourhoods(H, class_index, n_classes, n_neighbors, width):
+    """Averaging weights over each sample's nearest neighbours in its own class.
+
+    Samples are compared by the Euclidean distance between their codes smoothed
+    over time by a Gaussian of standard deviation ``width`` (so that events a
+    step or two apart count as close, and large events weigh more than small
+    ones). Every sample is its own nearest neighbour.
+
+    Parameters
+    ----------
+    H : ndarray of shape (n_samples, n_components, n_timesteps)
+    class_index : ndarray of int of shape (n_samples,)
+    n_classes : int
+    n_neighbors : int
+        Neighbourhood size; a class with fewer samples uses all of them.
+    width : float
+        In time steps; 0 compares the codes as they are.
+
+    Returns
+    -------
+    weights : scipy.sparse.csr_array of shape (n_samples, n_samples)
+        Row ``n`` holds ``1 / k`` for each of the ``k`` neighbours of sample
+        ``n``, so ``weights @ codes`` averages over neighbourhoods.
+    """
+    rows, columns, values = [], [], []
+    for c in range(n_classes):
+        members = np.flatnonzero(class_index == c)
+        k = min(n_neighbors, len(members))
+        features = H[members].astype(np.float64)
+        if width > 0:
+            features = gaussian_filter1d(features, width, axis=-1, mode="constant")
+        features = features.reshape(len(members), -1)
+        _, nearest = NearestNeighbors(n_neighbors=k).fit(features).kneighbors(features)
+        rows.append(np.repeat(members, k))
+        columns.append(members[nearest].ravel())
+        values.append(np.full(len(members) * k, 1.0 / k))
+    n_samples = H.shape[0]
+    return sparse.csr_array(
+        (np.concatenate(values), (np.concatenate(rows), np.concatenate(columns))),
+        shape=(n_samples, n_samples),
+    )

@@ -3,6 +3,7 @@
 from numbers import Integral, Real
 
 import numpy as np
+from scipy import sparse
 from sklearn.base import BaseEstimator, _fit_context
 from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval
@@ -20,46 +21,78 @@ class IntegrateFireSampler(BaseEstimator):
     ``t``) and the scaling matrix :math:`\hat S_{kt}` (mean amplitude of those
     events) of the codes it is given, which should be aligned (see
     :class:`ActivityAligner`). To generate a sample of a class, one leaky
-    integrate-and-fire neuron per primitive is driven by that class's intensity,
+    integrate-and-fire neuron per primitive is driven by an intensity matrix
+    :math:`I_t`,
 
     .. math::
 
-        u_t = u_{t-1} - \nu\, u_{t-1} + \hat I_t,
+        u_t = u_{t-1} - \nu\, u_{t-1} + I_t,
 
     and spikes when :math:`u_t` exceeds a threshold drawn afresh at every step
     from :math:`\mathcal N(\mu_\theta, \sigma_\theta^2)`; it is then reset to 0
-    and held there for ``refractory`` steps. A neuron at rest never fires. Each
-    spike gets the locally smoothed amplitude :math:`\tilde S_{kt}` (a
-    count-weighted Gaussian average of the amplitudes of nearby training events),
-    since generated spikes often land a step or two away from every training
-    event, where :math:`\hat S` is 0.
+    and held there for ``refractory`` steps. A neuron at rest never fires.
+
+    The drive is local to one way of writing the class: a training sample of
+    the class is drawn at random (the *anchor*) and :math:`I` is the intensity
+    matrix of its neighbourhood, the anchor and its ``n_neighbors - 1`` nearest
+    neighbours in the class (codes compared after a Gaussian smoothing over
+    ``neighbor_smoothing`` steps). With ``n_neighbors=None`` it is the class's
+    :math:`\hat I` itself, the model of the method's paper. Real codes need
+    the neighbourhoods: the letters of a class do not share one pattern of
+    events, because one stroke is coded by different, similar primitives, or
+    at different times, in different letters. A class-wide intensity drives
+    every alternative at once, and no threshold then gives coherent samples:
+    on Character Trajectories (K = 20, ``benchmarks/bench_generation.py``) the
+    best class-wide setting had 69 % of its letters recognised (some classes
+    none) at 0.82 times the variety of real letters; neighbourhoods of 3 have
+    91 % at 0.93 times, and 1 would replay single training letters.
+
+    Each spike gets the locally smoothed amplitude :math:`\tilde S_{kt}` of the
+    same samples (a count-weighted Gaussian average of the amplitudes of
+    nearby events), since generated spikes often land a step or two away from
+    every training event, where :math:`\hat S` is 0.
 
     The threshold is absolute, in the units of the intensity: integrated over
-    one of the class's event windows, :math:`\hat I` sums to the fraction of
-    samples having that event (at most 1), and the leak loses a little of it,
-    so the default :math:`\mu_\theta = 0.5` fires about once for an event most
-    samples share and rarely for one few share; the expected number of spikes
-    per primitive then roughly matches the training data's mean count, provided
-    the intensity is concentrated (aligned) within a few ``1 / leak`` steps.
+    one event's window, :math:`I` sums to the fraction of the samples having
+    that event, ``j / n_neighbors`` in a neighbourhood, and the leak loses a
+    little of it. The default :math:`\mu_\theta = 0.4` fires an event that two
+    or three of three neighbours share, and rarely one of a single neighbour.
 
     Parameters
     ----------
     leak : float, default=0.15
         Leak :math:`\nu` in (0, 1); the neuron integrates over about
         ``1 / leak`` steps.
-    refractory : int, default=2
-        Absolute refractory time, in steps.
-    threshold_mean : float, default=0.5
-        Mean threshold :math:`\mu_\theta`, in units of the intensity.
-    threshold_std : float, default=0.1
-        Standard deviation :math:`\sigma_\theta` of the threshold. Above about
-        a quarter of ``threshold_mean`` the per-step redraws fire many spurious
-        spikes on the low background intensity.
+    refractory : int, default=8
+        Absolute refractory time, in steps. It should cover the spread of one
+        event's times within a neighbourhood, or the remainder of a spread
+        event fires a second spike (on Character Trajectories, 2 steps gave
+        88 % recognisable letters instead of 91 %).
+    threshold_mean : float, default=0.4
+        Mean threshold :math:`\mu_\theta`, in units of the intensity. Lower
+        fires the rarer events too: more varied samples, fewer recognisable;
+        higher keeps only the events all neighbours share.
+    threshold_std : float, default=0.05
+        Standard deviation :math:`\sigma_\theta` of the threshold: randomness
+        in which borderline events fire and when. Above about a quarter of
+        ``threshold_mean`` the per-step redraws fire many spurious spikes on
+        any low background intensity.
     amplitude_smoothing : float, default=2.0
         Standard deviation, in steps, of the Gaussian used for
         :math:`\tilde S`; 0 uses the mean amplitude at the step itself.
-        Where no training event is within reach, the mean amplitude of the
-        class's events of that primitive is used.
+        Where no event is within reach, the mean amplitude of the
+        neighbourhood's (or class's) events of that primitive is used.
+    n_neighbors : int or None, default=3
+        Size of the neighbourhoods that drive the neurons; a class with fewer
+        samples uses all of them. The main trade-off between recognisable and
+        varied samples: 1 replays the events of single training samples
+        (copies), larger values recombine more samples, more varied and less
+        coherent, and None uses the whole class.
+    neighbor_smoothing : float, default=8.0
+        Standard deviation, in steps, of the Gaussian smoothing of the codes
+        before neighbours are found, so that samples whose events are a few
+        steps apart count as close; about a quarter of the primitives' length
+        (which the sampler does not see) worked best. 0 compares raw codes.
     random_state : int, RandomState instance or None, default=None
         Seed of :meth:`sample` and :meth:`simulate` when they are not given
         one. Pass an int for reproducible output; with an int, repeated calls
@@ -72,29 +105,30 @@ class IntegrateFireSampler(BaseEstimator):
     class_prior_ : ndarray of shape (n_classes,)
         Relative frequency of each class in the training data.
     intensity_ : ndarray of shape (n_classes, n_components, n_timesteps)
-        Intensity matrices :math:`\hat I`, the drive of the neurons.
+        Intensity matrices :math:`\hat I` of the classes (the drive when
+        ``n_neighbors=None``).
     scaling_ : ndarray of shape (n_classes, n_components, n_timesteps)
         Scaling matrices :math:`\hat S` (0 where no training event fell).
     smoothed_scaling_ : ndarray of shape (n_classes, n_components, n_timesteps)
-        Amplitudes :math:`\tilde S` given to generated spikes.
+        Class-wide amplitudes :math:`\tilde S` (those of the spikes when
+        ``n_neighbors=None``).
     n_features_in_ : int
         Number of primitives (``n_timesteps`` for 2-D input).
 
     See Also
     --------
     ActivityAligner : Aligns the codes this sampler is fitted on.
+    generate : Samples trajectories from a fitted pipeline in one call.
 
     Notes
     -----
     The sampler is a generative model, not a transformer: as the last step of a
     Pipeline, fit the pipeline and draw with ``pipe[-1].sample(...)``; map the
-    codes to trajectories with ``pipe[:-1].inverse_transform(codes)``.
+    codes to trajectories with ``pipe[:-1].inverse_transform(codes)``, or use
+    :func:`generate`.
 
-    An event shared by a fraction ``p`` of a class's samples drives its neuron
-    to about ``p`` (less the leak), so with small threshold noise it is generated
-    almost always when ``p`` is well above ``threshold_mean`` and almost never
-    when well below: samples reproduce the class's typical pattern of events
-    rather than the variability of rare ones.
+    With ``n_neighbors`` set, the sampler keeps the (sparse) training codes, as
+    a nearest-neighbour model does.
 
     Examples
     --------
@@ -119,16 +153,20 @@ class IntegrateFireSampler(BaseEstimator):
         "threshold_mean": [Interval(Real, 0, None, closed="neither")],
         "threshold_std": [Interval(Real, 0, None, closed="left")],
         "amplitude_smoothing": [Interval(Real, 0, None, closed="left")],
+        "n_neighbors": [Interval(Integral, 1, None, closed="left"), None],
+        "neighbor_smoothing": [Interval(Real, 0, None, closed="left")],
         "random_state": ["random_state"],
     }
 
     def __init__(
         self,
         leak=0.15,
-        refractory=2,
-        threshold_mean=0.5,
-        threshold_std=0.1,
+        refractory=8,
+        threshold_mean=0.4,
+        threshold_std=0.05,
         amplitude_smoothing=2.0,
+        n_neighbors=3,
+        neighbor_smoothing=8.0,
         random_state=None,
     ):
         self.leak = leak
@@ -136,6 +174,8 @@ class IntegrateFireSampler(BaseEstimator):
         self.threshold_mean = threshold_mean
         self.threshold_std = threshold_std
         self.amplitude_smoothing = amplitude_smoothing
+        self.n_neighbors = n_neighbors
+        self.neighbor_smoothing = neighbor_smoothing
         self.random_state = random_state
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -169,6 +209,16 @@ class IntegrateFireSampler(BaseEstimator):
         self.smoothed_scaling_ = _integrate_fire.smoothed_amplitudes(
             self.scaling_, counts, self.amplitude_smoothing
         )
+        if self.n_neighbors is not None:
+            self._neighbourhoods = _integrate_fire.class_neighbourhoods(
+                H3, class_index, n_classes, self.n_neighbors, self.neighbor_smoothing
+            )
+            events = H3.reshape(H3.shape[0], -1)
+            self._amplitudes = sparse.csr_array(events.astype(np.float64))
+            self._events = sparse.csr_array((events > 0).astype(np.float64))
+            # Training samples grouped by class, to draw anchors of a class at once.
+            self._by_class = np.argsort(class_index, kind="stable")
+            self._class_sizes = np.bincount(class_index, minlength=n_classes)
         return self
 
     def simulate(self, n_samples=1, y=None, random_state=None):
@@ -189,9 +239,11 @@ class IntegrateFireSampler(BaseEstimator):
         result : Bunch
             ``drive`` (the intensity each neuron receives), ``threshold``,
             ``potential`` (membrane potential before reset), ``spikes`` (bool),
-            ``codes`` (spikes times ``smoothed_scaling_``), all of shape
-            (n_samples, n_components, n_timesteps), and ``labels`` of shape
-            (n_samples,).
+            ``codes`` (spikes times their amplitudes), all of shape
+            (n_samples, n_components, n_timesteps), ``labels`` of shape
+            (n_samples,), and ``anchors``, the index of the training sample
+            whose neighbourhood drove each sample (None when
+            ``n_neighbors=None``).
         """
         check_is_fitted(self)
         if (
@@ -221,12 +273,23 @@ class IntegrateFireSampler(BaseEstimator):
                     f"got an array of shape {np.shape(y)}."
                 )
             class_index = _alignment.encode_labels(self.classes_, y)
-        drive = self.intensity_[class_index]
+        if self.n_neighbors is None:
+            anchors = None
+            drive = self.intensity_[class_index]
+            amplitudes = self.smoothed_scaling_[class_index]
+        else:
+            sizes = self._class_sizes[class_index]
+            starts = (np.cumsum(self._class_sizes) - self._class_sizes)[class_index]
+            pick = np.minimum(
+                (rng.random_sample(n_samples) * sizes).astype(int), sizes - 1
+            )
+            anchors = self._by_class[starts + pick]
+            drive, amplitudes = self._neighbourhood_drive(anchors)
         threshold = rng.normal(self.threshold_mean, self.threshold_std, drive.shape)
         potential, spikes = _integrate_fire.integrate_and_fire(
             drive, threshold, leak=self.leak, refractory=self.refractory
         )
-        codes = np.where(spikes, self.smoothed_scaling_[class_index], 0.0)
+        codes = np.where(spikes, amplitudes, 0.0)
         return Bunch(
             drive=drive,
             threshold=threshold,
@@ -234,7 +297,21 @@ class IntegrateFireSampler(BaseEstimator):
             spikes=spikes,
             codes=codes,
             labels=self.classes_[class_index],
+            anchors=anchors,
         )
+
+    def _neighbourhood_drive(self, anchors):
+        """Intensity and smoothed amplitudes of each anchor's neighbourhood."""
+        shape = (len(anchors),) + self.intensity_.shape[1:]
+        weights = self._neighbourhoods[anchors]
+        drive = (weights @ self._events).toarray().reshape(shape)
+        sums = (weights @ self._amplitudes).toarray().reshape(shape)
+        scaling = np.zeros(shape)
+        np.divide(sums, drive, out=scaling, where=drive > 0)
+        amplitudes = _integrate_fire.smoothed_amplitudes(
+            scaling, drive, self.amplitude_smoothing
+        )
+        return drive, amplitudes
 
     def sample(self, n_samples=1, y=None, random_state=None):
         """Generate activation codes of the requested classes.
@@ -252,7 +329,7 @@ class IntegrateFireSampler(BaseEstimator):
         Returns
         -------
         codes : ndarray of shape (n_samples, n_components, n_timesteps)
-            Spikes scaled by the smoothed scaling matrix, in the aligned frame;
+            Spikes scaled by the smoothed amplitudes, in the aligned frame;
             feed them to ``ActivityAligner.inverse_transform`` and
             ``ShiftSemiNMF.inverse_transform`` to get trajectories.
         labels : ndarray of shape (n_samples,)

@@ -111,15 +111,18 @@ def test_transform_moves_whole_spikes(jittered, fitted):
     assert np.isin(values, H[H > 0]).mean() > 0.99
 
 
-def test_colliding_spikes_add_up_and_outside_ones_drop():
+def test_colliding_spikes_add_up_and_outside_ones_go_to_the_end():
     H = np.zeros((1, 1, 10))
     H[0, 0, [3, 4, 8]] = [1.0, 2.0, 4.0]
     spikes = alignment.spike_trains(H)
     # Around the centre 5, stretch 0.1 sends the spikes to 4.8, 4.9 and 5.3.
     squeezed = alignment.warp_codes(spikes, np.zeros(1), np.full(1, 0.1), float)
     assert_array_equal(squeezed[0, 0], [0, 0, 0, 0, 0, 7.0, 0, 0, 0, 0])
+    # Shifted by 6 to 9, 10 and 14: the last two land on the end, nothing is lost.
     pushed = alignment.warp_codes(spikes, np.full(1, 6.0), np.ones(1), float)
-    assert_array_equal(pushed[0, 0], [0, 0, 0, 0, 0, 0, 0, 0, 0, 1.0])
+    assert_array_equal(pushed[0, 0], [0, 0, 0, 0, 0, 0, 0, 0, 0, 7.0])
+    pulled = alignment.warp_codes(spikes, np.full(1, -4.0), np.ones(1), float)
+    assert_array_equal(pulled[0, 0], [3.0, 0, 0, 0, 4.0, 0, 0, 0, 0, 0])
 
 
 def test_transform_without_labels_uses_best_class(jittered, fitted):

@@ -58,7 +58,12 @@ def test_amplitudes_follow_the_training_events(planted, sampler):
 def test_a_high_threshold_std_fires_spurious_spikes(planted):
     spurious = {}
     for std in (0.1, 0.3):
-        model = IntegrateFireSampler(threshold_std=std, random_state=0)
+        # The whole-class intensity has a background of low intensity around
+        # each event, where per-step threshold draws fire spuriously once the
+        # refractory time (8 steps by default) has passed.
+        model = IntegrateFireSampler(
+            threshold_std=std, refractory=2, n_neighbors=None, random_state=0
+        )
         codes, labels = model.fit(planted.H, planted.y).sample(60)
         distance = _distance_to_planted(planted, model, codes, labels)
         spurious[std] = (distance > 3).sum() / 60
@@ -91,16 +96,56 @@ def test_same_random_state_same_samples(planted, sampler):
     assert_array_equal(sampler.sample(5)[0], sampler.sample(5, random_state=0)[0])
 
 
-def test_simulate_exposes_every_stage(sampler):
+def test_simulate_exposes_every_stage(planted, sampler):
     result = sampler.simulate(4, y=["a", "b", "b", "c"], random_state=1)
     codes, labels = sampler.sample(4, y=["a", "b", "b", "c"], random_state=1)
     assert_array_equal(result.codes, codes)
     assert_array_equal(result.labels, labels)
-    assert_array_equal(result.drive, sampler.intensity_[[0, 1, 1, 2]])
     for name in ("threshold", "potential", "spikes"):
         assert result[name].shape == codes.shape
     assert np.all(result.potential[result.spikes] > result.threshold[result.spikes])
     assert_array_equal(codes > 0, result.spikes)
+    # Each drive is the intensity of the neighbourhood (3 samples, the anchor
+    # among them) of a training sample of the requested class.
+    assert sampler.n_neighbors == 3
+    assert_array_equal(planted.y[result.anchors], labels)
+    assert_allclose(result.drive.sum(axis=-1), 1.0)  # one event per primitive
+    assert_allclose(result.drive * 3, np.round(result.drive * 3))
+    anchor_events = planted.H[result.anchors] > 0
+    assert np.all(result.drive[anchor_events] >= 1 / 3 - 1e-12)
+
+
+def test_whole_class_intensity_drives_every_sample_alike(planted):
+    sampler = IntegrateFireSampler(n_neighbors=None, random_state=0)
+    result = sampler.fit(planted.H, planted.y).simulate(3, y=["a", "c", "c"])
+    assert result.anchors is None
+    assert_array_equal(result.drive, sampler.intensity_[[0, 2, 2]])
+    # A neighbourhood larger than the class is the whole class.
+    large = IntegrateFireSampler(n_neighbors=1000, random_state=0)
+    result = large.fit(planted.H, planted.y).simulate(3, y=["a", "c", "c"])
+    assert_allclose(result.drive, sampler.intensity_[[0, 2, 2]])
+
+
+def test_neighbourhoods_keep_alternative_events_apart():
+    # Half of the class writes its stroke with primitive 0, half with primitive
+    # 1, at the same time: either event, never both.
+    H = np.zeros((20, 2, 30))
+    H[:10, 0, 10] = 1.0
+    H[10:, 1, 10] = 1.0
+    y = np.zeros(20, dtype=int)
+    both, neither = {}, {}
+    for n_neighbors in (5, None):
+        sampler = IntegrateFireSampler(
+            threshold_mean=0.3, n_neighbors=n_neighbors, random_state=0
+        )
+        codes, _ = sampler.fit(H, y).sample(200)
+        fired = codes.any(axis=-1)
+        both[n_neighbors] = fired.all(axis=1).mean()
+        neither[n_neighbors] = (~fired.any(axis=1)).mean()
+    print(f"both events: {both}, neither: {neither}")
+    assert both[5] == 0 and neither[5] == 0
+    # The class-wide intensity drives both neurons with half the samples' events.
+    assert both[None] > 0.5
 
 
 def test_classes_are_drawn_by_training_frequency():
