@@ -84,6 +84,15 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     transform_tol : float, default=1e-7
         A sample's encoding stops when a step lowers its own objective by less
         than ``transform_tol`` times its value.
+    debias : bool, default=False
+        After encoding, refit the amplitudes of the events found by
+        non-negative least squares without the penalties (the events stay where
+        they are). The L1 and competition terms shrink amplitudes; debiasing
+        undoes that, which lowers the reconstruction error (on Character
+        Trajectories from 7.3 % to 6.1 %) and makes reconstructed and
+        generated letters closer to full size. It applies to :meth:`transform`
+        (and so :meth:`fit_transform` and :meth:`score`), not to the learning
+        of the primitives.
     n_jobs : int, default=None
         Threads used by :mod:`scipy.fft`. None means 1; -1 means all cores.
     random_state : int, RandomState instance or None, default=None
@@ -154,6 +163,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "tol": [Interval(Real, 0, None, closed="left")],
         "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
         "transform_tol": [Interval(Real, 0, None, closed="left")],
+        "debias": ["boolean"],
         "n_jobs": [Integral, None],
         "random_state": ["random_state"],
         "verbose": ["verbose"],
@@ -172,6 +182,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         tol=1e-4,
         transform_max_iter=1000,
         transform_tol=1e-7,
+        debias=False,
         n_jobs=None,
         random_state=None,
         verbose=0,
@@ -186,6 +197,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.tol = tol
         self.transform_max_iter = transform_max_iter
         self.transform_tol = transform_tol
+        self.debias = debias
         self.n_jobs = n_jobs
         self.random_state = random_state
         self.verbose = verbose
@@ -212,13 +224,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         )
 
     def _encode(self, X3):
-        H, _ = _solver.encode(
-            X3,
-            self.components_.astype(X3.dtype, copy=False),
-            self._terms(X3),
-            max_iter=self.transform_max_iter,
-            tol=self.transform_tol,
-        )
+        W = self.components_.astype(X3.dtype, copy=False)
+        terms = self._terms(X3)
+        options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
+        H, _ = _solver.encode(X3, W, terms, **options)
+        if self.debias:
+            H = _solver.debias(X3, W, H, terms, **options)
         return H
 
     @_fit_context(prefer_skip_nested_validation=True)

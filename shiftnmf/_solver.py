@@ -15,7 +15,7 @@ keeps :func:`encode` sample-independent. The primitive step is a backtracking
 renormalisation.
 """
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -183,7 +183,7 @@ def codes_lipschitz(W_hat, terms, n_components):
     return bound
 
 
-def codes_step(V, state, W_hat, step, terms, point=None):
+def codes_step(V, state, W_hat, step, terms, point=None, support=None):
     """One projected-gradient step on the codes of every sample.
 
     The step is taken from ``point`` (an extrapolated state, see
@@ -191,6 +191,9 @@ def codes_step(V, state, W_hat, step, terms, point=None):
     the sufficient-decrease condition
     ``f(H+) <= f(Y) + <G, H+ - Y> + ||H+ - Y||^2 / (2 step)`` holds at the point
     ``Y``, and grown for the next call where the first try was accepted.
+
+    With a boolean ``support`` (shape of the codes), codes outside it are held
+    at zero: the projection is onto ``{H >= 0, H = 0 off the support}``.
 
     Returns the new state, the new step sizes, and a mask of the samples whose
     codes moved (the others gave up backtracking and keep ``state``).
@@ -208,6 +211,8 @@ def codes_step(V, state, W_hat, step, terms, point=None):
         H1 = np.multiply(G0, -eta)
         H1 += Y
         np.maximum(H1, 0, out=H1)
+        if support is not None:
+            H1 *= support[todo]
         cand = evaluate(V[todo], H1, W_hat, terms)
         delta = H1 - Y
         model = (
@@ -311,7 +316,7 @@ def reseed_dead_atoms(W, state, dead):
     return W
 
 
-def momentum_codes_step(V, state, previous, momentum, W_hat, step, terms):
+def momentum_codes_step(V, state, previous, momentum, W_hat, step, terms, support=None):
     """An accelerated (FISTA) code step for every sample, restarted where it fails.
 
     The step is taken from ``H + beta (H - H_prev)`` with the per-sample momentum
@@ -324,7 +329,7 @@ def momentum_codes_step(V, state, previous, momentum, W_hat, step, terms):
     momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
     beta = (momentum - 1.0) / momentum_next
     point = extrapolate(state, previous, beta, terms) if beta.any() else None
-    new, step, moved = codes_step(V, state, W_hat, step, terms, point)
+    new, step, moved = codes_step(V, state, W_hat, step, terms, point, support)
     restart = new.f > state.f
     if restart.any():
         rows = np.flatnonzero(restart)
@@ -387,12 +392,13 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     return W, state.H, objective, n_iter, n_reseeded
 
 
-def encode(V, W, terms, *, max_iter, tol):
+def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
     """Codes of ``V`` for fixed primitives ``W``, every sample solved on its own.
 
-    Accelerated projected gradient (:func:`momentum_codes_step`) from zero codes;
-    a sample stops once a step lowers its objective by less than ``tol`` times
-    its value.
+    Accelerated projected gradient (:func:`momentum_codes_step`) from ``H0``
+    (default: zero codes); a sample stops once a step lowers its objective by
+    less than ``tol`` times its value. A boolean ``support`` holds the codes
+    outside it at zero.
 
     Returns
     -------
@@ -401,7 +407,8 @@ def encode(V, W, terms, *, max_iter, tol):
     """
     n_samples = V.shape[0]
     W_hat = spectrum(W, terms.n_fft, terms.workers)
-    H_out = np.zeros((n_samples, W.shape[0], terms.n_timesteps), dtype=V.dtype)
+    shape = (n_samples, W.shape[0], terms.n_timesteps)
+    H_out = np.zeros(shape, dtype=V.dtype) if H0 is None else H0.copy()
     n_iter = np.zeros(n_samples, dtype=int)
     rows = np.arange(n_samples)  # which samples the working arrays hold
     state = evaluate(V, H_out.copy(), W_hat, terms)
@@ -410,7 +417,14 @@ def encode(V, W, terms, *, max_iter, tol):
     momentum = np.ones(n_samples)
     for _ in range(max_iter):
         new, momentum, step, restart, moved = momentum_codes_step(
-            V[rows], state, previous, momentum, W_hat, step, terms
+            V[rows],
+            state,
+            previous,
+            momentum,
+            W_hat,
+            step,
+            terms,
+            None if support is None else support[rows],
         )
         n_iter[rows] += 1
         decrease = state.f - new.f
@@ -427,3 +441,14 @@ def encode(V, W, terms, *, max_iter, tol):
             break
     H_out[rows] = state.H
     return H_out, n_iter
+
+
+def debias(V, W, H, terms, *, max_iter, tol):
+    """Refit the amplitudes of the events in ``H`` by non-negative least squares.
+
+    The events (non-zero entries) are kept and the penalties dropped, which
+    undoes the shrinkage of the amplitudes by the L1 and competition terms.
+    Starting from ``H`` the squared error can only go down.
+    """
+    plain = replace(terms, alpha=0.0, competition=0.0)
+    return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]

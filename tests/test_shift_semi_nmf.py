@@ -289,3 +289,18 @@ def test_n_init_keeps_the_best_initialisation(planted):
         model = ShiftSemiNMF(n_init=1, **{**kwargs, "random_state": rng})
         runs.append(model.fit(planted.data[:40]).objective_[-1])
     assert best.objective_[-1] == pytest.approx(min(runs[1:]))
+
+
+def test_debias_lowers_the_error_and_keeps_the_events(planted, fitted):
+    model, codes = fitted
+    debiased = clone_with(model, debias=True)
+    refit = debiased.transform(planted.data)
+    assert not np.any((refit > 0) & (codes == 0))
+    assert debiased.score(planted.data) > model.score(planted.data)
+    # Shrinkage made the penalised amplitudes too small; the refit raises them.
+    assert refit.sum() > codes.sum()
+
+
+def clone_with(model, **params):
+    clone = pickle.loads(pickle.dumps(model))
+    return clone.set_params(**params)

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from shiftnmf import _solver
-from shiftnmf._convolution import spectrum
+from shiftnmf._convolution import reconstruct, spectrum
 from shiftnmf.datasets import make_motion_primitives
 
 from ._reference import objective as reference_objective
@@ -126,3 +126,27 @@ def test_dead_atoms_are_reseeded_from_residual():
         for s in range(8)
     )
     assert best > 0.5
+
+
+def test_debias_is_non_negative_least_squares_on_the_support():
+    from scipy.optimize import nnls
+
+    d = make_motion_primitives(n_samples=6, noise=0.05, random_state=4)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float64, None)
+    W = d.components
+    H, _ = _solver.encode(d.data, W, terms, max_iter=500, tol=1e-9)
+    refit = _solver.debias(d.data, W, H, terms, max_iter=2000, tol=1e-12)
+    np.testing.assert_array_equal(refit > 0, (H > 0) & (refit > 0))  # no new events
+    for n in range(6):
+        events = np.argwhere(H[n] > 0)
+        # Columns: each event's shifted primitive, truncated to the series (eq. 2).
+        columns = []
+        for k, t in events:
+            unit = np.zeros((1, 4, 100))
+            unit[0, k, t] = 1.0
+            columns.append(reconstruct(unit, W).ravel())
+        amplitudes, _ = nnls(np.column_stack(columns), d.data[n].ravel())
+        np.testing.assert_allclose(refit[n][tuple(events.T)], amplitudes, atol=1e-6)
+    before = np.sum((reconstruct(H, W) - d.data) ** 2)
+    after = np.sum((reconstruct(refit, W) - d.data) ** 2)
+    assert after < before
