@@ -89,10 +89,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         non-negative least squares without the penalties (the events stay where
         they are). The L1 and competition terms shrink amplitudes; debiasing
         undoes that, which lowers the reconstruction error (on Character
-        Trajectories from 7.3 % to 6.1 %) and makes reconstructed and
-        generated letters closer to full size. It applies to :meth:`transform`
-        (and so :meth:`fit_transform` and :meth:`score`), not to the learning
-        of the primitives.
+        Trajectories from 7.3 % to 6.0 % on held-out letters) and makes
+        reconstructed and generated letters closer to full size. It applies to
+        :meth:`transform` (and so :meth:`fit_transform` and :meth:`score`), not
+        to the learning of the primitives.
     n_jobs : int, default=None
         Threads used by :mod:`scipy.fft`. None means 1; -1 means all cores.
     random_state : int, RandomState instance or None, default=None
