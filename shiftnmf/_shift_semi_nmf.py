@@ -107,7 +107,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         The primitives, each of unit norm jointly over channels and lags.
     n_iter_ : int
         Outer iterations run by :meth:`fit` (in the kept initialisation).
-    objective_ : ndarray of shape (n_iter_ + 1,)
+    objective_ : ndarray of shape ``(n_iter_ + 1,)``
         The objective ``F`` at the initialisation and after every iteration
         (of the kept initialisation).
     reconstruction_err_ : float
