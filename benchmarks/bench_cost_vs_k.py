@@ -18,7 +18,8 @@ Run from the repository root, with the data where the loader finds it::
         python benchmarks/bench_cost_vs_k.py --n-letters 40 --max-iter 300
 
 The default run (40 letters per class, 15 fits) takes about three minutes on
-two cores; ``--n-letters 0`` fits on all 2858 letters.
+two cores; ``--n-letters 0 --max-iter 500`` fits on all 2858 letters, in about
+40 minutes.
 """
 
 import argparse
