@@ -14,7 +14,7 @@ integrated, they are new letters.
 # Fit the pipeline
 # ----------------
 # ``K = 20`` primitives, learned from 15 letters of each class (300 of the
-# 2858), so that the example runs in about a minute.
+# 2858), so that the example runs quickly.
 import numpy as np
 from sklearn.model_selection import train_test_split
 from sklearn.pipeline import make_pipeline
