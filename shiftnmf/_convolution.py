@@ -35,24 +35,22 @@ def inverse(x_hat, n_fft, n_keep, workers=None):
 
 def convolve_spectra(H_hat, W_hat):
     """Spectrum of ``sum_k H[:, k] * W[k]``: ``(N, K, F), (K, D, F) -> (N, D, F)``."""
-    # A batch of small (N, K) @ (K, D) products, one per frequency, is what BLAS
-    # handles best here; einsum would loop in C without it.
-    out = np.matmul(H_hat.transpose(2, 0, 1), W_hat.transpose(2, 0, 1))
-    return out.transpose(1, 2, 0)
+    # einsum streams the code spectrum once in its own layout. A batched matmul
+    # over frequencies needs it frequency-major: strided, numpy falls off BLAS
+    # (0.6 s a call at N = 2858), and a contiguous copy costs more than einsum.
+    return np.einsum("nkf,kdf->ndf", H_hat, W_hat)
 
 
 def correlate_spectra_with_atoms(E_hat, W_hat):
     """Spectrum of ``sum_d sum_l E[:, d, t + l] W[k, d, l]``: ``-> (N, K, F)``."""
-    out = np.matmul(E_hat.transpose(2, 0, 1), W_hat.conj().transpose(2, 1, 0))
-    return out.transpose(1, 2, 0)
+    return np.einsum("ndf,kdf->nkf", E_hat, W_hat.conj())
 
 
 def correlate_spectra_with_codes(H_hat, E_hat):
     """Spectrum of ``sum_n sum_s H[n, k, s] E[n, d, s + l]``: ``-> (K, D, F)``."""
     # conj(H)^T E = conj(H^T conj(E)): conjugating E and the small result avoids
     # a copy of the large code spectrum.
-    out = np.matmul(H_hat.transpose(2, 1, 0), E_hat.conj().transpose(2, 0, 1))
-    return out.conj().transpose(1, 2, 0)
+    return np.einsum("nkf,ndf->kdf", H_hat, E_hat.conj()).conj()
 
 
 def reconstruct(H, W, workers=None):
