@@ -680,9 +680,12 @@ def build_parser():
         "demo",
         parents=[common],
         help="learn primitives from built-in synthetic data (offline, ~10 s)",
-        description="Generate synthetic movements from known primitives, learn "
-        "the primitives back, and write a text summary (summary.txt) and a figure "
-        "of true vs learned primitives (primitives.png, needs matplotlib).",
+        description="Generate synthetic movements of 3 classes from known "
+        "primitives, learn the primitives back, align their timing per class and "
+        "generate new movements; write a text summary (summary.txt), the new "
+        "movements (generated.npz) and figures of true vs learned primitives and "
+        "of generated vs real movements (primitives.png, generated.png; need "
+        "matplotlib).",
     )
     demo.add_argument(
         "--out",

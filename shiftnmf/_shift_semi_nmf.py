@@ -61,7 +61,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         reconstruction term). It trades isolated events for reconstruction: on
         held-out Character Trajectories letters (K = 20) 0.1 gives 5.9 events per
         letter, 19 % of them with another activation within 4 steps and a relative
-        error of 0.049; 0.2 gives 4.5 events, 7 % and 0.073; 0.3 gives 4.1
+        squared error ``||V - R||^2 / ||V||^2`` of 0.049; 0.2 gives 4.5 events,
+        7 % and 0.073; 0.3 gives 4.1
         events, 5 % and 0.086; 0 gives smeared traces of about 100 activations.
     competition_width : float, default=None
         Full width ``w`` (in time steps) of the triangular competition kernel: two
