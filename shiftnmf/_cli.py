@@ -679,7 +679,7 @@ def build_parser():
     demo = commands.add_parser(
         "demo",
         parents=[common],
-        help="learn primitives from built-in synthetic data (offline, ~10 s)",
+        help="learn, align and generate on built-in synthetic data (offline, ~5 s)",
         description="Generate synthetic movements of 3 classes from known "
         "primitives, learn the primitives back, align their timing per class and "
         "generate new movements; write a text summary (summary.txt), the new "
