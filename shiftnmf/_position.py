@@ -113,9 +113,14 @@ def _check_lengths(lengths, n_samples, n_timesteps):
 def _integrate(V3, lengths, dt, after_end):
     dtype = V3.dtype if np.issubdtype(V3.dtype, np.floating) else np.float64
     V3 = V3.astype(dtype, copy=False)
-    if lengths is None:
+    inside = None
+    if lengths is not None:
+        inside = np.arange(V3.shape[2]) < lengths[:, None, None]
+    # NaN or inf would silently spoil every later position of the path.
+    if not np.all(np.isfinite(V3 if inside is None else np.where(inside, V3, 0))):
+        raise ValueError("X contains NaN or infinity inside the trajectories.")
+    if inside is None:
         return dt * np.cumsum(V3, axis=-1)
-    inside = np.arange(V3.shape[2]) < lengths[:, None, None]
     # Zeroing the padding before the sum makes the positions after the end equal
     # to the last one: that is "hold", and the mask below turns it into "nan".
     P = dt * np.cumsum(np.where(inside, V3, 0), axis=-1)

@@ -230,8 +230,15 @@ def test_velocity_to_position_of_a_list_keeps_the_lengths():
         (np.ones((2, 1, 4, 1)), {}, "ndim=4"),
         (np.array([["a", "b"]]), {}, "real numeric array"),
         ([np.ones((2, 3))], {"lengths": [3]}, "lengths must be None for a list"),
+        (np.full((1, 2, 3), np.nan), {}, "NaN or infinity"),
+        ([np.array([[1.0, np.inf]])], {}, "NaN or infinity"),
     ],
 )
 def test_velocity_to_position_rejects_bad_input(X, kwargs, message):
     with pytest.raises(ValueError, match=message):
         velocity_to_position(X, **kwargs)
+
+
+def test_velocity_to_position_ignores_nan_in_the_padding():
+    V = np.array([[[1.0, 1.0, np.nan]]])
+    np.testing.assert_array_equal(velocity_to_position(V, lengths=[2])[0, 0], [1, 2, 2])
