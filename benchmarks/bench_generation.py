@@ -48,6 +48,14 @@ sampler, skips them (about a minute then). Without it a
 temporary folder shares the fit between the pipelines of one run.
 ``--max-iter`` and ``--n-train`` make a quicker, rougher run. Everything is
 seeded by ``--random-state`` (default 0).
+
+``--debias`` evaluates ``ShiftSemiNMF(debias=True)``: the amplitudes of the
+events found are refitted without the penalties. Debiasing changes the codes,
+not the primitives, so the ShiftSemiNMF is fitted (or taken from the cache)
+exactly as without the flag, switched to ``debias=True``, and the training
+letters re-encoded with it; every pipeline's later steps are fitted on those
+codes, and the reconstructed letters (ceiling, novelty reference) are decoded
+from debiased codes too.
 """
 
 import argparse
@@ -62,7 +70,7 @@ from scipy.spatial.distance import cdist, pdist
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.model_selection import train_test_split
 from sklearn.neighbors import KNeighborsClassifier
-from sklearn.pipeline import make_pipeline
+from sklearn.pipeline import Pipeline, make_pipeline
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -167,6 +175,10 @@ def _reconstruct(nmf, X):
     return nmf.inverse_transform(nmf.transform(X))
 
 
+def _encode(nmf, X):
+    return nmf.transform(X)
+
+
 def generated_scores(pipe, evaluation, n_per_class, random_state):
     y = np.repeat(evaluation.classes, n_per_class)
     trajectories, labels = generate(pipe, len(y), y=y, random_state=random_state)
@@ -182,6 +194,11 @@ def main(argv=None):
     parser.add_argument("--n-per-class", type=int, default=20)
     parser.add_argument("--n-reconstructed", type=int, default=20, help="per class")
     parser.add_argument("--random-state", type=int, default=0)
+    parser.add_argument(
+        "--debias",
+        action="store_true",
+        help="re-encode with ShiftSemiNMF(debias=True) (same fitted primitives)",
+    )
     args = parser.parse_args(argv)
     seed = args.random_state
 
@@ -205,19 +222,41 @@ def main(argv=None):
 
     with tempfile.TemporaryDirectory() as scratch:
         memory = args.cache or scratch
+        cache = joblib.Memory(memory, verbose=0)
+
+        codes = None
+        if args.debias:
+            # The same cached fit as the plain pipelines' first step, then the
+            # training letters re-encoded with debiased amplitudes.
+            start = time.perf_counter()
+            fitted = make_pipeline(
+                ShiftSemiNMF(**nmf_params), "passthrough", memory=memory
+            ).fit(X, y)[0]
+            fitted.set_params(debias=True)
+            codes = cache.cache(_encode)(fitted, X)
+            print(
+                f"ShiftSemiNMF fitted and training letters re-encoded with "
+                f"debias=True in {time.perf_counter() - start:.0f} s"
+            )
 
         def fit(aligner, sampler, *middle):
             start = time.perf_counter()
-            pipe = make_pipeline(
-                ShiftSemiNMF(**nmf_params), aligner, *middle, sampler, memory=memory
-            ).fit(X, y)
+            if codes is None:
+                pipe = make_pipeline(
+                    ShiftSemiNMF(**nmf_params), aligner, *middle, sampler, memory=memory
+                ).fit(X, y)
+            else:
+                tail = make_pipeline(aligner, *middle, sampler, memory=memory)
+                tail.fit(codes, y)
+                pipe = Pipeline([("shiftseminmf", fitted), *tail.steps])
             return pipe, time.perf_counter() - start
 
         pipe, elapsed = fit(ActivityAligner(), IntegrateFireSampler(random_state=seed))
         nmf = pipe[0]
         print(
             f"Pipeline fitted in {elapsed:.0f} s (ShiftSemiNMF: {nmf.n_iter_} "
-            f"iterations, reconstruction error {nmf.reconstruction_err_:.1f})"
+            f"iterations, reconstruction error {nmf.reconstruction_err_:.1f}, "
+            f"debias={nmf.debias})"
         )
 
         # Real letters through the learned primitives: the test letters show what
@@ -230,10 +269,13 @@ def main(argv=None):
             ]
         )
         start = time.perf_counter()
-        reconstruct = joblib.Memory(memory, verbose=0).cache(_reconstruct)
+        reconstruct = cache.cache(_reconstruct)
         test_letters = reconstruct(nmf, test.data[subset])
+        train_letters = (
+            reconstruct(nmf, X) if codes is None else nmf.inverse_transform(codes)
+        )
         evaluation.set_novelty_reference(
-            pen_shapes(reconstruct(nmf, X)),
+            pen_shapes(train_letters),
             y,
             pen_shapes(test_letters),
             test.target[subset],
