@@ -252,8 +252,8 @@ def extrapolate(state, previous, beta, terms):
     return State(H, None, E, smoothed, half_squared_norms(E), pen)
 
 
-def atoms_step(V, state, W, mu, terms):
-    """One gradient step on the unit-norm primitives ``W`` (time domain).
+def atoms_step(V, state, W, W_hat, mu, terms):
+    """One gradient step on the unit-norm primitives ``W`` (spectrum ``W_hat``).
 
     The gradient's radial component is removed, a step of size ``mu`` taken and
     the primitives renormalised; ``mu`` is halved until the Armijo condition holds.
@@ -262,7 +262,6 @@ def atoms_step(V, state, W, mu, terms):
     """
     G = tangent(atoms_gradient(state, terms), W)
     g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
-    W_hat = spectrum(W, terms.n_fft, terms.workers)
     if g2 == 0.0:
         return W, W_hat, state, mu
     rec_old = float(state.rec.sum())
@@ -367,7 +366,7 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
             V, state, previous, momentum, W_hat, step, terms
         )
         previous, state = state, new
-        W, W_hat, state, mu = atoms_step(V, state, W, mu, terms)
+        W, W_hat, state, mu = atoms_step(V, state, W, W_hat, mu, terms)
         previous.E = inverse(
             convolve_spectra(previous.H_hat, W_hat),
             terms.n_fft,
