@@ -9,13 +9,21 @@ convolution of the activations summed over primitives, ``s = sum_k H[:, k]``:
 
 ``h_n = <s_n, z * s_n> - ||H_n||^2``  and
 ``dh/dH[n,k,t] = 2 ((z * s_n)[t] - H[n,k,t])``.
+
+The kernel is wide (``2 L`` steps) but the convolution is of one series per
+sample, so it is done by FFT. Codes are component-major, ``(K, N, T)``, as in
+:mod:`shiftnmf._convolution`.
 """
 
 import math
 
 import numpy as np
+from scipy import fft as sp_fft
 
-from ._convolution import inverse, spectrum
+
+def fft_length(n_timesteps, max_lag):
+    """Fast FFT length holding a linear convolution with lags up to ``max_lag``."""
+    return sp_fft.next_fast_len(n_timesteps + max_lag, real=True)
 
 
 def kernel_max_lag(width):
@@ -40,28 +48,30 @@ def kernel_spectrum(width, n_fft, dtype):
         circular[-m:] = z[:m]
     # The kernel is symmetric, so its spectrum is real: keeping only the real part
     # halves the cost of every product with it.
-    return spectrum(circular, n_fft).real.astype(dtype, copy=False)
+    return sp_fft.rfft(circular).real.astype(dtype, copy=False)
 
 
 def smoothed_total_activity(total, z_hat, n_fft, n_timesteps, workers=None):
-    """``z * total`` of shape ``(N, T)`` for ``total = sum_k H[:, k]``."""
-    return inverse(spectrum(total, n_fft, workers) * z_hat, n_fft, n_timesteps, workers)
+    """``z * total`` of shape ``(N, T)`` for ``total = sum_k H[k]``."""
+    total_hat = sp_fft.rfft(total, n=n_fft, axis=-1, workers=workers)
+    total_hat *= z_hat
+    return sp_fft.irfft(total_hat, n=n_fft, axis=-1, workers=workers)[:, :n_timesteps]
 
 
 def competition_per_sample(H, total, smoothed):
-    """``h_n`` for every sample, given ``total = sum_k H[:, k]`` and ``z * total``."""
+    """``h_n`` for every sample, given ``total = sum_k H[k]`` and ``z * total``."""
     return np.einsum("nt,nt->n", total, smoothed, dtype=np.float64) - np.einsum(
-        "nkt,nkt->n", H, H, dtype=np.float64
+        "knt,knt->n", H, H, dtype=np.float64
     )
 
 
 def competition_gradient(H, smoothed, weight, offset=0.0, *, out):
-    """Add ``weight * dh/dH + offset`` to ``out`` (shape ``(N, K, T)``) in place.
+    """Add ``weight * dh/dH + offset`` to ``out`` (shape ``(K, N, T)``) in place.
 
     ``dh/dH = 2 (z * sum_k H[:, k] - H)``; folding the per-step terms into one
     ``(N, T)`` array first saves passes over the large code arrays.
     """
     per_step = (2.0 * weight) * smoothed + offset
-    out += per_step[:, None, :]
+    out += per_step
     out -= (2.0 * weight) * H
     return out

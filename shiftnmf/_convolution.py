@@ -1,75 +1,193 @@
-"""Temporal convolutions and correlations of the model, computed in Fourier space.
+"""Temporal convolutions and correlations of the model, computed directly.
 
-Shapes (``F = n_fft // 2 + 1`` frequencies):
+The reconstruction (eq. 2) is the linear convolution truncated to the first
+``T`` steps, ``R[n, d, t] = sum_k sum_s H[n, k, s] W[k, d, t - s]``.
 
-* codes ``H`` ``(n_samples, n_components, n_timesteps)``, spectrum ``(N, K, F)``;
-* primitives ``W`` ``(n_components, n_channels, atom_length)``, spectrum
-  ``(K, D, F)``;
-* trajectories / residuals ``(n_samples, n_channels, n_timesteps)``, spectrum
-  ``(N, D, F)``.
+The primitives are short (``L`` = 32 against ``T`` ~ 200), so both directions
+are done as one matrix product per block of samples against all ``D * L``
+lags of the primitives, which runs at BLAS speed. Codes are laid out
+*component-major* here, ``(n_components, n_samples, n_timesteps)``: a block of
+samples is then a ``(K, b * T)`` matrix without any copy. Residuals and
+trajectories keep the public ``(n_samples, n_channels, n_timesteps)`` layout.
 
-The reconstruction is the linear convolution of eq. 2 truncated to the first
-``n_timesteps`` steps: ``R[n, d, t] = sum_k sum_s H[n, k, s] W[k, d, t - s]``.
-All transforms use an FFT length of at least ``n_timesteps + max_lag`` so that
-circular wrap-around never reaches the steps that are kept.
+Once the codes are sparse (a few events per sample), the reconstruction and
+the primitives' gradient are computed from the events alone; see
+:func:`_is_sparse`.
 """
 
 import numpy as np
-from scipy import fft as sp_fft
+from numpy.lib.stride_tricks import as_strided, sliding_window_view
+
+# Working memory per block of samples (the im2col matrix of the residual and
+# the lagged products of the codes): small enough to stay in the CPU cache.
+_BLOCK_BYTES = 4 * 2**20
+
+# Below this fraction of non-zero codes the event-wise kernels are cheaper:
+# an event costs about 300 times more than a code entry in the dense product
+# (measured at K = 20, L = 32), see benchmarks/bench_fit.py.
+_SPARSE_DENSITY = 0.003
 
 
-def fft_length(n_timesteps, max_lag):
-    """Fast FFT length holding a linear convolution with lags up to ``max_lag``."""
-    return sp_fft.next_fast_len(n_timesteps + max_lag, real=True)
+def block_rows(n_channels, atom_length, n_timesteps, itemsize):
+    """Samples per block so that one block's lagged arrays fit ``_BLOCK_BYTES``."""
+    per_sample = n_channels * atom_length * (n_timesteps + atom_length) * itemsize
+    return max(1, _BLOCK_BYTES // per_sample)
 
 
-def spectrum(x, n_fft, workers=None):
-    """Real FFT of ``x`` along its last axis, zero-padded to ``n_fft``."""
-    return sp_fft.rfft(x, n=n_fft, axis=-1, workers=workers)
+def blocks(n_samples, rows):
+    """Slices covering ``range(n_samples)`` in steps of ``rows``."""
+    return [slice(a, min(a + rows, n_samples)) for a in range(0, n_samples, rows)]
 
 
-def inverse(x_hat, n_fft, n_keep, workers=None):
-    """Inverse of :func:`spectrum`, keeping the first ``n_keep`` steps."""
-    return sp_fft.irfft(x_hat, n=n_fft, axis=-1, workers=workers)[..., :n_keep]
+def codes_major(H):
+    """``(N, K, T)`` codes as a contiguous ``(K, N, T)`` array."""
+    return np.ascontiguousarray(H.transpose(1, 0, 2))
 
 
-def convolve_spectra(H_hat, W_hat):
-    """Spectrum of ``sum_k H[:, k] * W[k]``: ``(N, K, F), (K, D, F) -> (N, D, F)``."""
-    # einsum streams the code spectrum once in its own layout. A batched matmul
-    # over frequencies needs it frequency-major: strided, numpy falls off BLAS
-    # (0.6 s a call at N = 2858), and a contiguous copy costs more than einsum.
-    return np.einsum("nkf,kdf->ndf", H_hat, W_hat)
+def samples_major(Hk):
+    """Inverse of :func:`codes_major`."""
+    return np.ascontiguousarray(Hk.transpose(1, 0, 2))
 
 
-def correlate_spectra_with_atoms(E_hat, W_hat):
-    """Spectrum of ``sum_d sum_l E[:, d, t + l] W[k, d, l]``: ``-> (N, K, F)``."""
-    return np.einsum("ndf,kdf->nkf", E_hat, W_hat.conj())
+def _is_sparse(Hk):
+    """Non-zero mask of the codes if they are sparse enough for event kernels."""
+    mask = Hk != 0
+    if np.count_nonzero(mask) <= _SPARSE_DENSITY * mask.size:
+        return mask
+    return None
 
 
-def correlate_spectra_with_codes(H_hat, E_hat):
-    """Spectrum of ``sum_n sum_s H[n, k, s] E[n, d, s + l]``: ``-> (K, D, F)``."""
-    # conj(H)^T E = conj(H^T conj(E)): conjugating E and the small result avoids
-    # a copy of the large code spectrum.
-    return np.einsum("nkf,ndf->kdf", H_hat, E_hat.conj()).conj()
+def _events(Hk, mask):
+    """``(k, n, t, value)`` of the non-zero codes."""
+    flat = np.flatnonzero(mask)
+    k, rest = np.divmod(flat, Hk.shape[1] * Hk.shape[2])
+    n, t = np.divmod(rest, Hk.shape[2])
+    return k, n, t, Hk.reshape(-1)[flat]
 
 
-def reconstruct(H, W, workers=None):
+def _lag_offsets(n_channels, atom_length, stride):
+    """Flat offsets of the ``D * L`` entries a primitive touches from one event."""
+    return (np.arange(n_channels)[:, None] * stride + np.arange(atom_length)).ravel()
+
+
+def _padded(E, atom_length):
+    """``E`` followed by ``L - 1`` zero steps, so every lag window is in bounds."""
+    N, D, T = E.shape
+    out = np.zeros((N, D, T + atom_length - 1), dtype=E.dtype)
+    out[:, :, :T] = E
+    return out
+
+
+def _windows(E, atom_length):
+    """im2col ``(D * L, N * T)`` of ``E``: ``[(d, l), (n, t)]`` is ``E[n, d, t+l]``."""
+    N, D, T = E.shape
+    view = sliding_window_view(_padded(E, atom_length), T, axis=2)  # (N, D, L, T)
+    return np.ascontiguousarray(view.transpose(1, 2, 0, 3)).reshape(D * atom_length, -1)
+
+
+def correlate_atoms(E, W):
+    """``G[k, n, t] = sum_d sum_l W[k, d, l] E[n, d, t + l]`` (``E`` is 0 past ``T``).
+
+    The gradient of ``1/2 ||E||^2`` with respect to the codes when ``E = R - V``.
+
+    Parameters
+    ----------
+    E : ndarray of shape (n_samples, n_channels, n_timesteps)
+    W : ndarray of shape (n_components, n_channels, atom_length)
+
+    Returns
+    -------
+    G : ndarray of shape (n_components, n_samples, n_timesteps)
+    """
+    N, D, T = E.shape
+    K, _, L = W.shape
+    G = np.empty((K, N * T), dtype=E.dtype)
+    W_rows = W.reshape(K, D * L).astype(E.dtype, copy=False)
+    for rows in blocks(N, block_rows(D, L, T, E.itemsize)):
+        cols = slice(rows.start * T, rows.stop * T)
+        np.matmul(W_rows, _windows(E[rows], L), out=G[:, cols])
+    G = G.reshape(K, N, T)
+    return G
+
+
+def convolve(Hk, W):
+    """Reconstruction ``R`` of shape ``(N, D, T)`` from codes ``Hk`` ``(K, N, T)``."""
+    K, N, T = Hk.shape
+    _, D, L = W.shape
+    W = W.astype(Hk.dtype, copy=False)
+    R = np.empty((N, D, T), dtype=Hk.dtype)
+    rows_per_block = block_rows(D, L, T, Hk.itemsize)
+    lagged = np.zeros((D * L, min(N, rows_per_block), T + L - 1), dtype=Hk.dtype)
+    W_cols = np.ascontiguousarray(W.transpose(1, 2, 0)).reshape(D * L, K)
+    for rows in blocks(N, rows_per_block):
+        block = Hk[:, rows]
+        mask = _is_sparse(block)
+        if mask is not None:
+            R[rows] = _convolve_events(block, mask, W)
+            continue
+        b = block.shape[1]
+        # lagged[(d, l), n, L - 1 + s] = sum_k W[k, d, l] H[k, n, s]; the first
+        # L - 1 steps stay zero, so R[n, d, t] = sum_l lagged[(d, l), n, L-1+t-l]
+        # is a sum along a strided diagonal view.
+        out = lagged[:, :b]
+        out[:, :, L - 1 :] = (W_cols @ block.reshape(K, -1)).reshape(D * L, b, T)
+        s_dl, s_n, s_t = out.strides
+        diagonal = as_strided(
+            out[:, :, L - 1 :],
+            shape=(b, D, L, T),
+            strides=(s_n, L * s_dl, s_dl - s_t, s_t),
+            writeable=False,
+        )
+        np.sum(diagonal, axis=2, out=R[rows])
+    return R
+
+
+def _convolve_events(Hk, mask, W):
+    K, N, T = Hk.shape
+    _, D, L = W.shape
+    k, n, t, h = _events(Hk, mask)
+    stride = T + L - 1
+    index = (n * (D * stride) + t)[:, None] + _lag_offsets(D, L, stride)
+    values = h[:, None] * W.reshape(K, D * L)[k]
+    R = np.bincount(index.ravel(), values.ravel(), minlength=N * D * stride)
+    return R.reshape(N, D, stride)[:, :, :T]
+
+
+def correlate_codes(Hk, E, atom_length):
+    """``G[k, d, l] = sum_n sum_t H[k, n, t] E[n, d, t + l]`` of shape ``(K, D, L)``.
+
+    The gradient of ``1/2 ||E||^2`` with respect to the primitives when
+    ``E = R - V``.
+    """
+    K, N, T = Hk.shape
+    D, L = E.shape[1], atom_length
+    G = np.zeros((K, D * L), dtype=np.result_type(Hk, E))
+    for rows in blocks(N, block_rows(D, L, T, E.itemsize)):
+        block = Hk[:, rows]
+        mask = _is_sparse(block)
+        if mask is None:
+            G += block.reshape(K, -1) @ _windows(E[rows], L).T
+            continue
+        k, n, t, h = _events(block, mask)
+        stride = T + L - 1
+        index = (n * (D * stride) + t)[:, None] + _lag_offsets(D, L, stride)
+        windows = _padded(E[rows], L).reshape(-1)[index]  # (n_events, D * L)
+        weights = np.zeros((K, h.size), dtype=G.dtype)
+        weights[k, np.arange(h.size)] = h
+        G += weights @ windows
+    return G.reshape(K, D, L)
+
+
+def reconstruct(H, W):
     """Trajectories ``(N, D, T)`` generated by codes ``H`` and primitives ``W`` (eq. 2).
 
     Parameters
     ----------
     H : ndarray of shape (n_samples, n_components, n_timesteps)
     W : ndarray of shape (n_components, n_channels, atom_length)
-    workers : int, default=None
-        Threads for :mod:`scipy.fft`.
 
     Returns
     -------
     R : ndarray of shape (n_samples, n_channels, n_timesteps)
     """
-    n_timesteps = H.shape[2]
-    n_fft = fft_length(n_timesteps, W.shape[2])
-    R_hat = convolve_spectra(
-        spectrum(H, n_fft, workers), spectrum(W.astype(H.dtype, copy=False), n_fft)
-    )
-    return inverse(R_hat, n_fft, n_timesteps, workers)
+    return convolve(codes_major(H), W)

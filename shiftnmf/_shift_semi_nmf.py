@@ -95,7 +95,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         :meth:`transform` (and so :meth:`fit_transform` and :meth:`score`), not
         to the learning of the primitives.
     n_jobs : int, default=None
-        Threads used by :mod:`scipy.fft`. None means 1; -1 means all cores.
+        Threads of the matrix products (BLAS) and of :mod:`scipy.fft`. None
+        means 1; -1 means all cores.
     random_state : int, RandomState instance or None, default=None
         Seeds the initialisations of :meth:`fit` (:meth:`transform` is
         deterministic).
@@ -333,7 +334,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        residual = reconstruct(H, W, terms.workers) - X3
+        residual = reconstruct(H, W) - X3
         self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
         self._fit_layout = layout
 

@@ -13,26 +13,36 @@ backtracking on the projected-gradient sufficient-decrease condition. This also
 keeps :func:`encode` sample-independent. The primitive step is a backtracking
 (Armijo) step along the gradient with its radial part removed, followed by
 renormalisation.
+
+Codes are held component-major, ``(K, N, T)``, inside the solver (see
+:mod:`shiftnmf._convolution`); :func:`fit` and :func:`encode` take and return
+the public ``(N, K, T)`` layout. The code step runs over blocks of samples, so
+that the many element-wise passes of one step stay in the CPU cache.
 """
 
+import os
 from dataclasses import dataclass, replace
 
 import numpy as np
+from scipy import fft as sp_fft
+from threadpoolctl import threadpool_limits
 
 from ._competition import (
     competition_gradient,
     competition_per_sample,
+    fft_length,
     kernel_max_lag,
     kernel_spectrum,
     smoothed_total_activity,
 )
 from ._convolution import (
-    convolve_spectra,
-    correlate_spectra_with_atoms,
-    correlate_spectra_with_codes,
-    fft_length,
-    inverse,
-    spectrum,
+    block_rows,
+    blocks,
+    codes_major,
+    convolve,
+    correlate_atoms,
+    correlate_codes,
+    samples_major,
 )
 
 # Backtracking halves a step at most this often before giving up on a sample for
@@ -44,7 +54,7 @@ _ARMIJO = 1e-4
 
 @dataclass(frozen=True)
 class Terms:
-    """Hyper-parameters and FFT set-up shared by all solver steps."""
+    """Hyper-parameters and FFT set-up (of the competition) shared by all steps."""
 
     alpha: float
     competition: float
@@ -52,12 +62,11 @@ class Terms:
     atom_length: int
     n_fft: int
     z_hat: np.ndarray
-    workers: int | None
+    workers: int | None  # threads of scipy.fft and of BLAS (None: library default)
 
     @classmethod
     def build(cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers):
-        max_lag = max(atom_length - 1, kernel_max_lag(width)) + 1
-        n_fft = fft_length(n_timesteps, max_lag)
+        n_fft = fft_length(n_timesteps, kernel_max_lag(width) + 1)
         return cls(
             alpha=float(alpha),
             competition=float(competition),
@@ -73,10 +82,9 @@ class Terms:
 class State:
     """Codes with everything derived from them that the next step needs."""
 
-    H: np.ndarray  # (N, K, T)
-    H_hat: np.ndarray  # (N, K, F)
+    H: np.ndarray  # (K, N, T)
     E: np.ndarray  # residual R - V, (N, D, T)
-    smoothed: np.ndarray | None  # z * sum_k H[:, k], (N, T)
+    smoothed: np.ndarray | None  # z * sum_k H[k], (N, T)
     rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
     pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
 
@@ -85,24 +93,36 @@ class State:
         return self.rec + self.pen
 
     def take(self, idx):
+        """The samples ``idx`` (views for a slice, copies for an index array)."""
         smoothed = None if self.smoothed is None else self.smoothed[idx]
         return State(
-            self.H[idx],
-            self.H_hat[idx],
-            self.E[idx],
-            smoothed,
-            self.rec[idx],
-            self.pen[idx],
+            self.H[:, idx], self.E[idx], smoothed, self.rec[idx], self.pen[idx]
         )
 
     def put(self, idx, other):
-        self.H[idx] = other.H
-        self.H_hat[idx] = other.H_hat
+        self.H[:, idx] = other.H
         self.E[idx] = other.E
         if self.smoothed is not None:
             self.smoothed[idx] = other.smoothed
         self.rec[idx] = other.rec
         self.pen[idx] = other.pen
+
+    def empty_like(self):
+        smoothed = None if self.smoothed is None else np.empty_like(self.smoothed)
+        return State(
+            np.empty_like(self.H),
+            np.empty_like(self.E),
+            smoothed,
+            np.empty_like(self.rec),
+            np.empty_like(self.pen),
+        )
+
+
+def _blas_threads(workers):
+    """BLAS thread count for ``workers`` (scipy.fft's convention: -1 is all cores)."""
+    if workers is None or workers > 0:
+        return workers
+    return max(1, (os.cpu_count() or 1) + 1 + workers)
 
 
 def unit_normalize(W):
@@ -115,20 +135,17 @@ def half_squared_norms(E):
     return 0.5 * np.einsum("ndt,ndt->n", E, E, dtype=np.float64)
 
 
-def evaluate(V, H, W_hat, terms):
-    """The state (and per-sample objective) of codes ``H`` for primitives ``W_hat``."""
-    H_hat = spectrum(H, terms.n_fft, terms.workers)
-    E = inverse(
-        convolve_spectra(H_hat, W_hat), terms.n_fft, terms.n_timesteps, terms.workers
-    )
+def evaluate(V, H, W, terms):
+    """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``."""
+    E = convolve(H, W)
     E -= V
     smoothed, pen = _penalties(H, terms)
-    return State(H, H_hat, E, smoothed, half_squared_norms(E), pen)
+    return State(H, E, smoothed, half_squared_norms(E), pen)
 
 
 def _penalties(H, terms):
     """Smoothed total activity (None without competition) and per-sample penalties."""
-    total = H.sum(axis=1)
+    total = H.sum(axis=0)
     pen = terms.alpha * total.sum(axis=1, dtype=np.float64)
     smoothed = None
     if terms.competition > 0:
@@ -139,15 +156,9 @@ def _penalties(H, terms):
     return smoothed, pen
 
 
-def codes_gradient(state, W_hat, terms):
-    """``dF/dH`` of shape ``(N, K, T)``."""
-    E_hat = spectrum(state.E, terms.n_fft, terms.workers)
-    G = inverse(
-        correlate_spectra_with_atoms(E_hat, W_hat),
-        terms.n_fft,
-        terms.n_timesteps,
-        terms.workers,
-    )
+def codes_gradient(state, W, terms):
+    """``dF/dH`` of shape ``(K, N, T)``."""
+    G = correlate_atoms(state.E, W)
     if terms.competition > 0:
         competition_gradient(
             state.H, state.smoothed, terms.competition, offset=terms.alpha, out=G
@@ -159,66 +170,46 @@ def codes_gradient(state, W_hat, terms):
 
 def atoms_gradient(state, terms):
     """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives."""
-    E_hat = spectrum(state.E, terms.n_fft, terms.workers)
-    return inverse(
-        correlate_spectra_with_codes(state.H_hat, E_hat),
-        terms.n_fft,
-        terms.atom_length,
-        terms.workers,
-    )
+    return correlate_codes(state.H, state.E, terms.atom_length)
 
 
-def tangent(G, W_hat_time):
+def tangent(G, W_hat):
     """``G`` with its radial part along each unit-norm primitive removed."""
-    radial = np.einsum("kdl,kdl->k", G, W_hat_time)
-    return G - radial[:, None, None] * W_hat_time
+    radial = np.einsum("kdl,kdl->k", G, W_hat)
+    return G - radial[:, None, None] * W_hat
 
 
-def codes_lipschitz(W_hat, terms, n_components):
+def codes_lipschitz(W, terms):
     """Upper bound on the curvature of F in H, used for the first code step."""
+    W_hat = sp_fft.rfft(W, n=fft_length(terms.n_timesteps, terms.atom_length))
     per_frequency = np.linalg.svd(W_hat.transpose(2, 0, 1), compute_uv=False)
     bound = float(per_frequency.max()) ** 2
     if terms.competition > 0:
-        bound += 2 * terms.competition * (n_components * float(terms.z_hat.max()) + 1)
+        bound += 2 * terms.competition * (W.shape[0] * float(terms.z_hat.max()) + 1)
     return bound
 
 
-def codes_step(V, state, W_hat, step, terms, point=None, support=None):
-    """One projected-gradient step on the codes of every sample.
-
-    The step is taken from ``point`` (an extrapolated state, see
-    :func:`extrapolate`; default ``state``). ``step`` (per sample) is halved until
-    the sufficient-decrease condition
-    ``f(H+) <= f(Y) + <G, H+ - Y> + ||H+ - Y||^2 / (2 step)`` holds at the point
-    ``Y``, and grown for the next call where the first try was accepted.
-
-    With a boolean ``support`` (shape of the codes), codes outside it are held
-    at zero: the projection is onto ``{H >= 0, H = 0 off the support}``.
-
-    Returns the new state, the new step sizes, and a mask of the samples whose
-    codes moved (the others gave up backtracking and keep ``state``).
-    """
-    base = state if point is None else point
-    G = codes_gradient(base, W_hat, terms)
-    step = step.copy()
+def _codes_step_block(V, state, base, W, step, terms, support):
+    """The backtracking code step of :func:`momentum_codes_step` on a few samples."""
+    G = codes_gradient(base, W, terms)
     f_base = base.f
     slack = 16 * np.finfo(state.H.dtype).eps * np.abs(f_base)
     result = None
     todo = slice(None)
     for _ in range(_MAX_BACKTRACKS + 1):
-        Y, G0 = base.H[todo], G[todo]
-        eta = step[todo].astype(Y.dtype)[:, None, None]
+        Y, G0 = base.H[:, todo], G[:, todo]
+        eta = step[todo].astype(Y.dtype)[None, :, None]
         H1 = np.multiply(G0, -eta)
         H1 += Y
         np.maximum(H1, 0, out=H1)
         if support is not None:
-            H1 *= support[todo]
-        cand = evaluate(V[todo], H1, W_hat, terms)
+            H1 *= support[:, todo]
+        cand = evaluate(V[todo], H1, W, terms)
         delta = H1 - Y
         model = (
             f_base[todo]
-            + np.einsum("nkt,nkt->n", G0, delta, dtype=np.float64)
-            + np.einsum("nkt,nkt->n", delta, delta, dtype=np.float64) / (2 * step[todo])
+            + np.einsum("knt,knt->n", G0, delta, dtype=np.float64)
+            + np.einsum("knt,knt->n", delta, delta, dtype=np.float64) / (2 * step[todo])
         )
         ok = cand.f <= model + slack[todo]
         if result is None:
@@ -232,61 +223,106 @@ def codes_step(V, state, W_hat, step, terms, point=None, support=None):
         if todo.size == 0:
             break
         step[todo] *= 0.5
-    moved = np.ones(state.H.shape[0], dtype=bool)
+    moved = np.ones(state.H.shape[1], dtype=bool)
     if todo.size:
         result.put(todo, state.take(todo))
         moved[todo] = False
-    return result, step, moved
+    return result, moved
 
 
 def extrapolate(state, previous, beta, terms):
     """The state at ``H + beta (H - H_prev)`` (per-sample ``beta``).
 
-    The residual is linear in ``H``, so the extrapolated point needs no transform
-    of the codes; only the cheap penalties are recomputed.
+    The residual is linear in ``H``, so the extrapolated point needs no
+    reconstruction; only the cheap penalties are recomputed.
     """
     b = beta.astype(state.H.dtype)
-    H = state.H + b[:, None, None] * (state.H - previous.H)
+    H = state.H + b[None, :, None] * (state.H - previous.H)
     E = state.E + b[:, None, None] * (state.E - previous.E)
     smoothed, pen = _penalties(H, terms)
-    return State(H, None, E, smoothed, half_squared_norms(E), pen)
+    return State(H, E, smoothed, half_squared_norms(E), pen)
 
 
-def atoms_step(V, state, W, W_hat, mu, terms):
-    """One gradient step on the unit-norm primitives ``W`` (spectrum ``W_hat``).
+def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=None):
+    """An accelerated (FISTA) projected-gradient step on the codes of every sample.
+
+    The step is taken from ``Y = H + beta (H - H_prev)`` with the per-sample
+    momentum ``beta`` of FISTA. Each sample's step size is halved until the
+    sufficient-decrease condition
+    ``f(H+) <= f(Y) + <G, H+ - Y> + ||H+ - Y||^2 / (2 step)`` holds, and grown for
+    the next call where the first try was accepted. Where the result would
+    raise a sample's objective, that sample keeps its codes and its momentum
+    restarts, so F never increases.
+
+    With a boolean ``support`` (shape of the codes, ``(K, N, T)``), codes outside
+    it are held at zero: the projection is onto ``{H >= 0, H = 0 off it}``.
+
+    Returns the new state, momentum, step sizes, and masks of the samples that
+    restarted and of those whose codes moved (the others gave up backtracking).
+    """
+    momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
+    beta = (momentum - 1.0) / momentum_next
+    new = state.empty_like()
+    step = step.copy()
+    moved = np.empty(state.H.shape[1], dtype=bool)
+    restart = np.empty(state.H.shape[1], dtype=bool)
+    D, T = state.E.shape[1:]
+    for rows in blocks(len(step), block_rows(D, terms.atom_length, T, V.itemsize)):
+        current = state.take(rows)
+        base = current
+        if beta[rows].any():
+            base = extrapolate(current, previous.take(rows), beta[rows], terms)
+        block, moved[rows] = _codes_step_block(
+            V[rows],
+            current,
+            base,
+            W,
+            step[rows],
+            terms,
+            None if support is None else support[:, rows],
+        )
+        restart[rows] = block.f > current.f
+        worse = np.flatnonzero(restart[rows])
+        if worse.size:
+            block.put(worse, current.take(worse))
+        new.put(rows, block)
+    momentum = np.where(restart, 1.0, momentum_next)
+    return new, momentum, step, restart, moved
+
+
+def atoms_step(V, state, W, mu, terms):
+    """One gradient step on the unit-norm primitives ``W``.
 
     The gradient's radial component is removed, a step of size ``mu`` taken and
     the primitives renormalised; ``mu`` is halved until the Armijo condition holds.
 
-    Returns the new primitives, their spectrum, the updated state and step size.
+    Returns the new primitives, the updated state and step size.
     """
     G = tangent(atoms_gradient(state, terms), W)
     g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
     if g2 == 0.0:
-        return W, W_hat, state, mu
+        return W, state, mu
     rec_old = float(state.rec.sum())
     slack = 16 * np.finfo(W.dtype).eps * rec_old
     for attempt in range(_MAX_BACKTRACKS + 1):
         W1 = unit_normalize(W - W.dtype.type(mu) * G)
-        W1_hat = spectrum(W1, terms.n_fft, terms.workers)
-        E1 = inverse(
-            convolve_spectra(state.H_hat, W1_hat),
-            terms.n_fft,
-            terms.n_timesteps,
-            terms.workers,
-        )
+        E1 = convolve(state.H, W1)
         E1 -= V
         rec1 = half_squared_norms(E1)
         if rec1.sum() <= rec_old - _ARMIJO * mu * g2 + slack:
-            new_state = State(state.H, state.H_hat, E1, state.smoothed, rec1, state.pen)
-            return W1, W1_hat, new_state, mu * (_GROW if attempt == 0 else 1.0)
+            new_state = State(state.H, E1, state.smoothed, rec1, state.pen)
+            return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
         mu *= 0.5
-    return W, W_hat, state, mu
+    return W, state, mu
 
 
-def atoms_lipschitz(state):
+def atoms_lipschitz(state, terms):
     """Upper bound on the curvature of F in W, used for the first primitive step."""
-    power = np.einsum("nkf,nkf->f", state.H_hat, state.H_hat.conj()).real
+    n_fft = fft_length(terms.n_timesteps, terms.atom_length)
+    power = np.zeros(n_fft // 2 + 1)
+    for H_k in state.H:  # one primitive at a time bounds the spectra's memory
+        H_hat = sp_fft.rfft(H_k, n=n_fft, workers=terms.workers)
+        power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
     return max(float(power.max()), np.finfo(np.float64).tiny)
 
 
@@ -315,34 +351,18 @@ def reseed_dead_atoms(W, state, dead):
     return W
 
 
-def momentum_codes_step(V, state, previous, momentum, W_hat, step, terms, support=None):
-    """An accelerated (FISTA) code step for every sample, restarted where it fails.
-
-    The step is taken from ``H + beta (H - H_prev)`` with the per-sample momentum
-    ``beta`` of FISTA. Where the result would raise a sample's objective, that
-    sample keeps its codes and its momentum restarts, so F never increases.
-
-    Returns the new state, momentum, step sizes, and masks of the samples that
-    restarted and of those whose codes moved.
-    """
-    momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
-    beta = (momentum - 1.0) / momentum_next
-    point = extrapolate(state, previous, beta, terms) if beta.any() else None
-    new, step, moved = codes_step(V, state, W_hat, step, terms, point, support)
-    restart = new.f > state.f
-    if restart.any():
-        rows = np.flatnonzero(restart)
-        new.put(rows, state.take(rows))
-    momentum = np.where(restart, 1.0, momentum_next)
-    return new, momentum, step, restart, moved
-
-
 def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     """Alternate code and primitive steps from ``(W, H)`` until F settles.
 
     The code steps carry per-sample momentum across primitive steps; the previous
-    codes' residual is recomputed with the new primitives (cheap: their spectrum
-    is kept) so that the extrapolation stays exact.
+    codes' residual is recomputed with the new primitives so that the
+    extrapolation stays exact.
+
+    Parameters
+    ----------
+    V : ndarray (N, D, T)
+    W : ndarray (K, D, L), unit-norm initial primitives
+    H : ndarray (N, K, T), non-negative initial codes
 
     Returns
     -------
@@ -352,33 +372,31 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     n_iter : int
     n_reseeded : int, primitives re-seeded because they had lost all activations
     """
-    W_hat = spectrum(W, terms.n_fft, terms.workers)
-    state = evaluate(V, H, W_hat, terms)
+    with threadpool_limits(_blas_threads(terms.workers), user_api="blas"):
+        return _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback)
+
+
+def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
+    state = evaluate(V, codes_major(H), W, terms)
     previous = state
     momentum = np.ones(V.shape[0])
-    step = np.full(V.shape[0], 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
-    mu = 1.0 / atoms_lipschitz(state)
+    step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
+    mu = 1.0 / atoms_lipschitz(state, terms)
     objective = [float(state.f.sum())]
     n_reseeded = 0
     n_iter = 0
     for n_iter in range(1, max_iter + 1):
         new, momentum, step, _, _ = momentum_codes_step(
-            V, state, previous, momentum, W_hat, step, terms
+            V, state, previous, momentum, W, step, terms
         )
         previous, state = state, new
-        W, W_hat, state, mu = atoms_step(V, state, W, W_hat, mu, terms)
-        previous.E = inverse(
-            convolve_spectra(previous.H_hat, W_hat),
-            terms.n_fft,
-            terms.n_timesteps,
-            terms.workers,
-        )
+        W, state, mu = atoms_step(V, state, W, mu, terms)
+        previous.E = convolve(previous.H, W)
         previous.E -= V
         if reseed_interval and n_iter % reseed_interval == 0:
-            dead = state.H.max(axis=(0, 2)) <= 0
+            dead = state.H.max(axis=(1, 2)) <= 0
             if dead.any():
                 W = reseed_dead_atoms(W, state, dead)
-                W_hat = spectrum(W, terms.n_fft, terms.workers)
                 n_reseeded += int(dead.sum())
                 # The previous codes may use the replaced primitives: restart.
                 previous, momentum = state, np.ones_like(momentum)
@@ -388,7 +406,7 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
         last = objective[-2]
         if tol > 0 and last - objective[-1] <= tol * abs(last):
             break
-    return W, state.H, objective, n_iter, n_reseeded
+    return W, samples_major(state.H), objective, n_iter, n_reseeded
 
 
 def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
@@ -397,22 +415,27 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
     Accelerated projected gradient (:func:`momentum_codes_step`) from ``H0``
     (default: zero codes); a sample stops once a step lowers its objective by
     less than ``tol`` times its value. A boolean ``support`` holds the codes
-    outside it at zero.
+    outside it at zero. ``H0``, ``support`` and the result are ``(N, K, T)``.
 
     Returns
     -------
     H : ndarray (N, K, T)
     n_iter : ndarray of int (N,), code steps used per sample
     """
+    with threadpool_limits(_blas_threads(terms.workers), user_api="blas"):
+        return _encode(V, W, terms, max_iter, tol, H0, support)
+
+
+def _encode(V, W, terms, max_iter, tol, H0, support):
     n_samples = V.shape[0]
-    W_hat = spectrum(W, terms.n_fft, terms.workers)
-    shape = (n_samples, W.shape[0], terms.n_timesteps)
-    H_out = np.zeros(shape, dtype=V.dtype) if H0 is None else H0.copy()
+    shape = (W.shape[0], n_samples, terms.n_timesteps)
+    H_out = np.zeros(shape, dtype=V.dtype) if H0 is None else codes_major(H0)
+    support = None if support is None else codes_major(support)
     n_iter = np.zeros(n_samples, dtype=int)
     rows = np.arange(n_samples)  # which samples the working arrays hold
-    state = evaluate(V, H_out.copy(), W_hat, terms)
+    state = evaluate(V, H_out.copy(), W, terms)
     previous = state
-    step = np.full(n_samples, 1.0 / codes_lipschitz(W_hat, terms, W.shape[0]))
+    step = np.full(n_samples, 1.0 / codes_lipschitz(W, terms))
     momentum = np.ones(n_samples)
     for _ in range(max_iter):
         new, momentum, step, restart, moved = momentum_codes_step(
@@ -420,10 +443,10 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
             state,
             previous,
             momentum,
-            W_hat,
+            W,
             step,
             terms,
-            None if support is None else support[rows],
+            None if support is None else support[:, rows],
         )
         n_iter[rows] += 1
         decrease = state.f - new.f
@@ -432,14 +455,14 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
         )
         previous, state = state, new
         if done.any():
-            H_out[rows[done]] = state.H[done]
+            H_out[:, rows[done]] = state.H[:, done]
             keep = np.flatnonzero(~done)
             rows, step, momentum = rows[keep], step[keep], momentum[keep]
             state, previous = state.take(keep), previous.take(keep)
         if rows.size == 0:
             break
-    H_out[rows] = state.H
-    return H_out, n_iter
+    H_out[:, rows] = state.H
+    return samples_major(H_out), n_iter
 
 
 def debias(V, W, H, terms, *, max_iter, tol):

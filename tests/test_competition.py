@@ -4,24 +4,27 @@ import pytest
 from shiftnmf._competition import (
     competition_gradient,
     competition_per_sample,
+    fft_length,
     kernel_max_lag,
     kernel_spectrum,
     smoothed_total_activity,
     triangular_kernel,
 )
-from shiftnmf._convolution import fft_length
+from shiftnmf._convolution import codes_major, samples_major
 
 from ._reference import competition as reference_competition
 
 
 def _penalty_and_gradient(H, width):
+    """Penalty per sample and gradient ``(N, K, T)`` of codes ``H`` ``(N, K, T)``."""
     T = H.shape[2]
     n_fft = fft_length(T, kernel_max_lag(width) + 1)
     z_hat = kernel_spectrum(width, n_fft, H.dtype)
-    total = H.sum(axis=1)
+    Hk = codes_major(H)  # the solver's layout
+    total = Hk.sum(axis=0)
     smoothed = smoothed_total_activity(total, z_hat, n_fft, T)
-    gradient = competition_gradient(H, smoothed, 1.0, out=np.zeros_like(H))
-    return competition_per_sample(H, total, smoothed), gradient
+    gradient = competition_gradient(Hk, smoothed, 1.0, out=np.zeros_like(Hk))
+    return competition_per_sample(Hk, total, smoothed), samples_major(gradient)
 
 
 def test_triangular_kernel_shape():

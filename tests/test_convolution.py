@@ -1,13 +1,14 @@
 import numpy as np
 import pytest
 
+from shiftnmf import _convolution
 from shiftnmf._convolution import (
-    correlate_spectra_with_atoms,
-    correlate_spectra_with_codes,
-    fft_length,
-    inverse,
+    codes_major,
+    convolve,
+    correlate_atoms,
+    correlate_codes,
     reconstruct,
-    spectrum,
+    samples_major,
 )
 
 from ._reference import reconstruct as reference_reconstruct
@@ -22,28 +23,67 @@ def problem():
     return H, W, E
 
 
-def test_reconstruct_matches_direct_convolution(problem):
+@pytest.fixture(params=["dense", "events"])
+def kernels(request, monkeypatch):
+    """Run a test with the dense products, then with the event-wise kernels."""
+    density = 0.0 if request.param == "dense" else 1.0
+    monkeypatch.setattr(_convolution, "_SPARSE_DENSITY", density)
+    return request.param
+
+
+def test_reconstruct_matches_direct_convolution(problem, kernels):
     H, W, _ = problem
+    H[:, :, ::3] = 0  # events and gaps, boundaries included
     np.testing.assert_allclose(
         reconstruct(H, W), reference_reconstruct(H, W), atol=1e-12
     )
 
 
-def test_correlations_are_adjoints_of_the_convolution(problem):
+def test_correlations_are_adjoints_of_the_convolution(problem, kernels):
     # <E, conv(H, W)> = <corr_W(E), H> = <corr_H(E), W>: both correlations are
     # the exact adjoints (gradients) of eq. 2, boundaries included.
     H, W, E = problem
-    T, L = H.shape[2], W.shape[2]
-    n_fft = fft_length(T, L)
-    E_hat, H_hat, W_hat = spectrum(E, n_fft), spectrum(H, n_fft), spectrum(W, n_fft)
     lhs = np.sum(E * reference_reconstruct(H, W))
-    corr_h = inverse(correlate_spectra_with_atoms(E_hat, W_hat), n_fft, T)
-    corr_w = inverse(correlate_spectra_with_codes(H_hat, E_hat), n_fft, L)
+    corr_h = samples_major(correlate_atoms(E, W))
+    corr_w = correlate_codes(codes_major(H), E, W.shape[2])
     assert corr_h.shape == H.shape and corr_w.shape == W.shape
     np.testing.assert_allclose(np.sum(corr_h * H), lhs, rtol=1e-12)
     np.testing.assert_allclose(np.sum(corr_w * W), lhs, rtol=1e-12)
 
 
-def test_float32_stays_float32(problem):
-    H, W, _ = problem
-    assert reconstruct(H.astype(np.float32), W.astype(np.float32)).dtype == np.float32
+def test_blocks_cover_many_samples(monkeypatch):
+    # Several blocks, some sparse and some dense, give the same result as one.
+    rng = np.random.default_rng(1)
+    H = np.abs(rng.standard_normal((9, 3, 30)))
+    H[:5] *= rng.random(H[:5].shape) < 0.01
+    W = rng.standard_normal((3, 2, 6))
+    E = rng.standard_normal((9, 2, 30))
+    expected = (
+        reference_reconstruct(H, W),
+        samples_major(correlate_atoms(E, W)),
+        correlate_codes(codes_major(H), E, 6),
+    )
+    monkeypatch.setattr(_convolution, "_BLOCK_BYTES", 1)  # one sample per block
+    monkeypatch.setattr(_convolution, "_SPARSE_DENSITY", 0.05)
+    np.testing.assert_allclose(reconstruct(H, W), expected[0], atol=1e-12)
+    np.testing.assert_allclose(
+        samples_major(correlate_atoms(E, W)), expected[1], atol=1e-12
+    )
+    np.testing.assert_allclose(
+        correlate_codes(codes_major(H), E, 6), expected[2], atol=1e-12
+    )
+
+
+def test_zero_codes_reconstruct_zero(problem, kernels):
+    H, W, E = problem
+    assert not reconstruct(np.zeros_like(H), W).any()
+    assert not correlate_codes(codes_major(np.zeros_like(H)), E, 7).any()
+
+
+def test_float32_stays_float32(problem, kernels):
+    H, W, E = problem
+    H32, W32, E32 = (a.astype(np.float32) for a in (H, W, E))
+    assert reconstruct(H32, W32).dtype == np.float32
+    assert correlate_atoms(E32, W32).dtype == np.float32
+    assert correlate_codes(codes_major(H32), E32, 7).dtype == np.float32
+    assert convolve(codes_major(H32), W).dtype == np.float32

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from shiftnmf import _solver
-from shiftnmf._convolution import reconstruct, spectrum
+from shiftnmf._convolution import codes_major, reconstruct, samples_major
 from shiftnmf.datasets import make_motion_primitives
 
 from ._reference import objective as reference_objective
@@ -22,7 +22,7 @@ def problem():
 
 def _state(V, W, H, terms):
     W_unit = _solver.unit_normalize(W)
-    return W_unit, _solver.evaluate(V, H, spectrum(W_unit, terms.n_fft), terms)
+    return W_unit, _solver.evaluate(V, codes_major(H), W_unit, terms)
 
 
 def test_objective_matches_reference(problem):
@@ -35,7 +35,7 @@ def test_objective_matches_reference(problem):
 def test_codes_gradient_matches_finite_differences(problem):
     V, W, H, terms = problem
     W_unit, state = _state(V, W, H, terms)
-    G = _solver.codes_gradient(state, spectrum(W_unit, terms.n_fft), terms)
+    G = samples_major(_solver.codes_gradient(state, W_unit, terms))
     eps = 1e-6
     for idx in [(0, 0, 0), (1, 2, 17), (0, 1, 9), (1, 0, 14), (0, 2, 3)]:
         Hp, Hm = H.copy(), H.copy()
@@ -110,7 +110,7 @@ def test_dead_atoms_are_reseeded_from_residual():
     W = d.components.copy()
     H = d.activations.copy()
     H[:, 3] = 0.0
-    state = _solver.evaluate(d.data, H, spectrum(W, terms.n_fft), terms)
+    state = _solver.evaluate(d.data, codes_major(H), W, terms)
     dead = np.array([False, False, False, True])
     W_new = _solver.reseed_dead_atoms(W, state, dead)
     np.testing.assert_array_equal(W_new[:3], W[:3])
