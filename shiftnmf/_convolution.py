@@ -11,9 +11,11 @@ samples is then a ``(K, b * T)`` matrix without any copy. Residuals and
 trajectories keep the public ``(n_samples, n_channels, n_timesteps)`` layout.
 
 Once the codes are sparse (a few events per sample), the reconstruction and
-the primitives' gradient are computed from the events alone; see
-:func:`_is_sparse`.
+the primitives' gradient are computed from the events alone
+(:func:`find_events`).
 """
+
+from typing import NamedTuple
 
 import numpy as np
 from numpy.lib.stride_tricks import as_strided, sliding_window_view
@@ -22,10 +24,10 @@ from numpy.lib.stride_tricks import as_strided, sliding_window_view
 # the lagged products of the codes): small enough to stay in the CPU cache.
 _BLOCK_BYTES = 4 * 2**20
 
-# Below this fraction of non-zero codes the event-wise kernels are cheaper:
-# an event costs about 300 times more than a code entry in the dense product
-# (measured at K = 20, L = 32), see benchmarks/bench_fit.py.
-_SPARSE_DENSITY = 0.003
+# Below this fraction of non-zero codes the event-wise kernels are cheaper: an
+# event costs about 60 times more than a code entry in the dense products
+# (measured at K = 20, L = 32, N = 2858 with benchmarks/bench_kernels.py).
+_SPARSE_DENSITY = 0.015
 
 
 def block_rows(n_channels, atom_length, n_timesteps, itemsize):
@@ -49,25 +51,31 @@ def samples_major(Hk):
     return np.ascontiguousarray(Hk.transpose(1, 0, 2))
 
 
-def _is_sparse(Hk):
-    """Non-zero mask of the codes if they are sparse enough for event kernels."""
+class Events(NamedTuple):
+    """The non-zero codes of a ``(K, N, T)`` array, in its flat order."""
+
+    k: np.ndarray
+    n: np.ndarray
+    t: np.ndarray
+    value: np.ndarray
+
+
+def find_events(Hk):
+    """The :class:`Events` of codes ``Hk``, or None if they are too dense to pay."""
     mask = Hk != 0
-    if np.count_nonzero(mask) <= _SPARSE_DENSITY * mask.size:
-        return mask
-    return None
-
-
-def _events(Hk, mask):
-    """``(k, n, t, value)`` of the non-zero codes."""
+    if np.count_nonzero(mask) > _SPARSE_DENSITY * mask.size:
+        return None
     flat = np.flatnonzero(mask)
     k, rest = np.divmod(flat, Hk.shape[1] * Hk.shape[2])
     n, t = np.divmod(rest, Hk.shape[2])
-    return k, n, t, Hk.reshape(-1)[flat]
+    return Events(k, n, t, Hk.reshape(-1)[flat])
 
 
-def _lag_offsets(n_channels, atom_length, stride):
-    """Flat offsets of the ``D * L`` entries a primitive touches from one event."""
-    return (np.arange(n_channels)[:, None] * stride + np.arange(atom_length)).ravel()
+def _event_index(events, n_channels, atom_length, n_timesteps):
+    """Flat indices into ``(N, D, T + L - 1)`` of the ``D * L`` steps of each event."""
+    stride = n_timesteps + atom_length - 1
+    lags = np.arange(n_channels)[:, None] * stride + np.arange(atom_length)
+    return (events.n * (n_channels * stride) + events.t)[:, None] + lags.ravel()
 
 
 def _padded(E, atom_length):
@@ -110,21 +118,25 @@ def correlate_atoms(E, W):
     return G
 
 
-def convolve(Hk, W):
-    """Reconstruction ``R`` of shape ``(N, D, T)`` from codes ``Hk`` ``(K, N, T)``."""
+def convolve(Hk, W, events):
+    """Reconstruction ``R`` of shape ``(N, D, T)`` from codes ``Hk`` ``(K, N, T)``.
+
+    ``events`` is ``find_events(Hk)``, passed in because callers reuse it.
+    """
     K, N, T = Hk.shape
     _, D, L = W.shape
     W = W.astype(Hk.dtype, copy=False)
+    if events is not None:
+        index = _event_index(events, D, L, T)
+        values = events.value[:, None] * W.reshape(K, D * L)[events.k]
+        R = np.bincount(index.ravel(), values.ravel(), minlength=N * D * (T + L - 1))
+        return R.reshape(N, D, -1)[:, :, :T].astype(Hk.dtype)
     R = np.empty((N, D, T), dtype=Hk.dtype)
     rows_per_block = block_rows(D, L, T, Hk.itemsize)
     lagged = np.zeros((D * L, min(N, rows_per_block), T + L - 1), dtype=Hk.dtype)
     W_cols = np.ascontiguousarray(W.transpose(1, 2, 0)).reshape(D * L, K)
     for rows in blocks(N, rows_per_block):
         block = Hk[:, rows]
-        mask = _is_sparse(block)
-        if mask is not None:
-            R[rows] = _convolve_events(block, mask, W)
-            continue
         b = block.shape[1]
         # lagged[(d, l), n, L - 1 + s] = sum_k W[k, d, l] H[k, n, s]; the first
         # L - 1 steps stay zero, so R[n, d, t] = sum_l lagged[(d, l), n, L-1+t-l]
@@ -142,39 +154,24 @@ def convolve(Hk, W):
     return R
 
 
-def _convolve_events(Hk, mask, W):
-    K, N, T = Hk.shape
-    _, D, L = W.shape
-    k, n, t, h = _events(Hk, mask)
-    stride = T + L - 1
-    index = (n * (D * stride) + t)[:, None] + _lag_offsets(D, L, stride)
-    values = h[:, None] * W.reshape(K, D * L)[k]
-    R = np.bincount(index.ravel(), values.ravel(), minlength=N * D * stride)
-    return R.reshape(N, D, stride)[:, :, :T]
-
-
-def correlate_codes(Hk, E, atom_length):
+def correlate_codes(Hk, E, atom_length, events):
     """``G[k, d, l] = sum_n sum_t H[k, n, t] E[n, d, t + l]`` of shape ``(K, D, L)``.
 
     The gradient of ``1/2 ||E||^2`` with respect to the primitives when
-    ``E = R - V``.
+    ``E = R - V``; ``events`` is ``find_events(Hk)``.
     """
     K, N, T = Hk.shape
     D, L = E.shape[1], atom_length
-    G = np.zeros((K, D * L), dtype=np.result_type(Hk, E))
+    dtype = np.result_type(Hk, E)
+    if events is not None:
+        index = _event_index(events, D, L, T)
+        windows = _padded(E, L).reshape(-1)[index]  # (n_events, D * L)
+        weights = np.zeros((K, events.k.size), dtype=dtype)
+        weights[events.k, np.arange(events.k.size)] = events.value
+        return (weights @ windows).reshape(K, D, L)
+    G = np.zeros((K, D * L), dtype=dtype)
     for rows in blocks(N, block_rows(D, L, T, E.itemsize)):
-        block = Hk[:, rows]
-        mask = _is_sparse(block)
-        if mask is None:
-            G += block.reshape(K, -1) @ _windows(E[rows], L).T
-            continue
-        k, n, t, h = _events(block, mask)
-        stride = T + L - 1
-        index = (n * (D * stride) + t)[:, None] + _lag_offsets(D, L, stride)
-        windows = _padded(E[rows], L).reshape(-1)[index]  # (n_events, D * L)
-        weights = np.zeros((K, h.size), dtype=G.dtype)
-        weights[k, np.arange(h.size)] = h
-        G += weights @ windows
+        G += Hk[:, rows].reshape(K, -1) @ _windows(E[rows], L).T
     return G.reshape(K, D, L)
 
 
@@ -190,4 +187,5 @@ def reconstruct(H, W):
     -------
     R : ndarray of shape (n_samples, n_channels, n_timesteps)
     """
-    return convolve(codes_major(H), W)
+    Hk = codes_major(H)
+    return convolve(Hk, W, find_events(Hk))

@@ -21,7 +21,8 @@ that the many element-wise passes of one step stay in the CPU cache.
 """
 
 import os
-from dataclasses import dataclass, replace
+from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -42,14 +43,16 @@ from ._convolution import (
     convolve,
     correlate_atoms,
     correlate_codes,
+    find_events,
     samples_major,
 )
 
 # Backtracking halves a step at most this often before giving up on a sample for
 # this iteration (its codes then stay as they were, which cannot raise F).
 _MAX_BACKTRACKS = 40
-_GROW = 2.0
+_GROW = 1.5
 _ARMIJO = 1e-4
+_UNKNOWN = object()
 
 
 @dataclass(frozen=True)
@@ -62,7 +65,7 @@ class Terms:
     atom_length: int
     n_fft: int
     z_hat: np.ndarray
-    workers: int | None  # threads of scipy.fft and of BLAS (None: library default)
+    workers: int | None  # threads over blocks of samples and of scipy.fft
 
     @classmethod
     def build(cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers):
@@ -87,10 +90,17 @@ class State:
     smoothed: np.ndarray | None  # z * sum_k H[k], (N, T)
     rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
     pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
+    # find_events(H), found once and shared by all the kernels that use H.
+    known_events: object = field(default=_UNKNOWN, repr=False)
 
     @property
     def f(self):
         return self.rec + self.pen
+
+    def events(self):
+        if self.known_events is _UNKNOWN:
+            self.known_events = find_events(self.H)
+        return self.known_events
 
     def take(self, idx):
         """The samples ``idx`` (views for a slice, copies for an index array)."""
@@ -106,6 +116,7 @@ class State:
             self.smoothed[idx] = other.smoothed
         self.rec[idx] = other.rec
         self.pen[idx] = other.pen
+        self.known_events = _UNKNOWN
 
     def empty_like(self):
         smoothed = None if self.smoothed is None else np.empty_like(self.smoothed)
@@ -118,11 +129,28 @@ class State:
         )
 
 
-def _blas_threads(workers):
-    """BLAS thread count for ``workers`` (scipy.fft's convention: -1 is all cores)."""
-    if workers is None or workers > 0:
+def _n_threads(workers):
+    """Thread count for ``workers`` (scipy.fft's convention: -1 is all cores)."""
+    if workers is None:
+        return 1
+    if workers > 0:
         return workers
     return max(1, (os.cpu_count() or 1) + 1 + workers)
+
+
+def _for_each(function, items, n_threads):
+    """``function(item)`` for every item, on ``n_threads`` threads.
+
+    The blocks of samples are independent and NumPy releases the GIL in its
+    loops and matrix products, so threads share the work without copies.
+    """
+    if n_threads == 1 or len(items) == 1:
+        for item in items:
+            function(item)
+        return
+    with ThreadPoolExecutor(n_threads) as pool:
+        for _ in pool.map(function, items):
+            pass
 
 
 def unit_normalize(W):
@@ -137,10 +165,11 @@ def half_squared_norms(E):
 
 def evaluate(V, H, W, terms):
     """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``."""
-    E = convolve(H, W)
+    events = find_events(H)
+    E = convolve(H, W, events)
     E -= V
     smoothed, pen = _penalties(H, terms)
-    return State(H, E, smoothed, half_squared_norms(E), pen)
+    return State(H, E, smoothed, half_squared_norms(E), pen, events)
 
 
 def _penalties(H, terms):
@@ -170,7 +199,7 @@ def codes_gradient(state, W, terms):
 
 def atoms_gradient(state, terms):
     """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives."""
-    return correlate_codes(state.H, state.E, terms.atom_length)
+    return correlate_codes(state.H, state.E, terms.atom_length, state.events())
 
 
 def tangent(G, W_hat):
@@ -266,8 +295,8 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     step = step.copy()
     moved = np.empty(state.H.shape[1], dtype=bool)
     restart = np.empty(state.H.shape[1], dtype=bool)
-    D, T = state.E.shape[1:]
-    for rows in blocks(len(step), block_rows(D, terms.atom_length, T, V.itemsize)):
+
+    def step_rows(rows):
         current = state.take(rows)
         base = current
         if beta[rows].any():
@@ -286,6 +315,10 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
         if worse.size:
             block.put(worse, current.take(worse))
         new.put(rows, block)
+
+    D, T = state.E.shape[1:]
+    rows = blocks(len(step), block_rows(D, terms.atom_length, T, V.itemsize))
+    _for_each(step_rows, rows, _n_threads(terms.workers))
     momentum = np.where(restart, 1.0, momentum_next)
     return new, momentum, step, restart, moved
 
@@ -306,11 +339,13 @@ def atoms_step(V, state, W, mu, terms):
     slack = 16 * np.finfo(W.dtype).eps * rec_old
     for attempt in range(_MAX_BACKTRACKS + 1):
         W1 = unit_normalize(W - W.dtype.type(mu) * G)
-        E1 = convolve(state.H, W1)
+        E1 = convolve(state.H, W1, state.events())
         E1 -= V
         rec1 = half_squared_norms(E1)
         if rec1.sum() <= rec_old - _ARMIJO * mu * g2 + slack:
-            new_state = State(state.H, E1, state.smoothed, rec1, state.pen)
+            new_state = State(
+                state.H, E1, state.smoothed, rec1, state.pen, state.events()
+            )
             return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
         mu *= 0.5
     return W, state, mu
@@ -372,7 +407,9 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     n_iter : int
     n_reseeded : int, primitives re-seeded because they had lost all activations
     """
-    with threadpool_limits(_blas_threads(terms.workers), user_api="blas"):
+    # Threads share the blocks of samples (see _for_each); BLAS in each block
+    # stays single-threaded, since its small products gain nothing from more.
+    with threadpool_limits(1, user_api="blas"):
         return _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback)
 
 
@@ -391,7 +428,7 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
         )
         previous, state = state, new
         W, state, mu = atoms_step(V, state, W, mu, terms)
-        previous.E = convolve(previous.H, W)
+        previous.E = convolve(previous.H, W, previous.events())
         previous.E -= V
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = state.H.max(axis=(1, 2)) <= 0
@@ -422,7 +459,7 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
     H : ndarray (N, K, T)
     n_iter : ndarray of int (N,), code steps used per sample
     """
-    with threadpool_limits(_blas_threads(terms.workers), user_api="blas"):
+    with threadpool_limits(1, user_api="blas"):
         return _encode(V, W, terms, max_iter, tol, H0, support)
 
 
