@@ -127,10 +127,7 @@ def convolve(Hk, W, events):
     _, D, L = W.shape
     W = W.astype(Hk.dtype, copy=False)
     if events is not None:
-        index = _event_index(events, D, L, T)
-        values = events.value[:, None] * W.reshape(K, D * L)[events.k]
-        R = np.bincount(index.ravel(), values.ravel(), minlength=N * D * (T + L - 1))
-        return R.reshape(N, D, -1)[:, :, :T].astype(Hk.dtype)
+        return convolve_events(events, W, N, T)
     R = np.empty((N, D, T), dtype=Hk.dtype)
     rows_per_block = block_rows(D, L, T, Hk.itemsize)
     lagged = np.zeros((D * L, min(N, rows_per_block), T + L - 1), dtype=Hk.dtype)
@@ -152,6 +149,17 @@ def convolve(Hk, W, events):
         )
         np.sum(diagonal, axis=2, out=R[rows])
     return R
+
+
+def convolve_events(events, W, n_samples, n_timesteps):
+    """Reconstruction ``(N, D, T)`` from :class:`Events` alone."""
+    K, D, L = W.shape
+    index = _event_index(events, D, L, n_timesteps)
+    values = events.value[:, None] * W.reshape(K, D * L)[events.k]
+    stride = n_timesteps + L - 1
+    R = np.bincount(index.ravel(), values.ravel(), minlength=n_samples * D * stride)
+    R = R.reshape(n_samples, D, stride)[:, :, :n_timesteps]
+    return R.astype(events.value.dtype)
 
 
 def correlate_codes(Hk, E, atom_length, events):

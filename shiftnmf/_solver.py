@@ -37,10 +37,12 @@ from ._competition import (
     smoothed_total_activity,
 )
 from ._convolution import (
+    Events,
     block_rows,
     blocks,
     codes_major,
     convolve,
+    convolve_events,
     correlate_atoms,
     correlate_codes,
     find_events,
@@ -53,6 +55,10 @@ _MAX_BACKTRACKS = 40
 _GROW = 1.5
 _ARMIJO = 1e-4
 _UNKNOWN = object()
+# The code step works on the entries that can be non-zero (see
+# _sparse_codes_step_block) while at most this fraction of a block's codes is
+# non-zero in H or H_prev; above it the dense step is cheaper.
+_SPARSE_STEP_DENSITY = 0.05
 
 
 @dataclass(frozen=True)
@@ -259,6 +265,121 @@ def _codes_step_block(V, state, base, W, step, terms, support):
     return result, moved
 
 
+def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support):
+    """:func:`_codes_step_block` (from the extrapolated point) on sparse codes.
+
+    After a step, only the entries of ``Y`` that are non-zero and those where
+    the gradient is negative can be non-zero. Apart from the gradient itself,
+    everything is computed on those entries: the passes over all ``K * T``
+    codes of a sample, which dominate the dense step, are avoided.
+
+    Returns None (and changes nothing) if the codes are too dense for this.
+    """
+    K, b, T = current.H.shape
+    dtype = current.H.dtype
+    moving = bool(beta.any())
+    b_ = beta.astype(dtype)
+    nonzero = current.H != 0
+    if moving:
+        nonzero |= previous.H != 0
+    support_flat = np.flatnonzero(nonzero)
+    if support_flat.size > _SPARSE_STEP_DENSITY * nonzero.size:
+        return None
+    E_Y = current.E
+    if moving:
+        E_Y = current.E - previous.E
+        E_Y *= b_[:, None, None]
+        E_Y += current.E
+
+    def extrapolated(k, n, t):
+        y = current.H[k, n, t]
+        if moving:
+            y = y + b_[n] * (y - previous.H[k, n, t])
+        return y
+
+    k, n, t = _unravel(support_flat, b, T)
+    smoothed, pen = _sparse_penalties(n, t, extrapolated(k, n, t), b, terms)
+    f_base = half_squared_norms(E_Y) + pen
+    G = correlate_atoms(E_Y, W)
+    G += (
+        terms.alpha
+        if smoothed is None
+        else terms.alpha + 2 * terms.competition * (smoothed.astype(dtype, copy=False))
+    )
+    candidates = G < 0
+    candidates.reshape(-1)[support_flat] = True
+    if support is not None:
+        candidates &= support
+    k, n, t = _unravel(np.flatnonzero(candidates), b, T)
+    y = extrapolated(k, n, t)
+    g = G[k, n, t] - 2 * terms.competition * y
+
+    slack = 16 * np.finfo(dtype).eps * np.abs(f_base)
+    h = np.zeros_like(y)
+    E, rec, pen = np.empty_like(current.E), np.empty(b), np.empty(b)
+    smoothed_out = None if smoothed is None else np.empty_like(smoothed)
+    todo = np.ones(b, dtype=bool)
+    for attempt in range(_MAX_BACKTRACKS + 1):
+        sel = np.flatnonzero(todo[n])
+        n_sel = n[sel]
+        h1 = np.maximum(y[sel] - step[n_sel].astype(dtype) * g[sel], 0)
+        delta = h1 - y[sel]
+        model = (
+            f_base
+            + np.bincount(n_sel, g[sel] * delta, minlength=b)
+            + np.bincount(n_sel, delta * delta, minlength=b) / (2 * step)
+        )
+        on = h1 > 0
+        events = Events(k[sel][on], n_sel[on], t[sel][on], h1[on])
+        E1 = convolve_events(events, W.astype(dtype, copy=False), b, T)
+        E1 -= V
+        rec1 = half_squared_norms(E1)
+        smoothed1, pen1 = _sparse_penalties(n_sel, t[sel], h1, b, terms)
+        ok = todo & (rec1 + pen1 <= model + slack)
+        taken = ok[n_sel]
+        h[sel[taken]] = h1[taken]
+        E[ok], rec[ok], pen[ok] = E1[ok], rec1[ok], pen1[ok]
+        if smoothed_out is not None:
+            smoothed_out[ok] = smoothed1[ok]
+        if attempt == 0:
+            step[ok] *= _GROW
+        todo &= ~ok
+        if not todo.any():
+            break
+        step[todo] *= 0.5
+    H = np.zeros_like(current.H)
+    H[k, n, t] = h
+    result = State(H, E, smoothed_out, rec, pen)
+    gave_up = np.flatnonzero(todo)
+    if gave_up.size:
+        result.put(gave_up, current.take(gave_up))
+    return result, ~todo
+
+
+def _unravel(flat, n_samples, n_timesteps):
+    """``(k, n, t)`` of flat indices into a contiguous ``(K, N, T)`` array."""
+    k, rest = np.divmod(flat, n_samples * n_timesteps)
+    n, t = np.divmod(rest, n_timesteps)
+    return k, n, t
+
+
+def _sparse_penalties(n, t, values, n_samples, terms):
+    """:func:`_penalties` of the codes ``values`` at samples ``n`` and steps ``t``."""
+    T = terms.n_timesteps
+    total = np.bincount(n * T + t, values, minlength=n_samples * T)
+    total = total.reshape(n_samples, T)
+    pen = terms.alpha * np.bincount(n, values, minlength=n_samples)
+    smoothed = None
+    if terms.competition > 0:
+        smoothed = smoothed_total_activity(
+            total, terms.z_hat, terms.n_fft, T, terms.workers
+        )
+        squares = np.bincount(n, values * values, minlength=n_samples)
+        own = np.einsum("nt,nt->n", total, smoothed) - squares
+        pen += terms.competition * own
+    return smoothed, pen
+
+
 def extrapolate(state, previous, beta, terms):
     """The state at ``H + beta (H - H_prev)`` (per-sample ``beta``).
 
@@ -297,19 +418,20 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     restart = np.empty(state.H.shape[1], dtype=bool)
 
     def step_rows(rows):
-        current = state.take(rows)
-        base = current
-        if beta[rows].any():
-            base = extrapolate(current, previous.take(rows), beta[rows], terms)
-        block, moved[rows] = _codes_step_block(
-            V[rows],
-            current,
-            base,
-            W,
-            step[rows],
-            terms,
-            None if support is None else support[:, rows],
+        current, before = state.take(rows), previous.take(rows)
+        within = None if support is None else support[:, rows]
+        sparse = _sparse_codes_step_block(
+            V[rows], current, before, beta[rows], W, step[rows], terms, within
         )
+        if sparse is not None:
+            block, moved[rows] = sparse
+        else:
+            base = current
+            if beta[rows].any():
+                base = extrapolate(current, before, beta[rows], terms)
+            block, moved[rows] = _codes_step_block(
+                V[rows], current, base, W, step[rows], terms, within
+            )
         restart[rows] = block.f > current.f
         worse = np.flatnonzero(restart[rows])
         if worse.size:

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from shiftnmf import _solver
+from shiftnmf import _convolution, _solver
 from shiftnmf._convolution import codes_major, reconstruct, samples_major
 from shiftnmf.datasets import make_motion_primitives
 
@@ -150,3 +150,38 @@ def test_debias_is_non_negative_least_squares_on_the_support():
     before = np.sum((reconstruct(H, W) - d.data) ** 2)
     after = np.sum((reconstruct(refit, W) - d.data) ** 2)
     assert after < before
+
+
+@pytest.mark.parametrize("competition", [0.0, 0.2])
+def test_sparse_code_step_matches_the_dense_step(monkeypatch, competition):
+    # The step on the entries that can be non-zero is the dense step, exactly.
+    d = make_motion_primitives(n_samples=30, noise=0.05, random_state=5)
+    terms = _solver.Terms.build(100, 16, 0.3, competition, 32, np.float64, None)
+    rng = np.random.default_rng(0)
+    W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
+    H0 = 1e-3 * np.abs(rng.standard_normal((30, 4, 100)))
+    runs = []
+    for density in (0.0, 1.0):  # always dense, then always sparse
+        monkeypatch.setattr(_solver, "_SPARSE_STEP_DENSITY", density)
+        W, H, objective, _, _ = _solver.fit(d.data, W0, H0, terms, max_iter=40, tol=0)
+        codes, _ = _solver.encode(d.data, W0, terms, max_iter=60, tol=1e-9)
+        refit = _solver.debias(d.data, W0, codes, terms, max_iter=60, tol=1e-9)
+        runs.append((W, H, np.array(objective), codes, refit))
+    for dense, sparse in zip(*runs, strict=True):
+        np.testing.assert_allclose(sparse, dense, rtol=1e-7, atol=1e-9)
+
+
+def test_threads_give_the_same_result(monkeypatch):
+    monkeypatch.setattr(_convolution, "_BLOCK_BYTES", 2**16)  # two samples a block
+    d = make_motion_primitives(n_samples=40, random_state=6)
+    rng = np.random.default_rng(0)
+    W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
+    H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
+    results = []
+    for workers in (None, 2):
+        terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float64, workers)
+        W, H, objective, _, _ = _solver.fit(d.data, W0, H0, terms, max_iter=20, tol=0)
+        codes, n_iter = _solver.encode(d.data, W, terms, max_iter=50, tol=1e-8)
+        results.append((W, H, objective, codes, n_iter))
+    for one, two in zip(*results, strict=True):
+        np.testing.assert_array_equal(one, two)
