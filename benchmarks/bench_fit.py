@@ -5,12 +5,13 @@ and 2858 letters of Character Trajectories (the shared copy when present, else
 synthetic data of the same shape) and prints seconds per iteration, iterations to
 convergence, total fit time, peak memory, final objective, relative
 reconstruction error ||V - R||^2 / ||V||^2, events per letter, and the time to
-encode 300 letters with the primitives fixed.
+encode 1436 letters (the size of the test split) with the primitives fixed.
 
 Run::
 
     python benchmarks/bench_fit.py                  # all sizes, float64
     python benchmarks/bench_fit.py --sizes 300 --dtype float32
+    python benchmarks/bench_fit.py --sizes 2858 --n-jobs 2    # two threads
 """
 
 import argparse
@@ -63,6 +64,7 @@ def main():
     parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     parser.add_argument("--n-jobs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--transform-size", type=int, default=1436)
     args = parser.parse_args()
 
     X_all, source = load_letters(max(args.sizes), args.seed)
@@ -70,7 +72,8 @@ def main():
     print(f"data: {source}, {X_all.shape}, {args.dtype}")
     header = (
         f"{'N':>5} {'s/iter':>7} {'iters':>5} {'fit s':>7} {'peak MB':>8} "
-        f"{'objective':>11} {'F/N':>7} {'rel err':>8} {'events':>6} {'enc300 s':>8}"
+        f"{'objective':>11} {'F/N':>7} {'rel err':>8} {'events':>6} "
+        f"{'transform s':>11}"
     )
     print(header)
     for n in args.sizes:
@@ -91,7 +94,7 @@ def main():
         peak = tracemalloc.get_traced_memory()[1] / 2**20
         tracemalloc.stop()
 
-        sample = X[:300]
+        sample = X_all[: args.transform_size]
         start = time.perf_counter()
         codes = model.transform(sample)
         encode_time = time.perf_counter() - start
@@ -101,7 +104,7 @@ def main():
         print(
             f"{n:5d} {fit_time / model.n_iter_:7.3f} {model.n_iter_:5d} "
             f"{fit_time:7.1f} {peak:8.0f} {objective:11.1f} {objective / n:7.2f} "
-            f"{rel_err:8.4f} {events:6.2f} {encode_time:8.2f}",
+            f"{rel_err:8.4f} {events:6.2f} {encode_time:11.2f}",
             flush=True,
         )
 

@@ -51,11 +51,11 @@ def kernel_spectrum(width, n_fft, dtype):
     return sp_fft.rfft(circular).real.astype(dtype, copy=False)
 
 
-def smoothed_total_activity(total, z_hat, n_fft, n_timesteps, workers=None):
+def smoothed_total_activity(total, z_hat, n_fft, n_timesteps):
     """``z * total`` of shape ``(N, T)`` for ``total = sum_k H[k]``."""
-    total_hat = sp_fft.rfft(total, n=n_fft, axis=-1, workers=workers)
+    total_hat = sp_fft.rfft(total, n=n_fft, axis=-1)
     total_hat *= z_hat
-    return sp_fft.irfft(total_hat, n=n_fft, axis=-1, workers=workers)[:, :n_timesteps]
+    return sp_fft.irfft(total_hat, n=n_fft, axis=-1)[:, :n_timesteps]
 
 
 def competition_per_sample(H, total, smoothed):

@@ -40,7 +40,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     competition makes activations isolated spikes instead of smeared traces.
     It is minimised by alternating projected gradient steps on ``H`` (clipped
     at 0, per-sample step sizes found by backtracking) and gradient steps on
-    ``W`` through the normalisation, with all convolutions done by FFT.
+    ``W`` through the normalisation. The primitives being short, the
+    convolutions are done directly as matrix products over blocks of samples,
+    and from the events alone once the codes are sparse; see
+    :ref:`performance`.
 
     Read more in the :ref:`User Guide <user_guide>`.
 
@@ -95,8 +98,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         :meth:`transform` (and so :meth:`fit_transform` and :meth:`score`), not
         to the learning of the primitives.
     n_jobs : int, default=None
-        Threads of the matrix products (BLAS) and of :mod:`scipy.fft`. None
-        means 1; -1 means all cores.
+        Threads sharing the blocks of samples in every code step. None means
+        1; -1 means all cores.
     random_state : int, RandomState instance or None, default=None
         Seeds the initialisations of :meth:`fit` (:meth:`transform` is
         deterministic).

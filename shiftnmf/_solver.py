@@ -71,7 +71,7 @@ class Terms:
     atom_length: int
     n_fft: int
     z_hat: np.ndarray
-    workers: int | None  # threads over blocks of samples and of scipy.fft
+    workers: int | None  # threads over blocks of samples (None: 1, -1: all cores)
 
     @classmethod
     def build(cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers):
@@ -185,7 +185,7 @@ def _penalties(H, terms):
     smoothed = None
     if terms.competition > 0:
         smoothed = smoothed_total_activity(
-            total, terms.z_hat, terms.n_fft, terms.n_timesteps, terms.workers
+            total, terms.z_hat, terms.n_fft, terms.n_timesteps
         )
         pen += terms.competition * competition_per_sample(H, total, smoothed)
     return smoothed, pen
@@ -371,9 +371,7 @@ def _sparse_penalties(n, t, values, n_samples, terms):
     pen = terms.alpha * np.bincount(n, values, minlength=n_samples)
     smoothed = None
     if terms.competition > 0:
-        smoothed = smoothed_total_activity(
-            total, terms.z_hat, terms.n_fft, T, terms.workers
-        )
+        smoothed = smoothed_total_activity(total, terms.z_hat, terms.n_fft, T)
         squares = np.bincount(n, values * values, minlength=n_samples)
         own = np.einsum("nt,nt->n", total, smoothed) - squares
         pen += terms.competition * own
@@ -478,7 +476,7 @@ def atoms_lipschitz(state, terms):
     n_fft = fft_length(terms.n_timesteps, terms.atom_length)
     power = np.zeros(n_fft // 2 + 1)
     for H_k in state.H:  # one primitive at a time bounds the spectra's memory
-        H_hat = sp_fft.rfft(H_k, n=n_fft, workers=terms.workers)
+        H_hat = sp_fft.rfft(H_k, n=n_fft)
         power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
     return max(float(power.max()), np.finfo(np.float64).tiny)
 

@@ -500,7 +500,7 @@ def select_n_components(
     n_jobs : int, default=None
         Fits run in parallel through joblib (None means 1, -1 all cores; a
         ``joblib.parallel_backend`` context, e.g. Dask, is honoured). Leave the
-        estimator's own ``n_jobs`` at None so workers use one FFT thread each.
+        estimator's own ``n_jobs`` at None so workers use one thread each.
     random_state : int, RandomState instance or None, default=None
         Seeds the folds and the fits; an int gives the same table every time.
     verbose : int, default=0
