@@ -25,9 +25,9 @@ from numpy.lib.stride_tricks import as_strided, sliding_window_view
 _BLOCK_BYTES = 4 * 2**20
 
 # Below this fraction of non-zero codes the event-wise kernels are cheaper: an
-# event costs about 60 times more than a code entry in the dense products
+# event costs about 100 times more than a code entry in the dense products
 # (measured at K = 20, L = 32, N = 2858 with benchmarks/bench_kernels.py).
-_SPARSE_DENSITY = 0.015
+_SPARSE_DENSITY = 0.01
 
 
 def block_rows(n_channels, atom_length, n_timesteps, itemsize):
@@ -129,20 +129,21 @@ def convolve(Hk, W, events):
     if events is not None:
         return convolve_events(events, W, N, T)
     R = np.empty((N, D, T), dtype=Hk.dtype)
-    rows_per_block = block_rows(D, L, T, Hk.itemsize)
-    lagged = np.zeros((D * L, min(N, rows_per_block), T + L - 1), dtype=Hk.dtype)
     W_cols = np.ascontiguousarray(W.transpose(1, 2, 0)).reshape(D * L, K)
-    for rows in blocks(N, rows_per_block):
+    for rows in blocks(N, block_rows(D, L, T, Hk.itemsize)):
         block = Hk[:, rows]
         b = block.shape[1]
-        # lagged[(d, l), n, L - 1 + s] = sum_k W[k, d, l] H[k, n, s]; the first
-        # L - 1 steps stay zero, so R[n, d, t] = sum_l lagged[(d, l), n, L-1+t-l]
-        # is a sum along a strided diagonal view.
-        out = lagged[:, :b]
-        out[:, :, L - 1 :] = (W_cols @ block.reshape(K, -1)).reshape(D * L, b, T)
-        s_dl, s_n, s_t = out.strides
+        # With L - 1 zero steps before every sample, lagged[(d, l), n, L-1+s] =
+        # sum_k W[k, d, l] H[k, n, s] is zero for s < 0, so R[n, d, t] = sum_l
+        # lagged[(d, l), n, L-1+t-l] is a sum along a strided diagonal view.
+        padded = np.empty((K, b, T + L - 1), dtype=Hk.dtype)
+        padded[:, :, : L - 1] = 0
+        padded[:, :, L - 1 :] = block
+        lagged = W_cols @ padded.reshape(K, -1)
+        lagged = lagged.reshape(D * L, b, T + L - 1)
+        s_dl, s_n, s_t = lagged.strides
         diagonal = as_strided(
-            out[:, :, L - 1 :],
+            lagged[:, :, L - 1 :],
             shape=(b, D, L, T),
             strides=(s_n, L * s_dl, s_dl - s_t, s_t),
             writeable=False,
@@ -152,8 +153,16 @@ def convolve(Hk, W, events):
 
 
 def convolve_events(events, W, n_samples, n_timesteps):
-    """Reconstruction ``(N, D, T)`` from :class:`Events` alone."""
+    """Reconstruction ``(N, D, T)`` from :class:`Events` alone.
+
+    Where the events are too many for the event-wise kernel, they are laid out
+    as dense codes for :func:`convolve` instead.
+    """
     K, D, L = W.shape
+    if events.k.size > _SPARSE_DENSITY * K * n_samples * n_timesteps:
+        Hk = np.zeros((K, n_samples, n_timesteps), dtype=events.value.dtype)
+        Hk[events.k, events.n, events.t] = events.value
+        return convolve(Hk, W, None)
     index = _event_index(events, D, L, n_timesteps)
     values = events.value[:, None] * W.reshape(K, D * L)[events.k]
     stride = n_timesteps + L - 1
