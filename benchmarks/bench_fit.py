@@ -6,6 +6,8 @@ synthetic data of the same shape) and prints seconds per iteration, iterations t
 convergence, total fit time, peak memory, final objective, relative
 reconstruction error ||V - R||^2 / ||V||^2, events per letter, and the time to
 encode 1436 letters (the size of the test split) with the primitives fixed.
+Peak memory (the NumPy arrays, by tracemalloc) is measured in a second fit,
+since tracing slows a fit down about twice.
 
 Run::
 
@@ -22,6 +24,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ShiftSemiNMF
@@ -65,6 +68,12 @@ def main():
     parser.add_argument("--n-jobs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--transform-size", type=int, default=1436)
+    parser.add_argument(
+        "--no-memory",
+        dest="memory",
+        action="store_false",
+        help="skip the second, traced fit that measures peak memory",
+    )
     args = parser.parse_args()
 
     X_all, source = load_letters(max(args.sizes), args.seed)
@@ -85,14 +94,19 @@ def main():
             n_jobs=args.n_jobs,
             random_state=args.seed,
         )
-        tracemalloc.start()
-        start = time.perf_counter()
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
+            start = time.perf_counter()
             model.fit(X)
-        fit_time = time.perf_counter() - start
-        peak = tracemalloc.get_traced_memory()[1] / 2**20
-        tracemalloc.stop()
+            fit_time = time.perf_counter() - start
+            peak = float("nan")
+            if args.memory:
+                # Tracing every allocation slows the fit down about twice, so
+                # the peak is taken from a second, identical fit.
+                tracemalloc.start()
+                clone(model).fit(X)
+                peak = tracemalloc.get_traced_memory()[1] / 2**20
+                tracemalloc.stop()
 
         sample = X_all[: args.transform_size]
         start = time.perf_counter()

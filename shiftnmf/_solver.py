@@ -595,6 +595,7 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
     step = np.full(n_samples, 1.0 / codes_lipschitz(W, terms))
     momentum = np.ones(n_samples)
     for _ in range(max_iter):
+        plain = momentum == 1.0  # this step has no extrapolation
         new, momentum, step, restart, moved = momentum_codes_step(
             V[rows],
             state,
@@ -607,9 +608,10 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
         )
         n_iter[rows] += 1
         decrease = state.f - new.f
-        done = ~restart & (
-            ~moved | (decrease <= tol * np.maximum(np.abs(state.f), 1e-300))
-        )
+        # A plain step that raises f can only do so by rounding: the sample has
+        # converged to the precision of its dtype.
+        settled = ~moved | (decrease <= tol * np.maximum(np.abs(state.f), 1e-300))
+        done = (restart & plain) | (~restart & settled)
         previous, state = state, new
         if done.any():
             H_out[:, rows[done]] = state.H[:, done]

@@ -185,3 +185,21 @@ def test_threads_give_the_same_result(monkeypatch):
         results.append((W, H, objective, codes, n_iter))
     for one, two in zip(*results, strict=True):
         np.testing.assert_array_equal(one, two)
+
+
+def test_float32_encode_stops_at_its_precision():
+    # Below float32's resolution the objective cannot fall by tol; samples must
+    # still stop (on the first plain step that rounding makes worse).
+    d = make_motion_primitives(n_samples=20, noise=0.05, random_state=7)
+    V32, W32 = d.data.astype(np.float32), d.components.astype(np.float32)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float32, None)
+    H32, n_iter = _solver.encode(V32, W32, terms, max_iter=3000, tol=1e-12)
+    assert H32.dtype == np.float32
+    assert n_iter.max() < 3000
+    terms64 = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float64, None)
+    H64, _ = _solver.encode(d.data, d.components, terms64, max_iter=3000, tol=1e-12)
+    f32, f64 = (
+        _solver.evaluate(d.data, codes_major(H.astype(float)), d.components, terms64)
+        for H in (H32, H64)
+    )
+    np.testing.assert_allclose(f32.f.sum(), f64.f.sum(), rtol=1e-3)
