@@ -28,10 +28,10 @@ with NumPy >= 2.3.) Then run, from the repository root::
         --max-iter 300 --alphacsc-max-iter 2          # a check, ~2.5 min
     .venv/bin/python benchmarks/bench_peers.py --data synthetic --peers sporco
 
-The full run (N = 2858) takes about an hour on one core, extrapolated from
-N = 100 and 300: shiftnmf ~1.5 s per iteration (500 at most), sporco ~2.5-3.5 s
-per iteration (300, plus ~20 % for the objective evaluations its trace needs),
-alphacsc ~15-20 min per iteration (2). ``--timeout`` bounds each method.
+Measured on 2858 letters (one core): shiftnmf 510 s (500 iterations), sporco
+876 s (300 iterations; 1029 s with the objective evaluations its trace needs);
+alphacsc, extrapolated from N = 100 and 300, ~15-20 min per iteration (2), so
+``--peers sporco`` skips it there. ``--timeout`` bounds each method.
 
 A peer whose interpreter is missing (``--sporco-python``, ``--alphacsc-python``,
 default ``/work/peers/<name>/bin/python``) or cannot import its library is

@@ -7,7 +7,7 @@ Model: ``R[n, d, t] = sum_k sum_s H[n, k, s] W[k, d, t - s]`` for ``t < T``
 (linear convolution of length-T codes, truncated to the first T steps),
 ``F = 1/2 ||V - R||^2 + alpha * sum(H)``, ``H >= 0``, unit-norm primitives
 (jointly over channels and lags), no competition term. ``seconds`` covers
-building the FFT terms and ``_solver.fit`` (whose objective, computed for its
+building the solver's terms and ``_solver.fit`` (whose objective, computed for its
 own stopping test, is part of the algorithm); the trace is recorded by the
 solver's per-iteration callback.
 """
