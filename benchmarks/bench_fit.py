@@ -14,6 +14,7 @@ Run::
     python benchmarks/bench_fit.py                  # all sizes, float64
     python benchmarks/bench_fit.py --sizes 300 --dtype float32
     python benchmarks/bench_fit.py --sizes 2858 --n-jobs 2    # two threads
+    python benchmarks/bench_fit.py --sizes 300 --n-components 40 --transform-size 0
 """
 
 import argparse
@@ -67,7 +68,9 @@ def main():
     parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     parser.add_argument("--n-jobs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--transform-size", type=int, default=1436)
+    parser.add_argument(
+        "--transform-size", type=int, default=1436, help="0 skips the timing"
+    )
     parser.add_argument(
         "--no-memory",
         dest="memory",
@@ -108,11 +111,12 @@ def main():
                 peak = tracemalloc.get_traced_memory()[1] / 2**20
                 tracemalloc.stop()
 
-        sample = X_all[: args.transform_size]
-        start = time.perf_counter()
-        codes = model.transform(sample)
-        encode_time = time.perf_counter() - start
-        events = (codes > 0).sum(axis=(1, 2)).mean()
+        encode_time = float("nan")
+        if args.transform_size:
+            start = time.perf_counter()
+            model.transform(X_all[: args.transform_size])
+            encode_time = time.perf_counter() - start
+        events = (model.transform(X) > 0).sum(axis=(1, 2)).mean()
         rel_err = model.reconstruction_err_**2 / float(np.sum(X.astype(float) ** 2))
         objective = model.objective_[-1]
         print(
