@@ -282,8 +282,8 @@ def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support
     nonzero = current.H != 0
     if moving:
         nonzero |= previous.H != 0
-    support_flat = np.flatnonzero(nonzero)
-    if support_flat.size > _SPARSE_STEP_DENSITY * nonzero.size:
+    active = np.flatnonzero(nonzero)
+    if active.size > _SPARSE_STEP_DENSITY * nonzero.size:
         return None
     E_Y = current.E
     if moving:
@@ -297,7 +297,7 @@ def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support
             y = y + b_[n] * (y - previous.H[k, n, t])
         return y
 
-    k, n, t = _unravel(support_flat, b, T)
+    k, n, t = _unravel(active, b, T)
     smoothed, pen = _sparse_penalties(n, t, extrapolated(k, n, t), b, terms)
     f_base = half_squared_norms(E_Y) + pen
     G = correlate_atoms(E_Y, W)
@@ -307,7 +307,7 @@ def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support
         else terms.alpha + 2 * terms.competition * (smoothed.astype(dtype, copy=False))
     )
     candidates = G < 0
-    candidates.reshape(-1)[support_flat] = True
+    candidates.reshape(-1)[active] = True
     if support is not None:
         candidates &= support
     k, n, t = _unravel(np.flatnonzero(candidates), b, T)
