@@ -282,9 +282,9 @@ def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support
     nonzero = current.H != 0
     if moving:
         nonzero |= previous.H != 0
-    active = np.flatnonzero(nonzero)
-    if active.size > _SPARSE_STEP_DENSITY * nonzero.size:
+    if np.count_nonzero(nonzero) > _SPARSE_STEP_DENSITY * nonzero.size:
         return None
+    active = np.flatnonzero(nonzero)
     E_Y = current.E
     if moving:
         E_Y = current.E - previous.E
@@ -331,7 +331,7 @@ def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support
         )
         on = h1 > 0
         events = Events(k[sel][on], n_sel[on], t[sel][on], h1[on])
-        E1 = convolve_events(events, W.astype(dtype, copy=False), b, T)
+        E1 = convolve_events(events, W, b, T)
         E1 -= V
         rec1 = half_squared_norms(E1)
         smoothed1, pen1 = _sparse_penalties(n_sel, t[sel], h1, b, terms)
