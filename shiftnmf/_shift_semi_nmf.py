@@ -169,7 +169,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
         "transform_tol": [Interval(Real, 0, None, closed="left")],
         "debias": ["boolean"],
-        "n_jobs": [Integral, None],
+        # joblib's convention: 0 threads means nothing, -1 all cores.
+        "n_jobs": [
+            Interval(Integral, 1, None, closed="left"),
+            Interval(Integral, None, -1, closed="right"),
+            None,
+        ],
         "random_state": ["random_state"],
         "verbose": ["verbose"],
     }

@@ -208,6 +208,7 @@ def test_bad_input_raises_clear_value_error(X, message):
         {"competition": -1.0},
         {"tol": float("inf")},
         {"n_init": 0},
+        {"n_jobs": 0},
     ],
 )
 def test_bad_parameters_raise_value_error(planted, params):
