@@ -1,11 +1,14 @@
-"""Dense against event-wise convolution kernels, as the codes get sparser.
+"""Cost of the solver's kernels as the codes get denser.
 
-Times the reconstruction (``convolve``) and the primitives' gradient
-(``correlate_codes``) of :mod:`shiftnmf._convolution` on random codes of the
-Character Trajectories shape (N = 2858, K = 20, T = 182, D = 2, L = 32) at
-several fractions of non-zero codes, with the dense block products and with
-the event-wise kernels, and the code gradient (``correlate_atoms``, always
-dense) for scale. The crossing point sets ``_SPARSE_DENSITY``.
+Times, on random codes of the Character Trajectories shape (N = 2858, K = 20,
+T = 182, D = 2, L = 32) at several fractions of non-zero codes, the kernels of
+:mod:`shiftnmf._convolution`: finding the events (``find_events``), the
+reconstruction spread from them (``convolve``) and the primitives' gradient
+gathered at them (``correlate_codes``), next to the code gradient
+(``correlate_atoms``), a dense BLAS product whose cost does not depend on the
+codes. The event-wise kernels should cost in proportion to the events, and
+stay below the dense product even at the density of a fit's first iterations
+(about a quarter of the codes non-zero).
 
 Run::
 
@@ -19,11 +22,16 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from shiftnmf import _convolution
-from shiftnmf._convolution import convolve, correlate_atoms, correlate_codes
+from shiftnmf._convolution import (
+    convolve,
+    correlate_atoms,
+    correlate_codes,
+    find_events,
+)
 
 
 def best_of(repeats, function, *args):
+    function(*args)  # compiles the kernel for these types
     times = []
     for _ in range(repeats):
         start = time.perf_counter()
@@ -44,37 +52,33 @@ def main():
         "--densities",
         type=float,
         nargs="+",
-        default=[0.001, 0.003, 0.01, 0.015, 0.02, 0.05],
+        default=[0.001, 0.01, 0.05, 0.25, 1.0],
     )
     args = parser.parse_args()
     N, K, T, L = args.n_samples, args.n_components, args.n_timesteps, args.atom_length
     rng = np.random.default_rng(0)
     W = rng.standard_normal((K, 2, L)).astype(args.dtype)
     E = rng.standard_normal((N, 2, T)).astype(args.dtype)
-    print(
-        f"N={N} K={K} T={T} D=2 L={L} {args.dtype}, one BLAS thread, best of "
-        f"{args.repeats}; threshold _SPARSE_DENSITY = {_convolution._SPARSE_DENSITY}"
-    )
+    print(f"N={N} K={K} T={T} D=2 L={L} {args.dtype}, one thread, best of {args.repeats}")
     with threadpool_limits(1, user_api="blas"):
         gradient = best_of(args.repeats, correlate_atoms, E, W)
-        print(f"correlate_atoms (dense): {gradient:.3f} s")
+        print(f"correlate_atoms (dense BLAS product): {gradient:.4f} s")
         print(
-            f"{'density':>8} {'events/sample':>13} {'convolve dense':>14} "
-            f"{'events':>7} {'correlate_codes dense':>21} {'events':>7}"
+            f"{'density':>8} {'events/sample':>13} {'find_events':>11} "
+            f"{'convolve':>9} {'correlate_codes':>15}"
         )
         for density in args.densities:
             H = rng.random((K, N, T)) * (rng.random((K, N, T)) < density)
             H = H.astype(args.dtype)
-            events = _convolution.Events(*np.nonzero(H), H[np.nonzero(H)])
+            events = find_events(H)
             row = [
-                best_of(args.repeats, convolve, H, W, None),
+                best_of(args.repeats, find_events, H),
                 best_of(args.repeats, convolve, H, W, events),
-                best_of(args.repeats, correlate_codes, H, E, L, None),
                 best_of(args.repeats, correlate_codes, H, E, L, events),
             ]
             print(
-                f"{density:8.3f} {events.k.size / N:13.1f} {row[0]:14.3f} "
-                f"{row[1]:7.3f} {row[2]:21.3f} {row[3]:7.3f}",
+                f"{density:8.3f} {events.k.size / N:13.1f} {row[0]:11.4f} "
+                f"{row[1]:9.4f} {row[2]:15.4f}",
                 flush=True,
             )
 

@@ -10,20 +10,17 @@ convolution of the activations summed over primitives, ``s = sum_k H[:, k]``:
 ``h_n = <s_n, z * s_n> - ||H_n||^2``  and
 ``dh/dH[n,k,t] = 2 ((z * s_n)[t] - H[n,k,t])``.
 
-The kernel is wide (``2 L`` steps) but the convolution is of one series per
-sample, so it is done by FFT. Codes are component-major, ``(K, N, T)``, as in
-:mod:`shiftnmf._convolution`.
+The kernel is a ramp on either side, so ``z * s_n`` costs ``O(T)`` per sample
+from running sums (:func:`smooth`), however wide the kernel. Codes are
+component-major, ``(K, N, T)``, as in :mod:`shiftnmf._convolution`. The
+kernels are compiled by numba and release the GIL, so threads can share the
+samples.
 """
 
 import math
 
+import numba
 import numpy as np
-from scipy import fft as sp_fft
-
-
-def fft_length(n_timesteps, max_lag):
-    """Fast FFT length holding a linear convolution with lags up to ``max_lag``."""
-    return sp_fft.next_fast_len(n_timesteps + max_lag, real=True)
 
 
 def kernel_max_lag(width):
@@ -38,40 +35,73 @@ def triangular_kernel(width):
     return np.maximum(0.0, 1.0 - 2.0 * np.abs(lags) / width)
 
 
-def kernel_spectrum(width, n_fft, dtype):
-    """Spectrum of the kernel laid out circularly (lag ``dt`` at ``dt % n_fft``)."""
-    z = triangular_kernel(width)
-    m = kernel_max_lag(width)
-    circular = np.zeros(n_fft, dtype=dtype)
-    circular[: m + 1] = z[m:]
-    if m:
-        circular[-m:] = z[:m]
-    # The kernel is symmetric, so its spectrum is real: keeping only the real part
-    # halves the cost of every product with it.
-    return sp_fft.rfft(circular).real.astype(dtype, copy=False)
+@numba.njit(nogil=True, cache=True)
+def smooth(total, width, out):
+    """``out = z * total`` for one sample's total activity ``total`` ``(T,)``.
 
-
-def smoothed_total_activity(total, z_hat, n_fft, n_timesteps):
-    """``z * total`` of shape ``(N, T)`` for ``total = sum_k H[k]``."""
-    total_hat = sp_fft.rfft(total, n=n_fft, axis=-1)
-    total_hat *= z_hat
-    return sp_fft.irfft(total_hat, n=n_fft, axis=-1)[:, :n_timesteps]
-
-
-def competition_per_sample(H, total, smoothed):
-    """``h_n`` for every sample, given ``total = sum_k H[k]`` and ``z * total``."""
-    return np.einsum("nt,nt->n", total, smoothed, dtype=np.float64) - np.einsum(
-        "knt,knt->n", H, H, dtype=np.float64
-    )
-
-
-def competition_gradient(H, smoothed, weight, offset=0.0, *, out):
-    """Add ``weight * dh/dH + offset`` to ``out`` (shape ``(K, N, T)``) in place.
-
-    ``dh/dH = 2 (z * sum_k H[:, k] - H)``; folding the per-step terms into one
-    ``(N, T)`` array first saves passes over the large code arrays.
+    With ``a = width / 2`` and ``m = kernel_max_lag(width)``, ``z(dt) = (a -
+    |dt|) / a`` for ``|dt| <= m``, so ``z * total`` is ``a`` times a moving sum
+    minus a moving sum weighted by ``|dt|``: both come from running sums of
+    ``total[j]`` and ``j * total[j]``, in ``O(T)`` whatever the width.
     """
-    per_step = (2.0 * weight) * smoothed + offset
-    out += per_step
-    out -= (2.0 * weight) * H
-    return out
+    T = total.size
+    a = width / 2
+    m = max(0, int(math.ceil(a)) - 1)
+    plain = np.zeros(T + 1)  # plain[j] = sum(total[:j])
+    ramp = np.zeros(T + 1)  # ramp[j] = sum(i * total[i] for i < j)
+    for j in range(T):
+        plain[j + 1] = plain[j] + total[j]
+        ramp[j + 1] = ramp[j] + j * total[j]
+    for t in range(T):
+        lo, hi = max(0, t - m), min(T, t + m + 1)
+        # sum over the window of |j - t| * total[j], right then left of t.
+        right = (ramp[hi] - ramp[t + 1]) - t * (plain[hi] - plain[t + 1])
+        left = t * (plain[t] - plain[lo]) - (ramp[t] - ramp[lo])
+        out[t] = (a * (plain[hi] - plain[lo]) - right - left) / a
+
+
+@numba.njit(nogil=True, cache=True)
+def _sample_totals(Hk, n, total):
+    """Fill ``total`` with ``sum_k H[k, n]``; return ``sum(H_n)`` and ``||H_n||^2``."""
+    total[:] = 0.0
+    linear, square = 0.0, 0.0
+    for k in range(Hk.shape[0]):
+        for t in range(Hk.shape[2]):
+            value = Hk[k, n, t]
+            if value != 0:
+                total[t] += value
+                linear += value
+                square += value * value
+    return linear, square
+
+
+@numba.njit(nogil=True, cache=True)
+def penalties(Hk, width, alpha, competition):
+    """``alpha * sum(H_n) + competition * h_n`` for every sample, float64 ``(N,)``."""
+    K, N, T = Hk.shape
+    pen = np.empty(N)
+    total, smoothed = np.empty(T), np.empty(T)
+    for n in range(N):
+        linear, square = _sample_totals(Hk, n, total)
+        pen[n] = alpha * linear
+        if competition > 0:
+            smooth(total, width, smoothed)
+            pen[n] += competition * (np.dot(total, smoothed) - square)
+    return pen
+
+
+@numba.njit(nogil=True, cache=True)
+def add_penalty_gradient(G, Hk, width, alpha, competition):
+    """Add the gradient of the penalties, ``alpha + competition * dh/dH``, to ``G``.
+
+    ``G`` and ``Hk`` are ``(K, N, T)``; ``G`` is changed in place.
+    """
+    K, N, T = Hk.shape
+    total, smoothed = np.empty(T), np.zeros(T)
+    for n in range(N):
+        if competition > 0:
+            _sample_totals(Hk, n, total)
+            smooth(total, width, smoothed)
+        for k in range(K):
+            for t in range(T):
+                G[k, n, t] += alpha + 2 * competition * (smoothed[t] - Hk[k, n, t])

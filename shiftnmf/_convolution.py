@@ -3,31 +3,32 @@
 The reconstruction (eq. 2) is the linear convolution truncated to the first
 ``T`` steps, ``R[n, d, t] = sum_k sum_s H[n, k, s] W[k, d, t - s]``.
 
-The primitives are short (``L`` = 32 against ``T`` ~ 200), so both directions
-are done as one matrix product per block of samples against all ``D * L``
-lags of the primitives, which runs at BLAS speed. Codes are laid out
-*component-major* here, ``(n_components, n_samples, n_timesteps)``: a block of
-samples is then a ``(K, b * T)`` matrix without any copy. Residuals and
-trajectories keep the public ``(n_samples, n_channels, n_timesteps)`` layout.
+The primitives are short (``L`` = 32 against ``T`` ~ 200) and the codes sparse,
+so no FFT is used:
 
-Once the codes are sparse (a few events per sample), the reconstruction and
-the primitives' gradient are computed from the events alone
-(:func:`find_events`).
+- the correlation of a residual with the primitives (the codes' gradient, dense
+  by nature) is one matrix product per block of samples against all ``D * L``
+  lags of the primitives, which runs at BLAS speed;
+- the reconstruction and the primitives' gradient are spread from, or
+  gathered at, the non-zero codes (:func:`find_events`) by compiled loops that
+  cost ``D * L`` per event. Even at the density of the first iterations (a
+  quarter of the codes non-zero) this is as fast as a dense product.
+
+Codes are laid out *component-major* here, ``(n_components, n_samples,
+n_timesteps)``: a block of samples is then a ``(K, b * T)`` matrix without any
+copy. Residuals and trajectories keep the public ``(n_samples, n_channels,
+n_timesteps)`` layout.
 """
 
 from typing import NamedTuple
 
+import numba
 import numpy as np
-from numpy.lib.stride_tricks import as_strided, sliding_window_view
+from numpy.lib.stride_tricks import sliding_window_view
 
-# Working memory per block of samples (the im2col matrix of the residual and
-# the lagged products of the codes): small enough to stay in the CPU cache.
+# Working memory per block of samples (the im2col matrix of the residual):
+# small enough to stay in the CPU cache.
 _BLOCK_BYTES = 4 * 2**20
-
-# Below this fraction of non-zero codes the event-wise kernels are cheaper: an
-# event costs about 100 times more than a code entry in the dense products
-# (measured at K = 20, L = 32, N = 2858 with benchmarks/bench_kernels.py).
-_SPARSE_DENSITY = 0.01
 
 
 def block_rows(n_channels, atom_length, n_timesteps, itemsize):
@@ -52,7 +53,11 @@ def samples_major(Hk):
 
 
 class Events(NamedTuple):
-    """The non-zero codes of a ``(K, N, T)`` array, in its flat order."""
+    """The non-zero codes of a ``(K, N, T)`` array, sample by sample.
+
+    Sample-major order keeps the kernels that spread or gather them in one
+    sample's part of the residual at a time, which stays in cache.
+    """
 
     k: np.ndarray
     n: np.ndarray
@@ -61,21 +66,69 @@ class Events(NamedTuple):
 
 
 def find_events(Hk):
-    """The :class:`Events` of codes ``Hk``, or None if they are too dense to pay."""
-    mask = Hk != 0
-    if np.count_nonzero(mask) > _SPARSE_DENSITY * mask.size:
-        return None
-    flat = np.flatnonzero(mask)
-    k, rest = np.divmod(flat, Hk.shape[1] * Hk.shape[2])
-    n, t = np.divmod(rest, Hk.shape[2])
-    return Events(k, n, t, Hk.reshape(-1)[flat])
+    """The :class:`Events` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
+    return Events(*_find_events(Hk))
 
 
-def _event_index(events, n_channels, atom_length, n_timesteps):
-    """Flat indices into ``(N, D, T + L - 1)`` of the ``D * L`` steps of each event."""
-    stride = n_timesteps + atom_length - 1
-    lags = np.arange(n_channels)[:, None] * stride + np.arange(atom_length)
-    return (events.n * (n_channels * stride) + events.t)[:, None] + lags.ravel()
+@numba.njit(nogil=True, cache=True)
+def _find_events(Hk):
+    K, N, T = Hk.shape
+    offsets = np.zeros(N + 1, np.int64)
+    for n in range(N):
+        count = 0
+        for k in range(K):
+            for t in range(T):
+                count += Hk[k, n, t] != 0
+        offsets[n + 1] = offsets[n] + count
+    ks = np.empty(offsets[N], np.int64)
+    ns = np.empty(offsets[N], np.int64)
+    ts = np.empty(offsets[N], np.int64)
+    values = np.empty(offsets[N], Hk.dtype)
+    # Each sample's events by step: a counting sort over its steps, which
+    # reads the codes row by row rather than across the components.
+    per_step = np.empty(T + 1, np.int64)
+    for n in range(N):
+        per_step[:] = 0
+        for k in range(K):
+            for t in range(T):
+                per_step[t + 1] += Hk[k, n, t] != 0
+        per_step[0] = offsets[n]
+        for t in range(T):
+            per_step[t + 1] += per_step[t]
+        for k in range(K):
+            for t in range(T):
+                value = Hk[k, n, t]
+                if value != 0:
+                    i = per_step[t]
+                    ks[i], ns[i], ts[i], values[i] = k, n, t, value
+                    per_step[t] = i + 1
+    return ks, ns, ts, values
+
+
+@numba.njit(nogil=True, cache=True)
+def spread_sample(k, t, value, start, stop, W, lagged, out):
+    """``out[:, t + l] += value * W[k, :, l]`` for the events ``start:stop``.
+
+    The events are one sample's, ordered by step; ``out`` is ``(D, T + L)`` so
+    that no window is cut, and ``lagged`` ``(D, L)`` is scratch. The events of
+    one step are summed into ``lagged`` first: adding overlapping windows into
+    ``out`` one event at a time would stall on memory.
+    """
+    D, L = W.shape[1], W.shape[2]
+    i = start
+    while i < stop:
+        step = t[i]
+        lagged[:] = 0
+        while i < stop and t[i] == step:
+            v, w = value[i], W[k[i]]
+            if v != 0:
+                for d in range(D):
+                    for lag in range(L):
+                        lagged[d, lag] += v * w[d, lag]
+            i += 1
+        for d in range(D):
+            for lag in range(L):
+                out[d, step + lag] += lagged[d, lag]
 
 
 def _padded(E, atom_length):
@@ -123,52 +176,45 @@ def convolve(Hk, W, events):
 
     ``events`` is ``find_events(Hk)``, passed in because callers reuse it.
     """
-    K, N, T = Hk.shape
-    _, D, L = W.shape
-    W = W.astype(Hk.dtype, copy=False)
-    if events is not None:
-        return convolve_events(events, W, N, T)
-    R = np.empty((N, D, T), dtype=Hk.dtype)
-    W_cols = np.ascontiguousarray(W.transpose(1, 2, 0)).reshape(D * L, K)
-    for rows in blocks(N, block_rows(D, L, T, Hk.itemsize)):
-        block = Hk[:, rows]
-        b = block.shape[1]
-        # With L - 1 zero steps before every sample, lagged[(d, l), n, L-1+s] =
-        # sum_k W[k, d, l] H[k, n, s] is zero for s < 0, so R[n, d, t] = sum_l
-        # lagged[(d, l), n, L-1+t-l] is a sum along a strided diagonal view.
-        padded = np.empty((K, b, T + L - 1), dtype=Hk.dtype)
-        padded[:, :, : L - 1] = 0
-        padded[:, :, L - 1 :] = block
-        lagged = W_cols @ padded.reshape(K, -1)
-        lagged = lagged.reshape(D * L, b, T + L - 1)
-        s_dl, s_n, s_t = lagged.strides
-        diagonal = as_strided(
-            lagged[:, :, L - 1 :],
-            shape=(b, D, L, T),
-            strides=(s_n, L * s_dl, s_dl - s_t, s_t),
-            writeable=False,
-        )
-        np.sum(diagonal, axis=2, out=R[rows])
-    return R
+    _, N, T = Hk.shape
+    return convolve_events(events, W.astype(Hk.dtype, copy=False), N, T)
 
 
 def convolve_events(events, W, n_samples, n_timesteps):
-    """Reconstruction ``(N, D, T)`` from :class:`Events` alone.
+    """Reconstruction ``(N, D, T)`` from :class:`Events` alone."""
+    R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=events.value.dtype)
+    _spread(events.k, events.n, events.t, events.value, W, R)
+    return R
 
-    Where the events are too many for the event-wise kernel, they are laid out
-    as dense codes for :func:`convolve` instead.
-    """
-    K, D, L = W.shape
-    if events.k.size > _SPARSE_DENSITY * K * n_samples * n_timesteps:
-        Hk = np.zeros((K, n_samples, n_timesteps), dtype=events.value.dtype)
-        Hk[events.k, events.n, events.t] = events.value
-        return convolve(Hk, W, None)
-    index = _event_index(events, D, L, n_timesteps)
-    values = events.value[:, None] * W.reshape(K, D * L)[events.k]
-    stride = n_timesteps + L - 1
-    R = np.bincount(index.ravel(), values.ravel(), minlength=n_samples * D * stride)
-    R = R.reshape(n_samples, D, stride)[:, :, :n_timesteps]
-    return R.astype(events.value.dtype)
+
+@numba.njit(nogil=True, cache=True)
+def _spread(k, n, t, value, W, R):
+    """``R[n] = sum of value * W[k]`` shifted by ``t`` over the events, cut at ``T``."""
+    N, D, T = R.shape
+    L = W.shape[2]
+    lagged = np.empty((D, L), R.dtype)
+    out = np.empty((D, T + L), R.dtype)
+    start = 0
+    for sample in range(N):
+        stop = start
+        while stop < k.size and n[stop] == sample:
+            stop += 1
+        out[:] = 0
+        spread_sample(k, t, value, start, stop, W, lagged, out)
+        R[sample] = out[:, :T]
+        start = stop
+
+
+@numba.njit(nogil=True, cache=True)
+def _gather(k, n, t, value, E, G):
+    """``G[k, :, l] += value * E[n, :, t + l]`` for every event, cut at ``T``."""
+    D, L, T = G.shape[1], G.shape[2], E.shape[2]
+    for i in range(k.size):
+        v, g, e, start = value[i], G[k[i]], E[n[i]], t[i]
+        span = min(L, T - start)
+        for d in range(D):
+            for lag in range(span):
+                g[d, lag] += v * e[d, start + lag]
 
 
 def correlate_codes(Hk, E, atom_length, events):
@@ -177,19 +223,10 @@ def correlate_codes(Hk, E, atom_length, events):
     The gradient of ``1/2 ||E||^2`` with respect to the primitives when
     ``E = R - V``; ``events`` is ``find_events(Hk)``.
     """
-    K, N, T = Hk.shape
-    D, L = E.shape[1], atom_length
-    dtype = np.result_type(Hk, E)
-    if events is not None:
-        index = _event_index(events, D, L, T)
-        windows = _padded(E, L).reshape(-1)[index]  # (n_events, D * L)
-        weights = np.zeros((K, events.k.size), dtype=dtype)
-        weights[events.k, np.arange(events.k.size)] = events.value
-        return (weights @ windows).reshape(K, D, L)
-    G = np.zeros((K, D * L), dtype=dtype)
-    for rows in blocks(N, block_rows(D, L, T, E.itemsize)):
-        G += Hk[:, rows].reshape(K, -1) @ _windows(E[rows], L).T
-    return G.reshape(K, D, L)
+    K, D = Hk.shape[0], E.shape[1]
+    G = np.zeros((K, D, atom_length), dtype=np.result_type(Hk, E))
+    _gather(events.k, events.n, events.t, events.value, E, G)
+    return G
 
 
 def reconstruct(H, W):

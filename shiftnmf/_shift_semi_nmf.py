@@ -224,7 +224,6 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             alpha=self.alpha,
             competition=self.competition,
             width=width,
-            dtype=X3.dtype,
             workers=1 if self.n_jobs is None else self.n_jobs,
         )
 

@@ -16,8 +16,10 @@ renormalisation.
 
 Codes are held component-major, ``(K, N, T)``, inside the solver (see
 :mod:`shiftnmf._convolution`); :func:`fit` and :func:`encode` take and return
-the public ``(N, K, T)`` layout. The code step runs over blocks of samples, so
-that the many element-wise passes of one step stay in the CPU cache.
+the public ``(N, K, T)`` layout. The code step runs over blocks of samples: the
+data term's gradient of a block is one BLAS product, and the rest of the step
+(:func:`shiftnmf._code_step.code_step`, compiled) visits only the entries that
+can be non-zero afterwards, so it costs in proportion to the events.
 """
 
 import os
@@ -28,21 +30,13 @@ import numpy as np
 from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
-from ._competition import (
-    competition_gradient,
-    competition_per_sample,
-    fft_length,
-    kernel_max_lag,
-    kernel_spectrum,
-    smoothed_total_activity,
-)
+from ._code_step import code_step
+from ._competition import add_penalty_gradient, penalties, triangular_kernel
 from ._convolution import (
-    Events,
     block_rows,
     blocks,
     codes_major,
     convolve,
-    convolve_events,
     correlate_atoms,
     correlate_codes,
     find_events,
@@ -55,34 +49,27 @@ _MAX_BACKTRACKS = 40
 _GROW = 1.5
 _ARMIJO = 1e-4
 _UNKNOWN = object()
-# The code step works on the entries that can be non-zero (see
-# _sparse_codes_step_block) while at most this fraction of a block's codes is
-# non-zero in H or H_prev; above it the dense step is cheaper.
-_SPARSE_STEP_DENSITY = 0.05
 
 
 @dataclass(frozen=True)
 class Terms:
-    """Hyper-parameters and FFT set-up (of the competition) shared by all steps."""
+    """Hyper-parameters shared by all steps."""
 
     alpha: float
     competition: float
     n_timesteps: int
     atom_length: int
-    n_fft: int
-    z_hat: np.ndarray
+    width: float  # of the competition kernel
     workers: int | None  # threads over blocks of samples (None: 1, -1: all cores)
 
     @classmethod
-    def build(cls, n_timesteps, atom_length, alpha, competition, width, dtype, workers):
-        n_fft = fft_length(n_timesteps, kernel_max_lag(width) + 1)
+    def build(cls, n_timesteps, atom_length, alpha, competition, width, workers):
         return cls(
             alpha=float(alpha),
             competition=float(competition),
             n_timesteps=n_timesteps,
             atom_length=atom_length,
-            n_fft=n_fft,
-            z_hat=kernel_spectrum(width, n_fft, dtype),
+            width=float(width),
             workers=workers,
         )
 
@@ -93,7 +80,6 @@ class State:
 
     H: np.ndarray  # (K, N, T)
     E: np.ndarray  # residual R - V, (N, D, T)
-    smoothed: np.ndarray | None  # z * sum_k H[k], (N, T)
     rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
     pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
     # find_events(H), found once and shared by all the kernels that use H.
@@ -110,26 +96,12 @@ class State:
 
     def take(self, idx):
         """The samples ``idx`` (views for a slice, copies for an index array)."""
-        smoothed = None if self.smoothed is None else self.smoothed[idx]
-        return State(
-            self.H[:, idx], self.E[idx], smoothed, self.rec[idx], self.pen[idx]
-        )
-
-    def put(self, idx, other):
-        self.H[:, idx] = other.H
-        self.E[idx] = other.E
-        if self.smoothed is not None:
-            self.smoothed[idx] = other.smoothed
-        self.rec[idx] = other.rec
-        self.pen[idx] = other.pen
-        self.known_events = _UNKNOWN
+        return State(self.H[:, idx], self.E[idx], self.rec[idx], self.pen[idx])
 
     def empty_like(self):
-        smoothed = None if self.smoothed is None else np.empty_like(self.smoothed)
         return State(
             np.empty_like(self.H),
             np.empty_like(self.E),
-            smoothed,
             np.empty_like(self.rec),
             np.empty_like(self.pen),
         )
@@ -174,32 +146,14 @@ def evaluate(V, H, W, terms):
     events = find_events(H)
     E = convolve(H, W, events)
     E -= V
-    smoothed, pen = _penalties(H, terms)
-    return State(H, E, smoothed, half_squared_norms(E), pen, events)
-
-
-def _penalties(H, terms):
-    """Smoothed total activity (None without competition) and per-sample penalties."""
-    total = H.sum(axis=0)
-    pen = terms.alpha * total.sum(axis=1, dtype=np.float64)
-    smoothed = None
-    if terms.competition > 0:
-        smoothed = smoothed_total_activity(
-            total, terms.z_hat, terms.n_fft, terms.n_timesteps
-        )
-        pen += terms.competition * competition_per_sample(H, total, smoothed)
-    return smoothed, pen
+    pen = penalties(H, terms.width, terms.alpha, terms.competition)
+    return State(H, E, half_squared_norms(E), pen, events)
 
 
 def codes_gradient(state, W, terms):
     """``dF/dH`` of shape ``(K, N, T)``."""
     G = correlate_atoms(state.E, W)
-    if terms.competition > 0:
-        competition_gradient(
-            state.H, state.smoothed, terms.competition, offset=terms.alpha, out=G
-        )
-    else:
-        G += terms.alpha
+    add_penalty_gradient(G, state.H, terms.width, terms.alpha, terms.competition)
     return G
 
 
@@ -214,181 +168,20 @@ def tangent(G, W_hat):
     return G - radial[:, None, None] * W_hat
 
 
+def _fft_length(n_timesteps, max_lag):
+    return sp_fft.next_fast_len(n_timesteps + max_lag, real=True)
+
+
 def codes_lipschitz(W, terms):
     """Upper bound on the curvature of F in H, used for the first code step."""
-    W_hat = sp_fft.rfft(W, n=fft_length(terms.n_timesteps, terms.atom_length))
+    W_hat = sp_fft.rfft(W, n=_fft_length(terms.n_timesteps, terms.atom_length))
     per_frequency = np.linalg.svd(W_hat.transpose(2, 0, 1), compute_uv=False)
     bound = float(per_frequency.max()) ** 2
     if terms.competition > 0:
-        bound += 2 * terms.competition * (W.shape[0] * float(terms.z_hat.max()) + 1)
+        # The kernel is non-negative, so its largest gain is the sum of its taps.
+        gain = float(triangular_kernel(terms.width).sum())
+        bound += 2 * terms.competition * (W.shape[0] * gain + 1)
     return bound
-
-
-def _codes_step_block(V, state, base, W, step, terms, support):
-    """The backtracking code step of :func:`momentum_codes_step` on a few samples."""
-    G = codes_gradient(base, W, terms)
-    f_base = base.f
-    slack = 16 * np.finfo(state.H.dtype).eps * np.abs(f_base)
-    result = None
-    todo = slice(None)
-    for _ in range(_MAX_BACKTRACKS + 1):
-        Y, G0 = base.H[:, todo], G[:, todo]
-        eta = step[todo].astype(Y.dtype)[None, :, None]
-        H1 = np.multiply(G0, -eta)
-        H1 += Y
-        np.maximum(H1, 0, out=H1)
-        if support is not None:
-            H1 *= support[:, todo]
-        cand = evaluate(V[todo], H1, W, terms)
-        delta = H1 - Y
-        model = (
-            f_base[todo]
-            + np.einsum("knt,knt->n", G0, delta, dtype=np.float64)
-            + np.einsum("knt,knt->n", delta, delta, dtype=np.float64) / (2 * step[todo])
-        )
-        ok = cand.f <= model + slack[todo]
-        if result is None:
-            result = cand
-            step[ok] *= _GROW
-            todo = np.flatnonzero(~ok)
-        else:
-            accepted = np.flatnonzero(ok)
-            result.put(todo[accepted], cand.take(accepted))
-            todo = todo[~ok]
-        if todo.size == 0:
-            break
-        step[todo] *= 0.5
-    moved = np.ones(state.H.shape[1], dtype=bool)
-    if todo.size:
-        result.put(todo, state.take(todo))
-        moved[todo] = False
-    return result, moved
-
-
-def _sparse_codes_step_block(V, current, previous, beta, W, step, terms, support):
-    """:func:`_codes_step_block` (from the extrapolated point) on sparse codes.
-
-    After a step, only the entries of ``Y`` that are non-zero and those where
-    the gradient is negative can be non-zero. Apart from the gradient itself,
-    everything is computed on those entries: the passes over all ``K * T``
-    codes of a sample, which dominate the dense step, are avoided.
-
-    Returns None (and changes nothing) if the codes are too dense for this.
-    """
-    K, b, T = current.H.shape
-    dtype = current.H.dtype
-    moving = bool(beta.any())
-    b_ = beta.astype(dtype)
-    nonzero = current.H != 0
-    if moving:
-        nonzero |= previous.H != 0
-    if np.count_nonzero(nonzero) > _SPARSE_STEP_DENSITY * nonzero.size:
-        return None
-    active = np.flatnonzero(nonzero)
-    E_Y = current.E
-    if moving:
-        E_Y = current.E - previous.E
-        E_Y *= b_[:, None, None]
-        E_Y += current.E
-
-    def extrapolated(k, n, t):
-        y = current.H[k, n, t]
-        if moving:
-            y = y + b_[n] * (y - previous.H[k, n, t])
-        return y
-
-    k, n, t = _unravel(active, b, T)
-    smoothed, pen = _sparse_penalties(n, t, extrapolated(k, n, t), b, terms)
-    f_base = half_squared_norms(E_Y) + pen
-    G = correlate_atoms(E_Y, W)
-    G += (
-        terms.alpha
-        if smoothed is None
-        else terms.alpha + 2 * terms.competition * (smoothed.astype(dtype, copy=False))
-    )
-    candidates = G < 0
-    candidates.reshape(-1)[active] = True
-    if support is not None:
-        candidates &= support
-    k, n, t = _unravel(np.flatnonzero(candidates), b, T)
-    y = extrapolated(k, n, t)
-    g = G[k, n, t] - 2 * terms.competition * y
-
-    slack = 16 * np.finfo(dtype).eps * np.abs(f_base)
-    h = np.zeros_like(y)
-    E, rec, pen = np.empty_like(current.E), np.empty(b), np.empty(b)
-    smoothed_out = None if smoothed is None else np.empty_like(smoothed)
-    todo = np.ones(b, dtype=bool)
-    for attempt in range(_MAX_BACKTRACKS + 1):
-        sel = np.flatnonzero(todo[n])
-        n_sel = n[sel]
-        h1 = np.maximum(y[sel] - step[n_sel].astype(dtype) * g[sel], 0)
-        delta = h1 - y[sel]
-        model = (
-            f_base
-            + np.bincount(n_sel, g[sel] * delta, minlength=b)
-            + np.bincount(n_sel, delta * delta, minlength=b) / (2 * step)
-        )
-        on = h1 > 0
-        events = Events(k[sel][on], n_sel[on], t[sel][on], h1[on])
-        E1 = convolve_events(events, W, b, T)
-        E1 -= V
-        rec1 = half_squared_norms(E1)
-        smoothed1, pen1 = _sparse_penalties(n_sel, t[sel], h1, b, terms)
-        ok = todo & (rec1 + pen1 <= model + slack)
-        taken = ok[n_sel]
-        h[sel[taken]] = h1[taken]
-        E[ok], rec[ok], pen[ok] = E1[ok], rec1[ok], pen1[ok]
-        if smoothed_out is not None:
-            smoothed_out[ok] = smoothed1[ok]
-        if attempt == 0:
-            step[ok] *= _GROW
-        todo &= ~ok
-        if not todo.any():
-            break
-        step[todo] *= 0.5
-    H = np.zeros_like(current.H)
-    H[k, n, t] = h
-    result = State(H, E, smoothed_out, rec, pen)
-    gave_up = np.flatnonzero(todo)
-    if gave_up.size:
-        result.put(gave_up, current.take(gave_up))
-    return result, ~todo
-
-
-def _unravel(flat, n_samples, n_timesteps):
-    """``(k, n, t)`` of flat indices into a contiguous ``(K, N, T)`` array."""
-    k, rest = np.divmod(flat, n_samples * n_timesteps)
-    n, t = np.divmod(rest, n_timesteps)
-    return k, n, t
-
-
-def _sparse_penalties(n, t, values, n_samples, terms):
-    """:func:`_penalties` of the codes ``values`` at samples ``n`` and steps ``t``."""
-    T = terms.n_timesteps
-    total = np.bincount(n * T + t, values, minlength=n_samples * T)
-    total = total.reshape(n_samples, T)
-    pen = terms.alpha * np.bincount(n, values, minlength=n_samples)
-    smoothed = None
-    if terms.competition > 0:
-        smoothed = smoothed_total_activity(total, terms.z_hat, terms.n_fft, T)
-        squares = np.bincount(n, values * values, minlength=n_samples)
-        own = np.einsum("nt,nt->n", total, smoothed) - squares
-        pen += terms.competition * own
-    return smoothed, pen
-
-
-def extrapolate(state, previous, beta, terms):
-    """The state at ``H + beta (H - H_prev)`` (per-sample ``beta``).
-
-    The residual is linear in ``H``, so the extrapolated point needs no
-    reconstruction; only the cheap penalties are recomputed.
-    """
-    b = beta.astype(state.H.dtype)
-    H = state.H + b[None, :, None] * (state.H - previous.H)
-    E = state.E + b[:, None, None] * (state.E - previous.E)
-    smoothed, pen = _penalties(H, terms)
-    return State(H, E, smoothed, half_squared_norms(E), pen)
 
 
 def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=None):
@@ -409,32 +202,41 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     restarted and of those whose codes moved (the others gave up backtracking).
     """
     momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
-    beta = (momentum - 1.0) / momentum_next
+    beta = ((momentum - 1.0) / momentum_next).astype(state.H.dtype)
     new = state.empty_like()
     step = step.copy()
     moved = np.empty(state.H.shape[1], dtype=bool)
     restart = np.empty(state.H.shape[1], dtype=bool)
+    W = W.astype(state.H.dtype, copy=False)
+    no_support = np.zeros((0, 0, 0), dtype=bool)
+    slack = 16 * float(np.finfo(state.H.dtype).eps)
 
     def step_rows(rows):
-        current, before = state.take(rows), previous.take(rows)
-        within = None if support is None else support[:, rows]
-        sparse = _sparse_codes_step_block(
-            V[rows], current, before, beta[rows], W, step[rows], terms, within
+        b = beta[rows]
+        E_Y = state.E[rows]
+        if b.any():
+            E_Y = E_Y - previous.E[rows]
+            E_Y *= b[:, None, None]
+            E_Y += state.E[rows]
+        code_step(
+            V,
+            (state.H, state.E, state.rec, state.pen),
+            (previous.H, previous.E, previous.rec, previous.pen),
+            E_Y,
+            correlate_atoms(E_Y, W),
+            rows.start,
+            beta,
+            W,
+            terms.width,
+            terms.alpha,
+            terms.competition,
+            step,
+            no_support if support is None else support,
+            _MAX_BACKTRACKS,
+            _GROW,
+            slack,
+            (new.H, new.E, new.rec, new.pen, moved, restart),
         )
-        if sparse is not None:
-            block, moved[rows] = sparse
-        else:
-            base = current
-            if beta[rows].any():
-                base = extrapolate(current, before, beta[rows], terms)
-            block, moved[rows] = _codes_step_block(
-                V[rows], current, base, W, step[rows], terms, within
-            )
-        restart[rows] = block.f > current.f
-        worse = np.flatnonzero(restart[rows])
-        if worse.size:
-            block.put(worse, current.take(worse))
-        new.put(rows, block)
 
     D, T = state.E.shape[1:]
     rows = blocks(len(step), block_rows(D, terms.atom_length, T, V.itemsize))
@@ -463,9 +265,7 @@ def atoms_step(V, state, W, mu, terms):
         E1 -= V
         rec1 = half_squared_norms(E1)
         if rec1.sum() <= rec_old - _ARMIJO * mu * g2 + slack:
-            new_state = State(
-                state.H, E1, state.smoothed, rec1, state.pen, state.events()
-            )
+            new_state = State(state.H, E1, rec1, state.pen, state.events())
             return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
         mu *= 0.5
     return W, state, mu
@@ -473,7 +273,7 @@ def atoms_step(V, state, W, mu, terms):
 
 def atoms_lipschitz(state, terms):
     """Upper bound on the curvature of F in W, used for the first primitive step."""
-    n_fft = fft_length(terms.n_timesteps, terms.atom_length)
+    n_fft = _fft_length(terms.n_timesteps, terms.atom_length)
     power = np.zeros(n_fft // 2 + 1)
     for H_k in state.H:  # one primitive at a time bounds the spectra's memory
         H_hat = sp_fft.rfft(H_k, n=n_fft)

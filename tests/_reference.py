@@ -35,3 +35,38 @@ def objective(V, H, W, alpha, lam, width):
     W_hat = W / np.sqrt((W**2).sum(axis=(1, 2)))[:, None, None]
     E = V - reconstruct(H, W_hat)
     return 0.5 * np.sum(E**2) + alpha * H.sum() + lam * competition(H, width)
+
+
+def codes_step(V, H, H_prev, beta, W, step, gradient, alpha, lam, width, support):
+    """One projected-gradient step per sample from ``Y = H + beta (H - H_prev)``.
+
+    ``gradient(Y)`` is dF/dH at ``Y``; ``step`` is each sample's first trial step,
+    halved until the sufficient-decrease condition holds (40 times at most).
+    Returns the new codes and, per sample, the accepted step (or None) and
+    whether the result was worse than ``H`` (then ``H`` is kept).
+    """
+    H_new, accepted, worse = H.copy(), [], []
+    Y = H + beta[:, None, None] * (H - H_prev)
+    G = gradient(Y)
+    for n in range(H.shape[0]):
+
+        def f(codes, n=n):
+            return objective(V[n : n + 1], codes[None], W, alpha, lam, width)
+
+        eta = step[n]
+        for _ in range(41):
+            trial = np.maximum(Y[n] - eta * G[n], 0) * support[n]
+            delta = trial - Y[n]
+            model = f(Y[n]) + np.sum(G[n] * delta) + np.sum(delta**2) / (2 * eta)
+            if f(trial) <= model + 1e-12 * abs(f(Y[n])):
+                break
+            eta /= 2
+        else:
+            accepted.append(None)
+            worse.append(False)
+            continue
+        accepted.append(eta)
+        worse.append(f(trial) > f(H[n]))
+        if not worse[-1]:
+            H_new[n] = trial
+    return H_new, accepted, worse

@@ -2,12 +2,10 @@ import numpy as np
 import pytest
 
 from shiftnmf._competition import (
-    competition_gradient,
-    competition_per_sample,
-    fft_length,
+    add_penalty_gradient,
     kernel_max_lag,
-    kernel_spectrum,
-    smoothed_total_activity,
+    penalties,
+    smooth,
     triangular_kernel,
 )
 from shiftnmf._convolution import codes_major, samples_major
@@ -17,14 +15,10 @@ from ._reference import competition as reference_competition
 
 def _penalty_and_gradient(H, width):
     """Penalty per sample and gradient ``(N, K, T)`` of codes ``H`` ``(N, K, T)``."""
-    T = H.shape[2]
-    n_fft = fft_length(T, kernel_max_lag(width) + 1)
-    z_hat = kernel_spectrum(width, n_fft, H.dtype)
     Hk = codes_major(H)  # the solver's layout
-    total = Hk.sum(axis=0)
-    smoothed = smoothed_total_activity(total, z_hat, n_fft, T)
-    gradient = competition_gradient(Hk, smoothed, 1.0, out=np.zeros_like(Hk))
-    return competition_per_sample(Hk, total, smoothed), samples_major(gradient)
+    gradient = np.zeros_like(Hk)
+    add_penalty_gradient(gradient, Hk, width, 0.0, 1.0)
+    return penalties(Hk, width, 0.0, 1.0), samples_major(gradient)
 
 
 def test_triangular_kernel_shape():
@@ -63,3 +57,24 @@ def test_gradient_matches_finite_differences():
             reference_competition(Hp, width) - reference_competition(Hm, width)
         ) / (2 * eps)
         np.testing.assert_allclose(grad[idx], numeric, rtol=1e-6)
+
+
+@pytest.mark.parametrize("width", [1, 2, 5, 9, 64, 80.5])
+def test_smoothing_is_the_full_convolution_cut_to_the_series(width):
+    rng = np.random.default_rng(3)
+    total = np.abs(rng.standard_normal(25)) * (rng.random(25) < 0.4)
+    z = triangular_kernel(width)
+    out = np.empty(25)
+    smooth(total, width, out)
+    m = kernel_max_lag(width)
+    np.testing.assert_allclose(out, np.convolve(total, z)[m : m + 25], atol=1e-13)
+
+
+def test_l1_term_and_its_gradient():
+    rng = np.random.default_rng(4)
+    H = np.abs(rng.standard_normal((2, 3, 12)))
+    Hk = codes_major(H)
+    np.testing.assert_allclose(penalties(Hk, 6, 0.7, 0.0), 0.7 * H.sum(axis=(1, 2)))
+    gradient = np.zeros_like(Hk)
+    add_penalty_gradient(gradient, Hk, 6, 0.7, 0.0)
+    np.testing.assert_allclose(gradient, 0.7)

@@ -5,6 +5,7 @@ from shiftnmf import _convolution, _solver
 from shiftnmf._convolution import codes_major, reconstruct, samples_major
 from shiftnmf.datasets import make_motion_primitives
 
+from ._reference import codes_step as reference_codes_step
 from ._reference import objective as reference_objective
 
 ALPHA, LAM, WIDTH = 0.3, 0.2, 9
@@ -16,7 +17,7 @@ def problem():
     V = rng.standard_normal((2, 2, 18))
     W = rng.standard_normal((3, 2, 5)) * 1.7  # deliberately not unit norm
     H = np.abs(rng.standard_normal((2, 3, 18)))
-    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, np.float64, None)
+    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None)
     return V, W, H, terms
 
 
@@ -78,7 +79,7 @@ def test_radial_gradient_is_zero():
 
 def test_fit_objective_never_increases_and_keeps_unit_norm():
     d = make_motion_primitives(n_samples=40, random_state=0)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, np.float64, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None)
     rng = np.random.default_rng(0)
     W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
     H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
@@ -93,7 +94,7 @@ def test_fit_objective_never_increases_and_keeps_unit_norm():
 
 def test_encode_is_sample_independent():
     d = make_motion_primitives(n_samples=12, random_state=1)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, np.float64, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None)
     W = d.components
     H_all, n_iter = _solver.encode(d.data, W, terms, max_iter=100, tol=1e-6)
     order = np.random.default_rng(0).permutation(12)
@@ -106,7 +107,7 @@ def test_encode_is_sample_independent():
 
 def test_dead_atoms_are_reseeded_from_residual():
     d = make_motion_primitives(n_samples=10, random_state=2)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.0, 32, np.float64, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.0, 32, None)
     W = d.components.copy()
     H = d.activations.copy()
     H[:, 3] = 0.0
@@ -132,7 +133,7 @@ def test_debias_is_non_negative_least_squares_on_the_support():
     from scipy.optimize import nnls
 
     d = make_motion_primitives(n_samples=6, noise=0.05, random_state=4)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float64, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None)
     W = d.components
     H, _ = _solver.encode(d.data, W, terms, max_iter=500, tol=1e-9)
     refit = _solver.debias(d.data, W, H, terms, max_iter=2000, tol=1e-12)
@@ -153,22 +154,49 @@ def test_debias_is_non_negative_least_squares_on_the_support():
 
 
 @pytest.mark.parametrize("competition", [0.0, 0.2])
-def test_sparse_code_step_matches_the_dense_step(monkeypatch, competition):
-    # The step on the entries that can be non-zero is the dense step, exactly.
-    d = make_motion_primitives(n_samples=30, noise=0.05, random_state=5)
-    terms = _solver.Terms.build(100, 16, 0.3, competition, 32, np.float64, None)
-    rng = np.random.default_rng(0)
-    W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
-    H0 = 1e-3 * np.abs(rng.standard_normal((30, 4, 100)))
-    runs = []
-    for density in (0.0, 1.0):  # always dense, then always sparse
-        monkeypatch.setattr(_solver, "_SPARSE_STEP_DENSITY", density)
-        W, H, objective, _, _ = _solver.fit(d.data, W0, H0, terms, max_iter=40, tol=0)
-        codes, _ = _solver.encode(d.data, W0, terms, max_iter=60, tol=1e-9)
-        refit = _solver.debias(d.data, W0, codes, terms, max_iter=60, tol=1e-9)
-        runs.append((W, H, np.array(objective), codes, refit))
-    for dense, sparse in zip(*runs, strict=True):
-        np.testing.assert_allclose(sparse, dense, rtol=1e-7, atol=1e-9)
+@pytest.mark.parametrize("constrained", [False, True])
+def test_code_step_matches_the_reference_step(competition, constrained):
+    # The compiled step visits only the entries that can be non-zero; it must
+    # still be the plain projected-gradient step with backtracking.
+    rng = np.random.default_rng(8)
+    N, K, D, T, L = 6, 3, 2, 30, 5
+    V = rng.standard_normal((N, D, T))
+    W = _solver.unit_normalize(rng.standard_normal((K, D, L)))
+    H = np.abs(rng.standard_normal((N, K, T))) * (rng.random((N, K, T)) < 0.3)
+    H_prev = np.abs(rng.standard_normal((N, K, T))) * (rng.random((N, K, T)) < 0.3)
+    support = rng.random((N, K, T)) < 0.7 if constrained else np.ones(H.shape, bool)
+    H, H_prev = H * support, H_prev * support
+    terms = _solver.Terms.build(T, L, ALPHA, competition, WIDTH, None)
+    momentum = np.array([1.0, 1.0, 2.0, 3.0, 5.0, 8.0])  # two plain steps
+    # Steps from far too long (many halvings) to short (accepted at once).
+    step = np.logspace(1, -3, N) / _solver.codes_lipschitz(W, terms)
+
+    state = _solver.evaluate(V, codes_major(H), W, terms)
+    previous = _solver.evaluate(V, codes_major(H_prev), W, terms)
+    new, _, new_step, restart, moved = _solver.momentum_codes_step(
+        V, state, previous, momentum, W, step, terms,
+        codes_major(support) if constrained else None,
+    )  # fmt: skip
+
+    beta = (momentum - 1) / ((1 + np.sqrt(1 + 4 * momentum**2)) / 2)
+
+    def gradient(Y):
+        at_Y = _solver.evaluate(V, codes_major(Y), W, terms)
+        return samples_major(_solver.codes_gradient(at_Y, W, terms))
+
+    expected, accepted, worse = reference_codes_step(
+        V, H, H_prev, beta, W, step, gradient, ALPHA, competition, WIDTH, support
+    )
+    np.testing.assert_allclose(samples_major(new.H), expected, rtol=1e-10, atol=1e-12)
+    np.testing.assert_array_equal(restart, worse)
+    np.testing.assert_array_equal(moved, [eta is not None for eta in accepted])
+    first_try = [eta == s for eta, s in zip(accepted, step, strict=True)]
+    grown = np.where(first_try, step * _solver._GROW, [a or 0 for a in accepted])
+    np.testing.assert_allclose(new_step[moved], grown[moved])
+    assert np.any(~np.array(first_try)) and np.any(first_try)
+    reference = _solver.evaluate(V, new.H.copy(), W, terms)
+    np.testing.assert_allclose(new.E, reference.E, atol=1e-12)
+    np.testing.assert_allclose(new.f, reference.f, rtol=1e-12)
 
 
 def test_threads_give_the_same_result(monkeypatch):
@@ -179,7 +207,7 @@ def test_threads_give_the_same_result(monkeypatch):
     H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
     results = []
     for workers in (None, 2):
-        terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float64, workers)
+        terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, workers)
         W, H, objective, _, _ = _solver.fit(d.data, W0, H0, terms, max_iter=20, tol=0)
         codes, n_iter = _solver.encode(d.data, W, terms, max_iter=50, tol=1e-8)
         results.append((W, H, objective, codes, n_iter))
@@ -192,11 +220,11 @@ def test_float32_encode_stops_at_its_precision():
     # still stop (on the first plain step that rounding makes worse).
     d = make_motion_primitives(n_samples=20, noise=0.05, random_state=7)
     V32, W32 = d.data.astype(np.float32), d.components.astype(np.float32)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float32, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None)
     H32, n_iter = _solver.encode(V32, W32, terms, max_iter=3000, tol=1e-12)
     assert H32.dtype == np.float32
     assert n_iter.max() < 3000
-    terms64 = _solver.Terms.build(100, 16, 0.3, 0.2, 32, np.float64, None)
+    terms64 = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None)
     H64, _ = _solver.encode(d.data, d.components, terms64, max_iter=3000, tol=1e-12)
     f32, f64 = (
         _solver.evaluate(d.data, codes_major(H.astype(float)), d.components, terms64)
