@@ -80,9 +80,11 @@ def _find_events(Hk):
             for t in range(T):
                 count += Hk[k, n, t] != 0
         offsets[n + 1] = offsets[n] + count
-    ks = np.empty(offsets[N], np.int64)
-    ns = np.empty(offsets[N], np.int64)
-    ts = np.empty(offsets[N], np.int64)
+    # 32-bit indices: the events of the dense initial codes are the largest
+    # arrays of a fit.
+    ks = np.empty(offsets[N], np.int32)
+    ns = np.empty(offsets[N], np.int32)
+    ts = np.empty(offsets[N], np.int32)
     values = np.empty(offsets[N], Hk.dtype)
     # Each sample's events by step: a counting sort over its steps, which
     # reads the codes row by row rather than across the components.
