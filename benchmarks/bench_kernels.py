@@ -59,7 +59,8 @@ def main():
     rng = np.random.default_rng(0)
     W = rng.standard_normal((K, 2, L)).astype(args.dtype)
     E = rng.standard_normal((N, 2, T)).astype(args.dtype)
-    print(f"N={N} K={K} T={T} D=2 L={L} {args.dtype}, one thread, best of {args.repeats}")
+    print(f"N={N} K={K} T={T} D=2 L={L} {args.dtype}, one thread")
+    print(f"best of {args.repeats} runs, seconds")
     with threadpool_limits(1, user_api="blas"):
         gradient = best_of(args.repeats, correlate_atoms, E, W)
         print(f"correlate_atoms (dense BLAS product): {gradient:.4f} s")

@@ -1,14 +1,26 @@
 """The compiled inner loop of the accelerated code step, one sample at a time.
 
-Given the extrapolated codes ``Y`` and the data term's gradient there (one
-dense matrix product, done by BLAS beforehand), every sample takes its
-projected-gradient step with its own backtracking. Only the entries that can
-be non-zero after the step are visited: those where ``Y`` is non-zero and
-those where the gradient is negative (elsewhere ``max(Y - step * G, 0)`` is
-zero and contributes nothing). Each trial spreads its events into the
-residual (``D * L`` per event) and smooths the total activity from its
-non-zero steps, so a trial costs in proportion to its events, not to
-``K * T``. See :func:`shiftnmf._solver.momentum_codes_step` for the rule.
+Every sample of a block takes its projected-gradient step from the
+extrapolated codes ``Y`` with its own backtracking, in one pass that stays in
+the CPU cache:
+
+- **Screening.** With unit-norm primitives, Cauchy-Schwarz bounds the data
+  term's gradient, ``|G[k, t]| <= ||E_Y[:, t:t+L]||``. Where this window norm
+  is below the penalties' gradient ``alpha + 2 competition (z * s)[t]``, no
+  zero code at ``t`` can turn positive, so the gradient there is not computed
+  (:func:`screen`; the step is exactly the unscreened one). Late in a fit the
+  residual is small and most steps are screened out. The gradient at the
+  kept steps is one small BLAS product of the gathered residual windows with
+  the primitives.
+- **Candidates.** Only the entries that can be non-zero after the step are
+  visited: those where ``Y`` is non-zero and those where the gradient is
+  negative (elsewhere ``max(Y - step * G, 0)`` is zero and contributes
+  nothing).
+- **Trials.** Each trial spreads its events into the residual (``D * L`` per
+  event) and smooths the total activity in ``O(T)``, so it costs in
+  proportion to its events, not to ``K * T``.
+
+See :func:`shiftnmf._solver.momentum_codes_step` for the rule.
 """
 
 import numba
@@ -32,27 +44,67 @@ def _half_square(E):
     return 0.5 * total
 
 
+# Screening keeps a margin for the rounding of the gradient and of the
+# primitives' unit norm, far above either in float32 and float64.
+_SCREEN_MARGIN = 1e-4
+
+
+@numba.njit(nogil=True, cache=True)
+def screen(E_Y, threshold, atom_length, column):
+    """The steps of one sample whose gradient is needed, numbered in ``column``.
+
+    ``E_Y`` ``(D, T)`` is the sample's residual at ``Y`` and ``threshold``
+    ``(T,)`` the penalties' gradient at a zero code. ``column[t]`` becomes the
+    index of step ``t`` among the kept ones, or -1 where the window norm
+    ``||E_Y[:, t:t+L]||`` is below the threshold. Returns the number kept.
+    """
+    D, T = E_Y.shape
+    energy = 0.0  # ||E_Y[:, t:t+L]||^2, slid along t
+    for t in range(min(T, atom_length)):
+        for d in range(D):
+            energy += np.float64(E_Y[d, t]) ** 2
+    count = 0
+    for t in range(T):
+        if np.sqrt(max(energy, 0.0)) * (1 + _SCREEN_MARGIN) >= threshold[t]:
+            column[t] = count
+            count += 1
+        else:
+            column[t] = -1
+        for d in range(D):
+            energy -= np.float64(E_Y[d, t]) ** 2
+            if t + atom_length < T:
+                energy += np.float64(E_Y[d, t + atom_length]) ** 2
+    return count
+
+
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def code_step(
-    V, current, previous, E_Y, G, first, beta, W, width, alpha, competition,
-    step, support, max_backtracks, grow, slack, new,
+    V, current, previous, E_Y, first, beta, W, W_cols, width, alpha,
+    competition, step, support, max_backtracks, grow, slack, new, new_events,
 ):  # fmt: skip
     """Step the codes of the samples ``first : first + b``; ``new`` gets the result.
 
-    ``current`` and ``previous`` are ``(H, E, rec, pen)`` of all the codes now
-    and before (``H`` ``(K, N, T)``, ``E`` ``(N, D, T)``). ``E_Y`` ``(b, D, T)`` is
-    the block's residual at ``Y = H + beta (H - H_prev)`` and ``G`` ``(K, b, T)``
-    the data term's gradient there. ``support`` is a ``(K, N, T)`` mask, or a
-    ``(0, 0, 0)`` array for no constraint. ``step`` is updated in place; ``new``
-    is ``(H, E, rec, pen, moved, restart)`` of all samples, filled here for the
-    block. Whole arrays and an offset, not views, are passed so that numba
-    knows the rows to be contiguous and vectorises the passes over them.
+    ``current`` is ``(H, E, rec, pen, k, t, value, start)``: all the codes now
+    (``H`` ``(K, N, T)``, ``E`` ``(N, D, T)``) with their events (see
+    :class:`~shiftnmf._convolution.Events`); ``previous`` is ``(k, t, value,
+    start)``, the events of the codes before. ``E_Y`` ``(b, D, T)`` is the
+    block's residual at ``Y = H + beta (H - H_prev)`` and ``W_cols`` the
+    primitives as a contiguous ``(D * L, K)`` matrix. ``support`` is a ``(K, N,
+    T)`` mask, or a ``(0, 0, 0)`` array for no constraint. ``step`` is updated
+    in place; ``new`` is ``(H, E, rec, pen, moved, restart)`` of all samples,
+    filled here for the block, and ``new_events`` ``(k, t, value, count)``
+    receives the block's new events (``count`` per sample, at most ``K * T``
+    each, packed sample after sample). The codes are read from their events
+    and only written densely, which saves passes over memory; whole arrays
+    and an offset, not views, are passed so that numba knows the rows to be
+    contiguous.
     """
-    H, E, rec, pen = current
-    H_prev = previous[0]
+    H, E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
+    prev_k, prev_t, prev_v, prev_start = previous
     H_new, E_new, rec_new, pen_new, moved, restart = new
+    out_k, out_t, out_v, out_count = new_events
     K, _, T = H.shape
-    b = G.shape[1]
+    b = E_Y.shape[0]
     D, L = W.shape[1], W.shape[2]
     constrained = support.size > 0
     ks, ks_t = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
@@ -60,30 +112,59 @@ def code_step(
     ys, ys_t = np.empty(K * T, H.dtype), np.empty(K * T, H.dtype)
     gs, gs_t = np.empty(K * T), np.empty(K * T)
     hs = np.empty(K * T, H.dtype)
-    Y = np.empty((K, T), H.dtype)
+    Y, Y_prev = np.empty((K, T), H.dtype), np.zeros((K, T), H.dtype)
     total, smoothed, threshold = np.empty(T), np.zeros(T), np.empty(T)
+    column = np.empty(T, np.int64)
+    windows = np.empty((T, D * L), H.dtype)
     per_step = np.empty(T + 1, np.int64)
     E1 = np.empty((D, T + L), E.dtype)  # the residual, with room for whole windows
     lagged = np.empty((D, L), E.dtype)
+    written = 0
     for i in range(b):
         n = first + i
         bn = beta[n]
-        # The penalties and their gradient at Y.
+        # Y from the events of H and H_prev, then the penalties there and
+        # their gradient at a zero code.
+        Y[:] = 0
+        for e in range(cur_start[n], cur_start[n + 1]):
+            Y[cur_k[e], cur_t[e]] = cur_v[e]
+        if bn != 0:
+            for e in range(prev_start[n], prev_start[n + 1]):
+                Y_prev[prev_k[e], prev_t[e]] = prev_v[e]
         total[:] = 0.0
         linear, square = 0.0, 0.0
         for k in range(K):
             for t in range(T):
-                y = H[k, n, t] + bn * (H[k, n, t] - H_prev[k, n, t])
-                Y[k, t] = y
+                y = Y[k, t]
+                if bn != 0:
+                    y = y + bn * (y - Y_prev[k, t])
+                    Y[k, t] = y
                 total[t] += y
                 linear += y
                 square += y * y
+        if bn != 0:
+            for e in range(prev_start[n], prev_start[n + 1]):
+                Y_prev[prev_k[e], prev_t[e]] = 0
         f_base = _half_square(E_Y[i]) + alpha * linear
         if competition > 0:
             smooth(total, width, smoothed)
             f_base += competition * (np.dot(total, smoothed) - square)
         for t in range(T):
             threshold[t] = alpha + 2 * competition * smoothed[t]
+
+        # The data term's gradient at the kept steps: one small BLAS product.
+        kept = screen(E_Y[i], threshold, L, column)
+        for t in range(T):
+            c = column[t]
+            if c >= 0:
+                span = min(L, T - t)
+                for d in range(D):
+                    for lag in range(span):
+                        windows[c, d * L + lag] = E_Y[i, d, t + lag]
+                    for lag in range(span, L):
+                        windows[c, d * L + lag] = 0
+        G = np.dot(windows[:kept], W_cols)  # (kept, K)
+
         # The candidates, counted by step for a counting sort by step (the
         # order spread_sample wants) without a strided pass over the codes.
         per_step[:] = 0
@@ -93,7 +174,18 @@ def code_step(
                 if constrained and not support[k, n, t]:
                     continue
                 y = Y[k, t]
-                g = G[k, i, t] + threshold[t] - 2 * competition * y
+                c = column[t]
+                if c >= 0:
+                    g = G[c, k]
+                elif y != 0:
+                    # A screened-out step with a non-zero code: its gradient.
+                    g = 0.0
+                    for d in range(D):
+                        for lag in range(min(L, T - t)):
+                            g += W[k, d, lag] * E_Y[i, d, t + lag]
+                else:
+                    continue
+                g += threshold[t] - 2 * competition * y
                 if y != 0 or g < 0:
                     ks[count], ts[count], ys[count], gs[count] = k, t, y, g
                     per_step[t + 1] += 1
@@ -140,20 +232,29 @@ def code_step(
 
         moved[n] = accepted
         restart[n] = accepted and rec1 + pen1 > rec[n] + pen[n]
+        for k in range(K):
+            for t in range(T):
+                H_new[k, n, t] = 0
         if accepted and not restart[n]:
-            for k in range(K):
-                for t in range(T):
-                    H_new[k, n, t] = 0
+            kept_events = 0
             for c in range(count):
                 if hs[c] > 0:
                     H_new[ks_t[c], n, ts_t[c]] = hs[c]
+                    out_k[written], out_t[written] = ks_t[c], ts_t[c]
+                    out_v[written] = hs[c]
+                    written += 1
+                    kept_events += 1
+            out_count[i] = kept_events
             E_new[n] = E1[:, :T]
             rec_new[n], pen_new[n] = rec1, pen1
         else:
             # A sample that gave up or would get worse keeps its codes, so F
             # cannot increase.
-            for k in range(K):
-                for t in range(T):
-                    H_new[k, n, t] = H[k, n, t]
+            for e in range(cur_start[n], cur_start[n + 1]):
+                H_new[cur_k[e], n, cur_t[e]] = cur_v[e]
+                out_k[written], out_t[written] = cur_k[e], cur_t[e]
+                out_v[written] = cur_v[e]
+                written += 1
+            out_count[i] = cur_start[n + 1] - cur_start[n]
             E_new[n] = E[n]
             rec_new[n], pen_new[n] = rec[n], pen[n]

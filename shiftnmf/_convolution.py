@@ -56,13 +56,15 @@ class Events(NamedTuple):
     """The non-zero codes of a ``(K, N, T)`` array, sample by sample.
 
     Sample-major order keeps the kernels that spread or gather them in one
-    sample's part of the residual at a time, which stays in cache.
+    sample's part of the residual at a time, which stays in cache. Within a
+    sample they are ordered by step; sample ``n``'s are ``start[n]:start[n+1]``.
     """
 
     k: np.ndarray
     n: np.ndarray
     t: np.ndarray
     value: np.ndarray
+    start: np.ndarray
 
 
 def find_events(Hk):
@@ -104,7 +106,7 @@ def _find_events(Hk):
                     i = per_step[t]
                     ks[i], ns[i], ts[i], values[i] = k, n, t, value
                     per_step[t] = i + 1
-    return ks, ns, ts, values
+    return ks, ns, ts, values, offsets
 
 
 @numba.njit(nogil=True, cache=True)
@@ -185,26 +187,21 @@ def convolve(Hk, W, events):
 def convolve_events(events, W, n_samples, n_timesteps):
     """Reconstruction ``(N, D, T)`` from :class:`Events` alone."""
     R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=events.value.dtype)
-    _spread(events.k, events.n, events.t, events.value, W, R)
+    _spread(events.k, events.t, events.value, events.start, W, R)
     return R
 
 
 @numba.njit(nogil=True, cache=True)
-def _spread(k, n, t, value, W, R):
+def _spread(k, t, value, start, W, R):
     """``R[n] = sum of value * W[k]`` shifted by ``t`` over the events, cut at ``T``."""
     N, D, T = R.shape
     L = W.shape[2]
     lagged = np.empty((D, L), R.dtype)
     out = np.empty((D, T + L), R.dtype)
-    start = 0
-    for sample in range(N):
-        stop = start
-        while stop < k.size and n[stop] == sample:
-            stop += 1
+    for n in range(N):
         out[:] = 0
-        spread_sample(k, t, value, start, stop, W, lagged, out)
-        R[sample] = out[:, :T]
-        start = stop
+        spread_sample(k, t, value, start[n], start[n + 1], W, lagged, out)
+        R[n] = out[:, :T]
 
 
 @numba.njit(nogil=True, cache=True)

@@ -33,6 +33,7 @@ from threadpoolctl import threadpool_limits
 from ._code_step import code_step
 from ._competition import add_penalty_gradient, penalties, triangular_kernel
 from ._convolution import (
+    Events,
     block_rows,
     blocks,
     codes_major,
@@ -184,6 +185,18 @@ def codes_lipschitz(W, terms):
     return bound
 
 
+def _joined_events(found):
+    """The :class:`Events` of all samples from the blocks' ``(k, t, value, count)``."""
+    counts = np.concatenate([count for *_, count in found])
+    start = np.zeros(counts.size + 1, dtype=np.int64)
+    np.cumsum(counts, out=start[1:])
+    k, t, value = (
+        np.concatenate([part[i][: part[3].sum()] for part in found]) for i in range(3)
+    )
+    n = np.repeat(np.arange(counts.size, dtype=np.int32), counts)
+    return Events(k, n, t, value, start)
+
+
 def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=None):
     """An accelerated (FISTA) projected-gradient step on the codes of every sample.
 
@@ -211,36 +224,39 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     no_support = np.zeros((0, 0, 0), dtype=bool)
     slack = 16 * float(np.finfo(state.H.dtype).eps)
 
-    def step_rows(rows):
-        b = beta[rows]
-        E_Y = state.E[rows]
-        if b.any():
-            E_Y = E_Y - previous.E[rows]
-            E_Y *= b[:, None, None]
-            E_Y += state.E[rows]
-        code_step(
-            V,
-            (state.H, state.E, state.rec, state.pen),
-            (previous.H, previous.E, previous.rec, previous.pen),
-            E_Y,
-            correlate_atoms(E_Y, W),
-            rows.start,
-            beta,
-            W,
-            terms.width,
-            terms.alpha,
-            terms.competition,
-            step,
-            no_support if support is None else support,
-            _MAX_BACKTRACKS,
-            _GROW,
-            slack,
-            (new.H, new.E, new.rec, new.pen, moved, restart),
-        )
+    W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
+    now, before = state.events(), previous.events()
+    K, N, T = state.H.shape
+    rows = blocks(N, block_rows(W.shape[1], terms.atom_length, T, V.itemsize))
+    found = [None] * len(rows)
 
-    D, T = state.E.shape[1:]
-    rows = blocks(len(step), block_rows(D, terms.atom_length, T, V.itemsize))
-    _for_each(step_rows, rows, _n_threads(terms.workers))
+    def step_rows(index):
+        block = rows[index]
+        b = beta[block]
+        E_Y = state.E[block]
+        if b.any():
+            E_Y = E_Y - previous.E[block]
+            E_Y *= b[:, None, None]
+            E_Y += state.E[block]
+        size = E_Y.shape[0] * K * T  # room for every code of the block
+        found[index] = (
+            np.empty(size, np.int32),
+            np.empty(size, np.int32),
+            np.empty(size, state.H.dtype),
+            np.empty(E_Y.shape[0], np.int64),
+        )
+        code_step(
+            V, (state.H, state.E, state.rec, state.pen, now.k, now.t, now.value,
+                now.start),
+            (before.k, before.t, before.value, before.start), E_Y,
+            block.start, beta, W, W_cols, terms.width, terms.alpha,
+            terms.competition, step, no_support if support is None else support,
+            _MAX_BACKTRACKS, _GROW, slack,
+            (new.H, new.E, new.rec, new.pen, moved, restart), found[index],
+        )  # fmt: skip
+
+    _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
+    new.known_events = _joined_events(found)
     momentum = np.where(restart, 1.0, momentum_next)
     return new, momentum, step, restart, moved
 

@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from shiftnmf import _convolution, _solver
+from shiftnmf import _code_step, _convolution, _solver
 from shiftnmf._convolution import codes_major, reconstruct, samples_major
 from shiftnmf.datasets import make_motion_primitives
 
@@ -161,11 +161,14 @@ def test_code_step_matches_the_reference_step(competition, constrained):
     rng = np.random.default_rng(8)
     N, K, D, T, L = 6, 3, 2, 30, 5
     V = rng.standard_normal((N, D, T))
+    V[:, :, T // 2 :] *= 1e-3  # quiet steps, where the gradient is screened out
     W = _solver.unit_normalize(rng.standard_normal((K, D, L)))
     H = np.abs(rng.standard_normal((N, K, T))) * (rng.random((N, K, T)) < 0.3)
     H_prev = np.abs(rng.standard_normal((N, K, T))) * (rng.random((N, K, T)) < 0.3)
     support = rng.random((N, K, T)) < 0.7 if constrained else np.ones(H.shape, bool)
     H, H_prev = H * support, H_prev * support
+    H[:, :, T // 2 - L :] *= 1e-3  # and small codes there
+    H_prev[:, :, T // 2 - L :] *= 1e-3
     terms = _solver.Terms.build(T, L, ALPHA, competition, WIDTH, None)
     momentum = np.array([1.0, 1.0, 2.0, 3.0, 5.0, 8.0])  # two plain steps
     # Steps from far too long (many halvings) to short (accepted at once).
@@ -194,6 +197,16 @@ def test_code_step_matches_the_reference_step(competition, constrained):
     grown = np.where(first_try, step * _solver._GROW, [a or 0 for a in accepted])
     np.testing.assert_allclose(new_step[moved], grown[moved])
     assert np.any(~np.array(first_try)) and np.any(first_try)
+    # Both kinds of steps were there: screened out (some with non-zero codes
+    # there, whose gradient is computed on its own) and kept.
+    column = np.empty((N, T), dtype=np.int64)
+    threshold = np.full(T, ALPHA)  # at most the penalties' gradient at zero codes
+    kept = [
+        _code_step.screen(E, threshold, L, c)
+        for E, c in zip(state.E, column, strict=True)
+    ]
+    assert 0 < sum(kept) < N * T
+    assert np.any((column[:, None, :] < 0) & (H != 0))
     reference = _solver.evaluate(V, new.H.copy(), W, terms)
     np.testing.assert_allclose(new.E, reference.E, atol=1e-12)
     np.testing.assert_allclose(new.f, reference.f, rtol=1e-12)
