@@ -112,7 +112,9 @@ def code_step(
     ys, ys_t = np.empty(K * T, H.dtype), np.empty(K * T, H.dtype)
     gs, gs_t = np.empty(K * T), np.empty(K * T)
     hs = np.empty(K * T, H.dtype)
-    Y, Y_prev = np.empty((K, T), H.dtype), np.zeros((K, T), H.dtype)
+    Y, Y_prev = np.zeros((K, T), H.dtype), np.zeros((K, T), H.dtype)
+    flag = np.zeros((K, T), np.bool_)
+    uk, ut = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
     total, smoothed, threshold = np.empty(T), np.zeros(T), np.empty(T)
     column = np.empty(T, np.int64)
     windows = np.empty((T, D * L), H.dtype)
@@ -123,28 +125,32 @@ def code_step(
     for i in range(b):
         n = first + i
         bn = beta[n]
-        # Y from the events of H and H_prev, then the penalties there and
-        # their gradient at a zero code.
-        Y[:] = 0
+        # Y on the union of the events of H and H_prev (``flag`` marks it),
+        # then the penalties there and their gradient at a zero code.
+        u = 0
         for e in range(cur_start[n], cur_start[n + 1]):
-            Y[cur_k[e], cur_t[e]] = cur_v[e]
+            k, t = cur_k[e], cur_t[e]
+            Y[k, t], flag[k, t] = cur_v[e], True
+            uk[u], ut[u] = k, t
+            u += 1
         if bn != 0:
             for e in range(prev_start[n], prev_start[n + 1]):
-                Y_prev[prev_k[e], prev_t[e]] = prev_v[e]
+                k, t = prev_k[e], prev_t[e]
+                Y_prev[k, t] = prev_v[e]
+                if not flag[k, t]:
+                    flag[k, t] = True
+                    uk[u], ut[u] = k, t
+                    u += 1
+            for j in range(u):
+                k, t = uk[j], ut[j]
+                Y[k, t] = Y[k, t] + bn * (Y[k, t] - Y_prev[k, t])
         total[:] = 0.0
         linear, square = 0.0, 0.0
-        for k in range(K):
-            for t in range(T):
-                y = Y[k, t]
-                if bn != 0:
-                    y = y + bn * (y - Y_prev[k, t])
-                    Y[k, t] = y
-                total[t] += y
-                linear += y
-                square += y * y
-        if bn != 0:
-            for e in range(prev_start[n], prev_start[n + 1]):
-                Y_prev[prev_k[e], prev_t[e]] = 0
+        for j in range(u):
+            y = Y[uk[j], ut[j]]
+            total[ut[j]] += y
+            linear += y
+            square += y * y
         f_base = _half_square(E_Y[i]) + alpha * linear
         if competition > 0:
             smooth(total, width, smoothed)
@@ -166,30 +172,42 @@ def code_step(
         G = np.dot(windows[:kept], W_cols)  # (kept, K)
 
         # The candidates, counted by step for a counting sort by step (the
-        # order spread_sample wants) without a strided pass over the codes.
+        # order spread_sample wants): first the entries of Y's events, then
+        # the zero codes at the kept steps.
         per_step[:] = 0
         count = 0
-        for k in range(K):
-            for t in range(T):
-                if constrained and not support[k, n, t]:
+        for j in range(u):
+            k, t = uk[j], ut[j]
+            y = Y[k, t]
+            c = column[t]
+            if c >= 0:
+                g = G[c, k]
+            else:
+                # A screened-out step with a non-zero code: its gradient.
+                g = 0.0
+                for d in range(D):
+                    for lag in range(min(L, T - t)):
+                        g += W[k, d, lag] * E_Y[i, d, t + lag]
+            g += threshold[t] - 2 * competition * y
+            if y != 0 or g < 0:
+                ks[count], ts[count], ys[count], gs[count] = k, t, y, g
+                per_step[t + 1] += 1
+                count += 1
+        for t in range(T):
+            c = column[t]
+            if c < 0:
+                continue
+            for k in range(K):
+                if flag[k, t] or (constrained and not support[k, n, t]):
                     continue
-                y = Y[k, t]
-                c = column[t]
-                if c >= 0:
-                    g = G[c, k]
-                elif y != 0:
-                    # A screened-out step with a non-zero code: its gradient.
-                    g = 0.0
-                    for d in range(D):
-                        for lag in range(min(L, T - t)):
-                            g += W[k, d, lag] * E_Y[i, d, t + lag]
-                else:
-                    continue
-                g += threshold[t] - 2 * competition * y
-                if y != 0 or g < 0:
-                    ks[count], ts[count], ys[count], gs[count] = k, t, y, g
+                g = G[c, k] + threshold[t]
+                if g < 0:
+                    ks[count], ts[count], ys[count], gs[count] = k, t, 0.0, g
                     per_step[t + 1] += 1
                     count += 1
+        for j in range(u):  # the scratch is all zero again for the next sample
+            k, t = uk[j], ut[j]
+            Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
         for t in range(T):
             per_step[t + 1] += per_step[t]
         for c in range(count):
