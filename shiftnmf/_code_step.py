@@ -79,16 +79,16 @@ def screen(E_Y, threshold, atom_length, column):
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def code_step(
-    V, current, previous, E_Y, first, beta, W, W_cols, width, alpha,
+    V, current, previous, first, last, beta, W, W_cols, width, alpha,
     competition, step, support, max_backtracks, grow, slack, new, new_events,
 ):  # fmt: skip
-    """Step the codes of the samples ``first : first + b``; ``new`` gets the result.
+    """Step the codes of the samples ``first : last``; ``new`` gets the result.
 
     ``current`` is ``(H, E, rec, pen, k, t, value, start)``: all the codes now
     (``H`` ``(K, N, T)``, ``E`` ``(N, D, T)``) with their events (see
-    :class:`~shiftnmf._convolution.Events`); ``previous`` is ``(k, t, value,
-    start)``, the events of the codes before. ``E_Y`` ``(b, D, T)`` is the
-    block's residual at ``Y = H + beta (H - H_prev)`` and ``W_cols`` the
+    :class:`~shiftnmf._convolution.Events`); ``previous`` is ``(E, k, t,
+    value, start)`` of the codes before, with the residual for the current
+    primitives. ``Y = H + beta (H - H_prev)``, and ``W_cols`` holds the
     primitives as a contiguous ``(D * L, K)`` matrix. ``support`` is a ``(K, N,
     T)`` mask, or a ``(0, 0, 0)`` array for no constraint. ``step`` is updated
     in place; ``new`` is ``(H, E, rec, pen, moved, restart)`` of all samples,
@@ -100,11 +100,11 @@ def code_step(
     contiguous.
     """
     H, E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
-    prev_k, prev_t, prev_v, prev_start = previous
+    E_prev, prev_k, prev_t, prev_v, prev_start = previous
     H_new, E_new, rec_new, pen_new, moved, restart = new
     out_k, out_t, out_v, out_count = new_events
     K, _, T = H.shape
-    b = E_Y.shape[0]
+    b = last - first
     D, L = W.shape[1], W.shape[2]
     constrained = support.size > 0
     ks, ks_t = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
@@ -119,7 +119,8 @@ def code_step(
     column = np.empty(T, np.int64)
     windows = np.empty((T, D * L), H.dtype)
     per_step = np.empty(T + 1, np.int64)
-    E1 = np.empty((D, T + L), E.dtype)  # the residual, with room for whole windows
+    # Residuals at Y and at the trial, with room for whole windows.
+    E_Y, E1 = np.empty((D, T + L), E.dtype), np.empty((D, T + L), E.dtype)
     lagged = np.empty((D, L), E.dtype)
     written = 0
     for i in range(b):
@@ -151,7 +152,14 @@ def code_step(
             total[ut[j]] += y
             linear += y
             square += y * y
-        f_base = _half_square(E_Y[i]) + alpha * linear
+        # The residual is linear in the codes, so its value at Y needs no
+        # reconstruction.
+        for d in range(D):
+            for t in range(T):
+                E_Y[d, t] = E[n, d, t] + bn * (E[n, d, t] - E_prev[n, d, t])
+            for t in range(T, T + L):
+                E_Y[d, t] = 0
+        f_base = _half_square(E_Y[:, :T]) + alpha * linear
         if competition > 0:
             smooth(total, width, smoothed)
             f_base += competition * (np.dot(total, smoothed) - square)
@@ -159,16 +167,13 @@ def code_step(
             threshold[t] = alpha + 2 * competition * smoothed[t]
 
         # The data term's gradient at the kept steps: one small BLAS product.
-        kept = screen(E_Y[i], threshold, L, column)
+        kept = screen(E_Y[:, :T], threshold, L, column)
         for t in range(T):
             c = column[t]
             if c >= 0:
-                span = min(L, T - t)
                 for d in range(D):
-                    for lag in range(span):
-                        windows[c, d * L + lag] = E_Y[i, d, t + lag]
-                    for lag in range(span, L):
-                        windows[c, d * L + lag] = 0
+                    for lag in range(L):
+                        windows[c, d * L + lag] = E_Y[d, t + lag]
         G = np.dot(windows[:kept], W_cols)  # (kept, K)
 
         # The candidates, counted by step for a counting sort by step (the
@@ -186,8 +191,8 @@ def code_step(
                 # A screened-out step with a non-zero code: its gradient.
                 g = 0.0
                 for d in range(D):
-                    for lag in range(min(L, T - t)):
-                        g += W[k, d, lag] * E_Y[i, d, t + lag]
+                    for lag in range(L):
+                        g += W[k, d, lag] * E_Y[d, t + lag]
             g += threshold[t] - 2 * competition * y
             if y != 0 or g < 0:
                 ks[count], ts[count], ys[count], gs[count] = k, t, y, g

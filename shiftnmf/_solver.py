@@ -232,24 +232,18 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
 
     def step_rows(index):
         block = rows[index]
-        b = beta[block]
-        E_Y = state.E[block]
-        if b.any():
-            E_Y = E_Y - previous.E[block]
-            E_Y *= b[:, None, None]
-            E_Y += state.E[block]
-        size = E_Y.shape[0] * K * T  # room for every code of the block
-        found[index] = (
-            np.empty(size, np.int32),
-            np.empty(size, np.int32),
-            np.empty(size, state.H.dtype),
-            np.empty(E_Y.shape[0], np.int64),
+        b = block.stop - block.start
+        found[index] = (  # room for every code of the block
+            np.empty(b * K * T, np.int32),
+            np.empty(b * K * T, np.int32),
+            np.empty(b * K * T, state.H.dtype),
+            np.empty(b, np.int64),
         )
         code_step(
             V, (state.H, state.E, state.rec, state.pen, now.k, now.t, now.value,
                 now.start),
-            (before.k, before.t, before.value, before.start), E_Y,
-            block.start, beta, W, W_cols, terms.width, terms.alpha,
+            (previous.E, before.k, before.t, before.value, before.start),
+            block.start, block.stop, beta, W, W_cols, terms.width, terms.alpha,
             terms.competition, step, no_support if support is None else support,
             _MAX_BACKTRACKS, _GROW, slack,
             (new.H, new.E, new.rec, new.pen, moved, restart), found[index],
