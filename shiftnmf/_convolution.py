@@ -67,6 +67,18 @@ class Events(NamedTuple):
     start: np.ndarray
 
 
+def take_events(events, samples):
+    """The :class:`Events` of the samples ``samples`` (an index array), renumbered."""
+    counts = events.start[samples + 1] - events.start[samples]
+    start = np.zeros(samples.size + 1, dtype=np.int64)
+    np.cumsum(counts, out=start[1:])
+    # Positions of the kept events: each sample's run start[n]:start[n + 1].
+    offsets = np.repeat(events.start[samples] - start[:-1], counts)
+    index = np.arange(start[-1]) + offsets
+    n = np.repeat(np.arange(samples.size, dtype=events.n.dtype), counts)
+    return Events(events.k[index], n, events.t[index], events.value[index], start)
+
+
 def find_events(Hk):
     """The :class:`Events` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
     return Events(*_find_events(Hk))

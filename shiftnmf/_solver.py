@@ -42,6 +42,7 @@ from ._convolution import (
     correlate_codes,
     find_events,
     samples_major,
+    take_events,
 )
 
 # Backtracking halves a step at most this often before giving up on a sample for
@@ -95,9 +96,15 @@ class State:
             self.known_events = find_events(self.H)
         return self.known_events
 
-    def take(self, idx):
-        """The samples ``idx`` (views for a slice, copies for an index array)."""
-        return State(self.H[:, idx], self.E[idx], self.rec[idx], self.pen[idx])
+    def take(self, samples):
+        """The samples of the index array ``samples``, as copies."""
+        events = self.known_events
+        if events is not _UNKNOWN:
+            events = take_events(events, samples)
+        return State(
+            self.H[:, samples], self.E[samples], self.rec[samples],
+            self.pen[samples], events,
+        )  # fmt: skip
 
     def empty_like(self):
         return State(

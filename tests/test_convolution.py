@@ -10,6 +10,7 @@ from shiftnmf._convolution import (
     find_events,
     reconstruct,
     samples_major,
+    take_events,
 )
 
 from ._reference import reconstruct as reference_reconstruct
@@ -91,3 +92,13 @@ def test_float32_stays_float32(problem):
     Hk = codes_major(H32)
     assert correlate_codes(Hk, E32, 7, find_events(Hk)).dtype == np.float32
     assert convolve(Hk, W, find_events(Hk)).dtype == np.float32
+
+
+def test_events_of_some_samples():
+    rng = np.random.default_rng(5)
+    Hk = np.abs(rng.standard_normal((3, 6, 20))) * (rng.random((3, 6, 20)) < 0.2)
+    samples = np.array([4, 0, 5, 2])
+    taken = take_events(find_events(Hk), samples)
+    expected = find_events(np.ascontiguousarray(Hk[:, samples]))
+    for got, want in zip(taken, expected, strict=True):
+        np.testing.assert_array_equal(got, want)
