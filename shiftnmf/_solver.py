@@ -197,9 +197,7 @@ def _joined_events(found):
     counts = np.concatenate([count for *_, count in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
-    k, t, value = (
-        np.concatenate([part[i][: part[3].sum()] for part in found]) for i in range(3)
-    )
+    k, t, value = (np.concatenate([part[i] for part in found]) for i in range(3))
     n = np.repeat(np.arange(counts.size, dtype=np.int32), counts)
     return Events(k, n, t, value, start)
 
@@ -240,7 +238,7 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     def step_rows(index):
         block = rows[index]
         b = block.stop - block.start
-        found[index] = (  # room for every code of the block
+        events = (  # room for every code of the block
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, state.H.dtype),
@@ -253,8 +251,10 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
             block.start, block.stop, beta, W, W_cols, terms.width, terms.alpha,
             terms.competition, step, no_support if support is None else support,
             _MAX_BACKTRACKS, _GROW, slack,
-            (new.H, new.E, new.rec, new.pen, moved, restart), found[index],
+            (new.H, new.E, new.rec, new.pen, moved, restart), events,
         )  # fmt: skip
+        used = int(events[3].sum())
+        found[index] = (*(part[:used].copy() for part in events[:3]), events[3])
 
     _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
     new.known_events = _joined_events(found)
