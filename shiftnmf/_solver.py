@@ -159,7 +159,12 @@ def evaluate(V, H, W, terms):
 
 
 def codes_gradient(state, W, terms):
-    """``dF/dH`` of shape ``(K, N, T)``."""
+    """``dF/dH`` of shape ``(K, N, T)``, at every entry.
+
+    The compiled step (:mod:`shiftnmf._code_step`) computes it only where it
+    can matter; this dense form is the one checked against finite differences
+    and the reference the step is tested against.
+    """
     G = correlate_atoms(state.E, W)
     add_penalty_gradient(G, state.H, terms.width, terms.alpha, terms.competition)
     return G
