@@ -26,7 +26,7 @@ See :func:`shiftnmf._solver.momentum_codes_step` for the rule.
 import numba
 import numpy as np
 
-from ._competition import smooth
+from ._competition import sample_penalty
 from ._convolution import spread_sample
 
 # Sums may be reordered (and so vectorised); nothing else of IEEE arithmetic
@@ -159,10 +159,9 @@ def code_step(
                 E_Y[d, t] = E[n, d, t] + bn * (E[n, d, t] - E_prev[n, d, t])
             for t in range(T, T + L):
                 E_Y[d, t] = 0
-        f_base = _half_square(E_Y[:, :T]) + alpha * linear
-        if competition > 0:
-            smooth(total, width, smoothed)
-            f_base += competition * (np.dot(total, smoothed) - square)
+        f_base = _half_square(E_Y[:, :T]) + sample_penalty(
+            total, linear, square, width, alpha, competition, smoothed
+        )
         for t in range(T):
             threshold[t] = alpha + 2 * competition * smoothed[t]
 
@@ -241,10 +240,9 @@ def code_step(
                     E1[d, t] = 0
             spread_sample(ks_t, ts_t, hs, 0, count, W, lagged, E1)
             rec1 = _half_square(E1[:, :T])
-            pen1 = alpha * linear
-            if competition > 0:
-                smooth(total, width, smoothed)
-                pen1 += competition * (np.dot(total, smoothed) - square)
+            pen1 = sample_penalty(
+                total, linear, square, width, alpha, competition, smoothed
+            )
             model = f_base + lin_model + quad_model / (2 * eta)
             if rec1 + pen1 <= model + slack * abs(f_base):
                 accepted = True

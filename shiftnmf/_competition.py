@@ -76,6 +76,21 @@ def _sample_totals(Hk, n, total):
 
 
 @numba.njit(nogil=True, cache=True)
+def sample_penalty(total, linear, square, width, alpha, competition, smoothed):
+    """``alpha * sum(H_n) + competition * h_n`` of one sample from its totals.
+
+    ``total`` is ``sum_k H[k, n]`` ``(T,)``, ``linear`` the sum of the codes and
+    ``square`` their squared norm. ``smoothed`` receives ``z * total`` (it is
+    left as it is without competition).
+    """
+    pen = alpha * linear
+    if competition > 0:
+        smooth(total, width, smoothed)
+        pen += competition * (np.dot(total, smoothed) - square)
+    return pen
+
+
+@numba.njit(nogil=True, cache=True)
 def penalties(Hk, width, alpha, competition):
     """``alpha * sum(H_n) + competition * h_n`` for every sample, float64 ``(N,)``."""
     K, N, T = Hk.shape
@@ -83,10 +98,9 @@ def penalties(Hk, width, alpha, competition):
     total, smoothed = np.empty(T), np.empty(T)
     for n in range(N):
         linear, square = _sample_totals(Hk, n, total)
-        pen[n] = alpha * linear
-        if competition > 0:
-            smooth(total, width, smoothed)
-            pen[n] += competition * (np.dot(total, smoothed) - square)
+        pen[n] = sample_penalty(
+            total, linear, square, width, alpha, competition, smoothed
+        )
     return pen
 
 

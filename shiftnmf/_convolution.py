@@ -6,9 +6,10 @@ The reconstruction (eq. 2) is the linear convolution truncated to the first
 The primitives are short (``L`` = 32 against ``T`` ~ 200) and the codes sparse,
 so no FFT is used:
 
-- the correlation of a residual with the primitives (the codes' gradient, dense
-  by nature) is one matrix product per block of samples against all ``D * L``
-  lags of the primitives, which runs at BLAS speed;
+- the correlation of a residual with the primitives (the codes' gradient) is
+  a matrix product of the residual's windows with the primitives. The solver's
+  step forms only the windows it needs (:mod:`shiftnmf._code_step`);
+  :func:`correlate_atoms` is the dense form, block by block;
 - the reconstruction and the primitives' gradient are spread from, or
   gathered at, the non-zero codes (:func:`find_events`) by compiled loops that
   cost ``D * L`` per event. Even at the density of the first iterations (a
@@ -26,8 +27,9 @@ import numba
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
 
-# Working memory per block of samples (the im2col matrix of the residual):
-# small enough to stay in the CPU cache.
+# Working memory per block of samples, sized by the im2col matrix of the
+# residual in correlate_atoms. The code step's blocks use the same size: they
+# are the unit of work shared by the threads.
 _BLOCK_BYTES = 4 * 2**20
 
 
