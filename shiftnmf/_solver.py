@@ -360,7 +360,7 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
     previous = state
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
-    mu = 1.0 / atoms_lipschitz(state, terms)
+    mu = None
     objective = [float(state.f.sum())]
     n_reseeded = 0
     n_iter = 0
@@ -369,6 +369,10 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
             V, state, previous, momentum, W, step, terms
         )
         previous, state = state, new
+        if mu is None:
+            # From the codes the first primitive step moves with: the initial
+            # codes may be zero.
+            mu = 1.0 / atoms_lipschitz(state, terms)
         W, state, mu = atoms_step(V, state, W, mu, terms)
         previous.E = convolve(previous.H, W, previous.events())
         previous.E -= V
