@@ -74,8 +74,8 @@ def main():
             events = find_events(H)
             row = [
                 best_of(args.repeats, find_events, H),
-                best_of(args.repeats, convolve, H, W, events),
-                best_of(args.repeats, correlate_codes, H, E, L, events),
+                best_of(args.repeats, convolve, events, W, N, T),
+                best_of(args.repeats, correlate_codes, events, E, K, L),
             ]
             print(
                 f"{density:8.3f} {events.k.size / N:13.1f} {row[0]:11.4f} "

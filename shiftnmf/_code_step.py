@@ -84,40 +84,40 @@ def code_step(
 ):  # fmt: skip
     """Step the codes of the samples ``first : last``; ``new`` gets the result.
 
-    ``current`` is ``(H, E, rec, pen, k, t, value, start)``: all the codes now
-    (``H`` ``(K, N, T)``, ``E`` ``(N, D, T)``) with their events (see
-    :class:`~shiftnmf._convolution.Events`); ``previous`` is ``(E, k, t,
-    value, start)`` of the codes before, with the residual for the current
-    primitives. ``Y = H + beta (H - H_prev)``, and ``W_cols`` holds the
-    primitives as a contiguous ``(D * L, K)`` matrix. ``support`` is a ``(K, N,
-    T)`` mask, or a ``(0, 0, 0)`` array for no constraint. ``step`` is updated
-    in place; ``new`` is ``(H, E, rec, pen, moved, restart)`` of all samples,
-    filled here for the block, and ``new_events`` ``(k, t, value, count)``
-    receives the block's new events (``count`` per sample, at most ``K * T``
-    each, packed sample after sample). The codes are read from their events
-    and only written densely, which saves passes over memory; whole arrays
-    and an offset, not views, are passed so that numba knows the rows to be
-    contiguous.
+    ``current`` is ``(E, rec, pen, k, t, value, start)``: the residual ``E``
+    ``(N, D, T)`` of all the codes now, their objective's terms and their
+    events (see :class:`~shiftnmf._convolution.Events`); ``previous`` is
+    ``(E, k, t, value, start)`` of the codes before, with the residual for the
+    current primitives. ``Y = H + beta (H - H_prev)``, and ``W_cols`` holds
+    the primitives as a contiguous ``(D * L, K)`` matrix. ``support`` is a
+    ``(K, N, T)`` mask, or a ``(0, 0, 0)`` array for no constraint. ``step``
+    is updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
+    samples, filled here for the block, and ``new_events`` ``(k, t, value,
+    count)`` receives the block's new events (``count`` per sample, at most
+    ``K * T`` each, packed sample after sample). Codes exist only as events:
+    a dense ``(K, N, T)`` array would cost a pass over memory, mostly zeros,
+    at every step. Whole arrays and an offset, not views, are passed so that
+    numba knows the rows to be contiguous.
     """
-    H, E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
+    E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
     E_prev, prev_k, prev_t, prev_v, prev_start = previous
-    H_new, E_new, rec_new, pen_new, moved, restart = new
+    E_new, rec_new, pen_new, moved, restart = new
     out_k, out_t, out_v, out_count = new_events
-    K, _, T = H.shape
+    K, T = W.shape[0], E.shape[2]
     b = last - first
     D, L = W.shape[1], W.shape[2]
     constrained = support.size > 0
     ks, ks_t = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
     ts, ts_t = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
-    ys, ys_t = np.empty(K * T, H.dtype), np.empty(K * T, H.dtype)
+    ys, ys_t = np.empty(K * T, E.dtype), np.empty(K * T, E.dtype)
     gs, gs_t = np.empty(K * T), np.empty(K * T)
-    hs = np.empty(K * T, H.dtype)
-    Y, Y_prev = np.zeros((K, T), H.dtype), np.zeros((K, T), H.dtype)
+    hs = np.empty(K * T, E.dtype)
+    Y, Y_prev = np.zeros((K, T), E.dtype), np.zeros((K, T), E.dtype)
     flag = np.zeros((K, T), np.bool_)
     uk, ut = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
     total, smoothed, threshold = np.empty(T), np.zeros(T), np.empty(T)
     column = np.empty(T, np.int64)
-    windows = np.empty((T, D * L), H.dtype)
+    windows = np.empty((T, D * L), E.dtype)
     per_step = np.empty(T + 1, np.int64)
     # Residuals at Y and at the trial, with room for whole windows.
     E_Y, E1 = np.empty((D, T + L), E.dtype), np.empty((D, T + L), E.dtype)
@@ -253,14 +253,10 @@ def code_step(
 
         moved[n] = accepted
         restart[n] = accepted and rec1 + pen1 > rec[n] + pen[n]
-        for k in range(K):
-            for t in range(T):
-                H_new[k, n, t] = 0
         if accepted and not restart[n]:
             kept_events = 0
             for c in range(count):
                 if hs[c] > 0:
-                    H_new[ks_t[c], n, ts_t[c]] = hs[c]
                     out_k[written], out_t[written] = ks_t[c], ts_t[c]
                     out_v[written] = hs[c]
                     written += 1
@@ -272,7 +268,6 @@ def code_step(
             # A sample that gave up or would get worse keeps its codes, so F
             # cannot increase.
             for e in range(cur_start[n], cur_start[n + 1]):
-                H_new[cur_k[e], n, cur_t[e]] = cur_v[e]
                 out_k[written], out_t[written] = cur_k[e], cur_t[e]
                 out_v[written] = cur_v[e]
                 written += 1

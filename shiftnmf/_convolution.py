@@ -69,6 +69,14 @@ class Events(NamedTuple):
     start: np.ndarray
 
 
+def dense_codes(events, n_components, n_timesteps):
+    """The ``(N, K, T)`` codes whose non-zero entries are ``events``."""
+    n_samples = events.start.size - 1
+    H = np.zeros((n_samples, n_components, n_timesteps), dtype=events.value.dtype)
+    H[events.n, events.k, events.t] = events.value
+    return H
+
+
 def take_events(events, samples):
     """The :class:`Events` of the samples ``samples`` (an index array), renumbered."""
     counts = events.start[samples + 1] - events.start[samples]
@@ -189,18 +197,10 @@ def correlate_atoms(E, W):
     return G
 
 
-def convolve(Hk, W, events):
-    """Reconstruction ``R`` of shape ``(N, D, T)`` from codes ``Hk`` ``(K, N, T)``.
-
-    ``events`` is ``find_events(Hk)``, passed in because callers reuse it.
-    """
-    _, N, T = Hk.shape
-    return convolve_events(events, W.astype(Hk.dtype, copy=False), N, T)
-
-
-def convolve_events(events, W, n_samples, n_timesteps):
-    """Reconstruction ``(N, D, T)`` from :class:`Events` alone."""
-    R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=events.value.dtype)
+def convolve(events, W, n_samples, n_timesteps):
+    """Reconstruction ``R`` of shape ``(N, D, T)`` from the :class:`Events` of codes."""
+    W = W.astype(events.value.dtype, copy=False)
+    R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=W.dtype)
     _spread(events.k, events.t, events.value, events.start, W, R)
     return R
 
@@ -230,14 +230,14 @@ def _gather(k, n, t, value, E, G):
                 g[d, lag] += v * e[d, start + lag]
 
 
-def correlate_codes(Hk, E, atom_length, events):
+def correlate_codes(events, E, n_components, atom_length):
     """``G[k, d, l] = sum_n sum_t H[k, n, t] E[n, d, t + l]`` of shape ``(K, D, L)``.
 
     The gradient of ``1/2 ||E||^2`` with respect to the primitives when
-    ``E = R - V``; ``events`` is ``find_events(Hk)``.
+    ``E = R - V``; the codes ``H`` are given by their :class:`Events`.
     """
-    K, D = Hk.shape[0], E.shape[1]
-    G = np.zeros((K, D, atom_length), dtype=np.result_type(Hk, E))
+    shape = (n_components, E.shape[1], atom_length)
+    G = np.zeros(shape, dtype=np.result_type(events.value, E))
     _gather(events.k, events.n, events.t, events.value, E, G)
     return G
 
@@ -254,5 +254,4 @@ def reconstruct(H, W):
     -------
     R : ndarray of shape (n_samples, n_channels, n_timesteps)
     """
-    Hk = codes_major(H)
-    return convolve(Hk, W, find_events(Hk))
+    return convolve(find_events(codes_major(H)), W, H.shape[0], H.shape[2])

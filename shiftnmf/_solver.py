@@ -14,17 +14,19 @@ keeps :func:`encode` sample-independent. The primitive step is a backtracking
 (Armijo) step along the gradient with its radial part removed, followed by
 renormalisation.
 
-Codes are held component-major, ``(K, N, T)``, inside the solver (see
-:mod:`shiftnmf._convolution`); :func:`fit` and :func:`encode` take and return
-the public ``(N, K, T)`` layout. The code step runs over blocks of samples: the
-data term's gradient of a block is one BLAS product, and the rest of the step
-(:func:`shiftnmf._code_step.code_step`, compiled) visits only the entries that
-can be non-zero afterwards, so it costs in proportion to the events.
+Inside the solver the codes exist only as their non-zero entries
+(:class:`~shiftnmf._convolution.Events`): they are a few percent of the entries
+or less, and every kernel works from them. :func:`fit` and :func:`encode` take
+and return dense codes in the public ``(N, K, T)`` layout. The code step runs
+over blocks of samples (:func:`shiftnmf._code_step.code_step`, compiled): it
+computes the data term's gradient only where a code can become non-zero and
+visits only the entries that can be non-zero afterwards, so it costs in
+proportion to the events.
 """
 
 import os
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy import fft as sp_fft
@@ -40,8 +42,8 @@ from ._convolution import (
     convolve,
     correlate_atoms,
     correlate_codes,
+    dense_codes,
     find_events,
-    samples_major,
     take_events,
 )
 
@@ -50,7 +52,6 @@ from ._convolution import (
 _MAX_BACKTRACKS = 40
 _GROW = 1.5
 _ARMIJO = 1e-4
-_UNKNOWN = object()
 
 
 @dataclass(frozen=True)
@@ -78,41 +79,29 @@ class Terms:
 
 @dataclass
 class State:
-    """Codes with everything derived from them that the next step needs."""
+    """Codes, as events, with everything derived from them that the next step needs."""
 
-    H: np.ndarray  # (K, N, T)
+    events: Events  # the non-zero codes, sample by sample
+    n_components: int
     E: np.ndarray  # residual R - V, (N, D, T)
     rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
     pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
-    # find_events(H), found once and shared by all the kernels that use H.
-    known_events: object = field(default=_UNKNOWN, repr=False)
 
     @property
     def f(self):
         return self.rec + self.pen
 
-    def events(self):
-        if self.known_events is _UNKNOWN:
-            self.known_events = find_events(self.H)
-        return self.known_events
+    @property
+    def H(self):
+        """The codes as a dense ``(K, N, T)`` array (for checks, not the solver)."""
+        return codes_major(dense_codes(self.events, self.n_components, self.E.shape[2]))
 
     def take(self, samples):
         """The samples of the index array ``samples``, as copies."""
-        events = self.known_events
-        if events is not _UNKNOWN:
-            events = take_events(events, samples)
         return State(
-            self.H[:, samples], self.E[samples], self.rec[samples],
-            self.pen[samples], events,
+            take_events(self.events, samples), self.n_components, self.E[samples],
+            self.rec[samples], self.pen[samples],
         )  # fmt: skip
-
-    def empty_like(self):
-        return State(
-            np.empty_like(self.H),
-            np.empty_like(self.E),
-            np.empty_like(self.rec),
-            np.empty_like(self.pen),
-        )
 
 
 def _n_threads(workers):
@@ -152,10 +141,16 @@ def half_squared_norms(E):
 def evaluate(V, H, W, terms):
     """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``."""
     events = find_events(H)
-    E = convolve(H, W, events)
-    E -= V
+    E = residual(V, events, W)
     pen = penalties(H, terms.width, terms.alpha, terms.competition)
-    return State(H, E, half_squared_norms(E), pen, events)
+    return State(events, H.shape[0], E, half_squared_norms(E), pen)
+
+
+def residual(V, events, W):
+    """``R - V`` for the codes of ``events``."""
+    E = convolve(events, W, V.shape[0], V.shape[2])
+    E -= V
+    return E
 
 
 def codes_gradient(state, W, terms):
@@ -172,7 +167,7 @@ def codes_gradient(state, W, terms):
 
 def atoms_gradient(state, terms):
     """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives."""
-    return correlate_codes(state.H, state.E, terms.atom_length, state.events())
+    return correlate_codes(state.events, state.E, state.n_components, terms.atom_length)
 
 
 def tangent(G, W_hat):
@@ -225,18 +220,21 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     restarted and of those whose codes moved (the others gave up backtracking).
     """
     momentum_next = (1.0 + np.sqrt(1.0 + 4.0 * momentum**2)) / 2.0
-    beta = ((momentum - 1.0) / momentum_next).astype(state.H.dtype)
-    new = state.empty_like()
+    dtype = state.E.dtype
+    beta = ((momentum - 1.0) / momentum_next).astype(dtype)
+    E_new = np.empty_like(state.E)
+    rec_new, pen_new = np.empty_like(state.rec), np.empty_like(state.pen)
     step = step.copy()
-    moved = np.empty(state.H.shape[1], dtype=bool)
-    restart = np.empty(state.H.shape[1], dtype=bool)
-    W = W.astype(state.H.dtype, copy=False)
+    N, _, T = state.E.shape
+    K = state.n_components
+    moved = np.empty(N, dtype=bool)
+    restart = np.empty(N, dtype=bool)
+    W = W.astype(dtype, copy=False)
     no_support = np.zeros((0, 0, 0), dtype=bool)
-    slack = 16 * float(np.finfo(state.H.dtype).eps)
+    slack = 16 * float(np.finfo(dtype).eps)
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
-    now, before = state.events(), previous.events()
-    K, N, T = state.H.shape
+    now, before = state.events, previous.events
     rows = blocks(N, block_rows(W.shape[1], terms.atom_length, T, V.itemsize))
     found = [None] * len(rows)
 
@@ -246,23 +244,22 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
         events = (  # room for every code of the block
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, np.int32),
-            np.empty(b * K * T, state.H.dtype),
+            np.empty(b * K * T, dtype),
             np.empty(b, np.int64),
         )
         code_step(
-            V, (state.H, state.E, state.rec, state.pen, now.k, now.t, now.value,
-                now.start),
+            V, (state.E, state.rec, state.pen, now.k, now.t, now.value, now.start),
             (previous.E, before.k, before.t, before.value, before.start),
             block.start, block.stop, beta, W, W_cols, terms.width, terms.alpha,
             terms.competition, step, no_support if support is None else support,
             _MAX_BACKTRACKS, _GROW, slack,
-            (new.H, new.E, new.rec, new.pen, moved, restart), events,
+            (E_new, rec_new, pen_new, moved, restart), events,
         )  # fmt: skip
         used = int(events[3].sum())
         found[index] = (*(part[:used].copy() for part in events[:3]), events[3])
 
     _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
-    new.known_events = _joined_events(found)
+    new = State(_joined_events(found), K, E_new, rec_new, pen_new)
     momentum = np.where(restart, 1.0, momentum_next)
     return new, momentum, step, restart, moved
 
@@ -283,11 +280,10 @@ def atoms_step(V, state, W, mu, terms):
     slack = 16 * np.finfo(W.dtype).eps * rec_old
     for attempt in range(_MAX_BACKTRACKS + 1):
         W1 = unit_normalize(W - W.dtype.type(mu) * G)
-        E1 = convolve(state.H, W1, state.events())
-        E1 -= V
+        E1 = residual(V, state.events, W1)
         rec1 = half_squared_norms(E1)
         if rec1.sum() <= rec_old - _ARMIJO * mu * g2 + slack:
-            new_state = State(state.H, E1, rec1, state.pen, state.events())
+            new_state = replace(state, E=E1, rec=rec1)
             return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
         mu *= 0.5
     return W, state, mu
@@ -297,7 +293,12 @@ def atoms_lipschitz(state, terms):
     """Upper bound on the curvature of F in W, used for the first primitive step."""
     n_fft = _fft_length(terms.n_timesteps, terms.atom_length)
     power = np.zeros(n_fft // 2 + 1)
-    for H_k in state.H:  # one primitive at a time bounds the spectra's memory
+    events = state.events
+    N, T = state.E.shape[0], state.E.shape[2]
+    for k in range(state.n_components):  # one at a time bounds the spectra's memory
+        of_k = events.k == k
+        H_k = np.zeros((N, T), dtype=events.value.dtype)
+        H_k[events.n[of_k], events.t[of_k]] = events.value[of_k]
         H_hat = sp_fft.rfft(H_k, n=n_fft)
         power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
     return max(float(power.max()), np.finfo(np.float64).tiny)
@@ -374,10 +375,9 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
             # codes may be zero.
             mu = 1.0 / atoms_lipschitz(state, terms)
         W, state, mu = atoms_step(V, state, W, mu, terms)
-        previous.E = convolve(previous.H, W, previous.events())
-        previous.E -= V
+        previous.E = residual(V, previous.events, W)
         if reseed_interval and n_iter % reseed_interval == 0:
-            dead = state.H.max(axis=(1, 2)) <= 0
+            dead = np.bincount(state.events.k, minlength=W.shape[0]) == 0
             if dead.any():
                 W = reseed_dead_atoms(W, state, dead)
                 n_reseeded += int(dead.sum())
@@ -389,7 +389,8 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
         last = objective[-2]
         if tol > 0 and last - objective[-1] <= tol * abs(last):
             break
-    return W, samples_major(state.H), objective, n_iter, n_reseeded
+    H = dense_codes(state.events, W.shape[0], V.shape[2])
+    return W, H, objective, n_iter, n_reseeded
 
 
 def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
@@ -411,12 +412,13 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
 
 def _encode(V, W, terms, max_iter, tol, H0, support):
     n_samples = V.shape[0]
-    shape = (W.shape[0], n_samples, terms.n_timesteps)
-    H_out = np.zeros(shape, dtype=V.dtype) if H0 is None else codes_major(H0)
+    K, T = W.shape[0], terms.n_timesteps
+    H_out = np.zeros((n_samples, K, T), dtype=V.dtype)
     support = None if support is None else codes_major(support)
     n_iter = np.zeros(n_samples, dtype=int)
     rows = np.arange(n_samples)  # which samples the working arrays hold
-    state = evaluate(V, H_out.copy(), W, terms)
+    initial = np.zeros((K, n_samples, T), V.dtype) if H0 is None else codes_major(H0)
+    state = evaluate(V, initial, W, terms)
     previous = state
     step = np.full(n_samples, 1.0 / codes_lipschitz(W, terms))
     momentum = np.ones(n_samples)
@@ -440,14 +442,20 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
         done = (restart & plain) | (~restart & settled)
         previous, state = state, new
         if done.any():
-            H_out[:, rows[done]] = state.H[:, done]
+            finished = np.flatnonzero(done)
+            _write_codes(H_out, rows[finished], take_events(state.events, finished))
             keep = np.flatnonzero(~done)
             rows, step, momentum = rows[keep], step[keep], momentum[keep]
             state, previous = state.take(keep), previous.take(keep)
         if rows.size == 0:
             break
-    H_out[:, rows] = state.H
-    return samples_major(H_out), n_iter
+    _write_codes(H_out, rows, state.events)
+    return H_out, n_iter
+
+
+def _write_codes(H, rows, events):
+    """Write ``events`` into ``H`` ``(N, K, T)``; ``rows`` numbers their samples."""
+    H[rows[events.n], events.k, events.t] = events.value
 
 
 def debias(V, W, H, terms, *, max_iter, tol):

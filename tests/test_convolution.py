@@ -7,6 +7,7 @@ from shiftnmf._convolution import (
     convolve,
     correlate_atoms,
     correlate_codes,
+    dense_codes,
     find_events,
     reconstruct,
     samples_major,
@@ -40,7 +41,7 @@ def test_correlations_are_adjoints_of_the_convolution(problem):
     lhs = np.sum(E * reference_reconstruct(H, W))
     corr_h = samples_major(correlate_atoms(E, W))
     Hk = codes_major(H)
-    corr_w = correlate_codes(Hk, E, W.shape[2], find_events(Hk))
+    corr_w = correlate_codes(find_events(Hk), E, W.shape[0], W.shape[2])
     assert corr_h.shape == H.shape and corr_w.shape == W.shape
     np.testing.assert_allclose(np.sum(corr_h * H), lhs, rtol=1e-12)
     np.testing.assert_allclose(np.sum(corr_w * W), lhs, rtol=1e-12)
@@ -81,7 +82,7 @@ def test_zero_codes_reconstruct_zero(problem):
     H, W, E = problem
     assert not reconstruct(np.zeros_like(H), W).any()
     zero = codes_major(np.zeros_like(H))
-    assert not correlate_codes(zero, E, 7, find_events(zero)).any()
+    assert not correlate_codes(find_events(zero), E, 4, 7).any()
 
 
 def test_float32_stays_float32(problem):
@@ -90,8 +91,8 @@ def test_float32_stays_float32(problem):
     assert reconstruct(H32, W32).dtype == np.float32
     assert correlate_atoms(E32, W32).dtype == np.float32
     Hk = codes_major(H32)
-    assert correlate_codes(Hk, E32, 7, find_events(Hk)).dtype == np.float32
-    assert convolve(Hk, W, find_events(Hk)).dtype == np.float32
+    assert correlate_codes(find_events(Hk), E32, 4, 7).dtype == np.float32
+    assert convolve(find_events(Hk), W, 3, 23).dtype == np.float32
 
 
 def test_events_of_some_samples():
@@ -102,3 +103,11 @@ def test_events_of_some_samples():
     expected = find_events(np.ascontiguousarray(Hk[:, samples]))
     for got, want in zip(taken, expected, strict=True):
         np.testing.assert_array_equal(got, want)
+
+
+def test_dense_codes_invert_find_events():
+    rng = np.random.default_rng(6)
+    Hk = np.abs(rng.standard_normal((3, 5, 17))) * (rng.random((3, 5, 17)) < 0.3)
+    np.testing.assert_array_equal(
+        dense_codes(find_events(Hk), 3, 17), samples_major(Hk)
+    )
