@@ -107,10 +107,8 @@ def code_step(
     b = last - first
     D, L = W.shape[1], W.shape[2]
     constrained = support.size > 0
-    ks, ks_t = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
-    ts, ts_t = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
-    ys, ys_t = np.empty(K * T, E.dtype), np.empty(K * T, E.dtype)
-    gs, gs_t = np.empty(K * T), np.empty(K * T)
+    ks, ts = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
+    ys, gs = np.empty(K * T, E.dtype), np.empty(K * T)
     hs = np.empty(K * T, E.dtype)
     Y, Y_prev = np.zeros((K, T), E.dtype), np.zeros((K, T), E.dtype)
     flag = np.zeros((K, T), np.bool_)
@@ -118,10 +116,8 @@ def code_step(
     total, smoothed, threshold = np.empty(T), np.zeros(T), np.empty(T)
     column = np.empty(T, np.int64)
     windows = np.empty((T, D * L), E.dtype)
-    per_step = np.empty(T + 1, np.int64)
     # Residuals at Y and at the trial, with room for whole windows.
     E_Y, E1 = np.empty((D, T + L), E.dtype), np.empty((D, T + L), E.dtype)
-    lagged = np.empty((D, L), E.dtype)
     written = 0
     for i in range(b):
         n = first + i
@@ -175,10 +171,8 @@ def code_step(
                         windows[c, d * L + lag] = E_Y[d, t + lag]
         G = np.dot(windows[:kept], W_cols)  # (kept, K)
 
-        # The candidates, counted by step for a counting sort by step (the
-        # order spread_sample wants): first the entries of Y's events, then
-        # the zero codes at the kept steps.
-        per_step[:] = 0
+        # The candidates: first the entries of Y's events, then the zero
+        # codes at the kept steps.
         count = 0
         for j in range(u):
             k, t = uk[j], ut[j]
@@ -195,7 +189,6 @@ def code_step(
             g += threshold[t] - 2 * competition * y
             if y != 0 or g < 0:
                 ks[count], ts[count], ys[count], gs[count] = k, t, y, g
-                per_step[t + 1] += 1
                 count += 1
         for t in range(T):
             c = column[t]
@@ -207,17 +200,10 @@ def code_step(
                 g = G[c, k] + threshold[t]
                 if g < 0:
                     ks[count], ts[count], ys[count], gs[count] = k, t, 0.0, g
-                    per_step[t + 1] += 1
                     count += 1
         for j in range(u):  # the scratch is all zero again for the next sample
             k, t = uk[j], ut[j]
             Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
-        for t in range(T):
-            per_step[t + 1] += per_step[t]
-        for c in range(count):
-            j = per_step[ts[c]]
-            per_step[ts[c]] = j + 1
-            ks_t[j], ts_t[j], ys_t[j], gs_t[j] = ks[c], ts[c], ys[c], gs[c]
 
         accepted = False
         for attempt in range(max_backtracks + 1):
@@ -225,12 +211,12 @@ def code_step(
             total[:] = 0.0
             linear, square, lin_model, quad_model = 0.0, 0.0, 0.0, 0.0
             for c in range(count):
-                hs[c] = max(ys_t[c] - eta * gs_t[c], 0.0)
+                hs[c] = max(ys[c] - eta * gs[c], 0.0)
                 h = hs[c]
-                delta = h - ys_t[c]
-                lin_model += gs_t[c] * delta
+                delta = h - ys[c]
+                lin_model += gs[c] * delta
                 quad_model += delta * delta
-                total[ts_t[c]] += h
+                total[ts[c]] += h
                 linear += h
                 square += h * h
             for d in range(D):
@@ -238,7 +224,7 @@ def code_step(
                     E1[d, t] = -V[n, d, t]
                 for t in range(T, T + L):
                     E1[d, t] = 0
-            spread_sample(ks_t, ts_t, hs, 0, count, W, lagged, E1)
+            spread_sample(ks, ts, hs, 0, count, W, E1)
             rec1 = _half_square(E1[:, :T])
             pen1 = sample_penalty(
                 total, linear, square, width, alpha, competition, smoothed
@@ -257,7 +243,7 @@ def code_step(
             kept_events = 0
             for c in range(count):
                 if hs[c] > 0:
-                    out_k[written], out_t[written] = ks_t[c], ts_t[c]
+                    out_k[written], out_t[written] = ks[c], ts[c]
                     out_v[written] = hs[c]
                     written += 1
                     kept_events += 1

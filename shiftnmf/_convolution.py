@@ -58,8 +58,8 @@ class Events(NamedTuple):
     """The non-zero codes of a ``(K, N, T)`` array, sample by sample.
 
     Sample-major order keeps the kernels that spread or gather them in one
-    sample's part of the residual at a time, which stays in cache. Within a
-    sample they are ordered by step; sample ``n``'s are ``start[n]:start[n+1]``.
+    sample's part of the residual at a time, which stays in cache. Sample
+    ``n``'s events are ``start[n]:start[n+1]``, in no particular order.
     """
 
     k: np.ndarray
@@ -110,51 +110,35 @@ def _find_events(Hk):
     ns = np.empty(offsets[N], np.int32)
     ts = np.empty(offsets[N], np.int32)
     values = np.empty(offsets[N], Hk.dtype)
-    # Each sample's events by step: a counting sort over its steps, which
-    # reads the codes row by row rather than across the components.
-    per_step = np.empty(T + 1, np.int64)
     for n in range(N):
-        per_step[:] = 0
-        for k in range(K):
-            for t in range(T):
-                per_step[t + 1] += Hk[k, n, t] != 0
-        per_step[0] = offsets[n]
-        for t in range(T):
-            per_step[t + 1] += per_step[t]
+        i = offsets[n]
         for k in range(K):
             for t in range(T):
                 value = Hk[k, n, t]
                 if value != 0:
-                    i = per_step[t]
                     ks[i], ns[i], ts[i], values[i] = k, n, t, value
-                    per_step[t] = i + 1
+                    i += 1
     return ks, ns, ts, values, offsets
 
 
 @numba.njit(nogil=True, cache=True)
-def spread_sample(k, t, value, start, stop, W, lagged, out):
+def spread_sample(k, t, value, start, stop, W, out):
     """``out[:, t + l] += value * W[k, :, l]`` for the events ``start:stop``.
 
-    The events are one sample's, ordered by step; ``out`` is ``(D, T + L)`` so
-    that no window is cut, and ``lagged`` ``(D, L)`` is scratch. The events of
-    one step are summed into ``lagged`` first: adding overlapping windows into
-    ``out`` one event at a time would stall on memory.
+    The events are one sample's; ``out`` is ``(D, T + L)`` so that no window
+    is cut. Zero values are skipped: the code step passes candidates that the
+    projection set to zero.
     """
     D, L = W.shape[1], W.shape[2]
-    i = start
-    while i < stop:
-        step = t[i]
-        lagged[:] = 0
-        while i < stop and t[i] == step:
-            v, w = value[i], W[k[i]]
-            if v != 0:
-                for d in range(D):
-                    for lag in range(L):
-                        lagged[d, lag] += v * w[d, lag]
-            i += 1
+    for i in range(start, stop):
+        v = value[i]
+        if v == 0:
+            continue
         for d in range(D):
+            # 1-D contiguous slices: the loop over the lags then vectorises.
+            window, atom = out[d, t[i] : t[i] + L], W[k[i], d]
             for lag in range(L):
-                out[d, step + lag] += lagged[d, lag]
+                window[lag] += v * atom[lag]
 
 
 def _padded(E, atom_length):
@@ -199,22 +183,30 @@ def correlate_atoms(E, W):
 
 def convolve(events, W, n_samples, n_timesteps):
     """Reconstruction ``R`` of shape ``(N, D, T)`` from the :class:`Events` of codes."""
-    W = W.astype(events.value.dtype, copy=False)
-    R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=W.dtype)
-    _spread(events.k, events.t, events.value, events.start, W, R)
+    R = np.zeros((n_samples, W.shape[1], n_timesteps), dtype=events.value.dtype)
+    add_convolution(events, W, R)
     return R
+
+
+def add_convolution(events, W, R):
+    """Add the reconstruction from ``events`` to ``R`` ``(N, D, T)``, in place.
+
+    Starting from ``-V`` this gives the residual in one pass over memory.
+    """
+    W = W.astype(R.dtype, copy=False)
+    _spread(events.k, events.t, events.value, events.start, W, R)
 
 
 @numba.njit(nogil=True, cache=True)
 def _spread(k, t, value, start, W, R):
-    """``R[n] = sum of value * W[k]`` shifted by ``t`` over the events, cut at ``T``."""
+    """``R[n] +=`` each event's ``value * W[k]`` shifted by ``t``, cut at ``T``."""
     N, D, T = R.shape
     L = W.shape[2]
-    lagged = np.empty((D, L), R.dtype)
     out = np.empty((D, T + L), R.dtype)
     for n in range(N):
-        out[:] = 0
-        spread_sample(k, t, value, start[n], start[n + 1], W, lagged, out)
+        out[:, :T] = R[n]
+        out[:, T:] = 0
+        spread_sample(k, t, value, start[n], start[n + 1], W, out)
         R[n] = out[:, :T]
 
 
@@ -223,11 +215,13 @@ def _gather(k, n, t, value, E, G):
     """``G[k, :, l] += value * E[n, :, t + l]`` for every event, cut at ``T``."""
     D, L, T = G.shape[1], G.shape[2], E.shape[2]
     for i in range(k.size):
-        v, g, e, start = value[i], G[k[i]], E[n[i]], t[i]
+        v, start = value[i], t[i]
         span = min(L, T - start)
         for d in range(D):
+            # 1-D contiguous slices, as in spread_sample.
+            g, e = G[k[i], d, :span], E[n[i], d, start : start + span]
             for lag in range(span):
-                g[d, lag] += v * e[d, start + lag]
+                g[lag] += v * e[lag]
 
 
 def correlate_codes(events, E, n_components, atom_length):

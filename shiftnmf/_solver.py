@@ -36,10 +36,10 @@ from ._code_step import code_step
 from ._competition import add_penalty_gradient, penalties, triangular_kernel
 from ._convolution import (
     Events,
+    add_convolution,
     block_rows,
     blocks,
     codes_major,
-    convolve,
     correlate_atoms,
     correlate_codes,
     dense_codes,
@@ -148,8 +148,8 @@ def evaluate(V, H, W, terms):
 
 def residual(V, events, W):
     """``R - V`` for the codes of ``events``."""
-    E = convolve(events, W, V.shape[0], V.shape[2])
-    E -= V
+    E = np.negative(V)
+    add_convolution(events, W, E)
     return E
 
 
