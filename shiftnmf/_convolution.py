@@ -104,7 +104,7 @@ def _find_events(Hk):
             for t in range(T):
                 count += Hk[k, n, t] != 0
         offsets[n + 1] = offsets[n] + count
-    # 32-bit indices: the events of the first, densest steps are the largest
+    # 32-bit indices: the events of the dense initial codes are the largest
     # arrays of a fit.
     ks = np.empty(offsets[N], np.int32)
     ns = np.empty(offsets[N], np.int32)

@@ -73,9 +73,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         means ``2 * atom_length``: activations compete while their primitives
         overlap.
     n_init : int, default=1
-        Number of initialisations (Gaussian-noise primitives, as in the
-        method, and zero codes); the fit with the lowest final objective is
-        kept. The objective is not convex: a few restarts avoid poor local
+        Number of initialisations (Gaussian-noise primitives, small positive
+        noise codes, as in the method); the fit with the lowest final objective
+        is kept. The objective is not convex: a few restarts avoid poor local
         optima, at ``n_init`` times the cost.
     max_iter : int, default=500
         Maximum number of outer iterations (one code step and one primitive
@@ -290,11 +290,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         W0 = _solver.unit_normalize(
             rng.standard_normal((K, X3.shape[1], L)).astype(X3.dtype, copy=False)
         )
-        # Zero codes: the noise primitives already break the symmetry, and a
-        # code step from small noise codes is the step from zero to within that
-        # noise. Zero codes have no events, so the first, densest steps cost and
-        # hold less (the peak memory of a fit was set by them).
-        H0 = np.zeros((X3.shape[0], K, X3.shape[2]), dtype=X3.dtype)
+        # Small initial codes: the first code step then behaves as if it started
+        # from zero, while the noise breaks the symmetry between primitives.
+        scale = 1e-3 * float(np.sqrt(np.mean(X3 * X3))) or 1e-3
+        H0 = np.abs(rng.standard_normal((X3.shape[0], K, X3.shape[2])))
+        H0 = (H0 * scale).astype(X3.dtype, copy=False)
         return _solver.fit(
             X3, W0, H0, terms, max_iter=self.max_iter, tol=self.tol, callback=callback
         )

@@ -361,7 +361,7 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
     previous = state
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
-    mu = None
+    mu = 1.0 / atoms_lipschitz(state, terms)
     objective = [float(state.f.sum())]
     n_reseeded = 0
     n_iter = 0
@@ -370,10 +370,6 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
             V, state, previous, momentum, W, step, terms
         )
         previous, state = state, new
-        if mu is None:
-            # From the codes the first primitive step moves with: the initial
-            # codes may be zero.
-            mu = 1.0 / atoms_lipschitz(state, terms)
         W, state, mu = atoms_step(V, state, W, mu, terms)
         previous.E = residual(V, previous.events, W)
         if reseed_interval and n_iter % reseed_interval == 0:
