@@ -59,21 +59,27 @@ class Events(NamedTuple):
 
     Sample-major order keeps the kernels that spread or gather them in one
     sample's part of the residual at a time, which stays in cache. Sample
-    ``n``'s events are ``start[n]:start[n+1]``, in no particular order.
+    ``n``'s events are ``start[n]:start[n+1]``, in no particular order (the
+    sample of each is not stored: :func:`event_samples` gives them).
     """
 
     k: np.ndarray
-    n: np.ndarray
     t: np.ndarray
     value: np.ndarray
     start: np.ndarray
+
+
+def event_samples(events):
+    """The sample of every event."""
+    counts = np.diff(events.start)
+    return np.repeat(np.arange(counts.size), counts)
 
 
 def dense_codes(events, n_components, n_timesteps):
     """The ``(N, K, T)`` codes whose non-zero entries are ``events``."""
     n_samples = events.start.size - 1
     H = np.zeros((n_samples, n_components, n_timesteps), dtype=events.value.dtype)
-    H[events.n, events.k, events.t] = events.value
+    H[event_samples(events), events.k, events.t] = events.value
     return H
 
 
@@ -85,8 +91,7 @@ def take_events(events, samples):
     # Positions of the kept events: each sample's run start[n]:start[n + 1].
     offsets = np.repeat(events.start[samples] - start[:-1], counts)
     index = np.arange(start[-1]) + offsets
-    n = np.repeat(np.arange(samples.size, dtype=events.n.dtype), counts)
-    return Events(events.k[index], n, events.t[index], events.value[index], start)
+    return Events(events.k[index], events.t[index], events.value[index], start)
 
 
 def find_events(Hk):
@@ -107,7 +112,6 @@ def _find_events(Hk):
     # 32-bit indices: the events of the dense initial codes are the largest
     # arrays of a fit.
     ks = np.empty(offsets[N], np.int32)
-    ns = np.empty(offsets[N], np.int32)
     ts = np.empty(offsets[N], np.int32)
     values = np.empty(offsets[N], Hk.dtype)
     for n in range(N):
@@ -116,9 +120,9 @@ def _find_events(Hk):
             for t in range(T):
                 value = Hk[k, n, t]
                 if value != 0:
-                    ks[i], ns[i], ts[i], values[i] = k, n, t, value
+                    ks[i], ts[i], values[i] = k, t, value
                     i += 1
-    return ks, ns, ts, values, offsets
+    return ks, ts, values, offsets
 
 
 @numba.njit(nogil=True, cache=True)
@@ -211,17 +215,18 @@ def _spread(k, t, value, start, W, R):
 
 
 @numba.njit(nogil=True, cache=True)
-def _gather(k, n, t, value, E, G):
+def _gather(k, t, value, start, E, G):
     """``G[k, :, l] += value * E[n, :, t + l]`` for every event, cut at ``T``."""
     D, L, T = G.shape[1], G.shape[2], E.shape[2]
-    for i in range(k.size):
-        v, start = value[i], t[i]
-        span = min(L, T - start)
-        for d in range(D):
-            # 1-D contiguous slices, as in spread_sample.
-            g, e = G[k[i], d, :span], E[n[i], d, start : start + span]
-            for lag in range(span):
-                g[lag] += v * e[lag]
+    for n in range(E.shape[0]):
+        for i in range(start[n], start[n + 1]):
+            v, first = value[i], t[i]
+            span = min(L, T - first)
+            for d in range(D):
+                # 1-D contiguous slices, as in spread_sample.
+                g, e = G[k[i], d, :span], E[n, d, first : first + span]
+                for lag in range(span):
+                    g[lag] += v * e[lag]
 
 
 def correlate_codes(events, E, n_components, atom_length):
@@ -232,7 +237,7 @@ def correlate_codes(events, E, n_components, atom_length):
     """
     shape = (n_components, E.shape[1], atom_length)
     G = np.zeros(shape, dtype=np.result_type(events.value, E))
-    _gather(events.k, events.n, events.t, events.value, E, G)
+    _gather(events.k, events.t, events.value, events.start, E, G)
     return G
 
 

@@ -43,6 +43,7 @@ from ._convolution import (
     correlate_atoms,
     correlate_codes,
     dense_codes,
+    event_samples,
     find_events,
     take_events,
 )
@@ -198,8 +199,7 @@ def _joined_events(found):
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
     k, t, value = (np.concatenate([part[i] for part in found]) for i in range(3))
-    n = np.repeat(np.arange(counts.size, dtype=np.int32), counts)
-    return Events(k, n, t, value, start)
+    return Events(k, t, value, start)
 
 
 def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=None):
@@ -294,11 +294,12 @@ def atoms_lipschitz(state, terms):
     n_fft = _fft_length(terms.n_timesteps, terms.atom_length)
     power = np.zeros(n_fft // 2 + 1)
     events = state.events
+    samples = event_samples(events)
     N, T = state.E.shape[0], state.E.shape[2]
     for k in range(state.n_components):  # one at a time bounds the spectra's memory
         of_k = events.k == k
         H_k = np.zeros((N, T), dtype=events.value.dtype)
-        H_k[events.n[of_k], events.t[of_k]] = events.value[of_k]
+        H_k[samples[of_k], events.t[of_k]] = events.value[of_k]
         H_hat = sp_fft.rfft(H_k, n=n_fft)
         power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
     return max(float(power.max()), np.finfo(np.float64).tiny)
@@ -451,7 +452,7 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
 
 def _write_codes(H, rows, events):
     """Write ``events`` into ``H`` ``(N, K, T)``; ``rows`` numbers their samples."""
-    H[rows[events.n], events.k, events.t] = events.value
+    H[rows[event_samples(events)], events.k, events.t] = events.value
 
 
 def debias(V, W, H, terms, *, max_iter, tol):

@@ -70,7 +70,8 @@ def test_events_are_the_non_zero_codes():
     Hk = np.zeros((2, 3, 5))
     Hk[1, 2, 4], Hk[0, 1, 0] = 2.0, 0.5
     events = find_events(Hk)
-    assert [events.k.tolist(), events.n.tolist(), events.t.tolist()] == [
+    samples = _convolution.event_samples(events)
+    assert [events.k.tolist(), samples.tolist(), events.t.tolist()] == [
         [0, 1],
         [1, 2],
         [0, 4],
