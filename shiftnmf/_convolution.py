@@ -187,29 +187,35 @@ def correlate_atoms(E, W):
 
 def convolve(events, W, n_samples, n_timesteps):
     """Reconstruction ``R`` of shape ``(N, D, T)`` from the :class:`Events` of codes."""
-    R = np.zeros((n_samples, W.shape[1], n_timesteps), dtype=events.value.dtype)
-    add_convolution(events, W, R)
+    dtype = events.value.dtype
+    R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=dtype)
+    W, no_data = W.astype(dtype, copy=False), np.zeros((0, 0, 0), dtype=dtype)
+    _spread(events.k, events.t, events.value, events.start, W, no_data, R)
     return R
 
 
-def add_convolution(events, W, R):
-    """Add the reconstruction from ``events`` to ``R`` ``(N, D, T)``, in place.
-
-    Starting from ``-V`` this gives the residual in one pass over memory.
-    """
-    W = W.astype(R.dtype, copy=False)
-    _spread(events.k, events.t, events.value, events.start, W, R)
+def residual(V, events, W):
+    """``R - V`` for the codes of ``events``, in one pass over memory."""
+    E = np.empty_like(V)
+    W = W.astype(V.dtype, copy=False)
+    _spread(events.k, events.t, events.value, events.start, W, V, E)
+    return E
 
 
 @numba.njit(nogil=True, cache=True)
-def _spread(k, t, value, start, W, R):
-    """``R[n] +=`` each event's ``value * W[k]`` shifted by ``t``, cut at ``T``."""
+def _spread(k, t, value, start, W, V, R):
+    """``R[n] = -V[n] +`` each event's ``value * W[k]`` shifted by ``t``, cut at ``T``.
+
+    ``V`` is a ``(0, 0, 0)`` array where there is no data to subtract.
+    """
     N, D, T = R.shape
     L = W.shape[2]
-    out = np.empty((D, T + L), R.dtype)
+    out = np.zeros((D, T + L), R.dtype)
     for n in range(N):
-        out[:, :T] = R[n]
-        out[:, T:] = 0
+        for d in range(D):
+            for j in range(T):
+                out[d, j] = -V[n, d, j] if V.size else 0
+            out[d, T:] = 0
         spread_sample(k, t, value, start[n], start[n + 1], W, out)
         R[n] = out[:, :T]
 

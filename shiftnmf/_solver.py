@@ -36,7 +36,6 @@ from ._code_step import code_step
 from ._competition import add_penalty_gradient, penalties, triangular_kernel
 from ._convolution import (
     Events,
-    add_convolution,
     block_rows,
     blocks,
     codes_major,
@@ -45,6 +44,7 @@ from ._convolution import (
     dense_codes,
     event_samples,
     find_events,
+    residual,
     take_events,
 )
 
@@ -145,13 +145,6 @@ def evaluate(V, H, W, terms):
     E = residual(V, events, W)
     pen = penalties(H, terms.width, terms.alpha, terms.competition)
     return State(events, H.shape[0], E, half_squared_norms(E), pen)
-
-
-def residual(V, events, W):
-    """``R - V`` for the codes of ``events``."""
-    E = np.negative(V)
-    add_convolution(events, W, E)
-    return E
 
 
 def codes_gradient(state, W, terms):
@@ -289,18 +282,15 @@ def atoms_step(V, state, W, mu, terms):
     return W, state, mu
 
 
-def atoms_lipschitz(state, terms):
-    """Upper bound on the curvature of F in W, used for the first primitive step."""
+def atoms_lipschitz(H, terms):
+    """Upper bound on the curvature of F in W at codes ``H`` ``(N, K, T)``.
+
+    Used for the first primitive step, from the dense initial codes.
+    """
     n_fft = _fft_length(terms.n_timesteps, terms.atom_length)
     power = np.zeros(n_fft // 2 + 1)
-    events = state.events
-    samples = event_samples(events)
-    N, T = state.E.shape[0], state.E.shape[2]
-    for k in range(state.n_components):  # one at a time bounds the spectra's memory
-        of_k = events.k == k
-        H_k = np.zeros((N, T), dtype=events.value.dtype)
-        H_k[samples[of_k], events.t[of_k]] = events.value[of_k]
-        H_hat = sp_fft.rfft(H_k, n=n_fft)
+    for k in range(H.shape[1]):  # one at a time bounds the spectra's memory
+        H_hat = sp_fft.rfft(H[:, k], n=n_fft)
         power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
     return max(float(power.max()), np.finfo(np.float64).tiny)
 
@@ -362,7 +352,7 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
     previous = state
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
-    mu = 1.0 / atoms_lipschitz(state, terms)
+    mu = 1.0 / atoms_lipschitz(H, terms)
     objective = [float(state.f.sum())]
     n_reseeded = 0
     n_iter = 0
