@@ -28,8 +28,8 @@ with NumPy >= 2.3.) Then run, from the repository root::
         --max-iter 300 --alphacsc-max-iter 2          # a check, ~2.5 min
     .venv/bin/python benchmarks/bench_peers.py --data synthetic --peers sporco
 
-Measured on 2858 letters (one core): shiftnmf 103 s (500 iterations), sporco
-784 s (300 iterations; 907 s with the objective evaluations its trace needs);
+Measured on 2858 letters (one core): shiftnmf 64 s (500 iterations), sporco
+590 s (300 iterations; 675 s with the objective evaluations its trace needs);
 alphacsc, extrapolated from N = 100 and 300, ~15-20 min per iteration (2), so
 ``--peers sporco`` skips it there. ``--timeout`` bounds each method.
 
