@@ -13,7 +13,8 @@ so no FFT is used:
 - the reconstruction and the primitives' gradient are spread from, or
   gathered at, the non-zero codes (:func:`find_events`) by compiled loops that
   cost ``D * L`` per event. Even at the density of the first iterations (a
-  quarter of the codes non-zero) this is as fast as a dense product.
+  quarter of the codes non-zero) this is as fast as a dense product; only
+  the initial noise codes, all non-zero, cost about three times more.
 
 Codes are laid out *component-major* here, ``(n_components, n_samples,
 n_timesteps)``: a block of samples is then a ``(K, b * T)`` matrix without any
