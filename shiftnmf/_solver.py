@@ -404,8 +404,13 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
     support = None if support is None else codes_major(support)
     n_iter = np.zeros(n_samples, dtype=int)
     rows = np.arange(n_samples)  # which samples the working arrays hold
-    initial = np.zeros((K, n_samples, T), V.dtype) if H0 is None else codes_major(H0)
-    state = evaluate(V, initial, W, terms)
+    # Dense initial codes only as a temporary: the state holds their events.
+    state = evaluate(
+        V,
+        np.zeros((K, n_samples, T), V.dtype) if H0 is None else codes_major(H0),
+        W,
+        terms,
+    )
     previous = state
     step = np.full(n_samples, 1.0 / codes_lipschitz(W, terms))
     momentum = np.ones(n_samples)
