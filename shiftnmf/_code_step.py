@@ -27,7 +27,7 @@ import numba
 import numpy as np
 
 from ._competition import sample_penalty
-from ._convolution import spread_sample
+from ._convolution import sample_residual
 
 # Sums may be reordered (and so vectorised); nothing else of IEEE arithmetic
 # is relaxed, so NaN and infinities still propagate.
@@ -219,12 +219,7 @@ def code_step(
                 total[ts[c]] += h
                 linear += h
                 square += h * h
-            for d in range(D):
-                for t in range(T):
-                    E1[d, t] = -V[n, d, t]
-                for t in range(T, T + L):
-                    E1[d, t] = 0
-            spread_sample(ks, ts, hs, 0, count, W, E1)
+            sample_residual(ks, ts, hs, 0, count, W, V[n], E1)
             rec1 = _half_square(E1[:, :T])
             pen1 = sample_penalty(
                 total, linear, square, width, alpha, competition, smoothed

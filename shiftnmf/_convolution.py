@@ -188,11 +188,8 @@ def correlate_atoms(E, W):
 
 def convolve(events, W, n_samples, n_timesteps):
     """Reconstruction ``R`` of shape ``(N, D, T)`` from the :class:`Events` of codes."""
-    dtype = events.value.dtype
-    R = np.empty((n_samples, W.shape[1], n_timesteps), dtype=dtype)
-    W, no_data = W.astype(dtype, copy=False), np.zeros((0, 0, 0), dtype=dtype)
-    _spread(events.k, events.t, events.value, events.start, W, no_data, R)
-    return R
+    shape = (n_samples, W.shape[1], n_timesteps)
+    return residual(np.zeros(shape, dtype=events.value.dtype), events, W)
 
 
 def residual(V, events, W):
@@ -204,20 +201,27 @@ def residual(V, events, W):
 
 
 @numba.njit(nogil=True, cache=True)
-def _spread(k, t, value, start, W, V, R):
-    """``R[n] = -V[n] +`` each event's ``value * W[k]`` shifted by ``t``, cut at ``T``.
+def sample_residual(k, t, value, start, stop, W, V_n, out):
+    """``out = R_n - V_n`` from the events ``start:stop`` of one sample.
 
-    ``V`` is a ``(0, 0, 0)`` array where there is no data to subtract.
+    ``V_n`` is ``(D, T)`` and ``out`` ``(D, T + L)`` (see :func:`spread_sample`):
+    past ``T`` it holds the parts of the windows that run beyond the series.
     """
+    D, T = V_n.shape
+    for d in range(D):
+        for j in range(T):
+            out[d, j] = -V_n[d, j]
+        out[d, T:] = 0
+    spread_sample(k, t, value, start, stop, W, out)
+
+
+@numba.njit(nogil=True, cache=True)
+def _spread(k, t, value, start, W, V, R):
+    """``R[n] = R_n - V[n]`` for every sample, cut at ``T`` (see sample_residual)."""
     N, D, T = R.shape
-    L = W.shape[2]
-    out = np.zeros((D, T + L), R.dtype)
+    out = np.empty((D, T + W.shape[2]), R.dtype)
     for n in range(N):
-        for d in range(D):
-            for j in range(T):
-                out[d, j] = -V[n, d, j] if V.size else 0
-            out[d, T:] = 0
-        spread_sample(k, t, value, start[n], start[n + 1], W, out)
+        sample_residual(k, t, value, start[n], start[n + 1], W, V[n], out)
         R[n] = out[:, :T]
 
 
