@@ -1,0 +1,346 @@
+"""Judge movements as a user sees them: by the pen path, not the velocity error.
+
+A letter written with a pen is its path, the time integral of the velocities. The
+functions here compare velocity trajectories in that space:
+
+* :func:`pen_shapes` turns each trajectory into a fixed-size shape vector: the
+  pen path resampled at points evenly spaced along its arc length, centred and
+  scaled to unit size. Arc length makes it blind to speed and to a still pen
+  (the zero padding after a letter), but not to movement after a letter's end;
+* :func:`pen_shape_classifier` is a classifier of such shapes, to be trained on
+  real movements only and asked to recognise reconstructed or generated ones;
+* :func:`precision_recall` are the improved precision and recall of generated
+  samples (Kynkäänniemi et al., 2019): how many generated shapes fall inside the
+  manifold of the real ones, and how many real ones inside that of the
+  generated;
+* :func:`copy_rate` counts generated shapes that are closer to a training shape
+  than nearly all new real shapes are, i.e. replays;
+* :func:`spread_ratio` compares the within-class variety of two sets;
+* :func:`speed_after_end` measures how much a reconstruction still moves after
+  the end of the letter it reconstructs.
+"""
+
+from numbers import Integral, Real
+
+import numpy as np
+from scipy.spatial.distance import cdist, pdist
+from sklearn.neighbors import KNeighborsClassifier
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer
+from sklearn.utils._param_validation import Interval, validate_params
+
+from ._position import _check_lengths, velocity_to_position
+
+__all__ = [
+    "copy_rate",
+    "pen_shape_classifier",
+    "pen_shapes",
+    "precision_recall",
+    "speed_after_end",
+    "spread_ratio",
+]
+
+
+@validate_params(
+    {
+        "X": ["array-like", list],
+        "n_points": [Interval(Integral, 2, None, closed="left")],
+        "channels": [tuple],
+    },
+    prefer_skip_nested_validation=True,
+)
+def pen_shapes(X, *, n_points=48, channels=(0, 1)):
+    """Pen paths resampled along their arc length, centred and scaled.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Velocity trajectories; zero padding after the end is harmless (a still
+        pen adds no arc length).
+    n_points : int, default=48
+        Points per path.
+    channels : tuple of int, default=(0, 1)
+        The two channels that are the x and y velocities.
+
+    Returns
+    -------
+    shapes : ndarray of shape (n_samples, 2 * n_points)
+        The x then the y coordinates of each resampled path, minus its mean
+        point, divided by its root-mean-square distance from that point. A path
+        that never moves is all zeros.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import pen_shapes
+    >>> V = np.zeros((1, 2, 10))
+    >>> V[0, 0, :5] = 1.0  # a straight stroke to the right, then a still pen
+    >>> shapes = pen_shapes(V, n_points=3)
+    >>> np.round(shapes, 3)
+    array([[-1.225,  0.   ,  1.225,  0.   ,  0.   ,  0.   ]])
+    """
+    positions = velocity_to_position(X)
+    if isinstance(positions, np.ndarray) and positions.ndim != 3:
+        raise ValueError("X must be 3-D (n_samples, n_channels, n_timesteps).")
+    shapes = np.empty((len(positions), 2, n_points))
+    for i, path in enumerate(positions):
+        if max(channels) >= path.shape[0]:
+            raise ValueError(
+                f"channels={channels} needs {max(channels) + 1} channels; X has "
+                f"{path.shape[0]}."
+            )
+        path = np.asarray(path, dtype=np.float64)[list(channels)]
+        # The pen starts at the origin before the first step.
+        path = np.concatenate([np.zeros((2, 1)), path], axis=1)
+        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=1)))])
+        if arc[-1] == 0:
+            shapes[i] = 0.0
+            continue
+        # Drop still steps, where the arc length does not grow: interp needs
+        # increasing abscissae.
+        keep = np.concatenate([[True], np.diff(arc) > 0])
+        grid = np.linspace(0.0, arc[-1], n_points)
+        resampled = np.stack([np.interp(grid, arc[keep], c[keep]) for c in path])
+        resampled -= resampled.mean(axis=1, keepdims=True)
+        size = np.sqrt(np.mean(np.sum(resampled**2, axis=0)))
+        shapes[i] = resampled / size
+    return shapes.reshape(len(positions), -1)
+
+
+@validate_params(
+    {
+        "n_neighbors": [Interval(Integral, 1, None, closed="left")],
+        "n_points": [Interval(Integral, 2, None, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
+def pen_shape_classifier(*, n_neighbors=3, n_points=48):
+    """A nearest-neighbour classifier of letters by the shape of their pen path.
+
+    Train it on real trajectories only; its accuracy on held-out real ones is
+    the ceiling that reconstructed or generated ones can be held to.
+
+    Parameters
+    ----------
+    n_neighbors : int, default=3
+        Neighbours that vote.
+    n_points : int, default=48
+        Points per resampled path (:func:`pen_shapes`).
+
+    Returns
+    -------
+    classifier : sklearn.pipeline.Pipeline
+        ``pen_shapes`` followed by a ``KNeighborsClassifier``; it takes velocity
+        trajectories ``(n_samples, n_channels, n_timesteps)``.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.metrics import pen_shape_classifier
+    >>> data = make_motion_primitives(n_samples=60, n_classes=3, random_state=0)
+    >>> judge = pen_shape_classifier().fit(data.data[:40], data.target[:40])
+    >>> float(judge.score(data.data[40:], data.target[40:])) > 0.5
+    True
+    """
+    return make_pipeline(
+        FunctionTransformer(pen_shapes, kw_args={"n_points": n_points}),
+        KNeighborsClassifier(n_neighbors=n_neighbors),
+    )
+
+
+def _check_features(name, A):
+    A = np.asarray(A, dtype=np.float64)
+    if A.ndim != 2 or A.shape[0] == 0:
+        raise ValueError(f"{name} must be a non-empty 2-D array; got {A.shape}.")
+    if not np.all(np.isfinite(A)):
+        raise ValueError(f"{name} contains NaN or infinity.")
+    return A
+
+
+def _inside_manifold(reference, queries, k):
+    """Whether each query lies within the k-NN radius of some reference point."""
+    within = cdist(reference, reference)
+    # Column k of the sorted distances is the k-th neighbour (column 0 is self).
+    radius = np.sort(within, axis=1)[:, min(k, len(reference) - 1)]
+    return np.any(cdist(queries, reference) <= radius[None, :], axis=1)
+
+
+@validate_params(
+    {
+        "real": ["array-like"],
+        "generated": ["array-like"],
+        "k": [Interval(Integral, 1, None, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
+def precision_recall(real, generated, *, k=3):
+    """Improved precision and recall of generated samples (Kynkäänniemi et al.).
+
+    The manifold of a set is the union of balls around its points, each with
+    the radius of the distance to the point's ``k``-th nearest neighbour in the
+    set. Precision is the fraction of generated points inside the real
+    manifold (are they plausible?), recall the fraction of real points inside
+    the generated manifold (is the variety of the real ones covered?).
+
+    Parameters
+    ----------
+    real : array-like of shape (n_real, n_features)
+        Features of real samples, e.g. :func:`pen_shapes` of one class.
+    generated : array-like of shape (n_generated, n_features)
+        Features of the generated (or reconstructed) samples.
+    k : int, default=3
+        Neighbour that sets each ball's radius.
+
+    Returns
+    -------
+    precision : float
+    recall : float
+
+    References
+    ----------
+    .. [1] T. Kynkäänniemi, T. Karras, S. Laine, J. Lehtinen and T. Aila,
+       "Improved precision and recall metric for assessing generative models",
+       NeurIPS 2019.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import precision_recall
+    >>> rng = np.random.RandomState(0)
+    >>> real = rng.normal(size=(200, 2))
+    >>> precision_recall(real, real + 10.0)
+    (0.0, 0.0)
+    """
+    real = _check_features("real", real)
+    generated = _check_features("generated", generated)
+    if real.shape[1] != generated.shape[1]:
+        raise ValueError(
+            f"real has {real.shape[1]} features and generated {generated.shape[1]}."
+        )
+    precision = float(np.mean(_inside_manifold(real, generated, k)))
+    recall = float(np.mean(_inside_manifold(generated, real, k)))
+    return precision, recall
+
+
+@validate_params(
+    {
+        "generated": ["array-like"],
+        "train": ["array-like"],
+        "test": ["array-like"],
+        "quantile": [Interval(Real, 0, 1, closed="neither")],
+    },
+    prefer_skip_nested_validation=True,
+)
+def copy_rate(generated, train, test, *, quantile=0.05):
+    """Fraction of generated samples that are near-copies of training samples.
+
+    A generated sample is a near-copy when it is closer to its nearest training
+    sample than a fraction ``1 - quantile`` of new real samples (``test``) are
+    to theirs. New handwriting itself scores about ``quantile``; a model that
+    replays its training letters scores near 1.
+
+    Parameters
+    ----------
+    generated, train, test : array-like of shape (n, n_features)
+        Features (e.g. :func:`pen_shapes`) of one class's generated, training
+        and held-out real samples.
+    quantile : float, default=0.05
+        Quantile of the test samples' distances that sets the threshold.
+
+    Returns
+    -------
+    rate : float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import copy_rate
+    >>> rng = np.random.RandomState(0)
+    >>> train, test = rng.normal(size=(100, 3)), rng.normal(size=(100, 3))
+    >>> copy_rate(train[:20], train, test)
+    1.0
+    """
+    generated = _check_features("generated", generated)
+    train = _check_features("train", train)
+    test = _check_features("test", test)
+    threshold = np.quantile(cdist(test, train).min(axis=1), quantile)
+    return float(np.mean(cdist(generated, train).min(axis=1) < threshold))
+
+
+@validate_params(
+    {"generated": ["array-like"], "real": ["array-like"]},
+    prefer_skip_nested_validation=True,
+)
+def spread_ratio(generated, real):
+    """Mean pairwise distance within ``generated`` over that within ``real``.
+
+    1 means as varied as the real samples, 0 identical samples; well above 1
+    usually means malformed ones.
+
+    Parameters
+    ----------
+    generated, real : array-like of shape (n, n_features), n >= 2
+        Features of one class's generated and real samples.
+
+    Returns
+    -------
+    ratio : float
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import spread_ratio
+    >>> real = np.random.RandomState(0).normal(size=(50, 2))
+    >>> round(spread_ratio(0.5 * real, real), 6)
+    0.5
+    """
+    generated = _check_features("generated", generated)
+    real = _check_features("real", real)
+    if len(generated) < 2 or len(real) < 2:
+        raise ValueError("spread_ratio needs at least 2 samples in each set.")
+    return float(pdist(generated).mean() / pdist(real).mean())
+
+
+@validate_params(
+    {"X": ["array-like"], "lengths": ["array-like"]},
+    prefer_skip_nested_validation=True,
+)
+def speed_after_end(X, lengths):
+    """Largest speed after each trajectory's end, relative to its peak speed.
+
+    For a reconstruction of letters whose true lengths are known: 0 means the
+    pen stops where the letter does.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Velocity trajectories (e.g. reconstructions), longer than the letters.
+    lengths : array-like of int of shape (n_samples,)
+        The true length of each letter.
+
+    Returns
+    -------
+    ratios : ndarray of shape (n_samples,)
+        ``max_{t >= length} |v_t| / max_t |v_t|`` (0 for a still trajectory).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import speed_after_end
+    >>> V = np.array([[[2.0, 2.0, 0.5, 0.0]]])
+    >>> speed_after_end(V, [2])
+    array([0.25])
+    """
+    V = np.asarray(X, dtype=np.float64)
+    if V.ndim != 3:
+        raise ValueError(
+            f"X must be 3-D (n_samples, n_channels, n_timesteps); got ndim={V.ndim}."
+        )
+    if not np.all(np.isfinite(V)):
+        raise ValueError("X contains NaN or infinity.")
+    lengths = _check_lengths(lengths, V.shape[0], V.shape[2])
+    speed = np.sqrt(np.sum(V * V, axis=1))
+    after = np.where(np.arange(V.shape[2]) >= lengths[:, None], speed, 0.0)
+    peak = speed.max(axis=1)
+    return np.divide(after.max(axis=1), peak, out=np.zeros_like(peak), where=peak > 0)
