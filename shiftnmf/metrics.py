@@ -4,9 +4,9 @@ A letter written with a pen is its path, the time integral of the velocities. Th
 functions here compare velocity trajectories in that space:
 
 * :func:`pen_shapes` turns each trajectory into a fixed-size shape vector: the
-  pen path resampled at points evenly spaced along its arc length, centred and
-  scaled to unit size. Arc length makes it blind to speed and to a still pen
-  (the zero padding after a letter), but not to movement after a letter's end;
+  pen path over its moving part, resampled at evenly spaced times, centred and
+  scaled to unit size. It ignores a still pen (the zero padding after a letter)
+  but not movement after a letter's end;
 * :func:`pen_shape_classifier` is a classifier of such shapes, to be trained on
   real movements only and asked to recognise reconstructed or generated ones;
 * :func:`precision_recall` are the improved precision and recall of generated
@@ -16,6 +16,7 @@ functions here compare velocity trajectories in that space:
 * :func:`copy_rate` counts generated shapes that are closer to a training shape
   than nearly all new real shapes are, i.e. replays;
 * :func:`spread_ratio` compares the within-class variety of two sets;
+* :func:`event_crowding` tells whether activations are isolated spikes;
 * :func:`speed_after_end` measures how much a reconstruction still moves after
   the end of the letter it reconstructs.
 """
@@ -29,10 +30,11 @@ from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
 from sklearn.utils._param_validation import Interval, validate_params
 
-from ._position import _check_lengths, velocity_to_position
+from ._position import _check_lengths
 
 __all__ = [
     "copy_rate",
+    "event_crowding",
     "pen_shape_classifier",
     "pen_shapes",
     "precision_recall",
@@ -46,29 +48,37 @@ __all__ = [
         "X": ["array-like", list],
         "n_points": [Interval(Integral, 2, None, closed="left")],
         "channels": [tuple],
+        "still_speed": [Interval(Real, 0, 1, closed="left")],
     },
     prefer_skip_nested_validation=True,
 )
-def pen_shapes(X, *, n_points=48, channels=(0, 1)):
-    """Pen paths resampled along their arc length, centred and scaled.
+def pen_shapes(X, *, n_points=48, channels=(0, 1), still_speed=0.05):
+    """Pen paths over their moving part, resampled, centred and scaled.
+
+    The moving part of a trajectory runs from its first to its last step at a
+    speed of at least ``still_speed`` times its peak speed: the still pen
+    before and after a letter (zero padding included) is left out, so that
+    letters of any length and timing compare, while a reconstruction that
+    keeps moving after the letter has ended is still seen doing so.
 
     Parameters
     ----------
     X : array-like of shape (n_samples, n_channels, n_timesteps), or list of \
             (n_channels, T_i) arrays
-        Velocity trajectories; zero padding after the end is harmless (a still
-        pen adds no arc length).
+        Velocity trajectories.
     n_points : int, default=48
-        Points per path.
+        Points per path, evenly spaced in time over the moving part.
     channels : tuple of int, default=(0, 1)
         The two channels that are the x and y velocities.
+    still_speed : float, default=0.05
+        Speed, relative to the peak, below which the pen counts as still.
 
     Returns
     -------
     shapes : ndarray of shape (n_samples, 2 * n_points)
         The x then the y coordinates of each resampled path, minus its mean
-        point, divided by its root-mean-square distance from that point. A path
-        that never moves is all zeros.
+        point, divided by its root-mean-square distance from that point. A
+        trajectory that never moves is all zeros.
 
     Examples
     --------
@@ -76,36 +86,40 @@ def pen_shapes(X, *, n_points=48, channels=(0, 1)):
     >>> from shiftnmf.metrics import pen_shapes
     >>> V = np.zeros((1, 2, 10))
     >>> V[0, 0, :5] = 1.0  # a straight stroke to the right, then a still pen
-    >>> shapes = pen_shapes(V, n_points=3)
-    >>> np.round(shapes, 3)
+    >>> np.round(pen_shapes(V, n_points=3), 3)
     array([[-1.225,  0.   ,  1.225,  0.   ,  0.   ,  0.   ]])
     """
-    positions = velocity_to_position(X)
-    if isinstance(positions, np.ndarray) and positions.ndim != 3:
-        raise ValueError("X must be 3-D (n_samples, n_channels, n_timesteps).")
-    shapes = np.empty((len(positions), 2, n_points))
-    for i, path in enumerate(positions):
-        if max(channels) >= path.shape[0]:
+    if isinstance(X, (list, tuple)):
+        V = [np.asarray(x, dtype=np.float64) for x in X]
+    else:
+        V = np.asarray(X, dtype=np.float64)
+        if V.ndim != 3:
             raise ValueError(
-                f"channels={channels} needs {max(channels) + 1} channels; X has "
-                f"{path.shape[0]}."
+                "X must be 3-D (n_samples, n_channels, n_timesteps) or a list of "
+                f"(n_channels, T_i) arrays; got ndim={V.ndim}."
             )
-        path = np.asarray(path, dtype=np.float64)[list(channels)]
-        # The pen starts at the origin before the first step.
-        path = np.concatenate([np.zeros((2, 1)), path], axis=1)
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=1)))])
-        if arc[-1] == 0:
-            shapes[i] = 0.0
+    shapes = np.zeros((len(V), 2, n_points))
+    for i, v in enumerate(V):
+        if v.ndim != 2 or max(channels) >= v.shape[0]:
+            raise ValueError(
+                f"channels={channels} needs trajectories of at least "
+                f"{max(channels) + 1} channels; trajectory {i} has shape {v.shape}."
+            )
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"Trajectory {i} contains NaN or infinity.")
+        v = v[list(channels)]
+        speed = np.hypot(*v)
+        if speed.max() == 0:
             continue
-        # Drop still steps, where the arc length does not grow: interp needs
-        # increasing abscissae.
-        keep = np.concatenate([[True], np.diff(arc) > 0])
-        grid = np.linspace(0.0, arc[-1], n_points)
-        resampled = np.stack([np.interp(grid, arc[keep], c[keep]) for c in path])
+        moving = np.flatnonzero(speed >= still_speed * speed.max())
+        path = np.cumsum(v, axis=1)[:, moving[0] : moving[-1] + 1]
+        steps = np.arange(path.shape[1])
+        grid = np.linspace(0, steps[-1], n_points)
+        resampled = np.stack([np.interp(grid, steps, c) for c in path])
         resampled -= resampled.mean(axis=1, keepdims=True)
         size = np.sqrt(np.mean(np.sum(resampled**2, axis=0)))
-        shapes[i] = resampled / size
-    return shapes.reshape(len(positions), -1)
+        shapes[i] = resampled / size if size > 0 else 0.0
+    return shapes.reshape(len(V), -1)
 
 
 @validate_params(
@@ -344,3 +358,48 @@ def speed_after_end(X, lengths):
     after = np.where(np.arange(V.shape[2]) >= lengths[:, None], speed, 0.0)
     peak = speed.max(axis=1)
     return np.divide(after.max(axis=1), peak, out=np.zeros_like(peak), where=peak > 0)
+
+
+@validate_params(
+    {"H": ["array-like"], "radius": [Interval(Integral, 0, None, closed="left")]},
+    prefer_skip_nested_validation=True,
+)
+def event_crowding(H, *, radius=4):
+    """Share of events with another event (any primitive) at most ``radius`` away.
+
+    Parameters
+    ----------
+    H : array-like of shape (n_samples, n_components, n_timesteps)
+        Non-negative activations; an event is a non-zero entry.
+    radius : int, default=4
+        Largest distance, in steps, at which two events count as crowded.
+
+    Returns
+    -------
+    share : float
+        0 for isolated spikes, near 1 for smeared traces (0 with no events).
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import event_crowding
+    >>> H = np.zeros((1, 2, 30))
+    >>> H[0, 0, [3, 20]] = 1.0
+    >>> H[0, 1, 5] = 1.0  # two steps from the first event
+    >>> round(event_crowding(H), 3)
+    0.667
+    """
+    H = np.asarray(H)
+    if H.ndim != 3:
+        raise ValueError(
+            "H must be 3-D (n_samples, n_components, n_timesteps); got "
+            f"ndim={H.ndim}."
+        )
+    active = H != 0
+    n, _, t = np.nonzero(active)
+    if n.size == 0:
+        return 0.0
+    per_step = np.pad(active.sum(axis=1), ((0, 0), (radius, radius)))
+    window = np.lib.stride_tricks.sliding_window_view(per_step, 2 * radius + 1, axis=1)
+    neighbours = window.sum(axis=2)[n, t] - 1
+    return float(np.mean(neighbours > 0))
