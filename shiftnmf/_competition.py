@@ -1,8 +1,9 @@
 """The local competition penalty between activations (eqs. 7-8 of the method).
 
 ``h(H) = sum_n sum_{k,t} H[n,k,t] sum_{k',t'} z(k,k',t-t') H[n,k',t']`` with a
-triangular kernel ``z(k, k', dt) = max(0, 1 - 2|dt| / width)`` shared by all
-pairs of primitives, except that the self term ``(k = k', dt = 0)`` is zero.
+triangular kernel ``z(k, k', dt) = (1 - |dt| / w) [|dt| < w]`` (eq. 8, with ``w``
+twice the primitives' length by default) shared by all pairs of primitives,
+except that the self term ``(k = k', dt = 0)`` is zero.
 
 Because the kernel does not depend on ``(k, k')``, the inner sum is one
 convolution of the activations summed over primitives, ``s = sum_k H[:, k]``:
@@ -25,27 +26,27 @@ import numpy as np
 
 def kernel_max_lag(width):
     """Largest ``|dt|`` at which the triangular kernel of ``width`` is non-zero."""
-    return max(0, math.ceil(width / 2) - 1)
+    return max(0, math.ceil(width) - 1)
 
 
 def triangular_kernel(width):
     """Kernel values ``z(dt)`` for ``dt = -m, ..., m`` with ``m = kernel_max_lag``."""
     m = kernel_max_lag(width)
     lags = np.arange(-m, m + 1)
-    return np.maximum(0.0, 1.0 - 2.0 * np.abs(lags) / width)
+    return 1.0 - np.abs(lags) / width
 
 
 @numba.njit(nogil=True, cache=True)
 def smooth(total, width, out):
     """``out = z * total`` for one sample's total activity ``total`` ``(T,)``.
 
-    With ``a = width / 2`` and ``m = kernel_max_lag(width)``, ``z(dt) = (a -
+    With ``a = width`` and ``m = kernel_max_lag(width)``, ``z(dt) = (a -
     |dt|) / a`` for ``|dt| <= m``, so ``z * total`` is ``a`` times a moving sum
     minus a moving sum weighted by ``|dt|``: both come from running sums of
     ``total[j]`` and ``j * total[j]``, in ``O(T)`` whatever the width.
     """
     T = total.size
-    a = width / 2
+    a = width
     m = max(0, int(math.ceil(a)) - 1)
     plain = np.zeros(T + 1)  # plain[j] = sum(total[:j])
     ramp = np.zeros(T + 1)  # ramp[j] = sum(i * total[i] for i < j)

@@ -14,11 +14,17 @@ def reconstruct(H, W):
     return R
 
 
+def competition_kernel(dt, width):
+    """Eq. 8 as the paper writes it: z = (1 - |dt / w|) * 1(|dt / w| < 1)."""
+    ratio = np.abs(np.asarray(dt, dtype=float) / width)
+    return (1.0 - ratio) * (ratio < 1)
+
+
 def competition(H, width):
     """h(H) as the explicit double sum, excluding only the (k = k', dt = 0) term."""
     N, K, T = H.shape
     t = np.arange(T)
-    z = np.maximum(0.0, 1.0 - 2.0 * np.abs(t[:, None] - t[None, :]) / width)
+    z = competition_kernel(t[:, None] - t[None, :], width)
     total = 0.0
     for n in range(N):
         for k in range(K):

@@ -11,6 +11,7 @@ from shiftnmf._competition import (
 from shiftnmf._convolution import codes_major, samples_major
 
 from ._reference import competition as reference_competition
+from ._reference import competition_kernel
 
 
 def _penalty_and_gradient(H, width):
@@ -22,9 +23,27 @@ def _penalty_and_gradient(H, width):
 
 
 def test_triangular_kernel_shape():
-    z = triangular_kernel(8)
+    z = triangular_kernel(4)
     np.testing.assert_allclose(z, [0.25, 0.5, 0.75, 1.0, 0.75, 0.5, 0.25])
-    assert kernel_max_lag(2) == 0
+    assert kernel_max_lag(1) == 0
+
+
+@pytest.mark.parametrize("width", [1, 2.5, 8, 64])
+def test_kernel_is_equation_8(width):
+    # Activations compete up to ceil(w) - 1 steps apart: at w = 2L, 2L - 1.
+    m = kernel_max_lag(width)
+    np.testing.assert_allclose(
+        triangular_kernel(width), competition_kernel(np.arange(-m, m + 1), width)
+    )
+    assert competition_kernel(m + 1, width) == 0
+    assert competition_kernel(m, width) > 0 or m == 0
+
+
+def test_default_kernel_at_half_a_primitive():
+    # The value the paper's kernel takes at L / 2 for L = 32, w = 2L.
+    z = triangular_kernel(64)
+    assert kernel_max_lag(64) == 63
+    assert z[kernel_max_lag(64) + 16] == pytest.approx(0.75)
 
 
 @pytest.mark.parametrize("width", [2, 5, 8, 64])
