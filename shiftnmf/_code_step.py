@@ -80,7 +80,8 @@ def screen(E_Y, threshold, atom_length, column):
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def code_step(
     V, current, previous, first, last, beta, W, W_cols, width, alpha,
-    competition, step, support, max_backtracks, grow, slack, new, new_events,
+    competition, step, support, last_start, max_backtracks, grow, slack, new,
+    new_events,
 ):  # fmt: skip
     """Step the codes of the samples ``first : last``; ``new`` gets the result.
 
@@ -90,7 +91,8 @@ def code_step(
     ``(E, k, t, value, start)`` of the codes before, with the residual for the
     current primitives. ``Y = H + beta (H - H_prev)``, and ``W_cols`` holds
     the primitives as a contiguous ``(D * L, K)`` matrix. ``support`` is a
-    ``(K, N, T)`` mask, or a ``(0, 0, 0)`` array for no constraint. ``step``
+    ``(K, N, T)`` mask, or a ``(0, 0, 0)`` array for no constraint, and no
+    code of sample ``n`` may become non-zero after ``last_start[n]``. ``step``
     is updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
     samples, filled here for the block, and ``new_events`` ``(k, t, value,
     count)`` receives the block's new events (``count`` per sample, at most
@@ -190,7 +192,7 @@ def code_step(
             if y != 0 or g < 0:
                 ks[count], ts[count], ys[count], gs[count] = k, t, y, g
                 count += 1
-        for t in range(T):
+        for t in range(min(T, last_start[n] + 1)):
             c = column[t]
             if c < 0:
                 continue

@@ -7,12 +7,12 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import check_random_state
-from sklearn.utils._param_validation import Interval
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_array, check_is_fitted
 
 from . import _solver
 from ._convolution import reconstruct
-from ._validation import validate_trajectories
+from ._validation import data_lengths, validate_trajectories
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -34,7 +34,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     .. math::
 
         h(H) = \sum_{n,k,t} H_{nkt} \sum_{k',t'} z(k,k',t-t') H_{nk't'},
-        \qquad z(k,k',\Delta) = \max(0, 1 - 2|\Delta|/w),
+        \qquad z(k,k',\Delta) = (1 - |\Delta / w|)\,
+        \mathbb{1}(|\Delta / w| < 1),
 
     where the single term :math:`k = k', \Delta = 0` is excluded. The
     competition makes activations isolated spikes instead of smeared traces.
@@ -53,25 +54,29 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         Number of primitives ``K``.
     atom_length : int, default=32
         Length ``L`` of every primitive, in time steps (160 ms at 200 Hz).
-    alpha : float, default=0.3
+    alpha : float, default=0.6
         Weight :math:`\lambda_g` of the L1 penalty on the activations. It is in
         the units of the data: the default assumes channels scaled to unit
         variance (as in Character Trajectories). For data with standard deviation
         ``s``, either divide the data by ``s`` or multiply ``alpha`` by ``s``.
-    competition : float, default=0.2
+    competition : float, default=0.07
         Weight :math:`\lambda_h` of the local competition penalty; 0 switches it
         off. It is scale-free (it grows with the square of the data, like the
-        reconstruction term). It trades isolated events for reconstruction: on
-        held-out Character Trajectories letters (K = 20) 0.1 gives 5.9 events per
-        letter, 19 % of them with another activation within 4 steps and a relative
-        squared error ``||V - R||^2 / ||V||^2`` of 0.049; 0.2 gives 4.5 events,
-        7 % and 0.073; 0.3 gives 4.1
-        events, 5 % and 0.086; 0 gives smeared traces of about 100 activations.
+        reconstruction term). Higher values give fewer, more isolated events
+        and a coarser reconstruction; 0 gives smeared traces of many small
+        activations.
     competition_width : float, default=None
-        Full width ``w`` (in time steps) of the triangular competition kernel: two
-        activations compete when they are less than ``w / 2`` steps apart. None
-        means ``2 * atom_length``: activations compete while their primitives
-        overlap.
+        Width ``w`` (in time steps) of the triangular competition kernel (eq. 8
+        of the method): two activations compete when they are less than ``w``
+        steps apart, the more the closer. None means ``2 * atom_length``, the
+        method's choice.
+    boundary : {"inside", "cut"}, default="inside"
+        Where primitives may be placed. "inside": every primitive lies wholly
+        within its sample, which ends at its last non-zero step (the zero
+        padding of list input, or any still end of a recording, is not data), so
+        a reconstruction stops where the movement does. "cut": a primitive may
+        start at any step and is cut off at the end of the padded array, so it
+        can run on past a sample's end.
     n_init : int, default=1
         Number of initialisations (Gaussian-noise primitives, small positive
         noise codes, as in the method); the fit with the lowest final objective
@@ -88,15 +93,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     transform_tol : float, default=1e-7
         A sample's encoding stops when a step lowers its own objective by less
         than ``transform_tol`` times its value.
-    debias : bool, default=False
+    debias : bool, default=True
         After encoding, refit the amplitudes of the events found by
         non-negative least squares without the penalties (the events stay where
         they are). The L1 and competition terms shrink amplitudes; debiasing
-        undoes that, which lowers the reconstruction error (on Character
-        Trajectories from 7.3 % to 6.0 % on held-out letters) and makes
-        reconstructed and generated letters closer to full size. It applies to
-        :meth:`transform` (and so :meth:`fit_transform` and :meth:`score`), not
-        to the learning of the primitives.
+        undoes that, so reconstructed and generated movements keep their full
+        size. It applies to :meth:`transform` (and so :meth:`fit_transform` and
+        :meth:`score`), not to the learning of the primitives.
     n_jobs : int, default=None
         Threads sharing the blocks of samples in every code step. None means
         1; -1 means all cores.
@@ -140,9 +143,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
     References
     ----------
-    .. [1] B. H. Williams, M. Toussaint and A. J. Storkey, "Modelling motion
-       primitives and their timing in biologically executed movements",
-       Advances in Neural Information Processing Systems 20, 2008.
+    .. [1] C. Vollmer, J. P. Eggert and H.-M. Gross, "Modeling human motion
+       trajectories by sparse activation of motion primitives learned from
+       unpartitioned data", KI 2012: Advances in Artificial Intelligence,
+       LNCS 7526, Springer, 2012.
 
     Examples
     --------
@@ -163,6 +167,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "alpha": [Interval(Real, 0, None, closed="left")],
         "competition": [Interval(Real, 0, None, closed="left")],
         "competition_width": [Interval(Real, 1, None, closed="left"), None],
+        "boundary": [StrOptions({"inside", "cut"})],
         "n_init": [Interval(Integral, 1, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
@@ -184,15 +189,16 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         n_components=20,
         *,
         atom_length=32,
-        alpha=0.3,
-        competition=0.2,
+        alpha=0.6,
+        competition=0.07,
         competition_width=None,
+        boundary="inside",
         n_init=1,
         max_iter=500,
         tol=1e-4,
         transform_max_iter=1000,
         transform_tol=1e-7,
-        debias=False,
+        debias=True,
         n_jobs=None,
         random_state=None,
         verbose=0,
@@ -202,6 +208,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.alpha = alpha
         self.competition = competition
         self.competition_width = competition_width
+        self.boundary = boundary
         self.n_init = n_init
         self.max_iter = max_iter
         self.tol = tol
@@ -232,11 +239,27 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             self, X, reset=reset, min_timesteps=self.atom_length
         )
 
+    def _last_start(self, X3):
+        """Last step at which each sample may start a primitive (None: any)."""
+        if self.boundary == "cut":
+            return None
+        lengths = data_lengths(X3)
+        short = np.flatnonzero((lengths > 0) & (lengths < self.atom_length))
+        if short.size:
+            n = int(short[0])
+            raise ValueError(
+                f"Trajectory {n} ends (its last non-zero step) after {lengths[n]} "
+                f"steps, fewer than atom_length = {self.atom_length}; with "
+                "boundary='inside' each primitive must fit within its sample. Use "
+                "a shorter atom_length or boundary='cut'."
+            )
+        return (lengths - self.atom_length).astype(np.int64)
+
     def _encode(self, X3):
         W = self.components_.astype(X3.dtype, copy=False)
         terms = self._terms(X3)
         options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
-        H, _ = _solver.encode(X3, W, terms, **options)
+        H, _ = _solver.encode(X3, W, terms, last_start=self._last_start(X3), **options)
         if self.debias:
             H = _solver.debias(X3, W, H, terms, **options)
         return H
@@ -296,8 +319,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H0 = np.abs(rng.standard_normal((X3.shape[0], K, X3.shape[2])))
         H0 = (H0 * scale).astype(X3.dtype, copy=False)
         return _solver.fit(
-            X3, W0, H0, terms, max_iter=self.max_iter, tol=self.tol, callback=callback
-        )
+            X3, W0, H0, terms, max_iter=self.max_iter, tol=self.tol,
+            last_start=self._last_start(X3), callback=callback,
+        )  # fmt: skip
 
     def _fit_primitives(self, X3, layout):
         rng = check_random_state(self.random_state)

@@ -195,7 +195,9 @@ def _joined_events(found):
     return Events(k, t, value, start)
 
 
-def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=None):
+def momentum_codes_step(
+    V, state, previous, momentum, W, step, terms, support=None, last_start=None
+):
     """An accelerated (FISTA) projected-gradient step on the codes of every sample.
 
     The step is taken from ``Y = H + beta (H - H_prev)`` with the per-sample
@@ -208,6 +210,8 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
 
     With a boolean ``support`` (shape of the codes, ``(K, N, T)``), codes outside
     it are held at zero: the projection is onto ``{H >= 0, H = 0 off it}``.
+    Likewise the codes of sample ``n`` after ``last_start[n]`` stay zero (None:
+    no limit).
 
     Returns the new state, momentum, step sizes, and masks of the samples that
     restarted and of those whose codes moved (the others gave up backtracking).
@@ -224,6 +228,8 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
     restart = np.empty(N, dtype=bool)
     W = W.astype(dtype, copy=False)
     no_support = np.zeros((0, 0, 0), dtype=bool)
+    if last_start is None:
+        last_start = np.full(N, T - 1, dtype=np.int64)
     slack = 16 * float(np.finfo(dtype).eps)
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
@@ -245,7 +251,7 @@ def momentum_codes_step(V, state, previous, momentum, W, step, terms, support=No
             (previous.E, before.k, before.t, before.value, before.start),
             block.start, block.stop, beta, W, W_cols, terms.width, terms.alpha,
             terms.competition, step, no_support if support is None else support,
-            _MAX_BACKTRACKS, _GROW, slack,
+            last_start, _MAX_BACKTRACKS, _GROW, slack,
             (E_new, rec_new, pen_new, moved, restart), events,
         )  # fmt: skip
         used = int(events[3].sum())
@@ -320,12 +326,16 @@ def reseed_dead_atoms(W, state, dead):
     return W
 
 
-def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
+def fit(
+    V, W, H, terms, *, max_iter, tol, last_start=None, reseed_interval=10,
+    callback=None,
+):  # fmt: skip
     """Alternate code and primitive steps from ``(W, H)`` until F settles.
 
     The code steps carry per-sample momentum across primitive steps; the previous
     codes' residual is recomputed with the new primitives so that the
-    extrapolation stays exact.
+    extrapolation stays exact. Codes of sample ``n`` after ``last_start[n]`` are
+    held at zero (None: no limit), those of ``H`` included.
 
     Parameters
     ----------
@@ -344,10 +354,20 @@ def fit(V, W, H, terms, *, max_iter, tol, reseed_interval=10, callback=None):
     # Threads share the blocks of samples (see _for_each); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
     with threadpool_limits(1, user_api="blas"):
-        return _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback)
+        return _fit(
+            V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback
+        )
 
 
-def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
+def _cut_codes(H, last_start):
+    """``H`` ``(N, K, T)`` with the codes after each sample's ``last_start`` zeroed."""
+    if last_start is None:
+        return H
+    return np.where(np.arange(H.shape[2]) <= last_start[:, None, None], H, 0)
+
+
+def _fit(V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback):
+    H = _cut_codes(H, last_start)
     state = evaluate(V, codes_major(H), W, terms)
     previous = state
     momentum = np.ones(V.shape[0])
@@ -358,7 +378,7 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
     n_iter = 0
     for n_iter in range(1, max_iter + 1):
         new, momentum, step, _, _ = momentum_codes_step(
-            V, state, previous, momentum, W, step, terms
+            V, state, previous, momentum, W, step, terms, last_start=last_start
         )
         previous, state = state, new
         W, state, mu = atoms_step(V, state, W, mu, terms)
@@ -380,13 +400,14 @@ def _fit(V, W, H, terms, max_iter, tol, reseed_interval, callback):
     return W, H, objective, n_iter, n_reseeded
 
 
-def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
+def encode(V, W, terms, *, max_iter, tol, H0=None, support=None, last_start=None):
     """Codes of ``V`` for fixed primitives ``W``, every sample solved on its own.
 
     Accelerated projected gradient (:func:`momentum_codes_step`) from ``H0``
     (default: zero codes); a sample stops once a step lowers its objective by
     less than ``tol`` times its value. A boolean ``support`` holds the codes
-    outside it at zero. ``H0``, ``support`` and the result are ``(N, K, T)``.
+    outside it at zero, and so does ``last_start`` after each sample's entry.
+    ``H0``, ``support`` and the result are ``(N, K, T)``.
 
     Returns
     -------
@@ -394,10 +415,10 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None):
     n_iter : ndarray of int (N,), code steps used per sample
     """
     with threadpool_limits(1, user_api="blas"):
-        return _encode(V, W, terms, max_iter, tol, H0, support)
+        return _encode(V, W, terms, max_iter, tol, H0, support, last_start)
 
 
-def _encode(V, W, terms, max_iter, tol, H0, support):
+def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
     n_samples = V.shape[0]
     K, T = W.shape[0], terms.n_timesteps
     H_out = np.zeros((n_samples, K, T), dtype=V.dtype)
@@ -407,7 +428,9 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
     # Dense initial codes only as a temporary: the state holds their events.
     state = evaluate(
         V,
-        np.zeros((K, n_samples, T), V.dtype) if H0 is None else codes_major(H0),
+        np.zeros((K, n_samples, T), V.dtype)
+        if H0 is None
+        else codes_major(_cut_codes(H0, last_start)),
         W,
         terms,
     )
@@ -425,6 +448,7 @@ def _encode(V, W, terms, max_iter, tol, H0, support):
             step,
             terms,
             None if support is None else support[:, rows],
+            None if last_start is None else last_start[rows],
         )
         n_iter[rows] += 1
         decrease = state.f - new.f

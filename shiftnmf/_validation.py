@@ -177,6 +177,17 @@ def validate_trajectories(estimator, X, *, reset, min_timesteps=1):
     return X3, layout, lengths
 
 
+def data_lengths(X3):
+    """Each sample's length up to its last non-zero step, ``(n_samples,)``.
+
+    The zero padding of a list's shorter entries, and any still end of a
+    recording, hold nothing to explain.
+    """
+    moving = np.any(X3 != 0, axis=1)
+    last = X3.shape[2] - 1 - np.argmax(moving[:, ::-1], axis=1)
+    return np.where(moving.any(axis=1), last + 1, 0)
+
+
 def validate_activations(estimator, H, *, reset, y=None):
     """Validate non-negative activations and return them as a 3-D array.
 

@@ -392,8 +392,7 @@ def event_crowding(H, *, radius=4):
     H = np.asarray(H)
     if H.ndim != 3:
         raise ValueError(
-            "H must be 3-D (n_samples, n_components, n_timesteps); got "
-            f"ndim={H.ndim}."
+            f"H must be 3-D (n_samples, n_components, n_timesteps); got ndim={H.ndim}."
         )
     active = H != 0
     n, _, t = np.nonzero(active)

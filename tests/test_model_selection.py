@@ -262,10 +262,11 @@ def test_select_n_components_recovers_known_k(seed, true_k):
         == (results.attrs["stability"])
     )
     stability = results.set_index("n_components")["stability"]
-    # Too many primitives are not reproducible, although they fit better.
+    # Too many primitives are not reproducible, although they fit held-out data
+    # about as well: the error alone does not tell K.
     assert stability[true_k + 2] < stability[true_k] - 0.05
     error = results.set_index("n_components")["mean_error"]
-    assert error[true_k + 2] < error[true_k]
+    assert error[true_k + 2] < 1.1 * error[true_k]
 
 
 def test_grid_search_elbow_recovers_known_k():

@@ -268,9 +268,9 @@ def test_defaults_on_real_letters(real_letters):
         held_out**2
     )
     events = (codes > 0).sum(axis=(1, 2)).mean()
-    assert relative_error < 0.15
-    assert events < 12
-    assert fraction_in_traces(codes) < 0.1
+    assert relative_error < 0.1
+    assert events < 8
+    assert fraction_in_traces(codes) < 0.2
 
     smeared = model.set_params(competition=0.0).transform(held_out)
     assert (smeared > 0).sum(axis=(1, 2)).mean() > 3 * events
@@ -293,11 +293,12 @@ def test_n_init_keeps_the_best_initialisation(planted):
 
 
 def test_debias_lowers_the_error_and_keeps_the_events(planted, fitted):
-    model, codes = fitted
-    debiased = clone_with(model, debias=True)
-    refit = debiased.transform(planted.data)
+    model, refit = fitted
+    assert model.debias  # the default
+    penalised = clone_with(model, debias=False)
+    codes = penalised.transform(planted.data)
     assert not np.any((refit > 0) & (codes == 0))
-    assert debiased.score(planted.data) > model.score(planted.data)
+    assert model.score(planted.data) > penalised.score(planted.data)
     # Shrinkage made the penalised amplitudes too small; the refit raises them.
     assert refit.sum() > codes.sum()
 

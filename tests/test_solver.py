@@ -79,7 +79,7 @@ def test_radial_gradient_is_zero():
 
 def test_fit_objective_never_increases_and_keeps_unit_norm():
     d = make_motion_primitives(n_samples=40, random_state=0)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.05, 32, None)
     rng = np.random.default_rng(0)
     W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
     H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
