@@ -222,8 +222,9 @@ def warp_grid(offset_bounds, stretch_bounds, grid_size):
     """Starting points of the coarse search, the identity warp first.
 
     Offsets are evenly spaced, stretches geometrically; the identity is added
-    when missing. Points are ordered by their distance from the identity, so
-    that among equally good starting points the search keeps the mildest warp.
+    when missing, and a size of 1 gives the identity alone on that axis. Points
+    are ordered by their distance from the identity, so that among equally good
+    starting points the search keeps the mildest warp.
 
     Returns
     -------
@@ -232,8 +233,15 @@ def warp_grid(offset_bounds, stretch_bounds, grid_size):
     """
     (offset_lo, offset_hi), (stretch_lo, stretch_hi) = offset_bounds, stretch_bounds
     n_offsets, n_stretches = grid_size
-    offsets = np.union1d(np.linspace(offset_lo, offset_hi, n_offsets), [0.0])
-    stretches = np.union1d(np.geomspace(stretch_lo, stretch_hi, n_stretches), [1.0])
+    # A size of 1 is the identity alone: plain gradient ascent from no warp.
+    offsets = [0.0]
+    if n_offsets > 1:
+        offsets = np.union1d(np.linspace(offset_lo, offset_hi, n_offsets), offsets)
+    stretches = [1.0]
+    if n_stretches > 1:
+        stretches = np.union1d(
+            np.geomspace(stretch_lo, stretch_hi, n_stretches), stretches
+        )
     offset, stretch = (a.ravel() for a in np.meshgrid(offsets, stretches))
     log_span = np.log(stretch_hi / stretch_lo)
     distance = np.abs(offset) / max(offset_hi - offset_lo, 1e-12) + np.abs(

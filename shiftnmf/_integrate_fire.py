@@ -11,48 +11,64 @@ from sklearn.neighbors import NearestNeighbors
 
 
 def integrate_and_fire(drive, thresholds, *, leak, refractory):
-    """Simulate leaky integrate-and-fire neurons.
+    """Simulate leaky integrate-and-fire neurons (the paper's eq. 10).
+
+    With :math:`t'` the time of a neuron's last spike before ``t`` and
+    :math:`\\delta` the refractory time,
 
     .. math::
 
-        u_t = u_{t-1} - \\nu\\, u_{t-1} + I_t,
+        u_t = \\begin{cases}
+            u_{t-1} - \\nu\\, u_{t-1} + I_t & t - t' \\ge \\delta
+                \\text{ (or no spike yet)} \\\\
+            I_t - \\nu\\, u_{t-1} & t - t' = 1 \\\\
+            0 & 1 < t - t' < \\delta,
+        \\end{cases}
 
-    a spike when :math:`u_t > \\theta_t` (and :math:`u_t > 0`: a neuron at rest
-    never fires, even if a threshold draw is negative); after a spike ``u`` is
-    reset to 0 and held there, ignoring the drive, for ``refractory`` steps.
+    and the neuron spikes when :math:`u_t > \\theta_t`. The potential is not
+    reset at the spike itself: the step after it starts from the drive minus
+    the leak of the crossing potential, so a neuron can fire at
+    :math:`t' + 1` on a strong drive; during :math:`1 < t - t' < \\delta` it is
+    held at 0 and cannot fire. A potential at or below 0 never fires, even on a
+    negative threshold draw (a neuron without input stays silent).
 
     Parameters
     ----------
     drive : ndarray of shape (n_samples, n_components, n_timesteps)
         Input current :math:`I_t`.
-    thresholds : ndarray of shape (n_samples, n_components, n_timesteps)
-        Threshold :math:`\\theta_t` of every neuron at every step.
+    thresholds : ndarray broadcastable to ``drive``
+        Threshold :math:`\\theta_t`: shape ``(n_samples, 1, n_timesteps)``
+        shares one draw per step among a sample's neurons.
     leak : float
         :math:`\\nu` in (0, 1).
     refractory : int
-        Steps held at 0 after each spike.
+        :math:`\\delta \\ge 1`; 1 and 2 hold no step at 0.
 
     Returns
     -------
     potential : ndarray of shape (n_samples, n_components, n_timesteps)
-        Membrane potential :math:`u_t` before the reset (so a spike shows as the
-        crossing), 0 while refractory.
+        Membrane potential :math:`u_t` (a spike shows as the crossing).
     spikes : ndarray of bool of shape (n_samples, n_components, n_timesteps)
     """
     drive = np.asarray(drive, dtype=np.float64)
+    thresholds = np.broadcast_to(thresholds, drive.shape)
     potential = np.zeros_like(drive)
     spikes = np.zeros(drive.shape, dtype=bool)
     u = np.zeros(drive.shape[:2])
-    hold = np.zeros(drive.shape[:2], dtype=np.intp)
+    # Steps since the last spike, t - t'; "never fired" counts as long ago.
+    since = np.full(drive.shape[:2], max(refractory, 2), dtype=np.intp)
     decay = 1.0 - leak
     for t in range(drive.shape[2]):
-        resting = hold > 0
-        u = np.where(resting, 0.0, decay * u + drive[:, :, t])
-        fire = ~resting & (u > thresholds[:, :, t]) & (u > 0.0)
+        since = np.minimum(since + 1, max(refractory, 2))
+        current = drive[:, :, t]
+        held = (since > 1) & (since < refractory)
+        u = np.where(
+            since == 1, current - leak * u, np.where(held, 0.0, decay * u + current)
+        )
+        fire = ~held & (u > thresholds[:, :, t]) & (u > 0.0)
         potential[:, :, t] = u
         spikes[:, :, t] = fire
-        hold = np.where(fire, refractory, np.maximum(hold - 1, 0))
-        u = np.where(fire, 0.0, u)
+        since[fire] = 0
     return potential, spikes
 
 

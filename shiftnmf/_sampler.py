@@ -6,7 +6,7 @@ import numpy as np
 from scipy import sparse
 from sklearn.base import BaseEstimator, _fit_context
 from sklearn.utils import Bunch, check_random_state
-from sklearn.utils._param_validation import Interval
+from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
 from . import _alignment, _integrate_fire
@@ -149,9 +149,10 @@ class IntegrateFireSampler(BaseEstimator):
 
     _parameter_constraints: dict = {
         "leak": [Interval(Real, 0, 1, closed="neither")],
-        "refractory": [Interval(Integral, 0, None, closed="left")],
+        "refractory": [Interval(Integral, 1, None, closed="left")],
         "threshold_mean": [Interval(Real, 0, None, closed="neither")],
         "threshold_std": [Interval(Real, 0, None, closed="left")],
+        "threshold_sharing": [StrOptions({"shared", "per_neuron"})],
         "amplitude_smoothing": [Interval(Real, 0, None, closed="left")],
         "n_neighbors": [Interval(Integral, 1, None, closed="left"), None],
         "neighbor_smoothing": [Interval(Real, 0, None, closed="left")],
@@ -161,9 +162,10 @@ class IntegrateFireSampler(BaseEstimator):
     def __init__(
         self,
         leak=0.15,
-        refractory=8,
+        refractory=9,
         threshold_mean=0.4,
         threshold_std=0.05,
+        threshold_sharing="per_neuron",
         amplitude_smoothing=2.0,
         n_neighbors=3,
         neighbor_smoothing=8.0,
@@ -173,6 +175,7 @@ class IntegrateFireSampler(BaseEstimator):
         self.refractory = refractory
         self.threshold_mean = threshold_mean
         self.threshold_std = threshold_std
+        self.threshold_sharing = threshold_sharing
         self.amplitude_smoothing = amplitude_smoothing
         self.n_neighbors = n_neighbors
         self.neighbor_smoothing = neighbor_smoothing
@@ -201,6 +204,7 @@ class IntegrateFireSampler(BaseEstimator):
             )
         H3, y = validate_activations(self, H, reset=True, y=y)
         self.classes_, class_index = np.unique(y, return_inverse=True)
+        check_every_class_has_events(self.classes_, H3, class_index)
         n_classes = len(self.classes_)
         self.class_prior_ = np.bincount(class_index, minlength=n_classes) / len(y)
         self.intensity_, self.scaling_, counts = _alignment.class_event_statistics(
@@ -246,33 +250,10 @@ class IntegrateFireSampler(BaseEstimator):
             ``n_neighbors=None``).
         """
         check_is_fitted(self)
-        if (
-            not isinstance(n_samples, Integral)
-            or isinstance(n_samples, bool)
-            or n_samples < 1
-        ):
-            raise ValueError(
-                f"n_samples must be a positive integer; got {n_samples!r}. The "
-                "sampling requires at least one sample."
-            )
         rng = check_random_state(
             self.random_state if random_state is None else random_state
         )
-        if y is None:
-            class_index = rng.choice(
-                len(self.classes_), size=n_samples, p=self.class_prior_
-            )
-        elif np.ndim(y) == 0:
-            class_index = np.full(
-                n_samples, _alignment.encode_labels(self.classes_, [y])[0]
-            )
-        else:
-            if np.ndim(y) != 1 or len(y) != n_samples:
-                raise ValueError(
-                    f"y must be one label or one label per sample ({n_samples}); "
-                    f"got an array of shape {np.shape(y)}."
-                )
-            class_index = _alignment.encode_labels(self.classes_, y)
+        class_index = requested_classes(self, n_samples, y, rng)
         if self.n_neighbors is None:
             anchors = None
             drive = self.intensity_[class_index]
@@ -285,7 +266,12 @@ class IntegrateFireSampler(BaseEstimator):
             )
             anchors = self._by_class[starts + pick]
             drive, amplitudes = self._neighbourhood_drive(anchors)
-        threshold = rng.normal(self.threshold_mean, self.threshold_std, drive.shape)
+        shape = drive.shape
+        if self.threshold_sharing == "shared":
+            shape = (shape[0], 1, shape[2])
+        threshold = np.broadcast_to(
+            rng.normal(self.threshold_mean, self.threshold_std, shape), drive.shape
+        )
         potential, spikes = _integrate_fire.integrate_and_fire(
             drive, threshold, leak=self.leak, refractory=self.refractory
         )
@@ -344,3 +330,43 @@ class IntegrateFireSampler(BaseEstimator):
         tags.input_tags.positive_only = True
         tags.input_tags.three_d_array = True
         return tags
+
+
+def requested_classes(sampler, n_samples, y, rng):
+    """Class index of every sample to draw, after checking the request.
+
+    ``y`` is one label for all samples, one label per sample, or None to draw
+    the classes from ``sampler.class_prior_``.
+    """
+    if (
+        not isinstance(n_samples, Integral)
+        or isinstance(n_samples, bool)
+        or n_samples < 1
+    ):
+        raise ValueError(
+            f"n_samples must be a positive integer; got {n_samples!r}. The "
+            "sampling requires at least one sample."
+        )
+    if y is None:
+        return rng.choice(len(sampler.classes_), size=n_samples, p=sampler.class_prior_)
+    if np.ndim(y) == 0:
+        return np.full(n_samples, _alignment.encode_labels(sampler.classes_, [y])[0])
+    if np.ndim(y) != 1 or len(y) != n_samples:
+        raise ValueError(
+            f"y must be one label or one label per sample ({n_samples}); "
+            f"got an array of shape {np.shape(y)}."
+        )
+    return _alignment.encode_labels(sampler.classes_, y)
+
+
+def check_every_class_has_events(classes, H, class_index):
+    """Raise if some class has no event at all: nothing to learn its timing from."""
+    events = np.bincount(
+        class_index, weights=np.count_nonzero(H, axis=(1, 2)), minlength=len(classes)
+    )
+    if np.any(events == 0):
+        empty = classes[events == 0].tolist()
+        raise ValueError(
+            f"Class(es) {empty[:10]} have no events (all their codes are 0), so "
+            "there is nothing to generate them from."
+        )

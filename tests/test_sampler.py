@@ -213,21 +213,85 @@ def test_pipeline_fits_and_samples():
     assert codes.shape == (3, 4, 80)
 
 
-def test_integrate_and_fire_kernel_by_hand():
-    drive = np.array([[[0.3, 0.3, 0.3, 0.3, 0.3, 0.3, 0.3]]])
-    thresholds = np.full(drive.shape, 0.5)
+def _run(drive, threshold, leak, refractory):
+    drive = np.asarray(drive, dtype=float)[None, None, :]
     potential, spikes = integrate_fire.integrate_and_fire(
-        drive, thresholds, leak=0.5, refractory=1
+        drive, np.full(drive.shape, threshold), leak=leak, refractory=refractory
     )
-    # u: 0.3, 0.45, 0.525 -> spike, held at 0, then 0.3, 0.45, 0.525 -> spike.
-    assert_allclose(potential[0, 0], [0.3, 0.45, 0.525, 0.0, 0.3, 0.45, 0.525])
-    assert_array_equal(spikes[0, 0], [0, 0, 1, 0, 0, 0, 1])
+    return potential[0, 0], spikes[0, 0]
+
+
+def test_eq10_all_three_cases_by_hand():
+    # nu = 0.5, theta = 0.5, delta = 3, constant drive 0.3.
+    potential, spikes = _run([0.3] * 8, 0.5, leak=0.5, refractory=3)
+    # Case 1 (no spike yet): 0.3, 0.3 + 0.5 * 0.3 = 0.45, 0.3 + 0.225 = 0.525 > 0.5.
+    # Case 2 (t - t' = 1): 0.3 - 0.5 * 0.525 = 0.0375.
+    # Case 3 (1 < t - t' = 2 < 3): 0.
+    # Case 1 again from t - t' = 3: 0.5 * 0 + 0.3, then 0.45, 0.525 > 0.5.
+    assert_allclose(potential, [0.3, 0.45, 0.525, 0.0375, 0.0, 0.3, 0.45, 0.525])
+    assert_array_equal(spikes, [0, 0, 1, 0, 0, 0, 0, 1])
+
+
+def test_eq10_refractory_2_holds_no_step():
+    potential, spikes = _run([0.3] * 5, 0.5, leak=0.5, refractory=2)
+    # After the spike at 2: 0.0375 (case 2), then case 1: 0.5 * 0.0375 + 0.3.
+    assert_allclose(potential, [0.3, 0.45, 0.525, 0.0375, 0.31875])
+    assert_array_equal(spikes, [0, 0, 1, 0, 0])
+
+
+def test_eq10_can_fire_the_step_after_a_spike():
+    # u_1 = 1.2 - 0.5 * 1.0 = 0.7 > 0.5: case 2 fires at t' + 1; then
+    # u_2 = 0.1 - 0.5 * 0.7 < 0, steps 3-5 (t - t' = 2, 3, 4 < delta = 5) are
+    # held at 0, and step 6 integrates again from 0.
+    potential, spikes = _run([1.0, 1.2, 0.1, 1.0, 1.0, 1.0, 1.0], 0.5, 0.5, 5)
+    assert_allclose(potential, [1.0, 0.7, 0.1 - 0.35, 0.0, 0.0, 0.0, 1.0])
+    assert_array_equal(spikes, [1, 1, 0, 0, 0, 0, 1])
+
+
+def test_eq10_held_steps_never_fire_even_on_negative_thresholds():
+    potential, spikes = _run([1.0, 0.0, 0.0, 0.0], -1.0, leak=0.5, refractory=4)
+    # Step 1 is case 2 (-0.5 <= 0, no spike), 2-3 are held.
+    assert_allclose(potential, [1.0, -0.5, 0.0, 0.0])
+    assert_array_equal(spikes, [1, 0, 0, 0])
+
+
+@pytest.mark.parametrize("sharing", ["shared", "per_neuron"])
+def test_threshold_sharing(planted, sharing):
+    sampler = IntegrateFireSampler(
+        n_neighbors=None, threshold_sharing=sharing, random_state=0
+    ).fit(planted.H, planted.y)
+    result = sampler.simulate(5, y="a")
+    threshold = result.threshold
+    assert threshold.shape == result.drive.shape
+    same = np.all(threshold == threshold[:, :1], axis=1)
+    assert same.all() if sharing == "shared" else not same.any()
+    # One draw per step either way: different samples, different thresholds.
+    assert not np.array_equal(threshold[0], threshold[1])
+
+
+def test_a_shared_threshold_fires_neurons_with_equal_drive_together():
+    H = np.zeros((10, 2, 40))
+    H[:, :, 10] = 1.0
+    H[:5, :, 11] = 1.0
+    fired_apart = {}
+    for sharing in ("shared", "per_neuron"):
+        sampler = IntegrateFireSampler(
+            n_neighbors=None,
+            threshold_sharing=sharing,
+            threshold_mean=0.7,
+            threshold_std=0.2,
+            random_state=0,
+        ).fit(H, [0] * 10)
+        spikes = sampler.simulate(200).spikes
+        fired_apart[sharing] = np.mean(np.any(spikes[:, 0] != spikes[:, 1], axis=-1))
+    assert fired_apart["shared"] == 0.0
+    assert fired_apart["per_neuron"] > 0.1
 
 
 def test_neurons_at_rest_never_fire():
     drive = np.zeros((2, 3, 20))
     potential, spikes = integrate_fire.integrate_and_fire(
-        drive, np.full(drive.shape, -1.0), leak=0.2, refractory=0
+        drive, np.full(drive.shape, -1.0), leak=0.2, refractory=1
     )
     assert not spikes.any()
     assert_array_equal(potential, 0.0)
