@@ -6,7 +6,8 @@ model the timing of their activations per class, and generate new movements.
 
 from ._aligner import ActivityAligner
 from ._events import activations_to_events, events_to_activations
-from ._generate import generate
+from ._generate import generate, make_generator
+from ._mode_sampler import WritingModeSampler
 from ._position import velocity_to_position
 from ._sampler import IntegrateFireSampler
 from ._shift_semi_nmf import ShiftSemiNMF
@@ -18,9 +19,11 @@ __all__ = [
     "ActivityAligner",
     "IntegrateFireSampler",
     "ShiftSemiNMF",
+    "WritingModeSampler",
     "activations_to_events",
     "events_to_activations",
     "generate",
+    "make_generator",
     "pad_trajectories",
     "unpad_trajectories",
     "velocity_to_position",

@@ -1,20 +1,93 @@
 """One call from a fitted pipeline to new trajectories of a chosen class."""
 
 from sklearn.exceptions import NotFittedError
-from sklearn.pipeline import Pipeline
+from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils.validation import check_is_fitted
 
+from ._aligner import ActivityAligner
+from ._mode_sampler import WritingModeSampler
 from ._sampler import IntegrateFireSampler
 from ._shift_semi_nmf import ShiftSemiNMF
 
-__all__ = ["generate"]
+__all__ = ["generate", "make_generator"]
+
+_SAMPLERS = (WritingModeSampler, IntegrateFireSampler)
+
+# The paper's generation layer (Sec. 3.2-3.3): alignment by plain gradient
+# ascent from the identity on the unsmoothed intensity, eq. 9 once more on the
+# aligned codes; I&F neurons driven by the class-wide intensity with one
+# threshold per step. The values the paper leaves open (leak, threshold,
+# refractory time) were chosen by a sweep on Character Trajectories.
+PAPER_ALIGNER = {"grid_size": (1, 1), "max_iter": 1, "template_smoothing": 0.0}
+PAPER_SAMPLER = {
+    "n_neighbors": None,
+    "threshold_sharing": "shared",
+    "leak": 0.1,
+    "threshold_mean": 0.3,
+    "threshold_std": 0.05,
+    "refractory": 16,
+    "amplitude_smoothing": 2.0,
+}
+
+
+def make_generator(generator="modes", *, primitives=None, random_state=None):
+    """A generative pipeline: primitives, alignment and a sampler of events.
+
+    Parameters
+    ----------
+    generator : {"modes", "paper", "neighbourhoods"}, default="modes"
+        The timing and generation layers. ``"modes"``: an
+        :class:`ActivityAligner` and a :class:`WritingModeSampler`, the best
+        generator measured. ``"paper"``: the model of the method's paper,
+        an :class:`ActivityAligner` configured as its Sec. 3.2 describes and an
+        :class:`IntegrateFireSampler` driven by each class's aligned intensity
+        (eq. 9-11). ``"neighbourhoods"``: the default aligner and
+        :class:`IntegrateFireSampler` with its defaults.
+    primitives : ShiftSemiNMF or None, default=None
+        The lower layer, used as given (not copied); None is
+        ``ShiftSemiNMF(n_components=20, random_state=random_state)``.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the default lower layer and of the sampler.
+
+    Returns
+    -------
+    pipeline : sklearn.pipeline.Pipeline
+        Unfitted; fit it with ``fit(X, y)`` and draw with :func:`generate`.
+
+    Examples
+    --------
+    >>> from shiftnmf import make_generator
+    >>> pipe = make_generator("paper", random_state=0)
+    >>> [type(step).__name__ for _, step in pipe.steps]
+    ['ShiftSemiNMF', 'ActivityAligner', 'IntegrateFireSampler']
+    >>> pipe[-1].threshold_sharing, pipe[-1].n_neighbors
+    ('shared', None)
+    """
+    if primitives is None:
+        primitives = ShiftSemiNMF(n_components=20, random_state=random_state)
+    if generator == "modes":
+        aligner = ActivityAligner()
+        sampler = WritingModeSampler(random_state=random_state)
+    elif generator == "paper":
+        aligner = ActivityAligner(**PAPER_ALIGNER)
+        sampler = IntegrateFireSampler(random_state=random_state, **PAPER_SAMPLER)
+    elif generator == "neighbourhoods":
+        aligner = ActivityAligner()
+        sampler = IntegrateFireSampler(random_state=random_state)
+    else:
+        raise ValueError(
+            "generator must be 'modes', 'paper' or 'neighbourhoods'; got "
+            f"{generator!r}."
+        )
+    return make_pipeline(primitives, aligner, sampler)
 
 
 def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     """Generate new trajectories from a fitted generative pipeline.
 
-    Draws activation codes with the pipeline's final
-    :class:`IntegrateFireSampler` and maps them back through every step before
+    Draws activation codes with the pipeline's final sampler
+    (:class:`WritingModeSampler` or :class:`IntegrateFireSampler`) and maps
+    them back through every step before
     it, in reverse (``pipeline[:-1].inverse_transform``): the aligner's
     identity map from the aligned frame and the primitives'
     convolution (:meth:`ShiftSemiNMF.inverse_transform`).
@@ -22,11 +95,11 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     Parameters
     ----------
     pipeline : :class:`~sklearn.pipeline.Pipeline`
-        A fitted pipeline that ends in an :class:`IntegrateFireSampler` and has a
-        :class:`ShiftSemiNMF` among the steps before it, typically
-        ``make_pipeline(ShiftSemiNMF(), ActivityAligner(),
-        IntegrateFireSampler())``. Every step before the sampler must have an
-        ``inverse_transform`` (or be ``"passthrough"``).
+        A fitted pipeline that ends in a :class:`WritingModeSampler` or an
+        :class:`IntegrateFireSampler` and has a :class:`ShiftSemiNMF` among the
+        steps before it, typically :func:`make_generator` fitted. Every step
+        before the sampler must have an ``inverse_transform`` (or be
+        ``"passthrough"``).
     n_samples : int, default=1
         Number of trajectories.
     y : label or array-like of shape (n_samples,), default=None
@@ -52,28 +125,25 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
         If ``pipeline`` is not a Pipeline, or a step before the sampler has no
         ``inverse_transform``.
     ValueError
-        If the pipeline does not end in an IntegrateFireSampler or has no
+        If the pipeline does not end in one of the samplers or has no
         ShiftSemiNMF, or for an unknown label or a bad ``n_samples``.
     sklearn.exceptions.NotFittedError
         If the pipeline is not fitted.
 
     See Also
     --------
-    IntegrateFireSampler.sample : The codes alone, in the aligned frame.
+    make_generator : The pipelines this function draws from.
+    WritingModeSampler.sample : The codes alone, in the aligned frame.
 
     Examples
     --------
-    >>> from sklearn.pipeline import make_pipeline
-    >>> from shiftnmf import (ActivityAligner, IntegrateFireSampler, ShiftSemiNMF,
-    ...                       generate)
+    >>> from shiftnmf import ShiftSemiNMF, generate, make_generator
     >>> from shiftnmf.datasets import make_motion_primitives
     >>> data = make_motion_primitives(n_samples=30, n_classes=2, random_state=0)
-    >>> pipe = make_pipeline(
-    ...     ShiftSemiNMF(n_components=4, atom_length=16, max_iter=20, tol=0,
-    ...                  random_state=0),
-    ...     ActivityAligner(),
-    ...     IntegrateFireSampler(random_state=0),
-    ... ).fit(data.data, data.target)
+    >>> lower = ShiftSemiNMF(n_components=4, atom_length=16, max_iter=20, tol=0,
+    ...                      random_state=0)
+    >>> pipe = make_generator(primitives=lower, random_state=0)
+    >>> pipe = pipe.fit(data.data, data.target)
     >>> trajectories, labels = generate(pipe, 3, y=1, random_state=0)
     >>> trajectories.shape, labels.tolist()
     ((3, 2, 100), [1, 1, 1])
@@ -87,16 +157,18 @@ def _check_generative_pipeline(pipeline):
     """The final sampler of ``pipeline``, after checking the pipeline can decode."""
     if not isinstance(pipeline, Pipeline):
         raise TypeError(
-            "generate expects a fitted sklearn Pipeline such as make_pipeline("
-            "ShiftSemiNMF(), ActivityAligner(), IntegrateFireSampler()); got "
+            "generate expects a fitted sklearn Pipeline such as make_generator() "
+            "or make_pipeline(ShiftSemiNMF(), ActivityAligner(), "
+            "WritingModeSampler()); got "
             f"{type(pipeline).__name__}."
         )
     names = [name for name, _ in pipeline.steps]
     sampler = pipeline.steps[-1][1]
-    if not isinstance(sampler, IntegrateFireSampler):
+    if not isinstance(sampler, _SAMPLERS):
         raise ValueError(
-            "The pipeline's last step must be an IntegrateFireSampler, which draws "
-            f"the codes; got {names[-1]!r} ({type(sampler).__name__})."
+            "The pipeline's last step must be a WritingModeSampler or an "
+            "IntegrateFireSampler, which draws the codes; got "
+            f"{names[-1]!r} ({type(sampler).__name__})."
         )
     if not any(isinstance(step, ShiftSemiNMF) for _, step in pipeline.steps[:-1]):
         raise ValueError(

@@ -157,7 +157,11 @@ class _NoInverse:
     "make, error, message",
     [
         (lambda pipe: pipe[-1], TypeError, "expects a fitted sklearn Pipeline"),
-        (lambda pipe: pipe[:-1], ValueError, "last step must be an IntegrateFire"),
+        (
+            lambda pipe: pipe[:-1],
+            ValueError,
+            "last step must be a WritingModeSampler or an IntegrateFire",
+        ),
         (lambda pipe: pipe[1:], ValueError, "has no ShiftSemiNMF"),
         (
             lambda pipe: make_pipeline(pipe[0], _NoInverse(), pipe[-1]),

@@ -1,0 +1,181 @@
+"""Kernels of the writing-mode model: modes of a class, event slots, drawing codes.
+
+Codes are ``(n_samples, n_components, n_timesteps)`` and already aligned. A class
+is split into *modes* (groups of samples written the same way), and each mode's
+events into *slots*: the events of one primitive at about one time, one slot per
+stroke part that the mode's samples share. A slot is summarised by how often a
+sample has it and by the spread of its time and (log) amplitude.
+"""
+
+from typing import NamedTuple
+
+import numpy as np
+from scipy.ndimage import gaussian_filter1d
+from sklearn.cluster import KMeans
+
+
+class Slots(NamedTuple):
+    """The slots of every mode, flattened; slots of one mode are contiguous."""
+
+    mode: np.ndarray
+    component: np.ndarray
+    presence: np.ndarray
+    time_mean: np.ndarray
+    time_std: np.ndarray
+    log_amplitude_mean: np.ndarray
+    log_amplitude_std: np.ndarray
+
+
+def cluster_modes(H, n_modes, min_mode_size, width, random_state):
+    """Group the samples of one class into writing modes.
+
+    Samples are compared by their codes smoothed over time with a Gaussian of
+    standard deviation ``width`` steps, so that events a few steps apart count
+    as close, and clustered by k-means. Modes with fewer than
+    ``min_mode_size`` samples are dissolved into the nearest remaining mode, one
+    at a time, smallest first: a mode of one sample would replay it.
+
+    Parameters
+    ----------
+    H : ndarray of shape (n_samples, n_components, n_timesteps)
+    n_modes, min_mode_size : int
+    width : float
+    random_state : RandomState instance
+
+    Returns
+    -------
+    labels : ndarray of int of shape (n_samples,)
+        Mode of each sample, in ``range(n_found)`` with every mode non-empty.
+    """
+    features = H.astype(np.float64)
+    if width > 0:
+        features = gaussian_filter1d(features, width, axis=-1, mode="constant")
+    features = features.reshape(len(H), -1)
+    n_clusters = max(1, min(n_modes, len(H) // max(min_mode_size, 1)))
+    if n_clusters == 1:
+        return np.zeros(len(H), dtype=np.intp)
+    kmeans = KMeans(n_clusters, n_init=4, random_state=random_state).fit(features)
+    labels = kmeans.labels_
+    centres = kmeans.cluster_centers_
+    while True:
+        sizes = np.bincount(labels, minlength=len(centres))
+        if len(centres) == 1 or sizes.min() >= min_mode_size:
+            break
+        keep = np.delete(np.arange(len(centres)), sizes.argmin())
+        centres = centres[keep]
+        distance = ((features[:, None, :] - centres[None]) ** 2).sum(axis=-1)
+        labels = distance.argmin(axis=1)
+        sizes = np.bincount(labels, minlength=len(centres))
+        centres = centres[sizes > 0]
+        labels = np.unique(labels, return_inverse=True)[1]
+        centres = np.stack(
+            [features[labels == m].mean(axis=0) for m in range(len(centres))]
+        )
+    return labels
+
+
+def event_slots(H, mode, width):
+    """The slots of one mode's samples.
+
+    For each primitive, the events' times are counted over the mode's samples
+    and smoothed with a Gaussian of standard deviation ``width`` steps; every
+    hill of that count (between two local minima) is one slot, and its events
+    are those whose time lies on the hill.
+
+    Parameters
+    ----------
+    H : ndarray of shape (n_members, n_components, n_timesteps)
+        Codes of the mode's samples.
+    mode : int
+        Index written into the returned ``Slots.mode``.
+    width : float
+
+    Returns
+    -------
+    slots : Slots
+        ``presence`` is the fraction of the samples with at least one event in
+        the slot; times and log amplitudes are summarised by the mean and
+        standard deviation of its events.
+    pattern : ndarray of bool of shape (n_members, n_slots)
+        Which slots each sample has an event in.
+    """
+    n_members, n_components, n_timesteps = H.shape
+    columns = {name: [] for name in Slots._fields}
+    pattern = []
+    for k in range(n_components):
+        member, time = np.nonzero(H[:, k, :])
+        if time.size == 0:
+            continue
+        counts = np.bincount(time, minlength=n_timesteps).astype(np.float64)
+        if width > 0:
+            counts = gaussian_filter1d(counts, width, mode="constant")
+        # A new hill starts at every local minimum and every empty step.
+        falling = np.concatenate([[False], np.diff(counts) < 0])
+        rising = np.concatenate([np.diff(counts) > 0, [False]])
+        hill = np.cumsum((falling & rising) | (counts == 0))[time]
+        for h in np.unique(hill):
+            on = hill == h
+            log_amplitude = np.log(H[member[on], k, time[on]])
+            has = np.zeros(n_members, dtype=bool)
+            has[member[on]] = True
+            pattern.append(has)
+            columns["mode"].append(mode)
+            columns["component"].append(k)
+            columns["presence"].append(len(np.unique(member[on])) / n_members)
+            columns["time_mean"].append(time[on].mean())
+            columns["time_std"].append(time[on].std())
+            columns["log_amplitude_mean"].append(log_amplitude.mean())
+            columns["log_amplitude_std"].append(log_amplitude.std())
+    slots = Slots(
+        **{
+            name: np.asarray(values, dtype=np.intp if i < 2 else np.float64)
+            for i, (name, values) in enumerate(columns.items())
+        }
+    )
+    return slots, np.array(pattern, dtype=bool).reshape(-1, n_members).T
+
+
+def concatenate_slots(parts):
+    """One Slots holding the slots of all ``parts``, in order."""
+    return Slots(*(np.concatenate(column) for column in zip(*parts, strict=True)))
+
+
+def draw_codes(slots, patterns, shape, rng, time_scale, amplitude_scale, dtype):
+    """Draw one set of events per requested slot pattern.
+
+    Every slot of a sample's pattern fires once: its time is drawn from a
+    Gaussian with the slot's mean and ``time_scale`` times its standard
+    deviation, rounded to the grid and kept on the time axis; its amplitude
+    from a log-normal with the slot's mean log amplitude and
+    ``amplitude_scale`` times its standard deviation.
+
+    Parameters
+    ----------
+    slots : Slots
+    patterns : scipy.sparse.csr_array of shape (n_samples, n_slots)
+        Non-zero where a sample has the slot.
+    shape : tuple
+        ``(n_samples, n_components, n_timesteps)``.
+    rng : RandomState instance
+    time_scale, amplitude_scale : float
+    dtype : dtype
+
+    Returns
+    -------
+    codes : ndarray of the given shape and dtype
+    """
+    codes = np.zeros(shape, dtype=dtype)
+    sample = np.repeat(np.arange(shape[0]), np.diff(patterns.indptr))
+    slot = patterns.indices
+    time = slots.time_mean[slot] + time_scale * slots.time_std[
+        slot
+    ] * rng.standard_normal(slot.size)
+    amplitude = np.exp(
+        slots.log_amplitude_mean[slot]
+        + amplitude_scale
+        * slots.log_amplitude_std[slot]
+        * rng.standard_normal(slot.size)
+    )
+    grid = np.clip(np.floor(time + 0.5), 0, shape[2] - 1).astype(np.intp)
+    np.add.at(codes, (sample, slots.component[slot], grid), amplitude)
+    return codes

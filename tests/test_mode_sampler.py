@@ -1,0 +1,147 @@
+"""Tests of WritingModeSampler and the writing-mode kernels."""
+
+import numpy as np
+import pytest
+from numpy.testing import assert_allclose, assert_array_equal
+from sklearn.pipeline import make_pipeline
+
+from shiftnmf import ActivityAligner, WritingModeSampler
+from shiftnmf import _writing_modes as writing_modes
+
+from ._timing_data import make_timing_data
+
+
+def _two_modes(n=20, n_timesteps=40):
+    """Half the class writes its stroke with primitive 0 at step 10, half with
+    primitive 1 at step 25; everyone has primitive 2 at step 30."""
+    rng = np.random.RandomState(0)
+    H = np.zeros((n, 3, n_timesteps))
+    half = n // 2
+    H[np.arange(half), 0, 10 + rng.randint(-1, 2, half)] = 1.0
+    H[np.arange(half, n), 1, 25 + rng.randint(-1, 2, n - half)] = 2.0
+    H[:, 2, 30] = rng.uniform(1.0, 3.0, n)
+    return H, np.zeros(n, dtype=int)
+
+
+def test_event_slots_by_hand():
+    H = np.zeros((4, 2, 30))
+    H[:, 0, 5] = 1.0
+    H[:2, 0, 20] = [1.0, 4.0]
+    H[np.arange(4), 1, [9, 10, 11, 10]] = [1.0, 2.0, 3.0, 4.0]
+    slots, pattern = writing_modes.event_slots(H, 7, width=1.0)
+    assert_array_equal(slots.mode, 7)
+    assert_array_equal(slots.component, [0, 0, 1])
+    assert_allclose(slots.presence, [1.0, 0.5, 1.0])
+    assert_allclose(slots.time_mean, [5.0, 20.0, 10.0])
+    assert_allclose(slots.time_std, [0.0, 0.0, np.std([9, 10, 11, 10])])
+    assert_allclose(slots.log_amplitude_mean, [0.0, np.log(2.0), np.log(24) / 4])
+    assert_array_equal(pattern, [[1, 1, 1], [1, 1, 1], [1, 0, 1], [1, 0, 1]])
+
+
+def test_modes_keep_alternative_strokes_apart():
+    H, y = _two_modes()
+    sampler = WritingModeSampler(n_modes=2, random_state=0).fit(H, y)
+    assert len(sampler.mode_class_) == 2
+    assert_allclose(sampler.mode_weight_, [0.5, 0.5])
+    codes, _ = sampler.sample(200)
+    first, second = codes[:, 0].any(axis=-1), codes[:, 1].any(axis=-1)
+    # Exactly one of the alternatives, both used; the shared stroke always.
+    assert_array_equal(first ^ second, True)
+    assert 0.35 < first.mean() < 0.65
+    assert codes[:, 2].any(axis=-1).all()
+
+
+def test_times_and_amplitudes_come_from_the_slots():
+    H, y = _two_modes()
+    one_mode = WritingModeSampler(n_modes=1, time_scale=0.0, random_state=0)
+    codes, _ = one_mode.fit(H, y).sample(50)
+    # time_scale=0: every event at its slot's mean time, with its slot's
+    # geometric-mean amplitude.
+    assert_array_equal(np.flatnonzero(codes[:, 2].any(axis=0)), [30])
+    assert_allclose(codes[:, 2, 30], np.exp(np.log(H[:, 2, 30]).mean()))
+    jittered, _ = WritingModeSampler(random_state=0).fit(H, y).sample(200)
+    times = np.nonzero(jittered[:, 0])[1]
+    assert set(times) <= {8, 9, 10, 11, 12}
+    assert len(set(times)) >= 3
+
+
+def test_sampled_events_sit_at_the_planted_events():
+    planted = make_timing_data(
+        n_per_class=40, start_jitter=0.0, speed_jitter=0.0, event_noise=0.7
+    )
+    sampler = WritingModeSampler(random_state=0).fit(planted.H, planted.y)
+    codes, labels = sampler.sample(90, y=np.repeat(["a", "b", "c"], 30))
+    class_index = np.searchsorted(sampler.classes_, labels)
+    event_step = np.floor(8.0 + planted.event_times[class_index] + 0.5)
+    sample, component, time = np.nonzero(codes)
+    assert np.mean(np.abs(time - event_step[sample, component]) <= 2) > 0.95
+    # One event per primitive, as in every training sample.
+    assert_array_equal(np.count_nonzero(codes, axis=-1), 1)
+
+
+def test_small_modes_are_merged():
+    H, y = _two_modes(n=20)
+    H[0, 1, 5] = 5.0  # one odd sample
+    sampler = WritingModeSampler(n_modes=10, min_mode_size=5, random_state=0)
+    sampler.fit(H, y)
+    assert np.bincount(sampler.mode_labels_).min() >= 5
+    assert len(sampler.mode_class_) <= 4
+
+
+def test_same_random_state_same_samples():
+    H, y = _two_modes()
+    sampler = WritingModeSampler(random_state=0).fit(H, y)
+    first, second = sampler.sample(5, random_state=3), sampler.sample(5, random_state=3)
+    assert_array_equal(first[0], second[0])
+    assert not np.array_equal(first[0], sampler.sample(5, random_state=4)[0])
+    assert_array_equal(sampler.sample(5)[0], sampler.sample(5, random_state=0)[0])
+
+
+def test_inputs_are_not_mutated():
+    H, y = _two_modes()
+    H_before, y_before = H.copy(), y.copy()
+    sampler = WritingModeSampler(random_state=0).fit(H, y)
+    labels = np.zeros(4, dtype=int)
+    sampler.sample(4, y=labels)
+    assert_array_equal(H, H_before)
+    assert_array_equal(y, y_before)
+    assert_array_equal(labels, 0)
+
+
+@pytest.mark.parametrize(
+    "H, y, message",
+    [
+        (np.ones((2, 1, 5, 1)), [0, 1], "ndim=4"),
+        (-np.ones((2, 1, 5)), [0, 1], "Negative values"),
+        (np.ones((2, 1, 5)), None, "requires y to be passed"),
+        (np.stack([np.ones((1, 5)), np.zeros((1, 5))]), [0, 1], r"\[1\] have no ev"),
+    ],
+)
+def test_fit_rejects_bad_input(H, y, message):
+    with pytest.raises(ValueError, match=message):
+        WritingModeSampler().fit(H, y)
+
+
+@pytest.mark.parametrize(
+    "kwargs, message",
+    [
+        ({"n_samples": 0}, "at least one sample"),
+        ({"n_samples": 2, "y": "z"}, r"Unknown class label\(s\) \['z'\]"),
+        ({"n_samples": 2, "y": [0, 0, 0]}, "one label per sample"),
+    ],
+)
+def test_sample_rejects_bad_arguments(kwargs, message):
+    H, y = _two_modes()
+    sampler = WritingModeSampler(random_state=0).fit(H, y)
+    with pytest.raises(ValueError, match=message):
+        sampler.sample(**kwargs)
+
+
+def test_pipeline_fits_and_samples():
+    data = make_timing_data(n_per_class=20, random_state=3)
+    pipe = make_pipeline(ActivityAligner(), WritingModeSampler(random_state=0))
+    pipe.fit(data.H, data.y)
+    codes, labels = pipe[-1].sample(3, y="a")
+    assert_array_equal(pipe[:-1].inverse_transform(codes), codes)
+    assert codes.shape == (3, 4, 80)
+    assert_array_equal(labels, "a")
