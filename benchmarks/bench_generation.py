@@ -1,61 +1,42 @@
-"""How recognisable and how varied are generated Character Trajectories letters?
-
-Fits ``make_pipeline(ShiftSemiNMF(n_components=20), ActivityAligner(),
-IntegrateFireSampler())`` on the official UEA training split (x and y velocity,
-trimmed, as :func:`~shiftnmf.datasets.fetch_character_trajectories` returns them),
-generates ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`
-and prints, per class and overall:
-
-* **accuracy**: the share of generated letters that a classifier trained on real
-  letters only assigns to the requested class. The classifier is a 5-nearest-
-  neighbour vote on pen-space shapes: the pen path (cumulative sum of the
-  velocities) resampled at 32 points evenly spaced along its arc length, minus
-  its mean. Arc length makes it blind to speed and to the still pen after the
-  end of a generated letter, which has no recorded length. Its accuracy on the
-  real test letters is the **ceiling**; the same classifier on real test letters
-  encoded and reconstructed by the fitted ShiftSemiNMF is the ceiling of
-  anything built from the learned primitives;
-* **diversity**: mean pairwise distance between the shapes of a class's
-  generated letters, divided by the same for its real training letters (1: as
-  varied as real handwriting; 0: every sample the same);
-* **novelty**: median distance from a generated letter to its nearest training
-  letter of the class, divided by the same for test letters, both compared with
-  the training letters as the fitted ShiftSemiNMF reconstructs them (about 1: as
-  far from the training letters as new handwriting is; near 0: copies).
-
-Ablations, each a whole Pipeline fitted and evaluated the same way: the
-sampler's whole-class intensity matrices (``n_neighbors=None``, the model of the
-method's paper), with the defaults and with its best settings on these codes;
-alignment switched off (``"passthrough"`` in place of the aligner); and
-intensity and amplitude matrices whose primitive rows are shuffled (timing and
-event counts kept, the primitive of each event wrong: should collapse towards
-chance, 5 %). A sweep over the sampler settings, one at a time, shows the
-trade-off between recognisability and diversity.
+"""Generated Character Trajectories letters, judged by their pen paths.
 
 Run from the repository root, with the shared copy of the data::
 
     python benchmarks/bench_generation.py \
         --data-home ../shared/data/character_trajectories/uea \
-        --cache /tmp/shiftnmf_bench_cache
+        --cache /tmp/shiftnmf_bench_cache --competition 0.1 --debias
 
-(without ``--data-home`` the loader's default folder is used, downloading the
-data there if it is missing).
+Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
+``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
+``--atom-length``, ``--max-iter``, ``--debias``) on the official UEA training
+split and encodes the training letters; ``--cache`` keeps that fit and the
+alignments (a joblib memory) in a folder outside the repository. Every
+generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
+fitted on those codes, is joined into a Pipeline with the fitted lower layer and
+draws ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`.
 
-The ShiftSemiNMF fit on the 1422 training letters takes minutes; ``--cache``
-keeps the fitted steps and the reconstructions (a joblib memory) in a folder
-outside the repository so that a second run, or one that changes only the
-sampler, skips them (about a minute then). Without it a
-temporary folder shares the fit between the pipelines of one run.
-``--max-iter`` and ``--n-train`` make a quicker, rougher run. Everything is
-seeded by ``--random-state`` (default 0).
+One table, the same columns for every row (:mod:`shiftnmf.metrics`):
 
-``--debias`` evaluates ``ShiftSemiNMF(debias=True)``: the amplitudes of the
-events found are refitted without the penalties. Debiasing changes the codes,
-not the primitives, so the ShiftSemiNMF is fitted (or taken from the cache)
-exactly as without the flag, switched to ``debias=True``, and the training
-letters re-encoded with it; every pipeline's later steps are fitted on those
-codes, and the reconstructed letters (ceiling, novelty reference) are decoded
-from debiased codes too.
+* **recognised**: share of generated letters that a judge trained on real
+  training letters only assigns to the requested class, overall and the worst
+  class. Judge 1 is a support-vector classifier on :func:`~shiftnmf.metrics.
+  pen_shapes`; judge 2 the 3-nearest-neighbour
+  :func:`~shiftnmf.metrics.pen_shape_classifier`. Their accuracy on the real
+  test letters is printed first;
+* **precision, recall**: improved precision and recall (k = 3) per class
+  against the real test letters of the class, averaged over classes;
+* **copies**: share of generated letters closer to a training letter than 95 %
+  of real test letters are (:func:`~shiftnmf.metrics.copy_rate`);
+* **spread**: within-class mean pairwise distance over that of the real test
+  letters, averaged over classes;
+* **no align / shuffled**: recognised (judge 1) with the aligner replaced by
+  ``"passthrough"``, and with the primitive axis of the aligned codes permuted
+  before the sampler is fitted (each event's timing kept, its primitive wrong);
+* **ms/letter**: sampling time (codes and decoding) per generated letter.
+
+The first rows are references: real training letters, and training letters
+encoded and reconstructed by the lower layer (what any generator made of these
+primitives can at best reach).
 """
 
 import argparse
@@ -66,346 +47,186 @@ from pathlib import Path
 
 import joblib
 import numpy as np
-from scipy.spatial.distance import cdist, pdist
-from sklearn.base import BaseEstimator, TransformerMixin
-from sklearn.model_selection import train_test_split
-from sklearn.neighbors import KNeighborsClassifier
+from sklearn.base import clone
 from sklearn.pipeline import Pipeline, make_pipeline
+from sklearn.preprocessing import FunctionTransformer
+from sklearn.svm import SVC
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from shiftnmf import (  # noqa: E402
-    ActivityAligner,
-    IntegrateFireSampler,
-    ShiftSemiNMF,
-    generate,
-    velocity_to_position,
-)
+from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
+from shiftnmf.metrics import (  # noqa: E402
+    copy_rate,
+    pen_shape_classifier,
+    pen_shapes,
+    precision_recall,
+    spread_ratio,
+)
 
-N_POINTS = 32
-N_COMPONENTS = 20
-
-
-def pen_shapes(X, lengths=None):
-    """Pen paths resampled at ``N_POINTS`` points evenly spaced in arc length.
-
-    Returns ``(n_samples, 2 * N_POINTS)``: x then y positions, each path minus
-    its mean point.
-    """
-    positions = velocity_to_position(X, lengths)
-    shapes = np.empty((len(positions), 2, N_POINTS))
-    for i, path in enumerate(positions):
-        end = path.shape[1] if lengths is None else int(lengths[i])
-        path = path[:, :end]
-        arc = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(path, axis=1)))])
-        grid = np.linspace(0.0, arc[-1], N_POINTS)
-        resampled = np.stack([np.interp(grid, arc, channel) for channel in path])
-        shapes[i] = resampled - resampled.mean(axis=1, keepdims=True)
-    return shapes.reshape(len(positions), -1)
+GENERATORS = ("modes", "paper", "neighbourhoods")
 
 
-class ShufflePrimitives(TransformerMixin, BaseEstimator):
-    """Ablation step: permute the primitive axis of the codes.
-
-    Placed between the aligner and the sampler, it makes the sampler learn the
-    intensity and amplitude matrices with their primitive rows in a random
-    order. Its ``inverse_transform`` is deliberately the identity, so generated
-    codes are decoded with the wrong primitives, at the right times.
-    """
-
-    def __init__(self, random_state=0):
-        self.random_state = random_state
-
-    def fit(self, H, y=None):
-        rng = np.random.RandomState(self.random_state)
-        self.permutation_ = rng.permutation(H.shape[1])
-        return self
-
-    def transform(self, H):
-        return H[:, self.permutation_]
-
-    def inverse_transform(self, H):
-        return H
+def _fit_lower(params, X):
+    nmf = ShiftSemiNMF(**params).fit(X)
+    return nmf, nmf.transform(X)
 
 
-class Evaluation:
-    """Classifier and reference statistics, all from real letters only."""
+def _align(aligner, codes, y):
+    aligned = aligner.fit_transform(codes, y)
+    return aligner, aligned
+
+
+class Judges:
+    """Classifiers and per-class reference shapes, all from real letters."""
 
     def __init__(self, train, test):
         self.classes = train.target_names
-        shapes = pen_shapes(train.data, train.lengths)
-        self.classifier = KNeighborsClassifier(n_neighbors=5).fit(shapes, train.target)
-        test_shapes = pen_shapes(test.data, test.lengths)
-        self.ceiling = self.classifier.predict(test_shapes) == test.target
-        self.real_spread = {
-            c: pdist(shapes[train.target == c]).mean() for c in self.classes
-        }
+        self.train_shapes = pen_shapes(train.data)
+        self.test_shapes = pen_shapes(test.data)
+        self.train_target, self.test_target = train.target, test.target
+        self.svc = make_pipeline(FunctionTransformer(pen_shapes), SVC(C=10.0))
+        self.knn = pen_shape_classifier()
+        for judge in (self.svc, self.knn):
+            judge.fit(train.data, train.target)
 
-    def set_novelty_reference(
-        self, train_shapes, train_target, test_shapes, test_target
-    ):
-        """Novelty is measured against reconstructed training letters."""
-        self.reference = {c: train_shapes[train_target == c] for c in self.classes}
-        self.real_novelty = np.median(self._nearest_training(test_shapes, test_target))
-
-    def _nearest_training(self, shapes, target):
-        distance = np.empty(len(shapes))
+    def score(self, V, labels):
+        shapes = pen_shapes(V)
+        right = [judge[-1].predict(shapes) == labels for judge in (self.svc, self.knn)]
+        per_class = np.array([right[0][labels == c].mean() for c in self.classes])
+        columns = {"precision": [], "recall": [], "copies": [], "spread": []}
         for c in self.classes:
-            rows = target == c
-            distance[rows] = cdist(shapes[rows], self.reference[c]).min(axis=1)
-        return distance
-
-    def score(self, trajectories, labels):
-        """Per-class accuracy and diversity, overall novelty."""
-        shapes = pen_shapes(trajectories)
-        correct = self.classifier.predict(shapes) == labels
-        accuracy = np.array([correct[labels == c].mean() for c in self.classes])
-        diversity = np.array(
-            [
-                pdist(shapes[labels == c]).mean() / self.real_spread[c]
-                for c in self.classes
-            ]
-        )
-        novelty = np.median(self._nearest_training(shapes, labels)) / self.real_novelty
-        return accuracy, diversity, novelty
+            generated = shapes[labels == c]
+            real = self.test_shapes[self.test_target == c]
+            train = self.train_shapes[self.train_target == c]
+            precision, recall = precision_recall(real, generated)
+            columns["precision"].append(precision)
+            columns["recall"].append(recall)
+            columns["copies"].append(copy_rate(generated, train, real))
+            columns["spread"].append(spread_ratio(generated, real))
+        row = {name: float(np.mean(values)) for name, values in columns.items()}
+        row["judge 1"] = right[0].mean()
+        row["judge 2"] = right[1].mean()
+        row["worst"] = f"{self.classes[per_class.argmin()]} {per_class.min():.2f}"
+        return row, per_class
 
 
-def _reconstruct(nmf, X):
-    return nmf.inverse_transform(nmf.transform(X))
-
-
-def _encode(nmf, X):
-    return nmf.transform(X)
-
-
-def generated_scores(pipe, evaluation, n_per_class, random_state):
-    y = np.repeat(evaluation.classes, n_per_class)
-    trajectories, labels = generate(pipe, len(y), y=y, random_state=random_state)
-    return evaluation.score(trajectories, labels)
+def _draw(pipe, labels, seed):
+    start = time.perf_counter()
+    V, drawn = generate(pipe, len(labels), y=labels, random_state=seed)
+    return V, drawn, (time.perf_counter() - start) / len(labels) * 1e3
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data-home", default=None, help="folder of the data set")
     parser.add_argument("--cache", default=None, help="joblib cache folder")
-    parser.add_argument("--max-iter", type=int, default=None, help="ShiftSemiNMF")
-    parser.add_argument("--n-train", type=int, default=None, help="stratified subset")
-    parser.add_argument("--n-per-class", type=int, default=20)
-    parser.add_argument("--n-reconstructed", type=int, default=20, help="per class")
+    parser.add_argument("--n-per-class", type=int, default=30)
     parser.add_argument("--random-state", type=int, default=0)
-    parser.add_argument(
-        "--debias",
-        action="store_true",
-        help="re-encode with ShiftSemiNMF(debias=True) (same fitted primitives)",
-    )
+    parser.add_argument("--n-components", type=int, default=20)
+    parser.add_argument("--atom-length", type=int, default=None)
+    parser.add_argument("--alpha", type=float, default=None)
+    parser.add_argument("--competition", type=float, default=None)
+    parser.add_argument("--competition-width", type=int, default=None)
+    parser.add_argument("--max-iter", type=int, default=None)
+    parser.add_argument("--debias", action="store_true")
+    parser.add_argument("--per-class", action="store_true", help="print per class")
     args = parser.parse_args(argv)
     seed = args.random_state
+    lower = {"n_components": args.n_components, "random_state": seed}
+    for name in ("atom_length", "alpha", "competition", "competition_width"):
+        if getattr(args, name) is not None:
+            lower[name] = getattr(args, name)
+    if args.max_iter is not None:
+        lower["max_iter"] = args.max_iter
+    if args.debias:
+        lower["debias"] = True
 
     train = fetch_character_trajectories(data_home=args.data_home, subset="train")
     test = fetch_character_trajectories(data_home=args.data_home, subset="test")
     X, y = train.data, train.target
-    if args.n_train is not None and args.n_train < len(y):
-        X, _, y, _ = train_test_split(
-            X, y, train_size=args.n_train, stratify=y, random_state=seed
-        )
+    judges = Judges(train, test)
     print(
-        f"Character Trajectories ({train.layout} files): {len(y)} training letters "
-        f"of {len(train.target)}, {len(test.target)} test letters, "
-        f"{len(train.target_names)} classes"
+        f"Lower layer: ShiftSemiNMF({', '.join(f'{k}={v}' for k, v in lower.items())})"
     )
-    evaluation = Evaluation(train, test)
-
-    nmf_params = {"n_components": N_COMPONENTS, "random_state": seed}
-    if args.max_iter is not None:
-        nmf_params["max_iter"] = args.max_iter
 
     with tempfile.TemporaryDirectory() as scratch:
-        memory = args.cache or scratch
-        cache = joblib.Memory(memory, verbose=0)
-
-        codes = None
-        if args.debias:
-            # The same cached fit as the plain pipelines' first step, then the
-            # training letters re-encoded with debiased amplitudes.
-            start = time.perf_counter()
-            fitted = make_pipeline(
-                ShiftSemiNMF(**nmf_params), "passthrough", memory=memory
-            ).fit(X, y)[0]
-            fitted.set_params(debias=True)
-            codes = cache.cache(_encode)(fitted, X)
-            print(
-                f"ShiftSemiNMF fitted and training letters re-encoded with "
-                f"debias=True in {time.perf_counter() - start:.0f} s"
-            )
-
-        def fit(aligner, sampler, *middle):
-            start = time.perf_counter()
-            if codes is None:
-                pipe = make_pipeline(
-                    ShiftSemiNMF(**nmf_params), aligner, *middle, sampler, memory=memory
-                ).fit(X, y)
-            else:
-                tail = make_pipeline(aligner, *middle, sampler, memory=memory)
-                tail.fit(codes, y)
-                pipe = Pipeline([("shiftseminmf", fitted), *tail.steps])
-            return pipe, time.perf_counter() - start
-
-        pipe, elapsed = fit(ActivityAligner(), IntegrateFireSampler(random_state=seed))
-        nmf = pipe[0]
-        print(
-            f"Pipeline fitted in {elapsed:.0f} s (ShiftSemiNMF: {nmf.n_iter_} "
-            f"iterations, reconstruction error {nmf.reconstruction_err_:.1f}, "
-            f"debias={nmf.debias})"
-        )
-
-        # Real letters through the learned primitives: the test letters show what
-        # any generated letter made of them could at best reach, the training
-        # letters are what novelty is measured against.
-        subset = np.concatenate(
-            [
-                np.flatnonzero(test.target == c)[: args.n_reconstructed]
-                for c in evaluation.classes
-            ]
-        )
+        memory = joblib.Memory(args.cache or scratch, verbose=0)
         start = time.perf_counter()
-        reconstruct = cache.cache(_reconstruct)
-        test_letters = reconstruct(nmf, test.data[subset])
-        train_letters = (
-            reconstruct(nmf, X) if codes is None else nmf.inverse_transform(codes)
-        )
-        evaluation.set_novelty_reference(
-            pen_shapes(train_letters),
-            y,
-            pen_shapes(test_letters),
-            test.target[subset],
-        )
-        rec_accuracy, rec_diversity, _ = evaluation.score(
-            test_letters, test.target[subset]
-        )
+        nmf, codes = memory.cache(_fit_lower)(lower, X)
         print(
-            f"Encoded and reconstructed {len(y)} training and {len(subset)} test "
-            f"letters in {time.perf_counter() - start:.0f} s"
+            f"{len(y)} training letters encoded, "
+            f"{np.count_nonzero(codes) / len(codes):.1f} events per letter "
+            f"({time.perf_counter() - start:.0f} s); {len(test.target)} test letters"
         )
+        for name, judge in (
+            ("judge 1 (SVC)", judges.svc),
+            ("judge 2 (3-NN)", judges.knn),
+        ):
+            accuracy = judge.score(test.data, test.target)
+            print(f"{name}: {accuracy:.3f} of real test letters")
 
-        accuracy, diversity, novelty = generated_scores(
-            pipe, evaluation, args.n_per_class, seed
-        )
-        ceiling = np.array(
-            [evaluation.ceiling[test.target == c].mean() for c in evaluation.classes]
-        )
-        print(
-            f"\nGenerated letters, {args.n_per_class} per class (sampler defaults: "
-            f"{_settings(pipe[-1])})"
-        )
-        print("class  accuracy  diversity | real test  reconstructed test")
-        for i, c in enumerate(evaluation.classes):
-            print(
-                f"  {c}      {accuracy[i]:5.2f}     {diversity[i]:5.2f}  |"
-                f"   {ceiling[i]:5.2f}       {rec_accuracy[i]:5.2f}"
-            )
-        print(
-            f"  mean   {accuracy.mean():5.3f}     {diversity.mean():5.2f}  |"
-            f"   {evaluation.ceiling.mean():5.3f}       {rec_accuracy.mean():5.3f}"
-        )
-        print(
-            f"  worst class {str(evaluation.classes[accuracy.argmin()])!r} at "
-            f"{accuracy.min():.2f}; novelty {novelty:.2f}; reconstructed test "
-            f"letters: diversity {rec_diversity.mean():.2f}"
-        )
-
-        rows = [("full pipeline (defaults)", accuracy, diversity, novelty)]
-        variants = [
+        labels = np.repeat(judges.classes, args.n_per_class)
+        rows = [
+            ("real training letters", judges.score(X, y)[0], {}),
             (
-                "whole-class intensity (n_neighbors=None)",
-                (ActivityAligner(), IntegrateFireSampler(n_neighbors=None)),
-            ),
-            (
-                "whole-class intensity, its best settings",
-                (ActivityAligner(), IntegrateFireSampler(**WHOLE_CLASS_BEST)),
-            ),
-            ("no alignment (passthrough)", ("passthrough", IntegrateFireSampler())),
-            (
-                "no alignment, whole-class, its best settings",
-                ("passthrough", IntegrateFireSampler(**WHOLE_CLASS_BEST)),
-            ),
-            (
-                "shuffled intensity (primitive rows)",
-                (ActivityAligner(), IntegrateFireSampler(), ShufflePrimitives(seed)),
-            ),
-            (
-                "shuffled intensity, whole-class",
-                (
-                    ActivityAligner(),
-                    IntegrateFireSampler(n_neighbors=None),
-                    ShufflePrimitives(seed),
-                ),
+                "reconstructed training",
+                judges.score(nmf.inverse_transform(codes), y)[0],
+                {},
             ),
         ]
-        for name, (aligner, sampler, *middle) in variants:
-            sampler.set_params(random_state=seed)
-            variant, _ = fit(aligner, sampler, *middle)
-            rows.append(
-                (name, *generated_scores(variant, evaluation, args.n_per_class, seed))
+        per_class = {}
+        for generator in GENERATORS:
+            template = make_generator(generator, primitives=nmf, random_state=seed)
+            aligner, aligned = memory.cache(_align)(template[1], codes, y)
+            sampler = clone(template[2]).fit(aligned, y)
+            pipe = Pipeline(
+                [("primitives", nmf), ("aligner", aligner), ("sampler", sampler)]
             )
-        _print_rows("Ablations", rows)
-
-        rows = []
-        for settings in SWEEP:
-            sampler = IntegrateFireSampler(random_state=seed, **settings)
-            variant, _ = fit(ActivityAligner(), sampler)
-            rows.append(
-                (
-                    _settings(sampler, settings),
-                    *generated_scores(variant, evaluation, args.n_per_class, seed),
+            V, drawn, ms = _draw(pipe, labels, seed)
+            row, per_class[generator] = judges.score(V, drawn)
+            # Ablations: the sampler fitted on unaligned codes, and on aligned
+            # codes whose primitive axis is permuted (decoded unpermuted).
+            permutation = np.random.RandomState(seed).permutation(codes.shape[1])
+            extra = {"ms": ms}
+            for name, ablated in (
+                ("no align", codes),
+                ("shuffled", aligned[:, permutation]),
+            ):
+                pipe = Pipeline(
+                    [("primitives", nmf), ("sampler", clone(sampler).fit(ablated, y))]
                 )
-            )
-        _print_rows("Sampler settings: recognisability against diversity", rows)
+                V, drawn, _ = _draw(pipe, labels, seed)
+                extra[name] = judges.score(V, drawn)[0]["judge 1"]
+            extra["ms"] = ms
+            rows.append((generator, row, extra))
+        _print_table(rows)
+        if args.per_class:
+            print("\nRecognised per class (judge 1)")
+            print("      " + " ".join(f"{c:>4s}" for c in judges.classes))
+            for generator, values in per_class.items():
+                print(f"{generator[:5]:5s} " + " ".join(f"{v:4.2f}" for v in values))
 
 
-# The best of a sweep of the class-wide model on these codes (threshold mean 0.2
-# to 0.5, leak 0.05 to 0.15, refractory 2 to 16).
-WHOLE_CLASS_BEST = {
-    "n_neighbors": None,
-    "threshold_mean": 0.3,
-    "leak": 0.1,
-    "refractory": 16,
-}
-
-# Each setting changed on its own from the defaults. n_neighbors=1 replays the
-# codes of single training letters: the check that novelty sees copies.
-SWEEP = (
-    {"n_neighbors": 1},
-    {"n_neighbors": 2},
-    {"n_neighbors": 5},
-    {"n_neighbors": 10},
-    {"threshold_mean": 0.3},
-    {"threshold_mean": 0.5},
-    {"threshold_std": 0.1},
-    {"refractory": 2},
-)
-
-
-def _settings(sampler, names=None):
-    params = sampler.get_params()
-    names = names or (
-        "n_neighbors",
-        "threshold_mean",
-        "threshold_std",
-        "leak",
-        "refractory",
+def _print_table(rows):
+    header = (
+        f"{'':24s} {'judge 1':>7s} {'worst':>7s} {'judge 2':>7s} {'prec':>5s} "
+        f"{'recall':>6s} {'copies':>6s} {'spread':>6s} {'no align':>8s} "
+        f"{'shuffled':>8s} {'ms/letter':>9s}"
     )
-    return ", ".join(f"{name}={params[name]}" for name in names)
-
-
-def _print_rows(title, rows):
-    print(f"\n{title}")
-    print(f"  {'':48s} accuracy (worst)  diversity  novelty")
-    for name, accuracy, diversity, novelty in rows:
-        print(
-            f"  {name:48s} {accuracy.mean():5.3f} ({accuracy.min():4.2f})"
-            f"     {diversity.mean():5.2f}     {novelty:5.2f}"
+    print("\n" + header)
+    for name, row, extra in rows:
+        line = (
+            f"{name:24s} {row['judge 1']:7.3f} {row['worst']:>7s} "
+            f"{row['judge 2']:7.3f} "
+            f"{row['precision']:5.2f} {row['recall']:6.2f} {row['copies']:6.3f} "
+            f"{row['spread']:6.2f}"
         )
+        if extra:
+            line += (
+                f" {extra['no align']:8.3f} {extra['shuffled']:8.3f} {extra['ms']:9.2f}"
+            )
+        print(line)
 
 
 if __name__ == "__main__":
