@@ -4,8 +4,9 @@ New letters of every class (Fig. 8)
 
 The whole model, fitted on all 20 classes: primitives
 (:class:`~shiftnmf.ShiftSemiNMF`), the aligned timing of their activations per
-class (:class:`~shiftnmf.ActivityAligner`) and the integrate-and-fire sampler
-(:class:`~shiftnmf.IntegrateFireSampler`). :func:`shiftnmf.generate` draws
+class (:class:`~shiftnmf.ActivityAligner`) and the default generator, the writing-mode
+sampler (:class:`~shiftnmf.WritingModeSampler`); ``make_generator("paper")``
+gives the paper's integrate-and-fire model instead. :func:`shiftnmf.generate` draws
 codes for the requested classes and turns them into velocity trajectories;
 integrated, they are new letters.
 """
@@ -17,9 +18,8 @@ integrated, they are new letters.
 # 2858), so that the example runs quickly.
 import numpy as np
 from sklearn.model_selection import train_test_split
-from sklearn.pipeline import make_pipeline
 
-from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF, generate
+from shiftnmf import ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.plotting import plot_letter_grid
 
@@ -31,10 +31,9 @@ X, _, y, _ = train_test_split(
     stratify=letters.target,
     random_state=0,
 )
-pipe = make_pipeline(
-    ShiftSemiNMF(n_components=20, max_iter=300, random_state=0),
-    ActivityAligner(),
-    IntegrateFireSampler(random_state=0),
+pipe = make_generator(
+    primitives=ShiftSemiNMF(n_components=20, max_iter=300, random_state=0),
+    random_state=0,
 ).fit(X, y)
 
 # %%

@@ -3,8 +3,10 @@ Generating a letter with integrate-and-fire neurons (Fig. 6)
 ============================================================
 
 To write a new letter of a class, :class:`~shiftnmf.IntegrateFireSampler` runs
-one leaky integrate-and-fire neuron per primitive. Each neuron integrates its
-row of the class's aligned intensity matrix; when its membrane potential
+one leaky integrate-and-fire neuron per primitive. This figure shows the
+paper's configuration (``make_generator("paper")``): each neuron integrates its
+row of the class's aligned, class-wide intensity matrix (eq. 10), with one
+threshold drawn per step for all neurons; when its membrane potential
 crosses a noisy threshold it fires, and the spike becomes an activation of its
 primitive, scaled by the class's typical amplitude there. The primitives
 placed at those spikes make the new letter.
@@ -18,9 +20,8 @@ placed at those spikes make the new letter.
 import matplotlib.pyplot as plt
 import numpy as np
 from sklearn.model_selection import train_test_split
-from sklearn.pipeline import make_pipeline
 
-from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
+from shiftnmf import ShiftSemiNMF, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.plotting import plot_integrate_fire, plot_trajectories
 
@@ -32,17 +33,17 @@ X, _, y, _ = train_test_split(
     stratify=letters.target,
     random_state=0,
 )
-pipe = make_pipeline(
-    ShiftSemiNMF(n_components=10, max_iter=300, random_state=0),
-    ActivityAligner(),
-    IntegrateFireSampler(random_state=0),
+pipe = make_generator(
+    "paper",
+    primitives=ShiftSemiNMF(n_components=10, max_iter=300, random_state=0),
+    random_state=0,
 ).fit(X, y)
 
 # %%
 # One run of the neurons for an "a"
 # ---------------------------------
 # :meth:`~shiftnmf.IntegrateFireSampler.simulate` returns every stage: the
-# drive (the aligned intensity of "a"), the membrane potentials with the
+# drive (the class-wide aligned intensity of "a"), the membrane potentials with the
 # threshold drawn at each step, and the spikes with their amplitudes.
 simulation = pipe[-1].simulate(1, y="a", random_state=0)
 axes = plot_integrate_fire(simulation)
