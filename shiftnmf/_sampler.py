@@ -29,8 +29,11 @@ class IntegrateFireSampler(BaseEstimator):
         u_t = u_{t-1} - \nu\, u_{t-1} + I_t,
 
     and spikes when :math:`u_t` exceeds a threshold drawn afresh at every step
-    from :math:`\mathcal N(\mu_\theta, \sigma_\theta^2)`; it is then reset to 0
-    and held there for ``refractory`` steps. A neuron at rest never fires.
+    from :math:`\mathcal N(\mu_\theta, \sigma_\theta^2)`, one draw per step for
+    all of a sample's neurons or one per neuron (``threshold_sharing``). After a
+    spike at :math:`t'` the paper's eq. 10 applies: the next step starts from
+    :math:`I_t - \nu u_{t-1}`, and the potential is held at 0 while
+    :math:`1 < t - t' <` ``refractory``. A neuron at rest never fires.
 
     The drive is local to one way of writing the class: a training sample of
     the class is drawn at random (the *anchor*) and :math:`I` is the intensity
@@ -63,8 +66,10 @@ class IntegrateFireSampler(BaseEstimator):
     leak : float, default=0.15
         Leak :math:`\nu` in (0, 1); the neuron integrates over about
         ``1 / leak`` steps.
-    refractory : int, default=8
-        Absolute refractory time, in steps. It should cover the spread of one
+    refractory : int, default=9
+        Absolute refractory time :math:`\delta t_{ref}` of eq. 10, in steps
+        (at least 1; the potential is held at 0 for ``refractory - 2`` steps
+        after the one following a spike). It should cover the spread of one
         event's times within a neighbourhood, or the remainder of a spread
         event fires a second spike (on Character Trajectories, 2 steps gave
         88 % recognisable letters instead of 91 %).
@@ -77,6 +82,11 @@ class IntegrateFireSampler(BaseEstimator):
         in which borderline events fire and when. Above about a quarter of
         ``threshold_mean`` the per-step redraws fire many spurious spikes on
         any low background intensity.
+    threshold_sharing : {"shared", "per_neuron"}, default="per_neuron"
+        ``"shared"`` draws one threshold per step for all of a sample's neurons
+        (the paper's :math:`\theta_t`, which has no neuron index);
+        ``"per_neuron"`` draws one per neuron and step, so neurons with the
+        same drive fire independently.
     amplitude_smoothing : float, default=2.0
         Standard deviation, in steps, of the Gaussian used for
         :math:`\tilde S`; 0 uses the mean amplitude at the step itself.
