@@ -30,9 +30,9 @@ Run from the repository root, with the shared copy of the data::
     python benchmarks/bench_reconstruction.py \\
         --data-home ../shared/data/character_trajectories/uea
 
-``--configs`` picks configurations by name (default: all); ``--per-class``
-prints the recognition of every class for the first one. Everything is seeded
-(``random_state=0``).
+``--configs`` picks configurations by name (default: all, about 20 s each on
+this 2-core machine); ``--per-class`` prints the recognition of every class for
+the first one. Everything is seeded (``random_state=0``).
 """
 
 import argparse
@@ -56,35 +56,37 @@ from shiftnmf.metrics import (  # noqa: E402
 )
 
 L = 32
-# Name: the ShiftSemiNMF parameters that differ from its defaults. "main 0.1"
-# reproduces the library before the paper's kernel and the inside boundary:
-# its kernel had half the paper's width (w = L in the paper's terms).
+BEFORE = dict(alpha=0.3, competition=0.2, competition_width=L, boundary="cut")
+# Name: the ShiftSemiNMF parameters that differ from its defaults (K = 20).
+# "before" is the library before this calibration: a kernel of half the
+# paper's width (w = L in the paper's terms), primitives cut at the end of the
+# padded array, no debiasing.
 CONFIGS = {
     "default": {},
-    "main 0.2": dict(competition=0.2, competition_width=L, boundary="cut"),
-    "main 0.2 debias": dict(
-        competition=0.2, competition_width=L, boundary="cut", debias=True
+    "before": dict(BEFORE, debias=False),
+    "before, debias": BEFORE,
+    "eq. 8, old weights, cut": dict(
+        alpha=0.3, competition=0.2, boundary="cut", debias=False
     ),
-    "paper kernel, cut": dict(boundary="cut"),
-    "c0.1 d": dict(competition=0.1, debias=True),
-    "c0.07 d": dict(competition=0.07, debias=True),
-    "c0.1 a0.1 d": dict(competition=0.1, alpha=0.1, debias=True),
-    "c0.07 a0.1 d": dict(competition=0.07, alpha=0.1, debias=True),
-    "c0.1 K30 d": dict(competition=0.1, n_components=30, debias=True),
-    "c0.1 K40 d": dict(competition=0.1, n_components=40, debias=True),
-    "c0.05 a0.6 d": dict(competition=0.05, alpha=0.6, debias=True),
-    "c0.1 cut d": dict(competition=0.1, debias=True, boundary="cut"),
-    "K40 c0.07 a0.6 d": dict(n_components=40, competition=0.07, alpha=0.6, debias=True),
-    "K40 c0.08 d": dict(n_components=40, competition=0.08, debias=True),
-    "c0.06 a0.6 d": dict(competition=0.06, alpha=0.6, debias=True),
-    "c0.06 a0.8 d": dict(competition=0.06, alpha=0.8, debias=True),
-    "c0.07 a0.8 d": dict(competition=0.07, alpha=0.8, debias=True),
-    "c0.05 a1.0 d": dict(competition=0.05, alpha=1.0, debias=True),
-    "c0.07 a0.6 d": dict(competition=0.07, alpha=0.6, debias=True),
-    "c0.08 a0.4 d": dict(competition=0.08, alpha=0.4, debias=True),
-    "L48 c0.1 d": dict(atom_length=48, competition=0.1, debias=True),
-    "L48 c0.07 a0.6 d": dict(atom_length=48, competition=0.07, alpha=0.6, debias=True),
-    "K30 c0.07 a0.6 d": dict(n_components=30, competition=0.07, alpha=0.6, debias=True),
+    "eq. 8, old weights": dict(alpha=0.3, competition=0.2, debias=False),
+    "no debias": dict(debias=False),
+    "cut": dict(boundary="cut"),
+    "c 0.1": dict(competition=0.1),
+    "c 0.08, a 0.4": dict(competition=0.08, alpha=0.4),
+    "a 0.8": dict(alpha=0.8),
+    "c 0.06": dict(competition=0.06),
+    "c 0.06, a 0.8": dict(competition=0.06, alpha=0.8),
+    "c 0.05": dict(competition=0.05),
+    "c 0.05, a 1.0": dict(competition=0.05, alpha=1.0),
+    "c 0.1, a 0.3": dict(competition=0.1, alpha=0.3),
+    "c 0.1, a 0.1": dict(competition=0.1, alpha=0.1),
+    "c 0.07, a 0.3": dict(competition=0.07, alpha=0.3),
+    "c 0.07, a 0.1": dict(competition=0.07, alpha=0.1),
+    "c 0.1, a 0.3, K 30": dict(competition=0.1, alpha=0.3, n_components=30),
+    "c 0.1, a 0.3, K 40": dict(competition=0.1, alpha=0.3, n_components=40),
+    "K 40": dict(n_components=40),
+    "c 0.1, a 0.3, L 48": dict(competition=0.1, alpha=0.3, atom_length=48),
+    "L 48": dict(atom_length=48),
 }
 
 
