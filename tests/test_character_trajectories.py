@@ -289,6 +289,31 @@ def test_folder_with_both_layouts(tmp_path):
     assert load(tmp_path, subset="test").layout == "uci"
 
 
+@pytest.mark.parametrize("top", [".", "character_trajectories"])
+def test_data_set_folder_with_the_shared_layout(tmp_path, top):
+    # The shared copy: the UCI file in uci_rebuilt/, the UEA files and the index
+    # map in uea/; pointing at the folder above them (or above that) finds both.
+    folder = tmp_path / top
+    (folder / "uci_rebuilt").mkdir(parents=True)
+    (folder / "uea").mkdir()
+    write_mat(folder / "uci_rebuilt" / MAT)
+    write_uea(folder / "uea")
+    write_index(folder / "uea" / "uea_to_uci_index")
+    assert load(tmp_path).layout == "uci"
+    split = load(tmp_path, subset="test")
+    assert split.layout == "uci"
+    np.testing.assert_array_equal(split.target, LETTERS[TEST_ROWS])
+    (folder / "uci_rebuilt" / MAT).unlink()
+    assert load(tmp_path).layout == "uea"
+
+
+def test_folder_of_the_uea_archive_zip(tmp_path):
+    folder = tmp_path / "Multivariate_arff" / "CharacterTrajectories"
+    folder.mkdir(parents=True)
+    write_uea(folder)
+    assert load(tmp_path, subset="train").layout == "uea"
+
+
 def test_trim_false_needs_the_uci_file(uea_dir):
     with pytest.raises(FileNotFoundError, match="trim=False needs"):
         load(uea_dir, trim=False)
@@ -553,8 +578,15 @@ def test_no_network_gives_a_clear_error(tmp_path, closed_port_url):
     message = str(info.value)
     assert isinstance(info.value, OSError)
     assert MAT in message and str(tmp_path) in message
-    assert "download_if_missing=False" in message
+    assert "data_home" in message and "download_if_missing" not in message
     assert info.value.__cause__ is None
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_download_creates_no_folder(tmp_path, closed_port_url):
+    home = tmp_path / "new" / "shiftnmf_data"
+    with pytest.raises(ConnectionError):
+        fetch(home, url=closed_port_url)
     assert list(tmp_path.iterdir()) == []
 
 

@@ -14,6 +14,7 @@ dense numeric attributes plus one nominal target, which it reads exactly and fas
 the archive's combined multivariate files, which are not used here.
 """
 
+import contextlib
 import hashlib
 import http.client
 import numbers
@@ -58,6 +59,43 @@ _MAT_SHA256 = "00ab9af03f74167b5ddee9d5f3e7ed3da8df0bc49d2e9c4078c51857fdc13ebe"
 _UEA_KEY = tuple("abcdeghlmnopqrsuvwyz")
 CHANNEL_NAMES = ("x velocity", "y velocity", "pen force")
 _CHANNEL_ALIASES = {"x": 0, "y": 1, "force": 2}
+
+# Sub-folders searched below data_home, in order: the shared copy's layout
+# (uci_rebuilt/ and uea/, possibly inside a character_trajectories/ folder) and the
+# folder of the UEA archive's zip. A data set folder may hold the UCI file in one
+# sub-folder and the UEA files and index map in another.
+_SUBFOLDERS = (
+    ".",
+    "uci_rebuilt",
+    "uea",
+    "character_trajectories",
+    "character_trajectories/uci_rebuilt",
+    "character_trajectories/uea",
+    "CharacterTrajectories",
+    "Multivariate_arff/CharacterTrajectories",
+)
+_ARFF_PATTERN = "CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff"
+
+
+class DataNotFoundError(FileNotFoundError):
+    """The data set is in none of the searched folders and was not downloaded.
+
+    ``problem`` says what is missing where, without advice, so that the command
+    line can add advice in its own terms (options instead of arguments).
+    """
+
+    def __init__(self, problem, advice):
+        super().__init__(f"{problem} {advice}")
+        self.problem = problem
+
+
+class DownloadError(ConnectionError):
+    """No URL delivered the data set; ``problem`` as for DataNotFoundError."""
+
+    def __init__(self, problem, advice):
+        super().__init__(f"{problem}\n{advice}")
+        self.problem = problem
+
 
 # Errors that mean "this URL did not deliver", as opposed to local disk errors.
 _NETWORK_ERRORS = (
@@ -151,7 +189,12 @@ def fetch_character_trajectories(
         folder may hold the UCI file ``mixoutALL_shifted.mat`` or the six UEA
         files ``CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff`` (or
         both: the full-precision UCI file is preferred when it can serve the
-        request). Files placed there are used as they are, without a checksum.
+        request), directly or in the sub-folders ``uci_rebuilt/`` and ``uea/``
+        (the layout of a data set folder holding both copies, also inside a
+        ``character_trajectories/`` folder) or
+        ``Multivariate_arff/CharacterTrajectories/`` (the UEA archive's zip).
+        Files found there are used as they are, without a checksum. A failed
+        download leaves no folder behind.
     channels : int, str or sequence of int or str, default=("x velocity", \
 "y velocity")
         Channels to return, by index (0, 1, 2) or name (``"x velocity"``,
@@ -176,8 +219,9 @@ def fetch_character_trajectories(
         shift-invariant model should not be given. ``trim=False`` keeps the UCI
         windows and needs the UCI file.
     download_if_missing : bool, default=True
-        Download ``mixoutALL_shifted.mat`` from UCI when ``data_home`` holds no
-        usable data; if False, raise :class:`FileNotFoundError` instead.
+        Download ``mixoutALL_shifted.mat`` from UCI into ``data_home`` when it
+        holds no usable data; if False, raise :class:`FileNotFoundError`
+        instead.
     return_X_y : bool, default=False
         Return ``(data, target)`` instead of a Bunch.
     as_frame : bool, default=False
@@ -234,9 +278,10 @@ def fetch_character_trajectories(
     ------
     FileNotFoundError
         When the data (or, for a UCI split, the index map) is not in
-        ``data_home`` and cannot be downloaded.
+        ``data_home`` and ``download_if_missing`` is False.
     ConnectionError
-        When no URL could be downloaded (no network, timeout, HTTP error).
+        When the data is not in ``data_home`` and no URL could be downloaded
+        (no network, timeout, HTTP error).
     OSError
         When a download does not match ``sha256`` or is not a MATLAB file.
     ValueError
@@ -280,15 +325,16 @@ def fetch_character_trajectories(
         raise ValueError(f"timeout must be a positive number; got {timeout!r}.")
     home = _get_data_home(data_home)
 
-    layout = _locate(home, subset, trim, download_if_missing)
+    folders = _search_folders(home)
+    layout, folder = _locate(home, folders, subset, trim, download_if_missing)
     if layout is None:
         urls = _DEFAULT_URLS if url is None else (url,)
         _download(urls, home, expected_sha256, timeout)
-        layout = "uci"
+        layout, folder = "uci", home
     if layout == "uci":
-        cells, codes, key = _read_uci(home / MAT_FILENAME)
+        cells, codes, key = _read_uci(folder / MAT_FILENAME)
         if subset != "all":
-            index = _read_index(home, subset, len(cells))
+            index = _read_index(home, folders, subset, len(cells))
             cells = [cells[i] for i in index]
             codes = codes[index]
         spans = np.array([_core_span(cell) for cell in cells], dtype=np.intp)
@@ -297,7 +343,7 @@ def fetch_character_trajectories(
         if trim:
             cells = [cell[:, a:b] for cell, (a, b) in zip(cells, spans, strict=True)]
     else:
-        cells, codes = _read_uea(home, subset)
+        cells, codes = _read_uea(folder, subset)
         key = _UEA_KEY
         offsets = None
 
@@ -453,41 +499,54 @@ def _arff_paths(home, subset):
     ]
 
 
-def _find_index_file(home, split):
+def _search_folders(home):
+    """The existing folders at and below ``home`` that may hold the data."""
+    return [home / sub for sub in _SUBFOLDERS if (home / sub).is_dir()]
+
+
+def _find_index_file(folders, split):
     name = _INDEX_FILENAME.format(split=split)
-    for path in (home / name, home / _INDEX_FOLDER / name):
-        if path.is_file():
-            return path
+    for folder in folders:
+        for path in (folder / name, folder / _INDEX_FOLDER / name):
+            if path.is_file():
+                return path
     return None
 
 
-def _locate(home, subset, trim, download_if_missing):
-    """Pick the layout to read, or None when the UCI file must be downloaded."""
-    has_mat = (home / MAT_FILENAME).is_file()
-    has_arff = all(path.is_file() for path in _arff_paths(home, subset))
+def _locate(home, folders, subset, trim, download_if_missing):
+    """``(layout, folder)`` to read, or ``(None, None)`` to download the UCI file."""
+    mat_folder = next((f for f in folders if (f / MAT_FILENAME).is_file()), None)
+    arff_folder = next(
+        (f for f in folders if all(p.is_file() for p in _arff_paths(f, subset))),
+        None,
+    )
     has_index = subset == "all" or all(
-        _find_index_file(home, split) is not None for split in _SPLITS[subset]
+        _find_index_file(folders, split) is not None for split in _SPLITS[subset]
     )
     # With the UCI file but no index map, a split falls back to the ARFF files;
     # when they are missing too, reading the UCI file raises the index error.
-    if has_mat and (has_index or not (has_arff and trim)):
-        return "uci"
-    if has_arff and trim:
-        return "uea"
+    if mat_folder is not None and (has_index or not (arff_folder and trim)):
+        return "uci", mat_folder
+    if arff_folder is not None and trim:
+        return "uea", arff_folder
     if download_if_missing:
-        return None
-    arff_names = "CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff"
-    message = (
-        f"Character Trajectories data not found in {home}: place {MAT_FILENAME} "
-        f"(UCI layout) or the UEA files {arff_names} there, or call with "
-        "download_if_missing=True to download it."
+        return None, None
+    problem = (
+        f"Character Trajectories data not found in {home} or its sub-folders "
+        f"{', '.join(s + '/' for s in _SUBFOLDERS[1:3])}...: it needs "
+        f"{MAT_FILENAME} (UCI layout) or the UEA files {_ARFF_PATTERN}."
     )
-    if has_arff:
-        message += (
+    if arff_folder is not None:
+        # Only Python can ask for untrimmed series, so this speaks Python.
+        problem += (
             f" trim=False needs {MAT_FILENAME}: the UEA files hold the trimmed "
             "series only."
         )
-    raise FileNotFoundError(message)
+    raise DataNotFoundError(
+        problem,
+        "Place the files there, pass data_home=FOLDER, or call with "
+        "download_if_missing=True to download them.",
+    )
 
 
 def _read_uci(path):
@@ -544,8 +603,8 @@ def _core_span(cell):
     return nonzero[0], nonzero[-1] + 1
 
 
-def _read_index(home, subset, n_cells):
-    path = _find_index_file(home, subset)
+def _read_index(home, folders, subset, n_cells):
+    path = _find_index_file(folders, subset)
     if path is None:
         name = _INDEX_FILENAME.format(split=subset)
         raise FileNotFoundError(
@@ -650,23 +709,33 @@ def _read_arff_channel(path):
 
 
 def _download(urls, home, sha256, timeout):
-    """Store ``mixoutALL_shifted.mat`` from the first URL that delivers it."""
+    """Store ``mixoutALL_shifted.mat`` from the first URL that delivers it.
+
+    The folders it creates for that are removed again when no URL delivers.
+    """
+    created = [folder for folder in (home, *home.parents) if not folder.exists()]
     home.mkdir(parents=True, exist_ok=True)
     failures = []
-    for url in urls:
-        try:
-            _download_one(url, home, sha256, timeout)
-        except _NETWORK_ERRORS as exc:
-            failures.append(f"  {url}: {exc}")
-        else:
-            return
-    raise ConnectionError(
-        f"Could not download {MAT_FILENAME} (Character Trajectories data):\n"
-        + "\n".join(failures)
-        + f"\nWithout network access, get {MAT_FILENAME} (from the UCI zip "
-        f"{_DEFAULT_URLS[0]}) or the UEA files "
-        "CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff by other means, "
-        f"place it in {home}, and call again with download_if_missing=False."
+    try:
+        for url in urls:
+            try:
+                _download_one(url, home, sha256, timeout)
+            except _NETWORK_ERRORS as exc:
+                failures.append(f"{url}: {exc}")
+            else:
+                created = []
+                return
+    finally:
+        # Innermost first; a folder something else wrote into stays.
+        for folder in created:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+    raise DownloadError(
+        f"Could not download {MAT_FILENAME} (Character Trajectories data) into "
+        f"{home}: " + "; ".join(failures) + ".",
+        f"Without network access, get {MAT_FILENAME} (from the UCI zip "
+        f"{_DEFAULT_URLS[0]}) or the UEA files {_ARFF_PATTERN} by other means and "
+        "pass the folder that holds them as data_home (or set SHIFTNMF_DATA).",
     )
 
 
