@@ -15,15 +15,40 @@ Two formats, chosen by the file name:
 
 Fitted estimators and pipelines give identical results after either round
 trip. As with scikit-learn, load a model with the versions of shiftnmf and
-scikit-learn that saved it.
+scikit-learn that saved it: :func:`load_model` refuses a file written with
+another scikit-learn version.
+
+Both functions are safe against damage: :func:`save_model` writes a temporary
+file next to the target and renames it, so an interrupted save leaves the old
+file or the new one; :func:`load_model` raises :class:`ModelFileError` for any
+file that does not hold a model it can use.
 """
 
 import os
+import warnings
 from pathlib import Path
 
 import joblib
+from sklearn.base import BaseEstimator
+from sklearn.exceptions import InconsistentVersionWarning
 
-__all__ = ["TRUSTED_TYPES", "load_model", "save_model"]
+from ._files import atomic_write
+
+__all__ = ["TRUSTED_TYPES", "ModelFileError", "load_model", "save_model"]
+
+
+class ModelFileError(ValueError):
+    """A model file that exists but does not hold a model that can be used.
+
+    Raised by :func:`load_model` for a file that is not a model file at all
+    (random bytes, an empty file, a CSV, an empty zip), a damaged one (cut
+    short), one that holds something other than a scikit-learn estimator, and
+    one written by an incompatible version (of scikit-learn, or of shiftnmf
+    when it names a class this version does not have). The message names the
+    file and the problem. It is a :class:`ValueError`, so code that catches
+    bad values catches it too.
+    """
+
 
 #: Types :func:`load_model` accepts in ``.skops`` files without being told: the
 #: shiftnmf estimators, and the containers their fitted attributes use that
@@ -53,6 +78,32 @@ def _check_path(path):
     return Path(path)
 
 
+def _check_can_save(path):
+    """Raise before any work when :func:`save_model` could not write ``path``.
+
+    Checks what can be known without the model: skops is installed for a
+    ``.skops`` name, and the folder exists.
+
+    Parameters
+    ----------
+    path : str or path-like
+        Where the model is to be saved.
+
+    Raises
+    ------
+    ImportError
+        For a ``.skops`` name without skops installed.
+    OSError
+        If the folder of ``path`` does not exist or ``path`` is a folder.
+    """
+    from ._files import check_writable_folder
+
+    path = _check_path(path)
+    if path.suffix == ".skops":
+        _skops_io()
+    check_writable_folder(path)
+
+
 def save_model(model, path):
     """Save a fitted estimator or pipeline; the format follows the suffix.
 
@@ -69,6 +120,16 @@ def save_model(model, path):
     path : pathlib.Path
         Where the model was written.
 
+    Raises
+    ------
+    ImportError
+        For a ``.skops`` name without skops installed (checked before writing).
+    OSError
+        If the folder does not exist or cannot be written, or the write fails.
+        The model is written to a temporary file in the same folder and then
+        renamed, so a failed or interrupted save leaves any previous file at
+        ``path`` untouched.
+
     Examples
     --------
     >>> import tempfile, pathlib
@@ -84,10 +145,12 @@ def save_model(model, path):
     np.True_
     """
     path = _check_path(path)
-    if path.suffix == ".skops":
-        _skops_io().dump(model, path)
-    else:
-        joblib.dump(model, path)
+    skops_io = _skops_io() if path.suffix == ".skops" else None
+    with atomic_write(path) as temporary:
+        if skops_io is not None:
+            skops_io.dump(model, temporary)
+        else:
+            joblib.dump(model, temporary)
     return path
 
 
@@ -115,16 +178,70 @@ def load_model(path, trusted=None):
     ------
     FileNotFoundError
         If there is no file at ``path``.
+    ModelFileError
+        If the file is not a model file, is damaged, holds something other
+        than a scikit-learn estimator, or was written by an incompatible
+        version.
     skops.io.exceptions.UntrustedTypesFoundException
         If a ``.skops`` file holds a type that is not trusted.
     """
     path = _check_path(path)
     if not path.is_file():
         raise FileNotFoundError(f"No model file at {path}.")
-    if path.suffix != ".skops":
-        return joblib.load(path)
-    if trusted is not None and (
-        isinstance(trusted, str) or not all(isinstance(t, str) for t in trusted)
-    ):
-        raise TypeError("trusted must be a list of type names (str).")
-    return _skops_io().load(path, trusted=[*TRUSTED_TYPES, *(trusted or ())])
+    if path.suffix == ".skops":
+        if trusted is not None and (
+            isinstance(trusted, str) or not all(isinstance(t, str) for t in trusted)
+        ):
+            raise TypeError("trusted must be a list of type names (str).")
+        skops_io = _skops_io()
+        from skops.io.exceptions import UntrustedTypesFoundException
+
+        def read():
+            return skops_io.load(path, trusted=[*TRUSTED_TYPES, *(trusted or ())])
+
+        passes = (UntrustedTypesFoundException,)
+        what = "a skops model file"
+    else:
+
+        def read():
+            return joblib.load(path)
+
+        passes = ()
+        what = "a joblib/pickle model file"
+    if path.stat().st_size == 0:
+        raise ModelFileError(f"{path} is empty, not {what}.")
+    try:
+        with warnings.catch_warnings():
+            # scikit-learn only warns when an estimator was pickled by another
+            # version, and its results may then be wrong.
+            warnings.simplefilter("error", InconsistentVersionWarning)
+            model = read()
+    except InconsistentVersionWarning as exc:
+        raise ModelFileError(
+            f"{path} was written with scikit-learn {exc.original_sklearn_version}"
+            f", this is {exc.current_sklearn_version}; refit the model or load "
+            "it with the version that wrote it."
+        ) from None
+    except (ImportError, AttributeError) as exc:
+        # Unpickling names classes by module and name: one missing here was
+        # renamed or removed since the file was written.
+        raise ModelFileError(
+            f"{path} was written by an incompatible version ({exc}); refit the "
+            "model or load it with the versions that wrote it."
+        ) from None
+    except (*passes, OSError):
+        raise
+    except Exception as exc:
+        # A damaged or foreign file fails inside the unpickler or unzipper with
+        # any exception type (KeyError, EOFError, IndexError, UnpicklingError,
+        # BadZipFile, ...); what matters to the caller is that it is not a model.
+        raise ModelFileError(
+            f"{path} is not {what}, or is damaged (reading it failed with "
+            f"{type(exc).__name__}: {exc})."
+        ) from None
+    if not isinstance(model, BaseEstimator):
+        raise ModelFileError(
+            f"{path} holds a {type(model).__name__}, not a fitted estimator or "
+            "pipeline."
+        )
+    return model

@@ -10,7 +10,13 @@ from sklearn.preprocessing import FunctionTransformer
 
 from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
-from shiftnmf.persistence import TRUSTED_TYPES, load_model, save_model
+from shiftnmf.persistence import (
+    TRUSTED_TYPES,
+    ModelFileError,
+    _check_can_save,
+    load_model,
+    save_model,
+)
 
 pytestmark = pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 
@@ -114,3 +120,122 @@ def test_load_model_errors(tmp_path):
         load_model(path, trusted="shiftnmf.ShiftSemiNMF")
     with pytest.raises(TypeError, match="path"):
         save_model(None, 3)
+
+
+# ------------------------------------------------------------ damaged files
+
+
+# Protocol-0 pickle of an instance of shiftnmf._gone.Old, a class that is not
+# (or no longer) there.
+OLD_PICKLE = b"cshiftnmf._gone\nOld\n(tR."
+
+
+def _zip_with_nothing(path):
+    import zipfile
+
+    zipfile.ZipFile(path, "w").close()
+
+
+def _truncated(path, model):
+    save_model(model, path)
+    content = path.read_bytes()
+    path.write_bytes(content[: len(content) // 2])
+
+
+@pytest.mark.parametrize(
+    "name, make, message",
+    [
+        ("random.joblib", lambda p, m: p.write_bytes(bytes(range(256)) * 4), "not a"),
+        ("empty.joblib", lambda p, m: p.write_bytes(b""), "is empty"),
+        ("table.csv", lambda p, m: p.write_text("a,b\n1,2\n"), "not a"),
+        ("empty.zip", lambda p, m: _zip_with_nothing(p), "not a"),
+        ("cut.joblib", _truncated, "damaged"),
+        ("cut.skops", _truncated, "damaged"),
+        ("random.skops", lambda p, m: p.write_bytes(bytes(range(256))), "not a"),
+        ("dict.joblib", lambda p, m: joblib.dump({"W": 1}, p), "holds a dict"),
+        ("old.pkl", lambda p, m: p.write_bytes(OLD_PICKLE), "version"),
+    ],
+)
+def test_bad_model_files_raise_model_file_error(tmp_path, model, name, make, message):
+    if name.endswith(".skops"):
+        pytest.importorskip("skops.io")
+    path = tmp_path / name
+    make(path, model)
+    with pytest.raises(ModelFileError, match=message) as info:
+        load_model(path)
+    assert str(path) in str(info.value)
+    assert isinstance(info.value, ValueError)
+    assert "\n" not in str(info.value)
+
+
+def test_model_of_another_scikit_learn_version(tmp_path, pipeline, monkeypatch):
+    import sklearn.base
+
+    # scikit-learn's own estimators (the Pipeline) record the version that
+    # pickles them; loading compares it.
+    monkeypatch.setattr(sklearn.base, "__version__", "0.1")
+    path = save_model(pipeline, tmp_path / "old.joblib")
+    monkeypatch.undo()
+    with pytest.raises(ModelFileError, match="scikit-learn 0.1"):
+        load_model(path)
+
+
+# ----------------------------------------------------------- atomic saving
+
+
+def test_interrupted_save_keeps_the_old_file(tmp_path, model, monkeypatch):
+    path = save_model(model, tmp_path / "model.joblib")
+    before = path.read_bytes()
+
+    def dump_half_then_fail(value, filename, **kwargs):
+        with open(filename, "wb") as f:
+            f.write(b"half a model")
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(joblib, "dump", dump_half_then_fail)
+    with pytest.raises(KeyboardInterrupt):
+        save_model(model, path)
+    assert path.read_bytes() == before
+    assert [p.name for p in tmp_path.iterdir()] == ["model.joblib"]
+
+
+def test_full_disk_is_an_oserror_naming_the_file(tmp_path, model, monkeypatch):
+    import errno
+
+    def no_space(value, filename, **kwargs):
+        raise OSError(errno.ENOSPC, "No space left on device")
+
+    monkeypatch.setattr(joblib, "dump", no_space)
+    path = tmp_path / "model.joblib"
+    with pytest.raises(OSError, match=f"Cannot write {path}: No space left"):
+        save_model(model, path)
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_save_into_a_folder_that_cannot_be_written(tmp_path, model):
+    # Tests may run as root, for whom read-only modes do not stop writes; a
+    # "folder" that is a regular file stops everyone.
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(NotADirectoryError, match="is not a folder"):
+        save_model(model, blocker / "model.joblib")
+    with pytest.raises(FileNotFoundError, match="no folder"):
+        save_model(model, tmp_path / "missing" / "model.joblib")
+
+
+def test_save_keeps_compression_chosen_by_the_suffix(tmp_path, model, data):
+    path = save_model(model, tmp_path / "model.joblib.gz")
+    assert path.read_bytes()[:2] == b"\x1f\x8b"  # gzip
+    _assert_same_model(load_model(path), model, data.data)
+
+
+def test_skops_without_skops_is_refused_before_writing(tmp_path, model, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "skops", None)
+    monkeypatch.setitem(sys.modules, "skops.io", None)
+    with pytest.raises(ImportError, match="pip install"):
+        _check_can_save(tmp_path / "m.skops")
+    with pytest.raises(ImportError, match="pip install"):
+        save_model(model, tmp_path / "m.skops")
+    assert list(tmp_path.iterdir()) == []
