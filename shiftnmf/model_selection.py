@@ -6,8 +6,12 @@ alone always picks the largest candidate. This module gives principled choices:
 * :func:`reconstruction_scorer`: the held-out reconstruction score of a
   :class:`~shiftnmf.ShiftSemiNMF`, alone or inside a pipeline, usable as
   ``scoring=`` in :class:`~sklearn.model_selection.GridSearchCV`;
-* :func:`elbow_rule`: the rule of Williams et al. (grow ``K`` until adding
-  primitives lowers the error by less than a given fraction), usable as
+* :func:`elbow_rule`: grow ``K`` until the next candidate lowers the error
+  by less than a given fraction of the first error, as a scree plot is read,
+  usable as ``refit=``;
+* :func:`relative_decrease_rule`: the stopping rule that Vollmer, Eggert and
+  Gross suggest in Sec. 4 of the method's paper (stop once adding a primitive
+  lowers the error by only a small fraction of the current error), usable as
   ``refit=``;
 * :func:`select_n_components`: cross-validated error and the *stability* of the
   learned primitives across data splits and restarts, a held-out criterion that
@@ -15,8 +19,12 @@ alone always picks the largest candidate. This module gives principled choices:
 * :func:`primitive_similarity` and :func:`match_primitives`: the shift-invariant
   similarity behind the stability, also useful to compare learned primitives
   with known ones.
+
+Every rule warns with :class:`GridEdgeWarning` when it picks the smallest or
+largest candidate, where the grid, not the data, may have made the choice.
 """
 
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -34,12 +42,46 @@ from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import _is_trajectory_list, pad_trajectories
 
 __all__ = [
+    "GridEdgeWarning",
     "elbow_rule",
     "match_primitives",
     "primitive_similarity",
     "reconstruction_scorer",
+    "relative_decrease_rule",
     "select_n_components",
 ]
+
+
+class GridEdgeWarning(UserWarning):
+    """A rule chose the smallest or largest candidate ``K`` of the grid.
+
+    At the largest candidate the rule did not find where adding primitives
+    stops paying, so a larger ``K`` may be better still; at the smallest (above
+    1), a smaller ``K`` may do as well. Widen the grid on that side and search
+    again.
+    """
+
+
+def _warn_at_edge(rule, chosen, candidates):
+    """Warn with GridEdgeWarning when ``chosen`` is an end of ``candidates``."""
+    low, high = min(candidates), max(candidates)
+    if chosen == high:
+        step = high - sorted(candidates)[-2]
+        warnings.warn(
+            f"The {rule} rule chose n_components={chosen}, the largest candidate: "
+            "it found no point where more primitives stop paying, so a larger K "
+            f"may be better still. Add larger values to the grid (e.g. up to "
+            f"{high + 2 * step}) and search again.",
+            GridEdgeWarning,
+            stacklevel=3,
+        )
+    elif chosen == low and low > 1:
+        warnings.warn(
+            f"The {rule} rule chose n_components={chosen}, the smallest candidate: "
+            "fewer primitives may do as well. Add smaller values to the grid.",
+            GridEdgeWarning,
+            stacklevel=3,
+        )
 
 
 def _find_shift_nmf(estimator):
@@ -118,11 +160,21 @@ def reconstruction_scorer(estimator, X, y=None):
     return model.score(X)
 
 
-def _elbow_choice(errors, rel_tol, relative_to):
-    """Index (into the candidates sorted by K) that the elbow rule picks."""
+def _elbow_choice(errors, rel_tol, relative_to, n_components=None):
+    """Index (into the candidates sorted by K) that the elbow rule picks.
+
+    ``relative_to="per_primitive"`` is the relative decrease rule: the
+    decrease relative to the current error, divided by the number of
+    primitives the step adds (``n_components`` gives them).
+    """
     for i in range(len(errors) - 1):
         reference = errors[0] if relative_to == "first" else errors[i]
-        if reference <= 0 or (errors[i] - errors[i + 1]) / reference < rel_tol:
+        if reference <= 0:
+            return i
+        decrease = (errors[i] - errors[i + 1]) / reference
+        if relative_to == "per_primitive":
+            decrease /= n_components[i + 1] - n_components[i]
+        if decrease < rel_tol:
             return i
     return len(errors) - 1
 
@@ -145,6 +197,11 @@ class _ElbowRule:
         self.score = score
 
     def __repr__(self):
+        if self.relative_to == "per_primitive":
+            return (
+                f"relative_decrease_rule(rel_tol={self.rel_tol!r}, "
+                f"score={self.score!r})"
+            )
         return (
             f"elbow_rule(rel_tol={self.rel_tol!r}, "
             f"relative_to={self.relative_to!r}, score={self.score!r})"
@@ -193,7 +250,10 @@ class _ElbowRule:
             for k in candidates
         ]
         errors = -scores[best]
-        return int(best[_elbow_choice(errors, self.rel_tol, self.relative_to)])
+        choice = _elbow_choice(errors, self.rel_tol, self.relative_to, candidates)
+        rule = "relative decrease" if self.relative_to == "per_primitive" else "elbow"
+        _warn_at_edge(rule, int(candidates[choice]), candidates.tolist())
+        return int(best[choice])
 
 
 def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
@@ -212,8 +272,9 @@ def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
 
         \frac{e_i - e_{i+1}}{e_\text{ref}} < \text{rel\_tol},
 
-    and the largest candidate if every step still pays. An error that rises
-    counts as a decrease below ``rel_tol``.
+    and the largest candidate if every step still pays, with a
+    :class:`GridEdgeWarning` (as for the smallest candidate, above 1). An
+    error that rises counts as a decrease below ``rel_tol``.
 
     * ``relative_to="first"``: :math:`e_\text{ref} = e_1`, the error of the
       smallest candidate. Starting the grid at ``K = 1``, this is nearly all of
@@ -252,13 +313,16 @@ def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
 
     See Also
     --------
+    relative_decrease_rule : The stopping rule of the method's paper.
     select_n_components : Cross-validated error and primitive stability per K.
 
     References
     ----------
-    .. [1] B. H. Williams, M. Toussaint and A. J. Storkey, "Modelling motion
-       primitives and their timing in biologically executed movements",
-       Advances in Neural Information Processing Systems 20, 2008.
+    .. [1] C. Vollmer, J. P. Eggert and H.-M. Gross, "Modeling human motion
+       trajectories by sparse activation of motion primitives learned from
+       unpartitioned data", KI 2012: Advances in Artificial Intelligence,
+       LNCS 7526, Springer, 2012. Sec. 4 and Fig. 7 read the number of
+       primitives off the error against ``K``.
 
     Examples
     --------
@@ -283,6 +347,82 @@ def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
     if not isinstance(score, str):
         raise TypeError(f"score must be a str; got {type(score).__name__}.")
     return _ElbowRule(rel_tol, relative_to, score)
+
+
+def relative_decrease_rule(rel_tol=0.01, *, score="score"):
+    r"""The paper's stopping rule, as a ``refit=`` rule for searches over ``K``.
+
+    Vollmer, Eggert and Gross [1]_ (Sec. 4) choose the number of primitives by
+    fitting with more and more of them and stopping once one more primitive
+    lowers the error by only a small fraction of the error so far. With the
+    candidates sorted by ``K`` and :math:`e_i` the cross-validated error of
+    :math:`K_i` (as in :func:`elbow_rule`), this rule picks the smallest
+    :math:`K_i` for which the next candidate's relative decrease, per
+    primitive added, is below ``rel_tol``:
+
+    .. math::
+
+        rac{e_i - e_{i+1}}{e_i \, (K_{i+1} - K_i)} < 	ext{rel\_tol}.
+
+    Dividing by the number of added primitives makes the rule independent of
+    the grid's step: ``[5, 10, 15]`` and ``range(5, 16)`` stop at the same
+    place when the error falls smoothly. The largest candidate is picked if
+    every step still pays, with a :class:`GridEdgeWarning` (as for the
+    smallest candidate, above 1). It is ``elbow_rule(relative_to="previous")``
+    per primitive. Relative to the error left, it keeps asking for primitives
+    once the true ones are found and that error is small: on synthetic data
+    with 3 and 4 known primitives (60 trajectories, 4 folds, noise 0.01) it
+    picked 5 at ``rel_tol=0.01``, where :func:`elbow_rule` and the stability
+    rule of :func:`select_n_components` picked the true ``K``.
+
+    Parameters
+    ----------
+    rel_tol : float, default=0.01
+        Smallest relative decrease of the error per added primitive that
+        justifies the next candidate (0.01: each primitive must remove 1 % of
+        the error left).
+    score : str, default="score"
+        Name of the metric in ``cv_results_``, as in :func:`elbow_rule`; it
+        must be a negated error (``<= 0``).
+
+    Returns
+    -------
+    rule : callable
+        ``rule(cv_results) -> best_index``, for ``GridSearchCV(refit=rule)``.
+
+    See Also
+    --------
+    elbow_rule : Decreases relative to the first candidate's error, per step.
+    select_n_components : The same rule as ``criterion="relative_decrease"``.
+
+    References
+    ----------
+    .. [1] C. Vollmer, J. P. Eggert and H.-M. Gross, "Modeling human motion
+       trajectories by sparse activation of motion primitives learned from
+       unpartitioned data", KI 2012: Advances in Artificial Intelligence,
+       LNCS 7526, Springer, 2012.
+
+    Examples
+    --------
+    >>> from sklearn.model_selection import GridSearchCV
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.model_selection import (reconstruction_scorer,
+    ...                                       relative_decrease_rule)
+    >>> X = make_motion_primitives(n_samples=30, n_components=2,
+    ...                            random_state=0).data
+    >>> search = GridSearchCV(ShiftSemiNMF(atom_length=16, random_state=0),
+    ...                       {"n_components": [1, 2, 3]}, cv=3,
+    ...                       scoring=reconstruction_scorer,
+    ...                       refit=relative_decrease_rule(0.05),
+    ...                       error_score="raise")
+    >>> search.fit(X).best_params_
+    {'n_components': 2}
+    """
+    _check_rel_tol(rel_tol)
+    if not isinstance(score, str):
+        raise TypeError(f"score must be a str; got {type(score).__name__}.")
+    return _ElbowRule(rel_tol, "per_primitive", score)
 
 
 def _unit(W):
@@ -399,6 +539,9 @@ def match_primitives(components_a, components_b):
     return index_a, index_b, similarity[index_a, index_b]
 
 
+_CRITERIA = ("stability", "elbow", "relative_decrease")
+
+
 def _fit_and_score(estimator, X, y, train, test, n_components, seed):
     model = clone(estimator)
     _, inner = _find_shift_nmf(model)
@@ -432,6 +575,7 @@ def select_n_components(
     cv=5,
     n_init=1,
     rel_tol=0.05,
+    relative_decrease_tol=0.01,
     stability_tol=0.02,
     n_jobs=None,
     random_state=None,
@@ -450,7 +594,7 @@ def select_n_components(
     different ways, and stability drops. Unlike the error, it does not favour
     the largest ``K``.
 
-    Two rules pick ``K`` from these results:
+    Three rules pick ``K`` from these results:
 
     * ``"stability"``: the largest ``K`` whose stability is within
       ``stability_tol`` of the highest stability of all candidates. Where no
@@ -461,7 +605,14 @@ def select_n_components(
       picks 10);
     * ``"elbow"``: :func:`elbow_rule` on the held-out errors, i.e. the smallest
       ``K`` after which the next candidate lowers the error by less than
-      ``rel_tol`` of the error of the smallest candidate.
+      ``rel_tol`` of the error of the smallest candidate;
+    * ``"relative_decrease"``: :func:`relative_decrease_rule` on the held-out
+      errors, the stopping rule of the method's paper (Vollmer et al. 2012,
+      Sec. 4): the smallest ``K`` after which each further primitive lowers
+      the error by less than ``relative_decrease_tol`` of the error so far.
+
+    When the chosen ``K`` is the smallest (above 1) or the largest candidate, a
+    :class:`GridEdgeWarning` suggests widening the grid.
 
     Every fit gets its own seed, drawn from ``random_state``; the seeds of a
     split are the same for every ``K``, so the candidates differ only in ``K``.
@@ -479,7 +630,8 @@ def select_n_components(
         Template whose parameters other than ``n_components`` and
         ``random_state`` are used; a pipeline is fitted whole and its
         ShiftSemiNMF step varied. None means ``ShiftSemiNMF()``.
-    criterion : {"stability", "elbow"}, default="stability"
+    criterion : {"stability", "elbow", "relative_decrease"}, \
+default="stability"
         Rule that marks the chosen row.
     cv : int or cross-validation splitter, default=5
         An int means that many shuffled folds (:class:`~sklearn.model_selection.KFold`
@@ -495,6 +647,8 @@ def select_n_components(
         rule was within 1 in 6 of 9.
     rel_tol : float, default=0.05
         Tolerance of the elbow rule.
+    relative_decrease_tol : float, default=0.01
+        Tolerance of the relative decrease rule, per added primitive.
     stability_tol : float, default=0.02
         Tolerance of the stability rule.
     n_jobs : int, default=None
@@ -510,11 +664,14 @@ def select_n_components(
     -------
     results : pandas.DataFrame
         One row per candidate, sorted by ``K``, with the columns
-        ``n_components``, ``mean_error`` and ``std_error`` (held-out mean
-        squared error per sample, over splits), ``stability`` and
-        ``std_stability`` (over pairs of splits), and ``chosen`` (bool, the row
-        the ``criterion`` picks). ``results.attrs`` records ``criterion``,
-        ``best_n_components`` and the choice of each rule, ``elbow`` and
+        ``n_components``; ``mean_error`` and ``std_error``, the mean and
+        standard deviation over splits of the held-out error per trajectory,
+        :math:`\frac{1}{N}\sum_n \|V_n - R_n\|^2` (squared differences summed
+        over channels and time steps, in squared units of ``X``); ``stability``
+        and ``std_stability`` (similarity from 0 to 1, over pairs of splits);
+        and ``chosen`` (bool, the row the ``criterion`` picks).
+        ``results.attrs`` records ``criterion``, ``best_n_components`` and the
+        choice of each rule, ``elbow``, ``relative_decrease`` and
         ``stability``.
 
     See Also
@@ -557,13 +714,14 @@ def select_n_components(
             f"{n_components_list!r}."
         )
     candidates = sorted(candidates)
-    if criterion not in ("stability", "elbow"):
+    if criterion not in _CRITERIA:
         raise ValueError(
-            f"criterion must be 'stability' or 'elbow'; got {criterion!r}."
+            f"criterion must be one of {list(_CRITERIA)}; got {criterion!r}."
         )
     if not isinstance(n_init, Integral) or isinstance(n_init, bool) or n_init < 1:
         raise ValueError(f"n_init must be a positive integer; got {n_init!r}.")
     _check_rel_tol(rel_tol)
+    _check_rel_tol(relative_decrease_tol)
     if (
         not isinstance(stability_tol, Real)
         or isinstance(stability_tol, bool)
@@ -624,9 +782,11 @@ def select_n_components(
         ],
     )
     stability = results["stability"].to_numpy()
+    errors = results["mean_error"].to_numpy()
     choices = {
-        "elbow": candidates[
-            _elbow_choice(results["mean_error"].to_numpy(), rel_tol, "first")
+        "elbow": candidates[_elbow_choice(errors, rel_tol, "first")],
+        "relative_decrease": candidates[
+            _elbow_choice(errors, relative_decrease_tol, "per_primitive", candidates)
         ],
         "stability": candidates[
             int(np.flatnonzero(stability >= stability.max() - stability_tol)[-1])
@@ -636,4 +796,5 @@ def select_n_components(
     results.attrs.update(
         criterion=criterion, best_n_components=choices[criterion], **choices
     )
+    _warn_at_edge(criterion.replace("_", " "), choices[criterion], candidates)
     return results

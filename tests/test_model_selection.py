@@ -13,10 +13,12 @@ from sklearn.preprocessing import FunctionTransformer
 from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.model_selection import (
+    GridEdgeWarning,
     elbow_rule,
     match_primitives,
     primitive_similarity,
     reconstruction_scorer,
+    relative_decrease_rule,
     select_n_components,
 )
 
@@ -24,6 +26,8 @@ pytestmark = pytest.mark.filterwarnings(
     # Candidates above the true K leave primitives unused; that is expected here.
     "ignore:.*primitives have no activations:UserWarning",
     "ignore::sklearn.exceptions.ConvergenceWarning",
+    # Small grids end at the true K; the warning is tested on its own below.
+    "ignore::shiftnmf.model_selection.GridEdgeWarning",
 )
 
 
@@ -115,6 +119,47 @@ def test_elbow_rule_relative_to_previous_error():
     assert elbow_rule(0.05, relative_to="previous")(results) == 4
     assert elbow_rule(0.1, relative_to="previous")(results) == 3
     assert elbow_rule(0.25, relative_to="previous")(results) == 2
+
+
+def test_relative_decrease_rule_is_per_primitive_and_relative_to_the_current():
+    results = _results([1, 2, 3, 4, 5], [-100, -40, -10, -8, -7.5])
+    # Decreases relative to the current error: 60 %, 75 %, 20 %, 6 %.
+    assert relative_decrease_rule(0.3)(results) == 2
+    assert relative_decrease_rule(0.1)(results) == 3
+    # Per added primitive: with a step of 2, a 40 % decrease is 20 % each.
+    results = _results([2, 4, 6], [-100, -60, -50])
+    assert relative_decrease_rule(0.25)(results) == 0
+    assert relative_decrease_rule(0.1)(results) == 1
+    assert elbow_rule(0.25, relative_to="previous")(results) == 1
+    assert repr(relative_decrease_rule(0.1)) == (
+        "relative_decrease_rule(rel_tol=0.1, score='score')"
+    )
+    with pytest.raises(ValueError, match="rel_tol"):
+        relative_decrease_rule(-1)
+
+
+@pytest.mark.parametrize(
+    "rule, n_components, scores, edge",
+    [
+        (elbow_rule(0.05), [5, 10, 15], [-100, -50, -20], "largest"),
+        (relative_decrease_rule(0.01), [5, 10, 15], [-100, -50, -20], "largest"),
+        (elbow_rule(0.05), [5, 10, 15], [-100, -99, -98], "smallest"),
+        (elbow_rule(0.05), [1, 2, 3], [-100, -99, -98], None),
+        (elbow_rule(0.05), [5, 10, 15], [-100, -50, -49], None),
+    ],
+)
+def test_rules_warn_at_the_edge_of_the_grid(rule, n_components, scores, edge):
+    import warnings
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rule(_results(n_components, scores))
+    messages = [str(w.message) for w in caught if w.category is GridEdgeWarning]
+    if edge is None:
+        assert messages == []
+    else:
+        assert len(messages) == 1 and f"the {edge} candidate" in messages[0]
+        assert issubclass(GridEdgeWarning, UserWarning)
 
 
 def test_elbow_rule_stops_where_error_rises_and_takes_last_if_all_pay():
@@ -256,6 +301,9 @@ def test_select_n_components_recovers_known_k(seed, true_k):
     assert results["n_components"].tolist() == list(range(1, true_k + 3))
     assert abs(results.attrs["stability"] - true_k) <= 1
     assert abs(results.attrs["elbow"] - true_k) <= 1
+    # Relative to the small error left once the true primitives are found,
+    # extra ones still pay by the paper's rule: it never stops early.
+    assert results.attrs["relative_decrease"] >= true_k
     assert results.attrs["best_n_components"] == results.attrs["stability"]
     assert (
         results.loc[results["chosen"], "n_components"].item()
@@ -326,6 +374,22 @@ def test_select_n_components_accepts_variable_length_lists(small):
     assert np.all(results["mean_error"] > 0)
 
 
+def test_select_n_components_warns_at_the_edge_and_records_every_rule(small):
+    with pytest.warns(GridEdgeWarning, match="n_components=3, the largest"):
+        results = select_n_components(
+            small.data,
+            [2, 3],
+            estimator=_fast(),
+            cv=2,
+            criterion="relative_decrease",
+            relative_decrease_tol=0.0,
+            random_state=0,
+        )
+    assert results.attrs["relative_decrease"] == 3
+    assert results.attrs["best_n_components"] == 3
+    assert {"elbow", "stability", "relative_decrease"} <= set(results.attrs)
+
+
 def test_select_n_components_verbose(small, capsys):
     select_n_components(small.data, [1, 2], estimator=_fast(), cv=2, verbose=1)
     lines = capsys.readouterr().out.splitlines()
@@ -344,6 +408,7 @@ def test_select_n_components_verbose(small, capsys):
         (dict(n_init=0), ValueError, "n_init"),
         (dict(stability_tol=-1), ValueError, "stability_tol"),
         (dict(rel_tol=-1), ValueError, "rel_tol"),
+        (dict(relative_decrease_tol=-1), ValueError, "rel_tol"),
         (dict(cv=1), ValueError, "n_splits"),
         (dict(estimator=FunctionTransformer()), TypeError, "ShiftSemiNMF"),
     ],
