@@ -3,7 +3,9 @@
 Results go to stdout and files; progress (fit iterations, fits of a search) goes
 to stderr, and only when stderr is a terminal and ``--quiet`` is not given. User
 errors (bad arguments, missing or unreadable files) end with a one-line message
-and a non-zero exit status, never a traceback.
+and a non-zero exit status, never a traceback. Every output file is written to a
+temporary file beside it and renamed into place, so a failed or interrupted run
+leaves the previous file or the complete new one.
 """
 
 import argparse
@@ -15,6 +17,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
+from ._files import atomic_write, check_writable_folder
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories
 
@@ -23,6 +26,13 @@ _LABEL_COLUMNS = ("letter", "label")
 # Status codes: argparse uses 2 for bad arguments; 1 is every other user error.
 _EXIT_ERROR = 1
 _EXIT_INTERRUPTED = 130
+# Real letters per class that `fit --generative` keeps in the model, for the top
+# row of `generate --figure`.
+_N_EXAMPLES = 5
+_DATA_HOME_ADVICE = (
+    "Pass --data-home DIR (the folder that holds the files, or the data set "
+    "folder with uci_rebuilt/ and uea/ inside) or set SHIFTNMF_DATA."
+)
 
 
 class UserError(Exception):
@@ -48,7 +58,7 @@ def _read_npz(path):
             "(and optional labels 'y')."
         )
     y = arrays.get("y") if "X" in arrays else None
-    if X.ndim not in (2, 3) or not np.issubdtype(X.dtype, np.number):
+    if X.ndim not in (2, 3) or not np.issubdtype(X.dtype, np.number) or X.size == 0:
         raise UserError(
             f"{path}: the trajectories must be a numeric array of shape (n_samples, "
             f"n_channels, n_timesteps) or (n_samples, n_timesteps); got {X.dtype} "
@@ -60,15 +70,36 @@ def _read_npz(path):
             f"{y.shape}."
         )
     X = X.astype(np.float64) if X.ndim == 3 else X[:, None, :].astype(np.float64)
-    names = [f"channel {c}" for c in range(X.shape[1])]
-    return X, y, names
+    bad = np.argwhere(~np.isfinite(X))
+    if bad.size:
+        n, c, t = bad[0]
+        raise UserError(
+            f"{path}: sample {n}, channel {c}, time step {t} is {X[n, c, t]}; "
+            "trajectories must be finite (pad short ones with zeros)."
+        )
+    return X, y, _channel_names(X.shape[1])
+
+
+def _channel_names(n_channels):
+    """Names of channels that came without names: the Character Trajectories
+    names where the count fits them, else numbered."""
+    from .datasets._character_trajectories import CHANNEL_NAMES
+
+    if n_channels <= len(CHANNEL_NAMES):
+        return list(CHANNEL_NAMES[:n_channels])
+    return [f"channel {c}" for c in range(n_channels)]
 
 
 def _read_csv(path):
     try:
         frame = pd.read_csv(path)
+    except pd.errors.EmptyDataError:
+        raise UserError(f"{path} holds no table (not even a header).") from None
     except (OSError, ValueError, pd.errors.ParserError) as exc:
-        raise UserError(f"Cannot read {path} as CSV: {exc}") from None
+        # The parser's messages end in a newline; one line is wanted.
+        raise UserError(f"Cannot read {path} as CSV: {str(exc).strip()}") from None
+    if frame.empty:
+        raise UserError(f"{path} has a header but no rows.")
     missing = [c for c in ("sample", "t") if c not in frame.columns]
     if missing:
         raise UserError(
@@ -84,8 +115,23 @@ def _read_csv(path):
     ]
     if not_numeric:
         raise UserError(f"{path}: the columns {not_numeric} must be numeric.")
-    if frame[channels].isna().any().any():
-        raise UserError(f"{path} has missing values in the channel columns.")
+    values = frame[channels].to_numpy(dtype=np.float64)
+    bad = np.argwhere(~np.isfinite(values))
+    if bad.size:
+        row, column = bad[0]
+        raise UserError(
+            f"{path}: sample {frame['sample'].iloc[row]!r} has the value "
+            f"{values[row, column]} in column {channels[column]!r} at t = "
+            f"{frame['t'].iloc[row]} (line {row + 2}); a missing cell, NaN or "
+            "inf is not allowed inside a trajectory, and a shorter trajectory "
+            "simply has fewer rows."
+        )
+    if label is not None and frame[label].isna().any():
+        row = int(np.flatnonzero(frame[label].isna().to_numpy())[0])
+        raise UserError(
+            f"{path}: sample {frame['sample'].iloc[row]!r} has no {label} at line "
+            f"{row + 2}; give every row its class."
+        )
     frame = frame.sort_values(["sample", "t"], kind="stable")
     trajectories, labels = [], []
     for sample, rows in frame.groupby("sample", sort=False):
@@ -118,6 +164,9 @@ def _read_mat(path, channels):
     except NotImplementedError as exc:
         # scipy raises this for MATLAB v7.3 (HDF5) files.
         raise UserError(f"Cannot read {path}: {exc}") from None
+    for i, cell in enumerate(cells):
+        if not np.isfinite(cell).all():
+            raise UserError(f"{path}: mixout cell {i} holds NaN or inf values.")
     trimmed = []
     for cell in cells:
         start, stop = _core_span(cell)
@@ -132,21 +181,29 @@ def load_data(spec, *, data_home=None, classes=None, channels=None):
     ``spec`` is ``character-trajectories`` (the loader, with ``data_home`` and
     ``classes``) or a ``.npz``, ``.csv`` or ``.mat`` file.
     """
-    channels = ("x velocity", "y velocity") if channels is None else channels
-    if spec == CHARACTER_TRAJECTORIES:
-        from .datasets import fetch_character_trajectories
+    from .datasets._character_trajectories import _resolve_channels
 
-        data = fetch_character_trajectories(
-            data_home=data_home, classes=classes, channels=channels
-        )
-        return data.data, data.target, list(data.channel_names)
+    channels = ("x velocity", "y velocity") if channels is None else channels
+    try:
+        _resolve_channels(channels)
+    except ValueError as exc:
+        raise UserError(f"--channels: {exc}") from None
+    if spec == CHARACTER_TRAJECTORIES:
+        return _load_character_trajectories(data_home, classes, channels)
     if classes is not None:
         raise UserError("--classes only applies to character-trajectories.")
     path = Path(spec)
+    if path.is_dir():
+        raise UserError(
+            f"{spec} is a folder, not a data file. For the Character Trajectories "
+            f"files in it, run with {CHARACTER_TRAJECTORIES} --data-home {spec}."
+        )
     if not path.is_file():
         raise UserError(
             f"No data file {spec!r} (and it is not {CHARACTER_TRAJECTORIES!r})."
         )
+    if path.stat().st_size == 0:
+        raise UserError(f"{spec} is empty.")
     suffix = path.suffix.lower()
     if suffix == ".npz":
         return _read_npz(path)
@@ -159,24 +216,73 @@ def load_data(spec, *, data_home=None, classes=None, channels=None):
     )
 
 
+def _load_character_trajectories(data_home, classes, channels):
+    from .datasets import fetch_character_trajectories
+    from .datasets._character_trajectories import (
+        _UEA_KEY,
+        DataNotFoundError,
+        DownloadError,
+    )
+
+    letters = [classes] if isinstance(classes, str) else classes
+    if isinstance(classes, int) and not 1 <= classes <= len(_UEA_KEY):
+        raise UserError(f"--classes {classes}: give a number from 1 to 20.")
+    if isinstance(letters, list):
+        unknown = [c for c in letters if c not in _UEA_KEY]
+        if unknown:
+            raise UserError(
+                f"--classes: unknown letter(s) {','.join(unknown)}; the letters "
+                f"are {','.join(_UEA_KEY)}."
+            )
+    try:
+        data = fetch_character_trajectories(
+            data_home=data_home, classes=classes, channels=channels
+        )
+    except (DataNotFoundError, DownloadError) as exc:
+        raise UserError(f"{exc.problem} {_DATA_HOME_ADVICE}") from None
+    return data.data, data.target, list(data.channel_names)
+
+
+def _check_output(path, suffixes, option):
+    """Fail before any work when ``path`` cannot be written as one of ``suffixes``."""
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise UserError(
+            f"{option} {path}: cannot write {path.suffix or 'files without a suffix'}"
+            f"; use {' or '.join(suffixes)}."
+        )
+    check_writable_folder(path)
+    return path
+
+
 def write_trajectories(path, X, y, channel_names=None):
-    """Write trajectories to ``.csv`` (the loader's long format) or ``.npz``."""
+    """Write trajectories to ``.csv`` (the loader's long format) or ``.npz``.
+
+    The CSV has the columns ``sample``, ``t``, one per channel (named by
+    ``channel_names``, by default as the Character Trajectories channels) and
+    ``letter``. Zeros are written as ``0.0``, never ``-0.0``. The file is
+    written atomically.
+    """
     path = Path(path)
     suffix = path.suffix.lower()
-    X = np.asarray(X)
+    # Adding 0.0 turns -0.0 into 0.0 and leaves every other value as it is.
+    X = np.asarray(X, dtype=np.float64) + 0.0
     if suffix == ".npz":
-        np.savez(path, X=X, y=np.asarray(y))
+        # The temporary name ends in .npz, so savez adds no second suffix.
+        with atomic_write(path) as temporary:
+            np.savez(temporary, X=X, y=np.asarray(y))
         return path
     if suffix != ".csv":
         raise UserError(f"Cannot write {path.suffix!r} files; use .csv or .npz.")
     if channel_names is None:
-        channel_names = [f"channel {c}" for c in range(X.shape[1])]
+        channel_names = _channel_names(X.shape[1])
     sample, t = np.divmod(np.arange(X.shape[0] * X.shape[2]), X.shape[2])
     columns = {"sample": sample, "t": t}
     for c, name in enumerate(channel_names):
         columns[name] = X[sample, c, t]
     columns["letter"] = np.asarray(y)[sample]
-    pd.DataFrame(columns).to_csv(path, index=False)
+    with atomic_write(path) as temporary:
+        pd.DataFrame(columns).to_csv(temporary, index=False)
     return path
 
 
@@ -350,15 +456,77 @@ def _demo_generate(data, model, codes, random_state, n_per_class=5):
     return pipe, (generated, labels), summary
 
 
+def _save_figure(fig, path):
+    from .plotting._base import import_pyplot
+
+    try:
+        with atomic_write(path) as temporary:
+            fig.savefig(temporary, dpi=100)
+    finally:
+        import_pyplot().close(fig)
+
+
 def _plot_demo_generated(data, generated, labels, path):
     from .plotting import plot_letter_grid
     from .plotting._base import import_pyplot
 
-    ax = plot_letter_grid(
-        generated, labels, reference=(data.data, data.target), n_per_class=5
+    n_rows = 1 + max(np.count_nonzero(labels == c) for c in np.unique(labels))
+    fig, ax = import_pyplot().subplots(
+        figsize=(4.2, 0.75 * n_rows + 1.2), layout="constrained"
     )
-    ax.figure.savefig(path, dpi=100)
-    import_pyplot().close(ax.figure)
+    plot_letter_grid(
+        generated, labels, reference=(data.data, data.target), n_per_class=5, ax=ax
+    )
+    # Row labels: the real letter on top, the generated ones below the line.
+    ax.set_yticks([0, -(n_rows) / 2], ["real\n(training)", "generated"], fontsize=9)
+    ax.tick_params(axis="y", length=0)
+    ax.axhline(-0.5, color="0.8", lw=0.8)
+    ax.set_title("class", fontsize=9)
+    fig.suptitle(
+        "Pen paths per class: a real letter (black)\nand the letters generated "
+        "for its class (blue)",
+        fontsize=9,
+    )
+    _save_figure(fig, path)
+
+
+def _plot_demo_alignment(aligner, path):
+    """Per class, the event intensity before and after aligning the samples."""
+    from .plotting import plot_intensity
+    from .plotting._base import import_pyplot
+
+    plt = import_pyplot()
+    classes = aligner.classes_
+    fig, axes = plt.subplots(
+        2,
+        len(classes),
+        figsize=(3.0 * len(classes) + 0.8, 4.6),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+        layout="constrained",
+    )
+    vmax = max(aligner.intensity_.max(), aligner.aligned_intensity_.max())
+    for column, label in enumerate(classes):
+        for row, (matrix, name) in enumerate(
+            [(aligner.intensity_, "unaligned"), (aligner.aligned_intensity_, "aligned")]
+        ):
+            ax = plot_intensity(
+                matrix[column], ax=axes[row, column], colorbar=False, vmax=vmax
+            )
+            ax.set_title(f"class {label}, {name}", fontsize=9)
+            if column:
+                ax.set_ylabel("")
+            if row == 0:
+                ax.set_xlabel("")
+                ax.tick_params(labelbottom=False)
+    fig.suptitle(
+        "Share of a class's samples with an event of each primitive at each time "
+        "step,\nbefore and after aligning their timing",
+        fontsize=9,
+    )
+    fig.colorbar(axes[0, 0].images[0], ax=axes, label="event intensity")
+    _save_figure(fig, path)
 
 
 def _plot_demo_primitives(true_components, model, path):
@@ -396,8 +564,7 @@ def _plot_demo_primitives(true_components, model, path):
     for ax in axes[-1]:
         ax.set_xlabel("time step")
     fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _save_figure(fig, path)
 
 
 def run_demo(out_dir, *, random_state=0, progress=False):
@@ -415,17 +582,18 @@ def run_demo(out_dir, *, random_state=0, progress=False):
     ]
     model, codes, learn_lines = _demo_learn(data, random_state, progress)
     lines += learn_lines
-    _, (generated, labels), generate_lines = _demo_generate(
+    pipe, (generated, labels), generate_lines = _demo_generate(
         data, model, codes, random_state
     )
     lines += generate_lines
     figures = []
     out_dir.mkdir(parents=True, exist_ok=True)
-    np.savez(out_dir / "generated.npz", X=generated, y=labels)
+    write_trajectories(out_dir / "generated.npz", generated, labels)
     try:
         _plot_demo_primitives(data.components, model, out_dir / "primitives.png")
+        _plot_demo_alignment(pipe["aligner"], out_dir / "alignment.png")
         _plot_demo_generated(data, generated, labels, out_dir / "generated.png")
-        figures += ["primitives.png", "generated.png"]
+        figures += ["primitives.png", "alignment.png", "generated.png"]
     except ImportError:
         lines.append(
             "figures: skipped (matplotlib missing; pip install shiftnmf[plot])"
@@ -433,7 +601,8 @@ def run_demo(out_dir, *, random_state=0, progress=False):
     if figures:
         lines.append(f"figures: {', '.join(figures)}")
     summary = "\n".join(lines) + "\n"
-    (out_dir / "summary.txt").write_text(summary)
+    with atomic_write(out_dir / "summary.txt") as temporary:
+        temporary.write_text(summary)
     return summary
 
 
@@ -441,6 +610,9 @@ def run_demo(out_dir, *, random_state=0, progress=False):
 
 
 def _cmd_demo(args):
+    out = Path(args.out)
+    if out.exists() and not out.is_dir():
+        raise UserError(f"--out {out}: it is a file; the demo writes into a folder.")
     summary = run_demo(
         Path(args.out), random_state=args.random_state, progress=_shows_progress(args)
     )
@@ -448,9 +620,15 @@ def _cmd_demo(args):
 
 
 def _cmd_fit(args):
-    from .persistence import save_model
+    from .persistence import _check_can_save, save_model
 
-    X, y, _ = _load_data_args(args)
+    # Everything that can be checked without the fit is checked first, so that
+    # a wrong output path does not cost a fit.
+    try:
+        _check_can_save(args.out)
+    except ImportError as exc:
+        raise UserError(f"--out {args.out}: {exc}") from None
+    X, y, channel_names = _load_data_args(args)
     model = _model_from_args(args, args.n_components, _shows_progress(args))
     saved = model
     with _progress_to_stderr(_shows_progress(args)):
@@ -470,12 +648,17 @@ def _cmd_fit(args):
                 ActivityAligner(),
                 IntegrateFireSampler(random_state=args.random_state),
             ).fit(X, y)
+            # For `generate`: the channel names of its CSV and the real letters
+            # of the top row of its figure.
+            saved.channel_names_ = list(channel_names)
+            keep = np.concatenate(
+                [np.flatnonzero(y == label)[:_N_EXAMPLES] for label in np.unique(y)]
+            )
+            saved.example_trajectories_ = X[keep]
+            saved.example_labels_ = np.asarray(y)[keep]
         else:
             model.fit(X)
-    try:
-        save_model(saved, args.out)
-    except ImportError as exc:
-        raise UserError(str(exc)) from None
+    save_model(saved, args.out)
     relative_error = (model.reconstruction_err_ / np.linalg.norm(X)) ** 2
     kind = "a generative pipeline with " if args.generative else ""
     _say(
@@ -487,34 +670,118 @@ def _cmd_fit(args):
     )
 
 
-def _cmd_select_k(args):
-    from .model_selection import select_n_components
+# The table's error columns with their units (the CSV keeps the plain names).
+_SELECT_K_HEADERS = {
+    "mean_error": "held-out error",
+    "std_error": "std",
+    "std_stability": "std ",
+}
+# What each rule of select-k measures, for the lines under the table.
+_CRITERION_TEXT = {
+    "stability": "the largest K whose primitives come out the same on different "
+    "folds (mean similarity within {stability_tol} of the most stable K)",
+    "elbow": "the smallest K after which the next candidate lowers the held-out "
+    "error by less than {rel_tol:.0%} of the error at K = {k_min}",
+    "relative-decrease": "the paper's rule (Vollmer et al. 2012, Sec. 4): the "
+    "smallest K after which each added primitive lowers the held-out error by "
+    "less than {relative_decrease_tol:.0%} of the error so far",
+}
 
+
+def _edge_note(results, args):
+    candidates = sorted(results["n_components"])
+    chosen = results.attrs["best_n_components"]
+    step = candidates[-1] - candidates[-2]
+    if chosen == candidates[-1]:
+        return (
+            f"K = {chosen} is the largest candidate, so a larger K may be better "
+            f"still; widen the grid, e.g. --k {candidates[0]}:"
+            f"{candidates[-1] + 3 * step}:{step}."
+        )
+    return (
+        f"K = {chosen} is the smallest candidate, so fewer primitives may do as "
+        "well; widen the grid downwards, e.g. --k "
+        f"{max(1, candidates[0] - 3 * step)}:{candidates[-1]}:{step}."
+    )
+
+
+def _select_k_report(results, args, edge_warnings):
+    """The lines under the select-k table: units, the choice, the criteria."""
+    k_min = int(results["n_components"].min())
+    values = {
+        "stability_tol": 0.02,
+        "rel_tol": args.rel_tol,
+        "relative_decrease_tol": args.relative_decrease_tol,
+        "k_min": k_min,
+    }
+    choices = {
+        "stability": results.attrs["stability"],
+        "elbow": results.attrs["elbow"],
+        "relative-decrease": results.attrs["relative_decrease"],
+    }
+    lines = [
+        "held-out error: squared reconstruction error ||V - R||^2 per held-out "
+        "trajectory (summed over channels and time steps, in squared units of "
+        "the data), mean and std over the folds; stability: similarity 0 to 1",
+        f"chosen n_components = {results.attrs['best_n_components']} "
+        f"(criterion {args.criterion})",
+    ]
+    if len(set(choices.values())) > 1:
+        lines.append("the criteria disagree:")
+    else:
+        lines.append("all criteria agree:")
+    for name, k in choices.items():
+        lines.append(f"  {name} {k}: {_CRITERION_TEXT[name].format(**values)}")
+    lines += [f"note: {message}" for message in edge_warnings]
+    return lines
+
+
+def _cmd_select_k(args):
+    from .model_selection import GridEdgeWarning, select_n_components
+
+    if args.out:
+        _check_output(args.out, (".csv",), "--out")
     X, y, _ = _load_data_args(args)
     # n_components is varied by the search; the fits report through its verbose.
     estimator = _model_from_args(args, n_components=1, progress=False)
     progress = _shows_progress(args)
-    with _progress_to_stderr(progress):
+    with (
+        _progress_to_stderr(progress),
+        warnings.catch_warnings(record=True) as caught,
+    ):
+        # The edge of the grid is reported under the table, in CLI terms.
+        warnings.simplefilter("always", GridEdgeWarning)
         results = select_n_components(
             X,
             args.k,
             estimator=estimator,
-            criterion=args.criterion,
+            criterion=args.criterion.replace("-", "_"),
             cv=args.cv,
             n_init=args.n_init,
             rel_tol=args.rel_tol,
+            relative_decrease_tol=args.relative_decrease_tol,
             n_jobs=args.n_jobs,
             random_state=args.random_state,
             verbose=int(progress),
         )
-    print(results.to_string(index=False, float_format="{:.4g}".format))
+    edge_warnings = []
+    for warning in caught:
+        if issubclass(warning.category, GridEdgeWarning):
+            edge_warnings.append(_edge_note(results, args))
+        else:
+            warnings.showwarning(
+                warning.message, warning.category, warning.filename, warning.lineno
+            )
     print(
-        f"chosen n_components = {results.attrs['best_n_components']} "
-        f"(criterion {args.criterion}; elbow {results.attrs['elbow']}, "
-        f"stability {results.attrs['stability']})"
+        results.rename(columns=_SELECT_K_HEADERS).to_string(
+            index=False, float_format="{:.4g}".format
+        )
     )
+    for line in _select_k_report(results, args, edge_warnings):
+        print(line)
     if args.out:
-        results.to_csv(args.out, index=False)
+        with atomic_write(args.out) as temporary:
+            results.to_csv(temporary, index=False)
 
 
 def _cmd_generate(args):
@@ -525,10 +792,16 @@ def _cmd_generate(args):
     from ._sampler import IntegrateFireSampler
     from .persistence import load_model
 
+    _check_output(args.out, (".csv", ".npz"), "--out")
+    if args.figure:
+        _check_output(args.figure, (".png", ".pdf", ".svg"), "--figure")
     try:
         model = load_model(args.model)
     except FileNotFoundError as exc:
         raise UserError(str(exc)) from None
+    except TypeError as exc:
+        # skops refuses types it was not told to trust.
+        raise UserError(f"{args.model}: {exc}") from None
     if not isinstance(model, Pipeline) or not isinstance(
         model.steps[-1][1], IntegrateFireSampler
     ):
@@ -536,24 +809,75 @@ def _cmd_generate(args):
             f"{args.model} holds a {type(model).__name__}; generating needs a fitted "
             "pipeline ending in an IntegrateFireSampler, e.g. make_pipeline("
             "ShiftSemiNMF(), ActivityAligner(), IntegrateFireSampler()) fitted with "
-            "class labels."
+            "class labels (shiftnmf fit --generative)."
         )
     classes = model.steps[-1][1].classes_
     label = _match_label(args.class_label, classes)
     X, y = shiftnmf.generate(
         model, y=label, n_samples=args.n, random_state=args.random_state
     )
-    write_trajectories(args.out, X, y)
-    if args.figure:
-        from .plotting import plot_trajectories
-        from .plotting._base import import_pyplot
-
-        plt = import_pyplot()
-        ax = plot_trajectories(X, space="pen")
-        ax.set_title(f"{args.n} generated samples of class {label}")
-        ax.figure.savefig(args.figure, dpi=100)
-        plt.close(ax.figure)
+    write_trajectories(args.out, X, y, getattr(model, "channel_names_", None))
     _say(args, f"wrote {args.n} samples of class {label} to {args.out}")
+    if args.figure:
+        examples = getattr(model, "example_trajectories_", None)
+        if examples is not None:
+            examples = examples[np.asarray(model.example_labels_) == label]
+        _plot_generated(X, label, examples, args.figure)
+        real = (
+            ""
+            if examples is not None and len(examples)
+            else " (no real letters in MODEL)"
+        )
+        _say(args, f"figure of their pen paths{real}: {args.figure}")
+
+
+def _plot_generated(X, label, examples, path, n_cols=5):
+    """One letter per panel: real examples in the top row, then generated ones."""
+    from .plotting._base import import_pyplot, pen_path
+
+    plt = import_pyplot()
+    real = [] if examples is None else list(examples[:n_cols])
+    n_cols = min(n_cols, max(len(X), len(real)))
+    n_rows = int(np.ceil(len(X) / n_cols)) + bool(real)
+    fig, axes = plt.subplots(
+        n_rows,
+        n_cols,
+        figsize=(1.6 * n_cols + 0.6, 1.6 * n_rows + 0.5),
+        squeeze=False,
+    )
+    cells = [(ax, None, False) for ax in axes.ravel()]
+    if real:
+        cells[: len(real)] = [(axes[0, i], x, True) for i, x in enumerate(real)]
+    first = n_cols if real else 0
+    for i, x in enumerate(X):
+        cells[first + i] = (axes.ravel()[first + i], x, False)
+    pens = [pen_path(x) for _, x, _ in cells if x is not None]
+    # One scale for every panel, so that sizes can be compared.
+    half = max(np.ptp(pen, axis=1).max() for pen in pens) / 2 * 1.1 or 1.0
+    for ax, x, is_real in cells:
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_aspect("equal")
+        if x is None:
+            ax.axis("off")
+            continue
+        pen = pen_path(x)
+        centre = (pen.max(axis=1) + pen.min(axis=1)) / 2
+        ax.plot(*pen, color="black" if is_real else "C0", lw=1.2)
+        ax.plot(*pen[:, :1], "o", color="C3", ms=3)
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+    if real:
+        axes[0, 0].set_ylabel("real", fontsize=10)
+    axes[first // n_cols, 0].set_ylabel("generated", fontsize=10)
+    fig.suptitle(
+        f"Class {label}: pen paths"
+        + (" of real letters (top row) and" if real else " of")
+        + f" {len(X)} generated letters; the red dot is where the pen starts",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    _save_figure(fig, path)
 
 
 def _match_label(text, classes):
@@ -741,9 +1065,11 @@ def build_parser():
     _model_arguments(select, with_k=False)
     select.add_argument(
         "--criterion",
-        choices=("stability", "elbow"),
+        choices=("stability", "elbow", "relative-decrease"),
         default="stability",
-        help="rule for the chosen K (default: %(default)s)",
+        help="rule for the chosen K: stability of the primitives across folds, "
+        "the elbow of the held-out error, or the paper's relative-decrease "
+        "stopping rule (default: %(default)s)",
     )
     select.add_argument(
         "--cv", type=_positive_int, default=5, help="folds (default: %(default)s)"
@@ -758,7 +1084,18 @@ def build_parser():
         "--rel-tol",
         type=float,
         default=0.05,
-        help="tolerance of the elbow rule (default: %(default)s)",
+        help="tolerance of the elbow rule: smallest decrease of the held-out "
+        "error per grid step, as a fraction of the error at the smallest K "
+        "(default: %(default)s)",
+    )
+    select.add_argument(
+        "--relative-decrease-tol",
+        type=float,
+        default=0.01,
+        metavar="TOL",
+        help="tolerance of the relative-decrease rule: smallest decrease of the "
+        "held-out error per added primitive, as a fraction of the current error "
+        "(default: %(default)s)",
     )
     select.add_argument(
         "--n-jobs",
@@ -825,8 +1162,10 @@ def main(argv=None):
         print("shiftnmf: interrupted", file=sys.stderr)
         return _EXIT_INTERRUPTED
     except (UserError, ValueError, OSError, ImportError) as exc:
-        # ValueError covers invalid estimator parameters and malformed data,
-        # OSError missing or unwritable files and failed downloads.
-        print(f"shiftnmf {args.command}: error: {exc}", file=sys.stderr)
+        # ValueError covers invalid estimator parameters and malformed data
+        # (ModelFileError included), OSError missing or unwritable files and
+        # failed downloads. Messages from below (parsers, scipy) may span lines.
+        message = " ".join(str(exc).split())
+        print(f"shiftnmf {args.command}: error: {message}", file=sys.stderr)
         return _EXIT_ERROR
     return 0

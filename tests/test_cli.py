@@ -360,7 +360,8 @@ def test_invalid_settings_are_clean_errors(tmp_path, npz, extra, message, capsys
 
 
 def test_missing_model_and_unwritable_output(tmp_path, npz, capsys):
-    argv = ["generate", str(tmp_path / "nope.joblib"), "--class", "a", "--out", "x"]
+    out = str(tmp_path / "x.csv")
+    argv = ["generate", str(tmp_path / "nope.joblib"), "--class", "a", "--out", out]
     assert main(argv) == 1
     assert "No model file" in _error_of(capsys)
     out = tmp_path / "no" / "such" / "dir" / "m.joblib"
@@ -393,3 +394,143 @@ def test_warnings_are_one_line_messages(tmp_path, npz):
     assert result.returncode == 0
     assert result.stderr.startswith("shiftnmf: warning: ShiftSemiNMF did not converge")
     assert len(result.stderr.splitlines()) == 1
+
+
+# ------------------------------------------------------------ model files
+
+
+def _one_line_error(capsys):
+    err = _error_of(capsys)
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+@pytest.mark.parametrize(
+    "name, content, message",
+    [
+        ("random.joblib", bytes(range(256)) * 8, "not a joblib/pickle model file"),
+        ("empty.joblib", b"", "is empty"),
+        ("table.csv", b"sample,t,x\n0,0,1\n", "not a joblib/pickle model file"),
+        ("empty.zip", b"PK\x05\x06" + bytes(18), "not a joblib/pickle model file"),
+        ("random.skops", bytes(range(256)), "not a skops model file"),
+    ],
+)
+def test_generate_from_a_bad_model_file(tmp_path, name, content, message, capsys):
+    if name.endswith(".skops"):
+        pytest.importorskip("skops.io")
+    model = tmp_path / name
+    model.write_bytes(content)
+    out = tmp_path / "new.csv"
+    assert main(["generate", str(model), "--class", "a", "--out", str(out)]) == 1
+    err = _one_line_error(capsys)
+    assert err.startswith("shiftnmf generate: error: ")
+    assert str(model) in err and message in err
+    assert not out.exists()
+
+
+def test_generate_from_a_truncated_model(tmp_path, pipeline_file, capsys):
+    content = pipeline_file.read_bytes()
+    pipeline_file.write_bytes(content[: len(content) // 2])
+    out = tmp_path / "new.csv"
+    argv = ["generate", str(pipeline_file), "--class", "a", "--out", str(out)]
+    assert main(argv) == 1
+    assert "damaged" in _one_line_error(capsys)
+    assert not out.exists()
+
+
+def test_fit_to_skops_without_skops_is_refused_before_the_fit(
+    tmp_path, npz, monkeypatch, capsys
+):
+    def no_fit(*args, **kwargs):
+        raise AssertionError("the fit must not start")
+
+    monkeypatch.setattr(ShiftSemiNMF, "fit", no_fit)
+    monkeypatch.setitem(sys.modules, "skops", None)
+    monkeypatch.setitem(sys.modules, "skops.io", None)
+    out = tmp_path / "m.skops"
+    assert main(["fit", str(npz), "-k", "2", "--out", str(out)]) == 1
+    err = _one_line_error(capsys)
+    assert "--out" in err and "skops" in err and "pip install" in err
+    assert not out.exists()
+
+
+# ------------------------------------------------------------------ writes
+
+
+def test_unwritable_output_is_refused_before_the_work(
+    tmp_path, npz, pipeline_file, monkeypatch, capsys
+):
+    # Tests may run as root, whom read-only modes do not stop: a "folder" that
+    # is a regular file stops everyone.
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("the fit must not start")
+
+    monkeypatch.setattr(ShiftSemiNMF, "fit", no_fit)
+    out = blocker / "m.joblib"
+    assert main(["fit", str(npz), "-k", "2", "--out", str(out)]) == 1
+    assert f"Cannot write {out}" in _one_line_error(capsys)
+    csv, png = str(blocker / "x.csv"), str(blocker / "x.png")
+    for extra in (["--out", csv], ["--out", "x.csv", "--figure", png]):
+        argv = ["generate", str(pipeline_file), "--class", "a", *extra]
+        assert main(argv) == 1
+        assert "is not a folder" in _one_line_error(capsys)
+    assert main(["demo", "--out", str(blocker)]) == 1
+    assert "it is a file" in _one_line_error(capsys)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_interrupted_generate_keeps_the_old_output(
+    tmp_path, pipeline_file, suffix, monkeypatch, capsys
+):
+    out = tmp_path / f"new{suffix}"
+    out.write_text("old content")
+
+    def write_half_then_fail(self_or_file, *args, **kwargs):
+        target = args[0] if suffix == ".csv" else self_or_file
+        with open(target, "w") as f:
+            f.write("half")
+        raise KeyboardInterrupt
+
+    if suffix == ".csv":
+        monkeypatch.setattr(pd.DataFrame, "to_csv", write_half_then_fail)
+    else:
+        monkeypatch.setattr(np, "savez", write_half_then_fail)
+    argv = ["generate", str(pipeline_file), "--class", "a", "--out", str(out)]
+    assert main(argv) == 130
+    assert "interrupted" in _error_of(capsys)
+    assert out.read_text() == "old content"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "new" + suffix,
+        "pipeline.joblib",
+    ]
+
+
+def test_csv_output_names_the_channels_and_writes_no_negative_zero(tmp_path):
+    X = np.zeros((1, 2, 3))
+    X[0, 0] = [-0.0, 1.5, -2.0]
+    out = write_trajectories(tmp_path / "x.csv", X, ["a"])
+    text = out.read_text()
+    assert text.splitlines()[0] == "sample,t,x velocity,y velocity,letter"
+    assert "-0.0" not in text and "-2.0" in text
+
+
+# ------------------------------------------------------------------ figures
+
+
+def test_generate_figure_from_a_fitted_model(tmp_path, npz, capsys):
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main([*argv, "-q"]) == 0
+    pipe = joblib.load(model)
+    assert pipe.channel_names_ == ["x velocity", "y velocity"]
+    assert len(pipe.example_trajectories_) == len(pipe.example_labels_) > 0
+    out, png = tmp_path / "new.csv", tmp_path / "new.png"
+    argv = ["generate", str(model), "--class", "1", "--n", "7", "--out", str(out)]
+    assert main([*argv, "--figure", str(png)]) == 0
+    printed = capsys.readouterr().out
+    assert f"figure of their pen paths: {png}" in printed
+    assert png.stat().st_size > 0
+    assert pd.read_csv(out).columns.tolist()[2:4] == ["x velocity", "y velocity"]
