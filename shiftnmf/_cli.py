@@ -673,8 +673,8 @@ def _cmd_fit(args):
 # The table's error columns with their units (the CSV keeps the plain names).
 _SELECT_K_HEADERS = {
     "mean_error": "held-out error",
-    "std_error": "std",
-    "std_stability": "std ",
+    "std_error": "error std",
+    "std_stability": "stability std",
 }
 # What each rule of select-k measures, for the lines under the table.
 _CRITERION_TEXT = {
@@ -722,7 +722,8 @@ def _select_k_report(results, args, edge_warnings):
     lines = [
         "held-out error: squared reconstruction error ||V - R||^2 per held-out "
         "trajectory (summed over channels and time steps, in squared units of "
-        "the data), mean and std over the folds; stability: similarity 0 to 1",
+        "the data), mean and std over the folds; stability: similarity of the "
+        "primitives of different folds, 0 to 1",
         f"chosen n_components = {results.attrs['best_n_components']} "
         f"(criterion {args.criterion})",
     ]

@@ -762,3 +762,13 @@ def test_real_as_frame(shared_data_dir):
     assert len(frame) == bunch.lengths.sum()
     assert frame["sample"].nunique() == 1436
     assert frame.groupby("sample")["letter"].nunique().eq(1).all()
+
+
+@pytest.mark.parametrize(
+    "content", ["", "@relation x\n@attribute a numeric\n", "not an arff file\n"]
+)
+def test_broken_arff_file_is_a_value_error(uea_dir, content):
+    path = uea_dir / "CharacterTrajectoriesDimension2_TRAIN.arff"
+    path.write_text(content)
+    with pytest.raises(ValueError, match=f"Could not read {path}"):
+        load(uea_dir, subset="train")

@@ -1,6 +1,7 @@
 """Tests of the ``shiftnmf`` command line."""
 
 import os
+import socket
 import subprocess
 import sys
 
@@ -333,9 +334,122 @@ def _file(tmp_path, name, content):
     ],
 )
 def test_unreadable_data_is_a_clean_error(tmp_path, make, message, capsys):
-    argv = ["fit", make(tmp_path), "-k", "2", "--out", str(tmp_path / "m.joblib")]
+    out = tmp_path / "m.joblib"
+    argv = ["fit", make(tmp_path), "-k", "2", "--out", str(out)]
     assert main(argv) == 1
-    assert message in _error_of(capsys)
+    err = _error_of(capsys)
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        # A row with a field too many, and one with a field too few.
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n0,0,1\n0,1,1,5\n"),
+            "Expected 3 fields in line 3, saw 4",
+        ),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx,vy\n0,0,1,2\n0,1,1\n"),
+            "in column 'vy' at t = 1 (line 3)",
+        ),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n0,0,1\n0,1,nan\n0,2,1\n"),
+            "has the value nan in column 'vx' at t = 1",
+        ),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx,letter\n0,0,1,a\n0,1,1,\n"),
+            "has no letter at line 3",
+        ),
+        (lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n"), "a header but no rows"),
+        (lambda tmp: _file(tmp, "x.csv", "\n"), "holds no table"),
+        (lambda tmp: _file(tmp, "x.csv", b""), "is empty"),
+        (lambda tmp: _file(tmp, "x.npz", b""), "is empty"),
+        (lambda tmp: _file(tmp, "x.mat", b""), "is empty"),
+        (lambda tmp: str(tmp), "is a folder, not a data file"),
+    ],
+)
+def test_bad_data_files_are_one_line_errors(tmp_path, make, message, capsys):
+    spec = make(tmp_path)
+    out = tmp_path / "m.joblib"
+    assert main(["fit", spec, "-k", "2", "--out", str(out)]) == 1
+    err = _error_of(capsys)
+    assert message in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_nan_inside_npz_and_mat_trajectories(tmp_path, data, capsys):
+    X = data.data.copy()
+    X[2, 1, 7] = np.nan
+    np.savez(tmp_path / "nan.npz", X=X)
+    cells = np.empty((1, 2), dtype=object)
+    cells[0, 0] = np.ones((3, 10))
+    cells[0, 1] = np.full((3, 10), np.nan)
+    key = np.empty((1, 1), dtype=object)
+    key[0, 0] = "a"
+    scipy.io.savemat(
+        tmp_path / "nan.mat",
+        {"mixout": cells, "consts": {"charlabels": np.ones((1, 2)), "key": key}},
+    )
+    for name, message in [
+        ("nan.npz", "sample 2, channel 1, time step 7 is nan"),
+        ("nan.mat", "mixout cell 1 holds NaN"),
+    ]:
+        out = tmp_path / "m.joblib"
+        assert main(["fit", str(tmp_path / name), "-k", "2", "--out", str(out)]) == 1
+        err = _error_of(capsys)
+        assert message in err and len(err.splitlines()) == 1, err
+        assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--classes", "a,f"], "--classes: unknown letter(s) f; the letters are a,b"),
+        (["--classes", "25"], "--classes 25: give a number from 1 to 20"),
+        (["--channels", "x,speed"], "--channels: Unknown channel 'speed'"),
+    ],
+)
+def test_bad_character_trajectories_options(tmp_path, extra, message, capsys):
+    argv = ["fit", "character-trajectories", "--data-home", str(tmp_path), *extra]
+    assert main([*argv, "-k", "2", "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert message in err and len(err.splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_broken_arff_file_is_a_one_line_error(tmp_path, capsys):
+    for split in ("TRAIN", "TEST"):
+        for dim in (1, 2, 3):
+            name = f"CharacterTrajectoriesDimension{dim}_{split}.arff"
+            (tmp_path / name).write_text("@relation x\n@attribute a numeric\n")
+    argv = ["fit", "character-trajectories", "--data-home", str(tmp_path)]
+    assert main([*argv, "-k", "2", "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert "CharacterTrajectoriesDimension1_TRAIN.arff" in err
+    assert len(err.splitlines()) == 1, err
+    assert not (tmp_path / "m.joblib").exists()
+
+
+def test_missing_character_trajectories_speaks_in_options(
+    tmp_path, monkeypatch, capsys
+):
+    from shiftnmf.datasets import _character_trajectories as ct
+
+    # A port nobody listens on: the download fails at once, without network.
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.setattr(ct, "_DEFAULT_URLS", (f"http://127.0.0.1:{port}/x.mat",))
+    home = tmp_path / "shiftnmf_data"
+    argv = ["fit", "character-trajectories", "--data-home", str(home), "-k", "2"]
+    assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert "--data-home" in err and "SHIFTNMF_DATA" in err
+    assert "download_if_missing" not in err and "data_home" not in err
+    assert len(err.splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_npz_with_unnamed_arrays_is_a_clean_error(tmp_path, data, capsys):

@@ -672,8 +672,13 @@ def _read_arff_channel(path):
     """Return the values (NaN after the end of a series) and codes of one file."""
     try:
         data, meta = arff.loadarff(path)
-    except arff.ArffError as exc:
+    except (arff.ArffError, ValueError, NotImplementedError) as exc:
         raise ValueError(f"Could not read {path} as an ARFF file: {exc}") from exc
+    except (StopIteration, IndexError):
+        # scipy's parser runs off the end of a header without @data.
+        raise ValueError(
+            f"Could not read {path} as an ARFF file: it ends before its @data line."
+        ) from None
     types = dict(zip(meta.names(), meta.types(), strict=True))
     numeric = [name for name, kind in types.items() if kind == "numeric"]
     nominal = [name for name, kind in types.items() if kind == "nominal"]
