@@ -655,8 +655,8 @@ COUNTS = {
 
 
 @pytest.fixture(scope="module")
-def real_uci(shared_data_dir):
-    return load(shared_data_dir / "uci_rebuilt", channels="all")
+def real_uci(real_uci_dir):
+    return load(real_uci_dir, channels="all")
 
 
 @pytest.fixture(scope="module")
@@ -670,8 +670,9 @@ def _counts(target):
 
 
 @pytest.mark.parametrize("layout", ["uci", "uea"])
-def test_real_sizes_classes_and_lengths(real_uci, real_uea, layout):
-    bunch = real_uci if layout == "uci" else real_uea
+def test_real_sizes_classes_and_lengths(request, layout):
+    # Only the layout under test is needed: the UCI one can be downloaded.
+    bunch = request.getfixturevalue(f"real_{layout}")
     assert bunch.layout == layout
     assert bunch.data.shape == (2858, 3, 182)
     assert bunch.target_names.tolist() == list(KEY)
@@ -720,8 +721,8 @@ def test_real_value_ranges(real_uea):
             assert values.size == count
 
 
-def test_real_uci_windows_and_offsets(shared_data_dir, real_uci):
-    full = load(shared_data_dir / "uci_rebuilt", trim=False)
+def test_real_uci_windows_and_offsets(real_uci_dir, real_uci):
+    full = load(real_uci_dir, trim=False)
     assert (full.lengths.min(), full.lengths.max(), np.median(full.lengths)) == (
         109,
         205,
@@ -750,8 +751,8 @@ def test_real_layouts_agree(shared_data_dir, tmp_path, subset):
 
 
 @pytest.mark.parametrize("k, n", [(5, 797), (10, 1491)])
-def test_real_class_subsets(shared_data_dir, k, n):
-    bunch = load(shared_data_dir / "uci_rebuilt", classes=k)
+def test_real_class_subsets(real_uci_dir, k, n):
+    bunch = load(real_uci_dir, classes=k)
     assert bunch.target_names.tolist() == list(KEY[:k])
     assert bunch.data.shape[:2] == (n, 2)
 

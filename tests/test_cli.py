@@ -135,16 +135,14 @@ def test_csv_round_trip_with_variable_lengths(tmp_path, data):
     assert names == ["vx", "vy"]
 
 
-def test_csv_of_the_loader_frame(tmp_path, shared_data_dir):
+def test_csv_of_the_loader_frame(tmp_path, real_uci_dir):
     letters = fetch_character_trajectories(
-        data_home=shared_data_dir / "uci_rebuilt", classes=["c"], as_frame=True
+        data_home=real_uci_dir, classes=["c"], as_frame=True
     )
     path = tmp_path / "c.csv"
     letters.frame.to_csv(path, index=False)
     X, y, names = load_data(str(path))
-    padded = fetch_character_trajectories(
-        data_home=shared_data_dir / "uci_rebuilt", classes=["c"]
-    )
+    padded = fetch_character_trajectories(data_home=real_uci_dir, classes=["c"])
     np.testing.assert_allclose(X, padded.data)
     assert set(y) == {"c"} and names == padded.channel_names
 
@@ -169,14 +167,23 @@ def test_mat_in_the_uci_layout(tmp_path, data):
     np.testing.assert_allclose(X[:, 0], data.data[:, 0], atol=1e-12)
 
 
-def test_fit_character_trajectories(tmp_path, shared_data_dir, capsys):
+def test_fit_character_trajectories(tmp_path, real_uci_dir, capsys):
     out = tmp_path / "ct.joblib"
-    home = str(shared_data_dir / "uci_rebuilt")
+    home = str(real_uci_dir)
     argv = ["fit", "character-trajectories", "--data-home", home]
     argv += ["--classes", "c", "-k", "3", "--max-iter", "3", "--out", str(out)]
     assert main(argv) == 0
     assert "on 142 samples" in capsys.readouterr().out
     assert joblib.load(out).components_.shape == (3, 2, 32)
+
+
+def test_data_home_may_be_the_data_set_folder(tmp_path, shared_data_dir, capsys):
+    # The folder holding uci_rebuilt/ and uea/, as the shared copy is laid out.
+    out = tmp_path / "ct.joblib"
+    argv = ["fit", "character-trajectories", "--data-home", str(shared_data_dir)]
+    argv += ["--classes", "c", "-k", "3", "--max-iter", "3", "--out", str(out)]
+    assert main([*argv, "-q"]) == 0
+    assert joblib.load(out).n_features_in_ > 0
 
 
 # ---------------------------------------------------------------- select-k
