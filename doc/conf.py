@@ -31,11 +31,7 @@ extensions = [
 # SHIFTNMF_DATA. A checkout next to the shared data folder (as on the
 # developers' machines and in CI) finds it without any setting.
 _SHARED_DATA = (
-    Path(__file__).resolve().parents[2]
-    / "shared"
-    / "data"
-    / "character_trajectories"
-    / "uci_rebuilt"
+    Path(__file__).resolve().parents[2] / "shared" / "data" / "character_trajectories"
 )
 if "SHIFTNMF_DATA" not in os.environ and _SHARED_DATA.is_dir():
     os.environ["SHIFTNMF_DATA"] = str(_SHARED_DATA)
