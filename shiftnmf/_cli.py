@@ -1008,8 +1008,9 @@ def build_parser():
         description="Generate synthetic movements of 3 classes from known "
         "primitives, learn the primitives back, align their timing per class and "
         "generate new movements; write a text summary (summary.txt), the new "
-        "movements (generated.npz) and figures of true vs learned primitives and "
-        "of generated vs real movements (primitives.png, generated.png; need "
+        "movements (generated.npz) and figures of true vs learned primitives, of "
+        "the timing per class before and after alignment, and of real vs "
+        "generated movements (primitives.png, alignment.png, generated.png; need "
         "matplotlib).",
     )
     demo.add_argument(

@@ -630,8 +630,7 @@ def select_n_components(
         Template whose parameters other than ``n_components`` and
         ``random_state`` are used; a pipeline is fitted whole and its
         ShiftSemiNMF step varied. None means ``ShiftSemiNMF()``.
-    criterion : {"stability", "elbow", "relative_decrease"}, \
-default="stability"
+    criterion : {"stability", "elbow", "relative_decrease"}, default="stability"
         Rule that marks the chosen row.
     cv : int or cross-validation splitter, default=5
         An int means that many shuffled folds (:class:`~sklearn.model_selection.KFold`

@@ -79,7 +79,7 @@ def test_demo_through_python_m(tmp_path):
     generated = np.load(tmp_path / "generated.npz")
     assert generated["X"].shape == (15, 2, 100)
     assert sorted(set(generated["y"].tolist())) == [0, 1, 2]
-    for figure in ("primitives.png", "generated.png"):
+    for figure in ("primitives.png", "alignment.png", "generated.png"):
         assert (tmp_path / figure).stat().st_size > 0
 
 
@@ -195,8 +195,46 @@ def test_select_k_prints_the_table(tmp_path, npz, capsys):
     assert main([*argv, "--out", str(table)]) == 0
     out = capsys.readouterr().out
     assert "stability" in out and "chosen n_components =" in out
+    assert "held-out error" in out and "in squared units of the data" in out
+    for rule in ("stability", "elbow", "relative-decrease"):
+        assert f"\n  {rule} " in out
     frame = pd.read_csv(table)
     assert frame["n_components"].tolist() == [1, 2]
+    assert "mean_error" in frame.columns
+
+
+def test_select_k_says_when_the_choice_is_the_end_of_the_grid(npz, capsys):
+    argv = ["select-k", str(npz), "--k", "1,2", *FAST, "--cv", "2"]
+    assert main([*argv, "--criterion", "relative-decrease"]) == 0
+    captured = capsys.readouterr()
+    # The data has 2 primitives; the rule keeps paying up to the grid's end.
+    assert "criterion relative-decrease" in captured.out
+    assert "note: K = 2 is the largest candidate" in captured.out
+    assert "--k 1:5:1" in captured.out
+    assert "GridEdgeWarning" not in captured.err
+
+
+def test_select_k_prints_disagreeing_criteria(npz, capsys, monkeypatch):
+    import shiftnmf.model_selection as model_selection
+
+    results = pd.DataFrame(
+        {"n_components": [2, 4, 6], "mean_error": [9.0, 5.0, 4.0],
+         "std_error": 0.1, "stability": [0.9, 0.95, 0.7], "std_stability": 0.01,
+         "chosen": [False, True, False]}
+    )  # fmt: skip
+    results.attrs = {
+        "criterion": "stability", "best_n_components": 4, "stability": 4,
+        "elbow": 4, "relative_decrease": 6,
+    }  # fmt: skip
+    monkeypatch.setattr(
+        model_selection, "select_n_components", lambda *args, **kwargs: results
+    )
+    assert main(["select-k", str(npz), "--k", "2:6:2"]) == 0
+    out = capsys.readouterr().out
+    assert "the criteria disagree:" in out
+    assert "  stability 4: the largest K whose primitives come out the same" in out
+    assert "  relative-decrease 6: the paper's rule" in out
+    assert "note:" not in out
 
 
 def test_select_k_progress_on_a_terminal(npz, capsys, monkeypatch):
