@@ -790,7 +790,7 @@ def _cmd_generate(args):
 
     import shiftnmf
 
-    from ._sampler import IntegrateFireSampler
+    from ._generate import _SAMPLERS
     from .persistence import load_model
 
     _check_output(args.out, (".csv", ".npz"), "--out")
@@ -803,14 +803,12 @@ def _cmd_generate(args):
     except TypeError as exc:
         # skops refuses types it was not told to trust.
         raise UserError(f"{args.model}: {exc}") from None
-    if not isinstance(model, Pipeline) or not isinstance(
-        model.steps[-1][1], IntegrateFireSampler
-    ):
+    if not isinstance(model, Pipeline) or not isinstance(model.steps[-1][1], _SAMPLERS):
         raise UserError(
             f"{args.model} holds a {type(model).__name__}; generating needs a fitted "
-            "pipeline ending in an IntegrateFireSampler, e.g. make_pipeline("
-            "ShiftSemiNMF(), ActivityAligner(), IntegrateFireSampler()) fitted with "
-            "class labels (shiftnmf fit --generative)."
+            "pipeline ending in a WritingModeSampler or an IntegrateFireSampler, "
+            "e.g. shiftnmf.make_generator() fitted with class labels (or the "
+            "model of shiftnmf fit --generative)."
         )
     classes = model.steps[-1][1].classes_
     label = _match_label(args.class_label, classes)

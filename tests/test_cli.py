@@ -693,3 +693,19 @@ def test_generate_figure_from_a_fitted_model(tmp_path, npz, capsys):
     assert f"figure of their pen paths: {png}" in printed
     assert png.stat().st_size > 0
     assert pd.read_csv(out).columns.tolist()[2:4] == ["x velocity", "y velocity"]
+
+
+def test_generate_from_a_writing_mode_pipeline(tmp_path, data):
+    pipe = shiftnmf.make_generator(
+        primitives=ShiftSemiNMF(
+            n_components=2, atom_length=8, max_iter=15, random_state=0
+        ),
+        random_state=0,
+    ).fit(data.data, np.array(["a", "b"])[data.target])
+    model = tmp_path / "modes.joblib"
+    joblib.dump(pipe, model)
+    out = tmp_path / "a.npz"
+    argv = ["generate", str(model), "--class", "a", "--n", "3", "--out", str(out)]
+    assert main([*argv, "-q"]) == 0
+    with np.load(out) as saved:
+        assert saved["X"].shape == (3, 2, 40)
