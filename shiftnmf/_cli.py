@@ -902,8 +902,9 @@ def _data_arguments(parser):
     parser.add_argument(
         "--data-home",
         metavar="DIR",
-        help="folder of the Character Trajectories files (default: $SHIFTNMF_DATA "
-        "or ~/shiftnmf_data; downloaded there when missing)",
+        help="folder of the Character Trajectories files, directly or in its "
+        "uci_rebuilt/ and uea/ sub-folders (default: $SHIFTNMF_DATA or "
+        "~/shiftnmf_data; downloaded there when missing)",
     )
     parser.add_argument(
         "--classes",
@@ -1132,7 +1133,11 @@ def build_parser():
         "--out", required=True, metavar="FILE", help="output file, .csv or .npz"
     )
     generate.add_argument(
-        "--figure", metavar="PNG", help="also plot the pen paths to this image"
+        "--figure",
+        metavar="PNG",
+        help="also draw the pen paths here (.png, .pdf or .svg): one letter per "
+        "panel, below a row of real letters of the class when the model holds "
+        "them (models of shiftnmf fit --generative do)",
     )
     generate.add_argument(
         "--random-state",
