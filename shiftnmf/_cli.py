@@ -81,8 +81,11 @@ def _read_npz(path):
 
 
 def _channel_names(n_channels):
-    """Names of channels that came without names: the Character Trajectories
-    names where the count fits them, else numbered."""
+    """Names for channels that came without names.
+
+    The Character Trajectories names where the count fits them (the plotting
+    functions' default too), else numbered.
+    """
     from .datasets._character_trajectories import CHANNEL_NAMES
 
     if n_channels <= len(CHANNEL_NAMES):
@@ -224,11 +227,13 @@ def _load_character_trajectories(data_home, classes, channels):
         DownloadError,
     )
 
-    letters = [classes] if isinstance(classes, str) else classes
+    # Checked here so that the message names the option, not the argument.
     if isinstance(classes, int) and not 1 <= classes <= len(_UEA_KEY):
-        raise UserError(f"--classes {classes}: give a number from 1 to 20.")
-    if isinstance(letters, list):
-        unknown = [c for c in letters if c not in _UEA_KEY]
+        raise UserError(
+            f"--classes {classes}: give a number from 1 to {len(_UEA_KEY)}."
+        )
+    if isinstance(classes, list):
+        unknown = [c for c in classes if c not in _UEA_KEY]
         if unknown:
             raise UserError(
                 f"--classes: unknown letter(s) {','.join(unknown)}; the letters "
