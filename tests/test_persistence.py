@@ -239,3 +239,19 @@ def test_skops_without_skops_is_refused_before_writing(tmp_path, model, monkeypa
     with pytest.raises(ImportError, match="pip install"):
         save_model(model, tmp_path / "m.skops")
     assert list(tmp_path.iterdir()) == []
+
+
+def test_folder_without_write_permission(tmp_path, model, monkeypatch):
+    import errno
+    import tempfile
+
+    # Root ignores permission bits, so the refusal is simulated where it
+    # happens: creating the temporary file in the folder.
+    def refuse(*args, **kwargs):
+        raise PermissionError(errno.EACCES, "Permission denied")
+
+    monkeypatch.setattr(tempfile, "mkstemp", refuse)
+    path = tmp_path / "model.joblib"
+    with pytest.raises(PermissionError, match=f"Cannot write {path}: Permission"):
+        save_model(model, path)
+    assert list(tmp_path.iterdir()) == []
