@@ -289,6 +289,31 @@ def test_folder_with_both_layouts(tmp_path):
     assert load(tmp_path, subset="test").layout == "uci"
 
 
+@pytest.mark.parametrize("top", [".", "character_trajectories"])
+def test_data_set_folder_with_the_shared_layout(tmp_path, top):
+    # The shared copy: the UCI file in uci_rebuilt/, the UEA files and the index
+    # map in uea/; pointing at the folder above them (or above that) finds both.
+    folder = tmp_path / top
+    (folder / "uci_rebuilt").mkdir(parents=True)
+    (folder / "uea").mkdir()
+    write_mat(folder / "uci_rebuilt" / MAT)
+    write_uea(folder / "uea")
+    write_index(folder / "uea" / "uea_to_uci_index")
+    assert load(tmp_path).layout == "uci"
+    split = load(tmp_path, subset="test")
+    assert split.layout == "uci"
+    np.testing.assert_array_equal(split.target, LETTERS[TEST_ROWS])
+    (folder / "uci_rebuilt" / MAT).unlink()
+    assert load(tmp_path).layout == "uea"
+
+
+def test_folder_of_the_uea_archive_zip(tmp_path):
+    folder = tmp_path / "Multivariate_arff" / "CharacterTrajectories"
+    folder.mkdir(parents=True)
+    write_uea(folder)
+    assert load(tmp_path, subset="train").layout == "uea"
+
+
 def test_trim_false_needs_the_uci_file(uea_dir):
     with pytest.raises(FileNotFoundError, match="trim=False needs"):
         load(uea_dir, trim=False)
@@ -553,8 +578,15 @@ def test_no_network_gives_a_clear_error(tmp_path, closed_port_url):
     message = str(info.value)
     assert isinstance(info.value, OSError)
     assert MAT in message and str(tmp_path) in message
-    assert "download_if_missing=False" in message
+    assert "data_home" in message and "download_if_missing" not in message
     assert info.value.__cause__ is None
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_failed_download_creates_no_folder(tmp_path, closed_port_url):
+    home = tmp_path / "new" / "shiftnmf_data"
+    with pytest.raises(ConnectionError):
+        fetch(home, url=closed_port_url)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -623,8 +655,8 @@ COUNTS = {
 
 
 @pytest.fixture(scope="module")
-def real_uci(shared_data_dir):
-    return load(shared_data_dir / "uci_rebuilt", channels="all")
+def real_uci(real_uci_dir):
+    return load(real_uci_dir, channels="all")
 
 
 @pytest.fixture(scope="module")
@@ -638,8 +670,9 @@ def _counts(target):
 
 
 @pytest.mark.parametrize("layout", ["uci", "uea"])
-def test_real_sizes_classes_and_lengths(real_uci, real_uea, layout):
-    bunch = real_uci if layout == "uci" else real_uea
+def test_real_sizes_classes_and_lengths(request, layout):
+    # Only the layout under test is needed: the UCI one can be downloaded.
+    bunch = request.getfixturevalue(f"real_{layout}")
     assert bunch.layout == layout
     assert bunch.data.shape == (2858, 3, 182)
     assert bunch.target_names.tolist() == list(KEY)
@@ -688,8 +721,8 @@ def test_real_value_ranges(real_uea):
             assert values.size == count
 
 
-def test_real_uci_windows_and_offsets(shared_data_dir, real_uci):
-    full = load(shared_data_dir / "uci_rebuilt", trim=False)
+def test_real_uci_windows_and_offsets(real_uci_dir, real_uci):
+    full = load(real_uci_dir, trim=False)
     assert (full.lengths.min(), full.lengths.max(), np.median(full.lengths)) == (
         109,
         205,
@@ -718,8 +751,8 @@ def test_real_layouts_agree(shared_data_dir, tmp_path, subset):
 
 
 @pytest.mark.parametrize("k, n", [(5, 797), (10, 1491)])
-def test_real_class_subsets(shared_data_dir, k, n):
-    bunch = load(shared_data_dir / "uci_rebuilt", classes=k)
+def test_real_class_subsets(real_uci_dir, k, n):
+    bunch = load(real_uci_dir, classes=k)
     assert bunch.target_names.tolist() == list(KEY[:k])
     assert bunch.data.shape[:2] == (n, 2)
 
@@ -730,3 +763,13 @@ def test_real_as_frame(shared_data_dir):
     assert len(frame) == bunch.lengths.sum()
     assert frame["sample"].nunique() == 1436
     assert frame.groupby("sample")["letter"].nunique().eq(1).all()
+
+
+@pytest.mark.parametrize(
+    "content", ["", "@relation x\n@attribute a numeric\n", "not an arff file\n"]
+)
+def test_broken_arff_file_is_a_value_error(uea_dir, content):
+    path = uea_dir / "CharacterTrajectoriesDimension2_TRAIN.arff"
+    path.write_text(content)
+    with pytest.raises(ValueError, match=f"Could not read {path}"):
+        load(uea_dir, subset="train")

@@ -1,6 +1,7 @@
 """Tests of the ``shiftnmf`` command line."""
 
 import os
+import socket
 import subprocess
 import sys
 
@@ -78,7 +79,7 @@ def test_demo_through_python_m(tmp_path):
     generated = np.load(tmp_path / "generated.npz")
     assert generated["X"].shape == (15, 2, 100)
     assert sorted(set(generated["y"].tolist())) == [0, 1, 2]
-    for figure in ("primitives.png", "generated.png"):
+    for figure in ("primitives.png", "alignment.png", "generated.png"):
         assert (tmp_path / figure).stat().st_size > 0
 
 
@@ -134,16 +135,14 @@ def test_csv_round_trip_with_variable_lengths(tmp_path, data):
     assert names == ["vx", "vy"]
 
 
-def test_csv_of_the_loader_frame(tmp_path, shared_data_dir):
+def test_csv_of_the_loader_frame(tmp_path, real_uci_dir):
     letters = fetch_character_trajectories(
-        data_home=shared_data_dir / "uci_rebuilt", classes=["c"], as_frame=True
+        data_home=real_uci_dir, classes=["c"], as_frame=True
     )
     path = tmp_path / "c.csv"
     letters.frame.to_csv(path, index=False)
     X, y, names = load_data(str(path))
-    padded = fetch_character_trajectories(
-        data_home=shared_data_dir / "uci_rebuilt", classes=["c"]
-    )
+    padded = fetch_character_trajectories(data_home=real_uci_dir, classes=["c"])
     np.testing.assert_allclose(X, padded.data)
     assert set(y) == {"c"} and names == padded.channel_names
 
@@ -168,14 +167,23 @@ def test_mat_in_the_uci_layout(tmp_path, data):
     np.testing.assert_allclose(X[:, 0], data.data[:, 0], atol=1e-12)
 
 
-def test_fit_character_trajectories(tmp_path, shared_data_dir, capsys):
+def test_fit_character_trajectories(tmp_path, real_uci_dir, capsys):
     out = tmp_path / "ct.joblib"
-    home = str(shared_data_dir / "uci_rebuilt")
+    home = str(real_uci_dir)
     argv = ["fit", "character-trajectories", "--data-home", home]
     argv += ["--classes", "c", "-k", "3", "--max-iter", "3", "--out", str(out)]
     assert main(argv) == 0
     assert "on 142 samples" in capsys.readouterr().out
     assert joblib.load(out).components_.shape == (3, 2, 32)
+
+
+def test_data_home_may_be_the_data_set_folder(tmp_path, shared_data_dir, capsys):
+    # The folder holding uci_rebuilt/ and uea/, as the shared copy is laid out.
+    out = tmp_path / "ct.joblib"
+    argv = ["fit", "character-trajectories", "--data-home", str(shared_data_dir)]
+    argv += ["--classes", "c", "-k", "3", "--max-iter", "3", "--out", str(out)]
+    assert main([*argv, "-q"]) == 0
+    assert joblib.load(out).n_features_in_ > 0
 
 
 # ---------------------------------------------------------------- select-k
@@ -187,8 +195,46 @@ def test_select_k_prints_the_table(tmp_path, npz, capsys):
     assert main([*argv, "--out", str(table)]) == 0
     out = capsys.readouterr().out
     assert "stability" in out and "chosen n_components =" in out
+    assert "held-out error" in out and "in squared units of the data" in out
+    for rule in ("stability", "elbow", "relative-decrease"):
+        assert f"\n  {rule} " in out
     frame = pd.read_csv(table)
     assert frame["n_components"].tolist() == [1, 2]
+    assert "mean_error" in frame.columns
+
+
+def test_select_k_says_when_the_choice_is_the_end_of_the_grid(npz, capsys):
+    argv = ["select-k", str(npz), "--k", "1,2", *FAST, "--cv", "2"]
+    assert main([*argv, "--criterion", "relative-decrease"]) == 0
+    captured = capsys.readouterr()
+    # The data has 2 primitives; the rule keeps paying up to the grid's end.
+    assert "criterion relative-decrease" in captured.out
+    assert "note: K = 2 is the largest candidate" in captured.out
+    assert "--k 1:5:1" in captured.out
+    assert "GridEdgeWarning" not in captured.err
+
+
+def test_select_k_prints_disagreeing_criteria(npz, capsys, monkeypatch):
+    import shiftnmf.model_selection as model_selection
+
+    results = pd.DataFrame(
+        {"n_components": [2, 4, 6], "mean_error": [9.0, 5.0, 4.0],
+         "std_error": 0.1, "stability": [0.9, 0.95, 0.7], "std_stability": 0.01,
+         "chosen": [False, True, False]}
+    )  # fmt: skip
+    results.attrs = {
+        "criterion": "stability", "best_n_components": 4, "stability": 4,
+        "elbow": 4, "relative_decrease": 6,
+    }  # fmt: skip
+    monkeypatch.setattr(
+        model_selection, "select_n_components", lambda *args, **kwargs: results
+    )
+    assert main(["select-k", str(npz), "--k", "2:6:2"]) == 0
+    out = capsys.readouterr().out
+    assert "the criteria disagree:" in out
+    assert "  stability 4: the largest K whose primitives come out the same" in out
+    assert "  relative-decrease 6: the paper's rule" in out
+    assert "note:" not in out
 
 
 def test_select_k_progress_on_a_terminal(npz, capsys, monkeypatch):
@@ -333,9 +379,122 @@ def _file(tmp_path, name, content):
     ],
 )
 def test_unreadable_data_is_a_clean_error(tmp_path, make, message, capsys):
-    argv = ["fit", make(tmp_path), "-k", "2", "--out", str(tmp_path / "m.joblib")]
+    out = tmp_path / "m.joblib"
+    argv = ["fit", make(tmp_path), "-k", "2", "--out", str(out)]
     assert main(argv) == 1
-    assert message in _error_of(capsys)
+    err = _error_of(capsys)
+    assert message in err and len(err.splitlines()) == 1
+    assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        # A row with a field too many, and one with a field too few.
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n0,0,1\n0,1,1,5\n"),
+            "Expected 3 fields in line 3, saw 4",
+        ),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx,vy\n0,0,1,2\n0,1,1\n"),
+            "in column 'vy' at t = 1 (line 3)",
+        ),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n0,0,1\n0,1,nan\n0,2,1\n"),
+            "has the value nan in column 'vx' at t = 1",
+        ),
+        (
+            lambda tmp: _file(tmp, "x.csv", "sample,t,vx,letter\n0,0,1,a\n0,1,1,\n"),
+            "has no letter at line 3",
+        ),
+        (lambda tmp: _file(tmp, "x.csv", "sample,t,vx\n"), "a header but no rows"),
+        (lambda tmp: _file(tmp, "x.csv", "\n"), "holds no table"),
+        (lambda tmp: _file(tmp, "x.csv", b""), "is empty"),
+        (lambda tmp: _file(tmp, "x.npz", b""), "is empty"),
+        (lambda tmp: _file(tmp, "x.mat", b""), "is empty"),
+        (lambda tmp: str(tmp), "is a folder, not a data file"),
+    ],
+)
+def test_bad_data_files_are_one_line_errors(tmp_path, make, message, capsys):
+    spec = make(tmp_path)
+    out = tmp_path / "m.joblib"
+    assert main(["fit", spec, "-k", "2", "--out", str(out)]) == 1
+    err = _error_of(capsys)
+    assert message in err and len(err.splitlines()) == 1, err
+    assert not out.exists()
+
+
+def test_nan_inside_npz_and_mat_trajectories(tmp_path, data, capsys):
+    X = data.data.copy()
+    X[2, 1, 7] = np.nan
+    np.savez(tmp_path / "nan.npz", X=X)
+    cells = np.empty((1, 2), dtype=object)
+    cells[0, 0] = np.ones((3, 10))
+    cells[0, 1] = np.full((3, 10), np.nan)
+    key = np.empty((1, 1), dtype=object)
+    key[0, 0] = "a"
+    scipy.io.savemat(
+        tmp_path / "nan.mat",
+        {"mixout": cells, "consts": {"charlabels": np.ones((1, 2)), "key": key}},
+    )
+    for name, message in [
+        ("nan.npz", "sample 2, channel 1, time step 7 is nan"),
+        ("nan.mat", "mixout cell 1 holds NaN"),
+    ]:
+        out = tmp_path / "m.joblib"
+        assert main(["fit", str(tmp_path / name), "-k", "2", "--out", str(out)]) == 1
+        err = _error_of(capsys)
+        assert message in err and len(err.splitlines()) == 1, err
+        assert not out.exists()
+
+
+@pytest.mark.parametrize(
+    "extra, message",
+    [
+        (["--classes", "a,f"], "--classes: unknown letter(s) f; the letters are a,b"),
+        (["--classes", "25"], "--classes 25: give a number from 1 to 20"),
+        (["--channels", "x,speed"], "--channels: Unknown channel 'speed'"),
+    ],
+)
+def test_bad_character_trajectories_options(tmp_path, extra, message, capsys):
+    argv = ["fit", "character-trajectories", "--data-home", str(tmp_path), *extra]
+    assert main([*argv, "-k", "2", "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert message in err and len(err.splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_broken_arff_file_is_a_one_line_error(tmp_path, capsys):
+    for split in ("TRAIN", "TEST"):
+        for dim in (1, 2, 3):
+            name = f"CharacterTrajectoriesDimension{dim}_{split}.arff"
+            (tmp_path / name).write_text("@relation x\n@attribute a numeric\n")
+    argv = ["fit", "character-trajectories", "--data-home", str(tmp_path)]
+    assert main([*argv, "-k", "2", "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert "CharacterTrajectoriesDimension1_TRAIN.arff" in err
+    assert len(err.splitlines()) == 1, err
+    assert not (tmp_path / "m.joblib").exists()
+
+
+def test_missing_character_trajectories_speaks_in_options(
+    tmp_path, monkeypatch, capsys
+):
+    from shiftnmf.datasets import _character_trajectories as ct
+
+    # A port nobody listens on: the download fails at once, without network.
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    monkeypatch.setattr(ct, "_DEFAULT_URLS", (f"http://127.0.0.1:{port}/x.mat",))
+    home = tmp_path / "shiftnmf_data"
+    argv = ["fit", "character-trajectories", "--data-home", str(home), "-k", "2"]
+    assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert "--data-home" in err and "SHIFTNMF_DATA" in err
+    assert "download_if_missing" not in err and "data_home" not in err
+    assert len(err.splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
 
 
 def test_npz_with_unnamed_arrays_is_a_clean_error(tmp_path, data, capsys):
@@ -360,7 +519,8 @@ def test_invalid_settings_are_clean_errors(tmp_path, npz, extra, message, capsys
 
 
 def test_missing_model_and_unwritable_output(tmp_path, npz, capsys):
-    argv = ["generate", str(tmp_path / "nope.joblib"), "--class", "a", "--out", "x"]
+    out = str(tmp_path / "x.csv")
+    argv = ["generate", str(tmp_path / "nope.joblib"), "--class", "a", "--out", out]
     assert main(argv) == 1
     assert "No model file" in _error_of(capsys)
     out = tmp_path / "no" / "such" / "dir" / "m.joblib"
@@ -393,3 +553,159 @@ def test_warnings_are_one_line_messages(tmp_path, npz):
     assert result.returncode == 0
     assert result.stderr.startswith("shiftnmf: warning: ShiftSemiNMF did not converge")
     assert len(result.stderr.splitlines()) == 1
+
+
+# ------------------------------------------------------------ model files
+
+
+def _one_line_error(capsys):
+    err = _error_of(capsys)
+    assert len(err.splitlines()) == 1, err
+    return err
+
+
+@pytest.mark.parametrize(
+    "name, content, message",
+    [
+        ("random.joblib", bytes(range(256)) * 8, "not a joblib/pickle model file"),
+        ("empty.joblib", b"", "is empty"),
+        ("table.csv", b"sample,t,x\n0,0,1\n", "not a joblib/pickle model file"),
+        ("empty.zip", b"PK\x05\x06" + bytes(18), "not a joblib/pickle model file"),
+        ("random.skops", bytes(range(256)), "not a skops model file"),
+    ],
+)
+def test_generate_from_a_bad_model_file(tmp_path, name, content, message, capsys):
+    if name.endswith(".skops"):
+        pytest.importorskip("skops.io")
+    model = tmp_path / name
+    model.write_bytes(content)
+    out = tmp_path / "new.csv"
+    assert main(["generate", str(model), "--class", "a", "--out", str(out)]) == 1
+    err = _one_line_error(capsys)
+    assert err.startswith("shiftnmf generate: error: ")
+    assert str(model) in err and message in err
+    assert not out.exists()
+
+
+def test_generate_from_a_truncated_model(tmp_path, pipeline_file, capsys):
+    content = pipeline_file.read_bytes()
+    pipeline_file.write_bytes(content[: len(content) // 2])
+    out = tmp_path / "new.csv"
+    argv = ["generate", str(pipeline_file), "--class", "a", "--out", str(out)]
+    assert main(argv) == 1
+    assert "damaged" in _one_line_error(capsys)
+    assert not out.exists()
+
+
+def test_fit_to_skops_without_skops_is_refused_before_the_fit(
+    tmp_path, npz, monkeypatch, capsys
+):
+    def no_fit(*args, **kwargs):
+        raise AssertionError("the fit must not start")
+
+    monkeypatch.setattr(ShiftSemiNMF, "fit", no_fit)
+    monkeypatch.setitem(sys.modules, "skops", None)
+    monkeypatch.setitem(sys.modules, "skops.io", None)
+    out = tmp_path / "m.skops"
+    assert main(["fit", str(npz), "-k", "2", "--out", str(out)]) == 1
+    err = _one_line_error(capsys)
+    assert "--out" in err and "skops" in err and "pip install" in err
+    assert not out.exists()
+
+
+# ------------------------------------------------------------------ writes
+
+
+def test_unwritable_output_is_refused_before_the_work(
+    tmp_path, npz, pipeline_file, monkeypatch, capsys
+):
+    # Tests may run as root, whom read-only modes do not stop: a "folder" that
+    # is a regular file stops everyone.
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+
+    def no_fit(*args, **kwargs):
+        raise AssertionError("the fit must not start")
+
+    monkeypatch.setattr(ShiftSemiNMF, "fit", no_fit)
+    out = blocker / "m.joblib"
+    assert main(["fit", str(npz), "-k", "2", "--out", str(out)]) == 1
+    assert f"Cannot write {out}" in _one_line_error(capsys)
+    csv, png = str(blocker / "x.csv"), str(blocker / "x.png")
+    for extra in (["--out", csv], ["--out", "x.csv", "--figure", png]):
+        argv = ["generate", str(pipeline_file), "--class", "a", *extra]
+        assert main(argv) == 1
+        assert "is not a folder" in _one_line_error(capsys)
+    assert main(["demo", "--out", str(blocker)]) == 1
+    assert "it is a file" in _one_line_error(capsys)
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".npz"])
+def test_interrupted_generate_keeps_the_old_output(
+    tmp_path, pipeline_file, suffix, monkeypatch, capsys
+):
+    out = tmp_path / f"new{suffix}"
+    out.write_text("old content")
+
+    def write_half_then_fail(self_or_file, *args, **kwargs):
+        target = args[0] if suffix == ".csv" else self_or_file
+        with open(target, "w") as f:
+            f.write("half")
+        raise KeyboardInterrupt
+
+    if suffix == ".csv":
+        monkeypatch.setattr(pd.DataFrame, "to_csv", write_half_then_fail)
+    else:
+        monkeypatch.setattr(np, "savez", write_half_then_fail)
+    argv = ["generate", str(pipeline_file), "--class", "a", "--out", str(out)]
+    assert main(argv) == 130
+    assert "interrupted" in _error_of(capsys)
+    assert out.read_text() == "old content"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [
+        "new" + suffix,
+        "pipeline.joblib",
+    ]
+
+
+def test_csv_output_names_the_channels_and_writes_no_negative_zero(tmp_path):
+    X = np.zeros((1, 2, 3))
+    X[0, 0] = [-0.0, 1.5, -2.0]
+    out = write_trajectories(tmp_path / "x.csv", X, ["a"])
+    text = out.read_text()
+    assert text.splitlines()[0] == "sample,t,x velocity,y velocity,letter"
+    assert "-0.0" not in text and "-2.0" in text
+
+
+# ------------------------------------------------------------------ figures
+
+
+def test_generate_figure_from_a_fitted_model(tmp_path, npz, capsys):
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main([*argv, "-q"]) == 0
+    pipe = joblib.load(model)
+    assert pipe.channel_names_ == ["x velocity", "y velocity"]
+    assert len(pipe.example_trajectories_) == len(pipe.example_labels_) > 0
+    out, png = tmp_path / "new.csv", tmp_path / "new.png"
+    argv = ["generate", str(model), "--class", "1", "--n", "7", "--out", str(out)]
+    assert main([*argv, "--figure", str(png)]) == 0
+    printed = capsys.readouterr().out
+    assert f"figure of their pen paths: {png}" in printed
+    assert png.stat().st_size > 0
+    assert pd.read_csv(out).columns.tolist()[2:4] == ["x velocity", "y velocity"]
+
+
+def test_generate_from_a_writing_mode_pipeline(tmp_path, data):
+    pipe = shiftnmf.make_generator(
+        primitives=ShiftSemiNMF(
+            n_components=2, atom_length=8, max_iter=15, random_state=0
+        ),
+        random_state=0,
+    ).fit(data.data, np.array(["a", "b"])[data.target])
+    model = tmp_path / "modes.joblib"
+    joblib.dump(pipe, model)
+    out = tmp_path / "a.npz"
+    argv = ["generate", str(model), "--class", "a", "--n", "3", "--out", str(out)]
+    assert main([*argv, "-q"]) == 0
+    with np.load(out) as saved:
+        assert saved["X"].shape == (3, 2, 40)
