@@ -14,8 +14,9 @@ classes, which need fewer distinct strokes.
 # --------------------------------
 # Every letter of the first 5 and 10 classes of the key (what
 # ``fetch_character_trajectories(classes=5)`` and ``classes=10`` load) and of
-# all 20, for ``K = 5, 10, ..., 30``. A fit takes seconds; a slightly looser
-# stopping rule (``tol=1e-3``) keeps the eighteen within a few minutes.
+# all 20, for ``K = 5, 10, ..., 30``. A fit takes seconds; a looser stopping
+# rule (``tol=2e-3``, at most 100 iterations) keeps the eighteen within a few
+# minutes.
 # ``benchmarks/bench_cost_vs_k.py`` prints the same table with the default
 # ``tol=1e-4``.
 import warnings
@@ -36,7 +37,7 @@ for n_classes in (5, 10, 20):
     X_subset = X[np.isin(y, letters.target_names[:n_classes])]
     cost[n_classes], error[n_classes] = [], []
     for k in n_components:
-        model = ShiftSemiNMF(n_components=k, tol=1e-3, random_state=0)
+        model = ShiftSemiNMF(n_components=k, tol=2e-3, max_iter=100, random_state=0)
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)
             model.fit(X_subset)
