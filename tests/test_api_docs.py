@@ -15,6 +15,7 @@ API_PAGE = Path(__file__).resolve().parents[1] / "doc" / "api.rst"
 PUBLIC_MODULES = [
     "shiftnmf",
     "shiftnmf.datasets",
+    "shiftnmf.metrics",
     "shiftnmf.model_selection",
     "shiftnmf.persistence",
     "shiftnmf.plotting",
