@@ -10,11 +10,10 @@ from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
 from . import _writing_modes
-from ._sampler import check_every_class_has_events, requested_classes
-from ._validation import validate_activations
+from ._class_sampling import ClassSamplerMixin, requested_classes
 
 
-class WritingModeSampler(BaseEstimator):
+class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     r"""Generate activation codes of a class from a mixture of writing modes.
 
     The samples of a class are not all written one way: one stroke may be coded
@@ -167,17 +166,9 @@ class WritingModeSampler(BaseEstimator):
         self : object
             Fitted sampler.
         """
-        if y is None:
-            raise ValueError(
-                f"{type(self).__name__} requires y to be passed, but the target y "
-                "is None."
-            )
-        H3, y = validate_activations(self, H, reset=True, y=y)
+        H3, class_index = self._validate_classes(H, y)
         rng = check_random_state(self.random_state)
-        self.classes_, class_index = np.unique(y, return_inverse=True)
-        check_every_class_has_events(self.classes_, H3, class_index)
         n_classes = len(self.classes_)
-        self.class_prior_ = np.bincount(class_index, minlength=n_classes) / len(y)
         self.mode_labels_ = np.zeros(len(y), dtype=np.intp)
         mode_class, mode_weight, parts = [], [], []
         rows, columns, n_slots = [], [], 0
@@ -210,9 +201,6 @@ class WritingModeSampler(BaseEstimator):
         self.patterns_ = sparse.csr_array(
             (np.ones(len(rows)), (rows, columns)), shape=(len(y), n_slots)
         )
-        # Training samples grouped by class, to draw the patterns of a class.
-        self._by_class = np.argsort(class_index, kind="stable")
-        self._class_sizes = np.bincount(class_index, minlength=n_classes)
         self._shape = H3.shape[1:]
         self._dtype = H3.dtype
         return self
@@ -240,16 +228,11 @@ class WritingModeSampler(BaseEstimator):
             Class of each sample.
         """
         check_is_fitted(self)
-        rng = check_random_state(
-            self.random_state if random_state is None else random_state
-        )
+        rng = self._sampling_rng(random_state)
         class_index = requested_classes(self, n_samples, y, rng)
-        sizes = self._class_sizes[class_index]
-        starts = (np.cumsum(self._class_sizes) - self._class_sizes)[class_index]
-        pick = np.minimum((rng.random_sample(n_samples) * sizes).astype(int), sizes - 1)
         codes = _writing_modes.draw_codes(
             self.slots_,
-            self.patterns_[self._by_class[starts + pick]],
+            self.patterns_[self._draw_members(class_index, rng)],
             (n_samples,) + self._shape,
             rng,
             self.time_scale,
@@ -257,10 +240,3 @@ class WritingModeSampler(BaseEstimator):
             self._dtype,
         )
         return codes, self.classes_[class_index]
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.required = True
-        tags.input_tags.positive_only = True
-        tags.input_tags.three_d_array = True
-        return tags

@@ -5,15 +5,15 @@ from numbers import Integral, Real
 import numpy as np
 from scipy import sparse
 from sklearn.base import BaseEstimator, _fit_context
-from sklearn.utils import Bunch, check_random_state
+from sklearn.utils import Bunch
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
 from . import _alignment, _integrate_fire
-from ._validation import validate_activations
+from ._class_sampling import ClassSamplerMixin, requested_classes
 
 
-class IntegrateFireSampler(BaseEstimator):
+class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
     r"""Generate activation codes of a class with integrate-and-fire neurons.
 
     :meth:`fit` computes, per class, the intensity matrix :math:`\hat I_{kt}`
@@ -207,16 +207,8 @@ class IntegrateFireSampler(BaseEstimator):
         self : object
             Fitted sampler.
         """
-        if y is None:
-            raise ValueError(
-                f"{type(self).__name__} requires y to be passed, but the target y "
-                "is None."
-            )
-        H3, y = validate_activations(self, H, reset=True, y=y)
-        self.classes_, class_index = np.unique(y, return_inverse=True)
-        check_every_class_has_events(self.classes_, H3, class_index)
+        H3, class_index = self._validate_classes(H, y)
         n_classes = len(self.classes_)
-        self.class_prior_ = np.bincount(class_index, minlength=n_classes) / len(y)
         self.intensity_, self.scaling_, counts = _alignment.class_event_statistics(
             H3, class_index, n_classes
         )
@@ -230,9 +222,6 @@ class IntegrateFireSampler(BaseEstimator):
             events = H3.reshape(H3.shape[0], -1)
             self._amplitudes = sparse.csr_array(events.astype(np.float64))
             self._events = sparse.csr_array((events > 0).astype(np.float64))
-            # Training samples grouped by class, to draw anchors of a class at once.
-            self._by_class = np.argsort(class_index, kind="stable")
-            self._class_sizes = np.bincount(class_index, minlength=n_classes)
         return self
 
     def simulate(self, n_samples=1, y=None, random_state=None):
@@ -260,21 +249,14 @@ class IntegrateFireSampler(BaseEstimator):
             ``n_neighbors=None``).
         """
         check_is_fitted(self)
-        rng = check_random_state(
-            self.random_state if random_state is None else random_state
-        )
+        rng = self._sampling_rng(random_state)
         class_index = requested_classes(self, n_samples, y, rng)
         if self.n_neighbors is None:
             anchors = None
             drive = self.intensity_[class_index]
             amplitudes = self.smoothed_scaling_[class_index]
         else:
-            sizes = self._class_sizes[class_index]
-            starts = (np.cumsum(self._class_sizes) - self._class_sizes)[class_index]
-            pick = np.minimum(
-                (rng.random_sample(n_samples) * sizes).astype(int), sizes - 1
-            )
-            anchors = self._by_class[starts + pick]
+            anchors = self._draw_members(class_index, rng)
             drive, amplitudes = self._neighbourhood_drive(anchors)
         shape = drive.shape
         if self.threshold_sharing == "shared":
@@ -333,50 +315,3 @@ class IntegrateFireSampler(BaseEstimator):
         """
         result = self.simulate(n_samples, y=y, random_state=random_state)
         return result.codes, result.labels
-
-    def __sklearn_tags__(self):
-        tags = super().__sklearn_tags__()
-        tags.target_tags.required = True
-        tags.input_tags.positive_only = True
-        tags.input_tags.three_d_array = True
-        return tags
-
-
-def requested_classes(sampler, n_samples, y, rng):
-    """Class index of every sample to draw, after checking the request.
-
-    ``y`` is one label for all samples, one label per sample, or None to draw
-    the classes from ``sampler.class_prior_``.
-    """
-    if (
-        not isinstance(n_samples, Integral)
-        or isinstance(n_samples, bool)
-        or n_samples < 1
-    ):
-        raise ValueError(
-            f"n_samples must be a positive integer; got {n_samples!r}. The "
-            "sampling requires at least one sample."
-        )
-    if y is None:
-        return rng.choice(len(sampler.classes_), size=n_samples, p=sampler.class_prior_)
-    if np.ndim(y) == 0:
-        return np.full(n_samples, _alignment.encode_labels(sampler.classes_, [y])[0])
-    if np.ndim(y) != 1 or len(y) != n_samples:
-        raise ValueError(
-            f"y must be one label or one label per sample ({n_samples}); "
-            f"got an array of shape {np.shape(y)}."
-        )
-    return _alignment.encode_labels(sampler.classes_, y)
-
-
-def check_every_class_has_events(classes, H, class_index):
-    """Raise if some class has no event at all: nothing to learn its timing from."""
-    events = np.bincount(
-        class_index, weights=np.count_nonzero(H, axis=(1, 2)), minlength=len(classes)
-    )
-    if np.any(events == 0):
-        empty = classes[events == 0].tolist()
-        raise ValueError(
-            f"Class(es) {empty[:10]} have no events (all their codes are 0), so "
-            "there is nothing to generate them from."
-        )
