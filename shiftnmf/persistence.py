@@ -56,8 +56,10 @@ class ModelFileError(ValueError):
 TRUSTED_TYPES = (
     "scipy.sparse._csr.csr_array",
     "shiftnmf._aligner.ActivityAligner",
+    "shiftnmf._mode_sampler.WritingModeSampler",
     "shiftnmf._sampler.IntegrateFireSampler",
     "shiftnmf._shift_semi_nmf.ShiftSemiNMF",
+    "shiftnmf._writing_modes.Slots",
 )
 
 

@@ -8,7 +8,12 @@ import pytest
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
 
-from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
+from shiftnmf import (
+    ActivityAligner,
+    IntegrateFireSampler,
+    ShiftSemiNMF,
+    WritingModeSampler,
+)
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.persistence import (
     TRUSTED_TYPES,
@@ -36,12 +41,16 @@ def model(data):
     ).fit(data.data)
 
 
-@pytest.fixture(scope="module")
-def pipeline(data):
+@pytest.fixture(
+    scope="module",
+    params=[IntegrateFireSampler, WritingModeSampler],
+    ids=lambda sampler: sampler.__name__,
+)
+def pipeline(data, request):
     return make_pipeline(
         ShiftSemiNMF(n_components=3, atom_length=16, max_iter=20, random_state=0),
         ActivityAligner(),
-        IntegrateFireSampler(random_state=0),
+        request.param(random_state=0),
     ).fit(data.data, data.target)
 
 
