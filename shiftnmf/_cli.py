@@ -643,15 +643,10 @@ def _cmd_fit(args):
                     "--generative needs class labels: use character-trajectories, "
                     "a .csv with a letter column, a .mat file, or an .npz with y."
                 )
-            from sklearn.pipeline import make_pipeline
+            from ._generate import make_generator
 
-            from ._aligner import ActivityAligner
-            from ._sampler import IntegrateFireSampler
-
-            saved = make_pipeline(
-                model,
-                ActivityAligner(),
-                IntegrateFireSampler(random_state=args.random_state),
+            saved = make_generator(
+                args.generator, primitives=model, random_state=args.random_state
             ).fit(X, y)
             # For `generate`: the channel names of its CSV and the real letters
             # of the top row of its figure.
@@ -1045,9 +1040,17 @@ def build_parser():
     fit.add_argument(
         "--generative",
         action="store_true",
-        help="fit the whole model (primitives, per-class alignment and the "
-        "integrate-and-fire sampler) so that `shiftnmf generate MODEL` works; "
-        "needs class labels in DATA",
+        help="fit the whole model (primitives, per-class alignment and a "
+        "sampler of events, see --generator) so that `shiftnmf generate MODEL` "
+        "works; needs class labels in DATA",
+    )
+    fit.add_argument(
+        "--generator",
+        choices=("modes", "paper", "neighbourhoods"),
+        default="modes",
+        help="with --generative: the writing-mode sampler (modes), the paper's "
+        "integrate-and-fire model (paper) or integrate-and-fire driven by "
+        "neighbourhoods (default: %(default)s; see shiftnmf.make_generator)",
     )
     fit.set_defaults(run=_cmd_fit)
 
@@ -1118,7 +1121,9 @@ def build_parser():
         parents=[common],
         help="generate new movements of a class from a fitted pipeline",
         description="Generate N trajectories of a class from MODEL, a fitted "
-        "pipeline ShiftSemiNMF -> ActivityAligner -> IntegrateFireSampler.",
+        "pipeline ShiftSemiNMF -> ActivityAligner -> sampler (from `shiftnmf fit "
+        "--generative`, or shiftnmf.make_generator() saved with "
+        "shiftnmf.persistence.save_model).",
     )
     generate.add_argument("model", metavar="MODEL", help="model file")
     generate.add_argument(

@@ -13,7 +13,12 @@ import scipy.io
 from sklearn.pipeline import make_pipeline
 
 import shiftnmf
-from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF
+from shiftnmf import (
+    ActivityAligner,
+    IntegrateFireSampler,
+    ShiftSemiNMF,
+    WritingModeSampler,
+)
 from shiftnmf._cli import load_data, main, write_trajectories
 from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
 
@@ -300,11 +305,19 @@ def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
     assert "IntegrateFireSampler" in _error_of(capsys)
 
 
-def test_fit_generative_then_generate_from_the_command_line(tmp_path, npz):
+@pytest.mark.parametrize(
+    "generator, sampler",
+    [(None, WritingModeSampler), ("paper", IntegrateFireSampler)],
+)
+def test_fit_generative_then_generate_from_the_command_line(
+    tmp_path, npz, generator, sampler
+):
     model = tmp_path / "pipe.joblib"
     argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    if generator is not None:
+        argv += ["--generator", generator]
     assert main([*argv, "-q"]) == 0
-    assert isinstance(joblib.load(model)[-1], IntegrateFireSampler)
+    assert isinstance(joblib.load(model)[-1], sampler)
     out = tmp_path / "new.npz"
     argv = ["generate", str(model), "--class", "1", "--n", "4", "--out", str(out)]
     assert main([*argv, "-q"]) == 0
