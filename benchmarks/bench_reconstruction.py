@@ -32,7 +32,8 @@ Run from the repository root, with the shared copy of the data::
 
 ``--configs`` picks configurations by name (default: all, about 20 s each on
 this 2-core machine); ``--per-class`` prints the recognition of every class for
-the first one. Everything is seeded (``random_state=0``).
+the first one, beside that of the real test letters of the class. Everything
+is seeded (``random_state=0``).
 """
 
 import argparse
@@ -87,6 +88,10 @@ CONFIGS = {
     "K 40": dict(n_components=40),
     "c 0.1, a 0.3, L 48": dict(competition=0.1, alpha=0.3, atom_length=48),
     "L 48": dict(atom_length=48),
+    "L 24": dict(atom_length=24),
+    "L 24, c 0.1": dict(atom_length=24, competition=0.1),
+    "tol 1e-5": dict(tol=1e-5),
+    "n_init 3": dict(n_init=3),
 }
 
 
@@ -147,6 +152,8 @@ def main(argv=None):
     test = fetch_character_trajectories(subset="test", data_home=args.data_home)
     judge = pen_shape_classifier().fit(train.data, train.target)
     ceiling = judge.score(test.data, test.target)
+    real_correct = judge.predict(test.data) == test.target
+    real_per_class = [real_correct[test.target == c].mean() for c in train.target_names]
     real_pr = class_precision_recall(train.data, train.target, test)
     print(
         f"real test letters recognised {ceiling:.3f}; real training letters as "
@@ -170,9 +177,11 @@ def main(argv=None):
             flush=True,
         )
     if args.per_class:
-        print(f"per class ({first['name']}):")
-        for c, value in zip(train.target_names, first["per_class"], strict=True):
-            print(f"  {c}: {value:.2f}")
+        print(f"recognised per class ({first['name']}; real test letters):")
+        for c, value, real in zip(
+            train.target_names, first["per_class"], real_per_class, strict=True
+        ):
+            print(f"  {c}: {value:.2f} ({real:.2f})")
 
 
 if __name__ == "__main__":
