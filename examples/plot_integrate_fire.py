@@ -17,8 +17,11 @@ placed at those spikes make the new letter.
 # ----------------------------
 # Primitives, alignment and sampler are fitted in one go on 30 letters of each
 # of five classes (a subsample, to keep the example short).
+import warnings
+
 import matplotlib.pyplot as plt
 import numpy as np
+from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import train_test_split
 
 from shiftnmf import ShiftSemiNMF, make_generator
@@ -37,7 +40,12 @@ pipe = make_generator(
     "paper",
     primitives=ShiftSemiNMF(n_components=10, max_iter=300, random_state=0),
     random_state=0,
-).fit(X, y)
+)
+with warnings.catch_warnings():
+    # The paper aligns once; the aligner warns that more passes would move
+    # the spikes further.
+    warnings.simplefilter("ignore", ConvergenceWarning)
+    pipe.fit(X, y)
 
 # %%
 # One run of the neurons for an "a"
@@ -56,11 +64,22 @@ print("spikes per primitive:", simulation.spikes[0].sum(axis=1))
 # map them back to velocities (the aligner's frame is the class's average time
 # frame, and :meth:`~shiftnmf.ShiftSemiNMF.inverse_transform` places the
 # primitives). Integrated, they draw the new letter, here beside a real one.
+#
+# Beside it, an "a" from the default generator, the writing-mode sampler
+# (``make_generator()``), fitted on the same primitives: it draws the events
+# of one way of writing the class instead of running neurons on the
+# class-wide intensity.
 generated = pipe[:-1].inverse_transform(simulation.codes)
+default = make_generator(primitives=pipe[0], random_state=0)
+default[1:].fit(pipe[0].transform(X), y)
+default_codes, _ = default[-1].sample(1, y="a", random_state=0)
+from_modes = default[:-1].inverse_transform(default_codes)
 real = np.flatnonzero(y == "a")[:1]
-fig, (left, right) = plt.subplots(1, 2, figsize=(7, 3.5), layout="constrained")
-plot_trajectories(X[real], ax=left, color="black")
-plot_trajectories(generated, ax=right)
-left.set_title('a real "a"')
-right.set_title("generated from the spikes above")
+fig, axes = plt.subplots(1, 3, figsize=(10, 3.5), layout="constrained")
+plot_trajectories(X[real], ax=axes[0], color="black")
+plot_trajectories(generated, ax=axes[1])
+plot_trajectories(from_modes, ax=axes[2], color="tab:green")
+axes[0].set_title('a real "a"')
+axes[1].set_title("paper: from the spikes above")
+axes[2].set_title("default: writing modes")
 plt.show()

@@ -23,7 +23,7 @@ PAPER_SAMPLER = {
     "n_neighbors": None,
     "threshold_sharing": "shared",
     "leak": 0.1,
-    "threshold_mean": 0.3,
+    "threshold_mean": 0.2,
     "threshold_std": 0.05,
     "refractory": 16,
     "amplitude_smoothing": 2.0,
