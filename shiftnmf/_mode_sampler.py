@@ -47,7 +47,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
 
     Parameters
     ----------
-    n_modes : int, default=12
+    n_modes : int, default=20
         Largest number of modes per class.
     min_mode_size : int, default=3
         Fewest samples a mode may hold: smaller ones are merged into their
@@ -61,7 +61,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         Standard deviation, in steps, of the smoothing of the event counts
         whose hills are the slots. Larger values merge nearby slots of one
         primitive.
-    time_scale : float, default=1.0
+    time_scale : float, default=0.5
         Factor on every slot's time spread when drawing: 0 puts every event at
         its slot's mean time, 1 draws with the spread of the training events.
     amplitude_scale : float, default=0.0
@@ -134,11 +134,11 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
 
     def __init__(
         self,
-        n_modes=12,
+        n_modes=20,
         min_mode_size=3,
         mode_smoothing=8.0,
         slot_width=2.0,
-        time_scale=1.0,
+        time_scale=0.5,
         amplitude_scale=0.0,
         random_state=None,
     ):
