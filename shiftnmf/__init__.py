@@ -4,14 +4,17 @@ Learn short primitives with a shift-invariant semi-NMF (:class:`ShiftSemiNMF`),
 model the timing of their activations per class, and generate new movements.
 """
 
-from ._aligner import ActivityAligner
 from ._events import activations_to_events, events_to_activations
-from ._generate import generate, make_generator
-from ._mode_sampler import WritingModeSampler
 from ._position import velocity_to_position
-from ._sampler import IntegrateFireSampler
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
+from .generation import (
+    IntegrateFireSampler,
+    WritingModeSampler,
+    generate,
+    make_generator,
+)
+from .timing import ActivityAligner
 
 __version__ = "0.1.0.dev0"
 

@@ -426,10 +426,9 @@ def _demo_generate(data, model, codes, random_state, n_per_class=5):
     """
     from sklearn.pipeline import Pipeline
 
-    from ._aligner import ActivityAligner
-    from ._generate import generate
-    from ._sampler import IntegrateFireSampler
+    from .generation import IntegrateFireSampler, generate
     from .model_selection import match_primitives
+    from .timing import ActivityAligner
 
     y = data.target
     aligner = ActivityAligner()
@@ -643,7 +642,7 @@ def _cmd_fit(args):
                     "--generative needs class labels: use character-trajectories, "
                     "a .csv with a letter column, a .mat file, or an .npz with y."
                 )
-            from ._generate import make_generator
+            from .generation import make_generator
 
             saved = make_generator(
                 args.generator, primitives=model, random_state=args.random_state
@@ -790,7 +789,7 @@ def _cmd_generate(args):
 
     import shiftnmf
 
-    from ._generate import _SAMPLERS
+    from .generation._generate import _SAMPLERS
     from .persistence import load_model
 
     _check_output(args.out, (".csv", ".npz"), "--out")

@@ -55,11 +55,11 @@ class ModelFileError(ValueError):
 #: skops does not trust by itself (a sparse array is plain data).
 TRUSTED_TYPES = (
     "scipy.sparse._csr.csr_array",
-    "shiftnmf._aligner.ActivityAligner",
-    "shiftnmf._mode_sampler.WritingModeSampler",
-    "shiftnmf._sampler.IntegrateFireSampler",
+    "shiftnmf.generation._integrate_fire_sampler.IntegrateFireSampler",
+    "shiftnmf.generation._mode_sampler.WritingModeSampler",
     "shiftnmf._shift_semi_nmf.ShiftSemiNMF",
-    "shiftnmf._writing_modes.Slots",
+    "shiftnmf.generation._writing_modes.Slots",
+    "shiftnmf.timing._aligner.ActivityAligner",
 )
 
 

@@ -5,8 +5,8 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.exceptions import ConvergenceWarning
 
-from shiftnmf import ActivityAligner
-from shiftnmf import _alignment as alignment
+from shiftnmf import ActivityAligner, _class_statistics
+from shiftnmf.timing import _warping as alignment
 
 from ._timing_data import (
     make_timing_data,
@@ -79,7 +79,7 @@ def test_aligned_matrices_are_those_of_the_fitted_warps(jittered, fitted):
     aligned = alignment.warp_codes(
         spikes, fitted.offsets_, fitted.stretches_, np.float64
     )
-    intensity, scaling, _ = alignment.class_event_statistics(
+    intensity, scaling, _ = _class_statistics.class_event_statistics(
         aligned, jittered.class_index, 3
     )
     assert_allclose(fitted.aligned_intensity_, intensity)
@@ -96,7 +96,9 @@ def test_fit_transform_agrees_with_fit_then_transform(jittered):
 
 def test_transform_of_training_data_reproduces_fitted_warps(jittered, fitted):
     aligned = fitted.transform(jittered.H, jittered.y)
-    intensity, _, _ = alignment.class_event_statistics(aligned, jittered.class_index, 3)
+    intensity, _, _ = _class_statistics.class_event_statistics(
+        aligned, jittered.class_index, 3
+    )
     # The fit converged, so re-aligning moves at most a few spikes by a step.
     assert np.abs(intensity - fitted.aligned_intensity_).sum() < 0.1 * 3 * 4
 

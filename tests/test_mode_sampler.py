@@ -6,7 +6,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.pipeline import make_pipeline
 
 from shiftnmf import ActivityAligner, WritingModeSampler
-from shiftnmf import _writing_modes as writing_modes
+from shiftnmf.generation import _writing_modes as writing_modes
 
 from ._timing_data import make_timing_data
 

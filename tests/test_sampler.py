@@ -6,7 +6,7 @@ from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.pipeline import make_pipeline
 
 from shiftnmf import ActivityAligner, IntegrateFireSampler
-from shiftnmf import _integrate_fire as integrate_fire
+from shiftnmf.generation import _integrate_fire as integrate_fire
 
 from ._timing_data import make_timing_data
 

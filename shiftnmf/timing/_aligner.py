@@ -9,8 +9,9 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils._param_validation import Interval
 from sklearn.utils.validation import check_is_fitted
 
-from . import _alignment
-from ._validation import validate_activations
+from .. import _class_statistics
+from .._validation import validate_activations
+from . import _warping
 
 
 def _check_bounds(offset_bounds, stretch_bounds, grid_size):
@@ -212,7 +213,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         )
         self.classes_, class_index = np.unique(y, return_inverse=True)
         n_classes = len(self.classes_)
-        self.intensity_, _, _ = _alignment.class_event_statistics(
+        self.intensity_, _, _ = _class_statistics.class_event_statistics(
             H3, class_index, n_classes
         )
         (
@@ -222,7 +223,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             self.aligned_scaling_,
             self.n_iter_,
             converged,
-        ) = _alignment.fit_alignment(
+        ) = _warping.fit_alignment(
             H3,
             class_index,
             n_classes,
@@ -242,7 +243,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
                 ConvergenceWarning,
                 stacklevel=2,
             )
-        self._templates = _alignment.smooth_templates(
+        self._templates = _warping.smooth_templates(
             self.aligned_intensity_, self.template_smoothing
         )
         return self
@@ -288,14 +289,14 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         H3, y = validate_activations(self, H, reset=False, y=y)
-        spikes = _alignment.spike_trains(H3)
+        spikes = _warping.spike_trains(H3)
         settings = self._optimiser_settings()
         if y is None:
             best = np.full(H3.shape[0], -np.inf)
             offsets = np.zeros(H3.shape[0])
             stretches = np.ones(H3.shape[0])
             for c in range(len(self.classes_)):
-                class_offsets, class_stretches, score = _alignment.optimise_warps(
+                class_offsets, class_stretches, score = _warping.optimise_warps(
                     spikes,
                     self._templates,
                     np.full(H3.shape[0], c),
@@ -306,13 +307,13 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
                 offsets[better] = class_offsets[better]
                 stretches[better] = class_stretches[better]
         else:
-            offsets, stretches, _ = _alignment.optimise_warps(
+            offsets, stretches, _ = _warping.optimise_warps(
                 spikes,
                 self._templates,
-                _alignment.encode_labels(self.classes_, y),
+                _class_statistics.encode_labels(self.classes_, y),
                 **settings,
             )
-        aligned = _alignment.warp_codes(spikes, offsets, stretches, H3.dtype)
+        aligned = _warping.warp_codes(spikes, offsets, stretches, H3.dtype)
         return _as_input_layout(aligned, H)
 
     def inverse_transform(self, H):

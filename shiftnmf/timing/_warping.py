@@ -1,4 +1,4 @@
-"""Numerical kernels of the activity alignment: event statistics, warps, optimiser.
+"""Numerical kernels of the activity alignment: spike trains, warps, optimiser.
 
 Activations ``H`` are ``(n_samples, n_components, n_timesteps)``; their non-zero
 entries are the events ("spikes"). Everything here works on plain arrays and
@@ -28,6 +28,8 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+
+from .._class_statistics import class_event_statistics
 
 
 class SpikeTrains(NamedTuple):
@@ -83,40 +85,6 @@ def spike_trains(H):
         standardised_time=deviation / spread[sample],
         shape=H.shape,
     )
-
-
-def class_event_statistics(H, class_index, n_classes):
-    """Intensity and scaling matrices of every class (eq. 9).
-
-    Parameters
-    ----------
-    H : ndarray of shape (n_samples, n_components, n_timesteps)
-    class_index : ndarray of int of shape (n_samples,)
-        Class of each sample in ``range(n_classes)``; every class non-empty.
-    n_classes : int
-
-    Returns
-    -------
-    intensity : ndarray of shape (n_classes, n_components, n_timesteps)
-        Fraction of the class's samples with an event of primitive ``k`` at
-        time ``t``.
-    scaling : ndarray of shape (n_classes, n_components, n_timesteps)
-        Mean amplitude of those events; 0 where there are none.
-    counts : ndarray of shape (n_classes, n_components, n_timesteps)
-        Number of events (float).
-    """
-    shape = (n_classes,) + H.shape[1:]
-    counts = np.zeros(shape)
-    sums = np.zeros(shape)
-    for c in range(n_classes):
-        members = H[class_index == c]
-        counts[c] = np.count_nonzero(members, axis=0)
-        sums[c] = members.sum(axis=0, dtype=np.float64)
-    class_sizes = np.bincount(class_index, minlength=n_classes)
-    intensity = counts / class_sizes[:, None, None]
-    scaling = np.zeros(shape)
-    np.divide(sums, counts, out=scaling, where=counts > 0)
-    return intensity, scaling, counts
 
 
 def smooth_templates(intensity, width):
@@ -431,26 +399,3 @@ def fit_alignment(
         if moved <= tol:
             return offsets, stretches, intensity, scaling, n_iter, True
     return offsets, stretches, intensity, scaling, max_iter, False
-
-
-def encode_labels(classes, y):
-    """Indices of the labels ``y`` in the sorted array ``classes``.
-
-    Raises
-    ------
-    ValueError
-        If a label is not one of ``classes``.
-    """
-    y = np.asarray(y)
-    try:
-        index = np.clip(np.searchsorted(classes, y), 0, len(classes) - 1)
-        known = classes[index] == y
-    except TypeError:
-        known = np.zeros(y.shape, dtype=bool)
-    if not np.all(known):
-        unknown = np.unique(y[~known]).tolist()
-        raise ValueError(
-            f"Unknown class label(s) {unknown[:10]}; the estimator was fitted on "
-            f"classes {classes.tolist()}."
-        )
-    return index

@@ -11,8 +11,8 @@ from numbers import Integral
 import numpy as np
 from sklearn.utils import check_random_state
 
-from . import _alignment
-from ._validation import validate_activations
+from .._class_statistics import encode_labels
+from .._validation import validate_activations
 
 
 class ClassSamplerMixin:
@@ -80,13 +80,13 @@ def requested_classes(sampler, n_samples, y, rng):
     if y is None:
         return rng.choice(len(sampler.classes_), size=n_samples, p=sampler.class_prior_)
     if np.ndim(y) == 0:
-        return np.full(n_samples, _alignment.encode_labels(sampler.classes_, [y])[0])
+        return np.full(n_samples, encode_labels(sampler.classes_, [y])[0])
     if np.ndim(y) != 1 or len(y) != n_samples:
         raise ValueError(
             f"y must be one label or one label per sample ({n_samples}); "
             f"got an array of shape {np.shape(y)}."
         )
-    return _alignment.encode_labels(sampler.classes_, y)
+    return encode_labels(sampler.classes_, y)
 
 
 def check_every_class_has_events(classes, H, class_index):

@@ -9,7 +9,8 @@ from sklearn.utils import Bunch
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
-from . import _alignment, _integrate_fire
+from .._class_statistics import class_event_statistics
+from . import _integrate_fire
 from ._class_sampling import ClassSamplerMixin, requested_classes
 
 
@@ -209,7 +210,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         """
         H3, class_index = self._validate_classes(H, y)
         n_classes = len(self.classes_)
-        self.intensity_, self.scaling_, counts = _alignment.class_event_statistics(
+        self.intensity_, self.scaling_, counts = class_event_statistics(
             H3, class_index, n_classes
         )
         self.smoothed_scaling_ = _integrate_fire.smoothed_amplitudes(

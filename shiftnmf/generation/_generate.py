@@ -4,10 +4,10 @@ from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from ._aligner import ActivityAligner
+from .._shift_semi_nmf import ShiftSemiNMF
+from ..timing import ActivityAligner
+from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
-from ._sampler import IntegrateFireSampler
-from ._shift_semi_nmf import ShiftSemiNMF
 
 __all__ = ["generate", "make_generator"]
 
