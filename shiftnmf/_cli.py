@@ -393,7 +393,7 @@ def _demo_data(random_state):
 
 def _demo_learn(data, random_state, progress, n_init=3):
     """Fit the primitives, keeping the best of ``n_init`` restarts."""
-    from .model_selection import match_primitives
+    from .metrics import match_primitives
 
     best = ShiftSemiNMF(
         n_components=data.components.shape[0],
@@ -427,7 +427,7 @@ def _demo_generate(data, model, codes, random_state, n_per_class=5):
     from sklearn.pipeline import Pipeline
 
     from .generation import IntegrateFireSampler, generate
-    from .model_selection import match_primitives
+    from .metrics import match_primitives
     from .timing import ActivityAligner
 
     y = data.target
@@ -534,14 +534,14 @@ def _plot_demo_alignment(aligner, path):
 
 
 def _plot_demo_primitives(true_components, model, path):
-    from .model_selection import _similarity_and_lag, match_primitives
+    from .metrics import match_primitives, primitive_similarity
     from .plotting._base import import_pyplot
 
     plt = import_pyplot()
     index_true, index_learned, similarity = match_primitives(
         true_components, model.components_
     )
-    _, lag = _similarity_and_lag(true_components, model.components_)
+    _, lag = primitive_similarity(true_components, model.components_, return_lags=True)
     n_channels, length = true_components.shape[1:]
     fig, axes = plt.subplots(
         n_channels,

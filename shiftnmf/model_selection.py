@@ -16,9 +16,8 @@ alone always picks the largest candidate. This module gives principled choices:
 * :func:`select_n_components`: cross-validated error and the *stability* of the
   learned primitives across data splits and restarts, a held-out criterion that
   drops once ``K`` exceeds the number of primitives the data supports;
-* :func:`primitive_similarity` and :func:`match_primitives`: the shift-invariant
-  similarity behind the stability, also useful to compare learned primitives
-  with known ones.
+* the stability rests on :func:`shiftnmf.metrics.primitive_similarity` and
+  :func:`shiftnmf.metrics.match_primitives` (importable from here too).
 
 Every rule warns with :class:`GridEdgeWarning` when it picks the smallest or
 largest candidate, where the grid, not the data, may have made the choice.
@@ -30,8 +29,6 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
-from scipy import fft as sp_fft
-from scipy.optimize import linear_sum_assignment
 from sklearn.base import clone
 from sklearn.model_selection import KFold, check_cv
 from sklearn.pipeline import Pipeline
@@ -41,11 +38,12 @@ from sklearn.utils._indexing import _safe_indexing
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import _is_trajectory_list, pad_trajectories
 
+# primitive_similarity is re-exported: it was public here before shiftnmf.metrics.
+from .metrics import match_primitives, primitive_similarity  # noqa: F401
+
 __all__ = [
     "GridEdgeWarning",
     "elbow_rule",
-    "match_primitives",
-    "primitive_similarity",
     "reconstruction_scorer",
     "relative_decrease_rule",
     "select_n_components",
@@ -423,120 +421,6 @@ def relative_decrease_rule(rel_tol=0.01, *, score="score"):
     if not isinstance(score, str):
         raise TypeError(f"score must be a str; got {type(score).__name__}.")
     return _ElbowRule(rel_tol, "per_primitive", score)
-
-
-def _unit(W):
-    W = np.asarray(W, dtype=np.float64)
-    if W.ndim == 2:
-        W = W[None]
-    if W.ndim != 3:
-        raise ValueError(
-            "Primitives must have shape (n_components, n_channels, atom_length); "
-            f"got shape {W.shape}."
-        )
-    norms = np.sqrt(np.einsum("kdl,kdl->k", W, W))
-    # A zero primitive matches nothing: its similarities come out 0.
-    return W / np.where(norms > 0, norms, 1.0)[:, None, None]
-
-
-def _similarity_and_lag(components_a, components_b):
-    """Best normalised cross-correlation of every pair, and the lag that gives it.
-
-    ``lag[i, j] = s`` means ``a_i(t) ~ b_j(t - s)``: ``b_j`` drawn ``s`` steps
-    later lines up with ``a_i``.
-    """
-    A, B = _unit(components_a), _unit(components_b)
-    if A.shape[1] != B.shape[1]:
-        raise ValueError(
-            f"The primitives have {A.shape[1]} and {B.shape[1]} channels; they "
-            "must have the same channels."
-        )
-    n_fft = sp_fft.next_fast_len(A.shape[2] + B.shape[2] - 1, real=True)
-    # Circular cross-correlation; n_fft is long enough that no wrap-around mixes
-    # positive and negative lags.
-    cross = sp_fft.irfft(
-        np.einsum(
-            "adf,bdf->abf",
-            sp_fft.rfft(A, n_fft),
-            np.conj(sp_fft.rfft(B, n_fft)),
-        ),
-        n_fft,
-    )
-    best = cross.argmax(axis=-1)
-    lag = np.where(best < n_fft - B.shape[2] + 1, best, best - n_fft)
-    return np.take_along_axis(cross, best[..., None], axis=-1)[..., 0], lag
-
-
-def primitive_similarity(components_a, components_b):
-    """Shift-invariant similarity of every pair of primitives.
-
-    The similarity of primitives ``a`` and ``b`` is the largest normalised
-    cross-correlation over all relative shifts (zero outside each primitive),
-    summed over channels: ``max_s sum_{d,l} a[d, l] b[d, l + s] / (|a| |b|)``.
-    It is 1 for the same shape at any shift, and keeps the sign, because
-    non-negative activations cannot turn a primitive into its negative.
-
-    Parameters
-    ----------
-    components_a : array-like of shape (n_a, n_channels, length_a)
-        First set of primitives (e.g. ``model.components_``).
-    components_b : array-like of shape (n_b, n_channels, length_b)
-        Second set, with the same channels; lengths may differ.
-
-    Returns
-    -------
-    similarity : ndarray of shape (n_a, n_b)
-        Values in [-1, 1].
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from shiftnmf.model_selection import primitive_similarity
-    >>> a = np.zeros((1, 1, 8)); a[0, 0, 2:4] = 1
-    >>> b = np.roll(a, 3, axis=-1)
-    >>> primitive_similarity(a, np.concatenate([b, -b])).round(6)
-    array([[1., 0.]])
-
-    The shifted copy matches exactly; the negated one at best does not overlap.
-    """
-    return _similarity_and_lag(components_a, components_b)[0]
-
-
-def match_primitives(components_a, components_b):
-    """Pair up two sets of primitives one to one, most similar pairs first.
-
-    The pairing maximises the total :func:`primitive_similarity` (Hungarian
-    algorithm, :func:`scipy.optimize.linear_sum_assignment`); with sets of
-    different sizes, ``min(n_a, n_b)`` pairs are formed.
-
-    Parameters
-    ----------
-    components_a : array-like of shape (n_a, n_channels, length_a)
-        First set of primitives, e.g. the true ones.
-    components_b : array-like of shape (n_b, n_channels, length_b)
-        Second set, e.g. learned ones.
-
-    Returns
-    -------
-    index_a : ndarray of shape (n_pairs,)
-        Primitives of the first set, in increasing order.
-    index_b : ndarray of shape (n_pairs,)
-        Their partners in the second set.
-    similarity : ndarray of shape (n_pairs,)
-        Similarity of each pair.
-
-    Examples
-    --------
-    >>> from shiftnmf.datasets import make_motion_primitives
-    >>> from shiftnmf.model_selection import match_primitives
-    >>> W = make_motion_primitives(n_samples=1, random_state=0).components
-    >>> index_a, index_b, similarity = match_primitives(W, W[::-1])
-    >>> index_b.tolist(), similarity.round(6).tolist()
-    ([3, 2, 1, 0], [1.0, 1.0, 1.0, 1.0])
-    """
-    similarity = primitive_similarity(components_a, components_b)
-    index_a, index_b = linear_sum_assignment(similarity, maximize=True)
-    return index_a, index_b, similarity[index_a, index_b]
 
 
 _CRITERIA = ("stability", "elbow", "relative_decrease")
