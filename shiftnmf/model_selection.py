@@ -33,9 +33,9 @@ from sklearn.base import clone
 from sklearn.model_selection import KFold, check_cv
 from sklearn.pipeline import Pipeline
 from sklearn.utils import check_random_state
-from sklearn.utils._indexing import _safe_indexing
 
 from ._shift_semi_nmf import ShiftSemiNMF
+from ._sklearn_compat import _safe_indexing
 from ._validation import _is_trajectory_list, pad_trajectories
 
 # primitive_similarity is re-exported: it was public here before shiftnmf.metrics.

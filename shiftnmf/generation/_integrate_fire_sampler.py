@@ -4,12 +4,12 @@ from numbers import Integral, Real
 
 import numpy as np
 from scipy import sparse
-from sklearn.base import BaseEstimator, _fit_context
+from sklearn.base import BaseEstimator
 from sklearn.utils import Bunch
-from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_is_fitted
 
 from .._class_statistics import class_event_statistics
+from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _integrate_fire
 from ._class_sampling import ClassSamplerMixin, requested_classes
 

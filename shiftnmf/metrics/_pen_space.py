@@ -7,9 +7,9 @@ from scipy.spatial.distance import cdist, pdist
 from sklearn.neighbors import KNeighborsClassifier
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
-from sklearn.utils._param_validation import Interval, validate_params
 
 from .._position import _check_lengths
+from .._sklearn_compat import Interval, validate_params
 
 
 @validate_params(
