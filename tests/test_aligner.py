@@ -200,9 +200,13 @@ def test_integer_labels_and_float32_codes(jittered):
 
 
 def test_convergence_warning_when_max_iter_is_hit(jittered):
-    with pytest.warns(ConvergenceWarning, match="Maximum number of iterations 1"):
+    with pytest.warns(
+        ConvergenceWarning, match="Maximum number of iterations 1"
+    ) as caught:
         aligner = ActivityAligner(max_iter=1).fit(jittered.H, jittered.y)
     assert aligner.n_iter_ == 1
+    # The warning points at the caller's line, not inside scikit-learn.
+    assert caught[0].filename == __file__
 
 
 def test_already_aligned_data_converges_at_once():

@@ -5,7 +5,7 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.pipeline import make_pipeline
 
-from shiftnmf import ActivityAligner, IntegrateFireSampler
+from shiftnmf import ActivityAligner, IntegrateFireSampler, WritingModeSampler
 from shiftnmf.generation import _integrate_fire as integrate_fire
 
 from ._timing_data import make_timing_data
@@ -312,3 +312,13 @@ def test_smoothed_amplitudes_reach_nearby_steps():
     raw = integrate_fire.smoothed_amplitudes(scaling, counts, 0.0)
     assert_array_equal(raw[0, 0, [5, 6]], [1.0, 4.0])
     assert raw[0, 0, 4] == pytest.approx(1.75)
+
+
+@pytest.mark.parametrize("sampler", [IntegrateFireSampler, WritingModeSampler])
+def test_generated_codes_keep_the_training_dtype(sampler):
+    data = make_timing_data(random_state=0)
+    for dtype in (np.float32, np.float64):
+        fitted = sampler(random_state=0).fit(data.H.astype(dtype), data.y)
+        codes, _ = fitted.sample(3, y=data.y[0])
+        assert codes.dtype == dtype
+        assert codes.max() > 0

@@ -38,6 +38,9 @@ class ClassSamplerMixin:
         # Training samples grouped by class, to draw members of a class at once.
         self._by_class = np.argsort(class_index, kind="stable")
         self._class_sizes = sizes
+        # Generated codes keep the dtype of the training codes; kept by name,
+        # since a dtype object is not among the types skops trusts.
+        self._dtype = H3.dtype.name
         return H3, class_index
 
     def _sampling_rng(self, random_state):

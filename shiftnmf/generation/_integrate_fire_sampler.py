@@ -268,7 +268,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         potential, spikes = _integrate_fire.integrate_and_fire(
             drive, threshold, leak=self.leak, refractory=self.refractory
         )
-        codes = np.where(spikes, amplitudes, 0.0)
+        codes = np.where(spikes, amplitudes, 0.0).astype(self._dtype, copy=False)
         return Bunch(
             drive=drive,
             threshold=threshold,

@@ -202,8 +202,6 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             (np.ones(len(rows)), (rows, columns)), shape=(len(y), n_slots)
         )
         self._shape = H3.shape[1:]
-        # By name: a dtype object is not among the types skops trusts.
-        self._dtype = H3.dtype.name
         return self
 
     def sample(self, n_samples=1, y=None, random_state=None):

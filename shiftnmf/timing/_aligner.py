@@ -241,7 +241,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
                 f"Maximum number of iterations {self.max_iter} reached before the "
                 "aligned spike times settled. Increase max_iter or tol.",
                 ConvergenceWarning,
-                stacklevel=2,
+                stacklevel=3,  # past fit and its _fit_context wrapper
             )
         self._templates = _warping.smooth_templates(
             self.aligned_intensity_, self.template_smoothing
@@ -355,4 +355,5 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         tags.target_tags.required = True
         tags.input_tags.positive_only = True
         tags.input_tags.three_d_array = True
+        tags.transformer_tags.preserves_dtype = ["float64", "float32"]
         return tags
