@@ -4,7 +4,7 @@ Learn short primitives with a shift-invariant semi-NMF (:class:`ShiftSemiNMF`),
 model the timing of their activations per class, and generate new movements.
 """
 
-from ._events import activations_to_events, events_to_activations
+from ._event_table import activations_to_events, events_to_activations
 from ._position import velocity_to_position
 from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
