@@ -4,9 +4,10 @@ Times, on random codes of the Character Trajectories shape (N = 2858, K = 20,
 T = 182, D = 2, L = 32) at several fractions of non-zero codes, the kernels of
 :mod:`shiftnmf._convolution`: finding the events (``find_events``), the
 reconstruction spread from them (``convolve``) and the primitives' gradient
-gathered at them (``correlate_codes``), next to the code gradient
-(``correlate_atoms``), a dense BLAS product whose cost does not depend on the
-codes. The event-wise kernels should cost in proportion to the events, and
+gathered at them (``correlate_codes``), next to the dense code gradient at
+every entry (one BLAS product of the residual's lagged windows with the
+primitives, block by block), whose cost does not depend on the codes. The
+event-wise kernels should cost in proportion to the events, and
 stay below the dense product even at the density of a fit's first iterations
 (about a quarter of the codes non-zero).
 
@@ -22,12 +23,22 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from shiftnmf._convolution import (
-    convolve,
-    correlate_atoms,
-    correlate_codes,
-    find_events,
-)
+from shiftnmf._convolution import convolve, correlate_codes, find_events
+
+
+def dense_code_gradient(E, W, block=256):
+    """``G[k, n, t] = sum_{d,l} W[k, d, l] E[n, d, t + l]`` at every entry."""
+    N, D, T = E.shape
+    K, _, L = W.shape
+    padded = np.concatenate([E, np.zeros((N, D, L - 1), E.dtype)], axis=2)
+    W_rows = W.reshape(K, D * L)
+    G = np.empty((N, K, T), E.dtype)
+    for start in range(0, N, block):
+        rows = padded[start : start + block]
+        windows = np.lib.stride_tricks.sliding_window_view(rows, L, axis=2)[:, :, :T]
+        columns = windows.transpose(0, 2, 1, 3).reshape(len(rows), T, D * L)
+        G[start : start + block] = np.matmul(columns, W_rows.T).transpose(0, 2, 1)
+    return G
 
 
 def best_of(repeats, function, *args):
@@ -62,8 +73,8 @@ def main():
     print(f"N={N} K={K} T={T} D=2 L={L} {args.dtype}, one thread")
     print(f"best of {args.repeats} runs, seconds")
     with threadpool_limits(1, user_api="blas"):
-        gradient = best_of(args.repeats, correlate_atoms, E, W)
-        print(f"correlate_atoms (dense BLAS product): {gradient:.4f} s")
+        gradient = best_of(args.repeats, dense_code_gradient, E, W)
+        print(f"dense code gradient (BLAS product): {gradient:.4f} s")
         print(
             f"{'density':>8} {'events/sample':>13} {'find_events':>11} "
             f"{'convolve':>9} {'correlate_codes':>15}"

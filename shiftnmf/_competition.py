@@ -103,20 +103,3 @@ def penalties(Hk, width, alpha, competition):
             total, linear, square, width, alpha, competition, smoothed
         )
     return pen
-
-
-@numba.njit(nogil=True, cache=True)
-def add_penalty_gradient(G, Hk, width, alpha, competition):
-    """Add the gradient of the penalties, ``alpha + competition * dh/dH``, to ``G``.
-
-    ``G`` and ``Hk`` are ``(K, N, T)``; ``G`` is changed in place.
-    """
-    K, N, T = Hk.shape
-    total, smoothed = np.empty(T), np.zeros(T)
-    for n in range(N):
-        if competition > 0:
-            _sample_totals(Hk, n, total)
-            smooth(total, width, smoothed)
-        for k in range(K):
-            for t in range(T):
-                G[k, n, t] += alpha + 2 * competition * (smoothed[t] - Hk[k, n, t])

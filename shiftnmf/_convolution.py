@@ -7,9 +7,8 @@ The primitives are short (``L`` = 32 against ``T`` ~ 200) and the codes sparse,
 so no FFT is used:
 
 - the correlation of a residual with the primitives (the codes' gradient) is
-  a matrix product of the residual's windows with the primitives. The solver's
-  step forms only the windows it needs (:mod:`shiftnmf._code_step`);
-  :func:`correlate_atoms` is the dense form, block by block;
+  a matrix product of the residual's windows with the primitives; the
+  solver's step forms only the windows it needs (:mod:`shiftnmf._code_step`);
 - the reconstruction and the primitives' gradient are spread from, or
   gathered at, the non-zero codes (:func:`find_events`) by compiled loops that
   cost ``D * L`` per event. Even at the density of the first iterations (a
@@ -26,11 +25,10 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
 
-# Working memory per block of samples, sized by the im2col matrix of the
-# residual in correlate_atoms. The code step's blocks use the same size: they
-# are the unit of work shared by the threads.
+# Working memory per block of samples of the code step, sized by the lagged
+# windows of the residual that a block could gather at most. Blocks are the
+# unit of work shared by the threads.
 _BLOCK_BYTES = 4 * 2**20
 
 
@@ -48,11 +46,6 @@ def blocks(n_samples, rows):
 def codes_major(H):
     """``(N, K, T)`` codes as a contiguous ``(K, N, T)`` array."""
     return np.ascontiguousarray(H.transpose(1, 0, 2))
-
-
-def samples_major(Hk):
-    """Inverse of :func:`codes_major`."""
-    return np.ascontiguousarray(Hk.transpose(1, 0, 2))
 
 
 class Events(NamedTuple):
@@ -144,46 +137,6 @@ def spread_sample(k, t, value, start, stop, W, out):
             window, atom = out[d, t[i] : t[i] + L], W[k[i], d]
             for lag in range(L):
                 window[lag] += v * atom[lag]
-
-
-def _padded(E, atom_length):
-    """``E`` followed by ``L - 1`` zero steps, so every lag window is in bounds."""
-    N, D, T = E.shape
-    out = np.zeros((N, D, T + atom_length - 1), dtype=E.dtype)
-    out[:, :, :T] = E
-    return out
-
-
-def _windows(E, atom_length):
-    """im2col ``(D * L, N * T)`` of ``E``: ``[(d, l), (n, t)]`` is ``E[n, d, t+l]``."""
-    N, D, T = E.shape
-    view = sliding_window_view(_padded(E, atom_length), T, axis=2)  # (N, D, L, T)
-    return np.ascontiguousarray(view.transpose(1, 2, 0, 3)).reshape(D * atom_length, -1)
-
-
-def correlate_atoms(E, W):
-    """``G[k, n, t] = sum_d sum_l W[k, d, l] E[n, d, t + l]`` (``E`` is 0 past ``T``).
-
-    The gradient of ``1/2 ||E||^2`` with respect to the codes when ``E = R - V``.
-
-    Parameters
-    ----------
-    E : ndarray of shape (n_samples, n_channels, n_timesteps)
-    W : ndarray of shape (n_components, n_channels, atom_length)
-
-    Returns
-    -------
-    G : ndarray of shape (n_components, n_samples, n_timesteps)
-    """
-    N, D, T = E.shape
-    K, _, L = W.shape
-    G = np.empty((K, N * T), dtype=E.dtype)
-    W_rows = W.reshape(K, D * L).astype(E.dtype, copy=False)
-    for rows in blocks(N, block_rows(D, L, T, E.itemsize)):
-        cols = slice(rows.start * T, rows.stop * T)
-        np.matmul(W_rows, _windows(E[rows], L), out=G[:, cols])
-    G = G.reshape(K, N, T)
-    return G
 
 
 def convolve(events, W, n_samples, n_timesteps):

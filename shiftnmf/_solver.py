@@ -33,13 +33,12 @@ from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
 from ._code_step import code_step
-from ._competition import add_penalty_gradient, penalties, triangular_kernel
+from ._competition import penalties, triangular_kernel
 from ._convolution import (
     Events,
     block_rows,
     blocks,
     codes_major,
-    correlate_atoms,
     correlate_codes,
     dense_codes,
     event_samples,
@@ -92,11 +91,6 @@ class State:
     def f(self):
         return self.rec + self.pen
 
-    @property
-    def H(self):
-        """The codes as a dense ``(K, N, T)`` array (for checks, not the solver)."""
-        return codes_major(dense_codes(self.events, self.n_components, self.E.shape[2]))
-
     def take(self, samples):
         """The samples of the index array ``samples``, as copies."""
         return State(
@@ -145,18 +139,6 @@ def evaluate(V, H, W, terms):
     E = residual(V, events, W)
     pen = penalties(H, terms.width, terms.alpha, terms.competition)
     return State(events, H.shape[0], E, half_squared_norms(E), pen)
-
-
-def codes_gradient(state, W, terms):
-    """``dF/dH`` of shape ``(K, N, T)``, at every entry.
-
-    The compiled step (:mod:`shiftnmf._code_step`) computes it only where it
-    can matter; this dense form is the one checked against finite differences
-    and the reference the step is tested against.
-    """
-    G = correlate_atoms(state.E, W)
-    add_penalty_gradient(G, state.H, terms.width, terms.alpha, terms.competition)
-    return G
 
 
 def atoms_gradient(state, terms):

@@ -1,6 +1,13 @@
-"""Brute-force reference implementations of the model, written from the equations."""
+"""Brute-force reference implementations of the model, written from the equations.
+
+They are the oracles the compiled kernels are tested against, and are used by
+the tests only.
+"""
 
 import numpy as np
+
+from shiftnmf._competition import smooth
+from shiftnmf._convolution import codes_major, dense_codes
 
 
 def reconstruct(H, W):
@@ -76,3 +83,47 @@ def codes_step(V, H, H_prev, beta, W, step, gradient, alpha, lam, width, support
         if not worse[-1]:
             H_new[n] = trial
     return H_new, accepted, worse
+
+
+def samples_major(Hk):
+    """``(K, N, T)`` codes back in the public ``(N, K, T)`` layout."""
+    return np.ascontiguousarray(Hk.transpose(1, 0, 2))
+
+
+def correlate_atoms(E, W):
+    """``G[k, n, t] = sum_d sum_l W[k, d, l] E[n, d, t + l]``, ``E`` 0 past ``T``.
+
+    The gradient of ``1/2 ||E||^2`` with respect to the codes ``(K, N, T)`` when
+    ``E = R - V``, at every entry.
+    """
+    N, D, T = E.shape
+    L = W.shape[2]
+    padded = np.concatenate([E, np.zeros((N, D, L - 1), E.dtype)], axis=2)
+    windows = np.lib.stride_tricks.sliding_window_view(padded, L, axis=2)[:, :, :T]
+    return np.einsum("kdl,ndtl->knt", W.astype(E.dtype, copy=False), windows)
+
+
+def penalty_gradient(Hk, width, alpha, competition):
+    """``alpha + competition * dh/dH`` at every entry of codes ``Hk`` ``(K, N, T)``."""
+    K, N, T = Hk.shape
+    smoothed = np.zeros((N, T))
+    if competition > 0:
+        for n in range(N):
+            smooth(Hk[:, n].sum(axis=0), width, smoothed[n])
+    return alpha + 2 * competition * (smoothed[None] - Hk)
+
+
+def state_codes(state):
+    """The codes of a solver state as a dense ``(K, N, T)`` array."""
+    return codes_major(dense_codes(state.events, state.n_components, state.E.shape[2]))
+
+
+def codes_gradient(state, W, terms):
+    """``dF/dH`` ``(K, N, T)`` of a solver state, at every entry.
+
+    The compiled step computes it only where it can matter; this dense form is
+    checked against finite differences.
+    """
+    return correlate_atoms(state.E, W) + penalty_gradient(
+        state_codes(state), terms.width, terms.alpha, terms.competition
+    )

@@ -2,23 +2,21 @@ import numpy as np
 import pytest
 
 from shiftnmf._competition import (
-    add_penalty_gradient,
     kernel_max_lag,
     penalties,
     smooth,
     triangular_kernel,
 )
-from shiftnmf._convolution import codes_major, samples_major
+from shiftnmf._convolution import codes_major
 
 from ._reference import competition as reference_competition
-from ._reference import competition_kernel
+from ._reference import competition_kernel, penalty_gradient, samples_major
 
 
 def _penalty_and_gradient(H, width):
     """Penalty per sample and gradient ``(N, K, T)`` of codes ``H`` ``(N, K, T)``."""
     Hk = codes_major(H)  # the solver's layout
-    gradient = np.zeros_like(Hk)
-    add_penalty_gradient(gradient, Hk, width, 0.0, 1.0)
+    gradient = penalty_gradient(Hk, width, 0.0, 1.0)
     return penalties(Hk, width, 0.0, 1.0), samples_major(gradient)
 
 
@@ -94,6 +92,4 @@ def test_l1_term_and_its_gradient():
     H = np.abs(rng.standard_normal((2, 3, 12)))
     Hk = codes_major(H)
     np.testing.assert_allclose(penalties(Hk, 6, 0.7, 0.0), 0.7 * H.sum(axis=(1, 2)))
-    gradient = np.zeros_like(Hk)
-    add_penalty_gradient(gradient, Hk, 6, 0.7, 0.0)
-    np.testing.assert_allclose(gradient, 0.7)
+    np.testing.assert_allclose(penalty_gradient(Hk, 6, 0.7, 0.0), 0.7)

@@ -5,15 +5,14 @@ from shiftnmf import _convolution
 from shiftnmf._convolution import (
     codes_major,
     convolve,
-    correlate_atoms,
     correlate_codes,
     dense_codes,
     find_events,
     reconstruct,
-    samples_major,
     take_events,
 )
 
+from ._reference import correlate_atoms, samples_major
 from ._reference import reconstruct as reference_reconstruct
 
 
@@ -48,14 +47,19 @@ def test_correlations_are_adjoints_of_the_convolution(problem):
 
 
 def test_blocks_cover_many_samples(monkeypatch):
-    # The correlation with the primitives is the same one sample per block.
+    # The solver's code steps give the same codes one sample per block.
+    from shiftnmf import _solver
+
     rng = np.random.default_rng(1)
-    W = rng.standard_normal((3, 2, 6))
-    E = rng.standard_normal((9, 2, 30))
+    W = _solver.unit_normalize(rng.standard_normal((3, 2, 6)))
+    V = rng.standard_normal((9, 2, 30))
+    terms = _solver.Terms.build(30, 6, 0.3, 0.1, 12, None)
     monkeypatch.setattr(_convolution, "_BLOCK_BYTES", 1)
-    one_per_block = samples_major(correlate_atoms(E, W))
+    one_per_block, _ = _solver.encode(V, W, terms, max_iter=50, tol=0)
     monkeypatch.setattr(_convolution, "_BLOCK_BYTES", 2**30)
-    np.testing.assert_allclose(samples_major(correlate_atoms(E, W)), one_per_block)
+    one_block, _ = _solver.encode(V, W, terms, max_iter=50, tol=0)
+    assert one_block.max() > 0
+    np.testing.assert_allclose(one_block, one_per_block, rtol=1e-12, atol=1e-14)
 
 
 def test_dense_codes_reconstruct_like_sparse_ones():

@@ -2,9 +2,10 @@ import numpy as np
 import pytest
 
 from shiftnmf import _code_step, _convolution, _solver
-from shiftnmf._convolution import codes_major, reconstruct, samples_major
+from shiftnmf._convolution import codes_major, reconstruct
 from shiftnmf.datasets import make_motion_primitives
 
+from ._reference import codes_gradient, samples_major, state_codes
 from ._reference import codes_step as reference_codes_step
 from ._reference import objective as reference_objective
 
@@ -36,7 +37,7 @@ def test_objective_matches_reference(problem):
 def test_codes_gradient_matches_finite_differences(problem):
     V, W, H, terms = problem
     W_unit, state = _state(V, W, H, terms)
-    G = samples_major(_solver.codes_gradient(state, W_unit, terms))
+    G = samples_major(codes_gradient(state, W_unit, terms))
     eps = 1e-6
     for idx in [(0, 0, 0), (1, 2, 17), (0, 1, 9), (1, 0, 14), (0, 2, 3)]:
         Hp, Hm = H.copy(), H.copy()
@@ -185,12 +186,14 @@ def test_code_step_matches_the_reference_step(competition, constrained):
 
     def gradient(Y):
         at_Y = _solver.evaluate(V, codes_major(Y), W, terms)
-        return samples_major(_solver.codes_gradient(at_Y, W, terms))
+        return samples_major(codes_gradient(at_Y, W, terms))
 
     expected, accepted, worse = reference_codes_step(
         V, H, H_prev, beta, W, step, gradient, ALPHA, competition, WIDTH, support
     )
-    np.testing.assert_allclose(samples_major(new.H), expected, rtol=1e-10, atol=1e-12)
+    np.testing.assert_allclose(
+        samples_major(state_codes(new)), expected, rtol=1e-10, atol=1e-12
+    )
     np.testing.assert_array_equal(restart, worse)
     np.testing.assert_array_equal(moved, [eta is not None for eta in accepted])
     first_try = [eta == s for eta, s in zip(accepted, step, strict=True)]
@@ -207,7 +210,7 @@ def test_code_step_matches_the_reference_step(competition, constrained):
     ]
     assert 0 < sum(kept) < N * T
     assert np.any((column[:, None, :] < 0) & (H != 0))
-    reference = _solver.evaluate(V, new.H.copy(), W, terms)
+    reference = _solver.evaluate(V, state_codes(new), W, terms)
     np.testing.assert_allclose(new.E, reference.E, atol=1e-12)
     np.testing.assert_allclose(new.f, reference.f, rtol=1e-12)
 
