@@ -23,11 +23,41 @@ the CPU cache:
 See :func:`shiftnmf._solver.momentum_codes_step` for the rule.
 """
 
+from typing import NamedTuple
+
 import numba
 import numpy as np
 
 from ._competition import sample_penalty
 from ._convolution import sample_residual
+
+
+class Penalty(NamedTuple):
+    """The penalties' weights and the competition kernel's width."""
+
+    width: float
+    alpha: float
+    competition: float
+
+
+class Search(NamedTuple):
+    """The backtracking rule of every sample's step."""
+
+    max_backtracks: int
+    grow: float  # factor on a step accepted at the first try
+    slack: float  # relative rounding allowance of the decrease condition
+
+
+class Constraints(NamedTuple):
+    """Where codes may be non-zero.
+
+    ``support`` is a ``(K, N, T)`` mask, or a ``(0, 0, 0)`` array for none; no
+    code of sample ``n`` may become non-zero after ``last_start[n]``.
+    """
+
+    support: np.ndarray
+    last_start: np.ndarray
+
 
 # Sums may be reordered (and so vectorised); nothing else of IEEE arithmetic
 # is relaxed, so NaN and infinities still propagate.
@@ -78,22 +108,246 @@ def screen(E_Y, threshold, atom_length, column):
 
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _scratch(K, T, D, L, E):
+    """Working arrays of one block, reused sample after sample (dtype of ``E``)."""
+    dtype = E.dtype
+    return (
+        np.empty(K * T, np.int64), np.empty(K * T, np.int64),  # candidates' k, t
+        np.empty(K * T, dtype), np.empty(K * T), np.empty(K * T, dtype),  # y, g, h
+        np.zeros((K, T), dtype), np.zeros((K, T), dtype),  # Y, H_prev
+        np.zeros((K, T), np.bool_),  # entries of the union of H's and H_prev's
+        np.empty(K * T, np.int64), np.empty(K * T, np.int64),  # the union's k, t
+        np.empty(T), np.zeros(T), np.empty(T),  # total, smoothed, threshold
+        np.empty(T, np.int64),  # column of each kept step
+        np.empty((T, D * L), dtype),  # residual windows of the kept steps
+        # Residuals at Y and at the trial, with room for whole windows.
+        np.empty((D, T + L), dtype), np.empty((D, T + L), dtype),
+    )  # fmt: skip
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _extrapolate(n, beta, current, previous, scratch):
+    """``Y = H + beta (H - H_prev)`` of sample ``n`` on the union of their events.
+
+    ``Y`` and the union's ``flag`` are written into the scratch arrays, the
+    union's entries listed in ``uk, ut``; returns its size.
+    """
+    cur_k, cur_t, cur_v, cur_start = current[3], current[4], current[5], current[6]
+    prev_k, prev_t, prev_v, prev_start = previous[1:]
+    Y, Y_prev, flag, uk, ut = scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
+    u = 0
+    for e in range(cur_start[n], cur_start[n + 1]):
+        k, t = cur_k[e], cur_t[e]
+        Y[k, t], flag[k, t] = cur_v[e], True
+        uk[u], ut[u] = k, t
+        u += 1
+    if beta != 0:
+        for e in range(prev_start[n], prev_start[n + 1]):
+            k, t = prev_k[e], prev_t[e]
+            Y_prev[k, t] = prev_v[e]
+            if not flag[k, t]:
+                flag[k, t] = True
+                uk[u], ut[u] = k, t
+                u += 1
+        for j in range(u):
+            k, t = uk[j], ut[j]
+            Y[k, t] = Y[k, t] + beta * (Y[k, t] - Y_prev[k, t])
+    return u
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _objective_at_y(E, E_prev, n, beta, u, penalty, scratch):
+    """F of sample ``n`` at ``Y``; fills its residual and the penalties' gradient.
+
+    The residual is linear in the codes, so its value at ``Y`` needs no
+    reconstruction. ``threshold`` gets the penalties' gradient at a zero code.
+    """
+    Y, uk, ut = scratch[5], scratch[8], scratch[9]
+    total, smoothed, threshold, E_Y = scratch[10], scratch[11], scratch[12], scratch[15]
+    D, T = E.shape[1], E.shape[2]
+    total[:] = 0.0
+    linear, square = 0.0, 0.0
+    for j in range(u):
+        y = Y[uk[j], ut[j]]
+        total[ut[j]] += y
+        linear += y
+        square += y * y
+    for d in range(D):
+        for t in range(T):
+            E_Y[d, t] = E[n, d, t] + beta * (E[n, d, t] - E_prev[n, d, t])
+        for t in range(T, E_Y.shape[1]):
+            E_Y[d, t] = 0
+    f = _half_square(E_Y[:, :T]) + sample_penalty(
+        total, linear, square, penalty.width, penalty.alpha, penalty.competition,
+        smoothed,
+    )  # fmt: skip
+    for t in range(T):
+        threshold[t] = penalty.alpha + 2 * penalty.competition * smoothed[t]
+    return f
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _kept_gradient(W_cols, atom_length, scratch):
+    """The data term's gradient at the steps screening keeps: one BLAS product.
+
+    Returns ``G`` ``(kept, K)``; ``column`` numbers the kept steps.
+    """
+    threshold, column, windows, E_Y = scratch[12], scratch[13], scratch[14], scratch[15]
+    D, T = E_Y.shape[0], E_Y.shape[1] - atom_length
+    kept = screen(E_Y[:, :T], threshold, atom_length, column)
+    for t in range(T):
+        c = column[t]
+        if c >= 0:
+            for d in range(D):
+                for lag in range(atom_length):
+                    windows[c, d * atom_length + lag] = E_Y[d, t + lag]
+    return np.dot(windows[:kept], W_cols)
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _candidates(n, u, G, W, competition, constraints, scratch):
+    """List the entries that can be non-zero after the step; returns how many.
+
+    First the entries of ``Y``'s events (their gradient computed on its own
+    where screening left the step out), then the zero codes at the kept steps
+    whose gradient is negative (elsewhere ``max(Y - step G, 0)`` stays 0).
+    """
+    ks, ts, ys, gs = scratch[0], scratch[1], scratch[2], scratch[3]
+    Y, flag, uk, ut = scratch[5], scratch[7], scratch[8], scratch[9]
+    threshold, column, E_Y = scratch[12], scratch[13], scratch[15]
+    K, D, L = W.shape
+    T = Y.shape[1]
+    support = constraints.support
+    constrained = support.size > 0
+    count = 0
+    for j in range(u):
+        k, t = uk[j], ut[j]
+        y = Y[k, t]
+        c = column[t]
+        if c >= 0:
+            g = G[c, k]
+        else:
+            g = 0.0
+            for d in range(D):
+                for lag in range(L):
+                    g += W[k, d, lag] * E_Y[d, t + lag]
+        g += threshold[t] - 2 * competition * y
+        if y != 0 or g < 0:
+            ks[count], ts[count], ys[count], gs[count] = k, t, y, g
+            count += 1
+    for t in range(min(T, constraints.last_start[n] + 1)):
+        c = column[t]
+        if c < 0:
+            continue
+        for k in range(K):
+            if flag[k, t] or (constrained and not support[k, n, t]):
+                continue
+            g = G[c, k] + threshold[t]
+            if g < 0:
+                ks[count], ts[count], ys[count], gs[count] = k, t, 0.0, g
+                count += 1
+    return count
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _clear_union(u, scratch):
+    """Zero the union's entries of Y, H_prev and flag for the next sample."""
+    Y, Y_prev, flag, uk, ut = scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
+    for j in range(u):
+        k, t = uk[j], ut[j]
+        Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _backtrack(V_n, W, count, f_base, step, n, penalty, search, scratch):
+    """Halve sample ``n``'s step until the sufficient-decrease condition holds.
+
+    ``step[n]`` is updated (grown when the first try is accepted). Returns
+    whether a step was accepted, and the trial's ``1/2 ||E||^2`` and penalty;
+    ``hs`` and ``E1`` hold the trial's codes and residual.
+    """
+    ks, ts, ys, gs, hs = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
+    total, smoothed, E1 = scratch[10], scratch[11], scratch[16]
+    T = total.size
+    rec1, pen1 = 0.0, 0.0
+    for attempt in range(search.max_backtracks + 1):
+        eta = step[n]
+        total[:] = 0.0
+        linear, square, lin_model, quad_model = 0.0, 0.0, 0.0, 0.0
+        for c in range(count):
+            hs[c] = max(ys[c] - eta * gs[c], 0.0)
+            h = hs[c]
+            delta = h - ys[c]
+            lin_model += gs[c] * delta
+            quad_model += delta * delta
+            total[ts[c]] += h
+            linear += h
+            square += h * h
+        sample_residual(ks, ts, hs, 0, count, W, V_n, E1)
+        rec1 = _half_square(E1[:, :T])
+        pen1 = sample_penalty(
+            total, linear, square, penalty.width, penalty.alpha,
+            penalty.competition, smoothed,
+        )  # fmt: skip
+        model = f_base + lin_model + quad_model / (2 * eta)
+        if rec1 + pen1 <= model + search.slack * abs(f_base):
+            if attempt == 0:
+                step[n] = eta * search.grow
+            return True, rec1, pen1
+        step[n] = eta * 0.5
+    return False, rec1, pen1
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
+    """Write sample ``n``'s result (the trial, or its codes as they were).
+
+    Returns the number of events written so far in the block.
+    """
+    E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
+    E_new, rec_new, pen_new = new[0], new[1], new[2]
+    out_k, out_t, out_v, out_count = new_events
+    ks, ts, hs, E1 = scratch[0], scratch[1], scratch[4], scratch[16]
+    T = E.shape[2]
+    if keep_new:
+        kept_events = 0
+        for c in range(count):
+            if hs[c] > 0:
+                out_k[written], out_t[written] = ks[c], ts[c]
+                out_v[written] = hs[c]
+                written += 1
+                kept_events += 1
+        out_count[i] = kept_events
+        E_new[n] = E1[:, :T]
+        return written
+    # A sample that gave up or would get worse keeps its codes, so F cannot
+    # increase.
+    for e in range(cur_start[n], cur_start[n + 1]):
+        out_k[written], out_t[written] = cur_k[e], cur_t[e]
+        out_v[written] = cur_v[e]
+        written += 1
+    out_count[i] = cur_start[n + 1] - cur_start[n]
+    E_new[n] = E[n]
+    rec_new[n], pen_new[n] = rec[n], pen[n]
+    return written
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def code_step(
-    V, current, previous, first, last, beta, W, W_cols, width, alpha,
-    competition, step, support, last_start, max_backtracks, grow, slack, new,
-    new_events,
+    V, current, previous, block, beta, atoms, penalty, constraints, step, search,
+    new, new_events,
 ):  # fmt: skip
-    """Step the codes of the samples ``first : last``; ``new`` gets the result.
+    """Step the codes of the samples ``block = (first, last)``; ``new`` gets the result.
 
     ``current`` is ``(E, rec, pen, k, t, value, start)``: the residual ``E``
     ``(N, D, T)`` of all the codes now, their objective's terms and their
     events (see :class:`~shiftnmf._convolution.Events`); ``previous`` is
     ``(E, k, t, value, start)`` of the codes before, with the residual for the
-    current primitives. ``Y = H + beta (H - H_prev)``, and ``W_cols`` holds
-    the primitives as a contiguous ``(D * L, K)`` matrix. ``support`` is a
-    ``(K, N, T)`` mask, or a ``(0, 0, 0)`` array for no constraint, and no
-    code of sample ``n`` may become non-zero after ``last_start[n]``. ``step``
-    is updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
+    current primitives. ``Y = H + beta (H - H_prev)``; ``atoms`` is ``(W,
+    W_cols)``, the primitives and the same as a contiguous ``(D * L, K)``
+    matrix; ``penalty``, ``constraints`` and ``search`` are
+    :class:`Penalty`, :class:`Constraints` and :class:`Search`. ``step`` is
+    updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
     samples, filled here for the block, and ``new_events`` ``(k, t, value,
     count)`` receives the block's new events (``count`` per sample, at most
     ``K * T`` each, packed sample after sample). Codes exist only as events:
@@ -101,159 +355,29 @@ def code_step(
     at every step. Whole arrays and an offset, not views, are passed so that
     numba knows the rows to be contiguous.
     """
-    E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
-    E_prev, prev_k, prev_t, prev_v, prev_start = previous
-    E_new, rec_new, pen_new, moved, restart = new
-    out_k, out_t, out_v, out_count = new_events
-    K, T = W.shape[0], E.shape[2]
-    b = last - first
-    D, L = W.shape[1], W.shape[2]
-    constrained = support.size > 0
-    ks, ts = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
-    ys, gs = np.empty(K * T, E.dtype), np.empty(K * T)
-    hs = np.empty(K * T, E.dtype)
-    Y, Y_prev = np.zeros((K, T), E.dtype), np.zeros((K, T), E.dtype)
-    flag = np.zeros((K, T), np.bool_)
-    uk, ut = np.empty(K * T, np.int64), np.empty(K * T, np.int64)
-    total, smoothed, threshold = np.empty(T), np.zeros(T), np.empty(T)
-    column = np.empty(T, np.int64)
-    windows = np.empty((T, D * L), E.dtype)
-    # Residuals at Y and at the trial, with room for whole windows.
-    E_Y, E1 = np.empty((D, T + L), E.dtype), np.empty((D, T + L), E.dtype)
+    E, rec, pen = current[0], current[1], current[2]
+    E_prev = previous[0]
+    rec_new, pen_new, moved, restart = new[1], new[2], new[3], new[4]
+    W, W_cols = atoms
+    K, D, L = W.shape
+    T = E.shape[2]
+    scratch = _scratch(K, T, D, L, E)
     written = 0
-    for i in range(b):
-        n = first + i
-        bn = beta[n]
-        # Y on the union of the events of H and H_prev (``flag`` marks it),
-        # then the penalties there and their gradient at a zero code.
-        u = 0
-        for e in range(cur_start[n], cur_start[n + 1]):
-            k, t = cur_k[e], cur_t[e]
-            Y[k, t], flag[k, t] = cur_v[e], True
-            uk[u], ut[u] = k, t
-            u += 1
-        if bn != 0:
-            for e in range(prev_start[n], prev_start[n + 1]):
-                k, t = prev_k[e], prev_t[e]
-                Y_prev[k, t] = prev_v[e]
-                if not flag[k, t]:
-                    flag[k, t] = True
-                    uk[u], ut[u] = k, t
-                    u += 1
-            for j in range(u):
-                k, t = uk[j], ut[j]
-                Y[k, t] = Y[k, t] + bn * (Y[k, t] - Y_prev[k, t])
-        total[:] = 0.0
-        linear, square = 0.0, 0.0
-        for j in range(u):
-            y = Y[uk[j], ut[j]]
-            total[ut[j]] += y
-            linear += y
-            square += y * y
-        # The residual is linear in the codes, so its value at Y needs no
-        # reconstruction.
-        for d in range(D):
-            for t in range(T):
-                E_Y[d, t] = E[n, d, t] + bn * (E[n, d, t] - E_prev[n, d, t])
-            for t in range(T, T + L):
-                E_Y[d, t] = 0
-        f_base = _half_square(E_Y[:, :T]) + sample_penalty(
-            total, linear, square, width, alpha, competition, smoothed
+    for i in range(block[1] - block[0]):
+        n = block[0] + i
+        u = _extrapolate(n, beta[n], current, previous, scratch)
+        f_base = _objective_at_y(E, E_prev, n, beta[n], u, penalty, scratch)
+        G = _kept_gradient(W_cols, L, scratch)
+        count = _candidates(n, u, G, W, penalty.competition, constraints, scratch)
+        _clear_union(u, scratch)
+        accepted, rec1, pen1 = _backtrack(
+            V[n], W, count, f_base, step, n, penalty, search, scratch
         )
-        for t in range(T):
-            threshold[t] = alpha + 2 * competition * smoothed[t]
-
-        # The data term's gradient at the kept steps: one small BLAS product.
-        kept = screen(E_Y[:, :T], threshold, L, column)
-        for t in range(T):
-            c = column[t]
-            if c >= 0:
-                for d in range(D):
-                    for lag in range(L):
-                        windows[c, d * L + lag] = E_Y[d, t + lag]
-        G = np.dot(windows[:kept], W_cols)  # (kept, K)
-
-        # The candidates: first the entries of Y's events, then the zero
-        # codes at the kept steps.
-        count = 0
-        for j in range(u):
-            k, t = uk[j], ut[j]
-            y = Y[k, t]
-            c = column[t]
-            if c >= 0:
-                g = G[c, k]
-            else:
-                # A screened-out step with a non-zero code: its gradient.
-                g = 0.0
-                for d in range(D):
-                    for lag in range(L):
-                        g += W[k, d, lag] * E_Y[d, t + lag]
-            g += threshold[t] - 2 * competition * y
-            if y != 0 or g < 0:
-                ks[count], ts[count], ys[count], gs[count] = k, t, y, g
-                count += 1
-        for t in range(min(T, last_start[n] + 1)):
-            c = column[t]
-            if c < 0:
-                continue
-            for k in range(K):
-                if flag[k, t] or (constrained and not support[k, n, t]):
-                    continue
-                g = G[c, k] + threshold[t]
-                if g < 0:
-                    ks[count], ts[count], ys[count], gs[count] = k, t, 0.0, g
-                    count += 1
-        for j in range(u):  # the scratch is all zero again for the next sample
-            k, t = uk[j], ut[j]
-            Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
-
-        accepted = False
-        for attempt in range(max_backtracks + 1):
-            eta = step[n]
-            total[:] = 0.0
-            linear, square, lin_model, quad_model = 0.0, 0.0, 0.0, 0.0
-            for c in range(count):
-                hs[c] = max(ys[c] - eta * gs[c], 0.0)
-                h = hs[c]
-                delta = h - ys[c]
-                lin_model += gs[c] * delta
-                quad_model += delta * delta
-                total[ts[c]] += h
-                linear += h
-                square += h * h
-            sample_residual(ks, ts, hs, 0, count, W, V[n], E1)
-            rec1 = _half_square(E1[:, :T])
-            pen1 = sample_penalty(
-                total, linear, square, width, alpha, competition, smoothed
-            )
-            model = f_base + lin_model + quad_model / (2 * eta)
-            if rec1 + pen1 <= model + slack * abs(f_base):
-                accepted = True
-                if attempt == 0:
-                    step[n] = eta * grow
-                break
-            step[n] = eta * 0.5
-
         moved[n] = accepted
         restart[n] = accepted and rec1 + pen1 > rec[n] + pen[n]
-        if accepted and not restart[n]:
-            kept_events = 0
-            for c in range(count):
-                if hs[c] > 0:
-                    out_k[written], out_t[written] = ks[c], ts[c]
-                    out_v[written] = hs[c]
-                    written += 1
-                    kept_events += 1
-            out_count[i] = kept_events
-            E_new[n] = E1[:, :T]
+        keep_new = accepted and not restart[n]
+        if keep_new:
             rec_new[n], pen_new[n] = rec1, pen1
-        else:
-            # A sample that gave up or would get worse keeps its codes, so F
-            # cannot increase.
-            for e in range(cur_start[n], cur_start[n + 1]):
-                out_k[written], out_t[written] = cur_k[e], cur_t[e]
-                out_v[written] = cur_v[e]
-                written += 1
-            out_count[i] = cur_start[n + 1] - cur_start[n]
-            E_new[n] = E[n]
-            rec_new[n], pen_new[n] = rec[n], pen[n]
+        written = _store(
+            n, i, keep_new, count, current, new, new_events, written, scratch
+        )

@@ -32,7 +32,7 @@ import numpy as np
 from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
-from ._code_step import code_step
+from ._code_step import Constraints, Penalty, Search, code_step
 from ._competition import penalties, triangular_kernel
 from ._convolution import (
     Events,
@@ -209,10 +209,12 @@ def momentum_codes_step(
     moved = np.empty(N, dtype=bool)
     restart = np.empty(N, dtype=bool)
     W = W.astype(dtype, copy=False)
-    no_support = np.zeros((0, 0, 0), dtype=bool)
-    if last_start is None:
-        last_start = np.full(N, T - 1, dtype=np.int64)
-    slack = 16 * float(np.finfo(dtype).eps)
+    constraints = Constraints(
+        np.zeros((0, 0, 0), dtype=bool) if support is None else support,
+        np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
+    )
+    penalty = Penalty(terms.width, terms.alpha, terms.competition)
+    search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
     now, before = state.events, previous.events
@@ -231,10 +233,8 @@ def momentum_codes_step(
         code_step(
             V, (state.E, state.rec, state.pen, now.k, now.t, now.value, now.start),
             (previous.E, before.k, before.t, before.value, before.start),
-            block.start, block.stop, beta, W, W_cols, terms.width, terms.alpha,
-            terms.competition, step, no_support if support is None else support,
-            last_start, _MAX_BACKTRACKS, _GROW, slack,
-            (E_new, rec_new, pen_new, moved, restart), events,
+            (block.start, block.stop), beta, (W, W_cols), penalty, constraints,
+            step, search, (E_new, rec_new, pen_new, moved, restart), events,
         )  # fmt: skip
         used = int(events[3].sum())
         found[index] = (*(part[:used].copy() for part in events[:3]), events[3])
