@@ -217,4 +217,6 @@ def reconstruct(H, W):
     -------
     R : ndarray of shape (n_samples, n_channels, n_timesteps)
     """
+    # One layout for the compiled kernels, whatever the caller's arrays.
+    W = np.ascontiguousarray(W, dtype=H.dtype)
     return convolve(find_events(codes_major(H)), W, H.shape[0], H.shape[2])

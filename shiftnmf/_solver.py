@@ -333,12 +333,28 @@ def fit(
     n_iter : int
     n_reseeded : int, primitives re-seeded because they had lost all activations
     """
+    V, W, H = _kernel_arrays(V, W, H)
     # Threads share the blocks of samples (see _for_each); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
     with threadpool_limits(1, user_api="blas"):
         return _fit(
             V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback
         )
+
+
+def _kernel_arrays(V, *others):
+    """``V`` and ``others`` C-contiguous, writable and of ``V``'s dtype.
+
+    The compiled kernels are specialised on layout and writability as well as
+    dtype: arrays normalised here let each kernel compile once per dtype,
+    whatever the caller passed (read-only memory maps, Fortran order, ...).
+    """
+    V = np.require(V, requirements=("C", "W", "A"))
+    others = [
+        None if a is None else np.require(a, V.dtype, requirements=("C", "W", "A"))
+        for a in others
+    ]
+    return (V, *others)
 
 
 def _cut_codes(H, last_start):
@@ -396,6 +412,7 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None, last_start=None
     H : ndarray (N, K, T)
     n_iter : ndarray of int (N,), code steps used per sample
     """
+    V, W, H0 = _kernel_arrays(V, W, H0)
     with threadpool_limits(1, user_api="blas"):
         return _encode(V, W, terms, max_iter, tol, H0, support, last_start)
 
