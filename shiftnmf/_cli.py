@@ -86,10 +86,11 @@ def _channel_names(n_channels):
     The Character Trajectories names where the count fits them (the plotting
     functions' default too), else numbered.
     """
-    from .datasets._character_trajectories import CHANNEL_NAMES
+    from .datasets import character_trajectories_channels
 
-    if n_channels <= len(CHANNEL_NAMES):
-        return list(CHANNEL_NAMES[:n_channels])
+    names = character_trajectories_channels()
+    if n_channels <= len(names):
+        return names[:n_channels]
     return [f"channel {c}" for c in range(n_channels)]
 
 
@@ -154,28 +155,14 @@ def _read_csv(path):
 
 
 def _read_mat(path, channels):
-    from .datasets._character_trajectories import (
-        CHANNEL_NAMES,
-        _core_span,
-        _read_uci,
-        _resolve_channels,
-    )
+    from .datasets import read_character_trajectories_mat
 
-    index = _resolve_channels(channels)
     try:
-        cells, codes, key = _read_uci(path)
+        data = read_character_trajectories_mat(path, channels=channels)
     except NotImplementedError as exc:
         # scipy raises this for MATLAB v7.3 (HDF5) files.
         raise UserError(f"Cannot read {path}: {exc}") from None
-    for i, cell in enumerate(cells):
-        if not np.isfinite(cell).all():
-            raise UserError(f"{path}: mixout cell {i} holds NaN or inf values.")
-    trimmed = []
-    for cell in cells:
-        start, stop = _core_span(cell)
-        trimmed.append(cell[index, start:stop])
-    X, _ = pad_trajectories(trimmed, dtype=np.float64)
-    return X, np.asarray(key)[codes - 1], [CHANNEL_NAMES[c] for c in index]
+    return data.data, data.target, data.channel_names
 
 
 def load_data(spec, *, data_home=None, classes=None, channels=None):
@@ -184,11 +171,11 @@ def load_data(spec, *, data_home=None, classes=None, channels=None):
     ``spec`` is ``character-trajectories`` (the loader, with ``data_home`` and
     ``classes``) or a ``.npz``, ``.csv`` or ``.mat`` file.
     """
-    from .datasets._character_trajectories import _resolve_channels
+    from .datasets import character_trajectories_channels
 
     channels = ("x velocity", "y velocity") if channels is None else channels
     try:
-        _resolve_channels(channels)
+        character_trajectories_channels(channels)
     except ValueError as exc:
         raise UserError(f"--channels: {exc}") from None
     if spec == CHARACTER_TRAJECTORIES:
@@ -220,24 +207,24 @@ def load_data(spec, *, data_home=None, classes=None, channels=None):
 
 
 def _load_character_trajectories(data_home, classes, channels):
-    from .datasets import fetch_character_trajectories
-    from .datasets._character_trajectories import (
-        _UEA_KEY,
+    from .datasets import (
         DataNotFoundError,
         DownloadError,
+        character_trajectories_classes,
+        fetch_character_trajectories,
     )
 
+    letters = character_trajectories_classes()
+
     # Checked here so that the message names the option, not the argument.
-    if isinstance(classes, int) and not 1 <= classes <= len(_UEA_KEY):
-        raise UserError(
-            f"--classes {classes}: give a number from 1 to {len(_UEA_KEY)}."
-        )
+    if isinstance(classes, int) and not 1 <= classes <= len(letters):
+        raise UserError(f"--classes {classes}: give a number from 1 to {len(letters)}.")
     if isinstance(classes, list):
-        unknown = [c for c in classes if c not in _UEA_KEY]
+        unknown = [c for c in classes if c not in letters]
         if unknown:
             raise UserError(
                 f"--classes: unknown letter(s) {','.join(unknown)}; the letters "
-                f"are {','.join(_UEA_KEY)}."
+                f"are {','.join(letters)}."
             )
     try:
         data = fetch_character_trajectories(
@@ -268,6 +255,8 @@ def write_trajectories(path, X, y, channel_names=None):
     ``letter``. Zeros are written as ``0.0``, never ``-0.0``. The file is
     written atomically.
     """
+    from .datasets import trajectories_to_frame
+
     path = Path(path)
     suffix = path.suffix.lower()
     # Adding 0.0 turns -0.0 into 0.0 and leaves every other value as it is.
@@ -281,13 +270,9 @@ def write_trajectories(path, X, y, channel_names=None):
         raise UserError(f"Cannot write {path.suffix!r} files; use .csv or .npz.")
     if channel_names is None:
         channel_names = _channel_names(X.shape[1])
-    sample, t = np.divmod(np.arange(X.shape[0] * X.shape[2]), X.shape[2])
-    columns = {"sample": sample, "t": t}
-    for c, name in enumerate(channel_names):
-        columns[name] = X[sample, c, t]
-    columns["letter"] = np.asarray(y)[sample]
+    frame = trajectories_to_frame(X, y, channel_names=channel_names)
     with atomic_write(path) as temporary:
-        pd.DataFrame(columns).to_csv(temporary, index=False)
+        frame.to_csv(temporary, index=False)
     return path
 
 

@@ -30,6 +30,7 @@ from pathlib import Path
 
 import pytest
 
+from shiftnmf.datasets import DownloadError
 from shiftnmf.datasets import _character_trajectories as ct
 
 _DATASET = "character_trajectories"
@@ -113,7 +114,7 @@ def real_data(required, data_home_layout):
         )
     try:
         layout, home = data_home_layout()
-    except ct.DownloadError:
+    except DownloadError:
         pytest.skip(
             f"real data unavailable: no shared copy at {root}, none in the data "
             f"home {ct._get_data_home(None)}, and no download (set "

@@ -18,8 +18,16 @@ import pandas as pd
 import pytest
 import scipy.io
 
+from shiftnmf.datasets import (
+    DataNotFoundError,
+    DownloadError,
+    character_trajectories_channels,
+    character_trajectories_classes,
+    fetch_character_trajectories,
+    read_character_trajectories_mat,
+    trajectories_to_frame,
+)
 from shiftnmf.datasets import _character_trajectories as ct
-from shiftnmf.datasets import fetch_character_trajectories
 
 KEY = tuple("abcdeghlmnopqrsuvwyz")
 MAT = "mixoutALL_shifted.mat"
@@ -773,3 +781,66 @@ def test_broken_arff_file_is_a_value_error(uea_dir, content):
     path.write_text(content)
     with pytest.raises(ValueError, match=f"Could not read {path}"):
         load(uea_dir, subset="train")
+
+
+# --- the public helpers ---------------------------------------------------------
+
+
+def test_read_mat_is_the_trimmed_uci_file(tmp_path):
+    path = tmp_path / "letters.mat"
+    write_mat(path)
+    letters = read_character_trajectories_mat(path, channels="all")
+    fetched = fetch_character_trajectories(data_home=_copy_as_mat(path), channels="all")
+    np.testing.assert_array_equal(letters.data, fetched.data)
+    np.testing.assert_array_equal(letters.target, LETTERS)
+    np.testing.assert_array_equal(letters.offsets, LEADS)
+    assert letters.target_names.tolist() == list(KEY)
+    assert letters.channel_names == ["x velocity", "y velocity", "pen force"]
+
+
+def _copy_as_mat(path):
+    home = path.parent / "home"
+    home.mkdir()
+    (home / MAT).write_bytes(path.read_bytes())
+    return home
+
+
+def test_read_mat_rejects_non_finite_cells(tmp_path):
+    cells = [cell.copy() for cell in CELLS]
+    cells[1][0, 2] = np.inf
+    write_mat(tmp_path / "bad.mat", cells=cells)
+    with pytest.raises(ValueError, match="mixout cell 1 holds NaN or inf"):
+        read_character_trajectories_mat(tmp_path / "bad.mat")
+
+
+def test_channel_and_class_names_resolve_as_the_loader_does():
+    assert character_trajectories_channels("y") == ["y velocity"]
+    assert character_trajectories_classes("b") == ["b"]
+    assert tuple(character_trajectories_classes()) == KEY
+    with pytest.raises(ValueError, match="Unknown channel 'speed'"):
+        character_trajectories_channels(["x", "speed"])
+    with pytest.raises(ValueError, match="Unknown class letter"):
+        character_trajectories_classes(["a", "f"])
+
+
+def test_trajectories_to_frame_without_lengths_keeps_every_step():
+    X = np.arange(12.0).reshape(2, 2, 3)
+    frame = trajectories_to_frame(X)
+    assert list(frame.columns) == ["sample", "t", "channel 0", "channel 1"]
+    assert frame["t"].tolist() == [0, 1, 2, 0, 1, 2]
+    np.testing.assert_array_equal(frame["channel 1"], X[:, 1].ravel())
+
+
+@pytest.mark.parametrize(
+    "kwargs", [{"channel_names": ["vx"]}, {"lengths": [1, 2, 3]}, {"X": np.zeros(3)}]
+)
+def test_trajectories_to_frame_checks_its_shapes(kwargs):
+    kwargs = {"X": np.zeros((2, 2, 3)), **kwargs}
+    with pytest.raises(ValueError, match="X must have shape|channel_names must"):
+        trajectories_to_frame(**kwargs)
+
+
+def test_the_errors_keep_the_problem_apart_from_the_advice():
+    error = DownloadError("No network.", "Copy the file.")
+    assert error.problem == "No network." and "Copy the file." in str(error)
+    assert isinstance(DataNotFoundError("x", "y"), FileNotFoundError)

@@ -1,9 +1,21 @@
 """Data sets: synthetic trajectories with ground truth, and real recordings."""
 
-from ._character_trajectories import fetch_character_trajectories
+from ._base import DataNotFoundError, DownloadError, trajectories_to_frame
+from ._character_trajectories import (
+    character_trajectories_channels,
+    character_trajectories_classes,
+    fetch_character_trajectories,
+    read_character_trajectories_mat,
+)
 from ._synthetic import make_motion_primitives
 
 __all__ = [
+    "DataNotFoundError",
+    "DownloadError",
+    "character_trajectories_channels",
+    "character_trajectories_classes",
     "fetch_character_trajectories",
     "make_motion_primitives",
+    "read_character_trajectories_mat",
+    "trajectories_to_frame",
 ]

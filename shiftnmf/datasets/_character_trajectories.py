@@ -1,46 +1,46 @@
 """Loader for the Character Trajectories handwriting data set (UCI data set 175).
 
-The data comes in two layouts, and the loader reads both:
-
-* the UCI file ``mixoutALL_shifted.mat``: 2858 cells of shape ``(3, T_i)`` with
-  zero padding at both ends, and a struct ``consts`` with the 1-based class codes
-  ``charlabels`` and the letters ``key``;
-* the UEA/UCR archive files ``CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff``:
-  one file per channel and split, padding removed, ``?`` after the end of a series.
-
-ARFF parsing uses :func:`scipy.io.arff.loadarff`. These per-channel files are plain
-dense numeric attributes plus one nominal target, which it reads exactly and fast
-(about 0.1 s a file); what it cannot read, relational attributes, only occurs in
-the archive's combined multivariate files, which are not used here.
+The file layouts are parsed in :mod:`._character_trajectories_formats`; this
+module finds the files, resolves the arguments and assembles the result.
 """
 
-import contextlib
-import hashlib
-import http.client
 import numbers
-import os
-import shutil
-import tempfile
-import urllib.error
-import urllib.request
-import zipfile
-from pathlib import Path, PurePosixPath
 
 import numpy as np
-import pandas as pd
-import scipy.io
-from scipy.io import arff
 from sklearn.utils import Bunch
 
 from .._validation import pad_trajectories
+from ._base import (
+    DataNotFoundError,
+    _fetch_remote,
+    _get_data_home,
+    _load_descr,
+    _RemoteFile,
+    trajectories_to_frame,
+)
+from ._character_trajectories_formats import (
+    _SPLITS,
+    _UEA_KEY,
+    CHANNEL_NAMES,
+    MAT_FILENAME,
+    _arff_paths,
+    _core_span,
+    _read_uci,
+    _read_uea,
+)
 
-__all__ = ["fetch_character_trajectories"]
+__all__ = [
+    "character_trajectories_channels",
+    "character_trajectories_classes",
+    "fetch_character_trajectories",
+    "read_character_trajectories_mat",
+]
 
-MAT_FILENAME = "mixoutALL_shifted.mat"
-_ARFF_FILENAME = "CharacterTrajectoriesDimension{dim}_{split}.arff"
 _INDEX_FILENAME = "{split}_indices.csv"
 _INDEX_FOLDER = "uea_to_uci_index"
-_SPLITS = {"all": ("train", "test"), "train": ("train",), "test": ("test",)}
+_MAT = _RemoteFile(
+    MAT_FILENAME, "Character Trajectories data", b"MATLAB", "a MATLAB file"
+)
 
 # The current UCI archive first; the legacy direct link is the fallback for when
 # the archive URL moves again.
@@ -55,9 +55,6 @@ _DEFAULT_URLS = (
 # the data.
 _MAT_SHA256 = "00ab9af03f74167b5ddee9d5f3e7ed3da8df0bc49d2e9c4078c51857fdc13ebe"
 
-# The UEA files carry only the 1-based class codes, which follow the UCI key.
-_UEA_KEY = tuple("abcdeghlmnopqrsuvwyz")
-CHANNEL_NAMES = ("x velocity", "y velocity", "pen force")
 _CHANNEL_ALIASES = {"x": 0, "y": 1, "force": 2}
 
 # Sub-folders searched below data_home, in order: the shared copy's layout
@@ -75,83 +72,6 @@ _SUBFOLDERS = (
     "Multivariate_arff/CharacterTrajectories",
 )
 _ARFF_PATTERN = "CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff"
-
-
-class DataNotFoundError(FileNotFoundError):
-    """The data set is in none of the searched folders and was not downloaded.
-
-    ``problem`` says what is missing where, without advice, so that the command
-    line can add advice in its own terms (options instead of arguments).
-    """
-
-    def __init__(self, problem, advice):
-        super().__init__(f"{problem} {advice}")
-        self.problem = problem
-
-
-class DownloadError(ConnectionError):
-    """No URL delivered the data set; ``problem`` as for DataNotFoundError."""
-
-    def __init__(self, problem, advice):
-        super().__init__(f"{problem}\n{advice}")
-        self.problem = problem
-
-
-# Errors that mean "this URL did not deliver", as opposed to local disk errors.
-_NETWORK_ERRORS = (
-    urllib.error.URLError,
-    http.client.HTTPException,
-    TimeoutError,
-    ConnectionError,
-)
-
-_DESCR = """\
-.. _character_trajectories_dataset:
-
-Character Trajectories data set
--------------------------------
-
-**Data Set Characteristics:**
-
-:Number of Instances: 2858 (official UEA split: 1422 train, 1436 test)
-:Number of Classes: 20 single-stroke lower-case letters
-    ``a b c d e g h l m n o p q r s u v w y z`` (no f, i, j, k, t, x)
-:Channels: x velocity, y velocity, pen force (pen-tip, 200 Hz, dt = 0.005 s)
-:Series length: 60 to 182 time steps without padding (mean 120.0)
-:Creator: Ben H. Williams, School of Informatics, University of Edinburgh
-:Source: UCI Machine Learning Repository, data set 175 "Character Trajectories",
-    https://archive.ics.uci.edu/dataset/175/character+trajectories,
-    DOI 10.24432/C58G7V
-:Licence: CC BY 4.0. Credit the creator and the UCI repository, and cite the
-    papers below.
-
-All characters were written by one writer on a WACOM tablet, each as a single
-pen-down stroke segmented with a pen-force threshold. The signals were
-differentiated, Gaussian smoothed (sigma = 2 samples) and normalised, so the values
-are dimensionless with a standard deviation of about 1 per channel; force has
-negative values. Cumulative sums of the velocity channels give the pen path (up to
-scale).
-
-In the UCI file ``mixoutALL_shifted.mat`` each character sits in a zero-padded
-window whose offset was chosen so that its velocity profile best matches the mean
-profile of the set: the number of leading zeros is an alignment shift, not part of
-the movement. The UEA/UCR archive version (Bagnall et al., "The UEA multivariate
-time series classification archive, 2018") has that padding removed, values rounded
-to 6 decimals, and defines the official train/test split. The UCI samples are
-ordered by class in two sessions; shuffle before any split other than the official
-one.
-
-.. rubric:: References
-
-* B. H. Williams, M. Toussaint and A. J. Storkey. Extracting motion primitives
-  from natural handwriting data. In ICANN, volume 2, pages 634-643, 2006.
-* B. H. Williams, M. Toussaint and A. J. Storkey. A primitive based generative
-  model to infer timing information in unpartitioned handwriting data. In IJCAI,
-  pages 1119-1124, 2007.
-* B. H. Williams, M. Toussaint and A. J. Storkey. Modelling motion primitives and
-  their timing in biologically executed movements. In Advances in Neural
-  Information Processing Systems 20, pages 1609-1616, 2008.
-"""
 
 
 def fetch_character_trajectories(
@@ -302,34 +222,26 @@ def fetch_character_trajectories(
     ((1422, 2, 180), 60)
     """
     channel_index = _resolve_channels(channels)
-    if not isinstance(subset, str) or subset not in _SPLITS:
-        raise ValueError(
-            f"subset must be one of 'all', 'train', 'test'; got {subset!r}."
-        )
-    for name, value in [
-        ("trim", trim),
-        ("download_if_missing", download_if_missing),
-        ("return_X_y", return_X_y),
-        ("as_frame", as_frame),
-    ]:
-        if not isinstance(value, (bool, np.bool_)):
-            raise TypeError(f"{name} must be a bool; got {value!r}.")
-    if url is not None and not isinstance(url, str):
-        raise TypeError(f"url must be a str or None; got {type(url).__name__}.")
-    expected_sha256 = _resolve_sha256(sha256, url)
-    if (
-        not isinstance(timeout, numbers.Real)
-        or isinstance(timeout, bool)
-        or not timeout > 0
-    ):
-        raise ValueError(f"timeout must be a positive number; got {timeout!r}.")
+    expected_sha256 = _check_fetch_arguments(
+        subset, trim, download_if_missing, return_X_y, as_frame, url, sha256, timeout
+    )
     home = _get_data_home(data_home)
 
     folders = _search_folders(home)
     layout, folder = _locate(home, folders, subset, trim, download_if_missing)
     if layout is None:
         urls = _DEFAULT_URLS if url is None else (url,)
-        _download(urls, home, expected_sha256, timeout)
+        _fetch_remote(
+            _MAT,
+            urls,
+            home,
+            sha256=expected_sha256,
+            timeout=timeout,
+            advice=f"Without network access, get {MAT_FILENAME} (from the UCI zip "
+            f"{_DEFAULT_URLS[0]}) or the UEA files {_ARFF_PATTERN} by other means "
+            "and pass the folder that holds them as data_home (or set "
+            "SHIFTNMF_DATA).",
+        )
         layout, folder = "uci", home
     if layout == "uci":
         cells, codes, key = _read_uci(folder / MAT_FILENAME)
@@ -337,11 +249,7 @@ def fetch_character_trajectories(
             index = _read_index(home, folders, subset, len(cells))
             cells = [cells[i] for i in index]
             codes = codes[index]
-        spans = np.array([_core_span(cell) for cell in cells], dtype=np.intp)
-        spans = spans.reshape(-1, 2)
-        offsets = spans[:, 0]
-        if trim:
-            cells = [cell[:, a:b] for cell, (a, b) in zip(cells, spans, strict=True)]
+        cells, offsets = _trim(cells, trim)
     else:
         cells, codes = _read_uea(folder, subset)
         key = _UEA_KEY
@@ -363,7 +271,9 @@ def fetch_character_trajectories(
 
     frame = None
     if as_frame:
-        frame = _long_frame(X, lengths, target, channel_names)
+        frame = trajectories_to_frame(
+            X, target, lengths=lengths, channel_names=channel_names
+        )
         X = frame.drop(columns="letter")
         target = frame["letter"]
     if return_X_y:
@@ -377,18 +287,172 @@ def fetch_character_trajectories(
         channel_names=channel_names,
         frame=frame,
         layout=layout,
-        DESCR=_DESCR,
+        DESCR=_load_descr("character_trajectories.rst"),
     )
 
 
-def _get_data_home(data_home):
-    if data_home is None:
-        data_home = os.environ.get("SHIFTNMF_DATA") or Path("~", "shiftnmf_data")
-    if not isinstance(data_home, (str, os.PathLike)):
-        raise TypeError(
-            f"data_home must be a str or path-like; got {type(data_home).__name__}."
+def read_character_trajectories_mat(path, *, channels=("x velocity", "y velocity")):
+    """Read a file in the layout of the UCI file ``mixoutALL_shifted.mat``.
+
+    Each cell is trimmed of its zero padding, as by
+    :func:`fetch_character_trajectories`; use that function for the data set
+    itself, and this one for another file of the same layout (a subset, new
+    recordings).
+
+    Parameters
+    ----------
+    path : str or path-like
+        A MATLAB file with the variables ``mixout`` (cells of shape
+        ``(3, T_i)``) and ``consts`` (a struct with the 1-based class codes
+        ``charlabels`` and the letters ``key``).
+    channels : int, str or sequence of int or str, default=("x velocity", \
+"y velocity")
+        Channels to return, as for :func:`fetch_character_trajectories`.
+
+    Returns
+    -------
+    data : :class:`~sklearn.utils.Bunch`
+        With ``data`` (the trajectories, zero-padded at the end), ``target``
+        (the letters), ``lengths``, ``offsets`` (the removed leading zeros),
+        ``target_names`` (the file's key) and ``channel_names``.
+
+    Raises
+    ------
+    ValueError
+        If the file is not a MATLAB file of this layout, a cell holds NaN or
+        inf values, or for an unknown channel.
+
+    See Also
+    --------
+    fetch_character_trajectories : The data set, downloaded when missing.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import read_character_trajectories_mat
+    >>> letters = read_character_trajectories_mat("letters.mat")  # doctest: +SKIP
+    >>> letters.data.shape, letters.channel_names  # doctest: +SKIP
+    ((2858, 2, 182), ['x velocity', 'y velocity'])
+    """
+    index = _resolve_channels(channels)
+    cells, codes, key = _read_uci(path)
+    for i, cell in enumerate(cells):
+        if not np.isfinite(cell).all():
+            raise ValueError(f"{path}: mixout cell {i} holds NaN or inf values.")
+    cells, offsets = _trim(cells)
+    X, lengths = pad_trajectories([cell[index] for cell in cells], dtype=np.float64)
+    return Bunch(
+        data=X,
+        target=np.asarray(key)[codes - 1],
+        lengths=lengths,
+        offsets=offsets,
+        target_names=np.asarray(key),
+        channel_names=[CHANNEL_NAMES[c] for c in index],
+    )
+
+
+def character_trajectories_channels(channels="all"):
+    """Names of Character Trajectories channels, as the loaders resolve them.
+
+    Parameters
+    ----------
+    channels : int, str or sequence of int or str, default="all"
+        Channels by index (0, 1, 2) or name (``"x velocity"``, ``"y
+        velocity"``, ``"pen force"``, or short ``"x"``, ``"y"``, ``"force"``),
+        or ``"all"``.
+
+    Returns
+    -------
+    names : list of str
+        The full name of each channel, in the order given.
+
+    Raises
+    ------
+    ValueError
+        For an unknown channel, an index out of range or a channel given twice.
+    TypeError
+        For channels that are neither int nor str.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import character_trajectories_channels
+    >>> character_trajectories_channels()
+    ['x velocity', 'y velocity', 'pen force']
+    >>> character_trajectories_channels(["force", 0])
+    ['pen force', 'x velocity']
+    """
+    return [CHANNEL_NAMES[c] for c in _resolve_channels(channels)]
+
+
+def character_trajectories_classes(classes=None):
+    """Letters of Character Trajectories classes, as the loader resolves them.
+
+    Parameters
+    ----------
+    classes : int, str or sequence of str, default=None
+        ``None`` for all 20 letters, an int ``k`` for the first ``k`` letters of
+        the key, a letter, or a list of letters.
+
+    Returns
+    -------
+    letters : list of str
+        The letters, in key order.
+
+    Raises
+    ------
+    ValueError
+        For an unknown letter or an int outside ``[1, 20]``.
+    TypeError
+        For classes that are neither an int, a letter nor a list of letters.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import character_trajectories_classes
+    >>> "".join(character_trajectories_classes())
+    'abcdeghlmnopqrsuvwyz'
+    >>> character_trajectories_classes(3), character_trajectories_classes(["e", "a"])
+    (['a', 'b', 'c'], ['a', 'e'])
+    """
+    return _resolve_classes(classes, _UEA_KEY)
+
+
+def _check_fetch_arguments(
+    subset, trim, download_if_missing, return_X_y, as_frame, url, sha256, timeout
+):
+    """Check the plain arguments of the loader; return the SHA-256 to expect."""
+    if not isinstance(subset, str) or subset not in _SPLITS:
+        raise ValueError(
+            f"subset must be one of 'all', 'train', 'test'; got {subset!r}."
         )
-    return Path(data_home).expanduser()
+    for name, value in [
+        ("trim", trim),
+        ("download_if_missing", download_if_missing),
+        ("return_X_y", return_X_y),
+        ("as_frame", as_frame),
+    ]:
+        if not isinstance(value, (bool, np.bool_)):
+            raise TypeError(f"{name} must be a bool; got {value!r}.")
+    if url is not None and not isinstance(url, str):
+        raise TypeError(f"url must be a str or None; got {type(url).__name__}.")
+    expected_sha256 = _resolve_sha256(sha256, url)
+    if (
+        not isinstance(timeout, numbers.Real)
+        or isinstance(timeout, bool)
+        or not timeout > 0
+    ):
+        raise ValueError(f"timeout must be a positive number; got {timeout!r}.")
+    return expected_sha256
+
+
+def _trim(cells, trim=True):
+    """The UCI cells without their zero padding, and their leading zeros.
+
+    With ``trim=False`` the cells are returned as they are.
+    """
+    spans = np.array([_core_span(cell) for cell in cells], dtype=np.intp)
+    spans = spans.reshape(-1, 2)
+    if trim:
+        cells = [cell[:, a:b] for cell, (a, b) in zip(cells, spans, strict=True)]
+    return cells, spans[:, 0]
 
 
 def _resolve_channels(channels):
@@ -491,14 +555,6 @@ def _resolve_sha256(sha256, url):
     return digest
 
 
-def _arff_paths(home, subset):
-    return [
-        home / _ARFF_FILENAME.format(dim=dim, split=split.upper())
-        for split in _SPLITS[subset]
-        for dim in (1, 2, 3)
-    ]
-
-
 def _search_folders(home):
     """The existing folders at and below ``home`` that may hold the data."""
     return [home / sub for sub in _SUBFOLDERS if (home / sub).is_dir()]
@@ -549,60 +605,6 @@ def _locate(home, folders, subset, trim, download_if_missing):
     )
 
 
-def _read_uci(path):
-    """Return the cells, the 1-based class codes and the key of the UCI file."""
-    try:
-        mat = scipy.io.loadmat(path)
-    except (scipy.io.matlab.MatReadError, ValueError) as exc:
-        raise ValueError(f"Could not read {path} as a MATLAB file: {exc}") from exc
-    missing = [name for name in ("mixout", "consts") if name not in mat]
-    if missing:
-        raise ValueError(
-            f"{path} is not the Character Trajectories file: it has no variable "
-            f"{missing}."
-        )
-    consts = mat["consts"]
-    fields = consts.dtype.names or ()
-    missing = [name for name in ("charlabels", "key") if name not in fields]
-    if consts.size != 1 or missing:
-        raise ValueError(
-            f"{path}: 'consts' must be a 1x1 struct with the fields 'charlabels' "
-            f"and 'key'; missing fields: {missing}."
-        )
-    consts = consts.ravel()[0]
-    key = tuple(
-        "".join(np.asarray(letter).ravel().tolist())
-        for letter in np.asarray(consts["key"]).ravel()
-    )
-    labels = np.asarray(consts["charlabels"], dtype=np.float64).ravel()
-    codes = labels.astype(np.intp)
-    if np.any(codes != labels) or np.any(codes < 1) or np.any(codes > len(key)):
-        raise ValueError(
-            f"{path}: consts.charlabels must hold 1-based codes into the "
-            f"{len(key)} letters of consts.key."
-        )
-    cells = [np.asarray(cell, dtype=np.float64) for cell in mat["mixout"].ravel()]
-    if len(cells) != len(codes):
-        raise ValueError(
-            f"{path}: {len(cells)} cells in 'mixout' but {len(codes)} labels."
-        )
-    for i, cell in enumerate(cells):
-        if cell.ndim != 2 or cell.shape[0] != len(CHANNEL_NAMES):
-            raise ValueError(
-                f"{path}: mixout cell {i} has shape {cell.shape}; expected "
-                f"({len(CHANNEL_NAMES)}, T)."
-            )
-    return cells, codes, key
-
-
-def _core_span(cell):
-    """Start and end of the columns between the first and last non-zero one."""
-    nonzero = np.flatnonzero(np.any(cell != 0, axis=0))
-    if nonzero.size == 0:
-        return 0, 0
-    return nonzero[0], nonzero[-1] + 1
-
-
 def _read_index(home, folders, subset, n_cells):
     path = _find_index_file(folders, subset)
     if path is None:
@@ -630,215 +632,3 @@ def _read_index(home, folders, subset, n_cells):
             f"{path} must list distinct 0-based indices below {n_cells}, one per line."
         )
     return index.astype(np.intp)
-
-
-def _read_uea(home, subset):
-    """Return the cells and 1-based class codes of the UEA files of ``subset``."""
-    cells, codes = [], []
-    paths = _arff_paths(home, subset)
-    for start in range(0, len(paths), 3):
-        split_paths = paths[start : start + 3]
-        channels = [_read_arff_channel(path) for path in split_paths]
-        n_rows = {values.shape[0] for values, _ in channels}
-        if len(n_rows) != 1:
-            raise ValueError(
-                f"{[p.name for p in split_paths]} must hold the same samples; "
-                f"they have {sorted(n_rows)} rows."
-            )
-        labels = channels[0][1]
-        for path, (_, other) in zip(split_paths[1:], channels[1:], strict=True):
-            if not np.array_equal(labels, other):
-                raise ValueError(
-                    f"The labels in {path.name} differ from {split_paths[0].name}."
-                )
-        n_columns = max(values.shape[1] for values, _ in channels)
-        stacked = np.full((labels.size, len(channels), n_columns), np.nan)
-        for c, (values, _) in enumerate(channels):
-            stacked[:, c, : values.shape[1]] = values
-        valid = ~np.isnan(stacked)
-        # Values of a channel that rounded to 0 at the end of a series were cut by
-        # the UEA converter, so a sample lasts as long as its longest channel.
-        lengths = np.max(
-            np.where(valid.any(axis=2), n_columns - np.argmax(valid[..., ::-1], 2), 0),
-            axis=1,
-        )
-        stacked[~valid] = 0.0
-        cells.extend(stacked[i, :, :t] for i, t in enumerate(lengths))
-        codes.append(labels)
-    return cells, np.concatenate(codes)
-
-
-def _read_arff_channel(path):
-    """Return the values (NaN after the end of a series) and codes of one file."""
-    try:
-        data, meta = arff.loadarff(path)
-    except (arff.ArffError, ValueError, NotImplementedError) as exc:
-        raise ValueError(f"Could not read {path} as an ARFF file: {exc}") from exc
-    except (StopIteration, IndexError):
-        # scipy's parser runs off the end of a header without @data.
-        raise ValueError(
-            f"Could not read {path} as an ARFF file: it ends before its @data line."
-        ) from None
-    types = dict(zip(meta.names(), meta.types(), strict=True))
-    numeric = [name for name, kind in types.items() if kind == "numeric"]
-    nominal = [name for name, kind in types.items() if kind == "nominal"]
-    if not numeric or len(nominal) != 1:
-        raise ValueError(
-            f"{path} is not a UEA per-channel file: expected numeric attributes "
-            f"and one nominal class attribute; got {types}."
-        )
-    values = np.empty((data.shape[0], len(numeric)), dtype=np.float64)
-    for j, name in enumerate(numeric):
-        values[:, j] = data[name]
-    valid = ~np.isnan(values)
-    ends = np.where(
-        valid.any(axis=1), values.shape[1] - np.argmax(valid[:, ::-1], axis=1), 0
-    )
-    gaps = np.flatnonzero(valid.sum(axis=1) != ends)
-    if gaps.size:
-        raise ValueError(
-            f"{path}: row {gaps[0]} has missing values ('?') inside the series; "
-            "they may only pad its end."
-        )
-    try:
-        codes = np.array([int(label) for label in data[nominal[0]]], dtype=np.intp)
-    except ValueError:
-        raise ValueError(
-            f"{path}: the class attribute {nominal[0]!r} must hold the codes 1-20."
-        ) from None
-    if np.any(codes < 1) or np.any(codes > len(_UEA_KEY)):
-        raise ValueError(
-            f"{path}: the class attribute {nominal[0]!r} must hold the codes 1-20."
-        )
-    return values, codes
-
-
-def _download(urls, home, sha256, timeout):
-    """Store ``mixoutALL_shifted.mat`` from the first URL that delivers it.
-
-    The folders it creates for that are removed again when no URL delivers.
-    """
-    created = [folder for folder in (home, *home.parents) if not folder.exists()]
-    home.mkdir(parents=True, exist_ok=True)
-    failures = []
-    try:
-        for url in urls:
-            try:
-                _download_one(url, home, sha256, timeout)
-            except _NETWORK_ERRORS as exc:
-                failures.append(f"{url}: {exc}")
-            else:
-                created = []
-                return
-    finally:
-        # Innermost first; a folder something else wrote into stays.
-        for folder in created:
-            with contextlib.suppress(OSError):
-                folder.rmdir()
-    raise DownloadError(
-        f"Could not download {MAT_FILENAME} (Character Trajectories data) into "
-        f"{home}: " + "; ".join(failures) + ".",
-        f"Without network access, get {MAT_FILENAME} (from the UCI zip "
-        f"{_DEFAULT_URLS[0]}) or the UEA files {_ARFF_PATTERN} by other means and "
-        "pass the folder that holds them as data_home (or set SHIFTNMF_DATA).",
-    )
-
-
-def _download_one(url, home, sha256, timeout):
-    # Everything is written to temporary files in the target folder and moved in
-    # place with os.replace, so an interrupted or rejected download never leaves
-    # a partial mixoutALL_shifted.mat behind.
-    temporary = []
-
-    def new_temporary():
-        fd, name = tempfile.mkstemp(prefix=MAT_FILENAME + ".", suffix=".part", dir=home)
-        os.close(fd)
-        temporary.append(Path(name))
-        return temporary[-1]
-
-    try:
-        download = new_temporary()
-        _stream(url, download, timeout)
-        if zipfile.is_zipfile(download):
-            mat = new_temporary()
-            _extract_mat(download, mat, url)
-        else:
-            mat = download
-        _check_mat(mat, url, sha256, home)
-        os.replace(mat, home / MAT_FILENAME)
-    finally:
-        for path in temporary:
-            path.unlink(missing_ok=True)
-
-
-def _stream(url, path, timeout):
-    with (
-        urllib.request.urlopen(url, timeout=timeout) as response,
-        open(path, "wb") as out,
-    ):
-        expected = response.headers.get("Content-Length")
-        received = 0
-        while chunk := response.read(1 << 20):
-            out.write(chunk)
-            received += len(chunk)
-    # http.client returns a short body without an error when the connection
-    # drops, so the length has to be checked here.
-    if expected is not None and received != int(expected):
-        raise ConnectionError(
-            f"incomplete download: {received} of {expected} bytes received"
-        )
-
-
-def _extract_mat(archive, path, url):
-    try:
-        with zipfile.ZipFile(archive) as zf:
-            members = [
-                m for m in zf.namelist() if PurePosixPath(m).name == MAT_FILENAME
-            ]
-            if not members:
-                raise OSError(
-                    f"The zip archive downloaded from {url} holds no {MAT_FILENAME}."
-                )
-            with zf.open(members[0]) as src, open(path, "wb") as dst:
-                shutil.copyfileobj(src, dst)
-    except zipfile.BadZipFile as exc:
-        raise OSError(
-            f"The zip archive downloaded from {url} is corrupt: {exc}"
-        ) from exc
-
-
-def _check_mat(path, url, sha256, home):
-    with open(path, "rb") as f:
-        head = f.read(40)
-    if not head.startswith(b"MATLAB"):
-        raise OSError(
-            f"{url} did not deliver a MATLAB file (it starts with {head!r}); "
-            f"{MAT_FILENAME} was not saved. Check the URL, or place the file in "
-            f"{home} yourself."
-        )
-    if sha256 is None:
-        return
-    digest = hashlib.sha256()
-    with open(path, "rb") as f:
-        for block in iter(lambda: f.read(1 << 20), b""):
-            digest.update(block)
-    actual = digest.hexdigest()
-    if actual != sha256:
-        raise OSError(
-            f"The SHA-256 of {MAT_FILENAME} downloaded from {url} is {actual}, but "
-            f"{sha256} was expected, so the file was not saved. The default "
-            "checksum is a third-party reference that could not be verified: a "
-            "mismatch may mean the upstream file changed, not that the download "
-            f"is corrupt. If you trust the source, call again with "
-            f"sha256={actual!r} (or sha256=None to skip the check), or place a "
-            f"copy you trust in {home}."
-        )
-
-
-def _long_frame(X, lengths, target, channel_names):
-    sample, t = np.nonzero(np.arange(X.shape[2]) < lengths[:, None])
-    columns = {"sample": sample, "t": t}
-    for c, name in enumerate(channel_names):
-        columns[name] = X[sample, c, t]
-    columns["letter"] = target[sample]
-    return pd.DataFrame(columns)
