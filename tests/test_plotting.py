@@ -14,13 +14,16 @@ matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
 
-from shiftnmf import IntegrateFireSampler, ShiftSemiNMF  # noqa: E402
+from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF  # noqa: E402
 from shiftnmf.datasets import make_motion_primitives  # noqa: E402
 from shiftnmf.plotting import (  # noqa: E402
     plot_activations,
+    plot_alignment,
+    plot_generated_letters,
     plot_integrate_fire,
     plot_intensity,
     plot_letter_grid,
+    plot_primitive_match,
     plot_primitives,
     plot_reconstruction,
     plot_trajectories,
@@ -336,3 +339,44 @@ def test_letter_grid_rejects_bad_input(data):
         plot_letter_grid(X, y, reference=(X[:2], y[:3]))
     with pytest.raises(ValueError, match="n_per_class"):
         plot_letter_grid(X, y, n_per_class=0)
+
+
+# --- figures of a whole result ---------------------------------------------------
+
+
+def test_plot_alignment_shows_each_class_before_and_after(data, model):
+    aligner = ActivityAligner().fit(model.transform(data.data), data.target)
+    fig = plot_alignment(aligner)
+    images = [ax for ax in fig.axes if ax.images]
+    assert len(images) == 2 * len(aligner.classes_)
+    assert images[0].get_title().endswith("unaligned")
+    # One colour scale for all panels.
+    assert len({ax.images[0].get_clim() for ax in images}) == 1
+
+
+def test_plot_alignment_needs_a_fitted_aligner():
+    with pytest.raises(NotFittedError):
+        plot_alignment(ActivityAligner())
+
+
+def test_plot_primitive_match_pairs_and_shifts(data, model):
+    fig = plot_primitive_match(data.components, model)
+    n_channels, length = data.components.shape[1:]
+    # One column per pair: the model has fewer primitives than the data.
+    assert len(fig.axes) == model.n_components * n_channels
+    assert all(len(ax.lines) == 2 for ax in fig.axes)
+    # A primitive matched with itself sits at lag 0 with similarity 1.
+    fig = plot_primitive_match(data.components, data.components)
+    assert fig.axes[0].get_title() == "primitive 0 (similarity 1.00)"
+    np.testing.assert_array_equal(fig.axes[0].lines[1].get_xdata(), np.arange(length))
+
+
+def test_plot_generated_letters_puts_real_letters_on_top(data):
+    fig = plot_generated_letters(data.data[:7], 0, examples=data.data[:2], n_cols=3)
+    assert len(fig.axes) == 3 * 4  # one row of real letters, three generated
+    assert fig.axes[0].get_ylabel() == "real"
+    assert fig.axes[3].get_ylabel() == "generated"
+    assert [len(ax.lines) for ax in fig.axes].count(2) == 9
+    fig = plot_generated_letters(data.data[:2], 0, examples=data.data[:0])
+    assert fig.axes[0].get_ylabel() == "generated"
+    assert "top row" not in fig.texts[0].get_text()

@@ -333,3 +333,74 @@ def plot_activations(codes, *, threshold=0.0, ax=None):
     ax.set_xlabel("time step")
     ax.set_ylabel("primitive")
     return ax
+
+
+def plot_primitive_match(true_components, components):
+    """Draw known primitives beside the learned ones that match them.
+
+    Each true primitive is paired with a learned one by
+    :func:`~shiftnmf.metrics.match_primitives`; the learned one is drawn at the
+    lag where it matches best (the model is shift-invariant, so a learned
+    primitive may be its partner shifted in time). One column per pair, one
+    row per channel.
+
+    Parameters
+    ----------
+    true_components : array-like of shape (n_true, n_channels, atom_length)
+        The primitives that generated the data, e.g. ``components`` of
+        :func:`~shiftnmf.datasets.make_motion_primitives`.
+    components : ShiftSemiNMF or array-like of shape (n_components, \
+n_channels, atom_length)
+        A fitted model, or its ``components_``.
+
+    Returns
+    -------
+    fig : matplotlib Figure
+        Each panel holds the true primitive (grey) and its learned partner
+        (blue); the column titles give the partner's index and similarity.
+
+    See Also
+    --------
+    plot_primitives : The learned primitives alone.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.plotting import plot_primitive_match
+    >>> W = np.random.RandomState(0).standard_normal((2, 2, 10))
+    >>> fig = plot_primitive_match(W, W[::-1])
+    >>> [ax.get_title() for ax in fig.axes[:2]]
+    ['primitive 1 (similarity 1.00)', 'primitive 0 (similarity 1.00)']
+    """
+    from ..metrics import match_primitives, primitive_similarity
+
+    plt = import_pyplot()
+    W_true = _components(true_components)
+    W = _components(components)
+    index_true, index_learned, similarity = match_primitives(W_true, W)
+    _, lag = primitive_similarity(W_true, W, return_lags=True)
+    n_channels, length = W_true.shape[1:]
+    fig, axes = plt.subplots(
+        n_channels,
+        len(index_true),
+        figsize=(2.2 * len(index_true), 1.8 * n_channels),
+        squeeze=False,
+        sharey=True,
+    )
+    for column, (i, j, s) in enumerate(
+        zip(index_true, index_learned, similarity, strict=True)
+    ):
+        shifted = np.arange(W.shape[2]) + lag[i, j]
+        for d in range(n_channels):
+            ax = axes[d, column]
+            ax.plot(np.arange(length), W_true[i, d], color="0.6", label="true")
+            ax.plot(shifted, W[j, d], color="C0", label="learned")
+            if d == 0:
+                ax.set_title(f"primitive {j} (similarity {s:.2f})", fontsize=9)
+    axes[0, 0].legend(fontsize=8)
+    for d in range(n_channels):
+        axes[d, 0].set_ylabel(f"channel {d}")
+    for ax in axes[-1]:
+        ax.set_xlabel("time step")
+    fig.tight_layout()
+    return fig

@@ -3,6 +3,7 @@
 import numbers
 
 import numpy as np
+from sklearn.utils.validation import check_is_fitted
 
 from ._base import as_matrix, check_ax, component_colors, import_pyplot, new_axes
 from ._primitives import plot_activations
@@ -159,3 +160,71 @@ def plot_integrate_fire(simulation, *, sample=0, ax=None):
     plot_activations(codes, ax=axes[2])
     axes[2].set_title("spikes scaled by their amplitudes", fontsize="medium")
     return axes
+
+
+def plot_alignment(aligner):
+    """Show each class's event intensity before and after aligning its samples.
+
+    One column per class: on top the intensity of the samples as they came
+    (``aligner.intensity_``), below it after the aligner shifted their timing
+    (``aligner.aligned_intensity_``), all on one colour scale.
+
+    Parameters
+    ----------
+    aligner : ActivityAligner
+        A fitted :class:`~shiftnmf.ActivityAligner`.
+
+    Returns
+    -------
+    fig : matplotlib Figure
+        With ``2 * n_classes`` image Axes and one shared colour bar.
+
+    See Also
+    --------
+    plot_intensity : One matrix alone.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf import ActivityAligner
+    >>> from shiftnmf.plotting import plot_alignment
+    >>> H = np.zeros((4, 2, 30))
+    >>> H[np.arange(4), 0, [5, 6, 7, 8]] = 1.0
+    >>> aligner = ActivityAligner().fit(H, [0, 0, 1, 1])
+    >>> fig = plot_alignment(aligner)
+    >>> sum(len(ax.images) for ax in fig.axes)
+    4
+    """
+    check_is_fitted(aligner, ["intensity_", "aligned_intensity_"])
+    plt = import_pyplot()
+    classes = aligner.classes_
+    fig, axes = plt.subplots(
+        2,
+        len(classes),
+        figsize=(3.0 * len(classes) + 0.8, 4.6),
+        squeeze=False,
+        sharex=True,
+        sharey=True,
+        layout="constrained",
+    )
+    vmax = max(aligner.intensity_.max(), aligner.aligned_intensity_.max())
+    for column, label in enumerate(classes):
+        for row, (matrix, name) in enumerate(
+            [(aligner.intensity_, "unaligned"), (aligner.aligned_intensity_, "aligned")]
+        ):
+            ax = plot_intensity(
+                matrix[column], ax=axes[row, column], colorbar=False, vmax=vmax
+            )
+            ax.set_title(f"class {label}, {name}", fontsize=9)
+            if column:
+                ax.set_ylabel("")
+            if row == 0:
+                ax.set_xlabel("")
+                ax.tick_params(labelbottom=False)
+    fig.suptitle(
+        "Share of a class's samples with an event of each primitive at each time "
+        "step,\nbefore and after aligning their timing",
+        fontsize=9,
+    )
+    fig.colorbar(axes[0, 0].images[0], ax=axes, label="event intensity")
+    return fig

@@ -223,3 +223,89 @@ def plot_letter_grid(
     for side in ax.spines.values():
         side.set_visible(False)
     return ax
+
+
+def plot_generated_letters(X, label, *, examples=None, n_cols=5):
+    """Draw generated letters of one class, below real letters of the class.
+
+    One letter per panel, in pen space: the real ``examples`` (black) in the top
+    row, then the generated letters (blue) row after row. Every panel has the
+    same scale, so sizes can be compared; a red dot marks where the pen starts.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Generated velocity trajectories (e.g. from :func:`shiftnmf.generate`).
+    label : object
+        Their class, for the title.
+    examples : array-like of shape (n_examples, n_channels, n_timesteps), \
+default=None
+        Real letters of the class; the first ``n_cols`` are drawn. None or an
+        empty array leaves out the top row.
+    n_cols : int, default=5
+        Panels per row.
+
+    Returns
+    -------
+    fig : matplotlib Figure
+        One Axes per panel; the first Axes of each part is labelled "real" or
+        "generated".
+
+    See Also
+    --------
+    plot_letter_grid : Letters of several classes, one column each.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.plotting import plot_generated_letters
+    >>> X = np.random.RandomState(0).standard_normal((3, 2, 40))
+    >>> fig = plot_generated_letters(X, "a", examples=X[:2])
+    >>> sum(len(ax.lines) for ax in fig.axes)  # a path and a start dot each
+    10
+    """
+    plt = import_pyplot()
+    letters = as_trajectories(X)
+    n_cols = check_positive_int(n_cols, "n_cols")
+    real = []
+    if examples is not None and len(examples):
+        real = as_trajectories(examples, name="examples")[:n_cols]
+    n_cols = min(n_cols, max(len(letters), len(real)))
+    n_rows = int(np.ceil(len(letters) / n_cols)) + bool(real)
+    fig, axes = plt.subplots(
+        n_rows,
+        n_cols,
+        figsize=(1.6 * n_cols + 0.6, 1.6 * n_rows + 0.5),
+        squeeze=False,
+    )
+    first = n_cols if real else 0
+    cells = [(ax, None, False) for ax in axes.ravel()]
+    cells[: len(real)] = [(axes[0, i], x, True) for i, x in enumerate(real)]
+    for i, x in enumerate(letters):
+        cells[first + i] = (axes.ravel()[first + i], x, False)
+    pens = [pen_path(x) for _, x, _ in cells if x is not None]
+    half = max(np.ptp(pen, axis=1).max() for pen in pens) / 2 * 1.1 or 1.0
+    for ax, x, is_real in cells:
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_aspect("equal")
+        if x is None:
+            ax.axis("off")
+            continue
+        pen = pen_path(x)
+        centre = (pen.max(axis=1) + pen.min(axis=1)) / 2
+        ax.plot(*pen, color="black" if is_real else "C0", lw=1.2)
+        ax.plot(*pen[:, :1], "o", color="C3", ms=3)
+        ax.set_xlim(centre[0] - half, centre[0] + half)
+        ax.set_ylim(centre[1] - half, centre[1] + half)
+    if real:
+        axes[0, 0].set_ylabel("real", fontsize=10)
+    axes[first // n_cols, 0].set_ylabel("generated", fontsize=10)
+    fig.suptitle(
+        f"Class {label}: pen paths"
+        + (" of real letters (top row) and" if real else " of")
+        + f" {len(letters)} generated letters; the red dot is where the pen starts",
+        fontsize=9,
+    )
+    fig.tight_layout()
+    return fig
