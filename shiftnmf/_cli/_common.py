@@ -1,0 +1,176 @@
+"""What the commands share: the user error, argument types and groups, output.
+
+Progress (fit iterations, fits of a search) goes to stderr, and only when stderr
+is a terminal and ``--quiet`` is not given.
+"""
+
+import argparse
+import contextlib
+import sys
+from pathlib import Path
+
+from .. import ShiftSemiNMF
+from .._files import atomic_write, check_writable_folder
+
+CHARACTER_TRAJECTORIES = "character-trajectories"
+
+
+class UserError(Exception):
+    """A problem with what the user asked for; reported without a traceback."""
+
+
+def positive_int(text):
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
+def check_output(path, suffixes, option):
+    """Fail before any work when ``path`` cannot be written as one of ``suffixes``."""
+    path = Path(path)
+    if path.suffix.lower() not in suffixes:
+        raise UserError(
+            f"{option} {path}: cannot write {path.suffix or 'files without a suffix'}"
+            f"; use {' or '.join(suffixes)}."
+        )
+    check_writable_folder(path)
+    return path
+
+
+def save_figure(fig, path):
+    """Write ``fig`` to ``path`` atomically, and close it."""
+    # pyplot is there: it drew the figure.
+    import matplotlib.pyplot as plt
+
+    try:
+        with atomic_write(path) as temporary:
+            fig.savefig(temporary, dpi=100)
+    finally:
+        plt.close(fig)
+
+
+@contextlib.contextmanager
+def progress_to_stderr(enabled):
+    """While enabled, send the library's verbose prints (on stdout) to stderr."""
+    if enabled:
+        with contextlib.redirect_stdout(sys.stderr):
+            yield
+    else:
+        yield
+
+
+def shows_progress(args):
+    return not args.quiet and sys.stderr.isatty()
+
+
+def say(args, text):
+    if not args.quiet:
+        print(text)
+
+
+def model_from_args(args, n_components, progress):
+    return ShiftSemiNMF(
+        n_components=n_components,
+        atom_length=args.atom_length,
+        alpha=args.alpha,
+        competition=args.competition,
+        competition_width=args.competition_width,
+        max_iter=args.max_iter,
+        tol=args.tol,
+        random_state=args.random_state,
+        # One progress line every 10 iterations keeps a terminal readable.
+        verbose=10 if progress else 0,
+    )
+
+
+def data_arguments(parser):
+    parser.add_argument(
+        "data",
+        metavar="DATA",
+        help=f"{CHARACTER_TRAJECTORIES!r} (the UCI handwriting data set) or a "
+        ".npz (array 'X', optional labels 'y'), .csv (columns sample, t, one per "
+        "channel, optional letter) or .mat (UCI mixoutALL_shifted layout) file",
+    )
+    parser.add_argument(
+        "--data-home",
+        metavar="DIR",
+        help="folder of the Character Trajectories files, directly or in its "
+        "uci_rebuilt/ and uea/ sub-folders (default: $SHIFTNMF_DATA or "
+        "~/shiftnmf_data; downloaded there when missing)",
+    )
+    parser.add_argument(
+        "--classes",
+        metavar="CLASSES",
+        help="character-trajectories only: the first N letters (e.g. 5) or a list "
+        "such as a,b,c",
+    )
+    parser.add_argument(
+        "--channels",
+        metavar="NAMES",
+        type=lambda text: text.split(","),
+        help="character-trajectories and .mat: channels to use, e.g. x,y,force "
+        "(default x,y)",
+    )
+
+
+def model_arguments(parser, *, with_k):
+    # The estimator's own defaults, so that the command and the class agree.
+    defaults = ShiftSemiNMF().get_params()
+    if with_k:
+        parser.add_argument(
+            "--n-components",
+            "-k",
+            type=positive_int,
+            required=True,
+            metavar="K",
+            help="number of primitives",
+        )
+    parser.add_argument(
+        "--atom-length",
+        type=positive_int,
+        default=defaults["atom_length"],
+        metavar="L",
+        help="primitive length in time steps (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--alpha",
+        type=float,
+        default=defaults["alpha"],
+        help="L1 weight on the activations (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--competition",
+        type=float,
+        default=defaults["competition"],
+        help="weight of the local competition penalty (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--competition-width",
+        type=float,
+        default=None,
+        metavar="W",
+        help="width of the competition kernel (default: 2 * atom length)",
+    )
+    parser.add_argument(
+        "--max-iter",
+        type=positive_int,
+        default=defaults["max_iter"],
+        help="maximum iterations of a fit (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--tol",
+        type=float,
+        default=defaults["tol"],
+        help="relative objective decrease that stops a fit (default: %(default)s)",
+    )
+    parser.add_argument(
+        "--random-state",
+        type=int,
+        default=0,
+        metavar="SEED",
+        help="seed (default: %(default)s)",
+    )

@@ -1,0 +1,92 @@
+"""``shiftnmf fit``: fit the primitives (or the whole generative model) and save it."""
+
+import numpy as np
+
+from ..generation import make_generator
+from ..persistence import _check_can_save, save_model
+from ._common import (
+    UserError,
+    data_arguments,
+    model_arguments,
+    model_from_args,
+    progress_to_stderr,
+    say,
+    shows_progress,
+)
+from ._files_io import load_data_args
+
+# Real letters per class that `fit --generative` keeps in the model, for the top
+# row of `generate --figure`.
+_N_EXAMPLES = 5
+
+
+def add_parser(commands, parents):
+    """Add the ``fit`` command to the sub-parsers ``commands``."""
+    fit = commands.add_parser(
+        "fit",
+        parents=parents,
+        help="fit a ShiftSemiNMF (or, with --generative, the whole model) and save it",
+        description="Fit ShiftSemiNMF to DATA and save it to MODEL (.skops: safe "
+        "to load, needs shiftnmf[persist]; any other name: a joblib pickle).",
+    )
+    data_arguments(fit)
+    model_arguments(fit, with_k=True)
+    fit.add_argument("--out", required=True, metavar="MODEL", help="model file")
+    fit.add_argument(
+        "--generative",
+        action="store_true",
+        help="fit the whole model (primitives, per-class alignment and a "
+        "sampler of events, see --generator) so that `shiftnmf generate MODEL` "
+        "works; needs class labels in DATA",
+    )
+    fit.add_argument(
+        "--generator",
+        choices=("modes", "paper", "neighbourhoods"),
+        default="modes",
+        help="with --generative: the writing-mode sampler (modes), the paper's "
+        "integrate-and-fire model (paper) or integrate-and-fire driven by "
+        "neighbourhoods (default: %(default)s; see shiftnmf.make_generator)",
+    )
+    fit.set_defaults(run=_cmd_fit)
+
+
+def _cmd_fit(args):
+    # Everything that can be checked without the fit is checked first, so that
+    # a wrong output path does not cost a fit.
+    try:
+        _check_can_save(args.out)
+    except ImportError as exc:
+        raise UserError(f"--out {args.out}: {exc}") from None
+    X, y, channel_names = load_data_args(args)
+    model = model_from_args(args, args.n_components, shows_progress(args))
+    saved = model
+    with progress_to_stderr(shows_progress(args)):
+        if args.generative:
+            if y is None:
+                raise UserError(
+                    "--generative needs class labels: use character-trajectories, "
+                    "a .csv with a letter column, a .mat file, or an .npz with y."
+                )
+            saved = make_generator(
+                args.generator, primitives=model, random_state=args.random_state
+            ).fit(X, y)
+            # For `generate`: the channel names of its CSV and the real letters
+            # of the top row of its figure.
+            saved.channel_names_ = list(channel_names)
+            keep = np.concatenate(
+                [np.flatnonzero(y == label)[:_N_EXAMPLES] for label in np.unique(y)]
+            )
+            saved.example_trajectories_ = X[keep]
+            saved.example_labels_ = np.asarray(y)[keep]
+        else:
+            model.fit(X)
+    save_model(saved, args.out)
+    relative_error = (model.reconstruction_err_ / np.linalg.norm(X)) ** 2
+    kind = "a generative pipeline with " if args.generative else ""
+    say(
+        args,
+        f"fitted {kind}{model.n_components} primitives of length "
+        f"{model.atom_length} on {X.shape[0]} samples in {model.n_iter_} "
+        f"iterations; relative reconstruction error ||V - R||^2 / ||V||^2 "
+        f"{relative_error:.3f}; saved to {args.out}",
+    )

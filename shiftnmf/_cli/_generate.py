@@ -1,0 +1,108 @@
+"""``shiftnmf generate``: new movements of a class from a fitted pipeline."""
+
+import numpy as np
+from sklearn.pipeline import Pipeline
+
+import shiftnmf
+
+from .. import IntegrateFireSampler, WritingModeSampler
+from ..persistence import load_model
+from ..plotting import plot_generated_letters
+from ._common import UserError, check_output, positive_int, save_figure, say
+from ._files_io import write_trajectories
+
+# The samplers that can end a generative pipeline.
+_SAMPLERS = (WritingModeSampler, IntegrateFireSampler)
+
+
+def add_parser(commands, parents):
+    """Add the ``generate`` command to the sub-parsers ``commands``."""
+    generate = commands.add_parser(
+        "generate",
+        parents=parents,
+        help="generate new movements of a class from a fitted pipeline",
+        description="Generate N trajectories of a class from MODEL, a fitted "
+        "pipeline ShiftSemiNMF -> ActivityAligner -> sampler (from `shiftnmf fit "
+        "--generative`, or shiftnmf.make_generator() saved with "
+        "shiftnmf.persistence.save_model).",
+    )
+    generate.add_argument("model", metavar="MODEL", help="model file")
+    generate.add_argument(
+        "--class",
+        dest="class_label",
+        required=True,
+        metavar="LABEL",
+        help="class to generate, e.g. a",
+    )
+    generate.add_argument(
+        "--n",
+        type=positive_int,
+        default=10,
+        help="number of samples (default: %(default)s)",
+    )
+    generate.add_argument(
+        "--out", required=True, metavar="FILE", help="output file, .csv or .npz"
+    )
+    generate.add_argument(
+        "--figure",
+        metavar="PNG",
+        help="also draw the pen paths here (.png, .pdf or .svg): one letter per "
+        "panel, below a row of real letters of the class when the model holds "
+        "them (models of shiftnmf fit --generative do)",
+    )
+    generate.add_argument(
+        "--random-state",
+        type=int,
+        default=0,
+        metavar="SEED",
+        help="seed (default: %(default)s)",
+    )
+    generate.set_defaults(run=_cmd_generate)
+
+
+def _cmd_generate(args):
+    check_output(args.out, (".csv", ".npz"), "--out")
+    if args.figure:
+        check_output(args.figure, (".png", ".pdf", ".svg"), "--figure")
+    try:
+        model = load_model(args.model)
+    except FileNotFoundError as exc:
+        raise UserError(str(exc)) from None
+    except TypeError as exc:
+        # skops refuses types it was not told to trust.
+        raise UserError(f"{args.model}: {exc}") from None
+    if not isinstance(model, Pipeline) or not isinstance(model.steps[-1][1], _SAMPLERS):
+        raise UserError(
+            f"{args.model} holds a {type(model).__name__}; generating needs a fitted "
+            "pipeline ending in a WritingModeSampler or an IntegrateFireSampler, "
+            "e.g. shiftnmf.make_generator() fitted with class labels (or the "
+            "model of shiftnmf fit --generative)."
+        )
+    classes = model.steps[-1][1].classes_
+    label = _match_label(args.class_label, classes)
+    # Looked up on the package at call time, so that tests can replace it.
+    X, y = shiftnmf.generate(
+        model, y=label, n_samples=args.n, random_state=args.random_state
+    )
+    write_trajectories(args.out, X, y, getattr(model, "channel_names_", None))
+    say(args, f"wrote {args.n} samples of class {label} to {args.out}")
+    if args.figure:
+        examples = getattr(model, "example_trajectories_", None)
+        if examples is not None:
+            examples = examples[np.asarray(model.example_labels_) == label]
+        save_figure(plot_generated_letters(X, label, examples=examples), args.figure)
+        real = (
+            ""
+            if examples is not None and len(examples)
+            else " (no real letters in MODEL)"
+        )
+        say(args, f"figure of their pen paths{real}: {args.figure}")
+
+
+def _match_label(text, classes):
+    for label in classes:
+        if str(label) == text:
+            return label
+    raise UserError(
+        f"Unknown class {text!r}; the model knows {[str(c) for c in classes]}."
+    )
