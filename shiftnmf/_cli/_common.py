@@ -167,10 +167,15 @@ def model_arguments(parser, *, with_k):
         default=defaults["tol"],
         help="relative objective decrease that stops a fit (default: %(default)s)",
     )
+    random_state_argument(parser)
+
+
+def random_state_argument(parser, help="seed"):
+    """Add ``--random-state SEED`` (default 0) to ``parser``."""
     parser.add_argument(
         "--random-state",
         type=int,
         default=0,
         metavar="SEED",
-        help="seed (default: %(default)s)",
+        help=f"{help} (default: %(default)s)",
     )

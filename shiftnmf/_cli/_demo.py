@@ -10,7 +10,14 @@ from .._files import atomic_write
 from ..datasets import make_motion_primitives
 from ..metrics import match_primitives
 from ..plotting import plot_alignment, plot_letter_grid, plot_primitive_match
-from ._common import UserError, progress_to_stderr, save_figure, say, shows_progress
+from ._common import (
+    UserError,
+    progress_to_stderr,
+    random_state_argument,
+    save_figure,
+    say,
+    shows_progress,
+)
 from ._files_io import write_trajectories
 
 
@@ -34,13 +41,7 @@ def add_parser(commands, parents):
         metavar="DIR",
         help="output folder (default: %(default)s)",
     )
-    demo.add_argument(
-        "--random-state",
-        type=int,
-        default=0,
-        metavar="SEED",
-        help="seed of the data and the fit (default: %(default)s)",
-    )
+    random_state_argument(demo, help="seed of the data and the fit")
     demo.set_defaults(run=_cmd_demo)
 
 

@@ -8,7 +8,14 @@ import shiftnmf
 from .. import IntegrateFireSampler, WritingModeSampler
 from ..persistence import load_model
 from ..plotting import plot_generated_letters
-from ._common import UserError, check_output, positive_int, save_figure, say
+from ._common import (
+    UserError,
+    check_output,
+    positive_int,
+    random_state_argument,
+    save_figure,
+    say,
+)
 from ._files_io import write_trajectories
 
 # The samplers that can end a generative pipeline.
@@ -50,13 +57,7 @@ def add_parser(commands, parents):
         "panel, below a row of real letters of the class when the model holds "
         "them (models of shiftnmf fit --generative do)",
     )
-    generate.add_argument(
-        "--random-state",
-        type=int,
-        default=0,
-        metavar="SEED",
-        help="seed (default: %(default)s)",
-    )
+    random_state_argument(generate)
     generate.set_defaults(run=_cmd_generate)
 
 
