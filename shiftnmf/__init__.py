@@ -11,6 +11,7 @@ from ._validation import pad_trajectories, unpad_trajectories
 from .generation import (
     IntegrateFireSampler,
     WritingModeSampler,
+    check_generative_pipeline,
     generate,
     make_generator,
 )
@@ -24,6 +25,7 @@ __all__ = [
     "ShiftSemiNMF",
     "WritingModeSampler",
     "activations_to_events",
+    "check_generative_pipeline",
     "events_to_activations",
     "generate",
     "make_generator",

@@ -34,7 +34,13 @@ from sklearn.exceptions import InconsistentVersionWarning
 
 from ._files import atomic_write
 
-__all__ = ["TRUSTED_TYPES", "ModelFileError", "load_model", "save_model"]
+__all__ = [
+    "TRUSTED_TYPES",
+    "ModelFileError",
+    "check_can_save",
+    "load_model",
+    "save_model",
+]
 
 
 class ModelFileError(ValueError):
@@ -80,7 +86,7 @@ def _check_path(path):
     return Path(path)
 
 
-def _check_can_save(path):
+def check_can_save(path):
     """Raise before any work when :func:`save_model` could not write ``path``.
 
     Checks what can be known without the model: skops is installed for a
@@ -97,6 +103,14 @@ def _check_can_save(path):
         For a ``.skops`` name without skops installed.
     OSError
         If the folder of ``path`` does not exist or ``path`` is a folder.
+
+    Examples
+    --------
+    >>> from shiftnmf.persistence import check_can_save
+    >>> check_can_save("no/such/folder/model.joblib")
+    Traceback (most recent call last):
+        ...
+    FileNotFoundError: ...
     """
     from ._files import check_writable_folder
 

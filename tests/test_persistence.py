@@ -18,7 +18,7 @@ from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.persistence import (
     TRUSTED_TYPES,
     ModelFileError,
-    _check_can_save,
+    check_can_save,
     load_model,
     save_model,
 )
@@ -244,7 +244,7 @@ def test_skops_without_skops_is_refused_before_writing(tmp_path, model, monkeypa
     monkeypatch.setitem(sys.modules, "skops", None)
     monkeypatch.setitem(sys.modules, "skops.io", None)
     with pytest.raises(ImportError, match="pip install"):
-        _check_can_save(tmp_path / "m.skops")
+        check_can_save(tmp_path / "m.skops")
     with pytest.raises(ImportError, match="pip install"):
         save_model(model, tmp_path / "m.skops")
     assert list(tmp_path.iterdir()) == []

@@ -3,7 +3,7 @@
 import numpy as np
 
 from ..generation import make_generator
-from ..persistence import _check_can_save, save_model
+from ..persistence import check_can_save, save_model
 from ._common import (
     UserError,
     data_arguments,
@@ -54,7 +54,7 @@ def _cmd_fit(args):
     # Everything that can be checked without the fit is checked first, so that
     # a wrong output path does not cost a fit.
     try:
-        _check_can_save(args.out)
+        check_can_save(args.out)
     except ImportError as exc:
         raise UserError(f"--out {args.out}: {exc}") from None
     X, y, channel_names = load_data_args(args)

@@ -1,11 +1,11 @@
 """``shiftnmf generate``: new movements of a class from a fitted pipeline."""
 
 import numpy as np
-from sklearn.pipeline import Pipeline
+from sklearn.exceptions import NotFittedError
 
 import shiftnmf
 
-from .. import IntegrateFireSampler, WritingModeSampler
+from .. import check_generative_pipeline
 from ..persistence import load_model
 from ..plotting import plot_generated_letters
 from ._common import (
@@ -17,9 +17,6 @@ from ._common import (
     say,
 )
 from ._files_io import write_trajectories
-
-# The samplers that can end a generative pipeline.
-_SAMPLERS = (WritingModeSampler, IntegrateFireSampler)
 
 
 def add_parser(commands, parents):
@@ -72,14 +69,16 @@ def _cmd_generate(args):
     except TypeError as exc:
         # skops refuses types it was not told to trust.
         raise UserError(f"{args.model}: {exc}") from None
-    if not isinstance(model, Pipeline) or not isinstance(model.steps[-1][1], _SAMPLERS):
+    try:
+        sampler = check_generative_pipeline(model)
+    except (TypeError, ValueError, NotFittedError):
         raise UserError(
             f"{args.model} holds a {type(model).__name__}; generating needs a fitted "
             "pipeline ending in a WritingModeSampler or an IntegrateFireSampler, "
             "e.g. shiftnmf.make_generator() fitted with class labels (or the "
             "model of shiftnmf fit --generative)."
-        )
-    classes = model.steps[-1][1].classes_
+        ) from None
+    classes = sampler.classes_
     label = _match_label(args.class_label, classes)
     # Looked up on the package at call time, so that tests can replace it.
     X, y = shiftnmf.generate(

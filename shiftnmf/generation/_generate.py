@@ -148,13 +148,49 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     >>> trajectories.shape, labels.tolist()
     ((3, 2, 100), [1, 1, 1])
     """
-    sampler = _check_generative_pipeline(pipeline)
+    sampler = check_generative_pipeline(pipeline)
     codes, labels = sampler.sample(n_samples, y=y, random_state=random_state)
     return pipeline[:-1].inverse_transform(codes), labels
 
 
-def _check_generative_pipeline(pipeline):
-    """The final sampler of ``pipeline``, after checking the pipeline can decode."""
+def check_generative_pipeline(pipeline):
+    """Check that ``pipeline`` can generate, and return its sampler.
+
+    A generative pipeline is a fitted :class:`~sklearn.pipeline.Pipeline` whose
+    last step is a :class:`WritingModeSampler` or an
+    :class:`IntegrateFireSampler`, with a :class:`ShiftSemiNMF` before it and
+    an ``inverse_transform`` on every step between (what :func:`generate`
+    needs to turn sampled codes into trajectories).
+
+    Parameters
+    ----------
+    pipeline : object
+        The candidate, e.g. a model loaded from a file.
+
+    Returns
+    -------
+    sampler : WritingModeSampler or IntegrateFireSampler
+        The pipeline's last step.
+
+    Raises
+    ------
+    TypeError
+        If ``pipeline`` is not a Pipeline, or a step before the sampler has no
+        ``inverse_transform``.
+    ValueError
+        If the pipeline does not end in one of the samplers or has no
+        ShiftSemiNMF.
+    sklearn.exceptions.NotFittedError
+        If the pipeline is not fitted.
+
+    Examples
+    --------
+    >>> from shiftnmf import ShiftSemiNMF, check_generative_pipeline
+    >>> check_generative_pipeline(ShiftSemiNMF())
+    Traceback (most recent call last):
+        ...
+    TypeError: generate expects a fitted sklearn Pipeline such as ...
+    """
     if not isinstance(pipeline, Pipeline):
         raise TypeError(
             "generate expects a fitted sklearn Pipeline such as make_generator() "
