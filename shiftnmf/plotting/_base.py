@@ -10,13 +10,13 @@ import numpy as np
 
 from .._position import velocity_to_position
 from .._validation import _is_trajectory_list
+from ..datasets import character_trajectories_channels
 
 _SPACES = ("pen", "velocity")
+
+
 # Names of the Character Trajectories channels, in the loader's order; used for
 # legends when a caller gives no names.
-_CHANNEL_NAMES = ("x velocity", "y velocity", "pen force")
-
-
 def import_pyplot():
     """Return :mod:`matplotlib.pyplot`, or raise an ImportError that says how."""
     try:
@@ -104,8 +104,9 @@ def component_colors(n_components):
 def channel_labels(n_channels, channel_names=None):
     """Names of the channels: given, Character Trajectories', or numbered."""
     if channel_names is None:
-        if n_channels <= len(_CHANNEL_NAMES):
-            return list(_CHANNEL_NAMES[:n_channels])
+        known = character_trajectories_channels()
+        if n_channels <= len(known):
+            return known[:n_channels]
         return [f"channel {c}" for c in range(n_channels)]
     names = [str(name) for name in channel_names]
     if len(names) != n_channels:
