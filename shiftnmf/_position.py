@@ -4,7 +4,7 @@ from numbers import Real
 
 import numpy as np
 
-from ._validation import _is_trajectory_list
+from ._validation import _is_trajectory_list, check_lengths
 
 __all__ = ["velocity_to_position"]
 
@@ -84,30 +84,9 @@ def velocity_to_position(X, lengths=None, *, dt=1.0, after_end="hold"):
         )
     V3 = V[:, None, :] if V.ndim == 2 else V
     if lengths is not None:
-        lengths = _check_lengths(lengths, V3.shape[0], V3.shape[2])
+        lengths = check_lengths(lengths, V3.shape[0], V3.shape[2])
     P = _integrate(V3, lengths, dt, after_end)
     return P[:, 0, :] if V.ndim == 2 else P
-
-
-def _check_lengths(lengths, n_samples, n_timesteps):
-    lengths = np.asarray(lengths)
-    if lengths.shape != (n_samples,):
-        raise ValueError(
-            f"lengths must have shape ({n_samples},), one per trajectory; got "
-            f"{lengths.shape}."
-        )
-    integral = np.issubdtype(lengths.dtype, np.integer) or (
-        np.issubdtype(lengths.dtype, np.floating)
-        and np.all(np.isfinite(lengths))
-        and np.all(lengths == np.round(lengths))
-    )
-    if not integral or lengths.dtype == bool:
-        raise ValueError(f"lengths must be whole numbers; got {lengths!r}.")
-    if np.any(lengths < 0) or np.any(lengths > n_timesteps):
-        raise ValueError(
-            f"lengths must lie in [0, {n_timesteps}] (the number of time steps)."
-        )
-    return lengths.astype(np.intp)
 
 
 def _integrate(V3, lengths, dt, after_end):

@@ -97,16 +97,33 @@ def unpad_trajectories(X, lengths):
     [(1, 2), (1, 4)]
     """
     X = np.asarray(X)
-    lengths = np.asarray(lengths)
     if X.ndim != 3:
         raise ValueError(f"X must be 3-D (n_samples, n_channels, T); got {X.ndim}-D.")
-    if lengths.shape != (X.shape[0],):
-        raise ValueError(
-            f"lengths must have shape ({X.shape[0]},); got {lengths.shape}."
-        )
-    if np.any(lengths < 0) or np.any(lengths > X.shape[2]):
-        raise ValueError(f"lengths must lie in [0, {X.shape[2]}].")
+    lengths = check_lengths(lengths, X.shape[0], X.shape[2])
     return [X[i, :, : int(t)] for i, t in enumerate(lengths)]
+
+
+def check_lengths(lengths, n_samples, n_timesteps, *, minimum=0):
+    """``lengths`` as whole numbers in ``[minimum, n_timesteps]``, one per sample."""
+    lengths = np.asarray(lengths)
+    if lengths.shape != (n_samples,):
+        raise ValueError(
+            f"lengths must have shape ({n_samples},), one per trajectory; got "
+            f"{lengths.shape}."
+        )
+    integral = np.issubdtype(lengths.dtype, np.integer) or (
+        np.issubdtype(lengths.dtype, np.floating)
+        and np.all(np.isfinite(lengths))
+        and np.all(lengths == np.round(lengths))
+    )
+    if not integral or lengths.dtype == bool:
+        raise ValueError(f"lengths must be whole numbers; got {lengths!r}.")
+    if np.any(lengths < minimum) or np.any(lengths > n_timesteps):
+        raise ValueError(
+            f"lengths must lie in [{minimum}, {n_timesteps}] (the number of time "
+            f"steps); got {lengths!r}."
+        )
+    return lengths.astype(np.intp)
 
 
 def validate_trajectories(estimator, X, *, reset, min_timesteps=1):

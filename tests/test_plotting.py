@@ -117,7 +117,7 @@ def test_trajectories_accept_a_list_and_the_given_axes(data):
     "kwargs, error, match",
     [
         (dict(space="time"), ValueError, "space must be one of"),
-        (dict(lengths=[3]), ValueError, "lengths must be 2 integers"),
+        (dict(lengths=[3]), ValueError, r"lengths must have shape \(2,\)"),
         (dict(lengths=[3, 500]), ValueError, r"lengths must lie in \[1, 100\]"),
         (dict(ax="axes"), TypeError, "ax must be a matplotlib Axes"),
     ],

@@ -8,8 +8,8 @@ from sklearn.neighbors import KNeighborsClassifier
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
 
-from .._position import _check_lengths
 from .._sklearn_compat import Interval, validate_params
+from .._validation import check_lengths
 
 
 @validate_params(
@@ -322,7 +322,7 @@ def speed_after_end(X, lengths):
         )
     if not np.all(np.isfinite(V)):
         raise ValueError("X contains NaN or infinity.")
-    lengths = _check_lengths(lengths, V.shape[0], V.shape[2])
+    lengths = check_lengths(lengths, V.shape[0], V.shape[2])
     speed = np.sqrt(np.sum(V * V, axis=1))
     after = np.where(np.arange(V.shape[2]) >= lengths[:, None], speed, 0.0)
     peak = speed.max(axis=1)

@@ -9,7 +9,7 @@ import numbers
 import numpy as np
 
 from .._position import velocity_to_position
-from .._validation import _is_trajectory_list
+from .._validation import _is_trajectory_list, check_lengths
 from ..datasets import character_trajectories_channels
 
 _SPACES = ("pen", "velocity")
@@ -187,12 +187,5 @@ def as_trajectories(X, lengths=None, name="X"):
         )
     if lengths is None:
         return list(X)
-    lengths = np.asarray(lengths)
-    if lengths.shape != (X.shape[0],) or not np.issubdtype(lengths.dtype, np.integer):
-        raise ValueError(
-            f"lengths must be {X.shape[0]} integers, one per sample of {name}; got "
-            f"{lengths!r}."
-        )
-    if np.any(lengths < 1) or np.any(lengths > X.shape[2]):
-        raise ValueError(f"lengths must lie in [1, {X.shape[2]}]; got {lengths!r}.")
+    lengths = check_lengths(lengths, X.shape[0], X.shape[2], minimum=1)
     return [x[:, :n] for x, n in zip(X, lengths, strict=True)]
