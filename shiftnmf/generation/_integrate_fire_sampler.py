@@ -45,11 +45,9 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
     the neighbourhoods: the letters of a class do not share one pattern of
     events, because one stroke is coded by different, similar primitives, or
     at different times, in different letters. A class-wide intensity drives
-    every alternative at once, and no threshold then gives coherent samples:
-    on Character Trajectories (K = 20, ``benchmarks/bench_generation.py``) the
-    best class-wide setting had 69 % of its letters recognised (some classes
-    none) at 0.82 times the variety of real letters; neighbourhoods of 3 have
-    91 % at 0.93 times, and 1 would replay single training letters.
+    every alternative at once; a neighbourhood of 1 would replay single
+    training letters. The user guide compares both drives on Character
+    Trajectories (``benchmarks/bench_generation.py``).
 
     Each spike gets the locally smoothed amplitude :math:`\tilde S_{kt}` of the
     same samples (a count-weighted Gaussian average of the amplitudes of
@@ -72,8 +70,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         (at least 1; the potential is held at 0 for ``refractory - 2`` steps
         after the one following a spike). It should cover the spread of one
         event's times within a neighbourhood, or the remainder of a spread
-        event fires a second spike (on Character Trajectories, 2 steps gave
-        88 % recognisable letters instead of 91 %).
+        event fires a second spike.
     threshold_mean : float, default=0.4
         Mean threshold :math:`\mu_\theta`, in units of the intensity. Lower
         fires the rarer events too: more varied samples, fewer recognisable;

@@ -79,10 +79,9 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
     A warped spike is moved, whole, to the grid point nearest its aligned time;
     amplitudes landing on the same point add up, and spikes warped outside the
     time axis are put on its nearest end, so the total amplitude of every
-    primitive is kept. (Letters start with a primitive at or near ``t = 0``;
+    primitive is kept: letters start with a primitive at or near ``t = 0``, and
     dropping the spikes of samples aligned a few steps earlier than their
-    recording took the first stroke from 12 % of the Character Trajectories
-    training letters, 40 % of the 'u', and 2.7 % of all events.)
+    recording would take the first stroke from many of them.
 
     Parameters
     ----------
