@@ -24,11 +24,11 @@ visits only the entries that can be non-zero afterwards, so it costs in
 proportion to the events.
 """
 
-import os
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 
 import numpy as np
+from joblib import effective_n_jobs
 from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
@@ -100,12 +100,12 @@ class State:
 
 
 def _n_threads(workers):
-    """Thread count for ``workers`` (scipy.fft's convention: -1 is all cores)."""
-    if workers is None:
-        return 1
-    if workers > 0:
-        return workers
-    return max(1, (os.cpu_count() or 1) + 1 + workers)
+    """Thread count for ``workers`` (joblib's convention: -1 is all cores).
+
+    joblib counts the cores this process may use (cgroup and affinity limits)
+    and honours ``joblib.parallel_config``.
+    """
+    return 1 if workers is None else effective_n_jobs(workers)
 
 
 def _for_each(function, items, n_threads):
