@@ -11,7 +11,8 @@ from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_array, check_is_fitted
 
 from . import _solver
-from ._convolution import reconstruct
+from ._convolution import codes_major, find_events, reconstruct
+from ._online import OnlineStats, primitives_step
 from ._validation import data_lengths, validate_trajectories
 
 
@@ -119,10 +120,15 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         The objective ``F`` at the initialisation and after every iteration
         (of the kept initialisation).
     reconstruction_err_ : float
-        ``||V - R||_F`` for the training data at the end of fitting.
+        ``||V - R||_F`` for the training data at the end of fitting (set by
+        :meth:`fit`, as are ``n_iter_`` and ``objective_``).
     n_reseeded_ : int
         How often a primitive that had lost all its activations was re-seeded
-        from the largest residual window.
+        from the largest residual window (by :meth:`fit`, or over all
+        :meth:`partial_fit` calls).
+    n_steps_ : int
+        Number of batches seen by :meth:`partial_fit` since the primitives were
+        initialised (set by :meth:`partial_fit` only; :meth:`fit` removes it).
     n_features_in_ : int
         Number of channels (3-D input) or of time steps (2-D input) seen in fit.
 
@@ -308,11 +314,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         X3, _, _ = self._validate(X, reset=False)
         return self._encode(X3)
 
+    def _initial_primitives(self, rng, n_channels, dtype):
+        shape = (self.n_components, n_channels, self.atom_length)
+        return _solver.unit_normalize(rng.standard_normal(shape).astype(dtype))
+
     def _fit_once(self, X3, rng, terms, callback):
-        K, L = self.n_components, self.atom_length
-        W0 = _solver.unit_normalize(
-            rng.standard_normal((K, X3.shape[1], L)).astype(X3.dtype, copy=False)
-        )
+        K = self.n_components
+        W0 = self._initial_primitives(rng, X3.shape[1], X3.dtype)
         # Small initial codes: the first code step then behaves as if it started
         # from zero, while the noise breaks the symmetry between primitives.
         scale = 1e-3 * float(np.sqrt(np.mean(X3 * X3))) or 1e-3
@@ -368,6 +376,98 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         residual = reconstruct(H, W) - X3
         self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
         self._fit_layout = layout
+        # A later partial_fit starts afresh from these primitives.
+        self.__dict__.pop("n_steps_", None)
+        self.__dict__.pop("_online_stats", None)
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y=None):
+        """Update the primitives from one batch of trajectories X.
+
+        Online (mini-batch) learning, for data that do not fit in memory or
+        arrive as a stream, after scikit-learn's
+        :class:`~sklearn.decomposition.MiniBatchDictionaryLearning`. Each call
+
+        1. encodes the batch with the current primitives, every sample from
+           zero codes as in :meth:`transform` (``transform_max_iter``,
+           ``transform_tol``, without debiasing, as in :meth:`fit`);
+        2. re-seeds the primitives that have no activation in the batch from
+           its largest residual windows, and forgets their statistics;
+        3. folds the batch into running averages of two statistics of the
+           codes (their Gram matrix at every pair of lags, ``(K, L, K, L)``,
+           and their correlation with the data, ``(K, D, L)``), the past
+           weighted down as in ``MiniBatchDictionaryLearning``;
+        4. moves the primitives to lower the data term of all the batches seen,
+           which these statistics give exactly for the codes found, by
+           gradient steps on unit-norm primitives until it settles.
+
+        The state kept between calls is these statistics (float64,
+        ``8 K^2 L^2`` bytes, 3.3 MB for the defaults) and ``n_steps_``; its
+        size does not depend on the number of samples seen. The first call
+        (or the first after :meth:`fit`, which discards the statistics)
+        initialises the primitives like :meth:`fit` (from ``random_state``),
+        unless they were fitted already. Batches may have different lengths
+        but the same channels. ``max_iter``, ``tol`` and ``n_init`` apply to
+        :meth:`fit` only.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_channels, n_timesteps) or \
+                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+            One batch of training trajectories.
+        y : Ignored
+            Not used, present for API consistency.
+
+        Returns
+        -------
+        self : object
+            The updated estimator.
+
+        Examples
+        --------
+        >>> from shiftnmf import ShiftSemiNMF
+        >>> from shiftnmf.datasets import make_motion_primitives
+        >>> data = make_motion_primitives(n_samples=60, random_state=0)
+        >>> model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+        >>> for epoch in range(2):
+        ...     for start in range(0, 60, 20):
+        ...         model = model.partial_fit(data.data[start : start + 20])
+        >>> model.n_steps_
+        6
+        """
+        first = not hasattr(self, "components_")
+        X3, layout, _ = self._validate(X, reset=first)
+        if first:
+            rng = check_random_state(self.random_state)
+            self.components_ = self._initial_primitives(rng, X3.shape[1], X3.dtype)
+            self.n_reseeded_ = 0
+            self._fit_layout = layout
+        K, L = self.n_components, self.atom_length
+        stats = getattr(self, "_online_stats", None)
+        if stats is None:
+            stats = OnlineStats.empty(K, X3.shape[1], L)
+        W = self.components_.astype(X3.dtype, copy=False)
+        H, _ = _solver.encode(
+            X3, W, self._terms(X3), max_iter=self.transform_max_iter,
+            tol=self.transform_tol, last_start=self._last_start(X3),
+        )  # fmt: skip
+        events = find_events(codes_major(H))
+        dead = np.bincount(events.k, minlength=K) == 0
+        if dead.any():
+            W = _solver.reseed_dead_atoms(W, reconstruct(H, W) - X3, dead)
+            stats.forget(dead)
+            self.n_reseeded_ += int(dead.sum())
+        stats.update(X3, events, K, L)
+        W, _ = primitives_step(stats, W)
+        if self.verbose and stats.n_steps % self.verbose == 0:
+            print(
+                f"Batch {stats.n_steps:4d}: data term per sample "
+                f"{stats.surrogate(W):.6g}"
+            )
+        self.components_ = W
+        self._online_stats = stats
+        self.n_steps_ = stats.n_steps
+        return self
 
     def transform(self, X):
         """Encode X with the fitted primitives.

@@ -301,14 +301,15 @@ def atoms_lipschitz(H, terms):
     return max(float(power.max()), np.finfo(np.float64).tiny)
 
 
-def reseed_dead_atoms(W, state, dead):
-    """Replace primitives with no activations by the largest residual windows.
+def reseed_dead_atoms(W, E, dead):
+    """Replace primitives with no activations by the largest windows of ``E``.
 
-    The residual windows are taken from different samples, sign-flipped so that a
-    positive activation explains them; F does not change (those codes are zero).
+    ``E`` is the residual ``R - V`` ``(N, D, T)``. The windows are taken from
+    different samples, sign-flipped so that a positive activation explains
+    them; F does not change (those codes are zero).
     """
     L = W.shape[2]
-    energy = np.einsum("ndt,ndt->nt", state.E, state.E)
+    energy = np.einsum("ndt,ndt->nt", E, E)
     cumulative = np.concatenate(
         [np.zeros((energy.shape[0], 1), energy.dtype), np.cumsum(energy, axis=1)],
         axis=1,
@@ -319,7 +320,7 @@ def reseed_dead_atoms(W, state, dead):
     samples = np.argsort(-best_energy, kind="stable")
     W = W.copy()
     for k, n in zip(np.flatnonzero(dead), samples, strict=False):
-        window = -state.E[n, :, best_start[n] : best_start[n] + L]
+        window = -E[n, :, best_start[n] : best_start[n] + L]
         norm = np.sqrt(np.sum(window * window))
         if norm > 0:
             W[k] = window / norm
@@ -386,7 +387,7 @@ def _fit(V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback):
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = np.bincount(state.events.k, minlength=W.shape[0]) == 0
             if dead.any():
-                W = reseed_dead_atoms(W, state, dead)
+                W = reseed_dead_atoms(W, state.E, dead)
                 n_reseeded += int(dead.sum())
                 # The previous codes may use the replaced primitives: restart.
                 previous, momentum = state, np.ones_like(momentum)

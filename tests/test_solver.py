@@ -113,7 +113,7 @@ def test_dead_atoms_are_reseeded_from_residual():
     H[:, 3] = 0.0
     state = _solver.evaluate(d.data, codes_major(H), W, terms)
     dead = np.array([False, False, False, True])
-    W_new = _solver.reseed_dead_atoms(W, state, dead)
+    W_new = _solver.reseed_dead_atoms(W, state.E, dead)
     np.testing.assert_array_equal(W_new[:3], W[:3])
     assert np.all(np.isfinite(W_new))
     np.testing.assert_allclose((W_new[3] ** 2).sum(), 1.0)

@@ -1,0 +1,180 @@
+"""Online (mini-batch) learning of the primitives from running statistics.
+
+With the codes ``H`` fixed, the data term of the objective is a quadratic in the
+primitives. Over all samples seen so far it is set by two statistics of the
+codes, whatever the number of samples (Mairal et al., 2010, for ordinary
+dictionaries; here for shifted primitives):
+
+``1/2 ||V - R||^2 = 1/2 sum_d W_d^T C W_d - sum_d B_d^T W_d + 1/2 ||V||^2``,
+
+with ``W_d`` the ``(K * L,)`` vector of channel ``d`` of all primitives,
+
+- ``C[k, l, k', l'] = sum_n sum_{s + l = s' + l' < T} H[n, k, s] H[n, k', s']``,
+  the codes' Gram matrix at every pair of lags, ``(K, L, K, L)``;
+- ``B[k, d, l] = sum_n sum_{s + l < T} H[n, k, s] V[n, d, s + l]``, the codes'
+  correlation with the data, ``(K, D, L)``.
+
+:class:`OnlineStats` keeps their running averages; each batch's share is
+weighted as in scikit-learn's ``MiniBatchDictionaryLearning`` (Mairal's
+``theta`` rule), so that the codes found with the early, poorer primitives
+count less as the stream goes on. :func:`primitives_step` then minimises this
+surrogate over unit-norm primitives with the solver's primitive step (a
+tangent gradient step, renormalisation and Armijo backtracking), repeated
+until it settles: it costs ``O((K L)^2 D)`` per step, independent of the
+number of samples.
+"""
+
+from dataclasses import dataclass
+
+import numba
+import numpy as np
+
+from ._convolution import correlate_codes
+from ._solver import _ARMIJO, _GROW, _MAX_BACKTRACKS, tangent, unit_normalize
+
+
+@numba.njit(nogil=True, cache=True)
+def _codes_gram(k, t, value, start, n_timesteps, G):
+    """``G[k, l, k', l'] += h h'`` for each pair of events with ``s + l = s' + l'``.
+
+    Only pairs less than ``L`` steps apart overlap; each sample's events are
+    sorted by step so that the scan for partners stops at the first one out of
+    reach. The reconstruction is cut at ``T``, so lags with ``s + l >= T`` add
+    nothing.
+    """
+    L = G.shape[1]
+    for n in range(start.size - 1):
+        first, last = start[n], start[n + 1]
+        order = first + np.argsort(t[first:last], kind="mergesort")
+        for a in range(order.size):
+            i = order[a]
+            for b in range(a, order.size):
+                j = order[b]
+                delta = t[j] - t[i]  # >= 0
+                if delta >= L:
+                    break
+                product = np.float64(value[i]) * np.float64(value[j])
+                # Event j at lag l' overlaps event i at lag l = l' + delta.
+                for lag_j in range(min(L - delta, n_timesteps - t[j])):
+                    lag_i = lag_j + delta
+                    G[k[i], lag_i, k[j], lag_j] += product
+                    if b != a:
+                        G[k[j], lag_j, k[i], lag_i] += product
+
+
+def codes_gram(events, n_components, atom_length, n_timesteps):
+    """The statistic ``C`` ``(K, L, K, L)`` of the codes given by their events."""
+    G = np.zeros((n_components, atom_length, n_components, atom_length))
+    _codes_gram(events.k, events.t, events.value, events.start, n_timesteps, G)
+    return G
+
+
+@dataclass
+class OnlineStats:
+    """Weighted averages of the statistics of the codes of all batches seen.
+
+    ``gram`` is ``C`` ``(K, L, K, L)``, ``cross`` is ``B`` ``(K, D, L)`` and
+    ``energy`` the average of ``1/2 ||V_n||^2``; all are per sample and float64.
+    ``weight`` is the total weight of the batches, ``n_steps`` their number.
+    """
+
+    gram: np.ndarray
+    cross: np.ndarray
+    energy: float
+    weight: float
+    n_steps: int
+
+    @classmethod
+    def empty(cls, n_components, n_channels, atom_length):
+        K, D, L = n_components, n_channels, atom_length
+        return cls(np.zeros((K, L, K, L)), np.zeros((K, D, L)), 0.0, 0.0, 0)
+
+    def update(self, V, events, n_components, atom_length):
+        """Fold in batch ``V`` ``(N, D, T)`` with codes ``events``, in place.
+
+        The rule of ``MiniBatchDictionaryLearning``: the past is scaled by
+        ``beta`` and the batch added with weight 1, where ``theta`` grows like
+        the number of samples seen, then more slowly, so that old batches fade.
+        Dividing by the total weight keeps the statistics per-sample averages
+        (the minimiser does not change).
+        """
+        n, T = V.shape[0], V.shape[2]
+        if self.n_steps < n - 1:
+            theta = (self.n_steps + 1) * n
+        else:
+            theta = n**2 + self.n_steps + 1 - n
+        beta = (theta + 1 - n) / (theta + 1)
+        past = beta * self.weight
+        self.weight = past + 1.0
+        gram = codes_gram(events, n_components, atom_length, T)
+        cross = correlate_codes(events, V, n_components, atom_length)
+        energy = 0.5 * float(np.einsum("ndt,ndt->", V, V, dtype=np.float64))
+        self.gram = (past * self.gram + gram / n) / self.weight
+        self.cross = (past * self.cross + cross / n) / self.weight
+        self.energy = (past * self.energy + energy / n) / self.weight
+        self.n_steps += 1
+
+    def forget(self, components):
+        """Drop what the statistics hold of the primitives ``components``."""
+        self.gram[components] = 0
+        self.gram[:, :, components] = 0
+        self.cross[components] = 0
+
+    def surrogate(self, W):
+        """The averaged data term ``1/2 ||V - R||^2`` per sample at primitives ``W``."""
+        return _surrogate(self, W)[0]
+
+
+def _surrogate(stats, W):
+    """Value and gradient ``(K, D, L)`` of the surrogate at ``W``."""
+    K, D, L = W.shape
+    C = stats.gram.reshape(K * L, K * L)
+    Wm = W.transpose(0, 2, 1).reshape(K * L, D).astype(np.float64)
+    CW = C @ Wm
+    B = stats.cross.transpose(0, 2, 1).reshape(K * L, D)
+    value = 0.5 * float(np.sum(Wm * CW)) - float(np.sum(B * Wm)) + stats.energy
+    gradient = (CW - B).reshape(K, L, D).transpose(0, 2, 1)
+    return value, gradient
+
+
+def primitives_step(stats, W, *, max_iter=50, tol=1e-6):
+    """Unit-norm primitives that lower the surrogate of ``stats``, from ``W``.
+
+    Gradient steps along the sphere (the radial part of the gradient removed,
+    then renormalised), each halved until the Armijo condition holds, until a
+    step lowers the surrogate by less than ``tol`` times its value or
+    ``max_iter`` steps. The first step size is the inverse of a bound on the
+    surrogate's largest curvature, the largest absolute row sum of ``C``
+    (Gershgorin's; an SVD would cost more than all the steps).
+
+    Returns the primitives (of ``W``'s dtype) and the number of steps taken.
+    """
+    K, _, L = W.shape
+    curvature = float(np.abs(stats.gram.reshape(K * L, K * L)).sum(axis=1).max())
+    if curvature == 0.0:
+        return W, 0
+    mu = 1.0 / curvature
+    dtype = W.dtype
+    W = W.astype(np.float64)
+    f, G = _surrogate(stats, W)
+    n_iter = 0
+    while n_iter < max_iter:
+        G = tangent(G, W)
+        g2 = float(np.sum(G * G))
+        if g2 == 0.0:
+            break
+        for attempt in range(_MAX_BACKTRACKS + 1):
+            W1 = unit_normalize(W - mu * G)
+            f1, G1 = _surrogate(stats, W1)
+            if f1 <= f - _ARMIJO * mu * g2:
+                mu *= _GROW if attempt == 0 else 1.0
+                break
+            mu *= 0.5
+        else:
+            break  # no step lowers the surrogate: W is a minimiser to rounding
+        n_iter += 1
+        decrease = f - f1
+        W, f, G = W1, f1, G1
+        if decrease <= tol * abs(f):
+            break
+    return W.astype(dtype, copy=False), n_iter

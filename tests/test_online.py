@@ -1,0 +1,155 @@
+"""Online learning: the running statistics, their primitive step, partial_fit."""
+
+import numpy as np
+import pytest
+
+from shiftnmf import ShiftSemiNMF
+from shiftnmf._convolution import codes_major, correlate_codes, find_events, reconstruct
+from shiftnmf._online import OnlineStats, _surrogate, primitives_step
+from shiftnmf.datasets import make_motion_primitives
+
+from .test_shift_semi_nmf import best_shift_similarity
+
+
+@pytest.fixture(scope="module")
+def planted():
+    return make_motion_primitives(n_samples=150, noise=0.01, random_state=0)
+
+
+def sparse_codes(shape, density, seed):
+    rng = np.random.default_rng(seed)
+    return np.abs(rng.standard_normal(shape)) * (rng.random(shape) < density)
+
+
+def stats_of(V, H, atom_length):
+    stats = OnlineStats.empty(H.shape[1], V.shape[1], atom_length)
+    stats.update(V, find_events(codes_major(H)), H.shape[1], atom_length)
+    return stats
+
+
+def test_statistics_give_the_data_term_and_its_gradient(planted):
+    V, W = planted.data[:20], planted.components
+    # Dense enough for events at the same step, overlapping ones and ones whose
+    # primitive runs past the end of the series.
+    H = sparse_codes((20, W.shape[0], V.shape[2]), 0.05, seed=0)
+    stats = stats_of(V, H, W.shape[2])
+    E = reconstruct(H, W) - V
+    value, gradient = _surrogate(stats, W)
+    np.testing.assert_allclose(value, 0.5 * np.sum(E * E) / 20, rtol=1e-12)
+    expected = correlate_codes(find_events(codes_major(H)), E, W.shape[0], 16) / 20
+    np.testing.assert_allclose(gradient, expected, rtol=1e-10, atol=1e-12)
+
+
+def test_statistics_are_weighted_averages_of_the_batches(planted):
+    V, W = planted.data, planted.components
+    H = sparse_codes((150, W.shape[0], V.shape[2]), 0.02, seed=1)
+    events = find_events(codes_major(H[:30]))
+    stats = stats_of(V[:30], H[:30], 16)
+    once = stats.gram.copy(), stats.cross.copy(), stats.energy
+    for _ in range(3):  # the same batch again: the averages stay
+        stats.update(V[:30], events, W.shape[0], 16)
+    np.testing.assert_allclose(stats.gram, once[0], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(stats.cross, once[1], rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(stats.energy, once[2], rtol=1e-12)
+    assert stats.n_steps == 4
+    # A second, different batch moves them towards its own, part of the way.
+    other = stats_of(V[30:60], H[30:60], 16).cross
+    stats.update(V[30:60], find_events(codes_major(H[30:60])), W.shape[0], 16)
+    share = (stats.cross - once[1]).ravel() @ (other - once[1]).ravel()
+    share /= np.sum((other - once[1]) ** 2)
+    assert 0 < share < 0.5
+
+
+def test_primitive_step_recovers_primitives_from_their_codes(planted):
+    V, H, W = planted.data, planted.activations, planted.components
+    stats = stats_of(V, H, W.shape[2])
+    rng = np.random.default_rng(0)
+    W0 = W + 0.3 * rng.standard_normal(W.shape)
+    W0 /= np.sqrt((W0**2).sum(axis=(1, 2)))[:, None, None]
+    W1, n_iter = primitives_step(stats, W0, max_iter=200)
+    assert n_iter > 1
+    np.testing.assert_allclose((W1**2).sum(axis=(1, 2)), 1.0)
+    assert stats.surrogate(W1) < stats.surrogate(W0)
+    assert np.abs(W1 - W).max() < 0.2 * np.abs(W0 - W).max()
+
+
+def test_partial_fit_recovers_planted_primitives(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    scores = []
+    for _ in range(3):
+        for start in range(0, 150, 30):
+            model.partial_fit(planted.data[start : start + 30])
+        scores.append(model.score(planted.data))
+    assert model.n_steps_ == 15
+    similarity = np.array(
+        [
+            [best_shift_similarity(t, w) for w in model.components_]
+            for t in planted.components
+        ]
+    )
+    assert similarity.max(axis=1).min() >= 0.95, similarity.round(2)
+    np.testing.assert_allclose((model.components_**2).sum(axis=(1, 2)), 1.0)
+    # Every epoch fits the data better, and the last within 5 % of the
+    # full-batch fit's mean squared error.
+    assert scores[0] < scores[1] < scores[2]
+    full = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    assert scores[2] >= 1.05 * full.fit(planted.data).score(planted.data)
+
+
+def test_partial_fit_same_random_state_same_result(planted):
+    def run():
+        model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=3)
+        for start in range(0, 60, 20):
+            model.partial_fit(planted.data[start : start + 20])
+        return model.components_
+
+    np.testing.assert_array_equal(run(), run())
+
+
+def test_partial_fit_after_fit_starts_from_the_fitted_primitives(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    model.partial_fit(planted.data[:30])
+    assert model.n_steps_ == 1
+    model.fit(planted.data)
+    assert not hasattr(model, "n_steps_")
+    fitted = model.components_.copy()
+    model.partial_fit(planted.data[:50])
+    assert model.n_steps_ == 1  # the statistics of the first call are gone
+    np.testing.assert_allclose(model.components_, fitted, atol=0.1)
+
+
+def test_partial_fit_reseeds_primitives_without_activations(planted):
+    # Far more primitives than the data need: some lose all activations.
+    model = ShiftSemiNMF(n_components=12, atom_length=16, random_state=0)
+    for start in range(0, 150, 50):
+        model.partial_fit(planted.data[start : start + 50])
+    assert model.n_reseeded_ > 0
+    assert np.all(np.isfinite(model.components_))
+    np.testing.assert_allclose((model.components_**2).sum(axis=(1, 2)), 1.0)
+
+
+def test_partial_fit_float32_stays_float32(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    model.partial_fit(planted.data[:30].astype(np.float32))
+    assert model.components_.dtype == np.float32
+
+
+def test_partial_fit_checks_later_batches_against_the_first(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    model.partial_fit(planted.data[:20])
+    with pytest.raises(ValueError, match="X has 1 channels"):
+        model.partial_fit(planted.data[20:40, :1])
+    with pytest.raises(ValueError, match="fitted on 3-D"):
+        model.partial_fit(planted.data[20:40, 0])
+    X = planted.data[:20].copy()
+    X[0, 0, 3] = np.nan
+    with pytest.raises(ValueError, match="NaN"):
+        model.partial_fit(X)
+    with pytest.raises(ValueError, match="atom_length = 16"):
+        model.partial_fit(planted.data[:20, :, :10])
+
+
+def test_partial_fit_does_not_modify_its_input(planted):
+    X = planted.data[:30].copy()
+    ShiftSemiNMF(n_components=4, atom_length=16, random_state=0).partial_fit(X)
+    np.testing.assert_array_equal(X, planted.data[:30])
