@@ -1,0 +1,92 @@
+"""Transforms of dask arrays, chunk by chunk, for the optional ``distributed`` extra.
+
+Every sample is encoded (and reconstructed) on its own, so an array chunked
+along its samples maps onto its chunks: each becomes one task that calls the
+estimator's in-memory method on a NumPy block, wherever dask runs it. The
+fitted model travels with the tasks (it holds only the small primitives).
+dask is imported only once a dask array is seen, never with the package.
+"""
+
+import sys
+
+import numpy as np
+
+
+def is_dask_array(X):
+    """Whether ``X`` is a dask array (without importing dask if it is not loaded)."""
+    if "dask.array" not in sys.modules:
+        return False
+    import dask.array as da
+
+    return isinstance(X, da.Array)
+
+
+def _float_dtype(X):
+    return X.dtype if X.dtype in (np.float32, np.float64) else np.dtype(np.float64)
+
+
+def _check_shape(estimator, X, *, n_rows, what, shape):
+    """ValueError unless ``X`` has the dimensions the fitted ``estimator`` expects."""
+    two_d = estimator._fit_layout == "2d"
+    if X.ndim != (2 if two_d else 3):
+        raise ValueError(
+            f"{type(estimator).__name__} was fitted on "
+            f"{'2-D' if two_d else '3-D'} input; got a {X.ndim}-D dask array of "
+            f"{what}. Expected {shape}."
+        )
+    if X.shape[1] != n_rows:
+        raise ValueError(
+            f"The dask array of {what} has {X.shape[1]} on axis 1, but "
+            f"{type(estimator).__name__} expects {n_rows}: {shape}."
+        )
+
+
+def _whole_samples(X):
+    """``X`` with every axis but the first in one chunk (samples stay whole)."""
+    return X.rechunk({axis: -1 for axis in range(1, X.ndim)})
+
+
+def transform(estimator, X):
+    """The codes of dask array ``X``: a dask array ``(N, K, T)``, chunked as ``X``."""
+    shape = (
+        "(n_samples, n_timesteps) with the time steps seen in fit"
+        if estimator._fit_layout == "2d"
+        else "(n_samples, n_channels, n_timesteps) with the channels seen in fit"
+    )
+    _check_shape(
+        estimator,
+        X,
+        n_rows=estimator.n_features_in_,
+        what="trajectories",
+        shape=shape,
+    )
+    X = _whole_samples(X)
+    K = estimator.n_components
+    chunks = (X.chunks[0], (K,), X.chunks[-1])
+    new_axis = [1] if X.ndim == 2 else None
+    return X.map_blocks(
+        estimator.transform, dtype=_float_dtype(X), chunks=chunks, new_axis=new_axis,
+        meta=np.empty((0, 0, 0), _float_dtype(X)),
+    )  # fmt: skip
+
+
+def inverse_transform(estimator, H):
+    """The trajectories of dask activations ``H``, chunked as ``H`` along samples."""
+    K = estimator.n_components
+    if H.ndim != 3 or H.shape[1] != K:
+        raise ValueError(
+            "Activations must have shape (n_samples, n_components="
+            f"{K}, n_timesteps); got a dask array of shape {H.shape}."
+        )
+    H = _whole_samples(H)
+    dtype = _float_dtype(H)
+    if estimator._fit_layout == "2d":
+        chunks, drop_axis, meta = (H.chunks[0], H.chunks[2]), 1, np.empty((0, 0))
+    else:
+        D = estimator.components_.shape[1]
+        chunks, drop_axis = (H.chunks[0], (D,), H.chunks[2]), None
+        meta = np.empty((0, 0, 0))
+    return H.map_blocks(
+        estimator.inverse_transform, dtype=dtype, chunks=chunks,
+        drop_axis=drop_axis, meta=meta.astype(dtype),
+    )  # fmt: skip
