@@ -1,15 +1,23 @@
-"""Transforms of dask arrays, chunk by chunk, for the optional ``distributed`` extra.
+"""Dask arrays, chunk by chunk, for the optional ``distributed`` extra.
 
 Every sample is encoded (and reconstructed) on its own, so an array chunked
 along its samples maps onto its chunks: each becomes one task that calls the
 estimator's in-memory method on a NumPy block, wherever dask runs it. The
-fitted model travels with the tasks (it holds only the small primitives).
+model travels with the tasks (it holds only the small primitives). Learning
+from a batch needs only sums over its samples (:class:`~shiftnmf._online.
+BatchStats`), so each chunk is encoded and summarised where it lies and only
+the sums, a few MB, travel and are added up in a tree.
 dask is imported only once a dask array is seen, never with the package.
 """
 
 import sys
 
 import numpy as np
+
+from ._online import BatchStats
+
+# Partial sums combined per task in the reduction tree of batch_stats.
+_FAN_IN = 8
 
 
 def is_dask_array(X):
@@ -39,6 +47,59 @@ def _check_shape(estimator, X, *, n_rows, what, shape):
             f"The dask array of {what} has {X.shape[1]} on axis 1, but "
             f"{type(estimator).__name__} expects {n_rows}: {shape}."
         )
+
+
+def check_batch(estimator, X, *, reset):
+    """Check a dask batch's shape for partial_fit; ``(layout, n_channels, dtype)``.
+
+    With ``reset`` (the first batch), ``n_features_in_`` is set from it.
+    """
+    if reset:
+        if X.ndim not in (2, 3):
+            raise ValueError(
+                "Expected trajectories of shape (n_samples, n_channels, n_timesteps) "
+                f"or (n_samples, n_timesteps); got a dask array with ndim={X.ndim}."
+            )
+        estimator.n_features_in_ = X.shape[1]
+        layout = "2d" if X.ndim == 2 else "3d"
+    else:
+        layout = estimator._fit_layout
+        _check_shape(
+            estimator, X, n_rows=estimator.n_features_in_, what="trajectories",
+            shape=_trajectory_shape(estimator),
+        )  # fmt: skip
+    if X.shape[-1] < estimator.atom_length:
+        raise ValueError(
+            f"Trajectories have n_timesteps = {X.shape[-1]}, fewer than "
+            f"atom_length = {estimator.atom_length}; each series must be at least "
+            "as long as a primitive."
+        )
+    return layout, 1 if X.ndim == 2 else X.shape[1], _float_dtype(X)
+
+
+def _chunk_stats(estimator, block, W):
+    X3, _, _ = estimator._validate(block, reset=False)
+    return estimator._batch_stats(X3, W.astype(X3.dtype, copy=False))
+
+
+def batch_stats(estimator, X, W):
+    """The :class:`BatchStats` of dask batch ``X`` encoded with primitives ``W``."""
+    import dask
+
+    blocks = _whole_samples(X).to_delayed().ravel()
+    parts = [dask.delayed(_chunk_stats)(estimator, block, W) for block in blocks]
+    while len(parts) > 1:
+        parts = [
+            dask.delayed(BatchStats.combine)(parts[i : i + _FAN_IN])
+            for i in range(0, len(parts), _FAN_IN)
+        ]
+    return parts[0].compute()
+
+
+def _trajectory_shape(estimator):
+    if estimator._fit_layout == "2d":
+        return "(n_samples, n_timesteps) with the time steps seen in fit"
+    return "(n_samples, n_channels, n_timesteps) with the channels seen in fit"
 
 
 def _whole_samples(X):

@@ -29,8 +29,15 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ._convolution import correlate_codes
-from ._solver import _ARMIJO, _GROW, _MAX_BACKTRACKS, tangent, unit_normalize
+from ._convolution import correlate_codes, residual
+from ._solver import (
+    _ARMIJO,
+    _GROW,
+    _MAX_BACKTRACKS,
+    largest_windows,
+    tangent,
+    unit_normalize,
+)
 
 
 @numba.njit(nogil=True, cache=True)
@@ -70,6 +77,60 @@ def codes_gram(events, n_components, atom_length, n_timesteps):
 
 
 @dataclass
+class BatchStats:
+    """What one batch, or any part of one, contributes to the online state.
+
+    Sums over its samples: the statistics ``gram`` ``C`` ``(K, L, K, L)`` and
+    ``cross`` ``B`` ``(K, D, L)`` (float64), ``energy`` ``1/2 ||V||^2`` and
+    ``counts`` ``(K,)``, the events of each primitive; and, to re-seed the
+    primitives without events, the ``K`` largest residual windows
+    (:func:`~shiftnmf._solver.largest_windows`). Parts of a batch
+    :meth:`combine` into the statistics of the whole, which is how the chunks of
+    a dask array are learnt from where they lie.
+    """
+
+    n_samples: int
+    gram: np.ndarray
+    cross: np.ndarray
+    energy: float
+    counts: np.ndarray
+    window_energy: np.ndarray
+    windows: np.ndarray
+
+    @classmethod
+    def of(cls, V, events, W):
+        """The statistics of trajectories ``V`` ``(N, D, T)`` with codes ``events``."""
+        K, _, L = W.shape
+        energy, windows = largest_windows(residual(V, events, W), L, K)
+        return cls(
+            n_samples=V.shape[0],
+            gram=codes_gram(events, K, L, V.shape[2]),
+            cross=correlate_codes(events, V, K, L).astype(np.float64),
+            energy=0.5 * float(np.einsum("ndt,ndt->", V, V, dtype=np.float64)),
+            counts=np.bincount(events.k, minlength=K),
+            window_energy=energy,
+            windows=windows,
+        )
+
+    @classmethod
+    def combine(cls, parts):
+        """The statistics of the samples of all ``parts``, in their order."""
+        energy = np.concatenate([part.window_energy for part in parts])
+        # A stable sort of the parts' candidates in order keeps the samples'
+        # order among equal energies, as one batch would.
+        best = np.argsort(-energy, kind="stable")[: parts[0].counts.size]
+        return cls(
+            n_samples=sum(part.n_samples for part in parts),
+            gram=sum(part.gram for part in parts),
+            cross=sum(part.cross for part in parts),
+            energy=sum(part.energy for part in parts),
+            counts=sum(part.counts for part in parts),
+            window_energy=energy[best],
+            windows=np.concatenate([part.windows for part in parts])[best],
+        )
+
+
+@dataclass
 class OnlineStats:
     """Weighted averages of the statistics of the codes of all batches seen.
 
@@ -89,8 +150,8 @@ class OnlineStats:
         K, D, L = n_components, n_channels, atom_length
         return cls(np.zeros((K, L, K, L)), np.zeros((K, D, L)), 0.0, 0.0, 0)
 
-    def update(self, V, events, n_components, atom_length):
-        """Fold in batch ``V`` ``(N, D, T)`` with codes ``events``, in place.
+    def update(self, batch):
+        """Fold in the :class:`BatchStats` of one batch, in place.
 
         The rule of ``MiniBatchDictionaryLearning``: the past is scaled by
         ``beta`` and the batch added with weight 1, where ``theta`` grows like
@@ -98,7 +159,7 @@ class OnlineStats:
         Dividing by the total weight keeps the statistics per-sample averages
         (the minimiser does not change).
         """
-        n, T = V.shape[0], V.shape[2]
+        n = batch.n_samples
         if self.n_steps < n - 1:
             theta = (self.n_steps + 1) * n
         else:
@@ -106,12 +167,9 @@ class OnlineStats:
         beta = (theta + 1 - n) / (theta + 1)
         past = beta * self.weight
         self.weight = past + 1.0
-        gram = codes_gram(events, n_components, atom_length, T)
-        cross = correlate_codes(events, V, n_components, atom_length)
-        energy = 0.5 * float(np.einsum("ndt,ndt->", V, V, dtype=np.float64))
-        self.gram = (past * self.gram + gram / n) / self.weight
-        self.cross = (past * self.cross + cross / n) / self.weight
-        self.energy = (past * self.energy + energy / n) / self.weight
+        self.gram = (past * self.gram + batch.gram / n) / self.weight
+        self.cross = (past * self.cross + batch.cross / n) / self.weight
+        self.energy = (past * self.energy + batch.energy / n) / self.weight
         self.n_steps += 1
 
     def forget(self, components):

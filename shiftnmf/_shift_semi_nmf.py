@@ -12,7 +12,7 @@ from sklearn.utils.validation import check_array, check_is_fitted
 
 from . import _dask, _solver
 from ._convolution import codes_major, find_events, reconstruct
-from ._online import OnlineStats, primitives_step
+from ._online import BatchStats, OnlineStats, primitives_step
 from ._validation import data_lengths, validate_trajectories
 
 
@@ -380,6 +380,14 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.__dict__.pop("n_steps_", None)
         self.__dict__.pop("_online_stats", None)
 
+    def _batch_stats(self, X3, W):
+        """Encode a batch with primitives ``W`` and summarise it for learning."""
+        H, _ = _solver.encode(
+            X3, W, self._terms(X3), max_iter=self.transform_max_iter,
+            tol=self.transform_tol, last_start=self._last_start(X3),
+        )  # fmt: skip
+        return BatchStats.of(X3, find_events(codes_major(H)), W)
+
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None):
         """Update the primitives from one batch of trajectories X.
@@ -410,10 +418,17 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         but the same channels. ``max_iter``, ``tol`` and ``n_init`` apply to
         :meth:`fit` only.
 
+        A dask array is one batch whose chunks (along the samples) are encoded
+        and summarised where dask runs them, e.g. on the workers of a
+        ``distributed`` cluster; only the statistics of each chunk travel, and
+        the result equals that of the same batch in memory (up to the order of
+        floating-point sums). Slice a dask array into batches to stream it.
+
         Parameters
         ----------
         X : array-like of shape (n_samples, n_channels, n_timesteps) or \
-                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+                (n_samples, n_timesteps), list of (n_channels, T_i) arrays, \
+                or dask array
             One batch of training trajectories.
         y : Ignored
             Not used, present for API consistency.
@@ -436,28 +451,31 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         6
         """
         first = not hasattr(self, "components_")
-        X3, layout, _ = self._validate(X, reset=first)
+        if _dask.is_dask_array(X):
+            layout, n_channels, dtype = _dask.check_batch(self, X, reset=first)
+        else:
+            X3, layout, _ = self._validate(X, reset=first)
+            n_channels, dtype = X3.shape[1], X3.dtype
         if first:
             rng = check_random_state(self.random_state)
-            self.components_ = self._initial_primitives(rng, X3.shape[1], X3.dtype)
+            self.components_ = self._initial_primitives(rng, n_channels, dtype)
             self.n_reseeded_ = 0
             self._fit_layout = layout
         K, L = self.n_components, self.atom_length
         stats = getattr(self, "_online_stats", None)
         if stats is None:
-            stats = OnlineStats.empty(K, X3.shape[1], L)
-        W = self.components_.astype(X3.dtype, copy=False)
-        H, _ = _solver.encode(
-            X3, W, self._terms(X3), max_iter=self.transform_max_iter,
-            tol=self.transform_tol, last_start=self._last_start(X3),
-        )  # fmt: skip
-        events = find_events(codes_major(H))
-        dead = np.bincount(events.k, minlength=K) == 0
+            stats = OnlineStats.empty(K, n_channels, L)
+        W = self.components_.astype(dtype, copy=False)
+        if _dask.is_dask_array(X):
+            batch = _dask.batch_stats(self, X, W)
+        else:
+            batch = self._batch_stats(X3, W)
+        dead = batch.counts == 0
         if dead.any():
-            W = _solver.reseed_dead_atoms(W, reconstruct(H, W) - X3, dead)
+            W = _solver.reseed(W, batch.windows, dead)
             stats.forget(dead)
             self.n_reseeded_ += int(dead.sum())
-        stats.update(X3, events, K, L)
+        stats.update(batch)
         W, _ = primitives_step(stats, W)
         if self.verbose and stats.n_steps % self.verbose == 0:
             print(

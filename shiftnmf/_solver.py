@@ -301,14 +301,14 @@ def atoms_lipschitz(H, terms):
     return max(float(power.max()), np.finfo(np.float64).tiny)
 
 
-def reseed_dead_atoms(W, E, dead):
-    """Replace primitives with no activations by the largest windows of ``E``.
+def largest_windows(E, atom_length, count):
+    """The ``count`` windows of residual ``E`` ``(N, D, T)`` with the most energy.
 
-    ``E`` is the residual ``R - V`` ``(N, D, T)``. The windows are taken from
-    different samples, sign-flipped so that a positive activation explains
-    them; F does not change (those codes are zero).
+    Each window is the most energetic one of its sample, and the samples are
+    taken in order of that energy (ties in sample order). Returns the energies
+    ``(m,)`` and the windows sign-flipped, ``(m, D, L)``, ``m = min(count, N)``.
     """
-    L = W.shape[2]
+    L = atom_length
     energy = np.einsum("ndt,ndt->nt", E, E)
     cumulative = np.concatenate(
         [np.zeros((energy.shape[0], 1), energy.dtype), np.cumsum(energy, axis=1)],
@@ -317,14 +317,35 @@ def reseed_dead_atoms(W, E, dead):
     window_energy = cumulative[:, L:] - cumulative[:, :-L]
     best_start = window_energy.argmax(axis=1)
     best_energy = window_energy[np.arange(energy.shape[0]), best_start]
-    samples = np.argsort(-best_energy, kind="stable")
+    samples = np.argsort(-best_energy, kind="stable")[:count]
+    windows = np.empty((samples.size, E.shape[1], L), E.dtype)
+    for i, n in enumerate(samples):
+        windows[i] = -E[n, :, best_start[n] : best_start[n] + L]
+    return best_energy[samples], windows
+
+
+def reseed(W, windows, dead):
+    """``W`` with its ``dead`` primitives replaced, in order, by ``windows``.
+
+    The windows are scaled to unit norm; a primitive whose window has zero norm,
+    or for which no window is left, is kept.
+    """
     W = W.copy()
-    for k, n in zip(np.flatnonzero(dead), samples, strict=False):
-        window = -E[n, :, best_start[n] : best_start[n] + L]
+    for k, window in zip(np.flatnonzero(dead), windows, strict=False):
         norm = np.sqrt(np.sum(window * window))
         if norm > 0:
             W[k] = window / norm
     return W
+
+
+def reseed_dead_atoms(W, E, dead):
+    """Replace primitives with no activations by the largest windows of ``E``.
+
+    ``E`` is the residual ``R - V`` ``(N, D, T)``. The windows are taken from
+    different samples, sign-flipped so that a positive activation explains
+    them; F does not change (those codes are zero).
+    """
+    return reseed(W, largest_windows(E, W.shape[2], int(dead.sum()))[1], dead)
 
 
 def fit(

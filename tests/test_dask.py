@@ -144,3 +144,36 @@ def test_package_import_does_not_import_dask():
         [sys.executable, "-c", code], capture_output=True, text=True, check=True
     )
     assert out.stdout.strip() == "False"
+
+
+@pytest.mark.parametrize("n_components", [4, 12])  # 12: some are re-seeded
+def test_partial_fit_on_the_cluster_equals_in_memory(data, client, n_components):
+    def stream(as_dask):
+        model = ShiftSemiNMF(n_components=n_components, atom_length=16, random_state=0)
+        for start in range(0, 40, 20):
+            batch = data[start : start + 20]
+            model.partial_fit(da.from_array(batch, chunks=7) if as_dask else batch)
+        return model
+
+    with distributed.get_task_stream(client) as tasks:
+        spread = stream(as_dask=True)
+    assert tasks.data, "nothing ran on the cluster"
+    local = stream(as_dask=False)
+    assert spread.n_steps_ == local.n_steps_ == 2
+    assert spread.n_reseeded_ == local.n_reseeded_
+    assert (local.n_reseeded_ > 0) == (n_components == 12)
+    assert spread.n_features_in_ == 2
+    np.testing.assert_allclose(
+        spread.components_, local.components_, rtol=1e-9, atol=1e-10
+    )
+
+
+def test_partial_fit_checks_a_dask_batch_before_computing(data):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    with pytest.raises(ValueError, match="ndim=4"):
+        model.partial_fit(da.zeros((2, 2, 2, 40)))
+    with pytest.raises(ValueError, match="atom_length = 16"):
+        model.partial_fit(da.from_array(data[:, :, :10]))
+    model.partial_fit(da.from_array(data[:10]))
+    with pytest.raises(ValueError, match="expects 2"):
+        model.partial_fit(da.from_array(data[:10, :1]))

@@ -5,7 +5,7 @@ import pytest
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf._convolution import codes_major, correlate_codes, find_events, reconstruct
-from shiftnmf._online import OnlineStats, _surrogate, primitives_step
+from shiftnmf._online import BatchStats, OnlineStats, _surrogate, primitives_step
 from shiftnmf.datasets import make_motion_primitives
 
 from .test_shift_semi_nmf import best_shift_similarity
@@ -21,9 +21,13 @@ def sparse_codes(shape, density, seed):
     return np.abs(rng.standard_normal(shape)) * (rng.random(shape) < density)
 
 
-def stats_of(V, H, atom_length):
-    stats = OnlineStats.empty(H.shape[1], V.shape[1], atom_length)
-    stats.update(V, find_events(codes_major(H)), H.shape[1], atom_length)
+def batch_of(V, H, W):
+    return BatchStats.of(V, find_events(codes_major(H)), W)
+
+
+def stats_of(V, H, W):
+    stats = OnlineStats.empty(*W.shape)
+    stats.update(batch_of(V, H, W))
     return stats
 
 
@@ -32,7 +36,7 @@ def test_statistics_give_the_data_term_and_its_gradient(planted):
     # Dense enough for events at the same step, overlapping ones and ones whose
     # primitive runs past the end of the series.
     H = sparse_codes((20, W.shape[0], V.shape[2]), 0.05, seed=0)
-    stats = stats_of(V, H, W.shape[2])
+    stats = stats_of(V, H, W)
     E = reconstruct(H, W) - V
     value, gradient = _surrogate(stats, W)
     np.testing.assert_allclose(value, 0.5 * np.sum(E * E) / 20, rtol=1e-12)
@@ -43,26 +47,44 @@ def test_statistics_give_the_data_term_and_its_gradient(planted):
 def test_statistics_are_weighted_averages_of_the_batches(planted):
     V, W = planted.data, planted.components
     H = sparse_codes((150, W.shape[0], V.shape[2]), 0.02, seed=1)
-    events = find_events(codes_major(H[:30]))
-    stats = stats_of(V[:30], H[:30], 16)
+    batch = batch_of(V[:30], H[:30], W)
+    stats = stats_of(V[:30], H[:30], W)
     once = stats.gram.copy(), stats.cross.copy(), stats.energy
     for _ in range(3):  # the same batch again: the averages stay
-        stats.update(V[:30], events, W.shape[0], 16)
+        stats.update(batch)
     np.testing.assert_allclose(stats.gram, once[0], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(stats.cross, once[1], rtol=1e-12, atol=1e-15)
     np.testing.assert_allclose(stats.energy, once[2], rtol=1e-12)
     assert stats.n_steps == 4
     # A second, different batch moves them towards its own, part of the way.
-    other = stats_of(V[30:60], H[30:60], 16).cross
-    stats.update(V[30:60], find_events(codes_major(H[30:60])), W.shape[0], 16)
+    other = stats_of(V[30:60], H[30:60], W).cross
+    stats.update(batch_of(V[30:60], H[30:60], W))
     share = (stats.cross - once[1]).ravel() @ (other - once[1]).ravel()
     share /= np.sum((other - once[1]) ** 2)
     assert 0 < share < 0.5
 
 
+def test_parts_of_a_batch_combine_into_the_whole(planted):
+    V, W = planted.data[:50], planted.components
+    H = sparse_codes((50, W.shape[0], V.shape[2]), 0.02, seed=2)
+    whole = batch_of(V, H, W)
+    parts = [batch_of(V[a:b], H[a:b], W) for a, b in [(0, 7), (7, 30), (30, 50)]]
+    combined = BatchStats.combine([parts[0], BatchStats.combine(parts[1:])])
+    assert combined.n_samples == 50
+    np.testing.assert_array_equal(combined.counts, whole.counts)
+    np.testing.assert_allclose(combined.gram, whole.gram, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(combined.cross, whole.cross, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(combined.energy, whole.energy, rtol=1e-12)
+    # The K largest residual windows, from different samples, largest first.
+    assert whole.windows.shape == (W.shape[0], *W.shape[1:])
+    assert np.all(np.diff(whole.window_energy) <= 0)
+    np.testing.assert_array_equal(combined.window_energy, whole.window_energy)
+    np.testing.assert_array_equal(combined.windows, whole.windows)
+
+
 def test_primitive_step_recovers_primitives_from_their_codes(planted):
     V, H, W = planted.data, planted.activations, planted.components
-    stats = stats_of(V, H, W.shape[2])
+    stats = stats_of(V, H, W)
     rng = np.random.default_rng(0)
     W0 = W + 0.3 * rng.standard_normal(W.shape)
     W0 /= np.sqrt((W0**2).sum(axis=(1, 2)))[:, None, None]
