@@ -9,14 +9,24 @@ a second, identical run) and the relative reconstruction error
 learnt primitives; then the ratio of the two errors (the target is at most
 1.10).
 
+With ``--synthetic N`` it instead streams N synthetic letters of the shape of
+Character Trajectories (2 channels, 182 steps, 5 events each of 20 planted
+primitives of 32 steps), generated batch by batch so that no more than one
+batch exists at a time, through one pass of ``partial_fit``, and prints the
+time, the peak resident memory of the process after a tenth of the stream and
+at its end (it should not grow with N), and the relative error on 1436 fresh
+letters. 285800 is 100 times the data set (about an hour here).
+
 Run::
 
     python benchmarks/bench_partial_fit.py
     python benchmarks/bench_partial_fit.py --batch-size 256 --epochs 2
+    python benchmarks/bench_partial_fit.py --synthetic 28580
 """
 
 import argparse
 import os
+import resource
 import time
 import tracemalloc
 import warnings
@@ -27,7 +37,8 @@ from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ShiftSemiNMF
-from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf._convolution import reconstruct
+from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 SHARED = SHARED / "character_trajectories" / "uea"
@@ -69,13 +80,52 @@ def timed(run, memory):
     return model, seconds, peak
 
 
+def synthetic_batch(components, n_samples, seed, noise=0.05):
+    """Letters made of the planted ``components`` at fresh random events."""
+    K, _, L = components.shape
+    events = make_motion_primitives(
+        n_samples=n_samples, n_components=K, n_timesteps=182, atom_length=L,
+        n_events=5, random_state=seed,
+    ).activations  # fmt: skip
+    X = reconstruct(events, components)
+    return X + noise * np.random.default_rng(seed).standard_normal(X.shape)
+
+
+def peak_rss_mb():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def synthetic_stream(n_letters, batch_size, seed):
+    components = make_motion_primitives(
+        n_samples=1, n_components=20, atom_length=32, random_state=seed
+    ).components
+    X_test = synthetic_batch(components, 1436, seed=seed + 10**6)
+    model = ShiftSemiNMF(random_state=seed)
+    n_batches = -(-n_letters // batch_size)
+    start = time.perf_counter()
+    for b in range(n_batches):
+        size = min(batch_size, n_letters - b * batch_size)
+        model.partial_fit(synthetic_batch(components, size, seed=seed + 1 + b))
+        if b + 1 == max(1, n_batches // 10):
+            early = peak_rss_mb()
+    seconds = time.perf_counter() - start
+    print(f"{n_letters} synthetic letters in {n_batches} batches of {batch_size}")
+    print(f"time {seconds:.1f} s ({1e3 * seconds / n_letters:.2f} ms per letter)")
+    print(f"peak RSS after a tenth {early:.0f} MB, at the end {peak_rss_mb():.0f} MB")
+    print(f"held-out rel err {relative_error(model, X_test):.4f}")
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--batch-size", type=int, default=128)
     parser.add_argument("--epochs", type=int, default=3)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--no-memory", dest="memory", action="store_false")
+    parser.add_argument("--synthetic", type=int, default=0, metavar="N")
     args = parser.parse_args()
+    if args.synthetic:
+        synthetic_stream(args.synthetic, args.batch_size, args.seed)
+        return
 
     X_train, X_test = load("train"), load("test")
     print(f"train {X_train.shape}, held-out {X_test.shape}")
