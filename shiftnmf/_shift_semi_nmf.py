@@ -12,8 +12,13 @@ from sklearn.utils.validation import check_array, check_is_fitted
 
 from . import _dask, _solver
 from ._convolution import codes_major, find_events, reconstruct
+from ._long_samples import encode_long, window_sizes
 from ._online import BatchStats, OnlineStats, primitives_step
 from ._validation import data_lengths, validate_trajectories
+
+# Windows of a long sample encoded per solver call (see _long_samples): enough
+# to amortise the per-call overhead, few enough to bound the working memory.
+_WINDOWS_PER_CALL = 16
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -225,18 +230,19 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.random_state = random_state
         self.verbose = verbose
 
+    def _width(self):
+        """Width of the competition kernel in steps."""
+        if self.competition_width is None:
+            return 2 * self.atom_length
+        return self.competition_width
+
     def _terms(self, X3):
-        width = (
-            2 * self.atom_length
-            if self.competition_width is None
-            else self.competition_width
-        )
         return _solver.Terms.build(
             n_timesteps=X3.shape[2],
             atom_length=self.atom_length,
             alpha=self.alpha,
             competition=self.competition,
-            width=width,
+            width=self._width(),
             workers=1 if self.n_jobs is None else self.n_jobs,
         )
 
@@ -261,13 +267,36 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             )
         return (lengths - self.atom_length).astype(np.int64)
 
-    def _encode(self, X3):
+    def _encode_batch(self, X3, last_start):
         W = self.components_.astype(X3.dtype, copy=False)
         terms = self._terms(X3)
         options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
-        H, _ = _solver.encode(X3, W, terms, last_start=self._last_start(X3), **options)
+        H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
         if self.debias:
             H = _solver.debias(X3, W, H, terms, **options)
+        return H
+
+    def _encode(self, X3):
+        """The codes of X3; samples longer than a few windows window by window."""
+        last_start = self._last_start(X3)
+        core, margin = window_sizes(self.atom_length, self._width())
+        lengths = data_lengths(X3)
+        long = lengths > 2 * (core + 2 * margin)
+        if not long.any():
+            return self._encode_batch(X3, last_start)
+        H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
+        short = np.flatnonzero(~long)
+        if short.size:
+            H[short] = self._encode_batch(
+                X3[short], None if last_start is None else last_start[short]
+            )
+        for n in np.flatnonzero(long):
+            H[n, :, : lengths[n]] = encode_long(
+                X3[n, :, : lengths[n]], self.n_components, core, margin,
+                self._encode_batch,
+                last_start=None if last_start is None else last_start[n],
+                group=_WINDOWS_PER_CALL,
+            )  # fmt: skip
         return H
 
     @_fit_context(prefer_skip_nested_validation=True)
