@@ -1,6 +1,7 @@
 """The primitive-learning layer: shift-invariant semi-NMF with local competition."""
 
 import warnings
+from functools import partial
 from numbers import Integral, Real
 
 import numpy as np
@@ -267,33 +268,35 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             )
         return (lengths - self.atom_length).astype(np.int64)
 
-    def _encode_batch(self, X3, last_start):
+    def _encode_batch(self, X3, last_start, debias=None):
+        """The codes of X3, every sample in one piece (``debias`` None: as set)."""
         W = self.components_.astype(X3.dtype, copy=False)
         terms = self._terms(X3)
         options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
         H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
-        if self.debias:
+        if self.debias if debias is None else debias:
             H = _solver.debias(X3, W, H, terms, **options)
         return H
 
-    def _encode(self, X3):
+    def _encode(self, X3, debias=None):
         """The codes of X3; samples longer than a few windows window by window."""
         last_start = self._last_start(X3)
         core, margin = window_sizes(self.atom_length, self._width())
         lengths = data_lengths(X3)
+        # Up to two windows' length, windows would cost more than they save.
         long = lengths > 2 * (core + 2 * margin)
         if not long.any():
-            return self._encode_batch(X3, last_start)
+            return self._encode_batch(X3, last_start, debias)
         H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
         short = np.flatnonzero(~long)
         if short.size:
             H[short] = self._encode_batch(
-                X3[short], None if last_start is None else last_start[short]
+                X3[short], None if last_start is None else last_start[short], debias
             )
         for n in np.flatnonzero(long):
             H[n, :, : lengths[n]] = encode_long(
                 X3[n, :, : lengths[n]], self.n_components, core, margin,
-                self._encode_batch,
+                partial(self._encode_batch, debias=debias),
                 last_start=None if last_start is None else last_start[n],
                 group=_WINDOWS_PER_CALL,
             )  # fmt: skip
@@ -411,10 +414,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
     def _batch_stats(self, X3, W):
         """Encode a batch with primitives ``W`` and summarise it for learning."""
-        H, _ = _solver.encode(
-            X3, W, self._terms(X3), max_iter=self.transform_max_iter,
-            tol=self.transform_tol, last_start=self._last_start(X3),
-        )  # fmt: skip
+        H = self._encode(X3, debias=False)
         return BatchStats.of(X3, find_events(codes_major(H)), W)
 
     @_fit_context(prefer_skip_nested_validation=True)

@@ -43,9 +43,9 @@ ENCODED_BLOCKS = []
 
 
 class RecordingSemiNMF(ShiftSemiNMF):
-    def _encode(self, X3):
+    def _encode(self, X3, **options):
         ENCODED_BLOCKS.append(X3.shape[0])
-        return super()._encode(X3)
+        return super()._encode(X3, **options)
 
 
 def load(data, start, rows):

@@ -7,6 +7,8 @@ from shiftnmf import ShiftSemiNMF
 from shiftnmf._long_samples import encode_long, spans, window_sizes
 from shiftnmf.datasets import make_motion_primitives
 
+from .test_shift_semi_nmf import best_shift_similarity
+
 
 @pytest.mark.parametrize("length", [1, 99, 100, 101, 1234])
 def test_cores_tile_the_sample_and_windows_stay_inside(length):
@@ -82,3 +84,15 @@ def test_long_sample_codes_do_not_depend_on_the_batch(long_sample):
     np.testing.assert_array_equal(H_batch[1], model.transform(X)[0])
     np.testing.assert_array_equal(H_batch[[0, 2, 3]], model.transform(short))
     assert not H_batch[[0, 2, 3], :, 150:].any()
+
+
+def test_partial_fit_learns_from_one_long_recording(long_sample):
+    X = long_sample[1]
+    planted = make_motion_primitives(n_samples=1, random_state=0).components
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    for _ in range(5):
+        model.partial_fit(X)
+    similarity = np.array(
+        [[best_shift_similarity(t, w) for w in model.components_] for t in planted]
+    )
+    assert similarity.max(axis=1).min() >= 0.95, similarity.round(2)
