@@ -11,10 +11,11 @@ NumPy arrays (tracemalloc, in a second run: tracing slows the encoding down)
 and the relative error ``||V - R||^2 / ||V||^2`` of each. 720000 steps is one
 hour at 200 Hz.
 
-For the shortest length it then prints how much the reconstruction depends on
-where the windows were cut (another grid, cores of 1000 steps instead of 1536),
-beside how much the one-piece encoding changes when the recording is shifted
-by one step, both as ``||R - R'||^2 / ||V||^2``.
+For the shortest length (if within ``--one-piece-max``) it then prints how
+much the reconstruction depends on where the windows were cut (another grid,
+cores of 1000 steps instead of 1536), beside how much the one-piece encoding
+changes when the recording is shifted by one step, both as
+``||R - R'||^2 / ||V||^2``.
 
 Run::
 
@@ -98,13 +99,16 @@ def main():
             line += f" {s:6.1f} {mb:6.0f} {err:6.4f}"
         print(line, flush=True)
 
+    if min(args.lengths) > args.one_piece_max:
+        return
     X, _ = recording(X_test, min(args.lengths))
     R = model.inverse_transform(model.transform(X))
     core, margin = window_sizes(model.atom_length, model._width())
-    other = encode_long(
-        X[0], model.n_components, 1000, margin, model._encode_batch,
+    other = np.zeros((1, model.n_components, X.shape[2]))
+    encode_long(
+        X[0], other[0], 1000, margin, model._encode_batch,
         last_start=model._last_start(X)[0], group=16,
-    )[None]  # fmt: skip
+    )  # fmt: skip
     grids = np.sum((model.inverse_transform(other) - R) ** 2) / np.sum(X**2)
     shifted = np.concatenate([np.zeros_like(X[:, :, :1]), X], axis=2)
     R_one = model.inverse_transform(one_piece(X))

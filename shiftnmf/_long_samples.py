@@ -39,8 +39,8 @@ def spans(length, core, margin):
     )
 
 
-def encode_long(V_n, n_components, core, margin, encode, *, last_start, group):
-    """The codes ``(K, T)`` of one long sample ``V_n`` ``(D, T)``, window by window.
+def encode_long(V_n, out, core, margin, encode, *, last_start, group):
+    """Write the codes of one long sample ``V_n`` ``(D, T)`` into ``out`` ``(K, T)``.
 
     ``encode(windows, last_start)`` maps windows ``(m, D, width)``
     (zero-padded at the end to ``width = core + 2 * margin``) and their last
@@ -51,7 +51,6 @@ def encode_long(V_n, n_components, core, margin, encode, *, last_start, group):
     D, T = V_n.shape
     rows = spans(T, core, margin)
     width = core + 2 * margin
-    H_n = np.zeros((n_components, T), dtype=V_n.dtype)
     for first in range(0, len(rows), group):
         part = rows[first : first + group]
         windows = np.zeros((len(part), D, width), dtype=V_n.dtype)
@@ -60,5 +59,4 @@ def encode_long(V_n, n_components, core, margin, encode, *, last_start, group):
         starts = None if last_start is None else last_start - part[:, 2]
         codes = encode(windows, starts)
         for i, (c0, c1, a, _) in enumerate(part):
-            H_n[:, c0:c1] = codes[i, :, c0 - a : c1 - a]
-    return H_n
+            out[:, c0:c1] = codes[i, :, c0 - a : c1 - a]

@@ -294,8 +294,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 X3[short], None if last_start is None else last_start[short], debias
             )
         for n in np.flatnonzero(long):
-            H[n, :, : lengths[n]] = encode_long(
-                X3[n, :, : lengths[n]], self.n_components, core, margin,
+            encode_long(
+                X3[n, :, : lengths[n]], H[n, :, : lengths[n]], core, margin,
                 partial(self._encode_batch, debias=debias),
                 last_start=None if last_start is None else last_start[n],
                 group=_WINDOWS_PER_CALL,
@@ -521,6 +521,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
         Every sample is encoded on its own, deterministically (from zero codes),
         so a sample gets the same codes alone, in a batch, or in a permuted batch.
+        A sample longer than ``48 (L + w)`` steps (4608 for the defaults; ``w``
+        the competition width) is encoded in overlapping windows, in time and
+        memory linear in its length; see :ref:`scaling`.
 
         A dask array is encoded lazily, chunk by chunk along the samples (one
         task per chunk, wherever dask runs it, e.g. on the workers of a

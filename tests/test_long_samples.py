@@ -30,7 +30,8 @@ def test_windows_are_stitched_back_in_place():
         calls.append((len(windows), last_start))
         return np.repeat(windows[:, :1], 3, axis=1)  # "codes": channel 0, 3 times
 
-    H = encode_long(V, 3, core=128, margin=40, encode=encode, last_start=990, group=3)
+    H = np.zeros((3, 1000))
+    encode_long(V, H, core=128, margin=40, encode=encode, last_start=990, group=3)
     np.testing.assert_array_equal(H, np.repeat(V[:1], 3, axis=0))
     assert [n for n, _ in calls] == [3, 3, 2]  # 8 windows, 3 per call
     first_windows = spans(1000, 128, 40)[:3, 2]
@@ -66,10 +67,11 @@ def test_long_sample_encodes_as_well_as_in_one_piece(long_sample):
     # kept codes. (On real letters, whose encoding is less well determined,
     # the grids differ about as much as a one-step shift of the input changes
     # the encoding in one piece; see benchmarks/bench_long_recording.py.)
-    other = encode_long(
-        X[0], 4, 500, margin, model._encode_batch,
+    other = np.zeros_like(H)
+    encode_long(
+        X[0], other[0], 500, margin, model._encode_batch,
         last_start=model._last_start(X)[0], group=4,
-    )[None]  # fmt: skip
+    )  # fmt: skip
     shift = relative_energy(model.inverse_transform(other) - R, X)
     assert shift < 1e-4 * error, (shift, error)
 
