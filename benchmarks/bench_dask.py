@@ -6,7 +6,7 @@ Trajectories (``tol=1e-3``, to keep the set-up short), then times, in one run:
 - ``transform`` of the 1436 test letters in memory with one thread, with
   ``n_jobs=2`` threads, and as a dask array (chunks of 128 letters) on a
   ``distributed.LocalCluster`` of 2 single-threaded workers (threads of this
-  process, TCP on 127.0.0.1);
+  process, or with ``--processes`` worker processes; TCP on 127.0.0.1);
 - one ``partial_fit`` step on all 1422 training letters as one batch, in
   memory and as a dask array on the same cluster;
 
@@ -16,6 +16,7 @@ largest difference between the results. The cluster's start-up is not timed.
 Run::
 
     python benchmarks/bench_dask.py
+    python benchmarks/bench_dask.py --processes
     python benchmarks/bench_dask.py --chunk 256 --repeat 3
 """
 
@@ -57,6 +58,9 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--chunk", type=int, default=128)
     parser.add_argument("--repeat", type=int, default=2, help="best of")
+    parser.add_argument(
+        "--processes", action="store_true", help="worker processes, not threads"
+    )
     args = parser.parse_args()
 
     X_train, X_test = load("train"), load("test")
@@ -73,11 +77,13 @@ def main():
     )
     with (
         LocalCluster(
-            n_workers=2, threads_per_worker=1, processes=False, protocol="tcp",
-            host="127.0.0.1", dashboard_address=None,
+            n_workers=2, threads_per_worker=1, processes=args.processes,
+            protocol="tcp", host="127.0.0.1", dashboard_address=None,
         ) as cluster,
         Client(cluster),
     ):  # fmt: skip
+        # Every worker loads the compiled kernels before the timing.
+        model.transform(da.from_array(X_test[:16], chunks=(8, 2, -1))).compute()
         chunks = (args.chunk, 2, -1)
         test, train = da.from_array(X_test, chunks), da.from_array(X_train, chunks)
         spread, H3 = best_time(lambda: model.transform(test).compute(), args.repeat)
@@ -85,13 +91,14 @@ def main():
             lambda: with_primitives(model).partial_fit(train).components_,
             args.repeat,
         )
+    kind = "processes" if args.processes else "threads"
     rows = [
         ("transform 1436 letters, in memory, 1 thread", one, one, 0.0),
         ("transform, in memory, n_jobs=2", two, one, np.abs(H2 - H).max()),
-        (f"transform, dask, 2 workers, chunks of {args.chunk}", spread, one,
+        (f"transform, dask, 2 {kind}, chunks of {args.chunk}", spread, one,
          np.abs(H3 - H).max()),
         ("partial_fit 1422 letters, in memory", step, step, 0.0),
-        (f"partial_fit, dask, 2 workers, chunks of {args.chunk}", spread_step, step,
+        (f"partial_fit, dask, 2 {kind}, chunks of {args.chunk}", spread_step, step,
          np.abs(W3 - W).max()),
     ]  # fmt: skip
     print(f"{'':50} {'s':>6} {'speed-up':>8} {'max diff':>9}")
