@@ -153,6 +153,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     time steps later (scikit-learn's ``n_features`` rule); one fitted on 3-D
     input accepts any length.
 
+    For data larger than memory, :meth:`partial_fit` learns from one batch at a
+    time, and dask arrays are transformed chunk by chunk; see :ref:`scaling`.
+
     References
     ----------
     .. [1] C. Vollmer, J. P. Eggert and H.-M. Gross, "Modeling human motion
@@ -426,8 +429,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         :class:`~sklearn.decomposition.MiniBatchDictionaryLearning`. Each call
 
         1. encodes the batch with the current primitives, every sample from
-           zero codes as in :meth:`transform` (``transform_max_iter``,
-           ``transform_tol``, without debiasing, as in :meth:`fit`);
+           zero codes (long ones in windows) as in :meth:`transform`
+           (``transform_max_iter``, ``transform_tol``), without debiasing, as
+           in :meth:`fit`;
         2. re-seeds the primitives that have no activation in the batch from
            its largest residual windows, and forgets their statistics;
         3. folds the batch into running averages of two statistics of the
@@ -528,8 +532,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         A dask array is encoded lazily, chunk by chunk along the samples (one
         task per chunk, wherever dask runs it, e.g. on the workers of a
         ``distributed`` cluster), and the codes come back as a dask array with
-        the same chunks along the samples; the array is never gathered in one
-        place. Invalid values (NaN, infinity) then raise when it is computed.
+        the same chunks along the samples; no task holds more than one chunk.
+        Invalid values (NaN, infinity) then raise when it is computed.
 
         Parameters
         ----------
