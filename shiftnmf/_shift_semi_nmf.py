@@ -1,6 +1,7 @@
 """The primitive-learning layer: shift-invariant semi-NMF with local competition."""
 
 import warnings
+from functools import partial
 from numbers import Integral, Real
 
 import numpy as np
@@ -10,9 +11,15 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_array, check_is_fitted
 
-from . import _solver
-from ._convolution import reconstruct
+from . import _dask, _solver
+from ._convolution import codes_major, find_events, reconstruct
+from ._long_samples import encode_long, window_sizes
+from ._online import BatchStats, OnlineStats, primitives_step
 from ._validation import data_lengths, validate_trajectories
+
+# Windows of a long sample encoded per solver call (see _long_samples): enough
+# to amortise the per-call overhead, few enough to bound the working memory.
+_WINDOWS_PER_CALL = 16
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -119,10 +126,15 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         The objective ``F`` at the initialisation and after every iteration
         (of the kept initialisation).
     reconstruction_err_ : float
-        ``||V - R||_F`` for the training data at the end of fitting.
+        ``||V - R||_F`` for the training data at the end of fitting (set by
+        :meth:`fit`, as are ``n_iter_`` and ``objective_``).
     n_reseeded_ : int
         How often a primitive that had lost all its activations was re-seeded
-        from the largest residual window.
+        from the largest residual window (by :meth:`fit`, or over all
+        :meth:`partial_fit` calls).
+    n_steps_ : int
+        Number of batches seen by :meth:`partial_fit` since the primitives were
+        initialised (set by :meth:`partial_fit` only; :meth:`fit` removes it).
     n_features_in_ : int
         Number of channels (3-D input) or of time steps (2-D input) seen in fit.
 
@@ -140,6 +152,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     ``atom_length`` long. A model fitted on 2-D input expects the same number of
     time steps later (scikit-learn's ``n_features`` rule); one fitted on 3-D
     input accepts any length.
+
+    For data larger than memory, :meth:`partial_fit` learns from one batch at a
+    time, and dask arrays are transformed chunk by chunk; see :ref:`scaling`.
 
     References
     ----------
@@ -219,18 +234,19 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.random_state = random_state
         self.verbose = verbose
 
+    def _width(self):
+        """Width of the competition kernel in steps."""
+        if self.competition_width is None:
+            return 2 * self.atom_length
+        return self.competition_width
+
     def _terms(self, X3):
-        width = (
-            2 * self.atom_length
-            if self.competition_width is None
-            else self.competition_width
-        )
         return _solver.Terms.build(
             n_timesteps=X3.shape[2],
             atom_length=self.atom_length,
             alpha=self.alpha,
             competition=self.competition,
-            width=width,
+            width=self._width(),
             workers=1 if self.n_jobs is None else self.n_jobs,
         )
 
@@ -255,13 +271,38 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             )
         return (lengths - self.atom_length).astype(np.int64)
 
-    def _encode(self, X3):
+    def _encode_batch(self, X3, last_start, debias=None):
+        """The codes of X3, every sample in one piece (``debias`` None: as set)."""
         W = self.components_.astype(X3.dtype, copy=False)
         terms = self._terms(X3)
         options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
-        H, _ = _solver.encode(X3, W, terms, last_start=self._last_start(X3), **options)
-        if self.debias:
+        H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
+        if self.debias if debias is None else debias:
             H = _solver.debias(X3, W, H, terms, **options)
+        return H
+
+    def _encode(self, X3, debias=None):
+        """The codes of X3; samples longer than a few windows window by window."""
+        last_start = self._last_start(X3)
+        core, margin = window_sizes(self.atom_length, self._width())
+        lengths = data_lengths(X3)
+        # Up to two windows' length, windows would cost more than they save.
+        long = lengths > 2 * (core + 2 * margin)
+        if not long.any():
+            return self._encode_batch(X3, last_start, debias)
+        H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
+        short = np.flatnonzero(~long)
+        if short.size:
+            H[short] = self._encode_batch(
+                X3[short], None if last_start is None else last_start[short], debias
+            )
+        for n in np.flatnonzero(long):
+            encode_long(
+                X3[n, :, : lengths[n]], H[n, :, : lengths[n]], core, margin,
+                partial(self._encode_batch, debias=debias),
+                last_start=None if last_start is None else last_start[n],
+                group=_WINDOWS_PER_CALL,
+            )  # fmt: skip
         return H
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -308,11 +349,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         X3, _, _ = self._validate(X, reset=False)
         return self._encode(X3)
 
+    def _initial_primitives(self, rng, n_channels, dtype):
+        shape = (self.n_components, n_channels, self.atom_length)
+        return _solver.unit_normalize(rng.standard_normal(shape).astype(dtype))
+
     def _fit_once(self, X3, rng, terms, callback):
-        K, L = self.n_components, self.atom_length
-        W0 = _solver.unit_normalize(
-            rng.standard_normal((K, X3.shape[1], L)).astype(X3.dtype, copy=False)
-        )
+        K = self.n_components
+        W0 = self._initial_primitives(rng, X3.shape[1], X3.dtype)
         # Small initial codes: the first code step then behaves as if it started
         # from zero, while the noise breaks the symmetry between primitives.
         scale = 1e-3 * float(np.sqrt(np.mean(X3 * X3))) or 1e-3
@@ -368,44 +411,170 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         residual = reconstruct(H, W) - X3
         self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
         self._fit_layout = layout
+        # A later partial_fit starts afresh from these primitives.
+        self.__dict__.pop("n_steps_", None)
+        self.__dict__.pop("_online_stats", None)
+
+    def _batch_stats(self, X3, W):
+        """Encode a batch with primitives ``W`` and summarise it for learning."""
+        H = self._encode(X3, debias=False)
+        return BatchStats.of(X3, find_events(codes_major(H)), W)
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def partial_fit(self, X, y=None):
+        """Update the primitives from one batch of trajectories X.
+
+        Online (mini-batch) learning, for data that do not fit in memory or
+        arrive as a stream, after scikit-learn's
+        :class:`~sklearn.decomposition.MiniBatchDictionaryLearning`. Each call
+
+        1. encodes the batch with the current primitives, every sample from
+           zero codes (long ones in windows) as in :meth:`transform`
+           (``transform_max_iter``, ``transform_tol``), without debiasing, as
+           in :meth:`fit`;
+        2. re-seeds the primitives that have no activation in the batch from
+           its largest residual windows, and forgets their statistics;
+        3. folds the batch into running averages of two statistics of the
+           codes (their Gram matrix at every pair of lags, ``(K, L, K, L)``,
+           and their correlation with the data, ``(K, D, L)``), the past
+           weighted down as in ``MiniBatchDictionaryLearning``;
+        4. moves the primitives to lower the data term of all the batches seen,
+           which these statistics give exactly for the codes found, by
+           gradient steps on unit-norm primitives until it settles.
+
+        The state kept between calls is these statistics (float64,
+        ``8 K^2 L^2`` bytes, 3.3 MB for the defaults) and ``n_steps_``; its
+        size does not depend on the number of samples seen. The first call
+        (or the first after :meth:`fit`, which discards the statistics)
+        initialises the primitives like :meth:`fit` (from ``random_state``),
+        unless they were fitted already. Batches may have different lengths
+        but the same channels. ``max_iter``, ``tol`` and ``n_init`` apply to
+        :meth:`fit` only.
+
+        A dask array is one batch whose chunks (along the samples) are encoded
+        and summarised where dask runs them, e.g. on the workers of a
+        ``distributed`` cluster; only the statistics of each chunk travel, and
+        the result equals that of the same batch in memory (up to the order of
+        floating-point sums). Slice a dask array into batches to stream it.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_channels, n_timesteps) or \
+                (n_samples, n_timesteps), list of (n_channels, T_i) arrays, \
+                or dask array
+            One batch of training trajectories.
+        y : Ignored
+            Not used, present for API consistency.
+
+        Returns
+        -------
+        self : object
+            The updated estimator.
+
+        Examples
+        --------
+        >>> from shiftnmf import ShiftSemiNMF
+        >>> from shiftnmf.datasets import make_motion_primitives
+        >>> data = make_motion_primitives(n_samples=60, random_state=0)
+        >>> model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+        >>> for epoch in range(2):
+        ...     for start in range(0, 60, 20):
+        ...         model = model.partial_fit(data.data[start : start + 20])
+        >>> model.n_steps_
+        6
+        """
+        first = not hasattr(self, "components_")
+        if _dask.is_dask_array(X):
+            layout, n_channels, dtype = _dask.check_batch(self, X, reset=first)
+        else:
+            X3, layout, _ = self._validate(X, reset=first)
+            n_channels, dtype = X3.shape[1], X3.dtype
+        if first:
+            rng = check_random_state(self.random_state)
+            self.components_ = self._initial_primitives(rng, n_channels, dtype)
+            self.n_reseeded_ = 0
+            self._fit_layout = layout
+        K, L = self.n_components, self.atom_length
+        stats = getattr(self, "_online_stats", None)
+        if stats is None:
+            stats = OnlineStats.empty(K, n_channels, L)
+        W = self.components_.astype(dtype, copy=False)
+        if _dask.is_dask_array(X):
+            batch = _dask.batch_stats(self, X, W)
+        else:
+            batch = self._batch_stats(X3, W)
+        dead = batch.counts == 0
+        if dead.any():
+            W = _solver.reseed(W, batch.windows, dead)
+            stats.forget(dead)
+            self.n_reseeded_ += int(dead.sum())
+        stats.update(batch)
+        W, _ = primitives_step(stats, W)
+        if self.verbose and stats.n_steps % self.verbose == 0:
+            print(
+                f"Batch {stats.n_steps:4d}: data term per sample "
+                f"{stats.surrogate(W):.6g}"
+            )
+        self.components_ = W
+        self._online_stats = stats
+        self.n_steps_ = stats.n_steps
+        return self
 
     def transform(self, X):
         """Encode X with the fitted primitives.
 
         Every sample is encoded on its own, deterministically (from zero codes),
         so a sample gets the same codes alone, in a batch, or in a permuted batch.
+        A sample longer than ``48 (L + w)`` steps (4608 for the defaults; ``w``
+        the competition width) is encoded in overlapping windows, in time and
+        memory linear in its length; see :ref:`scaling`.
+
+        A dask array is encoded lazily, chunk by chunk along the samples (one
+        task per chunk, wherever dask runs it, e.g. on the workers of a
+        ``distributed`` cluster), and the codes come back as a dask array with
+        the same chunks along the samples; no task holds more than one chunk.
+        Invalid values (NaN, infinity) then raise when it is computed.
 
         Parameters
         ----------
         X : array-like of shape (n_samples, n_channels, n_timesteps) or \
-                (n_samples, n_timesteps), or list of (n_channels, T_i) arrays
+                (n_samples, n_timesteps), list of (n_channels, T_i) arrays, \
+                or dask array
             Trajectories with the channels seen in fit.
 
         Returns
         -------
-        H : ndarray of shape (n_samples, n_components, n_timesteps)
+        H : ndarray or dask array of shape (n_samples, n_components, n_timesteps)
             Non-negative activations (zero-padded length for list input).
         """
         check_is_fitted(self)
+        if _dask.is_dask_array(X):
+            return _dask.transform(self, X)
         X3, _, _ = self._validate(X, reset=False)
         return self._encode(X3)
 
     def inverse_transform(self, X):
         """Trajectories generated by activations X (eq. 2).
 
+        A dask array is reconstructed lazily, chunk by chunk along the samples,
+        into a dask array (see :meth:`transform`).
+
         Parameters
         ----------
-        X : array-like of shape (n_samples, n_components, n_timesteps)
+        X : array-like or dask array of shape (n_samples, n_components, \
+                n_timesteps)
             Non-negative activations. A 2-D array is accepted when
-            ``n_components == 1``.
+            ``n_components == 1`` (not as a dask array).
 
         Returns
         -------
-        X_original : ndarray
+        X_original : ndarray or dask array
             ``(n_samples, n_channels, n_timesteps)``, or ``(n_samples,
             n_timesteps)`` if the model was fitted on 2-D input.
         """
         check_is_fitted(self)
+        if _dask.is_dask_array(X):
+            return _dask.inverse_transform(self, X)
         H = check_array(
             X, allow_nd=True, dtype=[np.float64, np.float32], input_name="activations"
         )
