@@ -2,7 +2,7 @@
 
 Times, on random codes of the Character Trajectories shape (N = 2858, K = 20,
 T = 182, D = 2, L = 32) at several fractions of non-zero codes, the kernels of
-:mod:`shiftnmf._convolution`: finding the events (``find_events``), the
+:mod:`shiftnmf.primitives._convolution`: finding the events (``find_events``), the
 reconstruction spread from them (``convolve``) and the primitives' gradient
 gathered at them (``correlate_codes``), next to the dense code gradient at
 every entry (one BLAS product of the residual's lagged windows with the
@@ -23,7 +23,7 @@ import time
 import numpy as np
 from threadpoolctl import threadpool_limits
 
-from shiftnmf._convolution import convolve, correlate_codes, find_events
+from shiftnmf.primitives._convolution import convolve, correlate_codes, find_events
 
 
 def dense_code_gradient(E, W, block=256):

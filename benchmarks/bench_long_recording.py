@@ -33,8 +33,8 @@ from bench_partial_fit import load
 from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ShiftSemiNMF
-from shiftnmf._long_samples import encode_long, window_sizes
 from shiftnmf._validation import data_lengths
+from shiftnmf.primitives._long_samples import encode_long, window_sizes
 
 
 def recording(letters, n_timesteps):

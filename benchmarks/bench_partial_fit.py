@@ -37,8 +37,8 @@ from sklearn.base import clone
 from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ShiftSemiNMF
-from shiftnmf._convolution import reconstruct
 from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
+from shiftnmf.primitives._convolution import reconstruct
 
 SHARED = Path(__file__).resolve().parents[2] / "shared" / "data"
 SHARED = SHARED / "character_trajectories" / "uea"

@@ -2,7 +2,7 @@
 
 Learns K = 20 non-negative-code convolutional primitives of length L = 32 from
 the same padded letters, with the same L1 weight and the same initial
-primitives, with shiftnmf's alternating solver (``shiftnmf._solver.fit``),
+primitives, with shiftnmf's alternating solver (``shiftnmf.primitives._solver.fit``),
 SPORCO 0.2.2 (``ConvBPDNDictLearn``) and alphacsc 0.4.1 (``learn_d_z_multi``).
 Each method runs as a subprocess in its own interpreter (the peers in their own
 virtual environments, see ``benchmarks/peers/README.md``), single-threaded.

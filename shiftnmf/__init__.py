@@ -6,7 +6,6 @@ model the timing of their activations per class, and generate new movements.
 
 from ._event_table import activations_to_events, events_to_activations
 from ._position import velocity_to_position
-from ._shift_semi_nmf import ShiftSemiNMF
 from ._validation import pad_trajectories, unpad_trajectories
 from .generation import (
     IntegrateFireSampler,
@@ -15,6 +14,7 @@ from .generation import (
     generate,
     make_generator,
 )
+from .primitives import ShiftSemiNMF
 from .timing import ActivityAligner
 
 __version__ = "0.1.0.dev0"

@@ -34,12 +34,12 @@ from sklearn.model_selection import KFold, check_cv
 from sklearn.pipeline import Pipeline
 from sklearn.utils import check_random_state
 
-from ._shift_semi_nmf import ShiftSemiNMF
 from ._sklearn_compat import _safe_indexing
 from ._validation import _is_trajectory_list, pad_trajectories
 
 # primitive_similarity is re-exported: it was public here before shiftnmf.metrics.
 from .metrics import match_primitives, primitive_similarity  # noqa: F401
+from .primitives import ShiftSemiNMF
 
 __all__ = [
     "GridEdgeWarning",

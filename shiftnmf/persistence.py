@@ -63,7 +63,7 @@ TRUSTED_TYPES = (
     "scipy.sparse._csr.csr_array",
     "shiftnmf.generation._integrate_fire_sampler.IntegrateFireSampler",
     "shiftnmf.generation._mode_sampler.WritingModeSampler",
-    "shiftnmf._shift_semi_nmf.ShiftSemiNMF",
+    "shiftnmf.primitives._shift_semi_nmf.ShiftSemiNMF",
     "shiftnmf.generation._writing_modes.Slots",
     "shiftnmf.timing._aligner.ActivityAligner",
 )

@@ -6,8 +6,8 @@ the tests only.
 
 import numpy as np
 
-from shiftnmf._competition import smooth
-from shiftnmf._convolution import codes_major, dense_codes
+from shiftnmf.primitives._competition import smooth
+from shiftnmf.primitives._convolution import codes_major, dense_codes
 
 
 def reconstruct(H, W):

@@ -1,13 +1,13 @@
 import numpy as np
 import pytest
 
-from shiftnmf._competition import (
+from shiftnmf.primitives._competition import (
     kernel_max_lag,
     penalties,
     smooth,
     triangular_kernel,
 )
-from shiftnmf._convolution import codes_major
+from shiftnmf.primitives._convolution import codes_major
 
 from ._reference import competition as reference_competition
 from ._reference import competition_kernel, penalty_gradient, samples_major

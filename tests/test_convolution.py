@@ -1,8 +1,8 @@
 import numpy as np
 import pytest
 
-from shiftnmf import _convolution
-from shiftnmf._convolution import (
+from shiftnmf.primitives import _convolution
+from shiftnmf.primitives._convolution import (
     codes_major,
     convolve,
     correlate_codes,
@@ -48,7 +48,7 @@ def test_correlations_are_adjoints_of_the_convolution(problem):
 
 def test_blocks_cover_many_samples(monkeypatch):
     # The solver's code steps give the same codes one sample per block.
-    from shiftnmf import _solver
+    from shiftnmf.primitives import _solver
 
     rng = np.random.default_rng(1)
     W = _solver.unit_normalize(rng.standard_normal((3, 2, 6)))

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from shiftnmf import ShiftSemiNMF
-from shiftnmf._long_samples import encode_long, spans, window_sizes
 from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.primitives._long_samples import encode_long, spans, window_sizes
 
 from .test_shift_semi_nmf import best_shift_similarity
 

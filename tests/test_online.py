@@ -4,9 +4,19 @@ import numpy as np
 import pytest
 
 from shiftnmf import ShiftSemiNMF
-from shiftnmf._convolution import codes_major, correlate_codes, find_events, reconstruct
-from shiftnmf._online import BatchStats, OnlineStats, _surrogate, primitives_step
 from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.primitives._convolution import (
+    codes_major,
+    correlate_codes,
+    find_events,
+    reconstruct,
+)
+from shiftnmf.primitives._online import (
+    BatchStats,
+    OnlineStats,
+    _surrogate,
+    primitives_step,
+)
 
 from .test_shift_semi_nmf import best_shift_similarity
 

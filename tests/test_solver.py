@@ -1,9 +1,9 @@
 import numpy as np
 import pytest
 
-from shiftnmf import _code_step, _convolution, _solver
-from shiftnmf._convolution import codes_major, reconstruct
 from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.primitives import _code_step, _convolution, _solver
+from shiftnmf.primitives._convolution import codes_major, reconstruct
 
 from ._reference import codes_gradient, samples_major, state_codes
 from ._reference import codes_step as reference_codes_step

@@ -7,7 +7,7 @@ from scipy.ndimage import gaussian_filter1d
 from sklearn.utils import Bunch, check_random_state
 from sklearn.utils._param_validation import Interval, validate_params
 
-from .._convolution import reconstruct
+from ..primitives._convolution import reconstruct
 
 
 def _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness):

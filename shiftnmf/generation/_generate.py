@@ -4,7 +4,7 @@ from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils.validation import check_is_fitted
 
-from .._shift_semi_nmf import ShiftSemiNMF
+from ..primitives import ShiftSemiNMF
 from ..timing import ActivityAligner
 from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler

@@ -4,7 +4,7 @@ Every sample is encoded (and reconstructed) on its own, so an array chunked
 along its samples maps onto its chunks: each becomes one task that calls the
 estimator's in-memory method on a NumPy block, wherever dask runs it. The
 model travels with the tasks (it holds only the small primitives). Learning
-from a batch needs only sums over its samples (:class:`~shiftnmf._online.
+from a batch needs only sums over its samples (:class:`~shiftnmf.primitives._online.
 BatchStats`), so each chunk is encoded and summarised where it lies and only
 the sums, a few MB, travel and are added up in a tree.
 dask is imported only once a dask array is seen, never with the package.

@@ -11,11 +11,11 @@ from sklearn.utils import check_random_state
 from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_array, check_is_fitted
 
+from .._validation import data_lengths, validate_trajectories
 from . import _dask, _solver
 from ._convolution import codes_major, find_events, reconstruct
 from ._long_samples import encode_long, window_sizes
 from ._online import BatchStats, OnlineStats, primitives_step
-from ._validation import data_lengths, validate_trajectories
 
 # Windows of a long sample encoded per solver call (see _long_samples): enough
 # to amortise the per-call overhead, few enough to bound the working memory.

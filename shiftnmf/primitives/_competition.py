@@ -13,7 +13,7 @@ convolution of the activations summed over primitives, ``s = sum_k H[:, k]``:
 
 The kernel is a ramp on either side, so ``z * s_n`` costs ``O(T)`` per sample
 from running sums (:func:`smooth`), however wide the kernel. Codes are
-component-major, ``(K, N, T)``, as in :mod:`shiftnmf._convolution`. The
+component-major, ``(K, N, T)``, as in :mod:`shiftnmf.primitives._convolution`. The
 kernels are compiled by numba and release the GIL, so threads can share the
 samples.
 """

@@ -5,7 +5,7 @@ Minimises (eqs. 1-8 of the method)
 ``F(H, W) = 1/2 ||V - R||^2 + alpha * sum(H) + competition * h(H)``,  ``H >= 0``,
 
 where ``R`` convolves the codes with the unit-norm primitives and ``h`` is the
-local competition penalty of :mod:`shiftnmf._competition`.
+local competition penalty of :mod:`shiftnmf.primitives._competition`.
 
 Step sizes need no tuning: with the primitives fixed the objective separates
 over samples, so every sample keeps its own code step size, found by
@@ -15,13 +15,14 @@ keeps :func:`encode` sample-independent. The primitive step is a backtracking
 renormalisation.
 
 Inside the solver the codes exist only as their non-zero entries
-(:class:`~shiftnmf._convolution.Events`): they are a few percent of the entries
-or less, and every kernel works from them. :func:`fit` and :func:`encode` take
-and return dense codes in the public ``(N, K, T)`` layout. The code step runs
-over blocks of samples (:func:`shiftnmf._code_step.code_step`, compiled): it
-computes the data term's gradient only where a code can become non-zero and
-visits only the entries that can be non-zero afterwards, so it costs in
-proportion to the events.
+(:class:`~shiftnmf.primitives._convolution.SparseCodes`): they are a few
+percent of the entries or less, and every kernel works from them. :func:`fit`
+and :func:`encode` take and return dense codes in the public ``(N, K, T)``
+layout. The code step runs over blocks of samples
+(:func:`shiftnmf.primitives._code_step.code_step`, compiled): it computes the
+data term's gradient only where a code can become non-zero and visits only the
+entries that can be non-zero afterwards, so it costs in proportion to the
+events.
 """
 
 from concurrent.futures import ThreadPoolExecutor
@@ -35,7 +36,7 @@ from threadpoolctl import threadpool_limits
 from ._code_step import Constraints, Penalty, Search, code_step
 from ._competition import penalties, triangular_kernel
 from ._convolution import (
-    Events,
+    SparseCodes,
     block_rows,
     blocks,
     codes_major,
@@ -81,7 +82,7 @@ class Terms:
 class State:
     """Codes, as events, with everything derived from them that the next step needs."""
 
-    events: Events  # the non-zero codes, sample by sample
+    events: SparseCodes  # the non-zero codes, sample by sample
     n_components: int
     E: np.ndarray  # residual R - V, (N, D, T)
     rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
@@ -169,12 +170,13 @@ def codes_lipschitz(W, terms):
 
 
 def _joined_events(found):
-    """The :class:`Events` of all samples from the blocks' ``(k, t, value, count)``."""
+    """The :class:`SparseCodes` of all samples from the blocks' ``(k, t, value,
+    count)``."""
     counts = np.concatenate([count for *_, count in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
     k, t, value = (np.concatenate([part[i] for part in found]) for i in range(3))
-    return Events(k, t, value, start)
+    return SparseCodes(k, t, value, start)
 
 
 def momentum_codes_step(

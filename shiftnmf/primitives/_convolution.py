@@ -8,7 +8,7 @@ so no FFT is used:
 
 - the correlation of a residual with the primitives (the codes' gradient) is
   a matrix product of the residual's windows with the primitives; the
-  solver's step forms only the windows it needs (:mod:`shiftnmf._code_step`);
+  solver's step forms only the windows it needs (:mod:`shiftnmf.primitives._code_step`);
 - the reconstruction and the primitives' gradient are spread from, or
   gathered at, the non-zero codes (:func:`find_events`) by compiled loops that
   cost ``D * L`` per event. Even at the density of the first iterations (a
@@ -48,7 +48,7 @@ def codes_major(H):
     return np.ascontiguousarray(H.transpose(1, 0, 2))
 
 
-class Events(NamedTuple):
+class SparseCodes(NamedTuple):
     """The non-zero codes of a ``(K, N, T)`` array, sample by sample.
 
     Sample-major order keeps the kernels that spread or gather them in one
@@ -78,19 +78,19 @@ def dense_codes(events, n_components, n_timesteps):
 
 
 def take_events(events, samples):
-    """The :class:`Events` of the samples ``samples`` (an index array), renumbered."""
+    """The :class:`SparseCodes` of the samples ``samples`` (index array), renumbered."""
     counts = events.start[samples + 1] - events.start[samples]
     start = np.zeros(samples.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
     # Positions of the kept events: each sample's run start[n]:start[n + 1].
     offsets = np.repeat(events.start[samples] - start[:-1], counts)
     index = np.arange(start[-1]) + offsets
-    return Events(events.k[index], events.t[index], events.value[index], start)
+    return SparseCodes(events.k[index], events.t[index], events.value[index], start)
 
 
 def find_events(Hk):
-    """The :class:`Events` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
-    return Events(*_find_events(Hk))
+    """The :class:`SparseCodes` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
+    return SparseCodes(*_find_events(Hk))
 
 
 @numba.njit(nogil=True, cache=True)
@@ -140,7 +140,7 @@ def spread_sample(k, t, value, start, stop, W, out):
 
 
 def convolve(events, W, n_samples, n_timesteps):
-    """Reconstruction ``R`` of shape ``(N, D, T)`` from the :class:`Events` of codes."""
+    """Reconstruction ``R`` ``(N, D, T)`` from the :class:`SparseCodes` of codes."""
     shape = (n_samples, W.shape[1], n_timesteps)
     return residual(np.zeros(shape, dtype=events.value.dtype), events, W)
 
@@ -197,7 +197,7 @@ def correlate_codes(events, E, n_components, atom_length):
     """``G[k, d, l] = sum_n sum_t H[k, n, t] E[n, d, t + l]`` of shape ``(K, D, L)``.
 
     The gradient of ``1/2 ||E||^2`` with respect to the primitives when
-    ``E = R - V``; the codes ``H`` are given by their :class:`Events`.
+    ``E = R - V``; the codes ``H`` are given by their :class:`SparseCodes`.
     """
     shape = (n_components, E.shape[1], atom_length)
     G = np.zeros(shape, dtype=np.result_type(events.value, E))

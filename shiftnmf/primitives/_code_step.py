@@ -20,7 +20,7 @@ the CPU cache:
   event) and smooths the total activity in ``O(T)``, so it costs in
   proportion to its events, not to ``K * T``.
 
-See :func:`shiftnmf._solver.momentum_codes_step` for the rule.
+See :func:`shiftnmf.primitives._solver.momentum_codes_step` for the rule.
 """
 
 from typing import NamedTuple
@@ -341,11 +341,11 @@ def code_step(
 
     ``current`` is ``(E, rec, pen, k, t, value, start)``: the residual ``E``
     ``(N, D, T)`` of all the codes now, their objective's terms and their
-    events (see :class:`~shiftnmf._convolution.Events`); ``previous`` is
-    ``(E, k, t, value, start)`` of the codes before, with the residual for the
-    current primitives. ``Y = H + beta (H - H_prev)``; ``atoms`` is ``(W,
-    W_cols)``, the primitives and the same as a contiguous ``(D * L, K)``
-    matrix; ``penalty``, ``constraints`` and ``search`` are
+    events (see :class:`~shiftnmf.primitives._convolution.SparseCodes`);
+    ``previous`` is ``(E, k, t, value, start)`` of the codes before, with the
+    residual for the current primitives. ``Y = H + beta (H - H_prev)``;
+    ``atoms`` is ``(W, W_cols)``, the primitives and the same as a contiguous
+    ``(D * L, K)`` matrix; ``penalty``, ``constraints`` and ``search`` are
     :class:`Penalty`, :class:`Constraints` and :class:`Search`. ``step`` is
     updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
     samples, filled here for the block, and ``new_events`` ``(k, t, value,

@@ -84,7 +84,7 @@ class BatchStats:
     ``cross`` ``B`` ``(K, D, L)`` (float64), ``energy`` ``1/2 ||V||^2`` and
     ``counts`` ``(K,)``, the events of each primitive; and, to re-seed the
     primitives without events, the ``K`` largest residual windows
-    (:func:`~shiftnmf._solver.largest_windows`). Parts of a batch
+    (:func:`~shiftnmf.primitives._solver.largest_windows`). Parts of a batch
     :meth:`combine` into the statistics of the whole, which is how the chunks of
     a dask array are learnt from where they lie.
     """
