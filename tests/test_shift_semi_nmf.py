@@ -150,8 +150,10 @@ def test_grid_search_over_n_components(planted):
 
 
 def test_convergence_warning_when_max_iter_is_hit(planted):
-    with pytest.warns(ConvergenceWarning, match="max_iter=2"):
+    with pytest.warns(ConvergenceWarning, match="max_iter=2") as caught:
         ShiftSemiNMF(n_components=2, atom_length=16, max_iter=2).fit(planted.data[:10])
+    # The warning points at the caller's line, not inside scikit-learn.
+    assert caught[0].filename == __file__
     with warnings.catch_warnings():
         warnings.simplefilter("error", ConvergenceWarning)
         ShiftSemiNMF(n_components=2, atom_length=16, max_iter=2, tol=0).fit(

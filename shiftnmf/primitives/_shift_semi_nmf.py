@@ -5,12 +5,12 @@ from functools import partial
 from numbers import Integral, Real
 
 import numpy as np
-from sklearn.base import BaseEstimator, TransformerMixin, _fit_context
+from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import check_random_state
-from sklearn.utils._param_validation import Interval, StrOptions
 from sklearn.utils.validation import check_array, check_is_fitted
 
+from .._sklearn_compat import Interval, StrOptions, _fit_context
 from .._validation import data_lengths, validate_trajectories
 from . import _dask, _solver
 from ._convolution import codes_major, find_events, reconstruct
@@ -393,7 +393,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 f"ShiftSemiNMF did not converge in max_iter={self.max_iter} "
                 "iterations; increase max_iter or tol.",
                 ConvergenceWarning,
-                stacklevel=3,
+                stacklevel=4,  # past _fit_primitives, fit and _fit_context
             )
         dead = H.max(axis=(0, 2)) <= 0
         if dead.any():
@@ -402,7 +402,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 "activations in the training data; lower alpha or competition, or "
                 "use fewer components.",
                 UserWarning,
-                stacklevel=3,
+                stacklevel=4,  # past _fit_primitives, fit and _fit_context
             )
         self.components_ = W
         self.n_iter_ = n_iter
@@ -622,4 +622,5 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()
         tags.input_tags.three_d_array = True
+        tags.transformer_tags.preserves_dtype = ["float64", "float32"]
         return tags
