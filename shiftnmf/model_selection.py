@@ -577,26 +577,7 @@ def select_n_components(
     >>> results.attrs["best_n_components"]
     2
     """
-    try:
-        candidates = [int(k) for k in n_components_list]
-    except TypeError:
-        raise TypeError(
-            "n_components_list must be a sequence of int; got "
-            f"{type(n_components_list).__name__}."
-        ) from None
-    if any(
-        not isinstance(k, Integral) or isinstance(k, bool) or k < 1
-        for k in n_components_list
-    ):
-        raise ValueError(
-            f"n_components_list must hold positive integers; got {n_components_list!r}."
-        )
-    if len(candidates) < 2 or len(set(candidates)) != len(candidates):
-        raise ValueError(
-            "n_components_list must hold at least two distinct values; got "
-            f"{n_components_list!r}."
-        )
-    candidates = sorted(candidates)
+    candidates = _check_candidates(n_components_list)
     if criterion not in _CRITERIA:
         raise ValueError(
             f"criterion must be one of {list(_CRITERIA)}; got {criterion!r}."
@@ -624,7 +605,57 @@ def select_n_components(
     if len(splits) < 2:
         raise ValueError(f"cv must give at least 2 splits; got {len(splits)}.")
     seeds = rng.randint(np.iinfo(np.int32).max, size=(len(splits), n_init))
+    best = _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose)
+    results = _results_table(best, candidates, len(splits))
+    stability = results["stability"].to_numpy()
+    errors = results["mean_error"].to_numpy()
+    choices = {
+        "elbow": candidates[_elbow_choice(errors, rel_tol, "first")],
+        "relative_decrease": candidates[
+            _elbow_choice(errors, relative_decrease_tol, "per_primitive", candidates)
+        ],
+        "stability": candidates[
+            int(np.flatnonzero(stability >= stability.max() - stability_tol)[-1])
+        ],
+    }
+    results["chosen"] = results["n_components"] == choices[criterion]
+    results.attrs.update(
+        criterion=criterion, best_n_components=choices[criterion], **choices
+    )
+    _warn_at_edge(criterion.replace("_", " "), choices[criterion], candidates)
+    return results
 
+
+def _check_candidates(n_components_list):
+    """The candidate ``K`` sorted, after checking they are distinct positive ints."""
+    try:
+        candidates = [int(k) for k in n_components_list]
+    except TypeError:
+        raise TypeError(
+            "n_components_list must be a sequence of int; got "
+            f"{type(n_components_list).__name__}."
+        ) from None
+    if any(
+        not isinstance(k, Integral) or isinstance(k, bool) or k < 1
+        for k in n_components_list
+    ):
+        raise ValueError(
+            f"n_components_list must hold positive integers; got {n_components_list!r}."
+        )
+    if len(candidates) < 2 or len(set(candidates)) != len(candidates):
+        raise ValueError(
+            "n_components_list must hold at least two distinct values; got "
+            f"{n_components_list!r}."
+        )
+    return sorted(candidates)
+
+
+def _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose):
+    """``{(K, split): (objective, held-out error, components)}``, best of the inits.
+
+    Every fit of every ``K``, split and initialisation runs as one joblib task.
+    """
+    n_init = seeds.shape[1]
     tasks = [
         (k, s, i) for k in candidates for s in range(len(splits)) for i in range(n_init)
     ]
@@ -646,15 +677,19 @@ def select_n_components(
             )
         if (k, s) not in best or objective < best[k, s][0]:
             best[k, s] = (objective, error, components)
+    return best
 
+
+def _results_table(best, candidates, n_splits):
+    """Mean and spread over splits of the error and stability of every ``K``."""
     rows = []
     for k in candidates:
-        errors = [best[k, s][1] for s in range(len(splits))]
+        errors = [best[k, s][1] for s in range(n_splits)]
         stability, std_stability = _pairwise_stability(
-            [best[k, s][2] for s in range(len(splits))]
+            [best[k, s][2] for s in range(n_splits)]
         )
         rows.append((k, np.mean(errors), np.std(errors), stability, std_stability))
-    results = pd.DataFrame(
+    return pd.DataFrame(
         rows,
         columns=[
             "n_components",
@@ -664,20 +699,3 @@ def select_n_components(
             "std_stability",
         ],
     )
-    stability = results["stability"].to_numpy()
-    errors = results["mean_error"].to_numpy()
-    choices = {
-        "elbow": candidates[_elbow_choice(errors, rel_tol, "first")],
-        "relative_decrease": candidates[
-            _elbow_choice(errors, relative_decrease_tol, "per_primitive", candidates)
-        ],
-        "stability": candidates[
-            int(np.flatnonzero(stability >= stability.max() - stability_tol)[-1])
-        ],
-    }
-    results["chosen"] = results["n_components"] == choices[criterion]
-    results.attrs.update(
-        criterion=criterion, best_n_components=choices[criterion], **choices
-    )
-    _warn_at_edge(criterion.replace("_", " "), choices[criterion], candidates)
-    return results
