@@ -126,8 +126,11 @@ def check_lengths(lengths, n_samples, n_timesteps, *, minimum=0):
     return lengths.astype(np.intp)
 
 
-def validate_trajectories(estimator, X, *, reset, min_timesteps=1):
+def validate_trajectories(estimator, X, *, reset, min_timesteps=1, fitted_layout=None):
     """Validate trajectories for ``estimator`` and return them as a 3-D array.
+
+    With ``reset=False``, ``fitted_layout`` is the layout the estimator was
+    fitted on: 2-D and 3-D input may not be mixed.
 
     Returns
     -------
@@ -146,7 +149,7 @@ def validate_trajectories(estimator, X, *, reset, min_timesteps=1):
         layout = None
     ndim = np.ndim(X) if isinstance(X, (list, tuple)) else getattr(X, "ndim", None)
     if not reset and ndim in (2, 3):
-        fitted_2d = estimator._fit_layout == "2d"
+        fitted_2d = fitted_layout == "2d"
         if fitted_2d and ndim == 3:
             raise ValueError(
                 f"{type(estimator).__name__} was fitted on a 2-D array (one channel, "

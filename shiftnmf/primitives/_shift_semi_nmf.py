@@ -252,7 +252,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
     def _validate(self, X, *, reset):
         return validate_trajectories(
-            self, X, reset=reset, min_timesteps=self.atom_length
+            self,
+            X,
+            reset=reset,
+            min_timesteps=self.atom_length,
+            fitted_layout=None if reset else self._fit_layout,
         )
 
     def _last_start(self, X3):
