@@ -12,6 +12,7 @@ import numpy as np
 import pandas as pd
 from sklearn.utils import check_array
 
+from ._sklearn_compat import Number, validate_params
 from ._validation import _is_trajectory_list, pad_trajectories
 
 __all__ = ["activations_to_events", "events_to_activations"]
@@ -23,6 +24,14 @@ _INDEX_COLUMNS = ("sample", "primitive", "onset")
 _SHAPE_ATTR = "activations_shape"
 
 
+@validate_params(
+    {
+        "H": ["array-like", list],
+        "y": ["array-like", None],
+        "threshold": [Number(numbers.Real, 0, np.inf, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
 def activations_to_events(H, y=None, *, threshold=0.0):
     """List the non-zero activations of a code as a tidy table of events.
 
@@ -90,12 +99,6 @@ def activations_to_events(H, y=None, *, threshold=0.0):
         raise ValueError(
             f"H must be non-negative; its smallest value is {H.min():.3g}."
         )
-    if (
-        not isinstance(threshold, numbers.Real)
-        or isinstance(threshold, bool)
-        or not 0 <= threshold < np.inf
-    ):
-        raise ValueError(f"threshold must be a finite number >= 0; got {threshold!r}.")
     if y is not None:
         y = np.asarray(y)
         if y.shape != (H.shape[0],):
@@ -121,6 +124,15 @@ def activations_to_events(H, y=None, *, threshold=0.0):
     return events
 
 
+@validate_params(
+    {
+        "events": [pd.DataFrame],
+        "n_samples": [Number(numbers.Integral, 0, None, closed="left"), None],
+        "n_components": [Number(numbers.Integral, 0, None, closed="left"), None],
+        "n_timesteps": [Number(numbers.Integral, 0, None, closed="left"), None],
+    },
+    prefer_skip_nested_validation=True,
+)
 def events_to_activations(events, n_samples=None, n_components=None, n_timesteps=None):
     """Rebuild the activation array from a table of events.
 
@@ -199,10 +211,6 @@ def events_to_activations(events, n_samples=None, n_components=None, n_timesteps
                 size = recorded[axis]
             else:
                 size = int(values.max()) + 1 if values.size else 0
-        elif not isinstance(size, numbers.Integral) or isinstance(size, bool):
-            raise TypeError(f"The size for {name!r} must be an int; got {size!r}.")
-        elif size < 0:
-            raise ValueError(f"The size for {name!r} must be >= 0; got {size}.")
         if values.size and values.max() >= size:
             raise ValueError(
                 f"Column {name!r} has index {int(values.max())}, out of range for "

@@ -4,6 +4,7 @@ from numbers import Real
 
 import numpy as np
 
+from ._sklearn_compat import Number, StrOptions, validate_params
 from ._validation import _is_trajectory_list, check_lengths
 
 __all__ = ["velocity_to_position"]
@@ -11,6 +12,15 @@ __all__ = ["velocity_to_position"]
 _AFTER_END = ("hold", "nan")
 
 
+@validate_params(
+    {
+        "X": ["array-like", list],
+        "lengths": ["array-like", None],
+        "dt": [Number(Real, 0, None, closed="neither")],
+        "after_end": [StrOptions(set(_AFTER_END))],
+    },
+    prefer_skip_nested_validation=True,
+)
 def velocity_to_position(X, lengths=None, *, dt=1.0, after_end="hold"):
     """Integrate velocity trajectories into positions (cumulative sum over time).
 
@@ -60,10 +70,6 @@ def velocity_to_position(X, lengths=None, *, dt=1.0, after_end="hold"):
     >>> velocity_to_position(V, lengths=[3], after_end="nan")[0, 0]
     array([ 1.,  2.,  2., nan])
     """
-    if not isinstance(dt, Real) or isinstance(dt, bool) or not dt > 0:
-        raise ValueError(f"dt must be a positive number; got {dt!r}.")
-    if after_end not in _AFTER_END:
-        raise ValueError(f"after_end must be one of {_AFTER_END}; got {after_end!r}.")
     if _is_trajectory_list(X):
         if lengths is not None:
             raise ValueError(

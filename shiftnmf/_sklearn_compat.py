@@ -11,8 +11,20 @@ from sklearn.utils._param_validation import Interval, StrOptions, validate_param
 
 __all__ = [
     "Interval",
+    "Number",
     "StrOptions",
     "_fit_context",
     "_safe_indexing",
     "validate_params",
 ]
+
+
+class Number(Interval):
+    """An :class:`Interval` that refuses booleans.
+
+    scikit-learn's intervals take ``True`` for 1; for a threshold, a time step
+    or a size that is a mistake, not a number.
+    """
+
+    def is_satisfied_by(self, val):
+        return not isinstance(val, bool) and super().is_satisfied_by(val)

@@ -34,7 +34,7 @@ from sklearn.model_selection import KFold, check_cv
 from sklearn.pipeline import Pipeline
 from sklearn.utils import check_random_state
 
-from ._sklearn_compat import _safe_indexing
+from ._sklearn_compat import Number, StrOptions, _safe_indexing, validate_params
 from ._validation import _is_trajectory_list, pad_trajectories
 
 # primitive_similarity is re-exported: it was public here before shiftnmf.metrics.
@@ -177,13 +177,7 @@ def _elbow_choice(errors, rel_tol, relative_to, n_components=None):
     return len(errors) - 1
 
 
-def _check_rel_tol(rel_tol):
-    if (
-        not isinstance(rel_tol, Real)
-        or isinstance(rel_tol, bool)
-        or not 0 <= rel_tol < np.inf
-    ):
-        raise ValueError(f"rel_tol must be a finite number >= 0; got {rel_tol!r}.")
+_REL_TOL = Number(Real, 0, np.inf, closed="left")
 
 
 class _ElbowRule:
@@ -254,6 +248,14 @@ class _ElbowRule:
         return int(best[choice])
 
 
+@validate_params(
+    {
+        "rel_tol": [_REL_TOL],
+        "relative_to": [StrOptions({"first", "previous"})],
+        "score": [str],
+    },
+    prefer_skip_nested_validation=True,
+)
 def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
     r"""A ``refit=`` rule for searches over ``n_components``: stop growing ``K``.
 
@@ -337,16 +339,13 @@ def elbow_rule(rel_tol=0.05, *, relative_to="first", score="score"):
     >>> search.fit(X).best_params_
     {'n_components': 2}
     """
-    _check_rel_tol(rel_tol)
-    if relative_to not in ("first", "previous"):
-        raise ValueError(
-            f"relative_to must be 'first' or 'previous'; got {relative_to!r}."
-        )
-    if not isinstance(score, str):
-        raise TypeError(f"score must be a str; got {type(score).__name__}.")
     return _ElbowRule(rel_tol, relative_to, score)
 
 
+@validate_params(
+    {"rel_tol": [_REL_TOL], "score": [str]},
+    prefer_skip_nested_validation=True,
+)
 def relative_decrease_rule(rel_tol=0.01, *, score="score"):
     r"""The paper's stopping rule, as a ``refit=`` rule for searches over ``K``.
 
@@ -417,9 +416,6 @@ def relative_decrease_rule(rel_tol=0.01, *, score="score"):
     >>> search.fit(X).best_params_
     {'n_components': 2}
     """
-    _check_rel_tol(rel_tol)
-    if not isinstance(score, str):
-        raise TypeError(f"score must be a str; got {type(score).__name__}.")
     return _ElbowRule(rel_tol, "per_primitive", score)
 
 
@@ -449,6 +445,24 @@ def _pairwise_stability(components):
     return float(np.mean(values)), float(np.std(values))
 
 
+@validate_params(
+    {
+        "X": ["array-like", list],
+        "n_components_list": "no_validation",  # checked below, with its own words
+        "y": ["array-like", None],
+        "estimator": "no_validation",  # any ShiftSemiNMF or pipeline holding one
+        "criterion": [StrOptions(set(_CRITERIA))],
+        "cv": ["cv_object"],
+        "n_init": [Number(Integral, 1, None, closed="left")],
+        "rel_tol": [_REL_TOL],
+        "relative_decrease_tol": [_REL_TOL],
+        "stability_tol": [Number(Real, 0, 2, closed="both")],
+        "n_jobs": [Integral, None],
+        "random_state": ["random_state"],
+        "verbose": ["verbose"],
+    },
+    prefer_skip_nested_validation=True,
+)
 def select_n_components(
     X,
     n_components_list,
@@ -578,22 +592,6 @@ def select_n_components(
     2
     """
     candidates = _check_candidates(n_components_list)
-    if criterion not in _CRITERIA:
-        raise ValueError(
-            f"criterion must be one of {list(_CRITERIA)}; got {criterion!r}."
-        )
-    if not isinstance(n_init, Integral) or isinstance(n_init, bool) or n_init < 1:
-        raise ValueError(f"n_init must be a positive integer; got {n_init!r}.")
-    _check_rel_tol(rel_tol)
-    _check_rel_tol(relative_decrease_tol)
-    if (
-        not isinstance(stability_tol, Real)
-        or isinstance(stability_tol, bool)
-        or not 0 <= stability_tol <= 2
-    ):
-        raise ValueError(
-            f"stability_tol must be a number in [0, 2]; got {stability_tol!r}."
-        )
     estimator = ShiftSemiNMF() if estimator is None else estimator
     _find_shift_nmf(estimator)
     if _is_trajectory_list(X):

@@ -183,7 +183,7 @@ def _events(**columns):
         (_events(sample=["0", "1"]), {}, ValueError, "'sample'.*integer"),
         (_events(), {"n_timesteps": 3}, ValueError, "'onset' has index 3"),
         (_events(), {"n_samples": 1}, ValueError, "'sample' has index 1"),
-        (_events(), {"n_components": -1}, ValueError, ">= 0"),
+        (_events(), {"n_components": -1}, ValueError, r"'n_components'.*\[0, inf\)"),
         (_events(), {"n_components": 2.0}, TypeError, "int"),
         (_events(sample=[0, 0], primitive=[1, 1], onset=[3, 3]), {}, ValueError,
          "more than once"),

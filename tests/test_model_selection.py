@@ -409,7 +409,7 @@ def test_select_n_components_verbose(small, capsys):
         (dict(n_init=0), ValueError, "n_init"),
         (dict(stability_tol=-1), ValueError, "stability_tol"),
         (dict(rel_tol=-1), ValueError, "rel_tol"),
-        (dict(relative_decrease_tol=-1), ValueError, "rel_tol"),
+        (dict(relative_decrease_tol=-1), ValueError, "relative_decrease_tol"),
         (dict(cv=1), ValueError, "n_splits"),
         (dict(estimator=FunctionTransformer()), TypeError, "ShiftSemiNMF"),
     ],
