@@ -8,21 +8,25 @@ planted start-time and speed jitter, and the generated spike counts.
 Run from the repository root: ``python benchmarks/bench_alignment.py``.
 """
 
-import sys
 import time
-from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+from shiftnmf import ActivityAligner, IntegrateFireSampler
+from shiftnmf.datasets import make_activation_timing
+from shiftnmf.metrics import intensity_peak, intensity_spread
 
-from shiftnmf import ActivityAligner, IntegrateFireSampler  # noqa: E402
-from tests._timing_data import (  # noqa: E402
-    make_timing_data,
-    peak_intensity,
-    temporal_spread,
-    within_class_correlation,
-)
+
+def within_class_correlation(values, planted, class_index):
+    """Mean over classes of the Pearson correlation of ``values`` and ``planted``."""
+    return float(
+        np.mean(
+            [
+                np.corrcoef(values[class_index == c], planted[class_index == c])[0, 1]
+                for c in np.unique(class_index)
+            ]
+        )
+    )
 
 
 def main():
@@ -32,11 +36,11 @@ def main():
     )
     for event_noise in (0.0, 0.5, 1.0):
         for seed in range(3):
-            data = make_timing_data(
+            data = make_activation_timing(
                 n_per_class=30, event_noise=event_noise, random_state=seed
             )
             start = time.perf_counter()
-            aligner = ActivityAligner().fit(data.H, data.y)
+            aligner = ActivityAligner().fit(data.data, data.target)
             elapsed = time.perf_counter() - start
             index = data.class_index
             centroid = (
@@ -48,15 +52,15 @@ def main():
                 within_class_correlation(aligner.offsets_, -data.delay, index),
             )
             sampler = IntegrateFireSampler(random_state=seed).fit(
-                aligner.transform(data.H, data.y), data.y
+                aligner.transform(data.data, data.target), data.target
             )
             codes, _ = sampler.sample(300)
             print(
                 f"{event_noise:5.1f} {seed:4d} {aligner.n_iter_:7d} {elapsed:6.2f}"
-                f"   {peak_intensity(aligner.intensity_):.3f} -> "
-                f"{peak_intensity(aligner.aligned_intensity_):.3f}"
-                f"         {temporal_spread(aligner.intensity_):.2f} -> "
-                f"{temporal_spread(aligner.aligned_intensity_):.2f}"
+                f"   {intensity_peak(aligner.intensity_):.3f} -> "
+                f"{intensity_peak(aligner.aligned_intensity_):.3f}"
+                f"         {intensity_spread(aligner.intensity_):.2f} -> "
+                f"{intensity_spread(aligner.aligned_intensity_):.2f}"
                 f"            {correlations[0]:.3f}"
                 f"             {correlations[1]:.3f}"
                 f"               {correlations[2]:.3f}"

@@ -6,24 +6,31 @@ from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ActivityAligner, _class_statistics
+from shiftnmf.datasets import make_activation_timing
+from shiftnmf.metrics import intensity_peak, intensity_spread
 from shiftnmf.timing import _warping as alignment
 
-from ._timing_data import (
-    make_timing_data,
-    peak_intensity,
-    temporal_spread,
-    within_class_correlation,
-)
+
+def within_class_correlation(values, planted, class_index):
+    """Mean over classes of the Pearson correlation of ``values`` and ``planted``."""
+    return float(
+        np.mean(
+            [
+                np.corrcoef(values[class_index == c], planted[class_index == c])[0, 1]
+                for c in np.unique(class_index)
+            ]
+        )
+    )
 
 
 @pytest.fixture(scope="module")
 def jittered():
-    return make_timing_data(event_noise=0.5, random_state=0)
+    return make_activation_timing(event_noise=0.5, random_state=0)
 
 
 @pytest.fixture(scope="module")
 def fitted(jittered):
-    return ActivityAligner().fit(jittered.H, jittered.y)
+    return ActivityAligner().fit(jittered.data, jittered.target)
 
 
 def _planted_centroid(data):
@@ -32,10 +39,10 @@ def _planted_centroid(data):
 
 
 def test_alignment_sharpens_intensity_and_recovers_jitter(jittered, fitted):
-    peak = peak_intensity(fitted.intensity_), peak_intensity(fitted.aligned_intensity_)
+    peak = intensity_peak(fitted.intensity_), intensity_peak(fitted.aligned_intensity_)
     spread = (
-        temporal_spread(fitted.intensity_),
-        temporal_spread(fitted.aligned_intensity_),
+        intensity_spread(fitted.intensity_),
+        intensity_spread(fitted.aligned_intensity_),
     )
     index = jittered.class_index
     stretch_corr = within_class_correlation(
@@ -63,7 +70,7 @@ def test_fitted_attributes(jittered, fitted):
     assert_array_equal(fitted.classes_, ["a", "b", "c"])
     for name in ("intensity_", "aligned_intensity_", "aligned_scaling_"):
         assert getattr(fitted, name).shape == (n_classes, n_components, n_timesteps)
-    assert fitted.offsets_.shape == fitted.stretches_.shape == (len(jittered.y),)
+    assert fitted.offsets_.shape == fitted.stretches_.shape == (len(jittered.target),)
     lo, hi = fitted.offset_bounds
     assert np.all((fitted.offsets_ >= lo) & (fitted.offsets_ <= hi))
     lo, hi = fitted.stretch_bounds
@@ -75,7 +82,7 @@ def test_fitted_attributes(jittered, fitted):
 
 
 def test_aligned_matrices_are_those_of_the_fitted_warps(jittered, fitted):
-    spikes = alignment.spike_trains(jittered.H)
+    spikes = alignment.spike_trains(jittered.data)
     aligned = alignment.warp_codes(
         spikes, fitted.offsets_, fitted.stretches_, np.float64
     )
@@ -89,13 +96,15 @@ def test_aligned_matrices_are_those_of_the_fitted_warps(jittered, fitted):
 def test_fit_transform_agrees_with_fit_then_transform(jittered):
     aligner = ActivityAligner()
     assert_array_equal(
-        aligner.fit_transform(jittered.H, jittered.y),
-        ActivityAligner().fit(jittered.H, jittered.y).transform(jittered.H, jittered.y),
+        aligner.fit_transform(jittered.data, jittered.target),
+        ActivityAligner()
+        .fit(jittered.data, jittered.target)
+        .transform(jittered.data, jittered.target),
     )
 
 
 def test_transform_of_training_data_reproduces_fitted_warps(jittered, fitted):
-    aligned = fitted.transform(jittered.H, jittered.y)
+    aligned = fitted.transform(jittered.data, jittered.target)
     intensity, _, _ = _class_statistics.class_event_statistics(
         aligned, jittered.class_index, 3
     )
@@ -104,8 +113,8 @@ def test_transform_of_training_data_reproduces_fitted_warps(jittered, fitted):
 
 
 def test_transform_moves_whole_spikes(jittered, fitted):
-    H = jittered.H
-    aligned = fitted.transform(H, jittered.y)
+    H = jittered.data
+    aligned = fitted.transform(H, jittered.target)
     assert aligned.shape == H.shape and aligned.dtype == H.dtype
     # Events sit between steps 3 and 60, far enough from the ends to stay inside.
     assert_allclose(aligned.sum(-1), H.sum(-1))
@@ -128,25 +137,25 @@ def test_colliding_spikes_add_up_and_outside_ones_go_to_the_end():
 
 
 def test_transform_without_labels_uses_best_class(jittered, fitted):
-    with_labels = fitted.transform(jittered.H, jittered.y)
-    without = fitted.transform(jittered.H)
+    with_labels = fitted.transform(jittered.data, jittered.target)
+    without = fitted.transform(jittered.data)
     same = np.all(with_labels == without, axis=(1, 2))
     assert same.mean() > 0.9
 
 
 def test_transform_is_sample_independent(jittered, fitted):
-    order = np.random.default_rng(0).permutation(len(jittered.y))
-    full = fitted.transform(jittered.H)
-    assert_array_equal(fitted.transform(jittered.H[order]), full[order])
-    assert_array_equal(fitted.transform(jittered.H[:7]), full[:7])
+    order = np.random.default_rng(0).permutation(len(jittered.target))
+    full = fitted.transform(jittered.data)
+    assert_array_equal(fitted.transform(jittered.data[order]), full[order])
+    assert_array_equal(fitted.transform(jittered.data[:7]), full[:7])
 
 
 def test_transform_accepts_longer_codes(jittered, fitted):
-    padded = np.concatenate([jittered.H[:6], np.zeros((6, 4, 15))], axis=2)
-    aligned = fitted.transform(padded, jittered.y[:6])
+    padded = np.concatenate([jittered.data[:6], np.zeros((6, 4, 15))], axis=2)
+    aligned = fitted.transform(padded, jittered.target[:6])
     assert aligned.shape == (6, 4, 95)
     assert_array_equal(
-        aligned[:, :, :80], fitted.transform(jittered.H[:6], jittered.y[:6])
+        aligned[:, :, :80], fitted.transform(jittered.data[:6], jittered.target[:6])
     )
     assert_array_equal(aligned[:, :, 80:], 0.0)
 
@@ -163,7 +172,7 @@ def test_two_dimensional_input_keeps_its_layout():
 
 
 def test_inverse_transform_is_a_validated_copy(jittered, fitted):
-    codes = fitted.transform(jittered.H[:4], jittered.y[:4])
+    codes = fitted.transform(jittered.data[:4], jittered.target[:4])
     back = fitted.inverse_transform(codes)
     assert_array_equal(back, codes)
     assert not np.shares_memory(back, codes)
@@ -173,26 +182,26 @@ def test_inverse_transform_is_a_validated_copy(jittered, fitted):
 
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_inputs_are_not_mutated(jittered):
-    H, y = jittered.H.copy(), jittered.y.copy()
+    H, y = jittered.data.copy(), jittered.target.copy()
     aligner = ActivityAligner(max_iter=2).fit(H, y)
     aligner.transform(H)
     aligner.transform(H, y)
     aligner.inverse_transform(H)
-    assert_array_equal(H, jittered.H)
-    assert_array_equal(y, jittered.y)
+    assert_array_equal(H, jittered.data)
+    assert_array_equal(y, jittered.target)
 
 
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_fit_is_deterministic(jittered):
-    first = ActivityAligner(max_iter=3).fit(jittered.H, jittered.y)
-    second = ActivityAligner(max_iter=3).fit(jittered.H, jittered.y)
+    first = ActivityAligner(max_iter=3).fit(jittered.data, jittered.target)
+    second = ActivityAligner(max_iter=3).fit(jittered.data, jittered.target)
     assert_array_equal(first.offsets_, second.offsets_)
     assert_array_equal(first.aligned_intensity_, second.aligned_intensity_)
 
 
 @pytest.mark.filterwarnings("ignore::sklearn.exceptions.ConvergenceWarning")
 def test_integer_labels_and_float32_codes(jittered):
-    H = jittered.H.astype(np.float32)
+    H = jittered.data.astype(np.float32)
     aligner = ActivityAligner(max_iter=3)
     aligned = aligner.fit_transform(H, jittered.class_index + 10)
     assert aligned.dtype == np.float32
@@ -203,15 +212,15 @@ def test_convergence_warning_when_max_iter_is_hit(jittered):
     with pytest.warns(
         ConvergenceWarning, match="Maximum number of iterations 1"
     ) as caught:
-        aligner = ActivityAligner(max_iter=1).fit(jittered.H, jittered.y)
+        aligner = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
     assert aligner.n_iter_ == 1
     # The warning points at the caller's line, not inside scikit-learn.
     assert caught[0].filename == __file__
 
 
 def test_already_aligned_data_converges_at_once():
-    data = make_timing_data(start_jitter=0.0, speed_jitter=0.0, random_state=2)
-    aligner = ActivityAligner().fit(data.H, data.y)
+    data = make_activation_timing(start_jitter=0.0, speed_jitter=0.0, random_state=2)
+    aligner = ActivityAligner().fit(data.data, data.target)
     assert aligner.n_iter_ == 1
     assert_array_equal(aligner.offsets_, 0.0)
     assert_array_equal(aligner.aligned_intensity_, aligner.intensity_)
@@ -249,11 +258,11 @@ def test_fit_rejects_bad_bounds(params, message):
 
 def test_transform_rejects_unknown_labels_and_wrong_components(fitted, jittered):
     with pytest.raises(ValueError, match=r"Unknown class label\(s\) \['z'\]"):
-        fitted.transform(jittered.H[:2], ["a", "z"])
+        fitted.transform(jittered.data[:2], ["a", "z"])
     with pytest.raises(ValueError, match="Unknown class label"):
-        fitted.transform(jittered.H[:2], [1, 2])
+        fitted.transform(jittered.data[:2], [1, 2])
     with pytest.raises(ValueError, match="features"):
-        fitted.transform(jittered.H[:, :2])
+        fitted.transform(jittered.data[:, :2])
 
 
 def test_correlation_gradient_matches_finite_differences():

@@ -6,9 +6,8 @@ from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.pipeline import make_pipeline
 
 from shiftnmf import ActivityAligner, WritingModeSampler
+from shiftnmf.datasets import make_activation_timing
 from shiftnmf.generation import _writing_modes as writing_modes
-
-from ._timing_data import make_timing_data
 
 
 def _two_modes(n=20, n_timesteps=40):
@@ -66,10 +65,14 @@ def test_times_and_amplitudes_come_from_the_slots():
 
 
 def test_sampled_events_sit_at_the_planted_events():
-    planted = make_timing_data(
-        n_per_class=40, start_jitter=0.0, speed_jitter=0.0, event_noise=0.7
+    planted = make_activation_timing(
+        n_per_class=40,
+        start_jitter=0.0,
+        speed_jitter=0.0,
+        event_noise=0.7,
+        random_state=0,
     )
-    sampler = WritingModeSampler(random_state=0).fit(planted.H, planted.y)
+    sampler = WritingModeSampler(random_state=0).fit(planted.data, planted.target)
     codes, labels = sampler.sample(90, y=np.repeat(["a", "b", "c"], 30))
     class_index = np.searchsorted(sampler.classes_, labels)
     event_step = np.floor(8.0 + planted.event_times[class_index] + 0.5)
@@ -138,9 +141,9 @@ def test_sample_rejects_bad_arguments(kwargs, message):
 
 
 def test_pipeline_fits_and_samples():
-    data = make_timing_data(n_per_class=20, random_state=3)
+    data = make_activation_timing(n_per_class=20, random_state=3)
     pipe = make_pipeline(ActivityAligner(), WritingModeSampler(random_state=0))
-    pipe.fit(data.H, data.y)
+    pipe.fit(data.data, data.target)
     codes, labels = pipe[-1].sample(3, y="a")
     assert_array_equal(pipe[:-1].inverse_transform(codes), codes)
     assert codes.shape == (3, 4, 80)

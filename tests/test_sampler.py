@@ -6,22 +6,25 @@ from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.pipeline import make_pipeline
 
 from shiftnmf import ActivityAligner, IntegrateFireSampler, WritingModeSampler
+from shiftnmf.datasets import make_activation_timing
 from shiftnmf.generation import _integrate_fire as integrate_fire
-
-from ._timing_data import make_timing_data
 
 
 @pytest.fixture(scope="module")
 def planted():
     """Codes as if already aligned: class timing, ±1 step noise, no jitter."""
-    return make_timing_data(
-        n_per_class=40, start_jitter=0.0, speed_jitter=0.0, event_noise=0.7
+    return make_activation_timing(
+        n_per_class=40,
+        start_jitter=0.0,
+        speed_jitter=0.0,
+        event_noise=0.7,
+        random_state=0,
     )
 
 
 @pytest.fixture(scope="module")
 def sampler(planted):
-    return IntegrateFireSampler(random_state=0).fit(planted.H, planted.y)
+    return IntegrateFireSampler(random_state=0).fit(planted.data, planted.target)
 
 
 def _distance_to_planted(planted, sampler, codes, labels):
@@ -64,7 +67,7 @@ def test_a_high_threshold_std_fires_spurious_spikes(planted):
         model = IntegrateFireSampler(
             threshold_std=std, refractory=2, n_neighbors=None, random_state=0
         )
-        codes, labels = model.fit(planted.H, planted.y).sample(60)
+        codes, labels = model.fit(planted.data, planted.target).sample(60)
         distance = _distance_to_planted(planted, model, codes, labels)
         spurious[std] = (distance > 3).sum() / 60
     print(f"spurious spikes per sample: {spurious}")
@@ -108,21 +111,21 @@ def test_simulate_exposes_every_stage(planted, sampler):
     # Each drive is the intensity of the neighbourhood (3 samples, the anchor
     # among them) of a training sample of the requested class.
     assert sampler.n_neighbors == 3
-    assert_array_equal(planted.y[result.anchors], labels)
+    assert_array_equal(planted.target[result.anchors], labels)
     assert_allclose(result.drive.sum(axis=-1), 1.0)  # one event per primitive
     assert_allclose(result.drive * 3, np.round(result.drive * 3))
-    anchor_events = planted.H[result.anchors] > 0
+    anchor_events = planted.data[result.anchors] > 0
     assert np.all(result.drive[anchor_events] >= 1 / 3 - 1e-12)
 
 
 def test_whole_class_intensity_drives_every_sample_alike(planted):
     sampler = IntegrateFireSampler(n_neighbors=None, random_state=0)
-    result = sampler.fit(planted.H, planted.y).simulate(3, y=["a", "c", "c"])
+    result = sampler.fit(planted.data, planted.target).simulate(3, y=["a", "c", "c"])
     assert result.anchors is None
     assert_array_equal(result.drive, sampler.intensity_[[0, 2, 2]])
     # A neighbourhood larger than the class is the whole class.
     large = IntegrateFireSampler(n_neighbors=1000, random_state=0)
-    result = large.fit(planted.H, planted.y).simulate(3, y=["a", "c", "c"])
+    result = large.fit(planted.data, planted.target).simulate(3, y=["a", "c", "c"])
     assert_allclose(result.drive, sampler.intensity_[[0, 2, 2]])
 
 
@@ -158,11 +161,11 @@ def test_classes_are_drawn_by_training_frequency():
 
 
 def test_inputs_are_not_mutated(planted):
-    H, y = planted.H.copy(), planted.y.copy()
+    H, y = planted.data.copy(), planted.target.copy()
     labels = ["a", "b"]
     IntegrateFireSampler(random_state=0).fit(H, y).sample(2, y=labels)
-    assert_array_equal(H, planted.H)
-    assert_array_equal(y, planted.y)
+    assert_array_equal(H, planted.data)
+    assert_array_equal(y, planted.target)
     assert labels == ["a", "b"]
 
 
@@ -204,9 +207,9 @@ def test_sample_rejects_bad_arguments(sampler, kwargs, message):
 
 
 def test_pipeline_fits_and_samples():
-    data = make_timing_data(n_per_class=20, random_state=3)
+    data = make_activation_timing(n_per_class=20, random_state=3)
     pipe = make_pipeline(ActivityAligner(), IntegrateFireSampler(random_state=0)).fit(
-        data.H, data.y
+        data.data, data.target
     )
     codes, labels = pipe[-1].sample(3, y="a")
     assert_array_equal(pipe[:-1].inverse_transform(codes), codes)
@@ -259,7 +262,7 @@ def test_eq10_held_steps_never_fire_even_on_negative_thresholds():
 def test_threshold_sharing(planted, sharing):
     sampler = IntegrateFireSampler(
         n_neighbors=None, threshold_sharing=sharing, random_state=0
-    ).fit(planted.H, planted.y)
+    ).fit(planted.data, planted.target)
     result = sampler.simulate(5, y="a")
     threshold = result.threshold
     assert threshold.shape == result.drive.shape
@@ -316,9 +319,9 @@ def test_smoothed_amplitudes_reach_nearby_steps():
 
 @pytest.mark.parametrize("sampler", [IntegrateFireSampler, WritingModeSampler])
 def test_generated_codes_keep_the_training_dtype(sampler):
-    data = make_timing_data(random_state=0)
+    data = make_activation_timing(random_state=0)
     for dtype in (np.float32, np.float64):
-        fitted = sampler(random_state=0).fit(data.H.astype(dtype), data.y)
-        codes, _ = fitted.sample(3, y=data.y[0])
+        fitted = sampler(random_state=0).fit(data.data.astype(dtype), data.target)
+        codes, _ = fitted.sample(3, y=data.target[0])
         assert codes.dtype == dtype
         assert codes.max() > 0

@@ -7,7 +7,7 @@ from ._character_trajectories import (
     fetch_character_trajectories,
     read_character_trajectories_mat,
 )
-from ._synthetic import make_motion_primitives
+from ._synthetic import make_activation_timing, make_motion_primitives
 
 __all__ = [
     "DataNotFoundError",
@@ -15,6 +15,7 @@ __all__ = [
     "character_trajectories_channels",
     "character_trajectories_classes",
     "fetch_character_trajectories",
+    "make_activation_timing",
     "make_motion_primitives",
     "read_character_trajectories_mat",
     "trajectories_to_frame",

@@ -186,3 +186,111 @@ def make_motion_primitives(
     )
     result.data = X
     return result
+
+
+@validate_params(
+    {
+        "n_per_class": [Interval(Integral, 1, None, closed="left")],
+        "n_classes": [Interval(Integral, 1, 26, closed="both")],
+        "n_components": [Interval(Integral, 1, None, closed="left")],
+        "n_timesteps": [Interval(Integral, 1, None, closed="left")],
+        "start_jitter": [Interval(Real, 0, None, closed="left")],
+        "speed_jitter": [Interval(Real, 0, 1, closed="left")],
+        "event_noise": [Interval(Real, 0, None, closed="left")],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def make_activation_timing(
+    n_per_class=30,
+    n_classes=3,
+    n_components=4,
+    n_timesteps=80,
+    start_jitter=5.0,
+    speed_jitter=0.15,
+    event_noise=0.0,
+    random_state=None,
+):
+    """Activation codes with planted class timing and per-sample jitter.
+
+    Ground truth for the timing and generation layers: every primitive fires
+    once per sample, at a time that is its class's template time, moved by the
+    sample's start delay and stretched by its speed. Sample ``n`` of class
+    ``c`` has an event of primitive ``k`` at ``round(8 + delay_n + duration_n
+    * tau[c, k] + noise)``, with template times ``tau`` drawn in [0, 40],
+    ``delay_n`` uniform in ``±start_jitter`` steps and ``duration_n`` uniform
+    in ``1 ± speed_jitter`` (a slower execution is longer). Amplitudes are
+    class- and primitive-specific, ±10 % per event.
+
+    Parameters
+    ----------
+    n_per_class : int, default=30
+        Samples of each class.
+    n_classes : int, default=3
+        Classes, labelled ``'a'``, ``'b'``, ...
+    n_components : int, default=4
+        Primitives.
+    n_timesteps : int, default=80
+        Length of the codes; events are clipped to it.
+    start_jitter : float, default=5.0
+        Largest start delay, in steps.
+    speed_jitter : float, default=0.15
+        Largest relative change of speed.
+    event_noise : float, default=0.0
+        Standard deviation, in steps, of each event's own timing noise.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the draws.
+
+    Returns
+    -------
+    data : Bunch
+        ``data`` (the codes, ``(n_samples, n_components, n_timesteps)``),
+        ``target`` (the labels), ``class_index``, the planted ``event_times``
+        ``tau`` and ``amplitudes`` ``(n_classes, n_components)``, and each
+        sample's ``delay`` and ``duration``.
+
+    Examples
+    --------
+    >>> from shiftnmf import ActivityAligner
+    >>> from shiftnmf.datasets import make_activation_timing
+    >>> timing = make_activation_timing(random_state=0)
+    >>> timing.data.shape, sorted(set(timing.target.tolist()))
+    ((90, 4, 80), ['a', 'b', 'c'])
+    >>> aligner = ActivityAligner().fit(timing.data, timing.target)
+    >>> bool(aligner.aligned_intensity_.max() > aligner.intensity_.max())
+    True
+    """
+    # An int seeds NumPy's Generator directly; None or a RandomState seed it.
+    if isinstance(random_state, Integral):
+        seed = random_state
+    else:
+        seed = check_random_state(random_state).randint(np.iinfo(np.int32).max)
+    rng = np.random.default_rng(seed)
+    n_samples = n_per_class * n_classes
+    event_times = rng.uniform(0.0, 40.0, size=(n_classes, n_components))
+    amplitudes = rng.uniform(0.5, 2.0, size=(n_classes, n_components))
+    class_index = np.repeat(np.arange(n_classes), n_per_class)
+    delay = rng.uniform(-start_jitter, start_jitter, n_samples)
+    duration = rng.uniform(1.0 - speed_jitter, 1.0 + speed_jitter, n_samples)
+    times = (
+        8.0
+        + delay[:, None]
+        + duration[:, None] * event_times[class_index]
+        + rng.normal(0.0, 1.0, (n_samples, n_components)) * event_noise
+    )
+    times = np.clip(np.floor(times + 0.5).astype(int), 0, n_timesteps - 1)
+    H = np.zeros((n_samples, n_components, n_timesteps))
+    rows = np.arange(n_samples)[:, None]
+    H[rows, np.arange(n_components), times] = amplitudes[class_index] * rng.uniform(
+        0.9, 1.1, (n_samples, n_components)
+    )
+    labels = np.array([chr(ord("a") + c) for c in range(n_classes)])
+    return Bunch(
+        data=H,
+        target=labels[class_index],
+        class_index=class_index,
+        event_times=event_times,
+        amplitudes=amplitudes,
+        delay=delay,
+        duration=duration,
+    )

@@ -20,11 +20,14 @@ functions here compare velocity trajectories in that space:
 * :func:`speed_after_end` measures how much a reconstruction still moves after
   the end of the letter it reconstructs.
 
-Learned primitives are compared with :func:`primitive_similarity` (the best
+The sharpness of intensity matrices, which alignment should raise, is
+:func:`intensity_peak` and :func:`intensity_spread`. Learned primitives are
+compared with :func:`primitive_similarity` (the best
 normalised cross-correlation over shifts) and paired one to one with
 :func:`match_primitives`.
 """
 
+from ._intensity import intensity_peak, intensity_spread
 from ._pen_space import (
     copy_rate,
     event_crowding,
@@ -39,6 +42,8 @@ from ._primitives import match_primitives, primitive_similarity
 __all__ = [
     "copy_rate",
     "event_crowding",
+    "intensity_peak",
+    "intensity_spread",
     "match_primitives",
     "pen_shape_classifier",
     "pen_shapes",
