@@ -5,10 +5,12 @@ module finds the files, resolves the arguments and assembles the result.
 """
 
 import numbers
+import os
 
 import numpy as np
 from sklearn.utils import Bunch
 
+from .._sklearn_compat import Number, StrOptions, validate_params
 from .._validation import pad_trajectories
 from ._base import (
     DataNotFoundError,
@@ -74,6 +76,22 @@ _SUBFOLDERS = (
 _ARFF_PATTERN = "CharacterTrajectoriesDimension{1,2,3}_{TRAIN,TEST}.arff"
 
 
+@validate_params(
+    {
+        "data_home": [str, os.PathLike, None],
+        "channels": "no_validation",  # resolved below, with its own words
+        "classes": "no_validation",
+        "subset": [StrOptions(set(_SPLITS))],
+        "trim": ["boolean"],
+        "download_if_missing": ["boolean"],
+        "return_X_y": ["boolean"],
+        "as_frame": ["boolean"],
+        "url": [str, None],
+        "sha256": [str, None],
+        "timeout": [Number(numbers.Real, 0, None, closed="neither")],
+    },
+    prefer_skip_nested_validation=True,
+)
 def fetch_character_trajectories(
     *,
     data_home=None,
@@ -222,9 +240,7 @@ def fetch_character_trajectories(
     ((1422, 2, 180), 60)
     """
     channel_index = _resolve_channels(channels)
-    expected_sha256 = _check_fetch_arguments(
-        subset, trim, download_if_missing, return_X_y, as_frame, url, sha256, timeout
-    )
+    expected_sha256 = _resolve_sha256(sha256, url)
     home = _get_data_home(data_home)
 
     folders = _search_folders(home)
@@ -413,34 +429,6 @@ def character_trajectories_classes(classes=None):
     (['a', 'b', 'c'], ['a', 'e'])
     """
     return _resolve_classes(classes, _UEA_KEY)
-
-
-def _check_fetch_arguments(
-    subset, trim, download_if_missing, return_X_y, as_frame, url, sha256, timeout
-):
-    """Check the plain arguments of the loader; return the SHA-256 to expect."""
-    if not isinstance(subset, str) or subset not in _SPLITS:
-        raise ValueError(
-            f"subset must be one of 'all', 'train', 'test'; got {subset!r}."
-        )
-    for name, value in [
-        ("trim", trim),
-        ("download_if_missing", download_if_missing),
-        ("return_X_y", return_X_y),
-        ("as_frame", as_frame),
-    ]:
-        if not isinstance(value, (bool, np.bool_)):
-            raise TypeError(f"{name} must be a bool; got {value!r}.")
-    if url is not None and not isinstance(url, str):
-        raise TypeError(f"url must be a str or None; got {type(url).__name__}.")
-    expected_sha256 = _resolve_sha256(sha256, url)
-    if (
-        not isinstance(timeout, numbers.Real)
-        or isinstance(timeout, bool)
-        or not timeout > 0
-    ):
-        raise ValueError(f"timeout must be a positive number; got {timeout!r}.")
-    return expected_sha256
 
 
 def _trim(cells, trim=True):
