@@ -116,7 +116,7 @@ def test_trajectories_accept_a_list_and_the_given_axes(data):
 @pytest.mark.parametrize(
     "kwargs, error, match",
     [
-        (dict(space="time"), ValueError, "space must be one of"),
+        (dict(space="time"), ValueError, "'space' parameter"),
         (dict(lengths=[3]), ValueError, r"lengths must have shape \(2,\)"),
         (dict(lengths=[3, 500]), ValueError, r"lengths must lie in \[1, 100\]"),
         (dict(ax="axes"), TypeError, "ax must be a matplotlib Axes"),
@@ -165,7 +165,7 @@ def test_primitives_reject_bad_input():
         plot_primitives(ShiftSemiNMF())
     with pytest.raises(ValueError, match="atom_length"):
         plot_primitives(np.zeros((3, 16)))
-    with pytest.raises(ValueError, match="n_cols must be a positive integer"):
+    with pytest.raises(ValueError, match="'n_cols' parameter"):
         plot_primitives(np.zeros((3, 2, 16)), n_cols=0)
 
 
@@ -266,7 +266,7 @@ def test_intensity_rejects_bad_input():
         plot_intensity(np.zeros(5))
     with pytest.raises(ValueError, match="finite"):
         plot_intensity(np.array([[0.0, np.inf]]))
-    with pytest.raises(TypeError, match="colorbar must be a bool"):
+    with pytest.raises(TypeError, match="'colorbar' parameter"):
         plot_intensity(np.zeros((2, 5)), colorbar="yes")
 
 

@@ -9,6 +9,7 @@ import numbers
 import numpy as np
 
 from .._position import velocity_to_position
+from .._sklearn_compat import Number, StrOptions
 from .._validation import _is_trajectory_list, check_lengths
 from ..datasets import character_trajectories_channels
 
@@ -29,16 +30,9 @@ def import_pyplot():
     return plt
 
 
-def check_space(space):
-    if not isinstance(space, str) or space not in _SPACES:
-        raise ValueError(f"space must be one of {list(_SPACES)}; got {space!r}.")
-    return space
-
-
-def check_positive_int(value, name):
-    if not isinstance(value, numbers.Integral) or isinstance(value, bool) or value < 1:
-        raise ValueError(f"{name} must be a positive integer; got {value!r}.")
-    return int(value)
+# Constraints of the parameters the plotting functions share.
+SPACE = [StrOptions(set(_SPACES))]
+POSITIVE_INT_OR_NONE = [Number(numbers.Integral, 1, None, closed="left"), None]
 
 
 def check_ax(ax, n_axes=1):

@@ -5,12 +5,13 @@ import numbers
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
+from .._sklearn_compat import Number, validate_params
 from ._base import (
+    POSITIVE_INT_OR_NONE,
+    SPACE,
     as_codes,
     channel_labels,
     check_ax,
-    check_positive_int,
-    check_space,
     component_colors,
     import_pyplot,
     new_axes,
@@ -34,6 +35,10 @@ def _components(model):
     return W
 
 
+@validate_params(
+    {"space": SPACE, "n_cols": POSITIVE_INT_OR_NONE},
+    prefer_skip_nested_validation=True,
+)
 def plot_primitives(
     components, *, space="pen", n_cols=None, channel_names=None, ax=None
 ):
@@ -75,13 +80,11 @@ def plot_primitives(
     (3, 2)
     """
     import_pyplot()
-    check_space(space)
     W = _components(components)
     n_components, n_channels, _ = W.shape
     axes = check_ax(ax, n_axes=n_components)
     if axes is None:
         n_cols = min(n_components, 10) if n_cols is None else n_cols
-        n_cols = check_positive_int(n_cols, "n_cols")
         n_rows = -(-n_components // n_cols)
         _, axes = new_axes(
             n_components, n_cols=n_cols, figsize=(1.4 * n_cols, 1.5 * n_rows + 0.3)
@@ -144,6 +147,10 @@ def _parts(model, x, codes):
     return codes, active, parts, support
 
 
+@validate_params(
+    {"x": ["array-like"], "codes": ["array-like", None], "space": SPACE},
+    prefer_skip_nested_validation=True,
+)
 def plot_reconstruction(
     model, x, *, codes=None, space="velocity", channel_names=None, ax=None
 ):
@@ -201,7 +208,6 @@ def plot_reconstruction(
     import_pyplot()
     from matplotlib.collections import LineCollection
 
-    check_space(space)
     check_is_fitted(model, "components_")
     W = model.components_
     x = np.asarray(x, dtype=float)
@@ -271,6 +277,13 @@ def plot_reconstruction(
     return ax
 
 
+@validate_params(
+    {
+        "codes": ["array-like"],
+        "threshold": [Number(numbers.Real, 0, np.inf, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
 def plot_activations(codes, *, threshold=0.0, ax=None):
     """Draw one sample's activations as a raster: a row per primitive.
 
@@ -309,12 +322,6 @@ def plot_activations(codes, *, threshold=0.0, ax=None):
     """
     import_pyplot()
     H = as_codes(codes)
-    if (
-        not isinstance(threshold, numbers.Real)
-        or isinstance(threshold, bool)
-        or not 0 <= threshold < np.inf
-    ):
-        raise ValueError(f"threshold must be a finite number >= 0; got {threshold!r}.")
     n_components, n_timesteps = H.shape
     axes = check_ax(ax)
     if axes is None:

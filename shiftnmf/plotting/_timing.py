@@ -5,12 +5,17 @@ import numbers
 import numpy as np
 from sklearn.utils.validation import check_is_fitted
 
+from .._sklearn_compat import validate_params
 from ._base import as_matrix, check_ax, component_colors, import_pyplot, new_axes
 from ._primitives import plot_activations
 
 _SIMULATION_KEYS = ("drive", "threshold", "potential", "spikes", "codes")
 
 
+@validate_params(
+    {"matrix": ["array-like"], "colorbar": ["boolean"], "label": [str, None]},
+    prefer_skip_nested_validation=True,
+)
 def plot_intensity(matrix, *, ax=None, colorbar=True, label=None, **imshow_kw):
     """Show an intensity or scaling matrix as an image: primitives by time.
 
@@ -50,8 +55,6 @@ def plot_intensity(matrix, *, ax=None, colorbar=True, label=None, **imshow_kw):
     from matplotlib.ticker import MaxNLocator
 
     M = as_matrix(matrix, "matrix")
-    if not isinstance(colorbar, (bool, np.bool_)):
-        raise TypeError(f"colorbar must be a bool; got {colorbar!r}.")
     axes = check_ax(ax)
     if axes is None:
         _, axes = new_axes(1, figsize=(7.0, 0.18 * M.shape[0] + 1.5))

@@ -1,19 +1,26 @@
 """Trajectories over time and in pen space, alone or as a grid of letters per class."""
 
+import numbers
+
 import numpy as np
 
+from .._sklearn_compat import Number, validate_params
 from ._base import (
+    POSITIVE_INT_OR_NONE,
+    SPACE,
     as_trajectories,
     channel_labels,
     check_ax,
-    check_positive_int,
-    check_space,
     import_pyplot,
     new_axes,
     pen_path,
 )
 
 
+@validate_params(
+    {"X": ["array-like", list], "lengths": ["array-like", None], "space": SPACE},
+    prefer_skip_nested_validation=True,
+)
 def plot_trajectories(
     X, lengths=None, *, space="pen", channel_names=None, ax=None, **line_kw
 ):
@@ -63,7 +70,6 @@ def plot_trajectories(
     2
     """
     import_pyplot()
-    check_space(space)
     trajectories = as_trajectories(X, lengths)
     axes = check_ax(ax)
     if axes is None:
@@ -100,6 +106,9 @@ def plot_trajectories(
     return ax
 
 
+@validate_params(
+    {"n_per_class": POSITIVE_INT_OR_NONE}, prefer_skip_nested_validation=True
+)
 def plot_letter_grid(
     X,
     y,
@@ -179,8 +188,6 @@ def plot_letter_grid(
     classes = np.unique(y) if classes is None else np.asarray(classes)
     if classes.ndim != 1 or classes.size == 0:
         raise ValueError(f"classes must be a non-empty sequence; got {classes!r}.")
-    if n_per_class is not None:
-        n_per_class = check_positive_int(n_per_class, "n_per_class")
 
     # cells[(row, column)] = path; row 0 is the reference row when there is one.
     cells = {}
@@ -225,6 +232,14 @@ def plot_letter_grid(
     return ax
 
 
+@validate_params(
+    {
+        "X": ["array-like"],
+        "examples": ["array-like", None],
+        "n_cols": [Number(numbers.Integral, 1, None, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
 def plot_generated_letters(X, label, *, examples=None, n_cols=5):
     """Draw generated letters of one class, below real letters of the class.
 
@@ -266,7 +281,6 @@ default=None
     """
     plt = import_pyplot()
     letters = as_trajectories(X)
-    n_cols = check_positive_int(n_cols, "n_cols")
     real = []
     if examples is not None and len(examples):
         real = as_trajectories(examples, name="examples")[:n_cols]
