@@ -247,3 +247,12 @@ def test_velocity_to_position_rejects_bad_input(X, kwargs, message):
 def test_velocity_to_position_ignores_nan_in_the_padding():
     V = np.array([[[1.0, 1.0, np.nan]]])
     np.testing.assert_array_equal(velocity_to_position(V, lengths=[2])[0, 0], [1, 2, 2])
+
+
+def test_make_generator_refuses_unknown_names_and_lower_layers():
+    from shiftnmf import make_generator
+
+    with pytest.raises(ValueError, match="'generator' parameter"):
+        make_generator("best")
+    with pytest.raises(TypeError, match="'primitives' parameter"):
+        make_generator(primitives="ShiftSemiNMF")

@@ -4,6 +4,7 @@ from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils.validation import check_is_fitted
 
+from .._sklearn_compat import StrOptions, validate_params
 from ..primitives import ShiftSemiNMF
 from ..timing import ActivityAligner
 from ._integrate_fire_sampler import IntegrateFireSampler
@@ -30,6 +31,14 @@ PAPER_SAMPLER = {
 }
 
 
+@validate_params(
+    {
+        "generator": [StrOptions({"modes", "paper", "neighbourhoods"})],
+        "primitives": [ShiftSemiNMF, None],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
 def make_generator(generator="modes", *, primitives=None, random_state=None):
     """A generative pipeline: primitives, alignment and a sampler of events.
 
@@ -71,14 +80,9 @@ def make_generator(generator="modes", *, primitives=None, random_state=None):
     elif generator == "paper":
         aligner = ActivityAligner(**PAPER_ALIGNER)
         sampler = IntegrateFireSampler(random_state=random_state, **PAPER_SAMPLER)
-    elif generator == "neighbourhoods":
+    else:  # "neighbourhoods"
         aligner = ActivityAligner()
         sampler = IntegrateFireSampler(random_state=random_state)
-    else:
-        raise ValueError(
-            "generator must be 'modes', 'paper' or 'neighbourhoods'; got "
-            f"{generator!r}."
-        )
     return make_pipeline(primitives, aligner, sampler)
 
 
