@@ -352,3 +352,21 @@ def test_normalised_warps_average_to_the_identity():
         assert np.log(stretches[class_index == c]).mean() == pytest.approx(
             0.0, abs=1e-12
         )
+
+
+def test_make_activation_timing_plants_what_it_says():
+    timing = make_activation_timing(
+        n_per_class=5, n_classes=2, start_jitter=0.0, speed_jitter=0.0, random_state=4
+    )
+    assert timing.data.shape == (10, 4, 80)
+    # One event per primitive and sample, at 8 + the class's template time.
+    assert np.all(np.count_nonzero(timing.data, axis=2) == 1)
+    onsets = timing.data.argmax(axis=2)
+    expected = np.floor(8 + timing.event_times[timing.class_index] + 0.5)
+    assert_array_equal(onsets, expected)
+    again = make_activation_timing(n_per_class=5, n_classes=2, random_state=4)
+    assert_array_equal(again.target, timing.target)
+    with pytest.raises(ValueError, match="'n_classes' parameter"):
+        make_activation_timing(n_classes=0)
+    with pytest.raises(ValueError, match="'speed_jitter' parameter"):
+        make_activation_timing(speed_jitter=1.5)

@@ -124,3 +124,20 @@ def test_event_crowding():
     assert event_crowding(np.zeros((1, 2, 5))) == 0.0
     with pytest.raises(ValueError, match="3-D"):
         event_crowding(np.zeros((2, 5)))
+
+
+def test_intensity_sharpness_rises_when_events_line_up():
+    from shiftnmf.metrics import intensity_peak, intensity_spread
+
+    smeared = np.zeros((2, 3, 20))
+    smeared[:, :, 5:9] = 0.25  # each event's times spread over 4 steps
+    aligned = np.zeros((2, 3, 20))
+    aligned[:, :, 7] = 1.0
+    assert intensity_peak(aligned) == 1.0 > intensity_peak(smeared) == 0.25
+    assert intensity_spread(aligned) == 0.0 < intensity_spread(smeared)
+    with pytest.raises(ValueError, match="non-negative"):
+        intensity_peak(-aligned)
+    with pytest.raises(ValueError, match="ndim=1"):
+        intensity_spread(np.ones(5))
+    with pytest.raises(ValueError, match="finite"):
+        intensity_peak(np.full((2, 3), np.nan))
