@@ -33,11 +33,18 @@ from ._convolution import sample_residual
 
 
 class Penalty(NamedTuple):
-    """The penalties' weights and the competition kernel's width."""
+    """The penalties' weights and the competition kernel's width.
+
+    ``field`` ``(N, T)`` adds ``sum_t field[n, t] * sum_k H[n, k, t]`` to sample
+    ``n``'s penalty, or is a ``(0, 0)`` array for none: the competition with
+    codes held fixed outside the sample (the neighbouring tiles of a long one,
+    :mod:`shiftnmf.primitives._tiles`) is linear in its codes.
+    """
 
     width: float
     alpha: float
     competition: float
+    field: np.ndarray
 
 
 class Search(NamedTuple):
@@ -183,7 +190,20 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, scratch):
     )  # fmt: skip
     for t in range(T):
         threshold[t] = penalty.alpha + 2 * penalty.competition * smoothed[t]
+    if penalty.field.size:
+        f += _field_term(penalty.field, n, total)
+        for t in range(T):
+            threshold[t] += penalty.field[n, t]
     return f
+
+
+@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+def _field_term(field, n, total):
+    """``sum_t field[n, t] * total[t]``: sample ``n``'s penalty from the field."""
+    term = 0.0
+    for t in range(total.size):
+        term += field[n, t] * total[t]
+    return term
 
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
@@ -289,6 +309,8 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, search, scratch):
             total, linear, square, penalty.width, penalty.alpha,
             penalty.competition, smoothed,
         )  # fmt: skip
+        if penalty.field.size:
+            pen1 += _field_term(penalty.field, n, total)
         model = f_base + lin_model + quad_model / (2 * eta)
         if rec1 + pen1 <= model + search.slack * abs(f_base):
             if attempt == 0:

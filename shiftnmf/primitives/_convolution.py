@@ -88,6 +88,28 @@ def take_events(events, samples):
     return SparseCodes(events.k[index], events.t[index], events.value[index], start)
 
 
+def slice_events(events, samples):
+    """The :class:`SparseCodes` of the samples of the slice ``samples``, renumbered."""
+    first, stop, _ = samples.indices(events.start.size - 1)
+    a, b = events.start[first], events.start[stop]
+    return SparseCodes(
+        events.k[a:b], events.t[a:b], events.value[a:b],
+        events.start[first : stop + 1] - a,
+    )  # fmt: skip
+
+
+def join_events(parts):
+    """The :class:`SparseCodes` of the samples of ``parts``, one after the other."""
+    ends = np.cumsum([0] + [part.start[-1] for part in parts[:-1]])
+    return SparseCodes(
+        *(np.concatenate([part[i] for part in parts]) for i in range(3)),
+        np.concatenate(
+            [parts[0].start[:1]]
+            + [part.start[1:] + end for part, end in zip(parts, ends, strict=True)]
+        ),
+    )
+
+
 def find_events(Hk):
     """The :class:`SparseCodes` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
     return SparseCodes(*_find_events(Hk))

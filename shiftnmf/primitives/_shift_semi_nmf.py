@@ -12,7 +12,7 @@ from sklearn.utils.validation import check_array, check_is_fitted
 
 from .._sklearn_compat import Interval, StrOptions, _fit_context
 from .._validation import data_lengths, validate_trajectories
-from . import _dask, _solver
+from . import _dask, _solver, _tiles
 from ._convolution import codes_major, find_events, reconstruct
 from ._long_samples import encode_long, window_sizes
 from ._online import BatchStats, OnlineStats, primitives_step
@@ -357,22 +357,35 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         shape = (self.n_components, n_channels, self.atom_length)
         return _solver.unit_normalize(rng.standard_normal(shape).astype(dtype))
 
-    def _fit_once(self, X3, rng, terms, callback):
+    def _fit_once(self, V, last_start, tiles, rng, terms, callback):
         K = self.n_components
-        W0 = self._initial_primitives(rng, X3.shape[1], X3.dtype)
+        W0 = self._initial_primitives(rng, V.shape[1], V.dtype)
         # Small initial codes: the first code step then behaves as if it started
         # from zero, while the noise breaks the symmetry between primitives.
-        scale = 1e-3 * float(np.sqrt(np.mean(X3 * X3))) or 1e-3
-        H0 = np.abs(rng.standard_normal((X3.shape[0], K, X3.shape[2])))
-        H0 = (H0 * scale).astype(X3.dtype, copy=False)
+        scale = 1e-3 * float(np.sqrt(np.mean(V * V))) or 1e-3
+        H0 = np.abs(rng.standard_normal((V.shape[0], K, V.shape[2])))
+        H0 = (H0 * scale).astype(V.dtype, copy=False)
         return _solver.fit(
-            X3, W0, H0, terms, max_iter=self.max_iter, tol=self.tol,
-            last_start=self._last_start(X3), callback=callback,
+            V, W0, H0, terms, max_iter=self.max_iter, tol=self.tol,
+            last_start=last_start, callback=callback, tiles=tiles,
         )  # fmt: skip
+
+    def _solver_rows(self, X3):
+        """The solver's rows, their last starts and tiles (None: the samples)."""
+        last_start = self._last_start(X3)
+        lengths = data_lengths(X3)
+        tiles = _tiles.plan(lengths, self.atom_length, self._width())
+        if tiles is None:
+            return X3, last_start, None
+        starts = _tiles.row_last_starts(
+            tiles, lengths, self.atom_length, inside=self.boundary == "inside"
+        )
+        return _tiles.tile_rows(X3, tiles), starts, tiles
 
     def _fit_primitives(self, X3, layout):
         rng = check_random_state(self.random_state)
-        terms = self._terms(X3)
+        V, last_start, tiles = self._solver_rows(X3)
+        terms = self._terms(V)
         callback = None
         if self.verbose:
 
@@ -384,7 +397,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         for restart in range(self.n_init):
             if self.verbose and self.n_init > 1:
                 print(f"Initialisation {restart + 1} of {self.n_init}")
-            run = self._fit_once(X3, rng, terms, callback)
+            run = self._fit_once(V, last_start, tiles, rng, terms, callback)
             if best is None or run[2][-1] < best[2][-1]:
                 best = run
         W, H, objective, n_iter, n_reseeded = best
@@ -412,8 +425,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        residual = reconstruct(H, W) - X3
-        self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
+        if tiles is None:
+            residual = reconstruct(H, W) - X3
+            self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
+        else:
+            self.reconstruction_err_ = _tiles.reconstruction_error(V, H, W, tiles)
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)

@@ -44,8 +44,18 @@ from ._convolution import (
     dense_codes,
     event_samples,
     find_events,
+    join_events,
     residual,
+    slice_events,
     take_events,
+)
+from ._tiles import (
+    field_term,
+    fold,
+    pass_data,
+    row_penalties,
+    share_halos,
+    squared_error,
 )
 
 # Backtracking halves a step at most this often before giving up on a sample for
@@ -134,12 +144,33 @@ def half_squared_norms(E):
     return 0.5 * np.einsum("ndt,ndt->n", E, E, dtype=np.float64)
 
 
-def evaluate(V, H, W, terms):
-    """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``."""
+def evaluate(V, H, W, terms, tiles=None):
+    """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``.
+
+    With :class:`~shiftnmf.primitives._tiles.Tiles`, ``V`` and ``H`` are their
+    rows, ``E`` holds each row's whole span of its sample's residual and the
+    rows' ``pen`` sum to the samples' penalties.
+    """
     events = find_events(H)
     E = residual(V, events, W)
-    pen = penalties(H, terms.width, terms.alpha, terms.competition)
+    if tiles is None:
+        pen = penalties(H, terms.width, terms.alpha, terms.competition)
+    else:
+        fold(E, V, tiles)
+        parts = row_penalties(events, tiles, terms)
+        pen = parts.own + 0.5 * parts.cross
     return State(events, H.shape[0], E, half_squared_norms(E), pen)
+
+
+def _objective(state, tiles):
+    """F of the samples in ``state`` (laid out as ``tiles``, if given)."""
+    if tiles is None:
+        return float(state.f.sum())
+    return squared_error(state.E, tiles) + float(state.pen.sum())
+
+
+def _squared_error(E, rec, tiles):
+    return float(rec.sum()) if tiles is None else squared_error(E, tiles)
 
 
 def atoms_gradient(state, terms):
@@ -180,8 +211,9 @@ def _joined_events(found):
 
 
 def momentum_codes_step(
-    V, state, previous, momentum, W, step, terms, support=None, last_start=None
-):
+    V, state, previous, momentum, W, step, terms, support=None, last_start=None,
+    field=None,
+):  # fmt: skip
     """An accelerated (FISTA) projected-gradient step on the codes of every sample.
 
     The step is taken from ``Y = H + beta (H - H_prev)`` with the per-sample
@@ -195,7 +227,9 @@ def momentum_codes_step(
     With a boolean ``support`` (shape of the codes, ``(K, N, T)``), codes outside
     it are held at zero: the projection is onto ``{H >= 0, H = 0 off it}``.
     Likewise the codes of sample ``n`` after ``last_start[n]`` stay zero (None:
-    no limit).
+    no limit). ``field`` ``(N, T)`` adds a penalty linear in each sample's
+    activity (see :class:`~shiftnmf.primitives._code_step.Penalty`; None: none),
+    which ``state.pen`` must include.
 
     Returns the new state, momentum, step sizes, and masks of the samples that
     restarted and of those whose codes moved (the others gave up backtracking).
@@ -215,7 +249,10 @@ def momentum_codes_step(
         np.zeros((0, 0, 0), dtype=bool) if support is None else support,
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
     )
-    penalty = Penalty(terms.width, terms.alpha, terms.competition)
+    penalty = Penalty(
+        terms.width, terms.alpha, terms.competition,
+        np.zeros((0, 0)) if field is None else field,
+    )  # fmt: skip
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
@@ -247,7 +284,50 @@ def momentum_codes_step(
     return new, momentum, step, restart, moved
 
 
-def atoms_step(V, state, W, mu, terms):
+def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, tiles):
+    """A code step of every row of ``tiles``, in their two passes.
+
+    In its pass a tile is stepped as a sample whose data are its span of the
+    sample less the fixed neighbours' reconstruction, with its competition
+    with their codes as a ``field``; the shared halos of the residual are
+    brought up to date after each pass (:mod:`shiftnmf.primitives._tiles`).
+    ``previous.E`` is not used: the previous codes' residual is recomputed
+    against each pass's data.
+
+    Returns the new state, momentum and step sizes.
+    """
+    K = state.n_components
+    E, events = state.E.copy(), state.events
+    momentum, step = momentum.copy(), step.copy()
+    pen = state.pen.copy()
+    for number, (rows, inner) in enumerate(tiles.passes):
+        parts = row_penalties(events, tiles, terms, rows)
+        now = State(
+            slice_events(events, rows), K, E[rows], half_squared_norms(E[rows]),
+            parts.own + parts.cross,
+        )  # fmt: skip
+        data = pass_data(V[rows], now.E, now.events, W, inner.start)
+        before = slice_events(previous.events, rows)
+        E_before = residual(data, before, W)
+        new, momentum[rows], step[rows], _, _ = momentum_codes_step(
+            data, now, State(before, K, E_before, None, None), momentum[rows], W,
+            step[rows], terms, last_start=last_start[rows], field=parts.field,
+        )  # fmt: skip
+        E[rows] = new.E
+        # The field's term counts the competition of two neighbours in the
+        # second one's pass only, so that the rows' penalties sum to F's.
+        pen[rows] = new.pen
+        if number == 0:
+            pen[rows] -= field_term(new.events, parts.field)
+        share_halos(E, rows, tiles)
+        events = join_events(
+            [slice_events(events, slice(0, rows.start)), new.events,
+             slice_events(events, slice(rows.stop, None))]
+        )  # fmt: skip
+    return State(events, K, E, half_squared_norms(E), pen), momentum, step
+
+
+def atoms_step(V, state, W, mu, terms, tiles=None):
     """One gradient step on the unit-norm primitives ``W``.
 
     The gradient's radial component is removed, a step of size ``mu`` taken and
@@ -259,13 +339,15 @@ def atoms_step(V, state, W, mu, terms):
     g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
     if g2 == 0.0:
         return W, state, mu
-    rec_old = float(state.rec.sum())
+    rec_old = _squared_error(state.E, state.rec, tiles)
     slack = 16 * np.finfo(W.dtype).eps * rec_old
     for attempt in range(_MAX_BACKTRACKS + 1):
         W1 = unit_normalize(W - W.dtype.type(mu) * G)
         E1 = residual(V, state.events, W1)
+        if tiles is not None:
+            fold(E1, V, tiles)
         rec1 = half_squared_norms(E1)
-        if rec1.sum() <= rec_old - _ARMIJO * mu * g2 + slack:
+        if _squared_error(E1, rec1, tiles) <= rec_old - _ARMIJO * mu * g2 + slack:
             new_state = replace(state, E=E1, rec=rec1)
             return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
         mu *= 0.5
@@ -334,14 +416,16 @@ def reseed_dead_atoms(W, E, dead):
 
 def fit(
     V, W, H, terms, *, max_iter, tol, last_start=None, reseed_interval=10,
-    callback=None,
+    callback=None, tiles=None,
 ):  # fmt: skip
     """Alternate code and primitive steps from ``(W, H)`` until F settles.
 
     The code steps carry per-sample momentum across primitive steps; the previous
     codes' residual is recomputed with the new primitives so that the
     extrapolation stays exact. Codes of sample ``n`` after ``last_start[n]`` are
-    held at zero (None: no limit), those of ``H`` included.
+    held at zero (None: no limit), those of ``H`` included. With
+    :class:`~shiftnmf.primitives._tiles.Tiles`, ``V``, ``H`` and ``last_start``
+    are the rows of long samples laid out as tiles, and F is the samples'.
 
     Parameters
     ----------
@@ -362,8 +446,9 @@ def fit(
     # stays single-threaded, since its small products gain nothing from more.
     with threadpool_limits(1, user_api="blas"):
         return _fit(
-            V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback
-        )
+            V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback,
+            tiles,
+        )  # fmt: skip
 
 
 def _kernel_arrays(V, *others):
@@ -388,23 +473,31 @@ def _cut_codes(H, last_start):
     return np.where(np.arange(H.shape[2]) <= last_start[:, None, None], H, 0)
 
 
-def _fit(V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback):
+def _fit(
+    V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
+):  # fmt: skip
     H = _cut_codes(H, last_start)
-    state = evaluate(V, codes_major(H), W, terms)
+    state = evaluate(V, codes_major(H), W, terms, tiles)
     previous = state
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
     mu = 1.0 / atoms_lipschitz(H, terms)
-    objective = [float(state.f.sum())]
+    objective = [_objective(state, tiles)]
     n_reseeded = 0
     n_iter = 0
     for n_iter in range(1, max_iter + 1):
-        new, momentum, step, _, _ = momentum_codes_step(
-            V, state, previous, momentum, W, step, terms, last_start=last_start
-        )
+        if tiles is None:
+            new, momentum, step, _, _ = momentum_codes_step(
+                V, state, previous, momentum, W, step, terms, last_start=last_start
+            )
+        else:
+            new, momentum, step = tiled_codes_step(
+                V, state, previous, momentum, W, step, terms, last_start, tiles
+            )
         previous, state = state, new
-        W, state, mu = atoms_step(V, state, W, mu, terms)
-        previous.E = residual(V, previous.events, W)
+        W, state, mu = atoms_step(V, state, W, mu, terms, tiles)
+        if tiles is None:
+            previous.E = residual(V, previous.events, W)
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = np.bincount(state.events.k, minlength=W.shape[0]) == 0
             if dead.any():
@@ -412,7 +505,7 @@ def _fit(V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback):
                 n_reseeded += int(dead.sum())
                 # The previous codes may use the replaced primitives: restart.
                 previous, momentum = state, np.ones_like(momentum)
-        objective.append(float(state.f.sum()))
+        objective.append(_objective(state, tiles))
         if callback is not None:
             callback(n_iter, objective[-1])
         last = objective[-2]
