@@ -15,7 +15,7 @@ primitives of 32 steps), generated batch by batch so that no more than one
 batch exists at a time, through one pass of ``partial_fit``, and prints the
 time, the peak resident memory of the process after a tenth of the stream and
 at its end (it should not grow with N), and the relative error on 1436 fresh
-letters. 285800 is 100 times the data set (about an hour here).
+letters. 285800 is 100 times the data set (about 8 minutes here).
 
 Run::
 

@@ -46,6 +46,22 @@ def pad_trajectories(trajectories, *, dtype=None):
     >>> X.shape, lengths.tolist()
     ((2, 2, 5), [3, 5])
     """
+    arrays, lengths, float_dtype = checked_trajectory_list(trajectories)
+    X = np.zeros(
+        (len(arrays), arrays[0].shape[0], int(lengths.max())),
+        dtype=float_dtype if dtype is None else dtype,
+    )
+    for i, x in enumerate(arrays):
+        X[i, :, : x.shape[1]] = x
+    return X, lengths
+
+
+def checked_trajectory_list(trajectories):
+    """The arrays of a list of trajectories, their lengths and common float dtype.
+
+    Raises a ValueError for an empty list, an entry that is not 2-D, or
+    entries with different numbers of channels.
+    """
     arrays = [np.asarray(x) for x in trajectories]
     if len(arrays) == 0:
         raise ValueError("Cannot pad an empty list of trajectories.")
@@ -62,15 +78,11 @@ def pad_trajectories(trajectories, *, dtype=None):
                 f"Trajectory {i} has {x.shape[0]} channels but trajectory 0 has "
                 f"{n_channels}; all trajectories must have the same channels."
             )
-    if dtype is None:
-        dtype = np.result_type(np.float32, *[x.dtype for x in arrays])
-        if not np.issubdtype(dtype, np.floating):
-            dtype = np.float64
+    dtype = np.result_type(np.float32, *[x.dtype for x in arrays])
+    if not np.issubdtype(dtype, np.floating):
+        dtype = np.float64
     lengths = np.array([x.shape[1] for x in arrays], dtype=np.intp)
-    X = np.zeros((len(arrays), n_channels, int(lengths.max())), dtype=dtype)
-    for i, x in enumerate(arrays):
-        X[i, :, : x.shape[1]] = x
-    return X, lengths
+    return arrays, lengths, dtype
 
 
 def unpad_trajectories(X, lengths):
@@ -185,24 +197,39 @@ def validate_trajectories(estimator, X, *, reset, min_timesteps=1, fitted_layout
             f"Expected trajectories of shape (n_samples, n_channels, n_timesteps) "
             f"or (n_samples, n_timesteps); got an array with ndim={X.ndim}."
         )
-    n_timesteps = X3.shape[2] if lengths is None else int(lengths.min())
+    check_min_timesteps(
+        np.array([X3.shape[2]]) if lengths is None else lengths,
+        min_timesteps,
+        listed=lengths is not None,
+    )
+    return X3, layout, lengths
+
+
+def check_min_timesteps(lengths, min_timesteps, *, listed):
+    """Raise a ValueError if a series (of ``lengths``) is shorter than a primitive.
+
+    ``listed``: the lengths are those of the entries of a list.
+    """
+    n_timesteps = int(lengths.min())
     if n_timesteps < min_timesteps:
-        where = "" if lengths is None else f" (trajectory {int(np.argmin(lengths))})"
+        where = f" (trajectory {int(np.argmin(lengths))})" if listed else ""
         raise ValueError(
             f"Trajectories have n_timesteps = {n_timesteps}{where} "
             f"(n_features = {n_timesteps} for 2-D input), fewer than "
             f"atom_length = {min_timesteps}; each series must be at least as long "
             "as a primitive."
         )
-    return X3, layout, lengths
 
 
 def data_lengths(X3):
     """Each sample's length up to its last non-zero step, ``(n_samples,)``.
 
     The zero padding of a list's shorter entries, and any still end of a
-    recording, hold nothing to explain.
+    recording, hold nothing to explain. ``X3`` is a 3-D array or a list of
+    ``(n_channels, T_i)`` arrays.
     """
+    if isinstance(X3, list):
+        return np.array([data_lengths(x[None])[0] for x in X3], dtype=np.intp)
     moving = np.any(X3 != 0, axis=1)
     last = X3.shape[2] - 1 - np.argmax(moving[:, ::-1], axis=1)
     return np.where(moving.any(axis=1), last + 1, 0)

@@ -1,5 +1,7 @@
 """Long samples fitted as tiles: the layout, its exactness, and fits through it."""
 
+import tracemalloc
+
 import numpy as np
 import pytest
 
@@ -79,7 +81,7 @@ def test_cores_tile_each_sample_and_passes_hold_no_neighbours(layout):
 
 def test_rows_hold_the_samples_data_and_codes_stay_in_the_cores(layout):
     X, lengths, tiles, last_start, _, _ = layout
-    V = _tiles.tile_rows(X, tiles)
+    V = _tiles.tile_rows(X, tiles, X.dtype)
     for row, (n, a) in enumerate(zip(tiles.sample, tiles.offset, strict=True)):
         b = min(a + tiles.n_timesteps, X.shape[2])
         np.testing.assert_array_equal(V[row, :, : b - a], X[n, :, a:b])
@@ -92,7 +94,7 @@ def test_rows_hold_the_samples_data_and_codes_stay_in_the_cores(layout):
 
 def test_fold_gives_each_row_the_whole_samples_residual(layout):
     X, _, tiles, _, W, H_rows = layout
-    V = _tiles.tile_rows(X, tiles)
+    V = _tiles.tile_rows(X, tiles, X.dtype)
     E = _tiles.fold(residual(V, find_events(codes_major(H_rows)), W), V, tiles)
     H = untile(H_rows, tiles, 4, X.shape[2])
     E_whole = _reference.reconstruct(H, W) - X
@@ -132,7 +134,7 @@ def test_row_penalties_sum_to_the_samples_and_the_field_is_their_gradient(layout
 
 def test_pass_data_is_the_sample_less_the_neighbours(layout):
     X, _, tiles, _, W, H_rows = layout
-    V = _tiles.tile_rows(X, tiles)
+    V = _tiles.tile_rows(X, tiles, X.dtype)
     events = find_events(codes_major(H_rows))
     E = _tiles.fold(residual(V, events, W), V, tiles)
     own = residual(np.zeros_like(V), events, W)  # each row's own R
@@ -148,7 +150,7 @@ def test_pass_data_is_the_sample_less_the_neighbours(layout):
 def test_a_tiled_code_step_keeps_its_state_exact(layout):
     """After both passes, E and pen are those of the new codes, from scratch."""
     X, _, tiles, last_start, W, H_rows = layout
-    V = _tiles.tile_rows(X, tiles)
+    V = _tiles.tile_rows(X, tiles, X.dtype)
     terms = _solver.Terms.build(tiles.n_timesteps, L, 0.3, 0.2, WIDTH, None)
     previous = _solver.evaluate(V, codes_major(H_rows), W, terms, tiles)
     rng = np.random.default_rng(1)
@@ -180,7 +182,7 @@ def tiled_fit(X, max_iter=40, seed=0, competition=0.05):
     lengths = np.full(X.shape[0], X.shape[2])
     tiles = _tiles.plan(lengths, L, WIDTH)
     last_start = _tiles.row_last_starts(tiles, lengths, L, inside=True)
-    V = _tiles.tile_rows(X, tiles)
+    V = _tiles.tile_rows(X, tiles, X.dtype)
     terms = _solver.Terms.build(tiles.n_timesteps, L, 0.1, competition, WIDTH, None)
     rng = np.random.default_rng(seed)
     W0 = _solver.unit_normalize(rng.standard_normal((4, X.shape[1], L)))
@@ -280,3 +282,50 @@ def test_tiled_fit_in_float32(recording):
     model = ShiftSemiNMF(**options).fit(X)
     assert model.components_.dtype == np.float32
     assert np.all(np.diff(model.objective_) <= 1e-5 * model.objective_[:-1])
+
+
+def test_fit_on_a_list_does_not_pad_its_short_entries_to_the_longest():
+    rng = np.random.default_rng(0)
+    short = [rng.standard_normal((2, 100)) for _ in range(200)]
+    mixed = short + [rng.standard_normal((2, 100_000))]
+    padded_mb = len(mixed) * 2 * 100_000 * 8 / 2**20  # 305 MB
+    tracemalloc.start()
+    model = ShiftSemiNMF(n_components=4, atom_length=L, max_iter=2).fit(mixed)
+    peak_mb = tracemalloc.get_traced_memory()[1] / 2**20
+    tracemalloc.stop()
+    assert peak_mb < padded_mb / 5, peak_mb
+    assert model.n_iter_ == 2 and model.n_features_in_ == 2
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda x: x.__setitem__((0, 2000), np.nan), "NaN"),
+        (lambda x: x.__setitem__((1, 5), np.inf), "infinity"),
+    ],
+)
+def test_fit_on_a_list_with_long_entries_rejects_bad_values(change, message):
+    rng = np.random.default_rng(0)
+    long = rng.standard_normal((2, 5000))
+    change(long)
+    with pytest.raises(ValueError, match=message):
+        ShiftSemiNMF(n_components=4, atom_length=L).fit(
+            [rng.standard_normal((2, 90)), long]
+        )
+
+
+def test_fit_on_a_list_with_long_entries_checks_channels_and_lengths():
+    rng = np.random.default_rng(0)
+    long = rng.standard_normal((2, 5000))
+    model = ShiftSemiNMF(n_components=4, atom_length=L)
+    with pytest.raises(ValueError, match="channels"):
+        model.fit([rng.standard_normal((3, 90)), long])
+    with pytest.raises(ValueError, match="atom_length"):
+        model.fit([rng.standard_normal((2, 10)), long])
+    moving_briefly = np.zeros((2, 90))
+    moving_briefly[:, :5] = 1.0
+    with pytest.raises(ValueError, match="last non-zero step"):
+        model.fit([moving_briefly, long])
+    original = long.copy()
+    model.set_params(max_iter=2).fit([rng.standard_normal((2, 90)), long])
+    np.testing.assert_array_equal(long, original)  # nothing the caller passed moves

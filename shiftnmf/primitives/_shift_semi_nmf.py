@@ -8,10 +8,16 @@ import numpy as np
 from sklearn.base import BaseEstimator, TransformerMixin
 from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils import check_random_state
-from sklearn.utils.validation import check_array, check_is_fitted
+from sklearn.utils.validation import check_array, check_is_fitted, validate_data
 
 from .._sklearn_compat import Interval, StrOptions, _fit_context
-from .._validation import data_lengths, validate_trajectories
+from .._validation import (
+    _is_trajectory_list,
+    check_min_timesteps,
+    checked_trajectory_list,
+    data_lengths,
+    validate_trajectories,
+)
 from . import _dask, _solver, _tiles
 from ._convolution import codes_major, find_events, reconstruct
 from ._long_samples import encode_long, window_sizes
@@ -51,7 +57,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     ``W`` through the normalisation. The primitives being short, the
     convolutions are done directly as matrix products over blocks of samples,
     and from the events alone once the codes are sparse; see
-    :ref:`performance`.
+    :ref:`performance`. Long unsegmented recordings need no cutting: ``fit``
+    lays a sample longer than ``8 max(L, w)`` steps out as tiles with their
+    own step sizes, stepped in two alternating passes, and still minimises
+    the objective of the whole recording; ``transform`` encodes it in
+    overlapping windows (see :ref:`scaling`).
 
     Read more in the :ref:`User Guide <user_guide>`.
 
@@ -326,8 +336,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self : object
             The fitted estimator.
         """
-        X3, layout, _ = self._validate(X, reset=True)
-        self._fit_primitives(X3, layout)
+        self._fit_primitives(*self._training_rows(X))
         return self
 
     def fit_transform(self, X, y=None):
@@ -370,21 +379,44 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             last_start=last_start, callback=callback, tiles=tiles,
         )  # fmt: skip
 
-    def _solver_rows(self, X3):
-        """The solver's rows, their last starts and tiles (None: the samples)."""
-        last_start = self._last_start(X3)
-        lengths = data_lengths(X3)
+    def _solver_rows(self, samples, dtype):
+        """The solver's rows, their last starts and tiles (None: the samples).
+
+        ``samples`` is a 3-D array (returned as it is when nothing is tiled)
+        or a list of ``(D, T_i)`` arrays.
+        """
+        last_start = self._last_start(samples)
+        lengths = data_lengths(samples)
         tiles = _tiles.plan(lengths, self.atom_length, self._width())
         if tiles is None:
-            return X3, last_start, None
+            return samples, last_start, None
         starts = _tiles.row_last_starts(
             tiles, lengths, self.atom_length, inside=self.boundary == "inside"
         )
-        return _tiles.tile_rows(X3, tiles), starts, tiles
+        return _tiles.tile_rows(samples, tiles, dtype), starts, tiles
 
-    def _fit_primitives(self, X3, layout):
+    def _training_rows(self, X):
+        """The validated training data as the solver's rows (see :meth:`fit`).
+
+        A list with long recordings goes to tiles without being padded to its
+        longest entry first.
+
+        Returns the rows, their last starts, the tiles (or None) and the layout.
+        """
+        if _is_trajectory_list(X):
+            arrays, lengths, dtype = checked_trajectory_list(X)
+            check_min_timesteps(lengths, self.atom_length, listed=True)
+            V, last_start, tiles = self._solver_rows(arrays, dtype)
+            if tiles is not None:
+                V = validate_data(
+                    self, V, reset=True, allow_nd=True, dtype=[np.float64, np.float32]
+                )
+                return V, last_start, tiles, "list"
+        X3, layout, _ = self._validate(X, reset=True)
+        return (*self._solver_rows(X3, X3.dtype), layout)
+
+    def _fit_primitives(self, V, last_start, tiles, layout):
         rng = check_random_state(self.random_state)
-        V, last_start, tiles = self._solver_rows(X3)
         terms = self._terms(V)
         callback = None
         if self.verbose:
@@ -426,7 +458,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
         if tiles is None:
-            residual = reconstruct(H, W) - X3
+            residual = reconstruct(H, W) - V
             self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
         else:
             self.reconstruction_err_ = _tiles.reconstruction_error(V, H, W, tiles)

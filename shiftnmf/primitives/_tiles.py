@@ -117,13 +117,16 @@ def plan(lengths, atom_length, width):
     )  # fmt: skip
 
 
-def tile_rows(X3, tiles):
-    """The solver's rows ``(n_rows, D, n_timesteps)`` of trajectories ``X3``."""
+def tile_rows(samples, tiles, dtype):
+    """The solver's rows ``(n_rows, D, n_timesteps)`` of ``samples``.
+
+    ``samples`` is a 3-D array or a list of ``(D, T_i)`` arrays.
+    """
     T = tiles.n_timesteps
-    V = np.zeros((tiles.sample.size, X3.shape[1], T), dtype=X3.dtype)
+    V = np.zeros((tiles.sample.size, samples[0].shape[0], T), dtype=dtype)
     for row, (n, a) in enumerate(zip(tiles.sample, tiles.offset, strict=True)):
-        b = min(a + T, X3.shape[2])
-        V[row, :, : b - a] = X3[n, :, a:b]
+        b = min(a + T, samples[n].shape[1])
+        V[row, :, : b - a] = samples[n][:, a:b]
     return V
 
 
