@@ -95,8 +95,13 @@ class State:
     events: SparseCodes  # the non-zero codes, sample by sample
     n_components: int
     E: np.ndarray  # residual R - V, (N, D, T)
-    rec: np.ndarray  # 1/2 ||E_n||^2, float64 (N,)
+    # 1/2 ||E_n||^2, float64 (N,); None for tiles, whose F counts only their
+    # cores (see _tiles.squared_error) and whose step computes its own.
+    rec: np.ndarray | None
     pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
+    # With tiles: each row's penalty of its own codes alone (pen adds their
+    # competition with the neighbours' codes).
+    own: np.ndarray | None = None
 
     @property
     def f(self):
@@ -155,11 +160,10 @@ def evaluate(V, H, W, terms, tiles=None):
     E = residual(V, events, W)
     if tiles is None:
         pen = penalties(H, terms.width, terms.alpha, terms.competition)
-    else:
-        fold(E, V, tiles)
-        parts = row_penalties(events, tiles, terms)
-        pen = parts.own + 0.5 * parts.cross
-    return State(events, H.shape[0], E, half_squared_norms(E), pen)
+        return State(events, H.shape[0], E, half_squared_norms(E), pen)
+    fold(E, V, tiles)
+    parts = row_penalties(events, tiles, terms)
+    return State(events, H.shape[0], E, None, parts.own + 0.5 * parts.cross, parts.own)
 
 
 def _objective(state, tiles):
@@ -299,12 +303,12 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
     K = state.n_components
     E, events = state.E.copy(), state.events
     momentum, step = momentum.copy(), step.copy()
-    pen = state.pen.copy()
+    pen, own = state.pen.copy(), state.own.copy()
     for number, (rows, inner) in enumerate(tiles.passes):
-        parts = row_penalties(events, tiles, terms, rows)
+        parts = row_penalties(events, tiles, terms, rows, own=False)
         now = State(
             slice_events(events, rows), K, E[rows], half_squared_norms(E[rows]),
-            parts.own + parts.cross,
+            own[rows] + parts.cross,
         )  # fmt: skip
         data = pass_data(V[rows], now.E, now.events, W, inner.start)
         before = slice_events(previous.events, rows)
@@ -314,17 +318,16 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
             step[rows], terms, last_start=last_start[rows], field=parts.field,
         )  # fmt: skip
         E[rows] = new.E
-        # The field's term counts the competition of two neighbours in the
-        # second one's pass only, so that the rows' penalties sum to F's.
-        pen[rows] = new.pen
-        if number == 0:
-            pen[rows] -= field_term(new.events, parts.field)
+        own[rows] = new.pen - field_term(new.events, parts.field)
+        # The competition of two neighbours is counted in the second one's
+        # pass only, so that the rows' penalties sum to F's.
+        pen[rows] = own[rows] if number == 0 else new.pen
         share_halos(E, rows, tiles)
         events = join_events(
             [slice_events(events, slice(0, rows.start)), new.events,
              slice_events(events, slice(rows.stop, None))]
         )  # fmt: skip
-    return State(events, K, E, half_squared_norms(E), pen), momentum, step
+    return State(events, K, E, None, pen, own), momentum, step
 
 
 def atoms_step(V, state, W, mu, terms, tiles=None):
@@ -346,7 +349,7 @@ def atoms_step(V, state, W, mu, terms, tiles=None):
         E1 = residual(V, state.events, W1)
         if tiles is not None:
             fold(E1, V, tiles)
-        rec1 = half_squared_norms(E1)
+        rec1 = None if tiles is not None else half_squared_norms(E1)
         if _squared_error(E1, rec1, tiles) <= rec_old - _ARMIJO * mu * g2 + slack:
             new_state = replace(state, E=E1, rec=rec1)
             return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)

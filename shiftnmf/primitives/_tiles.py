@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from ._competition import smooth
-from ._convolution import codes_major, event_samples, find_events, residual
+from ._convolution import codes_major, find_events, residual
 
 # A sample is tiled once it is longer than this many competition reaches (or
 # primitive lengths): shorter ones gain too little from it.
@@ -224,15 +224,16 @@ def _pass_data(E, k, t, value, start, W, first_tile, data):
             for p in range(core, T):
                 data[n, d, p] = -E[n, d, p]
         for e in range(start[n], start[n + 1]):
-            first = t[e]
-            if L - 1 <= first and first + L - 1 < core:
-                continue  # wholly within the core, clear of the halos
-            v = value[e]
-            for lag in range(L):
-                p = first + lag
-                if p < L - 1 or p >= core:
-                    for d in range(D):
-                        data[n, d, p] += v * W[k[e], d, lag]
+            first, v = t[e], value[e]
+            # The lags that land in the head (steps < L - 1) and in the tail
+            # (steps >= core); most events reach neither.
+            head, tail = min(L, L - 1 - first), max(0, core - first)
+            for d in range(D):
+                atom, row = W[k[e], d], data[n, d]
+                for lag in range(head):
+                    row[first + lag] += v * atom[lag]
+                for lag in range(tail, L):
+                    row[first + lag] += v * atom[lag]
 
 
 def squared_error(E, tiles):
@@ -263,21 +264,23 @@ class RowPenalties:
         return float(self.own.sum() + 0.5 * self.cross.sum())
 
 
-def row_penalties(events, tiles, terms, rows=slice(None)):
+def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
     """The :class:`RowPenalties` of the rows ``rows`` (a slice) of the codes.
 
     ``events`` are the :class:`SparseCodes` of all rows: the neighbours'
-    activity enters the field.
+    activity enters the field. With ``own=False`` only the field and the cross
+    terms are computed (``own`` is None): the solver keeps each row's own
+    penalty from its last step.
     """
     first, stop, _ = rows.indices(tiles.sample.size)
     n, T = stop - first, tiles.n_timesteps
-    own, field, cross = np.empty(n), np.zeros((n, T)), np.zeros(n)
+    own_pen, field, cross = np.zeros(n), np.zeros((n, T)), np.zeros(n)
     _row_penalties(
         (events.t, events.value, events.start), first, stop, tiles.before,
         tiles.after, tiles.core, T, (terms.width, terms.alpha, terms.competition),
-        (own, field, cross),
+        own, (own_pen, field, cross),
     )  # fmt: skip
-    return RowPenalties(own, field, cross)
+    return RowPenalties(own_pen if own else None, field, cross)
 
 
 @numba.njit(cache=True)
@@ -326,7 +329,9 @@ def _own_competition(t, value, a, b, width, total, smoothed):
 
 
 @numba.njit(cache=True)
-def _row_penalties(events, first, stop, before, after, core, T, weights, out):
+def _row_penalties(
+    events, first, stop, before, after, core, T, weights, own_too, out
+):  # fmt: skip
     t, value, start = events
     width, alpha, competition = weights
     own, field, cross = out
@@ -336,13 +341,17 @@ def _row_penalties(events, first, stop, before, after, core, T, weights, out):
     for r in range(first, stop):
         i = r - first
         a, b = start[r], start[r + 1]
-        linear = 0.0
-        for e in range(a, b):
-            linear += value[e]
-        own[i] = alpha * linear
+        if own_too:
+            linear = 0.0
+            for e in range(a, b):
+                linear += value[e]
+            own[i] = alpha * linear
+            if competition > 0:
+                own[i] += competition * _own_competition(
+                    t, value, a, b, width, total, smoothed
+                )
         if competition == 0:
             continue
-        own[i] += competition * _own_competition(t, value, a, b, width, total, smoothed)
         scale = 2 * competition
         # The tile before reaches this one's steps -m..m from its last m
         # steps, the tile after its steps core-m..core+m from its first m.
@@ -364,9 +373,16 @@ def _row_penalties(events, first, stop, before, after, core, T, weights, out):
 
 def field_term(events, field):
     """``sum_t field[n, t] sum_k H[n, k, t]`` of every row ``n`` of the codes."""
-    rows = event_samples(events)
-    weighted = field[rows, events.t] * events.value
-    return np.bincount(rows, weights=weighted, minlength=field.shape[0])
+    out = np.zeros(field.shape[0])
+    _field_term(events.t, events.value, events.start, field, out)
+    return out
+
+
+@numba.njit(cache=True)
+def _field_term(t, value, start, field, out):
+    for n in range(out.size):
+        for e in range(start[n], start[n + 1]):
+            out[n] += field[n, t[e]] * value[e]
 
 
 def reconstruction_error(V, H, W, tiles):
