@@ -13,15 +13,16 @@ initialisations each) on:
 - ``mixed``: a list of the first half of the letters as separate samples and
   the second half as one recording.
 
-Each is fitted ``--repeats`` times in turn and timed by its fastest run. For
-each it prints the fit time and the time per iteration, both also as a ratio
-to the separate letters', the iterations, the final objective F and the
-relative error ``||V - R||^2 / ||V||^2`` of the fit. ``F ratio`` compares F
-with that of the same problem at the separate letters' solution: their own F
-for ``gaps`` (the pauses keep the letters apart); for ``recording`` and
-``mixed``, whose letters touch and so also compete across their ends, F of
-the recording with the separate fit's primitives and the codes ``transform``
-finds for it.
+All are fitted in turn, ``--repeats`` rounds. For each it prints the fit
+time (the fastest run), its ratio to the separate letters' (the median over
+the rounds of each round's ratio, which holds when the machine's speed
+drifts), the iterations, the time per iteration and its ratio, the final
+objective F and the relative error ``||V - R||^2 / ||V||^2`` of the fit.
+``F ratio`` compares F with that of the same problem at the separate
+letters' solution: their own F for ``gaps`` (the pauses keep the letters
+apart); for ``recording`` and ``mixed``, whose letters touch and so also
+compete across their ends, F of the recording with the separate fit's
+primitives and the codes ``transform`` finds for it.
 
 Then it fits recordings of a quarter, half, one and two times the letters, to
 show how the cost grows with the length, and the recording with 57 zero
@@ -88,7 +89,7 @@ def main():
     parser.add_argument("--letters", type=int, default=600)
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--one-piece", action="store_true")
-    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
 
     X = load("train")[: args.letters]
@@ -115,9 +116,10 @@ def main():
         f"{'ratio':>6} {'F':>9} {'F ratio':>8} {'error':>7}"
     )
     for seed in args.seeds:
-        # Every set-up is fitted --repeats times, in turn, and timed by its
-        # fastest run: the machine's noise only ever adds time.
-        seconds = {name: np.inf for name, _ in runs}
+        # Every set-up is fitted --repeats times, in turn: the ratios are the
+        # median over the rounds of each round's ratio, which holds when the
+        # machine's speed drifts; the times are the fastest runs.
+        times = {name: [] for name, _ in runs}
         models = {}
         for _ in range(args.repeats):
             for name, data in runs:
@@ -126,7 +128,12 @@ def main():
                         took, models[name] = fit(data, seed)
                 else:
                     took, models[name] = fit(data, seed)
-                seconds[name] = min(seconds[name], took)
+                times[name].append(took)
+        seconds = {name: min(took) for name, took in times.items()}
+        ratio = {
+            name: float(np.median(np.divide(took, times["separate"])))
+            for name, took in times.items()
+        }
         separate = models["separate"]
         # F of the recordings' own problem at the separate fit's solution.
         encoder = copy.deepcopy(separate).set_params(debias=False)
@@ -137,15 +144,14 @@ def main():
             "one piece": objective(encoder, recording[None]),
             "mixed": objective(encoder, mixed),
         }
-        base_s = seconds["separate"]
-        base_per_iter = base_s / separate.n_iter_
         for name, _ in runs:
             model = models[name]
             F, per_iter = float(model.objective_[-1]), seconds[name] / model.n_iter_
+            iter_ratio = ratio[name] * separate.n_iter_ / model.n_iter_
             print(
                 f"{name:10} {seed:4d} {seconds[name]:7.2f} "
-                f"{seconds[name] / base_s:6.2f} {model.n_iter_:5d} {per_iter:7.4f} "
-                f"{per_iter / base_per_iter:6.2f} {F:9.1f} "
+                f"{ratio[name]:6.2f} {model.n_iter_:5d} {per_iter:7.4f} "
+                f"{iter_ratio:6.2f} {F:9.1f} "
                 f"{F / reference[name]:8.4f} {relative_error(model, letters):7.4f}",
                 flush=True,
             )
