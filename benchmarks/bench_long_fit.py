@@ -36,10 +36,12 @@ Run::
 
     python benchmarks/bench_long_fit.py
     python benchmarks/bench_long_fit.py --letters 600 --seeds 0 1 2 --one-piece
+    python benchmarks/bench_long_fit.py --lengths-only --factors 1 10.63  # an hour
 """
 
 import argparse
 import copy
+import resource
 import time
 import warnings
 from unittest import mock
@@ -90,6 +92,13 @@ def main():
     parser.add_argument("--seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--one-piece", action="store_true")
     parser.add_argument("--repeats", type=int, default=5)
+    parser.add_argument(
+        "--factors", type=float, nargs="+", default=[0.25, 0.5, 1, 2],
+        help="lengths of the cost table's recordings, as multiples of --letters",
+    )  # fmt: skip
+    parser.add_argument(
+        "--lengths-only", action="store_true", help="print only the cost table"
+    )
     args = parser.parse_args()
 
     X = load("train")[: args.letters]
@@ -111,6 +120,15 @@ def main():
     ]
     if args.one_piece:
         runs.insert(2, ("one piece", recording[None]))
+    if not args.lengths_only:
+        compare(runs, args, recording, mixed, letters)
+    lengths_table(args, letters)
+    if not args.lengths_only:
+        cut_elsewhere(args, X, recording)
+
+
+def compare(runs, args, recording, mixed, letters):
+    """The table of set-ups against the separate letters, seed by seed."""
     print(
         f"{'':10} {'seed':>4} {'fit s':>7} {'ratio':>6} {'iter':>5} {'s/iter':>7} "
         f"{'ratio':>6} {'F':>9} {'F ratio':>8} {'error':>7}"
@@ -156,21 +174,32 @@ def main():
                 flush=True,
             )
 
+
+def lengths_table(args, letters):
+    """Fit time against the recording's length.
+
+    The peak RSS is the process's so far: with the lengths in increasing
+    order, it is at most that of the longest fit yet.
+    """
     print(f"\ncost against the recording's length (seed {args.seeds[0]})")
     header = f"{'steps':>8} {'fit s':>7} {'iter':>5} {'s/iter':>7}"
-    print(f"{header} {'s/iter/1e4 steps':>17}")
-    for factor in (0.25, 0.5, 1, 2):
+    print(f"{header} {'s/iter/1e4 steps':>17} {'peak RSS MB':>12}")
+    for factor in sorted(args.factors):
         count = int(round(factor * len(letters)))
         parts = [letters[n % len(letters)] for n in range(count)]
         data = np.concatenate(parts, axis=1)[None]
         seconds, model = fit(data, args.seeds[0])
         per_iter = seconds / model.n_iter_
+        rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
         print(
             f"{data.shape[2]:8d} {seconds:7.2f} {model.n_iter_:5d} {per_iter:7.4f} "
-            f"{per_iter / data.shape[2] * 1e4:17.4f}",
+            f"{per_iter / data.shape[2] * 1e4:17.4f} {rss:12.0f}",
             flush=True,
         )
 
+
+def cut_elsewhere(args, X, recording):
+    """The recording and the same behind 57 zero steps: F and primitives."""
     print(f"\nwhere the tiles are cut (seed {args.seeds[0]})")
     shifted = np.concatenate([np.zeros((recording.shape[0], 57)), recording], axis=1)
     _, model_a = fit(recording[None], args.seeds[0])
