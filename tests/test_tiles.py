@@ -112,7 +112,8 @@ def test_row_penalties_sum_to_the_samples_and_the_field_is_their_gradient(layout
     parts = _tiles.row_penalties(events, tiles, terms)
     H = untile(H_rows, tiles, 4, X.shape[2])
     expected = 0.3 * H.sum() + 0.2 * _reference.competition(H, WIDTH)
-    assert parts.total == pytest.approx(expected, rel=1e-12)
+    total = parts.own.sum() + 0.5 * parts.cross.sum()  # neighbours counted once
+    assert total == pytest.approx(expected, rel=1e-12)
     # The field is d(penalty)/dH minus the row's own part: perturb one code of
     # a tile near its edge and compare with the change of the cross term.
     row = int(np.flatnonzero(tiles.before >= 0)[0])

@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ._competition import smooth
+from ._competition import sample_penalty, smooth
 from ._convolution import codes_major, find_events, residual
 
 # A sample is tiled once it is longer than this many competition reaches (or
@@ -258,11 +258,6 @@ class RowPenalties:
     field: np.ndarray
     cross: np.ndarray
 
-    @property
-    def total(self):
-        """The samples' penalty: each pair of neighbours counted once."""
-        return float(self.own.sum() + 0.5 * self.cross.sum())
-
 
 def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
     """The :class:`RowPenalties` of the rows ``rows`` (a slice) of the codes.
@@ -324,8 +319,7 @@ def _own_competition(t, value, a, b, width, total, smoothed):
     for e in range(a, b):
         total[t[e]] += value[e]
         square += np.float64(value[e]) ** 2
-    smooth(total, width, smoothed)
-    return np.dot(total, smoothed) - square
+    return sample_penalty(total, 0.0, square, width, 0.0, 1.0, smoothed)
 
 
 @numba.njit(cache=True)
