@@ -7,9 +7,15 @@ and this is then the one module to change.
 
 from sklearn.base import _fit_context
 from sklearn.utils._indexing import _safe_indexing
-from sklearn.utils._param_validation import Interval, StrOptions, validate_params
+from sklearn.utils._param_validation import (
+    HasMethods,
+    Interval,
+    StrOptions,
+    validate_params,
+)
 
 __all__ = [
+    "HasMethods",
     "Interval",
     "Number",
     "StrOptions",

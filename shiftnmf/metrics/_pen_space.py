@@ -1,34 +1,109 @@
-"""Movements judged as a user sees them: in pen space."""
+"""Movements judged as a user sees them: in pen space.
+
+A velocity trajectory draws the pen path ``P[:, 0] = 0``,
+``P[:, t + 1] = P[:, t] + v[:, t]``: the pen starts at the origin just before
+the first step. The *moving part* of a trajectory runs from its first to its
+last step faster than ``still_speed`` times its peak speed; everything here
+is measured over it, on the x and y channels.
+"""
 
 from numbers import Integral, Real
 
 import numpy as np
-from scipy.spatial.distance import cdist, pdist
-from sklearn.neighbors import KNeighborsClassifier
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import FunctionTransformer
 
-from .._sklearn_compat import Interval, validate_params
+from .._sklearn_compat import Interval, StrOptions, validate_params
 from .._validation import check_lengths
+
+# Steps below a thousandth of the peak speed move the pen by less than any
+# drawing shows; the threshold keeps round-off from counting as movement.
+STILL_SPEED = 1e-3
+
+_PEN_PARAMS = {
+    "channels": [tuple],
+    "still_speed": [Interval(Real, 0, 1, closed="left")],
+}
+
+
+def check_velocities(X, name="X", *, channels=(0, 1)):
+    """The x and y velocities of every trajectory, as a list of (2, T_i) arrays.
+
+    Raises a ValueError naming ``name`` for a wrong number of dimensions, too
+    few channels, NaN or infinity, or no trajectory at all.
+    """
+    if len(channels) != 2 or not all(isinstance(c, Integral) for c in channels):
+        raise ValueError(f"channels must be two channel indices; got {channels}.")
+    if isinstance(X, (list, tuple)):
+        V = [np.asarray(x, dtype=np.float64) for x in X]
+    else:
+        V = np.asarray(X, dtype=np.float64)
+        if V.ndim != 3:
+            raise ValueError(
+                f"{name} must be 3-D (n_samples, n_channels, n_timesteps) or a list "
+                f"of (n_channels, T_i) arrays; got ndim={V.ndim}."
+            )
+    if len(V) == 0:
+        raise ValueError(f"{name} holds no trajectory.")
+    paths = []
+    for i, v in enumerate(V):
+        if v.ndim != 2 or max(channels) >= v.shape[0]:
+            raise ValueError(
+                f"channels={channels} needs trajectories of at least "
+                f"{max(channels) + 1} channels; trajectory {i} of {name} has shape "
+                f"{v.shape}."
+            )
+        if not np.all(np.isfinite(v)):
+            raise ValueError(f"Trajectory {i} of {name} contains NaN or infinity.")
+        paths.append(v[list(channels)])
+    return paths
+
+
+def _moving_steps(v, still_speed):
+    """First and last step of the moving part, or None for a still pen."""
+    speed = np.hypot(*v)
+    peak = speed.max(initial=0.0)
+    if peak == 0:
+        return None
+    moving = np.flatnonzero(speed > still_speed * peak)
+    return moving[0], moving[-1]
+
+
+def _moving_points(v, steps):
+    """Pen positions from just before the first moving step to after the last."""
+    first, last = steps
+    path = np.concatenate([np.zeros((2, 1)), np.cumsum(v, axis=1)], axis=1)
+    return path[:, first : last + 2]
+
+
+def _rms_radius(points):
+    """Root-mean-square distance of points (2, n) from their mean point."""
+    centred = points - points.mean(axis=1, keepdims=True)
+    return float(np.sqrt(np.mean(np.sum(centred**2, axis=0))))
+
+
+def _arc_lengths(points):
+    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(points, axis=1)))])
 
 
 @validate_params(
     {
         "X": ["array-like", list],
         "n_points": [Interval(Integral, 2, None, closed="left")],
-        "channels": [tuple],
-        "still_speed": [Interval(Real, 0, 1, closed="left")],
+        "resample": [StrOptions({"time", "arc"})],
+        **_PEN_PARAMS,
     },
     prefer_skip_nested_validation=True,
 )
-def pen_shapes(X, *, n_points=48, channels=(0, 1), still_speed=0.05):
+def pen_shapes(
+    X, *, n_points=48, resample="time", channels=(0, 1), still_speed=STILL_SPEED
+):
     """Pen paths over their moving part, resampled, centred and scaled.
 
-    The moving part of a trajectory runs from its first to its last step at a
-    speed of at least ``still_speed`` times its peak speed: the still pen
-    before and after a letter (zero padding included) is left out, so that
-    letters of any length and timing compare, while a reconstruction that
-    keeps moving after the letter has ended is still seen doing so.
+    The moving part of a trajectory runs from its first to its last step
+    faster than ``still_speed`` times its peak speed. The still pen before and
+    after a letter (zero padding included) is left out, so that letters of any
+    length and timing compare; every step in between is kept, slow ones and
+    stops included, and a reconstruction that keeps moving after the letter
+    has ended is seen doing so.
 
     Parameters
     ----------
@@ -36,11 +111,21 @@ def pen_shapes(X, *, n_points=48, channels=(0, 1), still_speed=0.05):
             (n_channels, T_i) arrays
         Velocity trajectories.
     n_points : int, default=48
-        Points per path, evenly spaced in time over the moving part.
+        Points per path.
+    resample : {"time", "arc"}, default="time"
+        Where the points lie along the moving part: at evenly spaced times
+        (the shape *and* how it was drawn: a slow stretch gets many points) or
+        at evenly spaced arc lengths (the drawn shape alone, whatever the
+        speed along it).
     channels : tuple of int, default=(0, 1)
         The two channels that are the x and y velocities.
-    still_speed : float, default=0.05
-        Speed, relative to the peak, below which the pen counts as still.
+    still_speed : float, default=0.001
+        Speed, relative to the peak, at or below which the pen counts as
+        still at the ends of the trajectory. A larger value trims the ends of
+        the letter, and what it trims is what a model most easily gets wrong:
+        at 0.05, the slow final hook of a 'v' (7-10 % of the peak speed) is
+        cut off real and reconstructed letters alike, so a reconstruction
+        that never draws it looks as good as one that does.
 
     Returns
     -------
@@ -49,240 +134,353 @@ def pen_shapes(X, *, n_points=48, channels=(0, 1), still_speed=0.05):
         point, divided by its root-mean-square distance from that point. A
         trajectory that never moves is all zeros.
 
+    See Also
+    --------
+    speed_profiles : The speed along the same moving part.
+    pen_shape_classifier : A classifier of these shapes.
+
     Examples
     --------
     >>> import numpy as np
     >>> from shiftnmf.metrics import pen_shapes
     >>> V = np.zeros((1, 2, 10))
-    >>> V[0, 0, :5] = 1.0  # a straight stroke to the right, then a still pen
+    >>> V[0, 0, :5] = [1.0, 1.0, 1.0, 0.5, 0.5]  # a stroke to the right, slowing
     >>> np.round(pen_shapes(V, n_points=3), 3)
+    array([[-1.313,  0.202,  1.111,  0.   ,  0.   ,  0.   ]])
+    >>> np.round(pen_shapes(V, n_points=3, resample="arc"), 3)
     array([[-1.225,  0.   ,  1.225,  0.   ,  0.   ,  0.   ]])
+
+    In time, the middle point lies past the middle of the stroke, where the
+    pen slows down; in arc length, it is the middle of the stroke.
     """
-    if isinstance(X, (list, tuple)):
-        V = [np.asarray(x, dtype=np.float64) for x in X]
-    else:
-        V = np.asarray(X, dtype=np.float64)
-        if V.ndim != 3:
-            raise ValueError(
-                "X must be 3-D (n_samples, n_channels, n_timesteps) or a list of "
-                f"(n_channels, T_i) arrays; got ndim={V.ndim}."
-            )
-    shapes = np.zeros((len(V), 2, n_points))
-    for i, v in enumerate(V):
-        if v.ndim != 2 or max(channels) >= v.shape[0]:
-            raise ValueError(
-                f"channels={channels} needs trajectories of at least "
-                f"{max(channels) + 1} channels; trajectory {i} has shape {v.shape}."
-            )
-        if not np.all(np.isfinite(v)):
-            raise ValueError(f"Trajectory {i} contains NaN or infinity.")
-        v = v[list(channels)]
-        speed = np.hypot(*v)
-        if speed.max() == 0:
+    paths = check_velocities(X, channels=channels)
+    shapes = np.zeros((len(paths), 2, n_points))
+    for i, v in enumerate(paths):
+        steps = _moving_steps(v, still_speed)
+        if steps is None:
             continue
-        moving = np.flatnonzero(speed >= still_speed * speed.max())
-        path = np.cumsum(v, axis=1)[:, moving[0] : moving[-1] + 1]
-        steps = np.arange(path.shape[1])
-        grid = np.linspace(0, steps[-1], n_points)
-        resampled = np.stack([np.interp(grid, steps, c) for c in path])
+        points = _moving_points(v, steps)
+        if resample == "time":
+            position = np.arange(points.shape[1], dtype=np.float64)
+        else:
+            position = _arc_lengths(points)
+        grid = np.linspace(0.0, position[-1], n_points)
+        resampled = np.stack([np.interp(grid, position, c) for c in points])
         resampled -= resampled.mean(axis=1, keepdims=True)
         size = np.sqrt(np.mean(np.sum(resampled**2, axis=0)))
         shapes[i] = resampled / size if size > 0 else 0.0
-    return shapes.reshape(len(V), -1)
+    return shapes.reshape(len(paths), -1)
 
 
 @validate_params(
     {
-        "n_neighbors": [Interval(Integral, 1, None, closed="left")],
+        "X": ["array-like", list],
         "n_points": [Interval(Integral, 2, None, closed="left")],
+        **_PEN_PARAMS,
     },
     prefer_skip_nested_validation=True,
 )
-def pen_shape_classifier(*, n_neighbors=3, n_points=48):
-    """A nearest-neighbour classifier of letters by the shape of their pen path.
+def speed_profiles(X, *, n_points=48, channels=(0, 1), still_speed=STILL_SPEED):
+    """The pen's speed over the moving part, in letter sizes per step.
 
-    Train it on real trajectories only; its accuracy on held-out real ones is
-    the ceiling that reconstructed or generated ones can be held to.
+    Together with the time-resampled :func:`pen_shapes`, this is how a letter
+    was drawn: a letter drawn more slowly, or with a longer pause, has a
+    lower or a longer-flat profile, whatever its shape.
 
     Parameters
     ----------
-    n_neighbors : int, default=3
-        Neighbours that vote.
+    X : array-like of shape (n_samples, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Velocity trajectories.
     n_points : int, default=48
-        Points per resampled path (:func:`pen_shapes`).
+        Points per profile, evenly spaced in time over the moving part.
+    channels : tuple of int, default=(0, 1)
+        The two channels that are the x and y velocities.
+    still_speed : float, default=0.001
+        Speed, relative to the peak, at or below which the pen counts as
+        still at the ends (as in :func:`pen_shapes`).
 
     Returns
     -------
-    classifier : sklearn.pipeline.Pipeline
-        ``pen_shapes`` followed by a ``KNeighborsClassifier``; it takes velocity
-        trajectories ``(n_samples, n_channels, n_timesteps)``.
-
-    Examples
-    --------
-    >>> from shiftnmf.datasets import make_motion_primitives
-    >>> from shiftnmf.metrics import pen_shape_classifier
-    >>> data = make_motion_primitives(n_samples=60, n_classes=3, random_state=0)
-    >>> judge = pen_shape_classifier().fit(data.data[:40], data.target[:40])
-    >>> float(judge.score(data.data[40:], data.target[40:])) > 0.5
-    True
-    """
-    return make_pipeline(
-        FunctionTransformer(pen_shapes, kw_args={"n_points": n_points}),
-        KNeighborsClassifier(n_neighbors=n_neighbors),
-    )
-
-
-def _check_features(name, A):
-    A = np.asarray(A, dtype=np.float64)
-    if A.ndim != 2 or A.shape[0] == 0:
-        raise ValueError(f"{name} must be a non-empty 2-D array; got {A.shape}.")
-    if not np.all(np.isfinite(A)):
-        raise ValueError(f"{name} contains NaN or infinity.")
-    return A
-
-
-def _inside_manifold(reference, queries, k):
-    """Whether each query lies within the k-NN radius of some reference point."""
-    within = cdist(reference, reference)
-    # Column k of the sorted distances is the k-th neighbour (column 0 is self).
-    radius = np.sort(within, axis=1)[:, min(k, len(reference) - 1)]
-    return np.any(cdist(queries, reference) <= radius[None, :], axis=1)
-
-
-@validate_params(
-    {
-        "real": ["array-like"],
-        "generated": ["array-like"],
-        "k": [Interval(Integral, 1, None, closed="left")],
-    },
-    prefer_skip_nested_validation=True,
-)
-def precision_recall(real, generated, *, k=3):
-    """Improved precision and recall of generated samples (Kynkäänniemi et al.).
-
-    The manifold of a set is the union of balls around its points, each with
-    the radius of the distance to the point's ``k``-th nearest neighbour in the
-    set. Precision is the fraction of generated points inside the real
-    manifold (are they plausible?), recall the fraction of real points inside
-    the generated manifold (is the variety of the real ones covered?).
-
-    Parameters
-    ----------
-    real : array-like of shape (n_real, n_features)
-        Features of real samples, e.g. :func:`pen_shapes` of one class.
-    generated : array-like of shape (n_generated, n_features)
-        Features of the generated (or reconstructed) samples.
-    k : int, default=3
-        Neighbour that sets each ball's radius.
-
-    Returns
-    -------
-    precision : float
-    recall : float
-
-    References
-    ----------
-    .. [1] T. Kynkäänniemi, T. Karras, S. Laine, J. Lehtinen and T. Aila,
-       "Improved precision and recall metric for assessing generative models",
-       NeurIPS 2019.
+    profiles : ndarray of shape (n_samples, n_points)
+        The speed at each point, divided by the rms distance of the pen's
+        positions over the moving part from their mean (the letter's rms
+        radius). A trajectory that never moves is all zeros.
 
     Examples
     --------
     >>> import numpy as np
-    >>> from shiftnmf.metrics import precision_recall
-    >>> rng = np.random.RandomState(0)
-    >>> real = rng.normal(size=(200, 2))
-    >>> precision_recall(real, real + 10.0)
-    (0.0, 0.0)
+    >>> from shiftnmf.metrics import speed_profiles
+    >>> V = np.zeros((1, 2, 6))
+    >>> V[0, 0, :4] = 1.0  # 4 steps of 1 to the right: rms radius sqrt(2)
+    >>> np.round(speed_profiles(V, n_points=2), 3)
+    array([[0.707, 0.707]])
     """
-    real = _check_features("real", real)
-    generated = _check_features("generated", generated)
-    if real.shape[1] != generated.shape[1]:
+    paths = check_velocities(X, channels=channels)
+    profiles = np.zeros((len(paths), n_points))
+    for i, v in enumerate(paths):
+        steps = _moving_steps(v, still_speed)
+        if steps is None:
+            continue
+        first, last = steps
+        speed = np.hypot(*v[:, first : last + 1])
+        grid = np.linspace(0.0, last - first, n_points)
+        radius = _rms_radius(_moving_points(v, steps))
+        profile = np.interp(grid, np.arange(speed.size), speed)
+        profiles[i] = profile / radius if radius > 0 else 0.0
+    return profiles
+
+
+def _duration_and_length(paths, still_speed):
+    durations, lengths = np.zeros(len(paths)), np.zeros(len(paths))
+    for i, v in enumerate(paths):
+        steps = _moving_steps(v, still_speed)
+        if steps is not None:
+            durations[i] = steps[1] - steps[0] + 1
+            lengths[i] = np.hypot(*v[:, steps[0] : steps[1] + 1]).sum()
+    return durations, lengths
+
+
+def _against_reference(name, values, reference, y, y_reference):
+    """Each sample's value over its reference: paired, or its class's median."""
+    if (y is None) != (y_reference is None):
         raise ValueError(
-            f"real has {real.shape[1]} features and generated {generated.shape[1]}."
+            "Give both y and y_reference (each sample against the median reference "
+            "letter of its class) or neither (sample i against reference i)."
         )
-    precision = float(np.mean(_inside_manifold(real, generated, k)))
-    recall = float(np.mean(_inside_manifold(generated, real, k)))
-    return precision, recall
+    if y is None:
+        if len(values) != len(reference):
+            raise ValueError(
+                f"X has {len(values)} trajectories and reference {len(reference)}; "
+                "paired trajectories must be as many (or give y and y_reference)."
+            )
+        base = reference
+    else:
+        y, y_reference = np.asarray(y), np.asarray(y_reference)
+        for label, array, n in (
+            ("y", y, len(values)),
+            ("y_reference", y_reference, len(reference)),
+        ):
+            if array.shape != (n,):
+                raise ValueError(
+                    f"{label} must have one label per trajectory, shape ({n},); got "
+                    f"{array.shape}."
+                )
+        missing = sorted(set(y.tolist()) - set(y_reference.tolist()))
+        if missing:
+            raise ValueError(
+                f"Classes {missing} of y have no reference letter in y_reference."
+            )
+        medians = {c: np.median(reference[y_reference == c]) for c in np.unique(y)}
+        base = np.array([medians[c] for c in y.tolist()])
+    if np.any(base == 0):
+        raise ValueError(
+            f"A reference has {name} 0 (a pen that never moves); the ratio is "
+            "undefined."
+        )
+    return values / base
+
+
+_RATIO_PARAMS = {
+    "X": ["array-like", list],
+    "reference": ["array-like", list],
+    "y": ["array-like", None],
+    "y_reference": ["array-like", None],
+    **_PEN_PARAMS,
+}
+
+
+@validate_params(_RATIO_PARAMS, prefer_skip_nested_validation=True)
+def duration_ratio(
+    X,
+    reference,
+    *,
+    y=None,
+    y_reference=None,
+    channels=(0, 1),
+    still_speed=STILL_SPEED,
+):
+    """Moving duration of each trajectory over that of its reference.
+
+    The moving duration is the number of steps of the moving part (see
+    :func:`pen_shapes`). A reconstruction that drops a letter's slow strokes
+    at its ends scores below 1.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Velocity trajectories, e.g. reconstructions or generated letters.
+    reference : array-like of shape (n_reference, n_channels, n_timesteps), \
+            or list of (n_channels, T_i) arrays
+        Real trajectories. Without labels, ``reference[i]`` is the original of
+        ``X[i]`` (for reconstructions).
+    y, y_reference : array-like of shape (n_samples,) and (n_reference,), \
+            default=None
+        Classes of ``X`` and of ``reference``: each trajectory is then held
+        against the median duration of the reference letters of its class
+        (for generated letters, which have no original).
+    channels : tuple of int, default=(0, 1)
+        The two channels that are the x and y velocities.
+    still_speed : float, default=0.001
+        Speed, relative to the peak, at or below which the pen counts as
+        still at the ends.
+
+    Returns
+    -------
+    ratios : ndarray of shape (n_samples,)
+        0 for a trajectory that never moves.
+
+    See Also
+    --------
+    path_length_ratio, end_point_error
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import duration_ratio
+    >>> real = np.zeros((1, 2, 20)); real[0, 0, :10] = 1.0
+    >>> short = real.copy(); short[0, 0, 8:] = 0.0  # stops 2 steps early
+    >>> duration_ratio(short, real)
+    array([0.8])
+    """
+    values, _ = _duration_and_length(
+        check_velocities(X, channels=channels), still_speed
+    )
+    reference, _ = _duration_and_length(
+        check_velocities(reference, "reference", channels=channels), still_speed
+    )
+    return _against_reference("duration", values, reference, y, y_reference)
+
+
+@validate_params(_RATIO_PARAMS, prefer_skip_nested_validation=True)
+def path_length_ratio(
+    X,
+    reference,
+    *,
+    y=None,
+    y_reference=None,
+    channels=(0, 1),
+    still_speed=STILL_SPEED,
+):
+    """Length of each pen path over that of its reference.
+
+    The length is the sum of the pen's speeds over the moving part: the ink a
+    letter takes. Short strokes and missing parts score below 1, overshoots
+    and jitter above.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Velocity trajectories, e.g. reconstructions or generated letters.
+    reference : array-like of shape (n_reference, n_channels, n_timesteps), \
+            or list of (n_channels, T_i) arrays
+        Real trajectories. Without labels, ``reference[i]`` is the original of
+        ``X[i]``.
+    y, y_reference : array-like of shape (n_samples,) and (n_reference,), \
+            default=None
+        Classes of ``X`` and of ``reference``: each trajectory is then held
+        against the median length of the reference letters of its class.
+    channels : tuple of int, default=(0, 1)
+        The two channels that are the x and y velocities.
+    still_speed : float, default=0.001
+        Speed, relative to the peak, at or below which the pen counts as
+        still at the ends.
+
+    Returns
+    -------
+    ratios : ndarray of shape (n_samples,)
+        0 for a trajectory that never moves.
+
+    See Also
+    --------
+    duration_ratio, end_point_error
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import path_length_ratio
+    >>> real = np.zeros((2, 2, 5)); real[:, 0, :4] = 1.0
+    >>> generated = np.zeros((1, 2, 5)); generated[0, 1, :3] = -1.0
+    >>> path_length_ratio(generated, real, y=["a"], y_reference=["a", "a"])
+    array([0.75])
+    """
+    _, values = _duration_and_length(
+        check_velocities(X, channels=channels), still_speed
+    )
+    _, reference = _duration_and_length(
+        check_velocities(reference, "reference", channels=channels), still_speed
+    )
+    return _against_reference("path length", values, reference, y, y_reference)
 
 
 @validate_params(
     {
-        "generated": ["array-like"],
-        "train": ["array-like"],
-        "test": ["array-like"],
-        "quantile": [Interval(Real, 0, 1, closed="neither")],
+        "X": ["array-like", list],
+        "reference": ["array-like", list],
+        **_PEN_PARAMS,
     },
     prefer_skip_nested_validation=True,
 )
-def copy_rate(generated, train, test, *, quantile=0.05):
-    """Fraction of generated samples that are near-copies of training samples.
+def end_point_error(X, reference, *, channels=(0, 1), still_speed=STILL_SPEED):
+    """Distance between the pen's end points, in units of the letter's size.
 
-    A generated sample is a near-copy when it is closer to its nearest training
-    sample than a fraction ``1 - quantile`` of new real samples (``test``) are
-    to theirs. New handwriting itself scores about ``quantile``; a model that
-    replays its training letters scores near 1.
+    Both pens start at the origin; the end point is where each stops, the sum
+    of all its velocities (movement after a letter's end included). The unit
+    is the reference letter's rms radius: the root-mean-square distance of its
+    pen positions over the moving part from their mean.
 
     Parameters
     ----------
-    generated, train, test : array-like of shape (n, n_features)
-        Features (e.g. :func:`pen_shapes`) of one class's generated, training
-        and held-out real samples.
-    quantile : float, default=0.05
-        Quantile of the test samples' distances that sets the threshold.
+    X : array-like of shape (n_samples, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Velocity trajectories, e.g. reconstructions.
+    reference : array-like of the same number of trajectories
+        The originals: ``reference[i]`` is the letter that ``X[i]`` stands for.
+    channels : tuple of int, default=(0, 1)
+        The two channels that are the x and y velocities.
+    still_speed : float, default=0.001
+        Speed, relative to the peak, at or below which the pen counts as
+        still at the ends (it sets the moving part that the radius is taken
+        over).
 
     Returns
     -------
-    rate : float
+    errors : ndarray of shape (n_samples,)
+        0 where the pen ends where the reference's does.
+
+    See Also
+    --------
+    duration_ratio, path_length_ratio
 
     Examples
     --------
     >>> import numpy as np
-    >>> from shiftnmf.metrics import copy_rate
-    >>> rng = np.random.RandomState(0)
-    >>> train, test = rng.normal(size=(100, 3)), rng.normal(size=(100, 3))
-    >>> copy_rate(train[:20], train, test)
-    1.0
+    >>> from shiftnmf.metrics import end_point_error
+    >>> real = np.zeros((1, 2, 6)); real[0, 0, :4] = 1.0  # rms radius sqrt(2)
+    >>> off = real.copy(); off[0, 1, 0] = np.sqrt(2)  # ends sqrt(2) higher
+    >>> np.round(end_point_error(off, real), 6)
+    array([1.])
     """
-    generated = _check_features("generated", generated)
-    train = _check_features("train", train)
-    test = _check_features("test", test)
-    threshold = np.quantile(cdist(test, train).min(axis=1), quantile)
-    return float(np.mean(cdist(generated, train).min(axis=1) < threshold))
-
-
-@validate_params(
-    {"generated": ["array-like"], "real": ["array-like"]},
-    prefer_skip_nested_validation=True,
-)
-def spread_ratio(generated, real):
-    """Mean pairwise distance within ``generated`` over that within ``real``.
-
-    1 means as varied as the real samples, 0 identical samples; well above 1
-    usually means malformed ones.
-
-    Parameters
-    ----------
-    generated, real : array-like of shape (n, n_features), n >= 2
-        Features of one class's generated and real samples.
-
-    Returns
-    -------
-    ratio : float
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from shiftnmf.metrics import spread_ratio
-    >>> real = np.random.RandomState(0).normal(size=(50, 2))
-    >>> round(spread_ratio(0.5 * real, real), 6)
-    0.5
-    """
-    generated = _check_features("generated", generated)
-    real = _check_features("real", real)
-    if len(generated) < 2 or len(real) < 2:
-        raise ValueError("spread_ratio needs at least 2 samples in each set.")
-    return float(pdist(generated).mean() / pdist(real).mean())
+    paths = check_velocities(X, channels=channels)
+    references = check_velocities(reference, "reference", channels=channels)
+    if len(paths) != len(references):
+        raise ValueError(
+            f"X has {len(paths)} trajectories and reference {len(references)}; "
+            "each trajectory needs its own reference."
+        )
+    errors = np.zeros(len(paths))
+    for i, (v, r) in enumerate(zip(paths, references, strict=True)):
+        steps = _moving_steps(r, still_speed)
+        radius = 0.0 if steps is None else _rms_radius(_moving_points(r, steps))
+        if radius == 0:
+            raise ValueError(
+                f"Reference trajectory {i} has no extent (the pen never moves or "
+                "moves along one point); the end-point error is undefined."
+            )
+        errors[i] = np.hypot(*(v.sum(axis=1) - r.sum(axis=1))) / radius
+    return errors
 
 
 @validate_params(
@@ -327,47 +525,3 @@ def speed_after_end(X, lengths):
     after = np.where(np.arange(V.shape[2]) >= lengths[:, None], speed, 0.0)
     peak = speed.max(axis=1)
     return np.divide(after.max(axis=1), peak, out=np.zeros_like(peak), where=peak > 0)
-
-
-@validate_params(
-    {"H": ["array-like"], "radius": [Interval(Integral, 0, None, closed="left")]},
-    prefer_skip_nested_validation=True,
-)
-def event_crowding(H, *, radius=4):
-    """Share of events with another event (any primitive) at most ``radius`` away.
-
-    Parameters
-    ----------
-    H : array-like of shape (n_samples, n_components, n_timesteps)
-        Non-negative activations; an event is a non-zero entry.
-    radius : int, default=4
-        Largest distance, in steps, at which two events count as crowded.
-
-    Returns
-    -------
-    share : float
-        0 for isolated spikes, near 1 for smeared traces (0 with no events).
-
-    Examples
-    --------
-    >>> import numpy as np
-    >>> from shiftnmf.metrics import event_crowding
-    >>> H = np.zeros((1, 2, 30))
-    >>> H[0, 0, [3, 20]] = 1.0
-    >>> H[0, 1, 5] = 1.0  # two steps from the first event
-    >>> round(event_crowding(H), 3)
-    0.667
-    """
-    H = np.asarray(H)
-    if H.ndim != 3:
-        raise ValueError(
-            f"H must be 3-D (n_samples, n_components, n_timesteps); got ndim={H.ndim}."
-        )
-    active = H != 0
-    n, _, t = np.nonzero(active)
-    if n.size == 0:
-        return 0.0
-    per_step = np.pad(active.sum(axis=1), ((0, 0), (radius, radius)))
-    window = np.lib.stride_tricks.sliding_window_view(per_step, 2 * radius + 1, axis=1)
-    neighbours = window.sum(axis=2)[n, t] - 1
-    return float(np.mean(neighbours > 0))

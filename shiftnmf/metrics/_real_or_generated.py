@@ -1,0 +1,332 @@
+"""Can a classifier tell generated letters from real ones, or learn from them?"""
+
+from functools import partial
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import clone
+from sklearn.model_selection import StratifiedKFold, cross_val_score
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+from sklearn.utils import check_random_state
+
+from .._sklearn_compat import (
+    HasMethods,
+    Interval,
+    StrOptions,
+    _safe_indexing,
+    validate_params,
+)
+from ._judges import pen_shape_classifier
+from ._pen_space import pen_shapes, speed_profiles
+
+
+def _time_and_speed(X):
+    return np.hstack([pen_shapes(X), speed_profiles(X)])
+
+
+_FEATURES = {
+    "arc": partial(pen_shapes, resample="arc"),
+    "time": pen_shapes,
+    "time+speed": _time_and_speed,
+}
+
+
+def _labels(name, y, n_samples):
+    y = np.asarray(y)
+    if y.shape != (n_samples,):
+        raise ValueError(
+            f"{name} must have one label per trajectory, shape ({n_samples},); got "
+            f"{y.shape}."
+        )
+    return y
+
+
+def _features(features, X, name):
+    F = np.asarray(_FEATURES.get(features, features)(X), dtype=np.float64)
+    if F.ndim != 2 or F.shape[0] != len(X):
+        raise ValueError(
+            f"features must map the {len(X)} trajectories of {name} to a 2-D array "
+            f"with one row each; got shape {F.shape}."
+        )
+    if not np.all(np.isfinite(F)):
+        raise ValueError(f"The features of {name} contain NaN or infinity.")
+    return F
+
+
+def _balanced_halves(y_real, y_generated, paired, rng):
+    """Indices of as many real as generated samples, class by class."""
+    keep_real, keep_generated = [], []
+    for c in np.unique(y_real):
+        real = np.flatnonzero(y_real == c)
+        generated = np.flatnonzero(y_generated == c)
+        if paired:
+            # generated[i] stands for real[i]: half the class keeps its real
+            # letters, the other half its generated ones, so no real letter
+            # meets its own copy.
+            order = rng.permutation(real)
+            half = len(order) // 2
+            keep_real.append(order[:half])
+            keep_generated.append(order[half : 2 * half])
+        else:
+            n = min(len(real), len(generated))
+            keep_real.append(rng.choice(real, n, replace=False))
+            keep_generated.append(rng.choice(generated, n, replace=False))
+    return np.concatenate(keep_real), np.concatenate(keep_generated)
+
+
+@validate_params(
+    {
+        "real": ["array-like", list],
+        "generated": ["array-like", list],
+        "features": [StrOptions(set(_FEATURES)), callable],
+        "estimator": [HasMethods(["fit", "predict"]), None],
+        "cv": [Interval(Integral, 2, None, closed="left")],
+        "paired": ["boolean"],
+        "y_real": ["array-like", None],
+        "y_generated": ["array-like", None],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def discriminative_score(
+    real,
+    generated,
+    *,
+    features="arc",
+    estimator=None,
+    cv=5,
+    paired=False,
+    y_real=None,
+    y_generated=None,
+    random_state=0,
+):
+    """How well a classifier tells generated letters from real ones.
+
+    The post-hoc discriminator of TimeGAN [1]_: a classifier is
+    cross-validated on as many real as generated samples, labelled by where
+    they come from, and the score is ``|accuracy - 0.5|``. 0 means it cannot
+    tell them apart, 0.5 that it always can.
+
+    The two sets must be unpaired. When ``generated[i]`` is a reconstruction
+    or a copy of ``real[i]``, a real letter and its own copy would both be in
+    the data: a nearest-neighbour discriminator then finds each letter's copy
+    and errs, and the score looks better than it is. With ``paired=True``,
+    each class is split at random in two halves, one that keeps its real
+    letters and one that keeps its generated ones.
+
+    Parameters
+    ----------
+    real : array-like of shape (n_real, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Real velocity trajectories.
+    generated : array-like of shape (n_generated, n_channels, n_timesteps), \
+            or list of (n_channels, T_i) arrays
+        Generated (or reconstructed) trajectories.
+    features : {"arc", "time", "time+speed"} or callable, default="arc"
+        What the classifier sees: the pen path resampled in arc length (the
+        drawn shape, :func:`pen_shapes`), resampled in time, or resampled in
+        time followed by :func:`speed_profiles` (how it was drawn). A callable
+        maps trajectories to a 2-D array of one row per trajectory.
+    estimator : classifier, default=None
+        Cloned for each fold; None is ``StandardScaler`` followed by an RBF
+        ``SVC``.
+    cv : int, default=5
+        Folds of the stratified, shuffled cross-validation.
+    paired : bool, default=False
+        Whether ``generated[i]`` is a copy or reconstruction of ``real[i]``
+        (the two sets are then as long, with the same labels); see above.
+    y_real, y_generated : array-like of shape (n_real,) and (n_generated,), \
+            default=None
+        Classes of the samples. With them, both sets are cut to the same
+        number of samples in each class, so that the share of each class does
+        not give the generated ones away. Both sets need the same classes.
+    random_state : int, RandomState instance or None, default=0
+        Seeds the balancing, the halves and the folds; the default makes the
+        score reproducible.
+
+    Returns
+    -------
+    score : float
+        ``|accuracy - 0.5|``, in [0, 0.5].
+
+    See Also
+    --------
+    train_synthetic_test_real : Whether generated letters teach a classifier.
+
+    References
+    ----------
+    .. [1] J. Yoon, D. Jarrett and M. van der Schaar, "Time-series generative
+       adversarial networks", NeurIPS 2019.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.metrics import discriminative_score
+    >>> real = make_motion_primitives(n_samples=200, n_classes=4, random_state=0).data
+    >>> discriminative_score(real[:100], real[100:]) < 0.1
+    True
+    >>> discriminative_score(real[:100], real[100:, :, ::-1])
+    0.5
+
+    Two halves of the real samples cannot be told apart; samples drawn
+    backwards always can.
+    """
+    F_real = _features(features, real, "real")
+    F_generated = _features(features, generated, "generated")
+    if F_real.shape[1] != F_generated.shape[1]:
+        raise ValueError(
+            f"The features of real have {F_real.shape[1]} columns and those of "
+            f"generated {F_generated.shape[1]}."
+        )
+    if (y_real is None) != (y_generated is None):
+        raise ValueError("Give both y_real and y_generated, or neither.")
+    if y_real is None:
+        y_real, y_generated = np.zeros(len(F_real)), np.zeros(len(F_generated))
+    y_real = _labels("y_real", y_real, len(F_real))
+    y_generated = _labels("y_generated", y_generated, len(F_generated))
+    if paired and not np.array_equal(y_real, y_generated):
+        raise ValueError(
+            "With paired=True, generated[i] stands for real[i]: the sets must be "
+            f"as long (got {len(y_real)} and {len(y_generated)}) with the same labels."
+        )
+    if set(y_real.tolist()) != set(y_generated.tolist()):
+        raise ValueError(
+            "real and generated must hold the same classes; only in real: "
+            f"{sorted(set(y_real.tolist()) - set(y_generated.tolist()))}, only in "
+            f"generated: {sorted(set(y_generated.tolist()) - set(y_real.tolist()))}."
+        )
+    rng = check_random_state(random_state)
+    keep_real, keep_generated = _balanced_halves(y_real, y_generated, paired, rng)
+    if len(keep_real) < cv:
+        raise ValueError(
+            f"Only {len(keep_real)} samples of each kind are left after balancing; "
+            f"{cv}-fold cross-validation needs at least {cv}."
+        )
+    F = np.vstack([F_real[keep_real], F_generated[keep_generated]])
+    source = np.repeat([0, 1], [len(keep_real), len(keep_generated)])
+    if estimator is None:
+        estimator = make_pipeline(StandardScaler(), SVC())
+    folds = StratifiedKFold(cv, shuffle=True, random_state=rng)
+    accuracy = cross_val_score(clone(estimator), F, source, cv=folds).mean()
+    return float(abs(accuracy - 0.5))
+
+
+@validate_params(
+    {
+        "generated": ["array-like", list],
+        "y_generated": ["array-like"],
+        "real": ["array-like", list],
+        "y_real": ["array-like"],
+        "real_test": ["array-like", list],
+        "y_real_test": ["array-like"],
+        "estimator": [HasMethods(["fit", "predict"]), None],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def train_synthetic_test_real(
+    generated,
+    y_generated,
+    real,
+    y_real,
+    real_test,
+    y_real_test,
+    *,
+    estimator=None,
+    random_state=0,
+):
+    """Accuracy on real letters of a classifier trained on generated ones only.
+
+    Train on synthetic, test on real (TSTR [1]_, or the classification
+    accuracy score of class-conditional generation [2]_): the letters of each
+    class must be as varied and as recognisable as real ones for a classifier
+    trained on them to recognise real letters. Beside it, the same classifier
+    trained on as many real letters (TRTR) gives the score to reach.
+
+    In each class, both training sets hold as many letters: the smaller of
+    the generated and real counts, drawn at random.
+
+    Parameters
+    ----------
+    generated : array-like of shape (n_generated, n_channels, n_timesteps), \
+            or list of (n_channels, T_i) arrays
+        Generated trajectories.
+    y_generated : array-like of shape (n_generated,)
+        The class each was generated for.
+    real, y_real : array-like
+        Real training trajectories and their classes (those the generator was
+        fitted on, or others).
+    real_test, y_real_test : array-like
+        Held-out real trajectories and their classes, which neither
+        classifier sees in training. Every class must have generated and
+        real training letters.
+    estimator : classifier, default=None
+        Takes velocity trajectories; cloned for each training set. None is
+        ``pen_shape_classifier()`` (3 nearest neighbours on time-resampled
+        pen paths).
+    random_state : int, RandomState instance or None, default=0
+        Seeds which letters make up the training sets.
+
+    Returns
+    -------
+    tstr : float
+        Accuracy on ``real_test`` after training on generated letters.
+    trtr : float
+        Accuracy on ``real_test`` after training on as many real letters.
+
+    See Also
+    --------
+    discriminative_score : Whether generated letters can be told from real ones.
+
+    References
+    ----------
+    .. [1] C. Esteban, S. L. Hyland and G. Rätsch, "Real-valued (medical) time
+       series generation with recurrent conditional GANs", arXiv:1706.02633,
+       2017.
+    .. [2] S. Ravuri and O. Vinyals, "Classification accuracy score for
+       conditional generative models", NeurIPS 2019.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.metrics import train_synthetic_test_real
+    >>> data = make_motion_primitives(n_samples=150, n_classes=3, random_state=0)
+    >>> X, y = data.data, data.target
+    >>> tstr, trtr = train_synthetic_test_real(
+    ...     X[:50], y[:50], X[50:100], y[50:100], X[100:], y[100:]
+    ... )
+    >>> tstr, trtr
+    (1.0, 1.0)
+
+    Here the "generated" letters are real ones, and as good to learn from.
+    """
+    y_generated = _labels("y_generated", y_generated, len(generated))
+    y_real = _labels("y_real", y_real, len(real))
+    y_real_test = _labels("y_real_test", y_real_test, len(real_test))
+    for name, y in (("generated", y_generated), ("real", y_real)):
+        missing = sorted(set(y_real_test.tolist()) - set(y.tolist()))
+        if missing:
+            raise ValueError(
+                f"Classes {missing} of y_real_test have no {name} training letters."
+            )
+    rng = check_random_state(random_state)
+    keep_generated, keep_real = [], []
+    for c in np.unique(y_generated):
+        generated_c = np.flatnonzero(y_generated == c)
+        real_c = np.flatnonzero(y_real == c)
+        n = min(len(generated_c), len(real_c))
+        keep_generated.append(rng.choice(generated_c, n, replace=False))
+        keep_real.append(rng.choice(real_c, n, replace=False))
+    if estimator is None:
+        estimator = pen_shape_classifier()
+    scores = []
+    for X, y, keep in (
+        (generated, y_generated, np.concatenate(keep_generated)),
+        (real, y_real, np.concatenate(keep_real)),
+    ):
+        model = clone(estimator).fit(_safe_indexing(X, keep), y[keep])
+        scores.append(float(np.mean(model.predict(real_test) == y_real_test)))
+    return scores[0], scores[1]
