@@ -1,39 +1,59 @@
 """Are reconstructed letters still the letters? The lower layer judged in pen space.
 
-Fits ``ShiftSemiNMF(n_components=20)`` with each configuration below on the 1422
-letters of the official UEA training split (x and y velocity), encodes and
-reconstructs the 1436 test letters and the training letters, and prints per
-configuration:
+Fits ``ShiftSemiNMF(n_components=20)`` with each configuration asked for on the
+1422 letters of the official UEA training split (x and y velocity), encodes
+and reconstructs the 1436 test letters and the training letters, and judges
+them with :mod:`shiftnmf.metrics` (every measure over the moving part, from the
+first to the last step faster than 0.1 % of the peak speed; nothing trimmed).
+
+The first table is recognition: the share of test letters that each of the
+four judges of :func:`shiftnmf.metrics.pen_shape_judges` (3-NN and RBF-SVM on
+pen paths resampled in time and in arc length), trained on the real training
+letters only, assigns to their class, overall and for the worst class. Its
+first row is the real test letters, the ceiling.
+
+The second table, one row per configuration (its first row: real letters,
+where a measure has a real reference):
 
 * ``events``: events (non-zero codes) per test letter; ``crowd``: share of
-  events with another event, of any primitive, less than 5 steps away (the
+  events with another event, of any primitive, at most 4 steps away (the
   spikes should stay isolated spikes);
 * ``vel err`` and ``pos err``: relative squared error ``||V - R||^2 / ||V||^2``
   of the test letters' velocities, and the same of their pen paths (the time
   integral of both, over the whole padded window, so that movement after a
   letter's end counts);
-* ``end``: for the median test letter, the largest reconstructed speed after the
-  letter's true end over its peak speed (:func:`shiftnmf.metrics.speed_after_end`);
-* ``recog`` and ``worst``: the share of reconstructed test letters that a
-  pen-shape classifier trained on real training letters only recognises
-  (:func:`shiftnmf.metrics.pen_shape_classifier`, 3 neighbours on 48 points along
-  the path), overall and for the worst class; the same classifier on the real
-  test letters is the ceiling, printed first;
+* ``after``: for the median test letter, the largest reconstructed speed after
+  the letter's true end over its peak speed
+  (:func:`~shiftnmf.metrics.speed_after_end`);
+* ``end med`` and ``end p90``: median and 90th percentile of the end-point
+  error (:func:`~shiftnmf.metrics.end_point_error`, in units of the letter's
+  rms radius);
+* ``dur`` and ``len``: the moving duration and path length of each
+  reconstruction over its original's (:func:`~shiftnmf.metrics.duration_ratio`,
+  :func:`~shiftnmf.metrics.path_length_ratio`): the median over classes of
+  each class's median, and the class furthest from 1;
 * ``prec`` and ``recall``: improved precision and recall
-  (:func:`shiftnmf.metrics.precision_recall`, k = 3) of the reconstructed
-  training letters against the real test letters, per class, averaged over
-  classes (real training letters against the same: the ceiling);
+  (:func:`~shiftnmf.metrics.precision_recall`, k = 3, time-resampled pen
+  shapes) of the reconstructed training letters against the real test
+  letters, per class, averaged over classes (real: the real training letters);
+* ``disc arc`` and ``disc t+s``: :func:`~shiftnmf.metrics.discriminative_score`
+  of the reconstructed test letters against the real ones, on arc-length pen
+  shapes and on time-resampled shapes with the speed profile (paired: each
+  class split in halves, so that no real letter meets its own
+  reconstruction); 0 means indistinguishable, 0.5 always told apart (real:
+  the real training against the real test letters);
 * ``fit s`` and ``s/iter``: fitting time and time per iteration.
 
 Run from the repository root, with the shared copy of the data::
 
     python benchmarks/bench_reconstruction.py \\
-        --data-home ../shared/data/character_trajectories/uea
+        --data-home ../shared/data/character_trajectories/uea --per-class
 
-``--configs`` picks configurations by name (default: all, about 20 s each on
-this 2-core machine); ``--per-class`` prints the recognition of every class for
-the first one, beside that of the real test letters of the class. Everything
-is seeded (``random_state=0``).
+``--configs`` picks configurations by name (default: ``default``; ``all`` runs
+every one, about 20 s each on a 2-core machine); ``--per-class`` prints, for
+the first one, every class's recognition by each judge beside that of the
+real test letters of the class, and its median ratios and end-point error.
+Everything is seeded (``random_state=0``).
 """
 
 import argparse
@@ -49,10 +69,15 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from shiftnmf import ShiftSemiNMF, velocity_to_position  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
+    discriminative_score,
+    duration_ratio,
+    end_point_error,
     event_crowding,
-    pen_shape_classifier,
+    path_length_ratio,
+    pen_shape_judges,
     pen_shapes,
     precision_recall,
+    recognition,
     speed_after_end,
 )
 
@@ -95,7 +120,7 @@ CONFIGS = {
 }
 
 
-def evaluate(name, params, train, test, judge):
+def evaluate(name, params, train, test, judges):
     model = ShiftSemiNMF(**{"n_components": 20, "random_state": 0, **params})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -104,84 +129,142 @@ def evaluate(name, params, train, test, judge):
         fit_time = time.perf_counter() - start
     H = model.transform(test.data)
     R = model.inverse_transform(H)
-    V = test.data
+    V, y = test.data, test.target
     P, P_hat = velocity_to_position(V), velocity_to_position(R)
-    correct = judge.predict(R) == test.target
-    per_class = np.array([correct[test.target == c].mean() for c in train.target_names])
     R_train = model.inverse_transform(model.transform(train.data))
-    pr = class_precision_recall(R_train, train.target, test)
+    end = end_point_error(R, V)
     return dict(
         name=name,
+        recognition=recognition(judges, R, y),
         events=float((H > 0).sum(axis=(1, 2)).mean()),
         crowd=event_crowding(H),
         vel=float(np.sum((V - R) ** 2) / np.sum(V**2)),
         pos=float(np.sum((P - P_hat) ** 2) / np.sum(P**2)),
-        end=float(np.median(speed_after_end(R, test.lengths))),
-        recog=float(correct.mean()),
-        worst=float(per_class.min()),
-        worst_class=train.target_names[per_class.argmin()],
-        per_class=per_class,
-        prec=pr[0],
-        recall=pr[1],
+        after=float(np.median(speed_after_end(R, test.lengths))),
+        end=end,
+        end_per_class=class_medians(end, y),
+        duration=class_medians(duration_ratio(R, V), y),
+        length=class_medians(path_length_ratio(R, V), y),
+        pr=strict_precision_recall(R_train, train.target, test),
+        disc=discrimination(V, R, y, paired=True),
         fit=fit_time,
         per_iter=fit_time / model.n_iter_,
     )
 
 
-def class_precision_recall(X, y, test):
-    """Mean over classes of the precision and recall of X against real test letters."""
-    shapes, real = pen_shapes(X), pen_shapes(test.data)
-    scores = [
-        precision_recall(real[test.target == c], shapes[y == c], k=3)
-        for c in np.unique(test.target)
+def class_medians(values, y):
+    """The median of ``values`` in each class, in the order of ``np.unique(y)``."""
+    return np.array([np.median(values[y == c]) for c in np.unique(y)])
+
+
+def strict_precision_recall(X, y, test):
+    """Precision and recall of X against the real test letters, class by class."""
+    return precision_recall(
+        pen_shapes(test.data), pen_shapes(X), y_real=test.target, y_generated=y
+    )
+
+
+def discrimination(real, other, y, *, y_other=None, paired=False):
+    """Discriminative scores on arc-length shapes and on time shapes and speeds."""
+    return tuple(
+        discriminative_score(
+            real,
+            other,
+            features=features,
+            paired=paired,
+            y_real=y,
+            y_generated=y if y_other is None else y_other,
+        )
+        for features in ("arc", "time+speed")
+    )
+
+
+def _furthest_from_one(medians, classes):
+    worst = np.argmax(np.abs(medians - 1))
+    return f"{np.median(medians):4.2f} {classes[worst]} {medians[worst]:4.2f}"
+
+
+def _recognition_line(label, scores, classes):
+    cells = [
+        f"{overall:5.3f} {classes[per_class.argmin()]} {per_class.min():4.2f}"
+        for overall, per_class in scores.values()
     ]
-    return tuple(float(v) for v in np.mean(scores, axis=0))
+    return f"{label:<22} " + "  ".join(f"{cell:>12}" for cell in cells)
 
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--data-home", default=None, help="folder of the data set")
-    parser.add_argument("--configs", nargs="*", default=list(CONFIGS))
+    parser.add_argument(
+        "--configs", nargs="*", default=["default"], help="names, or 'all'"
+    )
     parser.add_argument("--per-class", action="store_true")
     args = parser.parse_args(argv)
-    unknown = sorted(set(args.configs) - set(CONFIGS))
+    configs = list(CONFIGS) if args.configs == ["all"] else args.configs
+    unknown = sorted(set(configs) - set(CONFIGS))
     if unknown:
         parser.error(f"unknown configurations {unknown}; known: {list(CONFIGS)}")
 
     train = fetch_character_trajectories(subset="train", data_home=args.data_home)
     test = fetch_character_trajectories(subset="test", data_home=args.data_home)
-    judge = pen_shape_classifier().fit(train.data, train.target)
-    ceiling = judge.score(test.data, test.target)
-    real_correct = judge.predict(test.data) == test.target
-    real_per_class = [real_correct[test.target == c].mean() for c in train.target_names]
-    real_pr = class_precision_recall(train.data, train.target, test)
+    classes = np.unique(test.target)
+    judges = pen_shape_judges()
+    for judge in judges.values():
+        judge.fit(train.data, train.target)
+    real = recognition(judges, test.data, test.target)
+    rows = [evaluate(name, CONFIGS[name], train, test, judges) for name in configs]
+
+    print("Test letters recognised by judges trained on real training letters")
     print(
-        f"real test letters recognised {ceiling:.3f}; real training letters as "
-        f"samples: precision {real_pr[0]:.2f}, recall {real_pr[1]:.2f}"
+        f"(overall, worst class):\n{'':<22} "
+        + "  ".join(f"{name:>12}" for name in judges)
     )
-    header = (
-        f"{'configuration':<20} {'events':>6} {'crowd':>5} {'vel err':>7} "
-        f"{'pos err':>7} {'end':>5} {'recog':>5} {'worst':>9} {'prec':>4} "
-        f"{'recall':>6} {'fit s':>5} {'s/iter':>6}"
+    print(_recognition_line("real test letters", real, classes))
+    for row in rows:
+        print(_recognition_line(row["name"], row["recognition"], classes))
+
+    real_pr = strict_precision_recall(train.data, train.target, test)
+    real_disc = discrimination(test.data, train.data, test.target, y_other=train.target)
+    print(
+        f"\n{'configuration':<22} {'events':>6} {'crowd':>5} {'vel err':>7} "
+        f"{'pos err':>7} {'after':>5} {'end med':>7} {'end p90':>7} "
+        f"{'dur (worst)':>13} {'len (worst)':>13} {'prec':>4} {'recall':>6} "
+        f"{'disc arc':>8} {'disc t+s':>8} {'fit s':>5} {'s/iter':>6}"
     )
-    print(header)
-    first = None
-    for name in args.configs:
-        row = evaluate(name, CONFIGS[name], train, test, judge)
-        first = first or row
+    print(
+        f"{'real letters':<22} {'':>6} {'':>5} {'':>7} {'':>7} {'':>5} {'':>7} "
+        f"{'':>7} {'':>13} {'':>13} {real_pr[0]:4.2f} {real_pr[1]:6.2f} "
+        f"{real_disc[0]:8.3f} {real_disc[1]:8.3f}"
+    )
+    for row in rows:
         print(
-            f"{name:<20} {row['events']:6.2f} {row['crowd']:5.2f} {row['vel']:7.3f} "
-            f"{row['pos']:7.3f} {row['end']:5.3f} {row['recog']:5.3f} "
-            f"{row['worst']:5.2f} ({row['worst_class']}) {row['prec']:4.2f} "
-            f"{row['recall']:6.2f} {row['fit']:5.1f} {row['per_iter']:6.3f}",
-            flush=True,
+            f"{row['name']:<22} {row['events']:6.2f} {row['crowd']:5.2f} "
+            f"{row['vel']:7.3f} {row['pos']:7.3f} {row['after']:5.3f} "
+            f"{np.median(row['end']):7.2f} {np.quantile(row['end'], 0.9):7.2f} "
+            f"{_furthest_from_one(row['duration'], classes):>13} "
+            f"{_furthest_from_one(row['length'], classes):>13} "
+            f"{row['pr'][0]:4.2f} {row['pr'][1]:6.2f} {row['disc'][0]:8.3f} "
+            f"{row['disc'][1]:8.3f} {row['fit']:5.1f} {row['per_iter']:6.3f}"
         )
     if args.per_class:
-        print(f"recognised per class ({first['name']}; real test letters):")
-        for c, value, real in zip(
-            train.target_names, first["per_class"], real_per_class, strict=True
-        ):
-            print(f"  {c}: {value:.2f} ({real:.2f})")
+        first = rows[0]
+        print(
+            f"\nPer class ({first['name']}): recognised by each judge (real test "
+            "letters in brackets); medians of the duration and path-length "
+            "ratios and of the end-point error"
+        )
+        print(
+            "     " + "".join(f"{name:>13}" for name in judges) + "   dur   len   end"
+        )
+        for i, c in enumerate(classes):
+            cells = "".join(
+                f"{first['recognition'][name][1][i]:6.2f} ({real[name][1][i]:4.2f})"
+                for name in judges
+            )
+            print(
+                f"  {c}: {cells} {first['duration'][i]:5.2f} {first['length'][i]:5.2f}"
+                f" {first['end_per_class'][i]:5.2f}"
+            )
 
 
 if __name__ == "__main__":
