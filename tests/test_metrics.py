@@ -1,5 +1,6 @@
 import numpy as np
 import pytest
+from sklearn.base import BaseEstimator, ClassifierMixin
 
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.metrics import (
@@ -440,3 +441,40 @@ def test_per_class_precision_recall_is_the_mean_over_classes():
         precision_recall(real, generated, y_real=y)
     with pytest.raises(ValueError, match="at least 2"):
         precision_recall(real, generated[:101], y_real=y, y_generated=y[:101])
+
+
+class _ClassMajority(ClassifierMixin, BaseEstimator):
+    """Predicts the commoner label among training samples of the same class.
+
+    It knows only the class (the first feature), never whether a sample is
+    real: any accuracy other than 0.5 is an artefact of the folds.
+    """
+
+    def fit(self, X, y):
+        self.classes_ = np.unique(y)
+        self.share_ = {c: np.mean(y[X[:, 0] == c]) for c in np.unique(X[:, 0])}
+        return self
+
+    def predict(self, X):
+        return np.array([int(self.share_.get(c, 0.5) > 0.5) for c in X[:, 0]])
+
+
+def test_discriminative_folds_balance_each_class():
+    y = np.tile(np.arange(20), 20)
+    X = np.random.default_rng(9).standard_normal((400, 2, 6))
+    real, generated = slice(0, 200), slice(200, 400)
+
+    def score(**labels):
+        return discriminative_score(
+            X[real],
+            X[generated],
+            features=lambda V: np.round(V[:, 0, :1]),
+            estimator=_ClassMajority(),
+            **labels,
+        )
+
+    X[:, 0, 0] = y  # the class, and nothing about real or generated
+    # Folds balanced in real/generated alone leave some classes mostly real
+    # in training when their test letters are mostly generated, and back.
+    assert score() > 0.1
+    assert score(y_real=y[real], y_generated=y[generated]) == 0.0

@@ -139,9 +139,14 @@ def discriminative_score(
         (the two sets are then as long, with the same labels); see above.
     y_real, y_generated : array-like of shape (n_real,) and (n_generated,), \
             default=None
-        Classes of the samples. With them, both sets are cut to the same
-        number of samples in each class, so that the share of each class does
-        not give the generated ones away. Both sets need the same classes.
+        Classes of the samples; give them whenever the samples have classes.
+        Both sets are then cut to the same number of samples in each class,
+        so that the share of each class does not give the generated ones
+        away, and every fold holds as many real as generated samples of each
+        class. Without that, a fold that tests more real letters of a class
+        trains on more generated ones of it, a discriminator that merely
+        recognises the class is wrong more often than chance, and real letters
+        against real letters score above 0. Both sets need the same classes.
     random_state : int, RandomState instance or None, default=0
         Seeds the balancing, the halves and the folds; the default makes the
         score reproducible.
@@ -207,10 +212,16 @@ def discriminative_score(
         )
     F = np.vstack([F_real[keep_real], F_generated[keep_generated]])
     source = np.repeat([0, 1], [len(keep_real), len(keep_generated)])
+    # Folds balanced in every (class, source) pair: with folds balanced in the
+    # source alone, a test fold that takes more real letters of a class leaves
+    # more generated ones of it in training, and a classifier that only knows
+    # the class is then wrong more often than chance.
+    labels = np.concatenate([y_real[keep_real], y_generated[keep_generated]])
+    strata = 2 * np.unique(labels, return_inverse=True)[1] + source
+    folds = StratifiedKFold(cv, shuffle=True, random_state=rng).split(F, strata)
     if estimator is None:
         estimator = make_pipeline(StandardScaler(), SVC())
-    folds = StratifiedKFold(cv, shuffle=True, random_state=rng)
-    accuracy = cross_val_score(clone(estimator), F, source, cv=folds).mean()
+    accuracy = cross_val_score(clone(estimator), F, source, cv=list(folds)).mean()
     return float(abs(accuracy - 0.5))
 
 
