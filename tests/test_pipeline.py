@@ -160,7 +160,7 @@ class _NoInverse:
         (
             lambda pipe: pipe[:-1],
             ValueError,
-            "last step must be a WritingModeSampler or an IntegrateFire",
+            "last step must be a sampler of codes",
         ),
         (lambda pipe: pipe[1:], ValueError, "has no ShiftSemiNMF"),
         (

@@ -1,18 +1,16 @@
 """One call from a fitted pipeline to new trajectories of a chosen class."""
 
+import inspect
+
 from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import StrOptions, validate_params
 from ..primitives import ShiftSemiNMF
-from ..timing import ActivityAligner
-from ._integrate_fire_sampler import IntegrateFireSampler
-from ._mode_sampler import WritingModeSampler
+from ._registry import DEFAULT_GENERATOR, GENERATORS, sampler_names
 
 __all__ = ["generate", "make_generator"]
-
-_SAMPLERS = (WritingModeSampler, IntegrateFireSampler)
 
 # The paper's generation layer (Sec. 3.2-3.3): alignment by plain gradient
 # ascent from the identity on the unsmoothed intensity, eq. 9 once more on the
@@ -33,21 +31,21 @@ PAPER_SAMPLER = {
 
 @validate_params(
     {
-        "generator": [StrOptions({"modes", "paper", "neighbourhoods"})],
+        "generator": [StrOptions(set(GENERATORS))],
         "primitives": [ShiftSemiNMF, None],
         "random_state": ["random_state"],
     },
     prefer_skip_nested_validation=True,
 )
-def make_generator(generator="modes", *, primitives=None, random_state=None):
+def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state=None):
     """A generative pipeline: primitives, alignment and a sampler of events.
 
     Parameters
     ----------
     generator : {"modes", "paper", "neighbourhoods"}, default="modes"
         The timing and generation layers. ``"modes"``: an
-        :class:`ActivityAligner` and a :class:`WritingModeSampler`, the best
-        generator measured. ``"paper"``: the model of the method's paper,
+        :class:`ActivityAligner` and a :class:`WritingModeSampler` (the user
+        guide compares the generators). ``"paper"``: the model of the method's paper,
         an :class:`ActivityAligner` configured as its Sec. 3.2 describes and an
         :class:`IntegrateFireSampler` driven by each class's aligned intensity
         (eq. 9-11). ``"neighbourhoods"``: the default aligner and
@@ -74,15 +72,7 @@ def make_generator(generator="modes", *, primitives=None, random_state=None):
     """
     if primitives is None:
         primitives = ShiftSemiNMF(n_components=20, random_state=random_state)
-    if generator == "modes":
-        aligner = ActivityAligner()
-        sampler = WritingModeSampler(random_state=random_state)
-    elif generator == "paper":
-        aligner = ActivityAligner(**PAPER_ALIGNER)
-        sampler = IntegrateFireSampler(random_state=random_state, **PAPER_SAMPLER)
-    else:  # "neighbourhoods"
-        aligner = ActivityAligner()
-        sampler = IntegrateFireSampler(random_state=random_state)
+    aligner, sampler = GENERATORS[generator].build(random_state)
     return make_pipeline(primitives, aligner, sampler)
 
 
@@ -161,8 +151,10 @@ def check_generative_pipeline(pipeline):
     """Check that ``pipeline`` can generate, and return its sampler.
 
     A generative pipeline is a fitted :class:`~sklearn.pipeline.Pipeline` whose
-    last step is a :class:`WritingModeSampler` or an
-    :class:`IntegrateFireSampler`, with a :class:`ShiftSemiNMF` before it and
+    last step is a sampler of codes (such as a :class:`WritingModeSampler` or
+    an :class:`IntegrateFireSampler`: any estimator with ``fit(H, y)`` and
+    ``sample(n_samples, y=..., random_state=...)``), with a
+    :class:`ShiftSemiNMF` before it and
     an ``inverse_transform`` on every step between (what :func:`generate`
     needs to turn sampled codes into trajectories).
 
@@ -173,8 +165,8 @@ def check_generative_pipeline(pipeline):
 
     Returns
     -------
-    sampler : WritingModeSampler or IntegrateFireSampler
-        The pipeline's last step.
+    sampler : estimator
+        The pipeline's last step, e.g. a WritingModeSampler.
 
     Raises
     ------
@@ -182,8 +174,7 @@ def check_generative_pipeline(pipeline):
         If ``pipeline`` is not a Pipeline, or a step before the sampler has no
         ``inverse_transform``.
     ValueError
-        If the pipeline does not end in one of the samplers or has no
-        ShiftSemiNMF.
+        If the pipeline does not end in a sampler or has no ShiftSemiNMF.
     sklearn.exceptions.NotFittedError
         If the pipeline is not fitted.
 
@@ -204,11 +195,11 @@ def check_generative_pipeline(pipeline):
         )
     names = [name for name, _ in pipeline.steps]
     sampler = pipeline.steps[-1][1]
-    if not isinstance(sampler, _SAMPLERS):
+    if not is_sampler(sampler):
         raise ValueError(
-            "The pipeline's last step must be a WritingModeSampler or an "
-            "IntegrateFireSampler, which draws the codes; got "
-            f"{names[-1]!r} ({type(sampler).__name__})."
+            "The pipeline's last step must be a sampler of codes, with fit(H, y) "
+            f"and sample(n_samples, y=..., random_state=...), such as a "
+            f"{sampler_names()}; got {names[-1]!r} ({type(sampler).__name__})."
         )
     if not any(isinstance(step, ShiftSemiNMF) for _, step in pipeline.steps[:-1]):
         raise ValueError(
@@ -229,3 +220,16 @@ def check_generative_pipeline(pipeline):
             "This pipeline is not fitted yet; call fit(X, y) on it before generate."
         ) from error
     return sampler
+
+
+def is_sampler(step):
+    """Whether ``step`` keeps the samplers' contract, as :func:`generate` calls it.
+
+    It must take ``fit(H, y)`` and ``sample(n_samples, y=..., random_state=...)``.
+    """
+    try:
+        inspect.signature(step.fit).bind(None, None)
+        inspect.signature(step.sample).bind(1, y=None, random_state=None)
+    except (AttributeError, TypeError, ValueError):
+        return False
+    return True

@@ -1,0 +1,86 @@
+"""The generators of :func:`~shiftnmf.make_generator`, listed once.
+
+Each entry names a generator: the sampler class at the end of its pipeline,
+what builds its aligner and sampler, the types its fitted sampler holds (so
+that :func:`~shiftnmf.persistence.load_model` can trust them in ``.skops``
+files) and a line for help texts. :func:`~shiftnmf.make_generator`, the CLI's
+``--generator`` and :data:`~shiftnmf.persistence.TRUSTED_TYPES` read this
+registry; adding a generator is a sampler module and one entry here.
+"""
+
+from collections.abc import Callable
+from typing import NamedTuple
+
+from ..timing import ActivityAligner
+from ._integrate_fire_sampler import IntegrateFireSampler
+from ._mode_sampler import WritingModeSampler
+from ._writing_modes import Slots
+
+
+class Generator(NamedTuple):
+    """One generator: its sampler, its layers and what loading it must trust."""
+
+    #: The class of the pipeline's last step.
+    sampler: type
+    #: ``build(random_state) -> (aligner, sampler)``, both unfitted.
+    build: Callable
+    #: One line for ``--help`` and error messages.
+    summary: str
+    #: Types other than ``sampler`` that its fitted attributes hold and skops
+    #: does not trust by itself.
+    holds: tuple = ()
+
+
+def _modes(random_state):
+    return ActivityAligner(), WritingModeSampler(random_state=random_state)
+
+
+def _paper(random_state):
+    # The preset is documented beside make_generator, which imports this module.
+    from ._generate import PAPER_ALIGNER, PAPER_SAMPLER
+
+    return (
+        ActivityAligner(**PAPER_ALIGNER),
+        IntegrateFireSampler(random_state=random_state, **PAPER_SAMPLER),
+    )
+
+
+def _neighbourhoods(random_state):
+    return ActivityAligner(), IntegrateFireSampler(random_state=random_state)
+
+
+#: The generators by name; the first is the default.
+GENERATORS = {
+    "modes": Generator(
+        WritingModeSampler, _modes, "the writing-mode sampler", holds=(Slots,)
+    ),
+    "paper": Generator(
+        IntegrateFireSampler, _paper, "the paper's integrate-and-fire model"
+    ),
+    "neighbourhoods": Generator(
+        IntegrateFireSampler,
+        _neighbourhoods,
+        "integrate-and-fire driven by neighbourhoods",
+    ),
+}
+
+DEFAULT_GENERATOR = next(iter(GENERATORS))
+
+
+def type_name(cls):
+    """The dotted name skops lists a class by."""
+    return f"{cls.__module__}.{cls.__qualname__}"
+
+
+def generator_types():
+    """Every sampler class and type they hold, by name, each once and sorted."""
+    types = set()
+    for entry in GENERATORS.values():
+        types.update(type_name(cls) for cls in (entry.sampler, *entry.holds))
+    return tuple(sorted(types))
+
+
+def sampler_names():
+    """``"WritingModeSampler or IntegrateFireSampler"``, for messages."""
+    names = list(dict.fromkeys(entry.sampler.__name__ for entry in GENERATORS.values()))
+    return " or ".join(names)
