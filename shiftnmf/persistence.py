@@ -24,6 +24,7 @@ file or the new one; :func:`load_model` raises :class:`ModelFileError` for any
 file that does not hold a model it can use.
 """
 
+import importlib.util
 import os
 import warnings
 from pathlib import Path
@@ -33,6 +34,9 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import InconsistentVersionWarning
 
 from ._files import atomic_write
+from .generation._registry import generator_types, type_name
+from .primitives import ShiftSemiNMF
+from .timing import ActivityAligner
 
 __all__ = [
     "TRUSTED_TYPES",
@@ -57,15 +61,18 @@ class ModelFileError(ValueError):
 
 
 #: Types :func:`load_model` accepts in ``.skops`` files without being told: the
-#: shiftnmf estimators, and the containers their fitted attributes use that
+#: shiftnmf estimators (the samplers and the types they hold from the
+#: generators' registry), and the containers their fitted attributes use that
 #: skops does not trust by itself (a sparse array is plain data).
-TRUSTED_TYPES = (
-    "scipy.sparse._csr.csr_array",
-    "shiftnmf.generation._integrate_fire_sampler.IntegrateFireSampler",
-    "shiftnmf.generation._mode_sampler.WritingModeSampler",
-    "shiftnmf.primitives._shift_semi_nmf.ShiftSemiNMF",
-    "shiftnmf.generation._writing_modes.Slots",
-    "shiftnmf.timing._aligner.ActivityAligner",
+TRUSTED_TYPES = tuple(
+    sorted(
+        {
+            "scipy.sparse._csr.csr_array",
+            type_name(ShiftSemiNMF),
+            type_name(ActivityAligner),
+            *generator_types(),
+        }
+    )
 )
 
 
@@ -238,26 +245,66 @@ def load_model(path, trusted=None):
             f", this is {exc.current_sklearn_version}; refit the model or load "
             "it with the version that wrote it."
         ) from None
-    except (ImportError, AttributeError) as exc:
-        # Unpickling names classes by module and name: one missing here was
-        # renamed or removed since the file was written.
-        raise ModelFileError(
-            f"{path} was written by an incompatible version ({exc}); refit the "
-            "model or load it with the versions that wrote it."
-        ) from None
     except (*passes, OSError):
         raise
+    except (ImportError, AttributeError) as exc:
+        raise ModelFileError(_missing_class_message(path, exc, what)) from exc
     except Exception as exc:
         # A damaged or foreign file fails inside the unpickler or unzipper with
         # any exception type (KeyError, EOFError, IndexError, UnpicklingError,
-        # BadZipFile, ...); what matters to the caller is that it is not a model.
-        raise ModelFileError(
-            f"{path} is not {what}, or is damaged (reading it failed with "
-            f"{type(exc).__name__}: {exc})."
-        ) from None
+        # BadZipFile, ...); what the caller needs is whether it ever was one.
+        raise ModelFileError(_unreadable_message(path, what)) from exc
     if not isinstance(model, BaseEstimator):
         raise ModelFileError(
             f"{path} holds a {type(model).__name__}, not a fitted estimator or "
             "pipeline."
         )
     return model
+
+
+# How the files of each format begin: a zip (skops), a pickle of protocol 2 or
+# later, or one of the compressed files joblib writes (zlib, gzip, bz2, xz, lz4).
+_MAGIC = {
+    "a skops model file": (b"PK",),
+    "a joblib/pickle model file": (
+        b"\x80",
+        b"x",
+        b"\x1f\x8b",
+        b"BZh",
+        b"\xfd7zXZ",
+        b"\x04\x22\x4d\x18",
+    ),
+}
+
+
+def _unreadable_message(path, what):
+    with open(path, "rb") as file:
+        head = file.read(8)
+    if head.startswith(_MAGIC[what]):
+        return (
+            f"{path} is damaged: it begins as {what} but cannot be read (cut "
+            "short or overwritten?); save the model again."
+        )
+    return f"{path} is not {what}; was it written by save_model?"
+
+
+def _missing_class_message(path, exc, what):
+    """Unpickling names classes by module and name; one of them is not here."""
+    module = getattr(exc, "name", None) or ""
+    package = module.split(".")[0]
+    if isinstance(exc, ModuleNotFoundError) and not package.isidentifier():
+        # Text read as a protocol-0 pickle names "modules" such as 'mport os'.
+        return _unreadable_message(path, what)
+    if (
+        isinstance(exc, ModuleNotFoundError)
+        and importlib.util.find_spec(package) is None
+    ):
+        return (
+            f"{path} holds objects of the package {package!r}, which is not "
+            "installed here; install it, or load the file where it was written."
+        )
+    return (
+        f"{path} was written by another version: it names "
+        f"{module or 'a class'!s}, which this version does not have; refit the "
+        "model or load it with the versions that wrote it."
+    )

@@ -8,13 +8,9 @@ import pytest
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
 
-from shiftnmf import (
-    ActivityAligner,
-    IntegrateFireSampler,
-    ShiftSemiNMF,
-    WritingModeSampler,
-)
+from shiftnmf import ShiftSemiNMF, make_generator
 from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.generation._registry import GENERATORS
 from shiftnmf.persistence import (
     TRUSTED_TYPES,
     ModelFileError,
@@ -41,16 +37,15 @@ def model(data):
     ).fit(data.data)
 
 
-@pytest.fixture(
-    scope="module",
-    params=[IntegrateFireSampler, WritingModeSampler],
-    ids=lambda sampler: sampler.__name__,
-)
+@pytest.fixture(scope="module", params=list(GENERATORS))
 def pipeline(data, request):
-    return make_pipeline(
-        ShiftSemiNMF(n_components=3, atom_length=16, max_iter=20, random_state=0),
-        ActivityAligner(),
-        request.param(random_state=0),
+    """The pipeline of every registered generator."""
+    return make_generator(
+        request.param,
+        primitives=ShiftSemiNMF(
+            n_components=3, atom_length=16, max_iter=20, random_state=0
+        ),
+        random_state=0,
     ).fit(data.data, data.target)
 
 
@@ -137,6 +132,8 @@ def test_load_model_errors(tmp_path):
 # Protocol-0 pickle of an instance of shiftnmf._gone.Old, a class that is not
 # (or no longer) there.
 OLD_PICKLE = b"cshiftnmf._gone\nOld\n(tR."
+# The same of a package that is not installed.
+MISSING_PACKAGE = b"cnot_a_package_here\nOld\n(tR."
 
 
 def _zip_with_nothing(path):
@@ -162,7 +159,12 @@ def _truncated(path, model):
         ("cut.skops", _truncated, "damaged"),
         ("random.skops", lambda p, m: p.write_bytes(bytes(range(256))), "not a"),
         ("dict.joblib", lambda p, m: joblib.dump({"W": 1}, p), "holds a dict"),
-        ("old.pkl", lambda p, m: p.write_bytes(OLD_PICKLE), "version"),
+        ("old.pkl", lambda p, m: p.write_bytes(OLD_PICKLE), "another version"),
+        ("attr.pkl", lambda p, m: p.write_bytes(b"cshiftnmf\nOld\n(tR."), "version"),
+        ("pkg.pkl", lambda p, m: p.write_bytes(MISSING_PACKAGE), "not installed"),
+        # Text that the unpickler reads as a protocol-0 pickle.
+        ("text.pkl", lambda p, m: p.write_text("import os\n"), "not a"),
+        ("zip.joblib", lambda p, m: _zip_with_nothing(p), "not a"),
     ],
 )
 def test_bad_model_files_raise_model_file_error(tmp_path, model, name, make, message):
@@ -175,6 +177,8 @@ def test_bad_model_files_raise_model_file_error(tmp_path, model, name, make, mes
     assert str(path) in str(info.value)
     assert isinstance(info.value, ValueError)
     assert "\n" not in str(info.value)
+    # In the user's terms: no exception of the unpickler or unzipper.
+    assert "Error" not in str(info.value) and "pop from" not in str(info.value)
 
 
 def test_model_of_another_scikit_learn_version(tmp_path, pipeline, monkeypatch):
