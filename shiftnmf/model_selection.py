@@ -23,6 +23,7 @@ Every rule warns with :class:`GridEdgeWarning` when it picks the smallest or
 largest candidate, where the grid, not the data, may have made the choice.
 """
 
+import logging
 import warnings
 from numbers import Integral, Real
 
@@ -40,6 +41,9 @@ from ._validation import _is_trajectory_list, pad_trajectories
 # primitive_similarity is re-exported: it was public here before shiftnmf.metrics.
 from .metrics import match_primitives, primitive_similarity  # noqa: F401
 from .primitives import ShiftSemiNMF
+
+# Progress of the searches, for logs, CI and notebooks (logging.INFO).
+_logger = logging.getLogger(__name__)
 
 __all__ = [
     "GridEdgeWarning",
@@ -555,7 +559,9 @@ def select_n_components(
     random_state : int, RandomState instance or None, default=None
         Seeds the folds and the fits; an int gives the same table every time.
     verbose : int, default=0
-        Print a line per finished fit (0: silent).
+        Print a line per finished fit (0: silent). The same lines go to the
+        ``shiftnmf.model_selection`` logger at level INFO in any case, e.g.
+        shown by ``logging.basicConfig(level=logging.INFO)``.
 
     Returns
     -------
@@ -667,12 +673,13 @@ def _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose):
     for done, ((k, s, _), (objective, error, components)) in enumerate(
         zip(tasks, outputs, strict=True), start=1
     ):
+        line = (
+            f"fit {done}/{len(tasks)}: K={k}, split {s + 1}/{len(splits)}, "
+            f"held-out error {error:.4g}"
+        )
+        _logger.info("select_n_components: %s", line)
         if verbose:
-            print(
-                f"[select_n_components] fit {done}/{len(tasks)}: K={k}, split "
-                f"{s + 1}/{len(splits)}, held-out error {error:.4g}",
-                flush=True,
-            )
+            print(f"[select_n_components] {line}", flush=True)
         if (k, s) not in best or objective < best[k, s][0]:
             best[k, s] = (objective, error, components)
     return best

@@ -19,7 +19,8 @@ from shiftnmf import (
     ShiftSemiNMF,
     WritingModeSampler,
 )
-from shiftnmf._cli import load_data, main, write_trajectories
+from shiftnmf._cli import main
+from shiftnmf._cli._files_io import load_data, write_trajectories
 from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
 
 pytestmark = pytest.mark.filterwarnings(
@@ -64,7 +65,7 @@ def test_help_lists_the_commands(capsys):
 
 
 def test_demo_through_python_m(tmp_path):
-    # Run as a user would: no terminal, so no progress on stderr.
+    # Run as a user would, without a terminal: progress still goes to stderr.
     result = subprocess.run(
         [sys.executable, "-m", "shiftnmf", "demo", "--out", str(tmp_path)],
         capture_output=True,
@@ -73,7 +74,7 @@ def test_demo_through_python_m(tmp_path):
         env={**os.environ, "MPLBACKEND": "Agg"},
     )
     assert result.returncode == 0, result.stderr
-    assert result.stderr == ""
+    assert "Iteration" in result.stderr and "Iteration" not in result.stdout
     summary = (tmp_path / "summary.txt").read_text()
     assert summary in result.stdout
     assert "events per sample" in summary and "iterations" in summary
@@ -107,14 +108,13 @@ def test_fit_npz_saves_a_loadable_model(tmp_path, npz, data, capsys):
     np.testing.assert_array_equal(joblib.load(again).components_, model.components_)
 
 
-def test_fit_shows_progress_only_on_a_terminal(tmp_path, npz, capsys, monkeypatch):
+def test_fit_shows_progress_unless_quiet(tmp_path, npz, capsys):
+    # capsys is no terminal, as in logs and CI: progress shows all the same.
     argv = ["fit", str(npz), "-k", "2", *FAST, "--tol", "0"]
-    assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 0
-    assert capsys.readouterr().err == ""
-    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
     assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 0
     captured = capsys.readouterr()
     assert "Iteration   10" in captured.err and "Iteration" not in captured.out
+    assert "shiftnmf: fit: 2 primitives of length 8 on 12 samples" in captured.err
     assert main([*argv, "--quiet", "--out", str(tmp_path / "m.joblib")]) == 0
     assert capsys.readouterr().err == ""
 
@@ -242,13 +242,15 @@ def test_select_k_prints_disagreeing_criteria(npz, capsys, monkeypatch):
     assert "note:" not in out
 
 
-def test_select_k_progress_on_a_terminal(npz, capsys, monkeypatch):
-    monkeypatch.setattr(sys.stderr, "isatty", lambda: True)
+def test_select_k_logs_its_fits_unless_quiet(npz, capsys):
     argv = ["select-k", str(npz), "--k", "1,2", *FAST, "--cv", "2"]
     assert main(argv) == 0
     captured = capsys.readouterr()
-    assert captured.err.count("[select_n_components] fit") == 4
-    assert "[select_n_components]" not in captured.out
+    assert "2 candidates x 2 folds x 1 restart(s) = 4 fits" in captured.err
+    assert captured.err.count("shiftnmf: select_n_components: fit ") == 4
+    assert "select_n_components" not in captured.out
+    assert main([*argv, "-q"]) == 0
+    assert capsys.readouterr().err == ""
 
 
 # ---------------------------------------------------------------- generate
@@ -266,35 +268,38 @@ def pipeline_file(tmp_path, data):
     return path
 
 
-@pytest.fixture
-def fake_generate(monkeypatch):
-    """Stands in for shiftnmf.generate: its call is what the CLI owes."""
-    calls = []
-
-    def generate(model, y=None, n_samples=1, random_state=None):
-        calls.append((model, y, n_samples, random_state))
-        rng = np.random.RandomState(random_state)
-        return rng.standard_normal((n_samples, 2, 40)), np.full(n_samples, y)
-
-    monkeypatch.setattr(shiftnmf, "generate", generate, raising=False)
-    return calls
-
-
-def test_generate_writes_csv_npz_and_png(tmp_path, pipeline_file, fake_generate):
+def test_generate_writes_csv_npz_and_png(tmp_path, pipeline_file):
+    expected, _ = shiftnmf.generate(
+        joblib.load(pipeline_file), 3, y="b", random_state=5
+    )
     csv = tmp_path / "new.csv"
     argv = ["generate", str(pipeline_file), "--class", "b", "--n", "3", "--quiet"]
     assert main([*argv, "--out", str(csv), "--random-state", "5"]) == 0
-    model, label, n_samples, seed = fake_generate[0]
-    assert label == "b" and n_samples == 3 and seed == 5
     X, y, _ = load_data(str(csv))
-    assert X.shape == (3, 2, 40) and set(y) == {"b"}
+    assert set(y) == {"b"}
+    # The CSV keeps the values to their printed digits.
+    np.testing.assert_allclose(X, expected, rtol=1e-6, atol=1e-12)
 
     npz, png = tmp_path / "new.npz", tmp_path / "new.png"
+    argv += ["--random-state", "5"]
     assert main([*argv, "--out", str(npz), "--figure", str(png)]) == 0
     with np.load(npz) as saved:
-        assert saved["X"].shape == (3, 2, 40)
+        np.testing.assert_array_equal(saved["X"], expected)
         np.testing.assert_array_equal(saved["y"], ["b"] * 3)
     assert png.stat().st_size > 0
+
+
+def test_generate_figure_without_matplotlib_fails_before_writing(
+    tmp_path, pipeline_file, monkeypatch, capsys
+):
+    monkeypatch.setitem(sys.modules, "matplotlib", None)
+    monkeypatch.setitem(sys.modules, "matplotlib.pyplot", None)
+    out, png = tmp_path / "new.csv", tmp_path / "new.png"
+    argv = ["generate", str(pipeline_file), "--class", "a", "--out", str(out)]
+    assert main([*argv, "--figure", str(png)]) == 1
+    err = _error_of(capsys)
+    assert "--figure needs matplotlib" in err and "pip install" in err
+    assert not out.exists() and not png.exists()
 
 
 def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
@@ -558,7 +563,8 @@ def test_generate_with_the_real_generator(tmp_path, pipeline_file, capsys):
 def test_warnings_are_one_line_messages(tmp_path, npz):
     argv = ["fit", str(npz), "-k", "2", "--atom-length", "8", "--max-iter", "2"]
     result = subprocess.run(
-        [sys.executable, "-m", "shiftnmf", *argv, "--out", str(tmp_path / "m")],
+        # Quiet: no progress, but warnings still show.
+        [sys.executable, "-m", "shiftnmf", *argv, "-q", "--out", str(tmp_path / "m")],
         capture_output=True,
         text=True,
         timeout=120,

@@ -1,7 +1,7 @@
 """The ``shiftnmf`` command line: demo, fit, select-k and generate.
 
-Results go to stdout and files; progress (fit iterations, fits of a search) goes
-to stderr, and only when stderr is a terminal and ``--quiet`` is not given. User
+Results go to stdout and files; progress (what runs, fit iterations, fits of a
+search) goes to stderr unless ``--quiet`` is given. User
 errors (bad arguments, missing or unreadable files) end with a one-line message
 and a non-zero exit status, never a traceback. Every output file is written to a
 temporary file beside it and renamed into place, so a failed or interrupted run
@@ -13,7 +13,6 @@ its sub-parser and runs it; ``_files_io`` reads and writes data files,
 point.
 """
 
-from ._files_io import load_data, write_trajectories
-from ._main import build_parser, main
+from ._main import main
 
-__all__ = ["build_parser", "load_data", "main", "write_trajectories"]
+__all__ = ["main"]

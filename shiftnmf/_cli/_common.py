@@ -1,11 +1,12 @@
 """What the commands share: the user error, argument types and groups, output.
 
-Progress (fit iterations, fits of a search) goes to stderr, and only when stderr
-is a terminal and ``--quiet`` is not given.
+Progress (what runs, fit iterations, fits of a search) goes to stderr unless
+``--quiet`` is given, terminal or not, so that logs and CI show it too.
 """
 
 import argparse
 import contextlib
+import logging
 import sys
 from pathlib import Path
 
@@ -41,6 +42,17 @@ def check_output(path, suffixes, option):
     return path
 
 
+def check_plotting(option):
+    """Fail before any work when ``option`` asks for a figure without matplotlib."""
+    try:
+        import matplotlib.pyplot  # noqa: F401
+    except ImportError:
+        raise UserError(
+            f"{option} needs matplotlib: pip install 'shiftnmf[plot]' (or pip "
+            "install matplotlib)."
+        ) from None
+
+
 def save_figure(fig, path):
     """Write ``fig`` to ``path`` atomically, and close it."""
     # pyplot is there: it drew the figure.
@@ -63,8 +75,12 @@ def progress_to_stderr(enabled):
         yield
 
 
+#: The commands' progress lines; ``_main`` shows them on stderr.
+log = logging.getLogger("shiftnmf.cli")
+
+
 def shows_progress(args):
-    return not args.quiet and sys.stderr.isatty()
+    return not args.quiet
 
 
 def say(args, text):

@@ -3,10 +3,12 @@
 import numpy as np
 
 from ..generation import make_generator
+from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..persistence import check_can_save, save_model
 from ._common import (
     UserError,
     data_arguments,
+    log,
     model_arguments,
     model_from_args,
     progress_to_stderr,
@@ -39,13 +41,15 @@ def add_parser(commands, parents):
         "sampler of events, see --generator) so that `shiftnmf generate MODEL` "
         "works; needs class labels in DATA",
     )
+    generators = ", ".join(
+        f"{entry.summary} ({name})" for name, entry in GENERATORS.items()
+    )
     fit.add_argument(
         "--generator",
-        choices=("modes", "paper", "neighbourhoods"),
-        default="modes",
-        help="with --generative: the writing-mode sampler (modes), the paper's "
-        "integrate-and-fire model (paper) or integrate-and-fire driven by "
-        "neighbourhoods (default: %(default)s; see shiftnmf.make_generator)",
+        choices=tuple(GENERATORS),
+        default=DEFAULT_GENERATOR,
+        help=f"with --generative: {generators} (default: %(default)s; see "
+        "shiftnmf.make_generator)",
     )
     fit.set_defaults(run=_cmd_fit)
 
@@ -59,6 +63,11 @@ def _cmd_fit(args):
         raise UserError(f"--out {args.out}: {exc}") from None
     X, y, channel_names = load_data_args(args)
     model = model_from_args(args, args.n_components, shows_progress(args))
+    log.info(
+        f"fit: {model.n_components} primitives of length {model.atom_length} on "
+        f"{len(X)} samples, at most {model.max_iter} iterations"
+        + (f", then the {args.generator} generator" if args.generative else "")
+    )
     saved = model
     with progress_to_stderr(shows_progress(args)):
         if args.generative:

@@ -3,14 +3,14 @@
 import numpy as np
 from sklearn.exceptions import NotFittedError
 
-import shiftnmf
-
-from .. import check_generative_pipeline
+from .. import check_generative_pipeline, generate
+from ..generation._registry import sampler_names
 from ..persistence import load_model
 from ..plotting import plot_generated_letters
 from ._common import (
     UserError,
     check_output,
+    check_plotting,
     positive_int,
     random_state_argument,
     save_figure,
@@ -62,6 +62,7 @@ def _cmd_generate(args):
     check_output(args.out, (".csv", ".npz"), "--out")
     if args.figure:
         check_output(args.figure, (".png", ".pdf", ".svg"), "--figure")
+        check_plotting("--figure")
     try:
         model = load_model(args.model)
     except FileNotFoundError as exc:
@@ -74,16 +75,13 @@ def _cmd_generate(args):
     except (TypeError, ValueError, NotFittedError):
         raise UserError(
             f"{args.model} holds a {type(model).__name__}; generating needs a fitted "
-            "pipeline ending in a WritingModeSampler or an IntegrateFireSampler, "
-            "e.g. shiftnmf.make_generator() fitted with class labels (or the "
-            "model of shiftnmf fit --generative)."
+            f"pipeline ending in a sampler such as a {sampler_names()}, e.g. "
+            "shiftnmf.make_generator() fitted with class labels (or the model of "
+            "shiftnmf fit --generative)."
         ) from None
     classes = sampler.classes_
     label = _match_label(args.class_label, classes)
-    # Looked up on the package at call time, so that tests can replace it.
-    X, y = shiftnmf.generate(
-        model, y=label, n_samples=args.n, random_state=args.random_state
-    )
+    X, y = generate(model, y=label, n_samples=args.n, random_state=args.random_state)
     write_trajectories(args.out, X, y, getattr(model, "channel_names_", None))
     say(args, f"wrote {args.n} samples of class {label} to {args.out}")
     if args.figure:

@@ -1,6 +1,8 @@
 """The ``shiftnmf`` parser and entry point; each command adds its own sub-parser."""
 
 import argparse
+import contextlib
+import logging
 import sys
 import warnings
 
@@ -39,12 +41,28 @@ def _show_warning(message, category, filename, lineno, file=None, line=None):
     print(f"shiftnmf: warning: {message}", file=sys.stderr if file is None else file)
 
 
+@contextlib.contextmanager
+def _progress_log(quiet):
+    """The package's INFO records (progress) on stderr, unless ``quiet``."""
+    logger = logging.getLogger("shiftnmf")
+    handler = logging.StreamHandler(sys.stderr)
+    handler.setFormatter(logging.Formatter("shiftnmf: %(message)s"))
+    level = logger.level
+    logger.addHandler(handler)
+    logger.setLevel(logging.WARNING if quiet else logging.INFO)
+    try:
+        yield
+    finally:
+        logger.removeHandler(handler)
+        logger.setLevel(level)
+
+
 def main(argv=None):
     """Run the ``shiftnmf`` command; returns the exit status."""
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        with warnings.catch_warnings():
+        with warnings.catch_warnings(), _progress_log(args.quiet):
             # One line per warning (e.g. no convergence), not the source line.
             warnings.showwarning = _show_warning
             args.run(args)

@@ -8,11 +8,10 @@ from ..model_selection import GridEdgeWarning, select_n_components
 from ._common import (
     check_output,
     data_arguments,
+    log,
     model_arguments,
     model_from_args,
     positive_int,
-    progress_to_stderr,
-    shows_progress,
 )
 from ._files_io import load_data_args
 
@@ -176,13 +175,14 @@ def _cmd_select_k(args):
     if args.out:
         check_output(args.out, (".csv",), "--out")
     X, y, _ = load_data_args(args)
-    # n_components is varied by the search; the fits report through its verbose.
+    # n_components is varied by the search, which logs a line per fit.
     estimator = model_from_args(args, n_components=1, progress=False)
-    progress = shows_progress(args)
-    with (
-        progress_to_stderr(progress),
-        warnings.catch_warnings(record=True) as caught,
-    ):
+    log.info(
+        f"select-k: {len(args.k)} candidates x {args.cv} folds x {args.n_init} "
+        f"restart(s) = {len(args.k) * args.cv * args.n_init} fits on "
+        f"{len(X)} samples"
+    )
+    with warnings.catch_warnings(record=True) as caught:
         # The edge of the grid is reported under the table, in CLI terms.
         warnings.simplefilter("always", GridEdgeWarning)
         results = select_n_components(
@@ -196,7 +196,6 @@ def _cmd_select_k(args):
             relative_decrease_tol=args.relative_decrease_tol,
             n_jobs=args.n_jobs,
             random_state=args.random_state,
-            verbose=int(progress),
         )
     edge_warnings = []
     for warning in caught:
