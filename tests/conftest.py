@@ -73,7 +73,7 @@ def from_data_home(layout):
     folders = ct._search_folders(home)
     if not any((folder / _MAT).is_file() for folder in folders):
         # Downloads the UCI file into the data home, or raises why it cannot.
-        fetch_character_trajectories(data_home=home, classes=1)
+        fetch_character_trajectories(classes=1)
         folders = ct._search_folders(home)
     found = {}
     for folder in folders:

@@ -328,12 +328,35 @@ def test_trim_false_needs_the_uci_file(uea_dir):
 
 
 def test_missing_data_names_the_files_and_creates_nothing(tmp_path):
-    home = tmp_path / "nothing_here"
     with pytest.raises(FileNotFoundError, match=MAT) as info:
-        load(home)
+        load(tmp_path)
     assert "CharacterTrajectoriesDimension" in str(info.value)
-    assert str(home) in str(info.value)
-    assert not home.exists()
+    assert str(tmp_path) in str(info.value)
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("download_if_missing", [False, True])
+def test_a_mistyped_data_home_is_reported_before_any_download(
+    tmp_path, monkeypatch, download_if_missing
+):
+    def no_download(*args, **kwargs):
+        raise AssertionError("no download into a folder that is not there")
+
+    monkeypatch.setattr(ct, "_fetch_remote", no_download)
+    home = tmp_path / "shiftnmf_dta"
+    with pytest.raises(FileNotFoundError, match="does not exist") as info:
+        fetch_character_trajectories(
+            data_home=home, download_if_missing=download_if_missing
+        )
+    assert f"{home} (data_home)" in str(info.value)
+    monkeypatch.setenv("SHIFTNMF_DATA", str(home))
+    with pytest.raises(FileNotFoundError, match=r"\(SHIFTNMF_DATA\) does not exist"):
+        fetch_character_trajectories(download_if_missing=download_if_missing)
+    a_file = tmp_path / "file"
+    a_file.write_text("")
+    with pytest.raises(FileNotFoundError, match="is a file, not a folder"):
+        fetch_character_trajectories(data_home=a_file)
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["file"]
 
 
 def test_data_home_defaults(uci_dir, tmp_path, monkeypatch):
@@ -539,9 +562,14 @@ def fetch(home, **kwargs):
     return fetch_character_trajectories(data_home=home, **kwargs)
 
 
-def test_download_mat_with_checksum(tmp_path, server):
-    home = tmp_path / "new" / "home"
-    bunch = fetch(home, url=f"{server['base']}/{MAT}", sha256=server["sha256"])
+def test_download_mat_with_checksum(tmp_path, server, monkeypatch):
+    # The default data home is created for a download.
+    monkeypatch.delenv("SHIFTNMF_DATA", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    home = tmp_path / "shiftnmf_data"
+    bunch = fetch_character_trajectories(
+        url=f"{server['base']}/{MAT}", sha256=server["sha256"]
+    )
     np.testing.assert_array_equal(bunch.target, LETTERS)
     assert sorted(p.name for p in home.iterdir()) == [MAT]
     assert load(home).data.shape == bunch.data.shape
@@ -591,10 +619,11 @@ def test_no_network_gives_a_clear_error(tmp_path, closed_port_url):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_failed_download_creates_no_folder(tmp_path, closed_port_url):
-    home = tmp_path / "new" / "shiftnmf_data"
+def test_failed_download_creates_no_folder(tmp_path, closed_port_url, monkeypatch):
+    monkeypatch.delenv("SHIFTNMF_DATA", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path / "new"))
     with pytest.raises(ConnectionError):
-        fetch(home, url=closed_port_url)
+        fetch_character_trajectories(url=closed_port_url)
     assert list(tmp_path.iterdir()) == []
 
 
@@ -616,10 +645,11 @@ def test_default_urls_fall_back_and_use_the_reference_checksum(
     monkeypatch.setattr(ct, "_DEFAULT_URLS", urls)
     monkeypatch.setattr(ct, "_MAT_SHA256", "f" * 64)
     with pytest.raises(OSError, match="SHA-256"):
-        fetch(tmp_path / "a")
+        fetch(tmp_path)
     monkeypatch.setattr(ct, "_MAT_SHA256", server["sha256"])
-    assert fetch(tmp_path / "b").layout == "uci"
+    assert fetch(tmp_path).layout == "uci"
     # "auto" knows no checksum for a URL of the user's own.
+    (tmp_path / "c").mkdir()
     assert fetch(tmp_path / "c", url=f"{server['base']}/ct.zip").layout == "uci"
 
 

@@ -505,13 +505,33 @@ def test_missing_character_trajectories_speaks_in_options(
         s.bind(("127.0.0.1", 0))
         port = s.getsockname()[1]
     monkeypatch.setattr(ct, "_DEFAULT_URLS", (f"http://127.0.0.1:{port}/x.mat",))
-    home = tmp_path / "shiftnmf_data"
-    argv = ["fit", "character-trajectories", "--data-home", str(home), "-k", "2"]
+    # The default data home, which a download may create.
+    monkeypatch.delenv("SHIFTNMF_DATA", raising=False)
+    monkeypatch.setenv("HOME", str(tmp_path))
+    argv = ["fit", "character-trajectories", "-k", "2"]
     assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 1
     err = _error_of(capsys)
     assert "--data-home" in err and "SHIFTNMF_DATA" in err
     assert "download_if_missing" not in err and "data_home" not in err
     assert len(err.splitlines()) == 1, err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_mistyped_data_home_is_reported_before_any_download(
+    tmp_path, monkeypatch, capsys
+):
+    from shiftnmf.datasets import _character_trajectories as ct
+
+    def no_download(*args, **kwargs):
+        raise AssertionError("no download into a folder that is not there")
+
+    monkeypatch.setattr(ct, "_fetch_remote", no_download)
+    home = tmp_path / "shard" / "data"
+    argv = ["fit", "character-trajectories", "--data-home", str(home), "-k", "2"]
+    assert main([*argv, "--out", str(tmp_path / "m.joblib")]) == 1
+    err = _error_of(capsys)
+    assert f"The data folder {home} (--data-home) does not exist" in err
+    assert len(err.splitlines()) == 1 and len(err) < 300, err
     assert list(tmp_path.iterdir()) == []
 
 

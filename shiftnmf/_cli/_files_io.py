@@ -201,6 +201,11 @@ def _load_character_trajectories(data_home, classes, channels):
                 f"--classes: unknown letter(s) {','.join(unknown)}; the letters "
                 f"are {','.join(letters)}."
             )
+    if data_home is not None and not Path(data_home).expanduser().is_dir():
+        raise UserError(
+            f"The data folder {data_home} (--data-home) does not exist or is not a "
+            "folder; check its spelling, or create it to download the data into it."
+        )
     try:
         data = fetch_character_trajectories(
             data_home=data_home, classes=classes, channels=channels

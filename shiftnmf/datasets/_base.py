@@ -121,6 +121,29 @@ def _get_data_home(data_home=None):
     return Path(data_home).expanduser()
 
 
+def _check_data_home(data_home=None):
+    """The data sets' folder, after checking that a folder the caller named exists.
+
+    Only the default, ``~/shiftnmf_data``, is created for a download: a named
+    folder (``data_home`` or ``$SHIFTNMF_DATA``) that is not there is more
+    likely mistyped than new, and is reported before any download.
+    """
+    home = _get_data_home(data_home)
+    if data_home is not None:
+        named = "data_home"
+    elif os.environ.get("SHIFTNMF_DATA"):
+        named = "SHIFTNMF_DATA"
+    else:
+        return home
+    if not home.is_dir():
+        state = "is a file, not a folder" if home.exists() else "does not exist"
+        raise DataNotFoundError(
+            f"The data folder {home} ({named}) {state}.",
+            "Check its spelling, or create the folder to download the data into it.",
+        )
+    return home
+
+
 def _load_descr(filename):
     """The text of ``descr/filename``, shipped as package data."""
     return resources.files(__package__).joinpath("descr", filename).read_text()

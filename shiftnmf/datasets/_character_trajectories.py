@@ -14,8 +14,8 @@ from .._sklearn_compat import Number, StrOptions, validate_params
 from .._validation import pad_trajectories
 from ._base import (
     DataNotFoundError,
+    _check_data_home,
     _fetch_remote,
-    _get_data_home,
     _load_descr,
     _RemoteFile,
     trajectories_to_frame,
@@ -131,8 +131,10 @@ def fetch_character_trajectories(
         (the layout of a data set folder holding both copies, also inside a
         ``character_trajectories/`` folder) or
         ``Multivariate_arff/CharacterTrajectories/`` (the UEA archive's zip).
-        Files found there are used as they are, without a checksum. A failed
-        download leaves no folder behind.
+        Files found there are used as they are, without a checksum. A folder
+        named here or by ``SHIFTNMF_DATA`` must exist (a mistyped one is
+        reported before any download); only the default one is created for a
+        download, and a failed download leaves no folder behind.
     channels : int, str or sequence of int or str, default=("x velocity", \
 "y velocity")
         Channels to return, by index (0, 1, 2) or name (``"x velocity"``,
@@ -215,8 +217,9 @@ def fetch_character_trajectories(
     Raises
     ------
     FileNotFoundError
-        When the data (or, for a UCI split, the index map) is not in
-        ``data_home`` and ``download_if_missing`` is False.
+        When a named ``data_home`` does not exist, or the data (or, for a UCI
+        split, the index map) is not in ``data_home`` and
+        ``download_if_missing`` is False.
     ConnectionError
         When the data is not in ``data_home`` and no URL could be downloaded
         (no network, timeout, HTTP error).
@@ -241,7 +244,7 @@ def fetch_character_trajectories(
     """
     channel_index = _resolve_channels(channels)
     expected_sha256 = _resolve_sha256(sha256, url)
-    home = _get_data_home(data_home)
+    home = _check_data_home(data_home)
 
     folders = _search_folders(home)
     layout, folder = _locate(home, folders, subset, trim, download_if_missing)
