@@ -3,17 +3,22 @@
 Every test draws off-screen (Agg) on small synthetic data and closes its figures.
 """
 
+import inspect
 import sys
 
 import matplotlib
 import numpy as np
+import pandas as pd
 import pytest
 from sklearn.exceptions import NotFittedError
 
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
 
+import shiftnmf.plotting  # noqa: E402
 from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF  # noqa: E402
 from shiftnmf.datasets import make_motion_primitives  # noqa: E402
 from shiftnmf.plotting import (  # noqa: E402
@@ -23,6 +28,7 @@ from shiftnmf.plotting import (  # noqa: E402
     plot_integrate_fire,
     plot_intensity,
     plot_letter_grid,
+    plot_model_selection,
     plot_primitive_match,
     plot_primitives,
     plot_reconstruction,
@@ -380,3 +386,39 @@ def test_plot_generated_letters_puts_real_letters_on_top(data):
     fig = plot_generated_letters(data.data[:2], 0, examples=data.data[:0])
     assert fig.axes[0].get_ylabel() == "generated"
     assert "top row" not in fig.texts[0].get_text()
+
+
+# --- what each function returns ---
+
+
+def _one_of_each(data, model, simulation):
+    codes = model.transform(data.data)
+    results = pd.DataFrame(
+        {"n_components": [1, 2, 3], "mean_error": [3.0, 2.0, 1.5], "stability": 1.0}
+    )
+    aligner = ActivityAligner().fit(codes, data.target)
+    return {
+        plot_activations: lambda: plot_activations(codes[0]),
+        plot_alignment: lambda: plot_alignment(aligner),
+        plot_generated_letters: lambda: plot_generated_letters(data.data[:2], 0),
+        plot_integrate_fire: lambda: plot_integrate_fire(simulation),
+        plot_intensity: lambda: plot_intensity(aligner.intensity_[0]),
+        plot_letter_grid: lambda: plot_letter_grid(data.data, data.target),
+        plot_model_selection: lambda: plot_model_selection(results),
+        plot_primitive_match: lambda: plot_primitive_match(data.components, model),
+        plot_primitives: lambda: plot_primitives(model),
+        plot_reconstruction: lambda: plot_reconstruction(model, data.data[0]),
+        plot_trajectories: lambda: plot_trajectories(data.data[:2]),
+    }
+
+
+def test_every_function_returns_its_axes_or_its_own_figure(data, model, simulation):
+    calls = _one_of_each(data, model, simulation)
+    assert {f.__name__ for f in calls} == set(shiftnmf.plotting.__all__)
+    for function, call in calls.items():
+        drawn = call()
+        if "ax" in inspect.signature(function).parameters:
+            axes = np.ravel(np.asarray(drawn, dtype=object))
+            assert all(isinstance(ax, Axes) for ax in axes), function.__name__
+        else:
+            assert isinstance(drawn, Figure), function.__name__

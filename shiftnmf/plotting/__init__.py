@@ -2,6 +2,14 @@
 
 matplotlib is imported only when a function draws, so ``import shiftnmf`` and
 this package work without it.
+
+What a function returns follows one rule, as in matplotlib and pandas: a
+function that takes ``ax`` draws on those Axes (a new figure when ``ax`` is
+None) and returns the Axes it drew on, one or an array (a tuple for the twin
+axes of :func:`plot_model_selection`); a function without ``ax`` lays out a
+figure of its own (:func:`plot_alignment`, :func:`plot_generated_letters`,
+:func:`plot_primitive_match`) and returns the Figure. ``ax.figure`` gives the
+Figure of the first kind, e.g. to save it.
 """
 
 from ._model_selection import plot_model_selection
