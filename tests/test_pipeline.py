@@ -70,8 +70,7 @@ def test_generated_trajectories_are_recognisable(planted, pipe):
     trajectories, labels = generate(pipe, 90, y=np.repeat([0, 1, 2], 30))
     predicted = classifier.predict(scaler.transform(trajectories.reshape(90, -1)))
     accuracy = (predicted == labels).mean()
-    print(f"nearest-centroid accuracy on generated trajectories: {accuracy:.1%}")
-    assert accuracy >= 0.9
+    assert accuracy >= 0.9, f"nearest-centroid accuracy {accuracy:.1%}"
 
 
 def test_sampled_spikes_sit_at_planted_events_of_the_right_primitive(planted, pipe):
@@ -108,8 +107,8 @@ def test_sampled_spikes_sit_at_planted_events_of_the_right_primitive(planted, pi
             ]
         )
         within.append((distance <= 3).mean())
-    print(f"spikes within 3 steps of a planted event, per class: {np.round(within, 3)}")
-    assert min(within) >= 0.8
+    # The share of spikes within 3 steps of a planted event, per class.
+    assert min(within) >= 0.8, np.round(within, 3)
 
 
 def test_same_random_state_same_trajectories(pipe):

@@ -26,7 +26,7 @@ def add_parser(commands, parents):
     demo = commands.add_parser(
         "demo",
         parents=parents,
-        help="learn, align and generate on built-in synthetic data (offline, ~5 s)",
+        help="learn, align and generate on built-in synthetic data (offline)",
         description="Generate synthetic movements of 3 classes from known "
         "primitives, learn the primitives back, align their timing per class and "
         "generate new movements; write a text summary (summary.txt), the new "
