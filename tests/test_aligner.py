@@ -52,17 +52,11 @@ def test_alignment_sharpens_intensity_and_recovers_jitter(jittered, fitted):
         fitted.offsets_, -_planted_centroid(jittered), index
     )
     delay_corr = within_class_correlation(fitted.offsets_, -jittered.delay, index)
-    print(
-        f"peak intensity {peak[0]:.3f} -> {peak[1]:.3f}, temporal spread "
-        f"{spread[0]:.2f} -> {spread[1]:.2f} steps; corr(stretch, 1/duration) "
-        f"{stretch_corr:.3f}, corr(offset, -centroid) {offset_corr:.3f}, "
-        f"corr(offset, -delay) {delay_corr:.3f}"
-    )
-    assert peak[1] > 3 * peak[0]
-    assert spread[1] < 0.25 * spread[0]
-    assert stretch_corr > 0.75
-    assert offset_corr > 0.95
-    assert delay_corr > 0.75
+    assert peak[1] > 3 * peak[0], peak
+    assert spread[1] < 0.25 * spread[0], spread
+    assert stretch_corr > 0.75, stretch_corr
+    assert offset_corr > 0.95, offset_corr
+    assert delay_corr > 0.75, delay_corr
 
 
 def test_fitted_attributes(jittered, fitted):

@@ -42,13 +42,9 @@ def test_sampled_spikes_sit_at_the_planted_events(planted, sampler, label):
     distance = _distance_to_planted(planted, sampler, codes, labels)
     near = (distance <= 2).mean()
     counts = np.count_nonzero(codes, axis=-1).mean()
-    print(
-        f"class {label}: {near:.1%} of spikes within 2 steps, "
-        f"{counts:.2f} per primitive"
-    )
-    assert near >= 0.8
+    assert near >= 0.8, f"{near:.1%} of spikes within 2 steps"
     # Every training sample has exactly one event per primitive.
-    assert 0.8 <= counts <= 1.2
+    assert 0.8 <= counts <= 1.2, counts
 
 
 def test_amplitudes_follow_the_training_events(planted, sampler):
@@ -63,16 +59,15 @@ def test_a_high_threshold_std_fires_spurious_spikes(planted):
     for std in (0.1, 0.3):
         # The whole-class intensity has a background of low intensity around
         # each event, where per-step threshold draws fire spuriously once the
-        # refractory time (8 steps by default) has passed.
+        # (here short) refractory time has passed.
         model = IntegrateFireSampler(
             threshold_std=std, refractory=2, n_neighbors=None, random_state=0
         )
         codes, labels = model.fit(planted.data, planted.target).sample(60)
         distance = _distance_to_planted(planted, model, codes, labels)
         spurious[std] = (distance > 3).sum() / 60
-    print(f"spurious spikes per sample: {spurious}")
-    assert spurious[0.1] < 0.1
-    assert spurious[0.3] > 5 * max(spurious[0.1], 0.01)
+    assert spurious[0.1] < 0.1, spurious
+    assert spurious[0.3] > 5 * max(spurious[0.1], 0.01), spurious
 
 
 def test_fitted_attributes(planted, sampler):
@@ -145,10 +140,9 @@ def test_neighbourhoods_keep_alternative_events_apart():
         fired = codes.any(axis=-1)
         both[n_neighbors] = fired.all(axis=1).mean()
         neither[n_neighbors] = (~fired.any(axis=1)).mean()
-    print(f"both events: {both}, neither: {neither}")
-    assert both[5] == 0 and neither[5] == 0
+    assert both[5] == 0 and neither[5] == 0, (both, neither)
     # The class-wide intensity drives both neurons with half the samples' events.
-    assert both[None] > 0.5
+    assert both[None] > 0.5, both
 
 
 def test_classes_are_drawn_by_training_frequency():
