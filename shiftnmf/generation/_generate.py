@@ -79,8 +79,8 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
 def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     """Generate new trajectories from a fitted generative pipeline.
 
-    Draws activation codes with the pipeline's final sampler
-    (:class:`WritingModeSampler` or :class:`IntegrateFireSampler`) and maps
+    Draws activation codes with the pipeline's final sampler (such as a
+    :class:`WritingModeSampler` or an :class:`IntegrateFireSampler`) and maps
     them back through every step before
     it, in reverse (``pipeline[:-1].inverse_transform``): the aligner's
     identity map from the aligned frame and the primitives'
@@ -89,8 +89,8 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     Parameters
     ----------
     pipeline : :class:`~sklearn.pipeline.Pipeline`
-        A fitted pipeline that ends in a :class:`WritingModeSampler` or an
-        :class:`IntegrateFireSampler` and has a :class:`ShiftSemiNMF` among the
+        A fitted pipeline that ends in a sampler (see
+        :func:`check_generative_pipeline`) and has a :class:`ShiftSemiNMF` among the
         steps before it, typically :func:`make_generator` fitted. Every step
         before the sampler must have an ``inverse_transform`` (or be
         ``"passthrough"``).
@@ -119,8 +119,8 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
         If ``pipeline`` is not a Pipeline, or a step before the sampler has no
         ``inverse_transform``.
     ValueError
-        If the pipeline does not end in one of the samplers or has no
-        ShiftSemiNMF, or for an unknown label or a bad ``n_samples``.
+        If the pipeline does not end in a sampler or has no ShiftSemiNMF, or
+        for an unknown label or a bad ``n_samples``.
     sklearn.exceptions.NotFittedError
         If the pipeline is not fitted.
 
