@@ -1,5 +1,6 @@
 """Tests of shiftnmf.model_selection and its plot."""
 
+import logging
 import pickle
 import sys
 
@@ -395,6 +396,15 @@ def test_select_n_components_verbose(small, capsys):
     select_n_components(small.data, [1, 2], estimator=_fast(), cv=2, verbose=1)
     lines = capsys.readouterr().out.splitlines()
     assert len(lines) == 4 and lines[-1].startswith("[select_n_components] fit 4/4")
+
+
+def test_select_n_components_logs_every_fit_without_verbose(small, capsys, caplog):
+    with caplog.at_level(logging.INFO, logger="shiftnmf.model_selection"):
+        select_n_components(small.data, [1, 2], estimator=_fast(), cv=2)
+    messages = [r.getMessage() for r in caplog.records]
+    assert len(messages) == 4
+    assert messages[-1].startswith("select_n_components: fit 4/4: K=2, split 2/2")
+    assert capsys.readouterr().out == ""
 
 
 @pytest.mark.parametrize(
