@@ -652,6 +652,20 @@ def test_fit_to_skops_without_skops_is_refused_before_the_fit(
     assert not out.exists()
 
 
+def test_generate_from_skops_without_skops_fails_before_writing(
+    tmp_path, monkeypatch, capsys
+):
+    model = tmp_path / "m.skops"
+    model.write_bytes(b"PK")
+    monkeypatch.setitem(sys.modules, "skops", None)
+    monkeypatch.setitem(sys.modules, "skops.io", None)
+    out = tmp_path / "new.csv"
+    assert main(["generate", str(model), "--class", "a", "--out", str(out)]) == 1
+    err = _one_line_error(capsys)
+    assert "needs skops" in err and "pip install" in err
+    assert not out.exists()
+
+
 # ------------------------------------------------------------------ writes
 
 
