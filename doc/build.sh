@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Build the HTML documentation into doc/_build/html, treating warnings as errors.
-#   bash doc/build.sh          run every gallery example (about 2.5 minutes)
+#   bash doc/build.sh          run every gallery example (timed in the README)
 #   bash doc/build.sh --fast   render the gallery without running the examples
 # Needs the doc extra (pip install -e '.[doc]'); the gallery reads the data from
 # SHIFTNMF_DATA (see doc/install.rst). PYTHON picks the interpreter (default:
