@@ -30,7 +30,7 @@ from pathlib import Path
 
 import pytest
 
-from shiftnmf.datasets import DownloadError
+from shiftnmf.datasets import DownloadError, _base
 from shiftnmf.datasets import _character_trajectories as ct
 
 _DATASET = "character_trajectories"
@@ -69,7 +69,7 @@ def from_data_home(layout):
     """
     from shiftnmf.datasets import fetch_character_trajectories
 
-    home = ct._get_data_home(None)
+    home = _base._get_data_home(None)
     folders = ct._search_folders(home)
     if not any((folder / _MAT).is_file() for folder in folders):
         # Downloads the UCI file into the data home, or raises why it cannot.
@@ -117,7 +117,7 @@ def real_data(required, data_home_layout):
     except DownloadError:
         pytest.skip(
             f"real data unavailable: no shared copy at {root}, none in the data "
-            f"home {ct._get_data_home(None)}, and no download (set "
+            f"home {_base._get_data_home(None)}, and no download (set "
             "SHIFTNMF_SHARED_DATA or SHIFTNMF_DATA)"
         )
     except (OSError, ValueError) as exc:

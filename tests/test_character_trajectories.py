@@ -349,9 +349,6 @@ def test_a_mistyped_data_home_is_reported_before_any_download(
             data_home=home, download_if_missing=download_if_missing
         )
     assert f"{home} (data_home)" in str(info.value)
-    monkeypatch.setenv("SHIFTNMF_DATA", str(home))
-    with pytest.raises(FileNotFoundError, match=r"\(SHIFTNMF_DATA\) does not exist"):
-        fetch_character_trajectories(download_if_missing=download_if_missing)
     a_file = tmp_path / "file"
     a_file.write_text("")
     with pytest.raises(FileNotFoundError, match="is a file, not a folder"):
@@ -563,10 +560,9 @@ def fetch(home, **kwargs):
 
 
 def test_download_mat_with_checksum(tmp_path, server, monkeypatch):
-    # The default data home is created for a download.
-    monkeypatch.delenv("SHIFTNMF_DATA", raising=False)
-    monkeypatch.setenv("HOME", str(tmp_path))
-    home = tmp_path / "shiftnmf_data"
+    # The configured data home is created for a download.
+    home = tmp_path / "new" / "home"
+    monkeypatch.setenv("SHIFTNMF_DATA", str(home))
     bunch = fetch_character_trajectories(
         url=f"{server['base']}/{MAT}", sha256=server["sha256"]
     )

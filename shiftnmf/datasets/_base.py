@@ -122,23 +122,17 @@ def _get_data_home(data_home=None):
 
 
 def _check_data_home(data_home=None):
-    """The data sets' folder, after checking that a folder the caller named exists.
+    """The data sets' folder, after checking that a ``data_home`` passed exists.
 
-    Only the default, ``~/shiftnmf_data``, is created for a download: a named
-    folder (``data_home`` or ``$SHIFTNMF_DATA``) that is not there is more
-    likely mistyped than new, and is reported before any download.
+    A folder passed in the call that is not there is more likely mistyped than
+    new, so it is reported before any download; the configured data home
+    (``$SHIFTNMF_DATA`` or ``~/shiftnmf_data``) is created for one.
     """
     home = _get_data_home(data_home)
-    if data_home is not None:
-        named = "data_home"
-    elif os.environ.get("SHIFTNMF_DATA"):
-        named = "SHIFTNMF_DATA"
-    else:
-        return home
-    if not home.is_dir():
+    if data_home is not None and not home.is_dir():
         state = "is a file, not a folder" if home.exists() else "does not exist"
         raise DataNotFoundError(
-            f"The data folder {home} ({named}) {state}.",
+            f"The data folder {home} (data_home) {state}.",
             "Check its spelling, or create the folder to download the data into it.",
         )
     return home

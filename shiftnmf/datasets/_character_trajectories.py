@@ -132,9 +132,9 @@ def fetch_character_trajectories(
         ``character_trajectories/`` folder) or
         ``Multivariate_arff/CharacterTrajectories/`` (the UEA archive's zip).
         Files found there are used as they are, without a checksum. A folder
-        named here or by ``SHIFTNMF_DATA`` must exist (a mistyped one is
-        reported before any download); only the default one is created for a
-        download, and a failed download leaves no folder behind.
+        passed here must exist (a mistyped one is reported before any
+        download); the default one is created for a download, and a failed
+        download leaves no folder behind.
     channels : int, str or sequence of int or str, default=("x velocity", \
 "y velocity")
         Channels to return, by index (0, 1, 2) or name (``"x velocity"``,
@@ -217,7 +217,7 @@ def fetch_character_trajectories(
     Raises
     ------
     FileNotFoundError
-        When a named ``data_home`` does not exist, or the data (or, for a UCI
+        When a ``data_home`` passed does not exist, or the data (or, for a UCI
         split, the index map) is not in ``data_home`` and
         ``download_if_missing`` is False.
     ConnectionError
