@@ -44,8 +44,8 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
     ----------
     generator : {"modes", "paper", "neighbourhoods"}, default="modes"
         The timing and generation layers. ``"modes"``: an
-        :class:`ActivityAligner` and a :class:`WritingModeSampler` (the user
-        guide compares the generators). ``"paper"``: the model of the method's paper,
+        :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
+        default. ``"paper"``: the model of the method's paper,
         an :class:`ActivityAligner` configured as its Sec. 3.2 describes and an
         :class:`IntegrateFireSampler` driven by each class's aligned intensity
         (eq. 9-11). ``"neighbourhoods"``: the default aligner and
@@ -90,8 +90,8 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     ----------
     pipeline : :class:`~sklearn.pipeline.Pipeline`
         A fitted pipeline that ends in a sampler (see
-        :func:`check_generative_pipeline`) and has a :class:`ShiftSemiNMF` among the
-        steps before it, typically :func:`make_generator` fitted. Every step
+        :func:`check_generative_pipeline`) and has a :class:`ShiftSemiNMF`
+        among the steps before it, typically :func:`make_generator` fitted. Every step
         before the sampler must have an ``inverse_transform`` (or be
         ``"passthrough"``).
     n_samples : int, default=1
@@ -154,9 +154,9 @@ def check_generative_pipeline(pipeline):
     last step is a sampler of codes (such as a :class:`WritingModeSampler` or
     an :class:`IntegrateFireSampler`: any estimator with ``fit(H, y)`` and
     ``sample(n_samples, y=..., random_state=...)``), with a
-    :class:`ShiftSemiNMF` before it and
-    an ``inverse_transform`` on every step between (what :func:`generate`
-    needs to turn sampled codes into trajectories).
+    :class:`ShiftSemiNMF` before it and an ``inverse_transform`` on every step
+    between (what :func:`generate` needs to turn sampled codes into
+    trajectories).
 
     Parameters
     ----------
