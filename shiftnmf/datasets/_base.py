@@ -121,6 +121,23 @@ def _get_data_home(data_home=None):
     return Path(data_home).expanduser()
 
 
+def _check_data_home(data_home=None):
+    """The data sets' folder, after checking that a ``data_home`` passed exists.
+
+    A folder passed in the call that is not there is more likely mistyped than
+    new, so it is reported before any download; the configured data home
+    (``$SHIFTNMF_DATA`` or ``~/shiftnmf_data``) is created for one.
+    """
+    home = _get_data_home(data_home)
+    if data_home is not None and not home.is_dir():
+        state = "is a file, not a folder" if home.exists() else "does not exist"
+        raise DataNotFoundError(
+            f"The data folder {home} (data_home) {state}.",
+            "Check its spelling, or create the folder to download the data into it.",
+        )
+    return home
+
+
 def _load_descr(filename):
     """The text of ``descr/filename``, shipped as package data."""
     return resources.files(__package__).joinpath("descr", filename).read_text()
