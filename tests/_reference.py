@@ -8,6 +8,7 @@ import numpy as np
 
 from shiftnmf.primitives._competition import smooth
 from shiftnmf.primitives._convolution import codes_major, dense_codes
+from shiftnmf.primitives._pen_term import effective_residual
 
 
 def reconstruct(H, W):
@@ -43,14 +44,39 @@ def competition(H, width):
     return total
 
 
-def objective(V, H, W, alpha, lam, width):
-    """F of the method for raw (unnormalised) primitives W."""
+def pen_term(E, path, end, lengths):
+    """The pen-space data term written out: every sample's pen path residual
+    (the running sum of ``E`` over its own ``lengths[n]`` steps) and end point."""
+    total = 0.0
+    for n in range(E.shape[0]):
+        for d in range(E.shape[1]):
+            pen = np.cumsum(E[n, d])
+            total += path * np.sum(pen[: lengths[n]] ** 2) + end * pen[-1] ** 2
+    return 0.5 * total
+
+
+def objective(V, H, W, alpha, lam, width, path=0.0, end=0.0, lengths=None):
+    """F of the method for raw (unnormalised) primitives W.
+
+    ``path`` and ``end`` weigh the pen path's and the end point's residual
+    (:func:`pen_term`; ``lengths`` None: every sample's whole length).
+    """
     W_hat = W / np.sqrt((W**2).sum(axis=(1, 2)))[:, None, None]
     E = V - reconstruct(H, W_hat)
-    return 0.5 * np.sum(E**2) + alpha * H.sum() + lam * competition(H, width)
+    if lengths is None:
+        lengths = np.full(V.shape[0], V.shape[2])
+    return (
+        0.5 * np.sum(E**2)
+        + pen_term(E, path, end, lengths)
+        + alpha * H.sum()
+        + lam * competition(H, width)
+    )
 
 
-def codes_step(V, H, H_prev, beta, W, step, gradient, alpha, lam, width, support):
+def codes_step(
+    V, H, H_prev, beta, W, step, gradient, alpha, lam, width, support,
+    path=0.0, end=0.0, lengths=None,
+):  # fmt: skip
     """One projected-gradient step per sample from ``Y = H + beta (H - H_prev)``.
 
     ``gradient(Y)`` is dF/dH at ``Y``; ``step`` is each sample's first trial step,
@@ -64,7 +90,10 @@ def codes_step(V, H, H_prev, beta, W, step, gradient, alpha, lam, width, support
     for n in range(H.shape[0]):
 
         def f(codes, n=n):
-            return objective(V[n : n + 1], codes[None], W, alpha, lam, width)
+            length = None if lengths is None else lengths[n : n + 1]
+            return objective(
+                V[n : n + 1], codes[None], W, alpha, lam, width, path, end, length
+            )
 
         eta = step[n]
         for _ in range(41):
@@ -118,12 +147,16 @@ def state_codes(state):
     return codes_major(dense_codes(state.events, state.n_components, state.E.shape[2]))
 
 
-def codes_gradient(state, W, terms):
+def codes_gradient(state, W, terms, V=None):
     """``dF/dH`` ``(K, N, T)`` of a solver state, at every entry.
 
     The compiled step computes it only where it can matter; this dense form is
-    checked against finite differences.
+    checked against finite differences. ``V`` gives a pen-path term the
+    samples' lengths.
     """
-    return correlate_atoms(state.E, W) + penalty_gradient(
+    E = state.E
+    if terms.pen_space:
+        E = effective_residual(E, terms.data_term(E if V is None else V))
+    return correlate_atoms(E, W) + penalty_gradient(
         state_codes(state), terms.width, terms.alpha, terms.competition
     )

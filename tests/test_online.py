@@ -185,3 +185,28 @@ def test_partial_fit_does_not_modify_its_input(planted):
     X = planted.data[:30].copy()
     ShiftSemiNMF(n_components=4, atom_length=16, random_state=0).partial_fit(X)
     np.testing.assert_array_equal(X, planted.data[:30])
+
+
+def test_statistics_with_the_end_point_term_give_its_data_term(planted):
+    # The end point's residual is a quadratic in the primitives of the same
+    # form; compare value and gradient with the solver's data term.
+    from shiftnmf.primitives import _solver
+
+    V, W = planted.data[:20], planted.components
+    H = sparse_codes((20, W.shape[0], V.shape[2]), 0.05, seed=0)  # some cut at T
+    stats = OnlineStats.empty(*W.shape)
+    stats.update(BatchStats.of(V, find_events(codes_major(H)), W, end_weight=0.7))
+    terms = _solver.Terms.build(V.shape[2], 16, 0.0, 0.0, 32, None, 0.0, 0.7)
+    state = _solver.evaluate(V, codes_major(H), W, terms)
+    value, gradient = _surrogate(stats, W)
+    np.testing.assert_allclose(value, state.rec.sum() / 20, rtol=1e-12)
+    expected = _solver.atoms_gradient(state, terms, V) / 20
+    np.testing.assert_allclose(gradient, expected, rtol=1e-10, atol=1e-12)
+    assert value > _surrogate(stats_of(V, H, W), W)[0]
+
+
+def test_partial_fit_refuses_the_pen_path_term(planted):
+    with pytest.raises(NotImplementedError, match="path_weight"):
+        ShiftSemiNMF(n_components=2, atom_length=16, path_weight=0.01).partial_fit(
+            planted.data[:10]
+        )

@@ -308,3 +308,67 @@ def test_debias_lowers_the_error_and_keeps_the_events(planted, fitted):
 def clone_with(model, **params):
     clone = pickle.loads(pickle.dumps(model))
     return clone.set_params(**params)
+
+
+@pytest.fixture(scope="module")
+def fitted_end_point(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, end_weight=0.1, random_state=0)
+    return model, model.fit_transform(planted.data)
+
+
+def test_end_point_term_keeps_planted_primitives_and_spikes(planted, fitted_end_point):
+    model, codes = fitted_end_point
+    similarity = np.array(
+        [
+            [best_shift_similarity(t, w) for w in model.components_]
+            for t in planted.components
+        ]
+    )
+    assert similarity.max(axis=1).min() >= 0.9, similarity.round(2)
+    events = (codes > 0).sum(axis=(1, 2)).mean()
+    assert 3 <= events <= 6  # 4 planted events per sample
+    objective = model.objective_
+    assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
+
+
+def test_end_point_term_brings_the_pen_closer_to_its_end(planted, fitted):
+    # With the primitives fixed, weighing the end point's residual moves the
+    # reconstructed pen's end towards the data's, the more the higher the weight.
+    model = clone_with(fitted[0])
+    errors = []
+    for weight in (0.0, 0.1, 1.0):
+        R = model.set_params(end_weight=weight).inverse_transform(
+            model.transform(planted.data)
+        )
+        errors.append(np.median(np.linalg.norm((R - planted.data).sum(axis=2), axis=1)))
+    assert errors[0] > errors[1] > errors[2]
+    assert errors[2] < 0.2 * errors[0]
+
+
+def test_end_point_term_transform_codes_samples_independently(
+    planted, fitted_end_point
+):
+    model, codes = fitted_end_point
+    order = np.random.default_rng(0).permutation(20)
+    np.testing.assert_allclose(
+        model.transform(planted.data[order]), codes[order], atol=1e-10
+    )
+    np.testing.assert_allclose(
+        model.transform(planted.data[7:8]), codes[7:8], atol=1e-10
+    )
+
+
+@pytest.mark.parametrize("params", [{"end_weight": -0.1}, {"path_weight": -1.0}])
+def test_bad_pen_weights_raise_value_error(planted, params):
+    with pytest.raises(ValueError):
+        ShiftSemiNMF(**{"atom_length": 16, **params}).fit(planted.data[:5])
+
+
+def test_pen_term_on_long_recordings_raises_not_implemented(planted):
+    long = np.tile(planted.data[:1], (1, 1, 60))  # 6000 steps: tiles and windows
+    model = ShiftSemiNMF(n_components=2, atom_length=16, end_weight=0.1, max_iter=2)
+    with pytest.raises(NotImplementedError, match="end_weight"):
+        model.fit(long)
+    model.set_params(end_weight=0.0).fit(planted.data[:10])
+    with pytest.raises(NotImplementedError, match="end_weight"):
+        model.set_params(end_weight=0.1).transform(long)

@@ -1,3 +1,5 @@
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -247,3 +249,173 @@ def test_float32_encode_stops_at_its_precision():
         for H in (H32, H64)
     )
     np.testing.assert_allclose(f32.f.sum(), f64.f.sum(), rtol=1e-3)
+
+
+# The pen-space data term: the residual of the pen path (over each sample's own
+# steps) and of its end point.
+PEN_WEIGHTS = [(0.05, 0.0), (0.0, 0.3), (0.05, 0.3)]
+
+
+@pytest.fixture
+def pen_problem():
+    rng = np.random.default_rng(10)
+    V = rng.standard_normal((3, 2, 18))
+    V[1, :, 13:] = 0.0  # a shorter sample, zero-padded
+    W = rng.standard_normal((3, 2, 5)) * 1.7
+    H = np.abs(rng.standard_normal((3, 3, 18)))
+    lengths = np.array([18, 13, 18])
+    return V, W, H, lengths
+
+
+@pytest.mark.parametrize(("path", "end"), PEN_WEIGHTS)
+def test_pen_term_objective_matches_reference(pen_problem, path, end):
+    V, W, H, lengths = pen_problem
+    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, path, end)
+    _, state = _state(V, W, H, terms)
+    expected = reference_objective(V, H, W, ALPHA, LAM, WIDTH, path, end, lengths)
+    np.testing.assert_allclose(state.f.sum(), expected, rtol=1e-10)
+    plain = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None)
+    assert state.f.sum() > _state(V, W, H, plain)[1].f.sum()
+
+
+def test_pen_term_at_zero_is_eq_1(pen_problem):
+    V, W, H, _ = pen_problem
+    zero = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, 0.0, 0.0)
+    plain = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None)
+    assert not zero.pen_space
+    expected = reference_objective(V, H, W, ALPHA, LAM, WIDTH)
+    for terms in (zero, plain):
+        np.testing.assert_allclose(_state(V, W, H, terms)[1].f.sum(), expected, 1e-12)
+    assert _solver.codes_lipschitz(W, zero) == _solver.codes_lipschitz(W, plain)
+
+
+@pytest.mark.parametrize(("path", "end"), PEN_WEIGHTS)
+def test_pen_term_codes_gradient_matches_finite_differences(pen_problem, path, end):
+    V, W, H, lengths = pen_problem
+    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, path, end)
+    W_unit, state = _state(V, W, H, terms)
+    G = samples_major(codes_gradient(state, W_unit, terms, V))
+    eps = 1e-6
+    for idx in [(0, 0, 0), (1, 2, 11), (1, 0, 16), (2, 1, 9), (0, 2, 15)]:
+        Hp, Hm = H.copy(), H.copy()
+        Hp[idx] += eps
+        Hm[idx] -= eps
+        numeric = (
+            reference_objective(V, Hp, W, ALPHA, LAM, WIDTH, path, end, lengths)
+            - reference_objective(V, Hm, W, ALPHA, LAM, WIDTH, path, end, lengths)
+        ) / (2 * eps)
+        np.testing.assert_allclose(G[idx], numeric, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize(("path", "end"), PEN_WEIGHTS)
+def test_pen_term_atoms_gradient_matches_finite_differences(pen_problem, path, end):
+    V, W, H, lengths = pen_problem
+    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, path, end)
+    W_unit, state = _state(V, W, H, terms)
+    norms = np.sqrt((W**2).sum(axis=(1, 2)))
+    G = _solver.tangent(_solver.atoms_gradient(state, terms, V), W_unit)
+    G /= norms[:, None, None]
+    eps = 1e-6
+    for idx in [(0, 0, 0), (1, 1, 4), (2, 0, 2), (2, 1, 3)]:
+        Wp, Wm = W.copy(), W.copy()
+        Wp[idx] += eps
+        Wm[idx] -= eps
+        numeric = (
+            reference_objective(V, H, Wp, ALPHA, LAM, WIDTH, path, end, lengths)
+            - reference_objective(V, H, Wm, ALPHA, LAM, WIDTH, path, end, lengths)
+        ) / (2 * eps)
+        np.testing.assert_allclose(G[idx], numeric, rtol=1e-6, atol=1e-8)
+
+
+@pytest.mark.parametrize(("path", "end"), PEN_WEIGHTS)
+def test_pen_term_lipschitz_bounds_the_curvature(pen_problem, path, end):
+    # The data term is quadratic in the codes: its curvature along any
+    # direction must stay below the bound the first step size comes from.
+    V, W, _, _ = pen_problem
+    terms = _solver.Terms.build(18, 5, 0.0, 0.0, WIDTH, None, path, end)
+    W_unit = _solver.unit_normalize(W)
+    bound = _solver.codes_lipschitz(W_unit, terms)
+    rng = np.random.default_rng(1)
+    zero = np.zeros_like(V)
+    for _ in range(20):
+        D = rng.standard_normal((1, 3, 18))
+        # F(D) with V = 0 and no penalties is 1/2 D^T A D: the curvature.
+        curvature = 2 * _state(zero[:1], W_unit, D, terms)[1].f.sum() / np.sum(D**2)
+        assert curvature <= bound
+
+
+@pytest.mark.parametrize(("path", "end"), [(0.05, 0.3)])
+def test_pen_term_code_step_matches_the_reference_step(path, end):
+    rng = np.random.default_rng(8)
+    N, K, D, T, L = 6, 3, 2, 30, 5
+    V = rng.standard_normal((N, D, T))
+    V[2, :, 22:] = 0.0  # a shorter sample
+    W = _solver.unit_normalize(rng.standard_normal((K, D, L)))
+    H = np.abs(rng.standard_normal((N, K, T))) * (rng.random((N, K, T)) < 0.3)
+    H_prev = np.abs(rng.standard_normal((N, K, T))) * (rng.random((N, K, T)) < 0.3)
+    terms = _solver.Terms.build(T, L, ALPHA, LAM, WIDTH, None, path, end)
+    lengths = np.array([T, T, 22, T, T, T])
+    momentum = np.array([1.0, 1.0, 2.0, 3.0, 5.0, 8.0])
+    step = np.logspace(1, -3, N) / _solver.codes_lipschitz(W, terms) * 50
+    state = _solver.evaluate(V, codes_major(H), W, terms)
+    previous = _solver.evaluate(V, codes_major(H_prev), W, terms)
+    new, _, _, restart, moved = _solver.momentum_codes_step(
+        V, state, previous, momentum, W, step, terms
+    )
+    beta = (momentum - 1) / ((1 + np.sqrt(1 + 4 * momentum**2)) / 2)
+
+    def gradient(Y):
+        at_Y = _solver.evaluate(V, codes_major(Y), W, terms)
+        return samples_major(codes_gradient(at_Y, W, terms, V))
+
+    expected, accepted, worse = reference_codes_step(
+        V, H, H_prev, beta, W, step, gradient, ALPHA, LAM, WIDTH,
+        np.ones(H.shape, bool), path, end, lengths,
+    )  # fmt: skip
+    np.testing.assert_allclose(
+        samples_major(state_codes(new)), expected, rtol=1e-10, atol=1e-12
+    )
+    np.testing.assert_array_equal(restart, worse)
+    np.testing.assert_array_equal(moved, [eta is not None for eta in accepted])
+    reference = _solver.evaluate(V, state_codes(new), W, terms)
+    np.testing.assert_allclose(new.f, reference.f, rtol=1e-12)
+
+
+@pytest.mark.parametrize(("path", "end"), [(0.002, 0.0), (0.0, 0.05)])
+def test_pen_term_fit_objective_never_increases(path, end):
+    d = make_motion_primitives(n_samples=30, random_state=0)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.05, 32, None, path, end)
+    rng = np.random.default_rng(0)
+    W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
+    H0 = 1e-3 * np.abs(rng.standard_normal((30, 4, 100)))
+    W, H, objective, n_iter, _ = _solver.fit(d.data, W0, H0, terms, max_iter=40, tol=0)
+    steps = np.diff(objective)
+    assert np.all(steps <= 1e-10 * np.abs(objective[:-1])), steps.max()
+    assert objective[-1] < 0.2 * objective[0]
+    np.testing.assert_allclose((W**2).sum(axis=(1, 2)), 1.0, rtol=1e-12)
+
+
+def test_pen_term_encode_is_sample_independent():
+    d = make_motion_primitives(n_samples=10, random_state=1)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None, 0.001, 0.05)
+    W = d.components
+    H_all, _ = _solver.encode(d.data, W, terms, max_iter=100, tol=1e-6)
+    order = np.random.default_rng(0).permutation(10)
+    H_perm, _ = _solver.encode(d.data[order], W, terms, max_iter=100, tol=1e-6)
+    H_one, _ = _solver.encode(d.data[[5]], W, terms, max_iter=100, tol=1e-6)
+    np.testing.assert_allclose(H_perm, H_all[order], rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(H_one[0], H_all[5], rtol=1e-9, atol=1e-9)
+
+
+def test_pen_term_debias_fits_the_pen_path_on_the_support():
+    # With the end-point term, debiasing minimises the whole data term on the
+    # events found: its gradient vanishes at every event kept positive.
+    d = make_motion_primitives(n_samples=4, noise=0.05, random_state=4)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None, 0.0, 0.5)
+    W = d.components
+    H, _ = _solver.encode(d.data, W, terms, max_iter=500, tol=1e-9)
+    refit = _solver.debias(d.data, W, H, terms, max_iter=5000, tol=1e-14)
+    plain = replace(terms, alpha=0.0, competition=0.0)
+    state = _solver.evaluate(d.data, codes_major(refit), W, plain)
+    G = samples_major(codes_gradient(state, W, plain, d.data))
+    np.testing.assert_allclose(G[refit > 0], 0, atol=1e-4)

@@ -30,6 +30,7 @@ import numpy as np
 
 from ._competition import sample_penalty
 from ._convolution import sample_residual
+from ._pen_term import sample_effective_residual, sample_pen_value
 
 
 class Penalty(NamedTuple):
@@ -129,6 +130,7 @@ def _scratch(K, T, D, L, E):
         np.empty((T, D * L), dtype),  # residual windows of the kept steps
         # Residuals at Y and at the trial, with room for whole windows.
         np.empty((D, T + L), dtype), np.empty((D, T + L), dtype),
+        np.empty(T),  # the pen path of one channel
     )  # fmt: skip
 
 
@@ -163,11 +165,14 @@ def _extrapolate(n, beta, current, previous, scratch):
 
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
-def _objective_at_y(E, E_prev, n, beta, u, penalty, scratch):
+def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     """F of sample ``n`` at ``Y``; fills its residual and the penalties' gradient.
 
     The residual is linear in the codes, so its value at ``Y`` needs no
     reconstruction. ``threshold`` gets the penalties' gradient at a zero code.
+    With a pen-space term the residual is left as the effective one (see
+    :mod:`shiftnmf.primitives._pen_term`), whose correlation with the
+    primitives is the data term's gradient.
     """
     Y, uk, ut = scratch[5], scratch[8], scratch[9]
     total, smoothed, threshold, E_Y = scratch[10], scratch[11], scratch[12], scratch[15]
@@ -188,6 +193,10 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, scratch):
         total, linear, square, penalty.width, penalty.alpha, penalty.competition,
         smoothed,
     )  # fmt: skip
+    if data_term.path != 0 or data_term.end != 0:
+        f += sample_effective_residual(
+            E_Y, data_term.lengths[n], data_term.path, data_term.end, scratch[17]
+        )
     for t in range(T):
         threshold[t] = penalty.alpha + 2 * penalty.competition * smoothed[t]
     if penalty.field.size:
@@ -279,7 +288,7 @@ def _clear_union(u, scratch):
 
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
-def _backtrack(V_n, W, count, f_base, step, n, penalty, search, scratch):
+def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scratch):
     """Halve sample ``n``'s step until the sufficient-decrease condition holds.
 
     ``step[n]`` is updated (grown when the first try is accepted). Returns
@@ -305,6 +314,10 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, search, scratch):
             square += h * h
         sample_residual(ks, ts, hs, 0, count, W, V_n, E1)
         rec1 = _half_square(E1[:, :T])
+        if data_term.path != 0 or data_term.end != 0:
+            rec1 += sample_pen_value(
+                E1[:, :T], data_term.lengths[n], data_term.path, data_term.end
+            )
         pen1 = sample_penalty(
             total, linear, square, penalty.width, penalty.alpha,
             penalty.competition, smoothed,
@@ -356,8 +369,8 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
 
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def code_step(
-    V, current, previous, block, beta, atoms, penalty, constraints, step, search,
-    new, new_events,
+    V, current, previous, block, beta, atoms, penalty, data_term, constraints, step,
+    search, new, new_events,
 ):  # fmt: skip
     """Step the codes of the samples ``block = (first, last)``; ``new`` gets the result.
 
@@ -368,7 +381,9 @@ def code_step(
     residual for the current primitives. ``Y = H + beta (H - H_prev)``;
     ``atoms`` is ``(W, W_cols)``, the primitives and the same as a contiguous
     ``(D * L, K)`` matrix; ``penalty``, ``constraints`` and ``search`` are
-    :class:`Penalty`, :class:`Constraints` and :class:`Search`. ``step`` is
+    :class:`Penalty`, :class:`Constraints` and :class:`Search`, ``data_term``
+    the pen-space weights (:class:`~shiftnmf.primitives._pen_term.DataTerm`;
+    ``rec`` includes that part). ``step`` is
     updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
     samples, filled here for the block, and ``new_events`` ``(k, t, value,
     count)`` receives the block's new events (``count`` per sample, at most
@@ -388,12 +403,12 @@ def code_step(
     for i in range(block[1] - block[0]):
         n = block[0] + i
         u = _extrapolate(n, beta[n], current, previous, scratch)
-        f_base = _objective_at_y(E, E_prev, n, beta[n], u, penalty, scratch)
+        f_base = _objective_at_y(E, E_prev, n, beta[n], u, penalty, data_term, scratch)
         G = _kept_gradient(W_cols, L, scratch)
         count = _candidates(n, u, G, W, penalty.competition, constraints, scratch)
         _clear_union(u, scratch)
         accepted, rec1, pen1 = _backtrack(
-            V[n], W, count, f_base, step, n, penalty, search, scratch
+            V[n], W, count, f_base, step, n, penalty, data_term, search, scratch
         )
         moved[n] = accepted
         restart[n] = accepted and rec1 + pen1 > rec[n] + pen[n]

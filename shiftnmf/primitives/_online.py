@@ -14,6 +14,14 @@ with ``W_d`` the ``(K * L,)`` vector of channel ``d`` of all primitives,
 - ``B[k, d, l] = sum_n sum_{s + l < T} H[n, k, s] V[n, d, s + l]``, the codes'
   correlation with the data, ``(K, D, L)``.
 
+The end-point part of the pen-space data term
+(:mod:`shiftnmf.primitives._pen_term`) is a quadratic of the same form: the
+reconstructed end point of channel ``d`` is ``sum_{k, l} W[k, d, l] A[n, k,
+l]`` with ``A[n, k, l] = sum_{s + l < T} H[n, k, s]``, so it adds ``end
+A_n A_n^T`` to ``C`` and ``end S[n, d] A_n`` to ``B`` (``S`` the data's end
+point). The pen path's part couples events at any distance and has no such
+summary.
+
 :class:`OnlineStats` keeps their running averages; each batch's share is
 weighted as in scikit-learn's ``MiniBatchDictionaryLearning`` (Mairal's
 ``theta`` rule), so that the codes found with the early, poorer primitives
@@ -29,7 +37,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ._convolution import correlate_codes, residual
+from ._convolution import correlate_codes, event_samples, residual
 from ._solver import (
     _ARMIJO,
     _GROW,
@@ -69,6 +77,19 @@ def _codes_gram(k, t, value, start, n_timesteps, G):
                         G[k[j], lag_j, k[i], lag_i] += product
 
 
+def _end_point_codes(events, n_components, atom_length, n_timesteps):
+    """``A[n, k, l] = sum_{s + l < T} H[n, k, s]`` ``(N, K, L)``, float64.
+
+    Each event adds its value at the lags its primitive keeps within the
+    series, ``l < min(L, T - s)``: a reverse running sum of the values put at
+    the last such lag.
+    """
+    A = np.zeros((events.start.size - 1, n_components, atom_length))
+    last = np.minimum(atom_length, n_timesteps - events.t) - 1
+    np.add.at(A, (event_samples(events), events.k, last), events.value)
+    return np.cumsum(A[:, :, ::-1], axis=2)[:, :, ::-1]
+
+
 def codes_gram(events, n_components, atom_length, n_timesteps):
     """The statistic ``C`` ``(K, L, K, L)`` of the codes given by their events."""
     G = np.zeros((n_components, atom_length, n_components, atom_length))
@@ -98,15 +119,27 @@ class BatchStats:
     windows: np.ndarray
 
     @classmethod
-    def of(cls, V, events, W):
-        """The statistics of trajectories ``V`` ``(N, D, T)`` with codes ``events``."""
+    def of(cls, V, events, W, end_weight=0.0):
+        """The statistics of trajectories ``V`` ``(N, D, T)`` with codes ``events``.
+
+        ``end_weight`` weighs the end point's residual in the data term.
+        """
         K, _, L = W.shape
         energy, windows = largest_windows(residual(V, events, W), L, K)
+        gram = codes_gram(events, K, L, V.shape[2])
+        cross = correlate_codes(events, V, K, L).astype(np.float64)
+        data = 0.5 * float(np.einsum("ndt,ndt->", V, V, dtype=np.float64))
+        if end_weight:
+            A = _end_point_codes(events, K, L, V.shape[2])
+            S = V.sum(axis=2, dtype=np.float64)
+            gram += end_weight * np.einsum("nkl,nmj->klmj", A, A)
+            cross += end_weight * np.einsum("nd,nkl->kdl", S, A)
+            data += 0.5 * end_weight * float(np.sum(S * S))
         return cls(
             n_samples=V.shape[0],
-            gram=codes_gram(events, K, L, V.shape[2]),
-            cross=correlate_codes(events, V, K, L).astype(np.float64),
-            energy=0.5 * float(np.einsum("ndt,ndt->", V, V, dtype=np.float64)),
+            gram=gram,
+            cross=cross,
+            energy=data,
             counts=np.bincount(events.k, minlength=K),
             window_energy=energy,
             windows=windows,

@@ -192,6 +192,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "alpha": [Interval(Real, 0, None, closed="left")],
         "competition": [Interval(Real, 0, None, closed="left")],
         "competition_width": [Interval(Real, 1, None, closed="left"), None],
+        "path_weight": [Interval(Real, 0, None, closed="left")],
+        "end_weight": [Interval(Real, 0, None, closed="left")],
         "boundary": [StrOptions({"inside", "cut"})],
         "n_init": [Interval(Integral, 1, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
@@ -217,6 +219,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         alpha=0.6,
         competition=0.07,
         competition_width=None,
+        path_weight=0.0,
+        end_weight=0.0,
         boundary="inside",
         n_init=1,
         max_iter=500,
@@ -233,6 +237,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.alpha = alpha
         self.competition = competition
         self.competition_width = competition_width
+        self.path_weight = path_weight
+        self.end_weight = end_weight
         self.boundary = boundary
         self.n_init = n_init
         self.max_iter = max_iter
@@ -258,6 +264,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             competition=self.competition,
             width=self._width(),
             workers=1 if self.n_jobs is None else self.n_jobs,
+            path_weight=self.path_weight,
+            end_weight=self.end_weight,
         )
 
     def _validate(self, X, *, reset):
@@ -304,6 +312,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         long = lengths > 2 * (core + 2 * margin)
         if not long.any():
             return self._encode_batch(X3, last_start, debias)
+        if self.path_weight or self.end_weight:
+            raise NotImplementedError(
+                f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
+                "in windows, which the pen-space data term (path_weight, "
+                "end_weight) does not support: it couples the whole sample. Set "
+                "both to 0 for long recordings."
+            )
         H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
         short = np.flatnonzero(~long)
         if short.size:
@@ -470,7 +485,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     def _batch_stats(self, X3, W):
         """Encode a batch with primitives ``W`` and summarise it for learning."""
         H = self._encode(X3, debias=False)
-        return BatchStats.of(X3, find_events(codes_major(H)), W)
+        return BatchStats.of(X3, find_events(codes_major(H)), W, self.end_weight)
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None):
@@ -535,6 +550,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         >>> model.n_steps_
         6
         """
+        if self.path_weight:
+            raise NotImplementedError(
+                "partial_fit does not support path_weight > 0: the pen path's "
+                "residual has no running summary of fixed size; use fit, or "
+                "end_weight alone."
+            )
         first = not hasattr(self, "components_")
         if _dask.is_dask_array(X):
             layout, n_channels, dtype = _dask.check_batch(self, X, reset=first)

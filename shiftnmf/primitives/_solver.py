@@ -5,7 +5,9 @@ Minimises (eqs. 1-8 of the method)
 ``F(H, W) = 1/2 ||V - R||^2 + alpha * sum(H) + competition * h(H)``,  ``H >= 0``,
 
 where ``R`` convolves the codes with the unit-norm primitives and ``h`` is the
-local competition penalty of :mod:`shiftnmf.primitives._competition`.
+local competition penalty of :mod:`shiftnmf.primitives._competition`. The data
+term may also weigh the residual of the pen path and of its end point
+(:mod:`shiftnmf.primitives._pen_term`); with both weights 0 it is eq. 1's.
 
 Step sizes need no tuning: with the primitives fixed the objective separates
 over samples, so every sample keeps its own code step size, found by
@@ -33,6 +35,7 @@ from joblib import effective_n_jobs
 from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
+from .._validation import data_lengths
 from ._code_step import Constraints, Penalty, Search, code_step
 from ._competition import penalties, triangular_kernel
 from ._convolution import (
@@ -49,6 +52,7 @@ from ._convolution import (
     slice_events,
     take_events,
 )
+from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_values
 from ._tiles import (
     field_term,
     fold,
@@ -75,9 +79,15 @@ class Terms:
     atom_length: int
     width: float  # of the competition kernel
     workers: int | None  # threads over blocks of samples (None: 1, -1: all cores)
+    # Weights of the pen path's and the end point's residual in the data term.
+    path_weight: float = 0.0
+    end_weight: float = 0.0
 
     @classmethod
-    def build(cls, n_timesteps, atom_length, alpha, competition, width, workers):
+    def build(
+        cls, n_timesteps, atom_length, alpha, competition, width, workers,
+        path_weight=0.0, end_weight=0.0,
+    ):  # fmt: skip
         return cls(
             alpha=float(alpha),
             competition=float(competition),
@@ -85,7 +95,23 @@ class Terms:
             atom_length=atom_length,
             width=float(width),
             workers=workers,
+            path_weight=float(path_weight),
+            end_weight=float(end_weight),
         )
+
+    @property
+    def pen_space(self):
+        """Whether the data term weighs the pen path or its end point."""
+        return self.path_weight != 0 or self.end_weight != 0
+
+    def data_term(self, V):
+        """The pen-space weights with the lengths of the samples of ``V``."""
+        lengths = (
+            data_lengths(V).astype(np.int64)
+            if self.path_weight != 0
+            else np.zeros(V.shape[0], np.int64)
+        )
+        return DataTerm(self.path_weight, self.end_weight, lengths)
 
 
 @dataclass
@@ -149,6 +175,14 @@ def half_squared_norms(E):
     return 0.5 * np.einsum("ndt,ndt->n", E, E, dtype=np.float64)
 
 
+def data_terms(E, V, terms):
+    """The data term of every sample (``1/2 ||E_n||^2`` and the pen-space part)."""
+    rec = half_squared_norms(E)
+    if terms.pen_space:
+        rec += pen_values(E, terms.data_term(V))
+    return rec
+
+
 def evaluate(V, H, W, terms, tiles=None):
     """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``.
 
@@ -160,7 +194,7 @@ def evaluate(V, H, W, terms, tiles=None):
     E = residual(V, events, W)
     if tiles is None:
         pen = penalties(H, terms.width, terms.alpha, terms.competition)
-        return State(events, H.shape[0], E, half_squared_norms(E), pen)
+        return State(events, H.shape[0], E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
     return State(events, H.shape[0], E, None, parts.own + 0.5 * parts.cross, parts.own)
@@ -177,9 +211,15 @@ def _squared_error(E, rec, tiles):
     return float(rec.sum()) if tiles is None else squared_error(E, tiles)
 
 
-def atoms_gradient(state, terms):
-    """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives."""
-    return correlate_codes(state.events, state.E, state.n_components, terms.atom_length)
+def atoms_gradient(state, terms, V=None):
+    """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives.
+
+    ``V`` gives the samples' lengths to a pen-path term (unused without one).
+    """
+    E = state.E
+    if terms.pen_space:
+        E = effective_residual(E, terms.data_term(state.E if V is None else V))
+    return correlate_codes(state.events, E, state.n_components, terms.atom_length)
 
 
 def tangent(G, W_hat):
@@ -197,6 +237,7 @@ def codes_lipschitz(W, terms):
     W_hat = sp_fft.rfft(W, n=_fft_length(terms.n_timesteps, terms.atom_length))
     per_frequency = np.linalg.svd(W_hat.transpose(2, 0, 1), compute_uv=False)
     bound = float(per_frequency.max()) ** 2
+    bound *= curvature_factor(terms.path_weight, terms.end_weight, terms.n_timesteps)
     if terms.competition > 0:
         # The kernel is non-negative, so its largest gain is the sum of its taps.
         gain = float(triangular_kernel(terms.width).sum())
@@ -258,6 +299,7 @@ def momentum_codes_step(
         np.zeros((0, 0)) if field is None else field,
     )  # fmt: skip
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
+    data_term = terms.data_term(V)
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
     now, before = state.events, previous.events
@@ -276,8 +318,9 @@ def momentum_codes_step(
         code_step(
             V, (state.E, state.rec, state.pen, now.k, now.t, now.value, now.start),
             (previous.E, before.k, before.t, before.value, before.start),
-            (block.start, block.stop), beta, (W, W_cols), penalty, constraints,
-            step, search, (E_new, rec_new, pen_new, moved, restart), events,
+            (block.start, block.stop), beta, (W, W_cols), penalty, data_term,
+            constraints, step, search, (E_new, rec_new, pen_new, moved, restart),
+            events,
         )  # fmt: skip
         used = int(events[3].sum())
         found[index] = (*(part[:used].copy() for part in events[:3]), events[3])
@@ -338,7 +381,7 @@ def atoms_step(V, state, W, mu, terms, tiles=None):
 
     Returns the new primitives, the updated state and step size.
     """
-    G = tangent(atoms_gradient(state, terms), W)
+    G = tangent(atoms_gradient(state, terms, V), W)
     g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
     if g2 == 0.0:
         return W, state, mu
@@ -349,7 +392,7 @@ def atoms_step(V, state, W, mu, terms, tiles=None):
         E1 = residual(V, state.events, W1)
         if tiles is not None:
             fold(E1, V, tiles)
-        rec1 = None if tiles is not None else half_squared_norms(E1)
+        rec1 = None if tiles is not None else data_terms(E1, V, terms)
         if _squared_error(E1, rec1, tiles) <= rec_old - _ARMIJO * mu * g2 + slack:
             new_state = replace(state, E=E1, rec=rec1)
             return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
@@ -367,7 +410,8 @@ def atoms_lipschitz(H, terms):
     for k in range(H.shape[1]):  # one at a time bounds the spectra's memory
         H_hat = sp_fft.rfft(H[:, k], n=n_fft)
         power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
-    return max(float(power.max()), np.finfo(np.float64).tiny)
+    factor = curvature_factor(terms.path_weight, terms.end_weight, terms.n_timesteps)
+    return max(float(power.max()) * factor, np.finfo(np.float64).tiny)
 
 
 def largest_windows(E, atom_length, count):
@@ -444,6 +488,11 @@ def fit(
     n_iter : int
     n_reseeded : int, primitives re-seeded because they had lost all activations
     """
+    if tiles is not None and terms.pen_space:
+        raise NotImplementedError(
+            "The pen-space data term (path_weight, end_weight) is not supported "
+            "for samples fitted as tiles; set both to 0 to fit long recordings."
+        )
     V, W, H = _kernel_arrays(V, W, H)
     # Threads share the blocks of samples (see _for_each); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
