@@ -52,6 +52,17 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
     where the single term :math:`k = k', \Delta = 0` is excluded. The
     competition makes activations isolated spikes instead of smeared traces.
+    Optionally the data term also weighs the residual of the pen, the running
+    sum of the velocities: its path and its end point,
+
+    .. math::
+
+        \tfrac{\beta_p}2 \sum_{n,d} \sum_{t < T_n}
+            \Bigl(\sum_{s \le t} (V - R)_{nds}\Bigr)^2
+        + \tfrac{\beta_e}2 \sum_{n,d} \Bigl(\sum_t (V - R)_{ndt}\Bigr)^2,
+
+    over each sample's own ``T_n`` steps; with both weights 0 (the default)
+    ``F`` is the method's.
     It is minimised by alternating projected gradient steps on ``H`` (clipped
     at 0, per-sample step sizes found by backtracking) and gradient steps on
     ``W`` through the normalisation. The primitives being short, the
@@ -87,6 +98,21 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         of the method): two activations compete when they are less than ``w``
         steps apart, the more the closer. None means ``2 * atom_length``, the
         method's choice.
+    path_weight : float, default=0.0
+        Weight :math:`\beta_p` of the pen path's residual in the data term. A
+        slow stroke left out costs little in the velocities but moves the pen
+        far; this term charges for it. It makes codes dense (many small
+        events correcting the drift), so it is off by default; see the User
+        Guide for the measurements. Not supported by :meth:`partial_fit`.
+    end_weight : float, default=0.0
+        Weight :math:`\beta_e` of the residual of the pen's end point (the sum
+        of the velocities over the sample) in the data term: ``D`` numbers per
+        sample, so it asks for few extra events. Both weights are scale-free
+        (they grow with the square of the data, like the reconstruction
+        term); 0 leaves the method's objective. Samples long enough to be
+        fitted as tiles or encoded in windows (see :ref:`scaling`) raise
+        ``NotImplementedError`` when either weight is non-zero: the term
+        couples the whole sample.
     boundary : {"inside", "cut"}, default="inside"
         Where primitives may be placed. "inside": every primitive lies wholly
         within its sample, which ends at its last non-zero step (the zero
@@ -115,7 +141,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         non-negative least squares without the penalties (the events stay where
         they are). The L1 and competition terms shrink amplitudes; debiasing
         undoes that, so reconstructed and generated movements keep their full
-        size. It applies to :meth:`transform` (and so :meth:`fit_transform` and
+        size. The refit minimises the whole data term, pen-space part included. It applies to :meth:`transform` (and so :meth:`fit_transform` and
         :meth:`score`), not to the learning of the primitives.
     n_jobs : int, default=None
         Threads sharing the blocks of samples in every code step. None means
