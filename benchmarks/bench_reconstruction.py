@@ -117,6 +117,16 @@ CONFIGS = {
     "L 24, c 0.1": dict(atom_length=24, competition=0.1),
     "tol 1e-5": dict(tol=1e-5),
     "n_init 3": dict(n_init=3),
+    # The pen-space data term (issue 20): the end point's and the pen path's
+    # residual, alone and with recalibrated penalties.
+    "end 0.03": dict(end_weight=0.03),
+    "end 0.1": dict(end_weight=0.1),
+    "end 1": dict(end_weight=1.0),
+    "end 0.1, c 0.1": dict(end_weight=0.1, competition=0.1),
+    "end 0.1, a 0.3": dict(end_weight=0.1, alpha=0.3),
+    "path 1e-4": dict(path_weight=1e-4),
+    "path 1e-3": dict(path_weight=1e-3),
+    "end 0.1, path 1e-4": dict(end_weight=0.1, path_weight=1e-4),
 }
 
 
