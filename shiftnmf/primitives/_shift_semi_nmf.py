@@ -62,9 +62,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         + \tfrac{\beta_e}2 \sum_{n,d} \Bigl(\sum_t (V - R)_{ndt}\Bigr)^2,
 
     over each sample's own ``T_n`` steps; with both weights 0 (the default)
-    ``F`` is the method's.
-    It is minimised by alternating projected gradient steps on ``H`` (clipped
-    at 0, per-sample step sizes found by backtracking) and gradient steps on
+    the objective is the method's. It is minimised by alternating projected
+    gradient steps on ``H`` (clipped at 0, per-sample step sizes found by
+    backtracking) and gradient steps on
     ``W`` through the normalisation. The primitives being short, the
     convolutions are done directly as matrix products over blocks of samples,
     and from the events alone once the codes are sparse; see
@@ -141,8 +141,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         non-negative least squares without the penalties (the events stay where
         they are). The L1 and competition terms shrink amplitudes; debiasing
         undoes that, so reconstructed and generated movements keep their full
-        size. The refit minimises the whole data term, pen-space part included. It applies to :meth:`transform` (and so :meth:`fit_transform` and
-        :meth:`score`), not to the learning of the primitives.
+        size. The refit minimises the whole data term, pen-space part
+        included. It applies to :meth:`transform` (and so
+        :meth:`fit_transform` and :meth:`score`), not to the learning of the
+        primitives.
     n_jobs : int, default=None
         Threads sharing the blocks of samples in every code step. None means
         1; -1 means all cores.
