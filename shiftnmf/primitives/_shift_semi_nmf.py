@@ -52,8 +52,19 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
     where the single term :math:`k = k', \Delta = 0` is excluded. The
     competition makes activations isolated spikes instead of smeared traces.
-    It is minimised by alternating projected gradient steps on ``H`` (clipped
-    at 0, per-sample step sizes found by backtracking) and gradient steps on
+    Optionally the data term also weighs the residual of the pen, the running
+    sum of the velocities: its path and its end point,
+
+    .. math::
+
+        \tfrac{\beta_p}2 \sum_{n,d} \sum_{t < T_n}
+            \Bigl(\sum_{s \le t} (V - R)_{nds}\Bigr)^2
+        + \tfrac{\beta_e}2 \sum_{n,d} \Bigl(\sum_t (V - R)_{ndt}\Bigr)^2,
+
+    over each sample's own ``T_n`` steps; with both weights 0 (the default)
+    the objective is the method's. It is minimised by alternating projected
+    gradient steps on ``H`` (clipped at 0, per-sample step sizes found by
+    backtracking) and gradient steps on
     ``W`` through the normalisation. The primitives being short, the
     convolutions are done directly as matrix products over blocks of samples,
     and from the events alone once the codes are sparse; see
@@ -87,6 +98,21 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         of the method): two activations compete when they are less than ``w``
         steps apart, the more the closer. None means ``2 * atom_length``, the
         method's choice.
+    path_weight : float, default=0.0
+        Weight :math:`\beta_p` of the pen path's residual in the data term. A
+        slow stroke left out costs little in the velocities but moves the pen
+        far; this term charges for it. It makes codes dense (many small
+        events correcting the drift), so it is off by default; see the User
+        Guide for the measurements. Not supported by :meth:`partial_fit`.
+    end_weight : float, default=0.0
+        Weight :math:`\beta_e` of the residual of the pen's end point (the sum
+        of the velocities over the sample) in the data term: ``D`` numbers per
+        sample, so it asks for few extra events. Both weights are scale-free
+        (they grow with the square of the data, like the reconstruction
+        term); 0 leaves the method's objective. Samples long enough to be
+        fitted as tiles or encoded in windows (see :ref:`scaling`) raise
+        ``NotImplementedError`` when either weight is non-zero: the term
+        couples the whole sample.
     boundary : {"inside", "cut"}, default="inside"
         Where primitives may be placed. "inside": every primitive lies wholly
         within its sample, which ends at its last non-zero step (the zero
@@ -115,8 +141,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         non-negative least squares without the penalties (the events stay where
         they are). The L1 and competition terms shrink amplitudes; debiasing
         undoes that, so reconstructed and generated movements keep their full
-        size. It applies to :meth:`transform` (and so :meth:`fit_transform` and
-        :meth:`score`), not to the learning of the primitives.
+        size. The refit minimises the whole data term, pen-space part
+        included. It applies to :meth:`transform` (and so
+        :meth:`fit_transform` and :meth:`score`), not to the learning of the
+        primitives.
     n_jobs : int, default=None
         Threads sharing the blocks of samples in every code step. None means
         1; -1 means all cores.
@@ -192,6 +220,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "alpha": [Interval(Real, 0, None, closed="left")],
         "competition": [Interval(Real, 0, None, closed="left")],
         "competition_width": [Interval(Real, 1, None, closed="left"), None],
+        "path_weight": [Interval(Real, 0, None, closed="left")],
+        "end_weight": [Interval(Real, 0, None, closed="left")],
         "boundary": [StrOptions({"inside", "cut"})],
         "n_init": [Interval(Integral, 1, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
@@ -217,6 +247,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         alpha=0.6,
         competition=0.07,
         competition_width=None,
+        path_weight=0.0,
+        end_weight=0.0,
         boundary="inside",
         n_init=1,
         max_iter=500,
@@ -233,6 +265,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.alpha = alpha
         self.competition = competition
         self.competition_width = competition_width
+        self.path_weight = path_weight
+        self.end_weight = end_weight
         self.boundary = boundary
         self.n_init = n_init
         self.max_iter = max_iter
@@ -258,6 +292,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             competition=self.competition,
             width=self._width(),
             workers=1 if self.n_jobs is None else self.n_jobs,
+            path_weight=self.path_weight,
+            end_weight=self.end_weight,
         )
 
     def _validate(self, X, *, reset):
@@ -304,6 +340,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         long = lengths > 2 * (core + 2 * margin)
         if not long.any():
             return self._encode_batch(X3, last_start, debias)
+        if self.path_weight or self.end_weight:
+            raise NotImplementedError(
+                f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
+                "in windows, which the pen-space data term (path_weight, "
+                "end_weight) does not support: it couples the whole sample. Set "
+                "both to 0 for long recordings."
+            )
         H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
         short = np.flatnonzero(~long)
         if short.size:
@@ -470,7 +513,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     def _batch_stats(self, X3, W):
         """Encode a batch with primitives ``W`` and summarise it for learning."""
         H = self._encode(X3, debias=False)
-        return BatchStats.of(X3, find_events(codes_major(H)), W)
+        return BatchStats.of(X3, find_events(codes_major(H)), W, self.end_weight)
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None):
@@ -535,6 +578,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         >>> model.n_steps_
         6
         """
+        if self.path_weight:
+            raise NotImplementedError(
+                "partial_fit does not support path_weight > 0: the pen path's "
+                "residual has no running summary of fixed size; use fit, or "
+                "end_weight alone."
+            )
         first = not hasattr(self, "components_")
         if _dask.is_dask_array(X):
             layout, n_channels, dtype = _dask.check_batch(self, X, reset=first)
