@@ -7,7 +7,11 @@ from ._character_trajectories import (
     fetch_character_trajectories,
     read_character_trajectories_mat,
 )
-from ._synthetic import make_activation_timing, make_motion_primitives
+from ._synthetic import (
+    make_activation_timing,
+    make_motion_primitives,
+    make_rhythmic_motion,
+)
 
 __all__ = [
     "DataNotFoundError",
@@ -17,6 +21,7 @@ __all__ = [
     "fetch_character_trajectories",
     "make_activation_timing",
     "make_motion_primitives",
+    "make_rhythmic_motion",
     "read_character_trajectories_mat",
     "trajectories_to_frame",
 ]

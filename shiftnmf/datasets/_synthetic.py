@@ -294,3 +294,200 @@ def make_activation_timing(
         delay=delay,
         duration=duration,
     )
+
+
+def _class_rhythms(rng, n_classes, n_components, primitives_per_class, period_range):
+    """Per class: its primitives, its period and each primitive's phase."""
+    low, high = period_range
+    # Periods spread evenly over the range, so that classes differ in rhythm.
+    periods = rng.permutation(np.linspace(low, high, n_classes))
+    used = np.zeros((n_classes, n_components), dtype=bool)
+    phases = np.full((n_classes, n_components), np.nan)
+    # The classes take the primitives in turn from one random order, so that
+    # every primitive is used whenever the classes use enough of them.
+    order = rng.permutation(n_components)
+    for c in range(n_classes):
+        kinds = order[
+            (c * primitives_per_class + np.arange(primitives_per_class)) % n_components
+        ]
+        used[c, kinds] = True
+        # Evenly spaced phases moved by up to a fifth of a slot: the events of a
+        # cycle stay at least 0.6 slot apart, a gait-like alternation.
+        slots = np.arange(primitives_per_class) + rng.uniform(
+            -0.2, 0.2, size=primitives_per_class
+        )
+        slots[0] = 0.0
+        phases[c, kinds] = slots / primitives_per_class
+    return periods, used, phases
+
+
+@validate_params(
+    {
+        "n_per_class": [Interval(Integral, 1, None, closed="left")],
+        "n_classes": [Interval(Integral, 1, None, closed="left")],
+        "n_components": [Interval(Integral, 1, None, closed="left")],
+        "primitives_per_class": [Interval(Integral, 1, None, closed="left")],
+        "n_channels": [Interval(Integral, 1, None, closed="left")],
+        "n_timesteps": [Interval(Integral, 2, None, closed="left")],
+        "atom_length": [Interval(Integral, 2, None, closed="left")],
+        "period_range": [tuple],
+        "period_jitter": [Interval(Real, 0, 0.5, closed="left")],
+        "noise": [Interval(Real, 0, None, closed="left")],
+        "smoothness": [Interval(Real, 0, None, closed="neither")],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def make_rhythmic_motion(
+    n_per_class=20,
+    *,
+    n_classes=3,
+    n_components=4,
+    primitives_per_class=2,
+    n_channels=6,
+    n_timesteps=120,
+    atom_length=16,
+    period_range=(32.0, 48.0),
+    period_jitter=0.03,
+    noise=0.01,
+    smoothness=0.12,
+    random_state=None,
+):
+    """Rhythmic many-channel movements: known primitives repeated at a period.
+
+    A gait-like counterpart of :func:`make_motion_primitives`. Every class has
+    its own rhythm: which ``primitives_per_class`` of the ``n_components``
+    primitives it uses (taken in turn from a random order, so that every
+    primitive is used when ``n_classes * primitives_per_class >=
+    n_components``), its period (the class periods are spread evenly over
+    ``period_range``) and the phase of each primitive within a cycle (evenly
+    spaced, moved by up to a fifth of the spacing). A sample of class ``c``
+    repeats the cycle at its own period ``P_n = P_c (1 + N(0,
+    period_jitter))`` from a random start ``s_n`` in ``[0, P_n)``: every used
+    primitive ``k`` fires at ``round(((s_n + phase[c, k] P_n) mod P_n) + m
+    P_n)`` for every whole ``m >= 0`` that keeps the primitive inside the
+    sample.
+    Amplitudes are class- and primitive-specific, ±10 % per event. The sample
+    is ``sum_k H[n, k] * W[k]`` (eq. 2 of the method) plus Gaussian noise.
+
+    Parameters
+    ----------
+    n_per_class : int, default=20
+        Samples of every class.
+    n_classes : int, default=3
+        Classes, each with its own rhythm; labels are ``0 .. n_classes - 1``.
+    n_components : int, default=4
+        Number of true primitives, shared by the classes.
+    primitives_per_class : int, default=2
+        Primitives each class uses, at most ``n_components``.
+    n_channels : int, default=6
+        Channels per sample (six, like a wrist accelerometer and gyroscope).
+    n_timesteps : int, default=120
+        Length of every sample.
+    atom_length : int, default=16
+        Length of the primitives; at most the shortest period.
+    period_range : tuple of float, default=(32.0, 48.0)
+        Shortest and longest class period, in steps.
+    period_jitter : float, default=0.03
+        Standard deviation of a sample's relative change of period.
+    noise : float, default=0.01
+        Standard deviation of the additive Gaussian noise.
+    smoothness : float, default=0.12
+        Width of the Gaussian smoothing of the primitives, as a fraction of
+        ``atom_length``.
+    random_state : int, RandomState instance or None, default=None
+        Seed.
+
+    Returns
+    -------
+    data : :class:`~sklearn.utils.Bunch`
+        With fields ``data`` ``(n_samples, n_channels, n_timesteps)`` (the
+        classes in turn, ``n_per_class`` each), ``target`` (int labels),
+        ``components`` ``(n_components, n_channels, atom_length)`` (unit norm),
+        ``activations`` ``(n_samples, n_components, n_timesteps)``, the planted
+        per-sample ``periods`` and ``starts``, and per class
+        ``class_periods`` ``(n_classes,)``, ``class_primitives`` (bool,
+        ``(n_classes, n_components)``), ``class_phases`` (fraction of a period,
+        NaN for unused primitives) and ``class_amplitudes``.
+
+    Raises
+    ------
+    ValueError
+        If ``primitives_per_class`` exceeds ``n_components``, if
+        ``period_range`` is not ``(low, high)`` with ``atom_length <= low <=
+        high``, or if a sample is shorter than two of its class's periods plus
+        a primitive.
+
+    See Also
+    --------
+    make_motion_primitives : Discrete movements, a few events per sample.
+
+    Examples
+    --------
+    >>> from shiftnmf.datasets import make_rhythmic_motion
+    >>> d = make_rhythmic_motion(n_per_class=4, random_state=0)
+    >>> d.data.shape, d.components.shape, d.activations.shape
+    ((12, 6, 120), (4, 6, 16), (12, 4, 120))
+    >>> sorted(set(d.target.tolist()))
+    [0, 1, 2]
+    >>> d.class_primitives.sum(axis=1).tolist()
+    [2, 2, 2]
+    """
+    if primitives_per_class > n_components:
+        raise ValueError(
+            f"primitives_per_class={primitives_per_class} exceeds "
+            f"n_components={n_components}."
+        )
+    if (
+        len(period_range) != 2
+        or not all(isinstance(p, Real) for p in period_range)
+        or not atom_length <= period_range[0] <= period_range[1]
+    ):
+        raise ValueError(
+            "period_range must be (low, high) with atom_length <= low <= high "
+            f"(atom_length={atom_length}); got {period_range!r}."
+        )
+    if n_timesteps < 2 * period_range[1] + atom_length:
+        raise ValueError(
+            f"n_timesteps={n_timesteps} is too short for two periods of "
+            f"{period_range[1]} steps and a primitive of {atom_length}; raise "
+            "n_timesteps or lower period_range."
+        )
+    rng = check_random_state(random_state)
+    W = _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness)
+    periods_c, used, phases = _class_rhythms(
+        rng, n_classes, n_components, primitives_per_class, period_range
+    )
+    scale = np.sqrt(n_channels * atom_length)
+    amplitudes = np.where(used, rng.uniform(0.5, 1.5, used.shape) * scale, 0.0)
+    target = np.repeat(np.arange(n_classes), n_per_class)
+    n_samples = target.size
+    periods = periods_c[target] * (1.0 + period_jitter * rng.standard_normal(n_samples))
+    starts = rng.uniform(0.0, 1.0, n_samples) * periods
+    last = n_timesteps - atom_length
+    H = np.zeros((n_samples, n_components, n_timesteps))
+    for n, c in enumerate(target):
+        for k in np.flatnonzero(used[c]):
+            # Every primitive first fires within the first period, so a
+            # sample two class periods long holds at least two of its cycles.
+            first = (starts[n] + phases[c, k] * periods[n]) % periods[n]
+            cycles = np.arange(int(np.ceil(n_timesteps / periods[n])) + 1)
+            times = np.rint(first + cycles * periods[n])
+            times = times[times <= last].astype(int)
+            jitter = 1.0 + 0.1 * rng.standard_normal(times.size)
+            H[n, k, times] = amplitudes[c, k] * np.abs(jitter)
+    X = reconstruct(H, W) + noise * rng.standard_normal(
+        (n_samples, n_channels, n_timesteps)
+    )
+    return Bunch(
+        data=X,
+        target=target,
+        components=W,
+        activations=H,
+        periods=periods,
+        starts=starts,
+        class_periods=periods_c,
+        class_primitives=used,
+        class_phases=phases,
+        class_amplitudes=amplitudes,
+    )
