@@ -1,0 +1,227 @@
+"""Tests of select_penalties and alpha_max (shiftnmf.model_selection)."""
+
+import logging
+import warnings
+
+import numpy as np
+import pytest
+
+from shiftnmf import ShiftSemiNMF
+from shiftnmf.datasets import make_rhythmic_motion
+from shiftnmf.model_selection import (
+    PenaltyChoiceWarning,
+    alpha_max,
+    select_penalties,
+)
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*primitives have no activations:UserWarning",
+    # Short fits of few primitives are poor; the warning is tested on its own.
+    "ignore:The chosen fit.*is poor:shiftnmf.model_selection.PenaltyChoiceWarning",
+    "ignore::sklearn.exceptions.ConvergenceWarning",
+)
+
+
+@pytest.fixture(scope="module")
+def rhythmic():
+    return make_rhythmic_motion(random_state=0)
+
+
+@pytest.fixture(scope="module")
+def tiny():
+    return make_rhythmic_motion(n_per_class=4, random_state=1)
+
+
+def test_alpha_max_is_where_all_codes_vanish(tiny):
+    X = tiny.data
+    top = alpha_max(X, 16)
+    # First principles: the largest window norm, by brute force.
+    brute = max(
+        np.linalg.norm(X[n, :, t : t + 16])
+        for n in range(len(X))
+        for t in range(X.shape[2] - 15)
+    )
+    assert top == pytest.approx(brute)
+    # Above it the codes are all zero, below it they are not, for any
+    # unit-norm primitives (here the true ones, fitted for one iteration).
+    for weight, nonzero in ((1.01 * top, False), (0.5 * top, True)):
+        model = ShiftSemiNMF(
+            n_components=4,
+            atom_length=16,
+            alpha=weight,
+            competition=0.07,
+            max_iter=1,
+            random_state=0,
+        ).fit(X)
+        model.components_ = tiny.components.copy()
+        assert (model.transform(X) > 0).any() == nonzero
+    # It scales with the data, so a fraction of it carries across scales.
+    assert alpha_max(100 * X, 16) == pytest.approx(100 * top)
+    assert alpha_max(list(X[:, :, :50]), 16) == pytest.approx(
+        alpha_max(X[:, :, :50], 16)
+    )
+
+
+def test_alpha_max_bad_input():
+    with pytest.raises(ValueError, match="atom_length must be"):
+        alpha_max(np.ones((2, 1, 5)), 6)
+    with pytest.raises(ValueError, match="NaN"):
+        alpha_max(np.full((2, 1, 5), np.nan), 2)
+    with pytest.raises(ValueError, match="X must be"):
+        alpha_max(np.ones(5), 2)
+
+
+def _search(data, **params):
+    return select_penalties(
+        data.data,
+        estimator=ShiftSemiNMF(n_components=4, atom_length=16, n_init=3),
+        alpha_fractions=[0.02, 0.1, 0.4],
+        competition_list=[0.0, 0.07],
+        random_state=0,
+        **params,
+    )
+
+
+@pytest.mark.parametrize("target", ["events", "share"])
+def test_picks_the_planted_sparsity(rhythmic, target):
+    events = np.count_nonzero(rhythmic.activations) / len(rhythmic.data)
+    share = np.count_nonzero(rhythmic.activations) / rhythmic.activations.size
+    # A target 10 % above the planted sparsity: what a user who knows roughly
+    # how many steps and cycles their movements have would ask for.
+    limits = (
+        {"max_events_per_series": 1.1 * events, "max_share_nonzero": None}
+        if target == "events"
+        else {"max_share_nonzero": 1.1 * share}
+    )
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", PenaltyChoiceWarning)
+        results = _search(rhythmic, **limits)
+    assert not [w for w in caught if w.category is PenaltyChoiceWarning]
+    chosen = results[results["chosen"]].iloc[0]
+    assert chosen["events_per_series"] == pytest.approx(events, rel=0.1)
+    assert chosen["mean_error"] < 0.05
+    # Denser candidates exist (they fit better): the target made the choice.
+    assert (~results["sparse_enough"]).any()
+    best = results.attrs["best_params"]
+    assert best["alpha"] == pytest.approx(
+        chosen["alpha_fraction"] * alpha_max(rhythmic.data, 16)
+    )
+
+
+def test_relative_alpha_carries_across_scales(tiny):
+    params = {
+        "estimator": ShiftSemiNMF(n_components=4, atom_length=16),
+        "alpha_fractions": [0.05, 0.2],
+        "competition_list": [0.07],
+        "random_state": 0,
+    }
+    base = select_penalties(tiny.data, **params)
+    for factor in (0.01, 100.0):
+        scaled = select_penalties(factor * tiny.data, **params)
+        np.testing.assert_allclose(scaled["alpha"], factor * base["alpha"])
+        np.testing.assert_allclose(
+            scaled["events_per_series"], base["events_per_series"], rtol=0.1
+        )
+        np.testing.assert_allclose(
+            scaled["mean_error"], base["mean_error"], rtol=0.2, atol=1e-3
+        )
+
+
+def test_warns_when_sparse_but_poor(tiny):
+    with pytest.warns(PenaltyChoiceWarning, match="is poor: its held-out relative"):
+        results = select_penalties(
+            tiny.data,
+            estimator=ShiftSemiNMF(atom_length=4, max_iter=50),
+            n_components_list=[1],
+            alpha_fractions=[0.2],
+            competition_list=[0.07],
+            random_state=0,
+        )
+    assert results["mean_error"].iloc[0] > 0.05
+
+
+def test_warns_when_dense(tiny):
+    with pytest.warns(PenaltyChoiceWarning, match="No candidate is sparse enough"):
+        results = select_penalties(
+            tiny.data,
+            estimator=ShiftSemiNMF(n_components=4, atom_length=16),
+            alpha_fractions=[0.01, 0.02],
+            competition_list=[0.0],
+            max_events_per_series=1.0,
+            random_state=0,
+        )
+    assert not results["sparse_enough"].any()
+    # The sparsest candidate is reported.
+    chosen = results[results["chosen"]].iloc[0]
+    assert chosen["share_nonzero"] == results["share_nonzero"].min()
+
+
+def test_logs_every_fit(tiny, caplog):
+    with caplog.at_level(logging.INFO, logger="shiftnmf.model_selection"):
+        select_penalties(
+            tiny.data,
+            estimator=ShiftSemiNMF(n_components=2, atom_length=16, max_iter=5),
+            alpha_fractions=[0.1],
+            competition_list=[0.0, 0.07],
+            cv=2,
+            random_state=0,
+        )
+    lines = [
+        r.getMessage() for r in caplog.records if "select_penalties" in r.getMessage()
+    ]
+    assert len(lines) == 4
+    assert "fit 4/4" in lines[-1] and "events per series" in lines[-1]
+
+
+def test_same_seed_same_table(tiny):
+    params = {
+        "estimator": ShiftSemiNMF(n_components=2, atom_length=16, max_iter=20),
+        "alpha_fractions": [0.1],
+        "competition_list": [0.07],
+        "random_state": 3,
+    }
+    a = select_penalties(tiny.data, **params)
+    b = select_penalties(tiny.data, **params)
+    np.testing.assert_array_equal(a.to_numpy(), b.to_numpy())
+
+
+def test_does_not_mutate_input(tiny):
+    X = tiny.data.copy()
+    estimator = ShiftSemiNMF(n_components=2, atom_length=16, max_iter=5)
+    select_penalties(
+        X,
+        estimator=estimator,
+        alpha_fractions=[0.1],
+        competition_list=[0.0],
+        cv=2,
+        random_state=0,
+    )
+    np.testing.assert_array_equal(X, tiny.data)
+    assert estimator.alpha == 0.6 and estimator.n_components == 2
+
+
+@pytest.mark.parametrize(
+    "params, message",
+    [
+        ({"alpha_fractions": []}, "alpha_fractions must hold"),
+        ({"alpha_fractions": [1.0]}, "alpha_fractions must hold"),
+        ({"alpha_fractions": [-0.1]}, "alpha_fractions must hold"),
+        ({"competition_list": [-1.0]}, "competition_list must hold"),
+        ({"n_components_list": [0]}, "n_components_list must hold"),
+        ({"atom_length_list": [2.5]}, "atom_length_list must hold"),
+        ({"max_share_nonzero": 1.5}, "max_share_nonzero"),
+        ({"max_events_per_series": 0}, "max_events_per_series"),
+        ({"max_error": -1}, "max_error"),
+        ({"cv": 1}, "cv"),
+    ],
+)
+def test_bad_input_is_named(tiny, params, message):
+    with pytest.raises(ValueError, match=message):
+        select_penalties(tiny.data, **params)
+
+
+def test_bad_estimator_and_data(tiny):
+    with pytest.raises(TypeError, match="ShiftSemiNMF"):
+        select_penalties(tiny.data, estimator=object())
+    with pytest.raises(ValueError, match="all zeros"):
+        select_penalties(np.zeros((6, 2, 40)), estimator=ShiftSemiNMF(atom_length=8))
