@@ -7,7 +7,7 @@ import sys
 import warnings
 
 from .. import __version__
-from . import _demo, _fit, _generate, _select_k
+from . import _demo, _fit, _generate, _select_k, _select_penalties
 from ._common import UserError
 
 # Status codes: argparse uses 2 for bad arguments; 1 is every other user error.
@@ -32,7 +32,7 @@ def build_parser():
     )
     parser.add_argument("--version", action="version", version=__version__)
     commands = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
-    for command in (_demo, _fit, _select_k, _generate):
+    for command in (_demo, _fit, _select_k, _select_penalties, _generate):
         command.add_parser(commands, parents=[common])
     return parser
 

@@ -1,0 +1,189 @@
+"""``shiftnmf select-penalties``: alpha, competition, K and L at a target sparsity."""
+
+import argparse
+
+from .. import ShiftSemiNMF
+from .._files import atomic_write
+from ..model_selection import select_penalties
+from ._common import (
+    check_output,
+    data_arguments,
+    log,
+    positive_int,
+    random_state_argument,
+)
+from ._files_io import load_data_args
+
+# The table's columns with their meaning (the CSV keeps the plain names).
+_HEADERS = {
+    "n_components": "K",
+    "atom_length": "L",
+    "alpha_fraction": "alpha/alpha_max",
+    "mean_error": "held-out rel. error",
+    "std_error": "error std",
+    "share_nonzero": "non-zero share",
+    "events_per_series": "events/series",
+    "sparse_enough": "sparse",
+}
+
+
+def _list_of(kind, name):
+    def parse(text):
+        try:
+            values = [kind(part) for part in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not a comma-separated list of {name}"
+            ) from None
+        if any(value < 0 for value in values):
+            raise argparse.ArgumentTypeError(f"{text!r} must hold no negative value")
+        return values
+
+    return parse
+
+
+def add_parser(commands, parents):
+    """Add the ``select-penalties`` command to the sub-parsers ``commands``."""
+    defaults = ShiftSemiNMF().get_params()
+    select = commands.add_parser(
+        "select-penalties",
+        parents=parents,
+        help="choose alpha, competition, K and L by held-out error at a sparsity",
+        description="For each combination of the candidates, fit on "
+        "cross-validation training folds and report the held-out relative error "
+        "and the sparsity of the codes; choose the lowest error among the "
+        "combinations sparse enough. alpha is searched as a fraction of "
+        "alpha_max, the weight at which all codes vanish, so the same fractions "
+        "suit data of any scale.",
+    )
+    data_arguments(select)
+    select.add_argument(
+        "--k",
+        type=_list_of(int, "ints"),
+        default=[defaults["n_components"]],
+        metavar="LIST",
+        help="candidate numbers of primitives, e.g. 4,8 (default: %(default)s)",
+    )
+    select.add_argument(
+        "--atom-length",
+        type=_list_of(int, "ints"),
+        default=[defaults["atom_length"]],
+        metavar="LIST",
+        help="candidate primitive lengths in time steps (default: %(default)s)",
+    )
+    select.add_argument(
+        "--alpha-fractions",
+        type=_list_of(float, "numbers"),
+        default=[0.02, 0.05, 0.1, 0.2],
+        metavar="LIST",
+        help="candidate L1 weights as fractions of alpha_max, below 1 "
+        "(default: %(default)s)",
+    )
+    select.add_argument(
+        "--competition",
+        type=_list_of(float, "numbers"),
+        default=[0.0, 0.07],
+        metavar="LIST",
+        help="candidate competition weights (default: %(default)s)",
+    )
+    select.add_argument(
+        "--max-share-nonzero",
+        type=float,
+        default=0.1,
+        metavar="SHARE",
+        help="largest share of non-zero code entries of a sparse enough fit "
+        "(default: %(default)s)",
+    )
+    select.add_argument(
+        "--max-events",
+        type=float,
+        default=None,
+        metavar="N",
+        help="largest number of events per series of a sparse enough fit "
+        "(default: no limit)",
+    )
+    select.add_argument(
+        "--max-error",
+        type=float,
+        default=0.05,
+        help="held-out relative error above which the chosen fit is called poor "
+        "(default: %(default)s)",
+    )
+    select.add_argument(
+        "--cv", type=positive_int, default=3, help="folds (default: %(default)s)"
+    )
+    select.add_argument(
+        "--n-init",
+        type=positive_int,
+        default=defaults["n_init"],
+        help="restarts per fit, best kept (default: %(default)s)",
+    )
+    select.add_argument(
+        "--max-iter",
+        type=positive_int,
+        default=defaults["max_iter"],
+        help="maximum iterations of a fit (default: %(default)s)",
+    )
+    select.add_argument(
+        "--n-jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="parallel fits (-1: all cores; default: 1)",
+    )
+    random_state_argument(select)
+    select.add_argument("--out", metavar="CSV", help="also write the table here")
+    select.set_defaults(run=_cmd_select_penalties)
+
+
+def _cmd_select_penalties(args):
+    if args.out:
+        check_output(args.out, (".csv",), "--out")
+    X, y, _ = load_data_args(args)
+    estimator = ShiftSemiNMF(
+        n_init=args.n_init, max_iter=args.max_iter, random_state=args.random_state
+    )
+    n_candidates = (
+        len(args.k) * len(args.atom_length) * len(args.alpha_fractions)
+        * len(args.competition)
+    )  # fmt: skip
+    log.info(
+        f"select-penalties: {n_candidates} candidates x {args.cv} folds = "
+        f"{n_candidates * args.cv} fits on {len(X)} samples"
+    )
+    # A PenaltyChoiceWarning (poor or dense) is printed as a warning line.
+    results = select_penalties(
+        X,
+        estimator=estimator,
+        n_components_list=args.k,
+        atom_length_list=args.atom_length,
+        alpha_fractions=args.alpha_fractions,
+        competition_list=args.competition,
+        max_share_nonzero=args.max_share_nonzero,
+        max_events_per_series=args.max_events,
+        max_error=args.max_error,
+        cv=args.cv,
+        n_jobs=args.n_jobs,
+        random_state=args.random_state,
+    )
+    print(
+        results.rename(columns=_HEADERS).to_string(
+            index=False, float_format="{:.4g}".format
+        )
+    )
+    best = results.attrs["best_params"]
+    print(
+        "held-out rel. error: share of the held-out data's energy the fit leaves "
+        "unexplained, sum ||V - R||^2 / sum ||V||^2, mean and std over the folds; "
+        "non-zero share and events/series: of the held-out codes"
+    )
+    print(
+        f"chosen: K = {best['n_components']}, L = {best['atom_length']}, alpha = "
+        f"{best['alpha']:.4g}, competition = {best['competition']:g}; fit it with "
+        f"--n-components {best['n_components']} --atom-length "
+        f"{best['atom_length']} --alpha {best['alpha']:.4g} --competition "
+        f"{best['competition']:g}"
+    )
+    if args.out:
+        with atomic_write(args.out) as temporary:
+            results.to_csv(temporary, index=False)
