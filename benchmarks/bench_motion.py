@@ -32,11 +32,23 @@ Printed per configuration:
   series over that of the real training series, as min / max over classes;
   ``empty``: share of generated series with no event at all.
 
+With ``--basic-motions DIR`` (a folder holding ``BasicMotions_TRAIN.ts`` and
+``BasicMotions_TEST.ts``), or with the ``aeon`` package installed (which
+bundles them; it is not a dependency of shiftnmf), the same table follows for
+BasicMotions of the UEA multivariate archive (timeseriesclassification.com:
+four activities, standing, walking, running and badminton, recorded by a
+smart watch's 3-D accelerometer and gyroscope; 40 training and 40 test
+series of 100 steps; see the archive for its terms of use). There the helper
+searches K in 4, 8, 16 and ``sim`` is left blank (no planted primitives).
+Without either, that part is skipped with a message. The data are read from
+where they lie and never copied into the repository.
+
 Run from the repository root::
 
-    python benchmarks/bench_motion.py
+    python benchmarks/bench_motion.py [--basic-motions DIR]
 
-Everything is seeded (``--seed``, default 0); about a minute on 2 cores.
+Everything is seeded (``--seed``, default 0); about 15 s on 2 cores for the
+synthetic set.
 """
 
 import argparse
@@ -91,27 +103,96 @@ def _energy_ratios(generated, y_generated, real, y_real):
     )
 
 
+def _read_ts(path):
+    """``(X, y)`` of an equal-length ``.ts`` file without time stamps or gaps."""
+    series, labels, in_data = [], [], False
+    for line in Path(path).read_text().splitlines():
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        lowered = line.lower()
+        if lowered in ("@timestamps true", "@missing true", "@equallength false"):
+            raise ValueError(f"{path}: {line} is not supported by this reader.")
+        if lowered == "@data":
+            in_data = True
+        elif in_data:
+            *channels, label = line.split(":")
+            series.append([[float(v) for v in c.split(",")] for c in channels])
+            labels.append(label)
+    return np.array(series), np.array(labels)
+
+
+def load_basic_motions(folder):
+    """BasicMotions' training and test splits, from ``folder`` or from aeon.
+
+    Returns None, with a message, when neither has them.
+    """
+    if folder is not None:
+        folder = Path(folder)
+        return (
+            *_read_ts(folder / "BasicMotions_TRAIN.ts"),
+            *_read_ts(folder / "BasicMotions_TEST.ts"),
+        )
+    try:
+        from aeon.datasets import load_basic_motions as aeon_loader
+    except ImportError:
+        print(
+            "BasicMotions skipped: pass --basic-motions DIR (a folder with "
+            "BasicMotions_TRAIN.ts and BasicMotions_TEST.ts from "
+            "timeseriesclassification.com), or pip install aeon, which bundles them."
+        )
+        return None
+    X_train, y_train = aeon_loader(split="train")
+    X_test, y_test = aeon_loader(split="test")
+    return (
+        np.asarray(X_train),
+        np.asarray(y_train),
+        np.asarray(X_test),
+        np.asarray(y_test),
+    )
+
+
 def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed):
-    """One row of measures for a lower layer ``nmf`` (unfitted)."""
-    pipe = make_generator(primitives=nmf, random_state=seed).fit(X_train, y_train)
+    """One row of measures for a lower layer ``nmf`` (unfitted).
+
+    A generator that refuses the codes (e.g. a class without events) leaves
+    the generation columns at "failed" and its reason is printed.
+    """
+    pipe = make_generator(primitives=nmf, random_state=seed)
+    try:
+        pipe.fit(X_train, y_train)
+        failure = None
+    except ValueError as exc:
+        # The lower layer is fitted before the sampler refuses its codes.
+        failure = str(exc)
     H = nmf.transform(X_test)
     residual = X_test - reconstruct(H, nmf.components_)
+    row = {
+        "error": np.sum(residual**2) / np.sum(X_test**2),
+        "nonzero": np.count_nonzero(H) / H.size,
+        "events": np.count_nonzero(H) / len(H),
+        "sim": (
+            ""
+            if data is None
+            else f"{match_primitives(data.components, nmf.components_)[2].min():.3f}"
+        ),
+        "real": judge.score(X_test, y_test),
+        "TRTR": judge.score(X_test, y_test),
+    }
+    if failure is not None:
+        print(f"generation failed: {failure}")
+        return {**row, "gen": "failed", "TSTR": "failed", "energy": "failed",
+                "empty": "failed"}  # fmt: skip
     classes = np.unique(y_train)
     n_per_class = int(np.min([np.sum(y_train == c) for c in classes]))
     wanted = np.repeat(classes, n_per_class)
     generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=seed)
     codes = nmf.transform(generated)
-    tstr = real_classifier().fit(generated, y_generated).score(X_test, y_test)
     ratios = _energy_ratios(generated, y_generated, X_train, y_train)
     return {
-        "error": np.sum(residual**2) / np.sum(X_test**2),
-        "nonzero": np.count_nonzero(H) / H.size,
-        "events": np.count_nonzero(H) / len(H),
-        "sim": match_primitives(data.components, nmf.components_)[2].min(),
-        "real": judge.score(X_test, y_test),
+        **row,
         "gen": judge.score(generated, y_generated),
-        "TSTR": tstr,
-        "TRTR": judge.score(X_test, y_test),
+        "TSTR": real_classifier().fit(generated, y_generated).score(X_test, y_test),
         "energy": f"{ratios.min():.2f} / {ratios.max():.2f}",
         "empty": np.mean(np.count_nonzero(codes, axis=(1, 2)) == 0),
     }
@@ -132,6 +213,11 @@ def main():
         default=None,
         help="also at most this many events per series (default: no limit)",
     )
+    parser.add_argument(
+        "--basic-motions",
+        metavar="DIR",
+        help="folder with BasicMotions_TRAIN.ts and BasicMotions_TEST.ts",
+    )
     args = parser.parse_args()
     seed = args.seed
 
@@ -140,18 +226,28 @@ def main():
         data.data, data.target, test_size=0.5, stratify=data.target,
         random_state=seed,
     )  # fmt: skip
+    print("make_rhythmic_motion (3 classes, 6 channels, 120 steps, 4 primitives)")
+    run(X_train, y_train, X_test, y_test, [4, 8], args, data)
+    real = load_basic_motions(args.basic_motions)
+    if real is not None:
+        print("\nBasicMotions (4 classes, 6 channels, 100 steps)")
+        run(*real, [4, 8, 16], args, None)
+
+
+def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
+    """Print the helper's choice and the table for one data set."""
+    seed = args.seed
     scale = X_train.std(axis=(0, 2), keepdims=True)
     X_train, X_test = X_train / scale, X_test / scale
     # The judge and TRTR: trained on the real training series, all of them
     # (as many per class as are generated).
     judge = real_classifier().fit(X_train, y_train)
-
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*primitives have no activations")
         search = select_penalties(
             X_train,
             estimator=ShiftSemiNMF(atom_length=16),
-            n_components_list=[4, 8],
+            n_components_list=n_components_list,
             alpha_fractions=[0.02, 0.05, 0.1, 0.2],
             competition_list=[0.0, 0.07],
             max_share_nonzero=args.max_share_nonzero,
@@ -175,12 +271,15 @@ def main():
             name: evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed)
             for name, nmf in configs.items()
         }
-    columns = list(next(iter(rows.values())))
+    columns = [
+        "error", "nonzero", "events", "sim", "real", "gen", "TSTR", "TRTR",
+        "energy", "empty",
+    ]  # fmt: skip
     print(f"{'':10s}" + "".join(f"{c:>13s}" for c in columns))
     for name, row in rows.items():
         cells = [
-            f"{value:13.3f}" if isinstance(value, float) else f"{value:>13s}"
-            for value in row.values()
+            f"{row[c]:13.3f}" if isinstance(row[c], float) else f"{row[c]:>13s}"
+            for c in columns
         ]
         print(f"{name:10s}" + "".join(cells))
 
