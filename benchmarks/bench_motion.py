@@ -30,7 +30,12 @@ Printed per configuration:
   classifier trained on the generated series, and on as many real ones;
 * ``energy``: per class, the mean energy (sum of squares) of generated
   series over that of the real training series, as min / max over classes;
-  ``empty``: share of generated series with no event at all.
+  ``empty``: share of generated series with no event at all;
+* ``phase``: per class, the standard deviation of the time of the first event
+  of the class's most used primitive in generated series (their codes) over
+  that in the real training series, the smallest over classes: a rhythmic
+  movement starts at any phase, and a generator that fixes it gives
+  recognisable series that do not vary like real ones.
 
 With ``--basic-motions DIR`` (a folder holding ``BasicMotions_TRAIN.ts`` and
 ``BasicMotions_TEST.ts``), or with the ``aeon`` package installed (which
@@ -152,6 +157,17 @@ def load_basic_motions(folder):
     )
 
 
+def _phase_spread(H, y):
+    """Per class, the spread of the first event of its most used primitive."""
+    spreads = []
+    for c in np.unique(y):
+        Hc = H[y == c]
+        k = np.argmax(Hc.sum(axis=(0, 2)))
+        first = [np.flatnonzero(h[k])[0] for h in Hc if h[k].any()]
+        spreads.append(np.std(first) if first else np.nan)
+    return np.array(spreads)
+
+
 def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed):
     """One row of measures for a lower layer ``nmf`` (unfitted).
 
@@ -182,19 +198,23 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed):
     if failure is not None:
         print(f"generation failed: {failure}")
         return {**row, "gen": "failed", "TSTR": "failed", "energy": "failed",
-                "empty": "failed"}  # fmt: skip
+                "empty": "failed", "phase": "failed"}  # fmt: skip
     classes = np.unique(y_train)
     n_per_class = int(np.min([np.sum(y_train == c) for c in classes]))
     wanted = np.repeat(classes, n_per_class)
     generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=seed)
     codes = nmf.transform(generated)
     ratios = _energy_ratios(generated, y_generated, X_train, y_train)
+    phase = _phase_spread(codes, y_generated) / _phase_spread(
+        nmf.transform(X_train), y_train
+    )
     return {
         **row,
         "gen": judge.score(generated, y_generated),
         "TSTR": real_classifier().fit(generated, y_generated).score(X_test, y_test),
         "energy": f"{ratios.min():.2f} / {ratios.max():.2f}",
         "empty": np.mean(np.count_nonzero(codes, axis=(1, 2)) == 0),
+        "phase": f"{np.nanmin(phase):.2f}",
     }
 
 
@@ -273,7 +293,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
         }
     columns = [
         "error", "nonzero", "events", "sim", "real", "gen", "TSTR", "TRTR",
-        "energy", "empty",
+        "energy", "empty", "phase",
     ]  # fmt: skip
     print(f"{'':10s}" + "".join(f"{c:>13s}" for c in columns))
     for name, row in rows.items():
