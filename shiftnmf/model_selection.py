@@ -968,7 +968,9 @@ def select_penalties(
     ------
     ValueError
         If a candidate list is empty or holds values out of range, ``X`` is
-        not trajectories, or ``cv`` gives fewer than 2 splits.
+        not trajectories (or all zeros), or ``cv`` gives fewer than 2 splits.
+    TypeError
+        If ``estimator`` holds no ShiftSemiNMF.
 
     See Also
     --------
