@@ -147,8 +147,8 @@ def load_basic_motions(folder):
             "timeseriesclassification.com), or pip install aeon, which bundles them."
         )
         return None
-    X_train, y_train = aeon_loader(split="train")
-    X_test, y_test = aeon_loader(split="test")
+    X_train, y_train = aeon_loader(split="TRAIN")
+    X_test, y_test = aeon_loader(split="TEST")
     return (
         np.asarray(X_train),
         np.asarray(y_train),
