@@ -1,0 +1,308 @@
+"""Movements other than letters: rhythmic many-channel motion, learned and generated.
+
+On :func:`shiftnmf.datasets.make_rhythmic_motion` (3 classes of gait-like
+movements, 6 channels, 120 steps, 4 planted primitives; 20 training and 20
+test series per class, drawn together so that they share primitives and
+rhythms), every channel divided by its training standard deviation as the
+README asks, the benchmark fits two lower layers, the user's way:
+
+* ``defaults``: ``ShiftSemiNMF(n_components=8, atom_length=16)`` with the
+  default penalties (a small K, L below the shortest period);
+* ``helper``: the ``alpha``, ``competition`` and K that
+  :func:`shiftnmf.model_selection.select_penalties` picks on the training
+  series (K in 4, 8; L 16; alpha 0.02 to 0.2 of ``alpha_max``; competition 0
+  or 0.07; at most 10 % of the entries non-zero, the issue's target, or
+  what ``--max-share-nonzero`` and ``--max-events`` ask; 3 folds).
+
+Each is fitted inside ``make_generator(primitives=...)`` (the default
+generator) on the training series, and 20 series per class are generated.
+Printed per configuration:
+
+* ``error``: held-out relative error ``sum ||V - R||^2 / sum ||V||^2`` of the
+  test series' reconstructions; ``nonzero``: share of non-zero entries of
+  their codes; ``events``: non-zero entries per test series;
+* ``sim``: the smallest similarity of a planted primitive to its learned
+  partner (:func:`shiftnmf.metrics.match_primitives`);
+* ``real`` and ``gen``: accuracy of an RBF-SVM trained on the real training
+  series (resampled to 64 steps, standardised) on the real test series and
+  on the generated series;
+* ``TSTR`` and ``TRTR``: accuracy on the real test series of the same
+  classifier trained on the generated series, and on as many real ones;
+* ``energy``: per class, the mean energy (sum of squares) of generated
+  series over that of the real training series, as min / max over classes;
+  ``empty``: share of generated series with no event at all;
+* ``phase``: per class, the standard deviation of the time of the first event
+  of the class's most used primitive in generated series (their codes) over
+  that in the real training series, the smallest over classes: a rhythmic
+  movement starts at any phase, and a generator that fixes it gives
+  recognisable series that do not vary like real ones.
+
+With ``--basic-motions DIR`` (a folder holding ``BasicMotions_TRAIN.ts`` and
+``BasicMotions_TEST.ts``), or with the ``aeon`` package installed (which
+bundles them; it is not a dependency of shiftnmf), the same table follows for
+BasicMotions of the UEA multivariate archive (timeseriesclassification.com:
+four activities, standing, walking, running and badminton, recorded by a
+smart watch's 3-D accelerometer and gyroscope; 40 training and 40 test
+series of 100 steps; see the archive for its terms of use). There the helper
+searches K in 4, 8, 16 and ``sim`` is left blank (no planted primitives).
+Without either, that part is skipped with a message. The data are read from
+where they lie and never copied into the repository.
+
+Run from the repository root::
+
+    python benchmarks/bench_motion.py [--basic-motions DIR]
+
+Everything is seeded (``--seed``, default 0); about 15 s on 2 cores for the
+synthetic set.
+"""
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from sklearn.model_selection import train_test_split  # noqa: E402
+from sklearn.pipeline import make_pipeline  # noqa: E402
+from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
+from sklearn.svm import SVC  # noqa: E402
+
+from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
+from shiftnmf.datasets import make_rhythmic_motion  # noqa: E402
+from shiftnmf.metrics import match_primitives  # noqa: E402
+from shiftnmf.model_selection import select_penalties  # noqa: E402
+from shiftnmf.primitives._convolution import reconstruct  # noqa: E402
+
+N_STEPS = 64
+
+
+def _resampled(X):
+    """Every series linearly resampled to N_STEPS steps, channels side by side."""
+    X = np.asarray(X)
+    old = np.linspace(0.0, 1.0, X.shape[2])
+    new = np.linspace(0.0, 1.0, N_STEPS)
+    out = np.empty((len(X), X.shape[1], N_STEPS))
+    for n in range(len(X)):
+        for d in range(X.shape[1]):
+            out[n, d] = np.interp(new, old, X[n, d])
+    return out.reshape(len(X), -1)
+
+
+def real_classifier():
+    """The judge of the issue: an RBF-SVM on series resampled to 64 steps."""
+    return make_pipeline(
+        FunctionTransformer(_resampled), StandardScaler(), SVC(kernel="rbf")
+    )
+
+
+def _energy_ratios(generated, y_generated, real, y_real):
+    return np.array(
+        [
+            np.mean(np.sum(generated[y_generated == c] ** 2, axis=(1, 2)))
+            / np.mean(np.sum(real[y_real == c] ** 2, axis=(1, 2)))
+            for c in np.unique(y_real)
+        ]
+    )
+
+
+def _read_ts(path):
+    """``(X, y)`` of an equal-length ``.ts`` file without time stamps or gaps."""
+    series, labels, in_data = [], [], False
+    for line in Path(path).read_text().splitlines():
+        line = line.strip()
+        if not line or line.startswith("#"):
+            continue
+        lowered = line.lower()
+        if lowered in ("@timestamps true", "@missing true", "@equallength false"):
+            raise ValueError(f"{path}: {line} is not supported by this reader.")
+        if lowered == "@data":
+            in_data = True
+        elif in_data:
+            *channels, label = line.split(":")
+            series.append([[float(v) for v in c.split(",")] for c in channels])
+            labels.append(label)
+    return np.array(series), np.array(labels)
+
+
+def load_basic_motions(folder):
+    """BasicMotions' training and test splits, from ``folder`` or from aeon.
+
+    Returns None, with a message, when neither has them.
+    """
+    if folder is not None:
+        folder = Path(folder)
+        return (
+            *_read_ts(folder / "BasicMotions_TRAIN.ts"),
+            *_read_ts(folder / "BasicMotions_TEST.ts"),
+        )
+    try:
+        from aeon.datasets import load_basic_motions as aeon_loader
+    except ImportError:
+        print(
+            "BasicMotions skipped: pass --basic-motions DIR (a folder with "
+            "BasicMotions_TRAIN.ts and BasicMotions_TEST.ts from "
+            "timeseriesclassification.com), or pip install aeon, which bundles them."
+        )
+        return None
+    X_train, y_train = aeon_loader(split="TRAIN")
+    X_test, y_test = aeon_loader(split="TEST")
+    return (
+        np.asarray(X_train),
+        np.asarray(y_train),
+        np.asarray(X_test),
+        np.asarray(y_test),
+    )
+
+
+def _phase_spread(H, y):
+    """Per class, the spread of the first event of its most used primitive."""
+    spreads = []
+    for c in np.unique(y):
+        Hc = H[y == c]
+        k = np.argmax(Hc.sum(axis=(0, 2)))
+        first = [np.flatnonzero(h[k])[0] for h in Hc if h[k].any()]
+        spreads.append(np.std(first) if first else np.nan)
+    return np.array(spreads)
+
+
+def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed):
+    """One row of measures for a lower layer ``nmf`` (unfitted).
+
+    A generator that refuses the codes (e.g. a class without events) leaves
+    the generation columns at "failed" and its reason is printed.
+    """
+    pipe = make_generator(primitives=nmf, random_state=seed)
+    try:
+        pipe.fit(X_train, y_train)
+        failure = None
+    except ValueError as exc:
+        # The lower layer is fitted before the sampler refuses its codes.
+        failure = str(exc)
+    H = nmf.transform(X_test)
+    residual = X_test - reconstruct(H, nmf.components_)
+    row = {
+        "error": np.sum(residual**2) / np.sum(X_test**2),
+        "nonzero": np.count_nonzero(H) / H.size,
+        "events": np.count_nonzero(H) / len(H),
+        "sim": (
+            ""
+            if data is None
+            else f"{match_primitives(data.components, nmf.components_)[2].min():.3f}"
+        ),
+        "real": judge.score(X_test, y_test),
+        "TRTR": judge.score(X_test, y_test),
+    }
+    if failure is not None:
+        print(f"generation failed: {failure}")
+        return {**row, "gen": "failed", "TSTR": "failed", "energy": "failed",
+                "empty": "failed", "phase": "failed"}  # fmt: skip
+    classes = np.unique(y_train)
+    n_per_class = int(np.min([np.sum(y_train == c) for c in classes]))
+    wanted = np.repeat(classes, n_per_class)
+    generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=seed)
+    codes = nmf.transform(generated)
+    ratios = _energy_ratios(generated, y_generated, X_train, y_train)
+    phase = _phase_spread(codes, y_generated) / _phase_spread(
+        nmf.transform(X_train), y_train
+    )
+    return {
+        **row,
+        "gen": judge.score(generated, y_generated),
+        "TSTR": real_classifier().fit(generated, y_generated).score(X_test, y_test),
+        "energy": f"{ratios.min():.2f} / {ratios.max():.2f}",
+        "empty": np.mean(np.count_nonzero(codes, axis=(1, 2)) == 0),
+        "phase": f"{np.nanmin(phase):.2f}",
+    }
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument(
+        "--max-share-nonzero",
+        type=float,
+        default=0.1,
+        help="the helper's sparsity target (default: %(default)s, the issue's)",
+    )
+    parser.add_argument(
+        "--max-events",
+        type=float,
+        default=None,
+        help="also at most this many events per series (default: no limit)",
+    )
+    parser.add_argument(
+        "--basic-motions",
+        metavar="DIR",
+        help="folder with BasicMotions_TRAIN.ts and BasicMotions_TEST.ts",
+    )
+    args = parser.parse_args()
+    seed = args.seed
+
+    data = make_rhythmic_motion(n_per_class=40, random_state=seed)
+    X_train, X_test, y_train, y_test = train_test_split(
+        data.data, data.target, test_size=0.5, stratify=data.target,
+        random_state=seed,
+    )  # fmt: skip
+    print("make_rhythmic_motion (3 classes, 6 channels, 120 steps, 4 primitives)")
+    run(X_train, y_train, X_test, y_test, [4, 8], args, data)
+    real = load_basic_motions(args.basic_motions)
+    if real is not None:
+        print("\nBasicMotions (4 classes, 6 channels, 100 steps)")
+        run(*real, [4, 8, 16], args, None)
+
+
+def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
+    """Print the helper's choice and the table for one data set."""
+    seed = args.seed
+    scale = X_train.std(axis=(0, 2), keepdims=True)
+    X_train, X_test = X_train / scale, X_test / scale
+    # The judge and TRTR: trained on the real training series, all of them
+    # (as many per class as are generated).
+    judge = real_classifier().fit(X_train, y_train)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", ".*primitives have no activations")
+        search = select_penalties(
+            X_train,
+            estimator=ShiftSemiNMF(atom_length=16),
+            n_components_list=n_components_list,
+            alpha_fractions=[0.02, 0.05, 0.1, 0.2],
+            competition_list=[0.0, 0.07],
+            max_share_nonzero=args.max_share_nonzero,
+            max_events_per_series=args.max_events,
+            random_state=seed,
+        )
+        best = search.attrs["best_params"]
+        chosen = search[search["chosen"]].iloc[0]
+        print(
+            f"helper's choice: K = {best['n_components']}, L = "
+            f"{best['atom_length']}, alpha = {best['alpha']:.3g} "
+            f"({chosen['alpha_fraction']:g} of alpha_max), competition = "
+            f"{best['competition']:g}; its cross-validated error "
+            f"{chosen['mean_error']:.3g}"
+        )
+        configs = {
+            "defaults": ShiftSemiNMF(n_components=8, atom_length=16, random_state=seed),
+            "helper": ShiftSemiNMF(random_state=seed, **best),
+        }
+        rows = {
+            name: evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed)
+            for name, nmf in configs.items()
+        }
+    columns = [
+        "error", "nonzero", "events", "sim", "real", "gen", "TSTR", "TRTR",
+        "energy", "empty", "phase",
+    ]  # fmt: skip
+    print(f"{'':10s}" + "".join(f"{c:>13s}" for c in columns))
+    for name, row in rows.items():
+        cells = [
+            f"{row[c]:13.3f}" if isinstance(row[c], float) else f"{row[c]:>13s}"
+            for c in columns
+        ]
+        print(f"{name:10s}" + "".join(cells))
+
+
+if __name__ == "__main__":
+    main()
