@@ -28,6 +28,19 @@ from ._online import BatchStats, OnlineStats, primitives_step
 _WINDOWS_PER_CALL = 16
 
 
+def _sample_codes(H, tiles, shape):
+    """The fit's codes of the solver's rows, on the samples' own time axes."""
+    if tiles is None:
+        return H
+    codes = np.zeros(shape, H.dtype)
+    # A tile's codes lie in its core; a short sample's row is the sample.
+    spans = np.where(tiles.tiled, tiles.core, H.shape[2])
+    for row, (n, start) in enumerate(zip(tiles.sample, tiles.offset, strict=True)):
+        stop = min(start + spans[row], shape[2])
+        codes[n, :, start:stop] = H[row, :, : stop - start]
+    return codes
+
+
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     r"""Shift-invariant semi-NMF: signed motion primitives, sparse positive codes.
 
@@ -117,6 +130,18 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         undoes that, so reconstructed and generated movements keep their full
         size. It applies to :meth:`transform` (and so :meth:`fit_transform` and
         :meth:`score`), not to the learning of the primitives.
+    reseed : bool, default=True
+        Re-seed a primitive that has lost all its activations from the window
+        of largest residual: every 10 iterations in :meth:`fit`, and in every
+        :meth:`partial_fit` call. The method's paper does not re-seed; False
+        leaves such a primitive unused.
+    fit_transform_codes : {"encode", "fit"}, default="encode"
+        What :meth:`fit_transform` returns. "encode": the codes of
+        :meth:`transform`, every sample encoded afresh with the final
+        primitives, so ``fit_transform(X)`` equals ``fit(X).transform(X)``.
+        "fit": the codes ``H`` the fit itself ended with (the minimiser of
+        eq. 1 of the method, learned together with the primitives), not
+        debiased.
     n_jobs : int, default=None
         Threads sharing the blocks of samples in every code step. None means
         1; -1 means all cores.
@@ -199,6 +224,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
         "transform_tol": [Interval(Real, 0, None, closed="left")],
         "debias": ["boolean"],
+        "reseed": ["boolean"],
+        "fit_transform_codes": [StrOptions({"encode", "fit"})],
         # joblib's convention: 0 threads means nothing, -1 all cores.
         "n_jobs": [
             Interval(Integral, 1, None, closed="left"),
@@ -224,6 +251,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         transform_max_iter=1000,
         transform_tol=1e-7,
         debias=True,
+        reseed=True,
+        fit_transform_codes="encode",
         n_jobs=None,
         random_state=None,
         verbose=0,
@@ -240,6 +269,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.transform_max_iter = transform_max_iter
         self.transform_tol = transform_tol
         self.debias = debias
+        self.reseed = reseed
+        self.fit_transform_codes = fit_transform_codes
         self.n_jobs = n_jobs
         self.random_state = random_state
         self.verbose = verbose
@@ -339,11 +370,14 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self._fit_primitives(*self._training_rows(X))
         return self
 
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, X, y=None):
         """Learn the primitives and return the codes of X.
 
-        The codes come from the same routine as :meth:`transform`, run with the
-        final primitives, so ``fit_transform(X)`` equals ``fit(X).transform(X)``.
+        By default the codes come from the same routine as :meth:`transform`,
+        run with the final primitives, so ``fit_transform(X)`` equals
+        ``fit(X).transform(X)``; with ``fit_transform_codes="fit"`` they are the
+        codes the fit ended with.
 
         Parameters
         ----------
@@ -358,8 +392,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H : ndarray of shape (n_samples, n_components, n_timesteps)
             Non-negative activations.
         """
-        self.fit(X)
+        rows, last_start, tiles, layout = self._training_rows(X)
+        H = self._fit_primitives(rows, last_start, tiles, layout)
         X3, _, _ = self._validate(X, reset=False)
+        if self.fit_transform_codes == "fit":
+            return _sample_codes(H, tiles, (X3.shape[0], *H.shape[1:2], X3.shape[2]))
         return self._encode(X3)
 
     def _initial_primitives(self, rng, n_channels, dtype):
@@ -377,6 +414,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         return _solver.fit(
             V, W0, H0, terms, max_iter=self.max_iter, tol=self.tol,
             last_start=last_start, callback=callback, tiles=tiles,
+            reseed_interval=10 if self.reseed else 0,
         )  # fmt: skip
 
     def _solver_rows(self, samples, dtype):
@@ -466,6 +504,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)
         self.__dict__.pop("_online_stats", None)
+        return H
 
     def _batch_stats(self, X3, W):
         """Encode a batch with primitives ``W`` and summarise it for learning."""
@@ -556,7 +595,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         else:
             batch = self._batch_stats(X3, W)
         dead = batch.counts == 0
-        if dead.any():
+        if self.reseed and dead.any():
             W = _solver.reseed(W, batch.windows, dead)
             stats.forget(dead)
             self.n_reseeded_ += int(dead.sum())
