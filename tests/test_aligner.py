@@ -1,5 +1,7 @@
 """Tests of ActivityAligner and its alignment kernels."""
 
+import warnings
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
@@ -210,12 +212,36 @@ def test_integer_labels_and_float32_codes(jittered):
 
 def test_convergence_warning_when_max_iter_is_hit(jittered):
     with pytest.warns(
-        ConvergenceWarning, match="Maximum number of iterations 1"
+        ConvergenceWarning, match="Maximum number of iterations 2"
     ) as caught:
-        aligner = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
-    assert aligner.n_iter_ == 1
+        aligner = ActivityAligner(max_iter=2).fit(jittered.data, jittered.target)
+    assert aligner.n_iter_ == 2
     # The warning points at the caller's line, not inside scikit-learn.
     assert caught[0].filename == __file__
+    with pytest.warns(ConvergenceWarning) as caught:
+        ActivityAligner(max_iter=2).fit_transform(jittered.data, jittered.target)
+    assert caught[0].filename == __file__
+
+
+def test_a_single_alignment_does_not_warn(jittered):
+    """max_iter=1 is one alignment (the method's), not a fixed point cut short."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        aligner = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
+    assert aligner.n_iter_ == 1
+
+
+def test_fit_transform_can_return_the_codes_the_fit_aligned(jittered):
+    aligner = ActivityAligner(max_iter=1, fit_transform_codes="fit")
+    aligned = aligner.fit_transform(jittered.data, jittered.target)
+    intensity, scaling, _ = _class_statistics.class_event_statistics(
+        aligned, jittered.class_index, 3
+    )
+    assert_array_equal(intensity, aligner.aligned_intensity_)
+    assert_array_equal(scaling, aligner.aligned_scaling_)
+    # Realigned once more, the same codes no longer give those matrices.
+    realigned = aligner.transform(jittered.data, jittered.target)
+    assert not np.array_equal(realigned, aligned)
 
 
 def test_already_aligned_data_converges_at_once():

@@ -9,7 +9,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted
 
 from .. import _class_statistics
-from .._sklearn_compat import Interval, _fit_context
+from .._sklearn_compat import Interval, StrOptions, _fit_context
 from .._validation import validate_activations
 from . import _warping
 
@@ -107,6 +107,14 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         Standard deviation, in time steps, of the Gaussian smoothing of the
         templates that the warps are fitted to (not of the stored matrices);
         0 disables it.
+    fit_transform_codes : {"realign", "fit"}, default="realign"
+        What :meth:`fit_transform` returns. "realign": every training sample
+        aligned once more, by :meth:`transform`, against the final templates
+        (``fit(H, y).transform(H, y)``). "fit": the aligned codes that
+        ``aligned_intensity_`` and ``aligned_scaling_`` were computed from, so
+        that a sampler after the aligner in a Pipeline learns exactly
+        :math:`\hat I` and :math:`\hat S` (the method's eq. 9 applied once
+        to the aligned codes).
 
     Attributes
     ----------
@@ -163,6 +171,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
         "template_smoothing": [Interval(Real, 0, None, closed="left")],
+        "fit_transform_codes": [StrOptions({"realign", "fit"})],
     }
 
     def __init__(
@@ -175,6 +184,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         max_iter=20,
         tol=0.05,
         template_smoothing=1.0,
+        fit_transform_codes="realign",
     ):
         self.offset_bounds = offset_bounds
         self.stretch_bounds = stretch_bounds
@@ -184,6 +194,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         self.max_iter = max_iter
         self.tol = tol
         self.template_smoothing = template_smoothing
+        self.fit_transform_codes = fit_transform_codes
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, H, y):
@@ -201,6 +212,11 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         self : object
             Fitted aligner.
         """
+        self._fit(H, y, stacklevel=4)  # past _fit, fit and _fit_context
+        return self
+
+    def _fit(self, H, y, stacklevel):
+        """Fit, and return the aligned training codes (3-D)."""
         if y is None:
             raise ValueError(
                 f"{type(self).__name__} requires y to be passed, but the target y "
@@ -220,6 +236,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             self.stretches_,
             self.aligned_intensity_,
             self.aligned_scaling_,
+            aligned,
             self.n_iter_,
             converged,
         ) = _warping.fit_alignment(
@@ -235,22 +252,27 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             tol=self.tol,
             template_smoothing=self.template_smoothing,
         )
-        if not converged and self.tol > 0:
+        # One iteration is a single alignment (the method's), not a search for
+        # a fixed point that was cut short.
+        if not converged and self.tol > 0 and self.max_iter > 1:
             warnings.warn(
                 f"Maximum number of iterations {self.max_iter} reached before the "
                 "aligned spike times settled. Increase max_iter or tol.",
                 ConvergenceWarning,
-                stacklevel=3,  # past fit and its _fit_context wrapper
+                stacklevel=stacklevel,
             )
         self._templates = _warping.smooth_templates(
             self.aligned_intensity_, self.template_smoothing
         )
-        return self
+        return aligned
 
+    @_fit_context(prefer_skip_nested_validation=True)
     def fit_transform(self, H, y):
-        """Fit, then align each training sample to its own class.
+        r"""Fit, then return the aligned training codes.
 
-        Equivalent to ``fit(H, y).transform(H, y)``.
+        With ``fit_transform_codes="realign"`` (default) this is
+        ``fit(H, y).transform(H, y)``; with ``"fit"`` it returns the codes the
+        fit aligned and computed :math:`\hat I, \hat S` from.
 
         Parameters
         ----------
@@ -264,7 +286,11 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         H_aligned : ndarray of the same shape as H
             Aligned activations.
         """
-        return self.fit(H, y).transform(H, y)
+        # Past _fit, fit_transform, _fit_context and set_output's wrapper.
+        aligned = self._fit(H, y, stacklevel=5)
+        if self.fit_transform_codes == "fit":
+            return _as_input_layout(aligned, H)
+        return self.transform(H, y)
 
     def transform(self, H, y=None):
         """Align activations to the class templates.

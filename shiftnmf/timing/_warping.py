@@ -364,6 +364,8 @@ def fit_alignment(
         The warps that produced the returned matrices.
     intensity, scaling : ndarray of shape (n_classes, n_components, n_timesteps)
         Of the aligned codes.
+    aligned : ndarray of the shape and dtype of ``H``
+        The aligned codes themselves, those the matrices were computed from.
     n_iter : int
     converged : bool
     """
@@ -397,5 +399,5 @@ def fit_alignment(
         moved = np.abs(times - previous_times).mean() if times.size else 0.0
         previous_times = times
         if moved <= tol:
-            return offsets, stretches, intensity, scaling, n_iter, True
-    return offsets, stretches, intensity, scaling, max_iter, False
+            return offsets, stretches, intensity, scaling, aligned, n_iter, True
+    return offsets, stretches, intensity, scaling, aligned, max_iter, False
