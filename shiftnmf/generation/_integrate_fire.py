@@ -72,7 +72,7 @@ def integrate_and_fire(drive, thresholds, *, leak, refractory):
     return potential, spikes
 
 
-def smoothed_amplitudes(scaling, counts, width):
+def smoothed_amplitudes(scaling, counts, width, *, fallback=True):
     """Amplitude a spike gets at every time: a local, count-weighted mean.
 
     .. math::
@@ -86,13 +86,17 @@ def smoothed_amplitudes(scaling, counts, width):
     scaling matrix is 0; this gives them the amplitude of nearby events instead.
     Where no event is within reach (or ``width`` is 0 and none fell on the
     step), the mean amplitude of all the class's events of that primitive is
-    used; a primitive the class never used gets 0.
+    used with ``fallback``, and 0 without (a primitive the class never used
+    gets 0 either way). ``width=0, fallback=False`` is the scaling matrix
+    itself.
 
     Parameters
     ----------
     scaling, counts : ndarray of shape (n_classes, n_components, n_timesteps)
     width : float
         In time steps.
+    fallback : bool, default=True
+        Whether steps without an event within reach get the mean amplitude.
 
     Returns
     -------
@@ -100,12 +104,13 @@ def smoothed_amplitudes(scaling, counts, width):
     """
     sums = scaling * counts
     totals = counts.sum(axis=-1, keepdims=True)
-    fallback = np.zeros_like(totals)
-    np.divide(sums.sum(axis=-1, keepdims=True), totals, out=fallback, where=totals > 0)
+    means = np.zeros_like(totals)
+    if fallback:
+        np.divide(sums.sum(axis=-1, keepdims=True), totals, out=means, where=totals > 0)
     if width > 0:
         sums = gaussian_filter1d(sums, width, axis=-1, mode="constant")
         counts = gaussian_filter1d(counts, width, axis=-1, mode="constant")
-    amplitudes = np.broadcast_to(fallback, counts.shape).copy()
+    amplitudes = np.broadcast_to(means, counts.shape).copy()
     np.divide(sums, counts, out=amplitudes, where=counts > 0)
     return amplitudes
 

@@ -88,8 +88,13 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
     amplitude_smoothing : float, default=2.0
         Standard deviation, in steps, of the Gaussian used for
         :math:`\tilde S`; 0 uses the mean amplitude at the step itself.
-        Where no event is within reach, the mean amplitude of the
-        neighbourhood's (or class's) events of that primitive is used.
+    amplitude_fallback : bool, default=True
+        Where no training event is within reach of a spike, give it the mean
+        amplitude of the neighbourhood's (or class's) events of that
+        primitive. False gives it 0 there, so that with
+        ``amplitude_smoothing=0`` every spike is scaled by :math:`\hat S`
+        itself, as in the method's eq. 11 (a spike where no training event
+        fell adds nothing to the movement).
     n_neighbors : int or None, default=3
         Size of the neighbourhoods that drive the neurons; a class with fewer
         samples uses all of them. The main trade-off between recognisable and
@@ -162,6 +167,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         "threshold_std": [Interval(Real, 0, None, closed="left")],
         "threshold_sharing": [StrOptions({"shared", "per_neuron"})],
         "amplitude_smoothing": [Interval(Real, 0, None, closed="left")],
+        "amplitude_fallback": ["boolean"],
         "n_neighbors": [Interval(Integral, 1, None, closed="left"), None],
         "neighbor_smoothing": [Interval(Real, 0, None, closed="left")],
         "random_state": ["random_state"],
@@ -175,6 +181,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         threshold_std=0.05,
         threshold_sharing="per_neuron",
         amplitude_smoothing=2.0,
+        amplitude_fallback=True,
         n_neighbors=3,
         neighbor_smoothing=8.0,
         random_state=None,
@@ -185,6 +192,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         self.threshold_std = threshold_std
         self.threshold_sharing = threshold_sharing
         self.amplitude_smoothing = amplitude_smoothing
+        self.amplitude_fallback = amplitude_fallback
         self.n_neighbors = n_neighbors
         self.neighbor_smoothing = neighbor_smoothing
         self.random_state = random_state
@@ -211,7 +219,10 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
             H3, class_index, n_classes
         )
         self.smoothed_scaling_ = _integrate_fire.smoothed_amplitudes(
-            self.scaling_, counts, self.amplitude_smoothing
+            self.scaling_,
+            counts,
+            self.amplitude_smoothing,
+            fallback=self.amplitude_fallback,
         )
         if self.n_neighbors is not None:
             self._neighbourhoods = _integrate_fire.class_neighbourhoods(
@@ -285,7 +296,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         scaling = np.zeros(shape)
         np.divide(sums, drive, out=scaling, where=drive > 0)
         amplitudes = _integrate_fire.smoothed_amplitudes(
-            scaling, drive, self.amplitude_smoothing
+            scaling, drive, self.amplitude_smoothing, fallback=self.amplitude_fallback
         )
         return drive, amplitudes
 
