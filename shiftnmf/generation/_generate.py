@@ -14,20 +14,36 @@ __all__ = ["generate", "make_generator"]
 
 _SAMPLERS = (WritingModeSampler, IntegrateFireSampler)
 
-# The paper's generation layer (Sec. 3.2-3.3): alignment by plain gradient
-# ascent from the identity on the unsmoothed intensity, eq. 9 once more on the
-# aligned codes; I&F neurons driven by the class-wide intensity with one
-# threshold per step. The values the paper leaves open (leak, threshold,
-# refractory time) were chosen by a sweep on Character Trajectories.
-PAPER_ALIGNER = {"grid_size": (1, 1), "max_iter": 1, "template_smoothing": 0.0}
+# The paper's model (Sec. 3): the lower layer without re-seeding or
+# debiasing, primitives cut at the padded array's end (eq. 2 over t' < T), the
+# fit's own codes handed on; one alignment by plain gradient ascent from the
+# identity on the unsmoothed intensity, eq. 9 once on the codes it aligned; I&F
+# neurons driven by the class's aligned intensity with one threshold per step,
+# spikes scaled by the aligned scaling matrix itself (eq. 11). The values the
+# paper leaves open (leak, threshold, refractory time) were chosen by a sweep
+# of benchmarks/bench_paper.py; see doc/paper.rst.
+PAPER_PRIMITIVES = {
+    "n_components": 20,
+    "debias": False,
+    "boundary": "cut",
+    "reseed": False,
+    "fit_transform_codes": "fit",
+}
+PAPER_ALIGNER = {
+    "grid_size": (1, 1),
+    "max_iter": 1,
+    "template_smoothing": 0.0,
+    "fit_transform_codes": "fit",
+}
 PAPER_SAMPLER = {
     "n_neighbors": None,
     "threshold_sharing": "shared",
-    "leak": 0.1,
-    "threshold_mean": 0.2,
+    "leak": 0.05,
+    "threshold_mean": 0.35,
     "threshold_std": 0.05,
-    "refractory": 16,
-    "amplitude_smoothing": 2.0,
+    "refractory": 8,
+    "amplitude_smoothing": 0.0,
+    "amplitude_fallback": False,
 }
 
 
@@ -50,11 +66,14 @@ def make_generator(generator="modes", *, primitives=None, random_state=None):
         generator measured. ``"paper"``: the model of the method's paper,
         an :class:`ActivityAligner` configured as its Sec. 3.2 describes and an
         :class:`IntegrateFireSampler` driven by each class's aligned intensity
-        (eq. 9-11). ``"neighbourhoods"``: the default aligner and
-        :class:`IntegrateFireSampler` with its defaults.
+        (eq. 9-11), and by default its lower layer too. ``"neighbourhoods"``:
+        the default aligner and :class:`IntegrateFireSampler` with its
+        defaults.
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
-        ``ShiftSemiNMF(n_components=20, random_state=random_state)``.
+        ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for
+        ``"paper"`` the same in the paper's configuration (no debiasing,
+        ``boundary="cut"``, no re-seeding, ``fit_transform_codes="fit"``).
     random_state : int, RandomState instance or None, default=None
         Seed of the default lower layer and of the sampler.
 
@@ -71,8 +90,12 @@ def make_generator(generator="modes", *, primitives=None, random_state=None):
     ['ShiftSemiNMF', 'ActivityAligner', 'IntegrateFireSampler']
     >>> pipe[-1].threshold_sharing, pipe[-1].n_neighbors
     ('shared', None)
+    >>> pipe[0].debias, pipe[0].reseed, pipe[0].fit_transform_codes
+    (False, False, 'fit')
     """
-    if primitives is None:
+    if primitives is None and generator == "paper":
+        primitives = ShiftSemiNMF(random_state=random_state, **PAPER_PRIMITIVES)
+    elif primitives is None:
         primitives = ShiftSemiNMF(n_components=20, random_state=random_state)
     if generator == "modes":
         aligner = ActivityAligner()
