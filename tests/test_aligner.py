@@ -380,6 +380,33 @@ def test_normalised_warps_average_to_the_identity():
         )
 
 
+def test_warps_are_kept_as_found_without_normalisation(jittered):
+    spikes = alignment.spike_trains(jittered.data)
+    raw = ActivityAligner(max_iter=1, normalise_warps=False).fit(
+        jittered.data, jittered.target
+    )
+    # One alignment without normalisation: the optimiser's own warps against
+    # the unaligned intensity, whose class means are not the identity.
+    intensity, _, _ = _class_statistics.class_event_statistics(
+        jittered.data, jittered.class_index, 3
+    )
+    offsets, stretches, _ = alignment.optimise_warps(
+        spikes,
+        alignment.smooth_templates(intensity, 1.0),
+        jittered.class_index,
+        offset_bounds=(-10.0, 10.0),
+        stretch_bounds=(0.8, 1.25),
+        grid_size=(11, 5),
+        step_size=1.0,
+        max_iter=50,
+        tol=0.05,
+    )
+    assert_allclose(raw.offsets_, offsets)
+    assert_allclose(raw.stretches_, stretches)
+    normalised = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
+    assert np.abs(normalised.offsets_ - raw.offsets_).max() > 0.1
+
+
 def test_make_activation_timing_plants_what_it_says():
     timing = make_activation_timing(
         n_per_class=5, n_classes=2, start_jitter=0.0, speed_jitter=0.0, random_state=4

@@ -107,6 +107,13 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         Standard deviation, in time steps, of the Gaussian smoothing of the
         templates that the warps are fitted to (not of the stored matrices);
         0 disables it.
+    normalise_warps : bool, default=True
+        Compose the warps of each class with the inverse of their mean, so that
+        the aligned frame is the class's average time frame (the frame
+        :meth:`inverse_transform` assumes). False keeps the warps as the
+        gradient ascent found them: the aligned frame is then that of the
+        templates, after one alignment (``max_iter=1``) the frame of the
+        unaligned intensity :math:`I`.
     fit_transform_codes : {"realign", "fit"}, default="realign"
         What :meth:`fit_transform` returns. "realign": every training sample
         aligned once more, by :meth:`transform`, against the final templates
@@ -171,6 +178,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
         "template_smoothing": [Interval(Real, 0, None, closed="left")],
+        "normalise_warps": ["boolean"],
         "fit_transform_codes": [StrOptions({"realign", "fit"})],
     }
 
@@ -184,6 +192,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         max_iter=20,
         tol=0.05,
         template_smoothing=1.0,
+        normalise_warps=True,
         fit_transform_codes="realign",
     ):
         self.offset_bounds = offset_bounds
@@ -194,6 +203,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         self.max_iter = max_iter
         self.tol = tol
         self.template_smoothing = template_smoothing
+        self.normalise_warps = normalise_warps
         self.fit_transform_codes = fit_transform_codes
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -251,6 +261,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             max_iter=self.max_iter,
             tol=self.tol,
             template_smoothing=self.template_smoothing,
+            normalise=self.normalise_warps,
         )
         # One iteration is a single alignment (the method's), not a search for
         # a fixed point that was cut short.

@@ -349,12 +349,14 @@ def fit_alignment(
     max_iter,
     tol,
     template_smoothing,
+    normalise=True,
 ):
     """Alternate between aligning the samples and recomputing the templates.
 
     Iteration ``i`` aligns every sample to the smoothed intensity matrix of its
     class from iteration ``i - 1`` (the unaligned one first), normalises the
-    warps per class (:func:`normalise_warps`), and recomputes intensity and
+    warps per class (:func:`normalise_warps`; not with ``normalise=False``), and
+    recomputes intensity and
     scaling from the aligned codes. It stops when the spikes' aligned times moved
     by at most ``tol`` steps on average since the previous iteration.
 
@@ -384,15 +386,16 @@ def fit_alignment(
             max_iter=max_warp_iter,
             tol=tol,
         )
-        offsets, stretches = normalise_warps(
-            spikes,
-            offsets,
-            stretches,
-            class_index,
-            n_classes,
-            offset_bounds,
-            stretch_bounds,
-        )
+        if normalise:
+            offsets, stretches = normalise_warps(
+                spikes,
+                offsets,
+                stretches,
+                class_index,
+                n_classes,
+                offset_bounds,
+                stretch_bounds,
+            )
         aligned = warp_codes(spikes, offsets, stretches, H.dtype)
         intensity, scaling, _ = class_event_statistics(aligned, class_index, n_classes)
         times = warp_times(spikes, offsets, stretches)
