@@ -359,7 +359,7 @@ def relative_decrease_rule(rel_tol=0.01, *, score="score"):
 
     .. math::
 
-        rac{e_i - e_{i+1}}{e_i \, (K_{i+1} - K_i)} < 	ext{rel\_tol}.
+        \frac{e_i - e_{i+1}}{e_i \, (K_{i+1} - K_i)} < \text{rel\_tol}.
 
     Dividing by the number of added primitives makes the rule independent of
     the grid's step: ``[5, 10, 15]`` and ``range(5, 16)`` stop at the same
