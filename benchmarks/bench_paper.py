@@ -23,9 +23,14 @@ codes), ``--realign`` (the aligner's ``fit_transform`` aligns the training
 codes a second time), ``--aligner-defaults`` (the library's aligner: a coarse
 grid, smoothed templates, repeated until the warps settle),
 ``--offset-bounds`` and ``--stretch-bounds`` (the alignment's box bounds),
+``--no-normalise`` (the warps kept as the gradient ascent found them, not
+normalised to a mean of the identity per class),
 ``--amplitude-smoothing`` and ``--amplitude-fallback`` (amplitudes other than
-the scaling matrix itself) and ``--atom-length`` (L, which the paper does not
-give). ``--cache`` keeps the fits (a joblib memory) in a folder outside the
+the scaling matrix itself), ``--atom-length`` (L, which the paper does not
+give) and ``--no-trim`` (the model is fitted on the UCI windows, leading and
+trailing zeros kept, as the paper's V pads its trajectories; needs the UCI
+file in ``--data-home``; the judges still learn from the letters as the
+loader trims them). ``--cache`` keeps the fits (a joblib memory) in a folder outside the
 repository.
 
 Besides the judges, every row prints the events per generated letter and the
@@ -97,10 +102,12 @@ def _parse(argv):
     parser.add_argument("--atom-length", type=int, default=None)
     parser.add_argument("--realign", action="store_true")
     parser.add_argument("--aligner-defaults", action="store_true")
+    parser.add_argument("--no-normalise", action="store_true")
     parser.add_argument("--offset-bounds", type=float, nargs=2, default=None)
     parser.add_argument("--stretch-bounds", type=float, nargs=2, default=None)
     parser.add_argument("--amplitude-smoothing", type=float, default=0.0)
     parser.add_argument("--amplitude-fallback", action="store_true")
+    parser.add_argument("--no-trim", action="store_true")
     return parser.parse_args(argv)
 
 
@@ -118,6 +125,8 @@ def _settings(args):
         aligner["template_smoothing"] = defaults["template_smoothing"]
     if args.realign:
         aligner["fit_transform_codes"] = "realign"
+    if args.no_normalise:
+        aligner["normalise_warps"] = False
     if args.offset_bounds is not None:
         aligner["offset_bounds"] = tuple(args.offset_bounds)
     if args.stretch_bounds is not None:
@@ -135,14 +144,20 @@ def main(argv=None):
     lower, aligner_params, sampler_params = _settings(args)
     train = fetch_character_trajectories(data_home=args.data_home, subset="train")
     test = fetch_character_trajectories(data_home=args.data_home, subset="test")
-    X, y = train.data, train.target
     judges = Judges(train, test)
+    if args.no_trim:
+        train = fetch_character_trajectories(
+            data_home=args.data_home, subset="train", trim=False
+        )
+    X, y = train.data, train.target
     print(f"Lower layer: paper preset with {lower}")
     print(f"Aligner: paper preset with {aligner_params}")
 
     with tempfile.TemporaryDirectory() as scratch:
         memory = joblib.Memory(args.cache or scratch, verbose=0)
         nmf, codes, lower_warnings = memory.cache(_fit_lower)(lower, X)
+        if args.no_trim:
+            print(f"fitted on the UCI windows ({X.shape[-1]} steps)")
         aligner, aligned, align_warnings = memory.cache(_align)(
             aligner_params, codes, y
         )
