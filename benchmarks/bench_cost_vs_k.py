@@ -2,7 +2,9 @@
 
 For |C| = 5, 10 and 20 classes of Character Trajectories (the loader's
 ``classes=5``, ``10`` and ``None``), fit :class:`shiftnmf.ShiftSemiNMF` with its
-default penalties for every K and print one row per fit: the objective per
+default penalties for every K (``--preset paper``: the lower layer of
+``make_generator("paper")``, without debiasing or re-seeding, primitives cut at
+the end of the padded array) and print one row per fit: the objective per
 letter ``F / N`` after fitting, the relative reconstruction error
 ``||V - R||_F / ||V||_F``, the iterations run and the time taken. The method's
 paper finds the error saturating between K = 15 and 20, and at smaller K when
@@ -18,8 +20,10 @@ Run from the repository root, with the data where the loader finds it::
         python benchmarks/bench_cost_vs_k.py --n-letters 40 --max-iter 300
 
 The default run (40 letters per class, 15 fits) takes about three minutes on
-two cores; ``--n-letters 0 --max-iter 500`` fits on all 2858 letters, in about
-40 minutes.
+two cores; ``--preset paper --n-letters 0 --max-iter 500 --components
+5,10,15,20,25,30`` fits all 2858 letters to convergence in about five minutes,
+the table that ``doc/cost_vs_k.txt`` stores (the standard output, below a
+first line with the command) and the gallery's Fig. 7 draws.
 """
 
 import argparse
@@ -27,7 +31,7 @@ import time
 
 import numpy as np
 
-from shiftnmf import ShiftSemiNMF
+from shiftnmf import ShiftSemiNMF, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
 
 CLASS_COUNTS = {5: 5, 10: 10, 20: None}
@@ -46,6 +50,10 @@ def letters_per_class(data, n_letters, seed):
     # The padding to the longest letter of the subset, not of the whole set.
     n_timesteps = int(data.lengths[keep].max())
     return data.data[keep, :, :n_timesteps]
+
+
+def _paper_lower():
+    return make_generator("paper")[0]
 
 
 def parse_args():
@@ -74,6 +82,12 @@ def parse_args():
     )
     parser.add_argument("--seed", type=int, default=0, help="random seed; default 0")
     parser.add_argument(
+        "--preset",
+        choices=("default", "paper"),
+        default="default",
+        help="ShiftSemiNMF() or the paper preset's lower layer; default default",
+    )
+    parser.add_argument(
         "--data-home",
         default=None,
         help="data folder for the loader; default: SHIFTNMF_DATA",
@@ -91,8 +105,9 @@ def parse_args():
 
 def main():
     args = parse_args()
+    name = "ShiftSemiNMF defaults" if args.preset == "default" else "paper preset"
     print(
-        f"ShiftSemiNMF defaults, {args.n_letters or 'all'} letters per class, "
+        f"{name}, {args.n_letters or 'all'} letters per class, "
         f"max_iter={args.max_iter}, tol={args.tol:g}, seed={args.seed}"
     )
     print(
@@ -108,8 +123,9 @@ def main():
         X = letters_per_class(data, args.n_letters or None, args.seed)
         norm = float(np.linalg.norm(X))
         for n_components in args.components:
-            model = ShiftSemiNMF(
-                n_components,
+            model = ShiftSemiNMF() if args.preset == "default" else _paper_lower()
+            model.set_params(
+                n_components=n_components,
                 max_iter=args.max_iter,
                 tol=args.tol,
                 random_state=args.seed,
