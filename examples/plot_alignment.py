@@ -9,37 +9,49 @@ blurred *intensity matrix* (how often primitive ``k`` fires at time ``t``).
 :class:`~shiftnmf.ActivityAligner` gives every letter an offset and a stretch of
 its time axis that best match its class's pattern, and recomputes the
 intensity matrix and the *scaling matrix* (the mean amplitude of those events)
-from the aligned codes.
+from the aligned codes (eq. 9).
 """
 
 # %%
-# Primitives, then alignment
-# --------------------------
-# We learn ``K = 10`` primitives from 30 letters of each of five classes (a
-# subsample, to keep the example short), then align their codes per class.
-import matplotlib.pyplot as plt
-from sklearn.model_selection import train_test_split
+# The paper's model on all letters
+# --------------------------------
+# ``make_generator("paper")`` learns ``K = 20`` primitives from all 2858
+# letters and aligns their codes as the paper's Sec. 3.2 does: one alignment,
+# by gradient ascent from the identity on the unsmoothed intensity, then eq. 9
+# on the aligned codes.
+# ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
+# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
+# a hash of their parameters and data), so that the examples that share a
+# model fit it once; unset, every example fits its own.
+import os
+from pathlib import Path
 
-from shiftnmf import ActivityAligner, ShiftSemiNMF
+import joblib
+import matplotlib.pyplot as plt
+import numpy as np
+
+from shiftnmf import make_generator
 from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf.persistence import load_model, save_model
 from shiftnmf.plotting import plot_intensity
 
-letters = fetch_character_trajectories(classes=5, download_if_missing=False)
-X, _, y, _ = train_test_split(
-    letters.data,
-    letters.target,
-    train_size=30 * 5,
-    stratify=letters.target,
-    random_state=0,
-)
-codes = ShiftSemiNMF(n_components=10, max_iter=300, random_state=0).fit_transform(X)
-aligner = ActivityAligner().fit(codes, y)
+letters = fetch_character_trajectories(download_if_missing=False)
+X, y = letters.data, letters.target
+cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
 
-# %%
-# Each letter moved and stretched
-# -------------------------------
-# The warps cover the whole range that the default bounds allow
-# (``offset_bounds=(-10, 10)`` time steps, ``stretch_bounds=(0.8, 1.25)``).
+
+def fitted(pipe):
+    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
+    if cache is None:
+        return pipe.fit(X, y)
+    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
+    if not path.exists():
+        save_model(pipe.fit(X, y), path)
+    return load_model(path)
+
+
+paper = fitted(make_generator("paper", random_state=0))
+aligner = paper[1]
 print(f"offsets from {aligner.offsets_.min():.1f} to {aligner.offsets_.max():.1f}")
 print(
     f"stretches from {aligner.stretches_.min():.2f} to {aligner.stretches_.max():.2f}"
@@ -48,26 +60,51 @@ print(
 # %%
 # Unaligned and aligned intensity, and the scaling matrix, for "a"
 # ----------------------------------------------------------------
-# Both intensity matrices share one colour scale. After alignment, the events
-# that most "a"s share pile up on the same time steps: the peaks are higher and
-# narrower, the pattern the integrate-and-fire layer will reproduce. The
-# scaling matrix gives the amplitude a generated event gets.
+# As in the paper's figure: the ten primitives with the highest aligned
+# intensity in "a", each matrix divided by its largest value (printed in the
+# titles). After alignment, the events that most "a"s share pile up on the
+# same time steps: the peaks are higher and narrower, the pattern the
+# integrate-and-fire layer will reproduce. The scaling matrix gives the
+# amplitude a generated event gets there.
 c = list(aligner.classes_).index("a")
-vmax = aligner.aligned_intensity_[c].max()
-fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True, layout="constrained")
-plot_intensity(aligner.intensity_[c], ax=axes[0], vmax=vmax, label="intensity")
-plot_intensity(aligner.aligned_intensity_[c], ax=axes[1], vmax=vmax, label="intensity")
-plot_intensity(aligner.aligned_scaling_[c], ax=axes[2], label="amplitude")
-axes[0].set_title('unaligned intensity of "a"')
-axes[1].set_title('aligned intensity of "a"')
-axes[2].set_title('aligned scaling matrix of "a"')
-for ax in axes[:2]:
-    ax.set_xlabel("")
+top = np.sort(np.argsort(aligner.aligned_intensity_[c].max(axis=1))[::-1][:10])
+
+
+def plot_class(aligner, title):
+    peak = aligner.aligned_intensity_[c, top].max()
+    largest = aligner.aligned_scaling_[c, top].max()
+    fig, axes = plt.subplots(3, 1, figsize=(7, 7), sharex=True, layout="constrained")
+    for ax, matrix, scale, name in (
+        (axes[0], aligner.intensity_, peak, "unaligned intensity"),
+        (axes[1], aligner.aligned_intensity_, peak, "aligned intensity"),
+        (axes[2], aligner.aligned_scaling_, largest, "aligned scaling"),
+    ):
+        plot_intensity(matrix[c, top] / scale, ax=ax, vmin=0, vmax=1, label=name)
+        ax.set_yticks(range(len(top)), top)
+        ax.set_title(f'{title}: {name} of "a" / {scale:.3g}')
+    for ax in axes[:2]:
+        ax.set_xlabel("")
+
+
+plot_class(aligner, "paper")
 
 # %%
-# The same as numbers: the largest intensity of each class before and after.
+# The library's default aligner
+# -----------------------------
+# ``ActivityAligner()`` (used by ``make_generator()``) searches a coarse grid
+# of warps first, fits them to smoothed templates and repeats the alignment
+# until the warps settle. Here it aligns the codes of the default lower layer
+# (its own ``K = 20`` primitives), for the same ten primitive indices of the
+# paper's model, which are different primitives.
+default = fitted(make_generator(random_state=0))
+plot_class(default[1], "default")
+
+# %%
+# The same as numbers: the largest intensity of each class before and after
+# the paper's alignment, and after the default one.
 for c, letter in enumerate(aligner.classes_):
     before = aligner.intensity_[c].max()
     after = aligner.aligned_intensity_[c].max()
-    print(f"{letter}: peak intensity {before:.2f} -> {after:.2f}")
+    other = default[1].aligned_intensity_[c].max()
+    print(f"{letter}: peak intensity {before:.2f} -> {after:.2f} (default {other:.2f})")
 plt.show()

@@ -5,7 +5,7 @@ Activations with and without competition (Fig. 4)
 Without a competition term, a shift-invariant factorisation smears its
 activations: a primitive is switched on over a run of neighbouring time steps,
 and several similar primitives share the work. The local competition penalty
-of :class:`~shiftnmf.ShiftSemiNMF` (weight ``competition``, 0.2 by default)
+of :class:`~shiftnmf.ShiftSemiNMF` (weight ``competition``, 0.07 by default)
 makes activations that overlap in time and in primitive expensive, so each part
 of a letter is claimed by one spike of one primitive.
 """
@@ -13,30 +13,36 @@ of a letter is claimed by one spike of one primitive.
 # %%
 # Two models, one with and one without competition
 # ------------------------------------------------
-# Both learn ``K = 10`` primitives from 20 letters of each of five classes (a
-# small subsample, to keep the example short); only ``competition`` differs.
+# Both learn ``K = 20`` primitives, as in the paper, from 10 letters of each of
+# the 20 classes (a subsample, to keep the example short), in the paper's
+# configuration of the lower layer (that of ``make_generator("paper")``); only
+# ``competition`` differs: the default 0.07 (the paper gives no value for
+# :math:`\lambda_h`) and 0. Without competition the codes are dense and each
+# iteration costs more, so both fits run a fixed 150 iterations (``tol=0``)
+# instead of running to convergence.
 import matplotlib.pyplot as plt
 import numpy as np
+from sklearn.base import clone
 from sklearn.model_selection import train_test_split
 
-from shiftnmf import ShiftSemiNMF, activations_to_events
+from shiftnmf import activations_to_events, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.plotting import plot_activations
 
-letters = fetch_character_trajectories(classes=5, download_if_missing=False)
+letters = fetch_character_trajectories(download_if_missing=False)
 X, _, y, _ = train_test_split(
     letters.data,
     letters.target,
-    train_size=20 * 5,
+    train_size=10 * 20,
     stratify=letters.target,
     random_state=0,
 )
+lower = make_generator("paper", random_state=0)[0]
 codes = {}
-for competition in (0.2, 0.0):
-    model = ShiftSemiNMF(
-        n_components=10, competition=competition, max_iter=300, random_state=0
-    )
+for competition in (lower.competition, 0.0):
+    model = clone(lower).set_params(competition=competition, max_iter=150, tol=0)
     codes[competition] = model.fit_transform(X)
+    print(f"competition = {competition}: {model.n_iter_} iterations")
 
 # %%
 # The codes of one letter

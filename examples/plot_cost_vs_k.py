@@ -10,59 +10,45 @@ classes, which need fewer distinct strokes.
 """
 
 # %%
-# Eighteen fits on all the letters
-# --------------------------------
+# Eighteen fits to convergence, from the benchmark's stored table
+# ---------------------------------------------------------------
 # Every letter of the first 5 and 10 classes of the key (what
 # ``fetch_character_trajectories(classes=5)`` and ``classes=10`` load) and of
-# all 20, for ``K = 5, 10, ..., 30``. A fit takes seconds; a looser stopping
-# rule (``tol=2e-3``, at most 100 iterations) keeps the eighteen within a few
-# minutes.
-# ``benchmarks/bench_cost_vs_k.py`` prints the same table with the default
-# ``tol=1e-4``.
-import warnings
+# all 20, for ``K = 5, 10, ..., 30``, each fitted until an iteration lowers the
+# objective by less than ``tol = 1e-4`` of its value, in the paper's
+# configuration of the lower layer. Those eighteen fits take minutes, more than
+# the documentation's build can spend, so this example does not refit them: it
+# draws the table that the benchmark printed, stored as ``doc/cost_vs_k.txt``
+# beside the documentation's sources. The first line of the file is the
+# command that prints it::
+#
+#     python benchmarks/bench_cost_vs_k.py --preset paper --n-letters 0 \
+#         --max-iter 500 --components 5,10,15,20,25,30
+from pathlib import Path
 
 import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.exceptions import ConvergenceWarning
 
-from shiftnmf import ShiftSemiNMF
-from shiftnmf.datasets import fetch_character_trajectories
-
-letters = fetch_character_trajectories(download_if_missing=False)
-X, y = letters.data, letters.target
-
-n_components = [5, 10, 15, 20, 25, 30]
-cost, error = {}, {}
-for n_classes in (5, 10, 20):
-    X_subset = X[np.isin(y, letters.target_names[:n_classes])]
-    cost[n_classes], error[n_classes] = [], []
-    for k in n_components:
-        model = ShiftSemiNMF(n_components=k, tol=2e-3, max_iter=100, random_state=0)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore", ConvergenceWarning)
-            model.fit(X_subset)
-        cost[n_classes].append(model.objective_[-1] / len(X_subset))
-        error[n_classes].append(
-            (model.reconstruction_err_ / np.linalg.norm(X_subset)) ** 2
-        )
-    print(
-        f"|C| = {n_classes:2d} ({len(X_subset)} letters): F/N",
-        " ".join(f"{c:6.2f}" for c in cost[n_classes]),
-    )
+# The docs build runs every example from its own folder, examples/.
+table = Path("..") / "doc" / "cost_vs_k.txt"
+lines = table.read_text().splitlines()
+print("\n".join(lines))
+rows = np.array([line.split() for line in lines[3:]], dtype=float)
+n_classes, n_components = rows[:, 0].astype(int), rows[:, 2].astype(int)
+print(f"iterations: {rows[:, 5].min():.0f} to {rows[:, 5].max():.0f} of max_iter=500")
 
 # %%
 # The curves
 # ----------
 # Left, the objective per letter (reconstruction error plus the sparsity and
-# competition penalties); right, the relative squared reconstruction error
-# ``||V - R||^2 / ||V||^2`` of the training letters. Both fall steeply up to
-# about ``K = 15`` and flatten after it, earlier for five classes than for
-# twenty, which need more distinct strokes: as in the paper, the extra
-# primitives past that point only split strokes that others already describe.
+# competition penalties); right, the relative reconstruction error
+# ``||V - R|| / ||V||`` of the training letters.
 fig, (left, right) = plt.subplots(1, 2, figsize=(10, 4), layout="constrained")
-for n_classes in cost:
-    left.plot(n_components, cost[n_classes], "o-", label=f"|C| = {n_classes}")
-    right.plot(n_components, error[n_classes], "o-", label=f"|C| = {n_classes}")
+for count in np.unique(n_classes):
+    mine = n_classes == count
+    label = f"|C| = {count}"
+    left.plot(n_components[mine], rows[mine, 3], "o-", label=label)
+    right.plot(n_components[mine], rows[mine, 4], "o-", label=label)
 left.set_xlabel("number of primitives K")
 left.set_ylabel("F / N")
 right.set_xlabel("number of primitives K")

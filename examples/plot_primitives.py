@@ -12,31 +12,46 @@ Fig. 7 (right).
 """
 
 # %%
-# Fit on a subsample
-# ------------------
-# To keep this example to under a minute, we fit on 15 letters of each class
-# (300 of the 2858); the fit stops when an iteration lowers the objective by
-# less than ``tol = 1e-4`` of its value (about 150 iterations here), and
-# ``max_iter`` caps it.
-import numpy as np
-from sklearn.model_selection import train_test_split
+# The paper's lower layer on all letters
+# --------------------------------------
+# ``K = 20`` primitives learned from all 2858 letters, in the configuration of
+# ``make_generator("paper")``. The fit stops when an iteration lowers the
+# objective by less than ``tol = 1e-4`` of its value, and ``max_iter`` caps
+# it.
+# ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
+# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
+# a hash of their parameters and data), so that the examples that share a
+# model fit it once; unset, every example fits its own.
+import os
+from pathlib import Path
 
-from shiftnmf import ShiftSemiNMF
+import joblib
+import numpy as np
+
+from shiftnmf import make_generator
 from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf.persistence import load_model, save_model
 from shiftnmf.plotting import plot_primitives
 
 letters = fetch_character_trajectories(download_if_missing=False)
-X, _, y, _ = train_test_split(
-    letters.data,
-    letters.target,
-    train_size=15 * 20,
-    stratify=letters.target,
-    random_state=0,
-)
-model = ShiftSemiNMF(n_components=20, max_iter=300, random_state=0).fit(X)
+X, y = letters.data, letters.target
+cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
+
+
+def fitted(pipe):
+    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
+    if cache is None:
+        return pipe.fit(X, y)
+    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
+    if not path.exists():
+        save_model(pipe.fit(X, y), path)
+    return load_model(path)
+
+
+model = fitted(make_generator("paper", random_state=0))[0]
 start, end = model.objective_[[0, -1]] / len(X)
 print(f"objective per letter: {start:.1f} at the start, {end:.1f} at the end")
-print(f"{model.n_iter_} iterations")
+print(f"{model.n_iter_} iterations (max_iter={model.max_iter})")
 relative_error = model.reconstruction_err_ / np.linalg.norm(X)
 print(f"relative reconstruction error: {relative_error:.3f}")
 

@@ -9,36 +9,54 @@ letter is described by a handful of events: which primitive, when, how strongly.
 """
 
 # %%
-# Fit on five classes
-# -------------------
-# We learn ``K = 10`` primitives from 20 letters of each of the first five
-# classes (a, b, c, d, e: ``classes=5``), which takes seconds.
+# The paper's lower layer on all letters
+# --------------------------------------
+# As in the paper, ``K = 20`` primitives learned from all 2858 letters of the
+# 20 classes: the lower layer of ``make_generator("paper")`` (eq. 1 without
+# debiasing or re-seeding, primitives cut at the end of the padded array).
+# ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
+# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
+# a hash of their parameters and data), so that the examples that share a
+# model fit it once; unset, every example fits its own.
+import os
+from pathlib import Path
+
+import joblib
 import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.model_selection import train_test_split
 
-from shiftnmf import ShiftSemiNMF, activations_to_events
+from shiftnmf import activations_to_events, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf.persistence import load_model, save_model
 from shiftnmf.plotting import plot_reconstruction
 
-letters = fetch_character_trajectories(classes=5, download_if_missing=False)
-X, _, y, _, lengths, _ = train_test_split(
-    letters.data,
-    letters.target,
-    letters.lengths,
-    train_size=20 * 5,
-    stratify=letters.target,
-    random_state=0,
-)
-model = ShiftSemiNMF(n_components=10, max_iter=300, random_state=0).fit(X)
+letters = fetch_character_trajectories(download_if_missing=False)
+X, y, lengths = letters.data, letters.target, letters.lengths
+cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
+
+
+def fitted(pipe):
+    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
+    if cache is None:
+        return pipe.fit(X, y)
+    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
+    if not path.exists():
+        save_model(pipe.fit(X, y), path)
+    return load_model(path)
+
+
+paper = fitted(make_generator("paper", random_state=0))
+model = paper[0]
 
 # %%
 # The events of one letter
 # ------------------------
-# We take one "b", cut off its padding, and encode it with the learned
-# primitives. :func:`~shiftnmf.activations_to_events` lists its non-zero
-# activations as a table: a few events explain the whole letter.
-i = np.flatnonzero(y == "b")[0]
+# We take the first "a", cut off its padding, and encode it with the learned
+# primitives (:meth:`~shiftnmf.ShiftSemiNMF.transform` minimises the same
+# objective for this letter alone, from zero codes).
+# :func:`~shiftnmf.activations_to_events` lists its non-zero activations as a
+# table: a few events explain the whole letter.
+i = np.flatnonzero(y == "a")[0]
 letter = X[i, :, : lengths[i]]
 codes = model.transform(letter[None])
 events = activations_to_events(codes)
@@ -53,12 +71,28 @@ print(events)
 # as their amplitudes. Right: the reconstructed letter in pen space, each step
 # coloured by the primitive that contributes most there, over the real letter
 # (dashed); dots mark where an activation starts a primitive.
-fig, (left, right) = plt.subplots(
-    1, 2, figsize=(11, 4), width_ratios=(2, 1), layout="constrained"
-)
-plot_reconstruction(model, letter, codes=codes[0], space="velocity", ax=left)
-plot_reconstruction(model, letter, codes=codes[0], space="pen", ax=right)
-n_used = events["primitive"].nunique()
-left.set_title(f'a "b" from {len(events)} activations of {n_used} primitives')
-right.set_title("in pen space")
+
+
+def plot_letter(model, codes, title):
+    fig, (left, right) = plt.subplots(
+        1, 2, figsize=(11, 4), width_ratios=(2, 1), layout="constrained"
+    )
+    plot_reconstruction(model, letter, codes=codes[0], space="velocity", ax=left)
+    plot_reconstruction(model, letter, codes=codes[0], space="pen", ax=right)
+    events = activations_to_events(codes)
+    n_used = events["primitive"].nunique()
+    left.set_title(f'{title}: an "a" from {len(events)} activations of {n_used}')
+    right.set_title("in pen space")
+
+
+plot_letter(model, codes, "paper")
+
+# %%
+# The library's default lower layer
+# ---------------------------------
+# ``ShiftSemiNMF(n_components=20)`` with its defaults (the lower layer of
+# ``make_generator()``) keeps every primitive inside its letter and debiases
+# the amplitudes of the events it finds (see :doc:`/paper`).
+default = fitted(make_generator(random_state=0))
+plot_letter(default[0], default[0].transform(letter[None]), "default")
 plt.show()
