@@ -12,9 +12,13 @@ then fitted on the aligned codes and draws ``--n-per-class`` letters of every
 class with :func:`shiftnmf.generate`, for every combination of the values
 given to ``--leak``, ``--threshold-mean``, ``--threshold-std`` and
 ``--refractory`` (the values the paper leaves open; several values sweep
-them). The letters are judged as in ``benchmarks/bench_generation.py``
-(judges trained on real training letters; precision, recall, copies and
-spread against the real test letters).
+them). The letters are judged as in ``benchmarks/bench_generation.py``: the
+four judges of :func:`~shiftnmf.metrics.pen_shape_judges` (trained on real
+training letters only; overall and worst class), and against the real test
+letters precision, recall, copies, spread, duration and path-length ratios
+(median over classes, and the worst class), the discriminative scores and
+train-synthetic-test-real; ``--recognition-only`` skips all but the judges
+and the spread (for sweeps).
 
 The remaining deviations from the paper can be switched on one at a time, to
 measure their effect: ``--reseed``, ``--debias``, ``--boundary inside``,
@@ -57,6 +61,7 @@ from bench_generation import Judges  # noqa: E402
 
 from shiftnmf import ActivityAligner, generate, make_generator  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
+from shiftnmf.metrics import pen_shapes, spread_ratio  # noqa: E402
 
 
 def _fit_lower(params, X):
@@ -73,6 +78,22 @@ def _align(params, codes, y):
         aligner = make_generator("paper")[1].set_params(**params)
         aligned = aligner.fit_transform(codes, y)
     return aligner, aligned, [str(w.message) for w in caught]
+
+
+def _recognised(classes, overall, per_class):
+    return f"{overall:5.3f} {classes[per_class.argmin()]} {per_class.min():4.2f}"
+
+
+def _spread(judges, V, labels):
+    shapes = pen_shapes(V)
+    return np.mean(
+        [
+            spread_ratio(
+                shapes[labels == c], judges.test_shapes[judges.test.target == c]
+            )
+            for c in judges.classes
+        ]
+    )
 
 
 def _parse(argv):
@@ -108,6 +129,7 @@ def _parse(argv):
     parser.add_argument("--amplitude-smoothing", type=float, default=0.0)
     parser.add_argument("--amplitude-fallback", action="store_true")
     parser.add_argument("--no-trim", action="store_true")
+    parser.add_argument("--recognition-only", action="store_true")
     return parser.parse_args(argv)
 
 
@@ -168,20 +190,27 @@ def main(argv=None):
     )
     for message in lower_warnings + align_warnings:
         print(f"warning: {message}")
+    real = judges.recognition(test.data, test.target)
     print(
-        f"judge 1 (SVC): {judges.svc.score(test.data, test.target):.3f}, "
-        f"judge 2 (3-NN): {judges.knn.score(test.data, test.target):.3f} "
-        "of real test letters"
+        "real test letters: "
+        + ", ".join(
+            f"{name} {_recognised(judges.classes, *v)}" for name, v in real.items()
+        )
     )
-
     labels = np.repeat(judges.classes, args.n_per_class)
     template = make_generator("paper")[2].set_params(random_state=seed)
-    header = (
-        f"{'leak':>5s} {'θ mean':>6s} {'θ std':>5s} {'refr':>4s} {'judge 1':>7s} "
-        f"{'worst':>7s} {'judge 2':>7s} {'prec':>5s} {'recall':>6s} "
-        f"{'copies':>6s} {'spread':>6s} {'events':>6s} {'Ŝ=0':>5s}"
+    header = f"{'leak':>5s} {'θ mean':>6s} {'θ std':>5s} {'refr':>4s} " + " ".join(
+        f"{name:>12s}" for name in judges.judges
     )
-    print("\n" + header)
+    if args.recognition_only:
+        header += f" {'spread':>6s}"
+    else:
+        header += (
+            f" {'prec':>5s} {'recall':>6s} {'copies':>6s} {'spread':>6s} "
+            f"{'dur (worst)':>13s} {'len (worst)':>13s} {'disc arc':>8s} "
+            f"{'disc t+s':>8s} {'TSTR':>5s}"
+        )
+    print("\n" + header + f" {'events':>6s} {'Ŝ=0':>5s}")
     for leak, mean, std, refractory in itertools.product(
         args.leak, args.threshold_mean, args.threshold_std, args.refractory
     ):
@@ -197,18 +226,24 @@ def main(argv=None):
             [("primitives", nmf), ("aligner", aligner), ("sampler", sampler)]
         )
         V, drawn = generate(pipe, len(labels), y=labels, random_state=seed)
-        row, _ = judges.score(V, drawn)
+        line = f"{leak:5.2f} {mean:6.2f} {std:5.2f} {refractory:4d} " + " ".join(
+            f"{_recognised(judges.classes, *shares):>12s}"
+            for shares in judges.recognition(V, drawn).values()
+        )
+        if args.recognition_only:
+            line += f" {_spread(judges, V, drawn):6.2f}"
+        else:
+            row = judges.score(V, drawn)
+            line += (
+                f" {row['precision']:5.2f} {row['recall']:6.2f} {row['copies']:6.3f} "
+                f"{row['spread']:6.2f} {row['dur']:>13s} {row['len']:>13s} "
+                f"{row['disc arc']:8.3f} {row['disc t+s']:8.3f} {row['TSTR']:5.3f}"
+            )
         run = sampler.simulate(len(labels), y=labels, random_state=seed)
         n_spikes = max(int(run.spikes.sum()), 1)
         scaling = sampler.scaling_[np.searchsorted(sampler.classes_, run.labels)]
         silent = np.count_nonzero(run.spikes & (scaling == 0)) / n_spikes
-        print(
-            f"{leak:5.2f} {mean:6.2f} {std:5.2f} {refractory:4d} "
-            f"{row['judge 1']:7.3f} {row['worst']:>7s} {row['judge 2']:7.3f} "
-            f"{row['precision']:5.2f} {row['recall']:6.2f} {row['copies']:6.3f} "
-            f"{row['spread']:6.2f} {run.spikes.sum() / len(labels):6.1f} "
-            f"{silent:5.2f}"
-        )
+        print(line + f" {run.spikes.sum() / len(labels):6.1f} {silent:5.2f}")
 
 
 if __name__ == "__main__":
