@@ -69,6 +69,13 @@ def test_fit_transform_returns_the_codes_the_fit_ended_with(planted):
     assert abs(F_encoded - lower.objective_[-1]) > 1e-8 * F
 
 
+def test_fit_transform_warnings_point_at_the_caller(planted):
+    lower = _paper(max_iter=2)[0]
+    with pytest.warns(ConvergenceWarning, match="max_iter=2") as caught:
+        lower.fit_transform(planted.data[:10])
+    assert caught[0].filename == __file__
+
+
 def test_fit_codes_of_a_tiled_long_sample_are_put_back_on_its_time_axis(planted):
     X = np.concatenate(list(planted.data[:12]), axis=1)[None]
     lower = _paper(max_iter=30, tol=0)[0]

@@ -367,6 +367,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self : object
             The fitted estimator.
         """
+        # Warnings point past _fit_primitives, fit and _fit_context.
         self._fit_primitives(*self._training_rows(X))
         return self
 
@@ -393,7 +394,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             Non-negative activations.
         """
         rows, last_start, tiles, layout = self._training_rows(X)
-        H = self._fit_primitives(rows, last_start, tiles, layout)
+        # Warnings point past _fit_primitives, fit_transform, _fit_context and
+        # set_output's wrapper.
+        H = self._fit_primitives(rows, last_start, tiles, layout, stacklevel=5)
         X3, _, _ = self._validate(X, reset=False)
         if self.fit_transform_codes == "fit":
             return _sample_codes(H, tiles, (X3.shape[0], *H.shape[1:2], X3.shape[2]))
@@ -453,7 +456,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         X3, layout, _ = self._validate(X, reset=True)
         return (*self._solver_rows(X3, X3.dtype), layout)
 
-    def _fit_primitives(self, V, last_start, tiles, layout):
+    def _fit_primitives(self, V, last_start, tiles, layout, stacklevel=4):
         rng = check_random_state(self.random_state)
         terms = self._terms(V)
         callback = None
@@ -480,7 +483,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 f"ShiftSemiNMF did not converge in max_iter={self.max_iter} "
                 "iterations; increase max_iter or tol.",
                 ConvergenceWarning,
-                stacklevel=4,  # past _fit_primitives, fit and _fit_context
+                stacklevel=stacklevel,
             )
         dead = H.max(axis=(0, 2)) <= 0
         if dead.any():
@@ -489,7 +492,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 "activations in the training data; lower alpha or competition, or "
                 "use fewer components.",
                 UserWarning,
-                stacklevel=4,  # past _fit_primitives, fit and _fit_context
+                stacklevel=stacklevel,
             )
         self.components_ = W
         self.n_iter_ = n_iter
