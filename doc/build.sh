@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Build the HTML documentation into doc/_build/html, treating warnings as errors.
-#   bash doc/build.sh          run every gallery example (about 2.5 minutes)
+#   bash doc/build.sh          run every gallery example (about 2 minutes)
 #   bash doc/build.sh --fast   render the gallery without running the examples
 # The examples that share a fitted model (the paper's and the default one, on
 # all letters) find it in SHIFTNMF_GALLERY_CACHE, saved there by the first; the
