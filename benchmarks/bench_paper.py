@@ -30,12 +30,13 @@ grid, smoothed templates, repeated until the warps settle),
 ``--no-normalise`` (the warps kept as the gradient ascent found them, not
 normalised to a mean of the identity per class),
 ``--amplitude-smoothing`` and ``--amplitude-fallback`` (amplitudes other than
-the scaling matrix itself), ``--atom-length`` (L, which the paper does not
-give) and ``--no-trim`` (the model is fitted on the UCI windows, leading and
-trailing zeros kept, as the paper's V pads its trajectories; needs the UCI
-file in ``--data-home``; the judges still learn from the letters as the
-loader trims them). ``--cache`` keeps the fits (a joblib memory) in a folder outside the
-repository.
+the scaling matrix itself), ``--alpha``, ``--competition`` and
+``--atom-length`` (λ_g, λ_h and L, which the paper does not give) and
+``--no-trim`` (the model is fitted on the UCI windows, leading and trailing
+zeros kept, as the paper's V pads its trajectories; needs the UCI file and the
+UEA-to-UCI index map in ``--data-home``; the judges still learn from the
+letters as the loader trims them). ``--cache`` keeps the fits (a joblib
+memory) in a folder outside the repository.
 
 Besides the judges, every row prints the events per generated letter and the
 share of spikes that fell where the scaling matrix is 0 (and so, with the
@@ -121,6 +122,8 @@ def _parse(argv):
     parser.add_argument("--boundary", choices=("cut", "inside"), default="cut")
     parser.add_argument("--reencode", action="store_true")
     parser.add_argument("--atom-length", type=int, default=None)
+    parser.add_argument("--alpha", type=float, default=None)
+    parser.add_argument("--competition", type=float, default=None)
     parser.add_argument("--realign", action="store_true")
     parser.add_argument("--aligner-defaults", action="store_true")
     parser.add_argument("--no-normalise", action="store_true")
@@ -138,8 +141,9 @@ def _settings(args):
     lower.update(reseed=args.reseed, debias=args.debias)
     if args.reencode:
         lower["fit_transform_codes"] = "encode"
-    if args.atom_length is not None:
-        lower["atom_length"] = args.atom_length
+    for name in ("atom_length", "alpha", "competition"):
+        if getattr(args, name) is not None:
+            lower[name] = getattr(args, name)
     aligner = {}
     if args.aligner_defaults:
         defaults = ActivityAligner().get_params()
