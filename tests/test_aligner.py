@@ -1,5 +1,7 @@
 """Tests of ActivityAligner and its alignment kernels."""
 
+import warnings
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
@@ -204,12 +206,36 @@ def test_integer_labels_and_float32_codes(jittered):
 
 def test_convergence_warning_when_max_iter_is_hit(jittered):
     with pytest.warns(
-        ConvergenceWarning, match="Maximum number of iterations 1"
+        ConvergenceWarning, match="Maximum number of iterations 2"
     ) as caught:
-        aligner = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
-    assert aligner.n_iter_ == 1
+        aligner = ActivityAligner(max_iter=2).fit(jittered.data, jittered.target)
+    assert aligner.n_iter_ == 2
     # The warning points at the caller's line, not inside scikit-learn.
     assert caught[0].filename == __file__
+    with pytest.warns(ConvergenceWarning) as caught:
+        ActivityAligner(max_iter=2).fit_transform(jittered.data, jittered.target)
+    assert caught[0].filename == __file__
+
+
+def test_a_single_alignment_does_not_warn(jittered):
+    """max_iter=1 is one alignment (the method's), not a fixed point cut short."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        aligner = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
+    assert aligner.n_iter_ == 1
+
+
+def test_fit_transform_can_return_the_codes_the_fit_aligned(jittered):
+    aligner = ActivityAligner(max_iter=1, fit_transform_codes="fit")
+    aligned = aligner.fit_transform(jittered.data, jittered.target)
+    intensity, scaling, _ = _class_statistics.class_event_statistics(
+        aligned, jittered.class_index, 3
+    )
+    assert_array_equal(intensity, aligner.aligned_intensity_)
+    assert_array_equal(scaling, aligner.aligned_scaling_)
+    # Realigned once more, the same codes no longer give those matrices.
+    realigned = aligner.transform(jittered.data, jittered.target)
+    assert not np.array_equal(realigned, aligned)
 
 
 def test_already_aligned_data_converges_at_once():
@@ -346,6 +372,33 @@ def test_normalised_warps_average_to_the_identity():
         assert np.log(stretches[class_index == c]).mean() == pytest.approx(
             0.0, abs=1e-12
         )
+
+
+def test_warps_are_kept_as_found_without_normalisation(jittered):
+    spikes = alignment.spike_trains(jittered.data)
+    raw = ActivityAligner(max_iter=1, normalise_warps=False).fit(
+        jittered.data, jittered.target
+    )
+    # One alignment without normalisation: the optimiser's own warps against
+    # the unaligned intensity, whose class means are not the identity.
+    intensity, _, _ = _class_statistics.class_event_statistics(
+        jittered.data, jittered.class_index, 3
+    )
+    offsets, stretches, _ = alignment.optimise_warps(
+        spikes,
+        alignment.smooth_templates(intensity, 1.0),
+        jittered.class_index,
+        offset_bounds=(-10.0, 10.0),
+        stretch_bounds=(0.8, 1.25),
+        grid_size=(11, 5),
+        step_size=1.0,
+        max_iter=50,
+        tol=0.05,
+    )
+    assert_allclose(raw.offsets_, offsets)
+    assert_allclose(raw.stretches_, stretches)
+    normalised = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
+    assert np.abs(normalised.offsets_ - raw.offsets_).max() > 0.1
 
 
 def test_make_activation_timing_plants_what_it_says():

@@ -29,6 +29,8 @@ class Generator(NamedTuple):
     #: Types other than ``sampler`` that its fitted attributes hold and skops
     #: does not trust by itself.
     holds: tuple = ()
+    #: ``primitives() -> dict``: the parameters of its default lower layer.
+    primitives: Callable = lambda: {"n_components": 20}
 
 
 def _modes(random_state):
@@ -45,6 +47,12 @@ def _paper(random_state):
     )
 
 
+def _paper_primitives():
+    from ._generate import PAPER_PRIMITIVES
+
+    return dict(PAPER_PRIMITIVES)
+
+
 def _neighbourhoods(random_state):
     return ActivityAligner(), IntegrateFireSampler(random_state=random_state)
 
@@ -55,7 +63,10 @@ GENERATORS = {
         WritingModeSampler, _modes, "the writing-mode sampler", holds=(Slots,)
     ),
     "paper": Generator(
-        IntegrateFireSampler, _paper, "the paper's integrate-and-fire model"
+        IntegrateFireSampler,
+        _paper,
+        "the paper's integrate-and-fire model",
+        primitives=_paper_primitives,
     ),
     "neighbourhoods": Generator(
         IntegrateFireSampler,

@@ -349,12 +349,14 @@ def fit_alignment(
     max_iter,
     tol,
     template_smoothing,
+    normalise=True,
 ):
     """Alternate between aligning the samples and recomputing the templates.
 
     Iteration ``i`` aligns every sample to the smoothed intensity matrix of its
     class from iteration ``i - 1`` (the unaligned one first), normalises the
-    warps per class (:func:`normalise_warps`), and recomputes intensity and
+    warps per class (:func:`normalise_warps`; not with ``normalise=False``), and
+    recomputes intensity and
     scaling from the aligned codes. It stops when the spikes' aligned times moved
     by at most ``tol`` steps on average since the previous iteration.
 
@@ -364,6 +366,8 @@ def fit_alignment(
         The warps that produced the returned matrices.
     intensity, scaling : ndarray of shape (n_classes, n_components, n_timesteps)
         Of the aligned codes.
+    aligned : ndarray of the shape and dtype of ``H``
+        The aligned codes themselves, those the matrices were computed from.
     n_iter : int
     converged : bool
     """
@@ -382,20 +386,21 @@ def fit_alignment(
             max_iter=max_warp_iter,
             tol=tol,
         )
-        offsets, stretches = normalise_warps(
-            spikes,
-            offsets,
-            stretches,
-            class_index,
-            n_classes,
-            offset_bounds,
-            stretch_bounds,
-        )
+        if normalise:
+            offsets, stretches = normalise_warps(
+                spikes,
+                offsets,
+                stretches,
+                class_index,
+                n_classes,
+                offset_bounds,
+                stretch_bounds,
+            )
         aligned = warp_codes(spikes, offsets, stretches, H.dtype)
         intensity, scaling, _ = class_event_statistics(aligned, class_index, n_classes)
         times = warp_times(spikes, offsets, stretches)
         moved = np.abs(times - previous_times).mean() if times.size else 0.0
         previous_times = times
         if moved <= tol:
-            return offsets, stretches, intensity, scaling, n_iter, True
-    return offsets, stretches, intensity, scaling, max_iter, False
+            return offsets, stretches, intensity, scaling, aligned, n_iter, True
+    return offsets, stretches, intensity, scaling, aligned, max_iter, False
