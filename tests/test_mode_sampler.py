@@ -27,7 +27,7 @@ def test_event_slots_by_hand():
     H[:, 0, 5] = 1.0
     H[:2, 0, 20] = [1.0, 4.0]
     H[np.arange(4), 1, [9, 10, 11, 10]] = [1.0, 2.0, 3.0, 4.0]
-    slots, pattern = writing_modes.event_slots(H, 7, width=1.0)
+    slots, pattern, values = writing_modes.event_slots(H, 7, width=1.0)
     assert_array_equal(slots.mode, 7)
     assert_array_equal(slots.component, [0, 0, 1])
     assert_allclose(slots.presence, [1.0, 0.5, 1.0])
@@ -35,6 +35,10 @@ def test_event_slots_by_hand():
     assert_allclose(slots.time_std, [0.0, 0.0, np.std([9, 10, 11, 10])])
     assert_allclose(slots.log_amplitude_mean, [0.0, np.log(2.0), np.log(24) / 4])
     assert_array_equal(pattern, [[1, 1, 1], [1, 1, 1], [1, 0, 1], [1, 0, 1]])
+    assert_allclose(values[..., 0], [[5, 20, 9], [5, 20, 10], [5, 0, 11], [5, 0, 10]])
+    assert_allclose(
+        values[..., 1], np.log([[1, 1, 1], [1, 4, 2], [1, 1, 3], [1, 1, 4]])
+    )
 
 
 def test_modes_keep_alternative_strokes_apart():
@@ -52,13 +56,17 @@ def test_modes_keep_alternative_strokes_apart():
 
 def test_times_and_amplitudes_come_from_the_slots():
     H, y = _two_modes()
-    one_mode = WritingModeSampler(n_modes=1, time_scale=0.0, random_state=0)
+    independent = dict(event_model="independent", amplitude_scale=0.0)
+    one_mode = WritingModeSampler(
+        n_modes=1, time_scale=0.0, random_state=0, **independent
+    )
     codes, _ = one_mode.fit(H, y).sample(50)
     # time_scale=0: every event at its slot's mean time, with its slot's
     # geometric-mean amplitude.
     assert_array_equal(np.flatnonzero(codes[:, 2].any(axis=0)), [30])
     assert_allclose(codes[:, 2, 30], np.exp(np.log(H[:, 2, 30]).mean()))
-    jittered, _ = WritingModeSampler(random_state=0).fit(H, y).sample(200)
+    jittered = WritingModeSampler(time_scale=0.5, random_state=0, **independent)
+    jittered = jittered.fit(H, y).sample(200)[0]
     times = np.nonzero(jittered[:, 0])[1]
     assert set(times) <= {8, 9, 10, 11, 12}
     assert len(set(times)) >= 3

@@ -8,8 +8,8 @@ from sklearn.base import BaseEstimator
 from sklearn.utils import check_random_state
 from sklearn.utils.validation import check_is_fitted
 
-from .._sklearn_compat import Interval, _fit_context
-from . import _writing_modes
+from .._sklearn_compat import Interval, StrOptions, _fit_context
+from . import _joint_events, _writing_modes
 from ._class_sampling import ClassSamplerMixin, requested_classes
 
 
@@ -32,18 +32,38 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
 
     To generate a sample of a class, a *slot pattern* (which stroke parts
     the letter has) is drawn from the patterns of the class's training samples,
-    which picks a mode with the probability of its share of the class. Each
-    slot :math:`j` of the pattern fires once, at the time
-    :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` rounded to the grid
-    (:math:`\lambda` = ``time_scale``), with the amplitude
-    :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)` (:math:`\kappa` =
-    ``amplitude_scale``). A class is thus a mixture, over modes and their
-    patterns, of products of independent Gaussians on the events' times.
-    Patterns are kept whole because the stroke parts of a letter come
-    together: one primitive or its alternative, rarely both or neither, and
-    drawing each slot on its own with probability :math:`p_j` gives malformed
-    letters. The times and amplitudes are the slots' and not the sample's, so
-    a generated letter is not a replay of the sample whose pattern it has.
+    which picks a mode with the probability of its share of the class. Patterns
+    are kept whole because the stroke parts of a letter come together: one
+    primitive or its alternative, rarely both or neither, and drawing each slot
+    on its own with probability :math:`p_j` gives malformed letters. Each slot
+    of the pattern then fires once. With ``event_model="joint"`` the times
+    :math:`t_j` and log amplitudes :math:`a_j` of the pattern's slots are drawn
+    together:
+
+    .. math::
+
+        t_j = \bar t_j + \lambda \left(u + v\, (\mu_j - \bar\mu)
+              + \sigma_t \varepsilon_j\right), \qquad
+        a_j = \bar a_j + \kappa \left(w + \sigma_a \eta_j\right),
+
+    with :math:`\lambda` = ``time_scale`` and :math:`\kappa` =
+    ``amplitude_scale``. The *centres* :math:`\bar t_j, \bar a_j` are the
+    means over the mode's samples with this pattern, shrunk towards the slot
+    means of the mode with ``pattern_shrinkage`` pseudo-samples, so that a
+    stroke's amplitude is the one learnt where it is split the same way. The
+    letter's shift :math:`u`, stretch :math:`v` (about its mean slot time
+    :math:`\bar\mu`) and log size :math:`w` are one draw from a Gaussian whose
+    covariance is that of the training samples' least-squares values, learnt
+    over the class; :math:`\varepsilon_j, \eta_j` are independent standard
+    normal, and :math:`\sigma_t, \sigma_a` the class's pooled residual
+    spreads. A late stroke thus moves with the early one it follows, and the
+    strokes of a letter grow together. With ``event_model="independent"``
+    every slot is drawn on its own, at the time
+    :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
+    :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)`. Either way times are rounded
+    to the grid, and the values are those of the pattern's mode, not of one
+    sample, so a generated letter is not a replay of the sample whose pattern
+    it has.
 
     Parameters
     ----------
@@ -61,14 +81,26 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         Standard deviation, in steps, of the smoothing of the event counts
         whose hills are the slots. Larger values merge nearby slots of one
         primitive.
-    time_scale : float, default=0.5
-        Factor on every slot's time spread when drawing: 0 puts every event at
-        its slot's mean time, 1 draws with the spread of the training events.
-    amplitude_scale : float, default=0.0
-        Factor on every slot's spread of log amplitudes when drawing: 0 gives
-        every event its slot's typical (geometric mean) amplitude. Drawn on
-        their own, amplitudes change the relative length of a letter's strokes
-        and quickly deform it (real letters vary mostly in overall size).
+    time_scale : float, default=1.0
+        Factor on the drawn deviations of the events' times: 0 puts every
+        event at its centre (``"joint"``) or its slot's mean time
+        (``"independent"``), 1 draws with the spread of the training events.
+    amplitude_scale : float, default=1.0
+        Factor on the drawn deviations of the log amplitudes: 0 gives every
+        event its centre's (or its slot's geometric-mean) amplitude. Drawn
+        independently, amplitudes change the relative length of a letter's
+        strokes and quickly deform it; drawn jointly, most of their spread is
+        the letter's overall size.
+    event_model : {"joint", "independent"}, default="joint"
+        How the times and amplitudes of a pattern's slots are drawn: together,
+        from the pattern's centres and the class's shared deviations, or each
+        slot on its own from the statistics of its events (the earlier
+        default, with ``time_scale=0.5`` and ``amplitude_scale=0``).
+    pattern_shrinkage : float, default=1.0
+        Pseudo-samples at the mode's slot means added to the mean of every
+        pattern (``"joint"`` only): 0 keeps the pattern's own mean (for a
+        pattern only one sample has, that sample's values), large values give
+        every pattern the mode's slot means.
     random_state : int, RandomState instance or None, default=None
         Seed of the k-means in :meth:`fit` and, when :meth:`sample` is not given
         one, of the draws. With an int, repeated calls return the same
@@ -93,6 +125,15 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         ``log_amplitude_std``.
     patterns_ : scipy.sparse.csr_array of shape (n_samples, n_slots)
         The slots of every training sample.
+    centres_ : ndarray of shape (n_entries, 2)
+        Centre time and log amplitude of every stored entry of ``patterns_``
+        (in its CSR order).
+    latent_factor_ : ndarray of shape (n_classes, 3, 3)
+        Per class, a factor :math:`L` of the covariance :math:`L L^T` of the
+        letters' shift, stretch and log size.
+    residual_std_ : ndarray of shape (n_classes, 2)
+        Per class, the pooled spread of the times and log amplitudes that the
+        shared deviations leave.
     n_features_in_ : int
         Number of primitives (``n_timesteps`` for 2-D input).
 
@@ -129,6 +170,8 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         "slot_width": [Interval(Real, 0, None, closed="left")],
         "time_scale": [Interval(Real, 0, None, closed="left")],
         "amplitude_scale": [Interval(Real, 0, None, closed="left")],
+        "event_model": [StrOptions({"joint", "independent"})],
+        "pattern_shrinkage": [Interval(Real, 0, None, closed="left")],
         "random_state": ["random_state"],
     }
 
@@ -138,8 +181,10 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         min_mode_size=3,
         mode_smoothing=8.0,
         slot_width=2.0,
-        time_scale=0.5,
-        amplitude_scale=0.0,
+        time_scale=1.0,
+        amplitude_scale=1.0,
+        event_model="joint",
+        pattern_shrinkage=1.0,
         random_state=None,
     ):
         self.n_modes = n_modes
@@ -148,6 +193,8 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         self.slot_width = slot_width
         self.time_scale = time_scale
         self.amplitude_scale = amplitude_scale
+        self.event_model = event_model
+        self.pattern_shrinkage = pattern_shrinkage
         self.random_state = random_state
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -171,7 +218,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         n_classes = len(self.classes_)
         self.mode_labels_ = np.zeros(len(y), dtype=np.intp)
         mode_class, mode_weight, parts = [], [], []
-        rows, columns, n_slots = [], [], 0
+        rows, columns, values, centres, n_slots = [], [], [], [], 0
         for c in range(n_classes):
             members = np.flatnonzero(class_index == c)
             labels = _writing_modes.cluster_modes(
@@ -184,12 +231,17 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             for m in range(labels.max() + 1):
                 in_mode = members[labels == m]
                 self.mode_labels_[in_mode] = len(mode_class)
-                slots, pattern = _writing_modes.event_slots(
+                slots, pattern, value = _writing_modes.event_slots(
                     H3[in_mode], len(mode_class), self.slot_width
+                )
+                centre = _joint_events.pattern_centres(
+                    value, pattern, self.pattern_shrinkage
                 )
                 member, slot = np.nonzero(pattern)
                 rows.append(in_mode[member])
                 columns.append(n_slots + slot)
+                values.append(value[member, slot])
+                centres.append(centre[member, slot])
                 n_slots += len(slots.mode)
                 parts.append(slots)
                 mode_class.append(c)
@@ -198,9 +250,31 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         self.mode_weight_ = np.asarray(mode_weight)
         self.slots_ = _writing_modes.concatenate_slots(parts)
         rows, columns = np.concatenate(rows), np.concatenate(columns)
+        # Entries in CSR order, so that centres_ lines up with patterns_.
+        order = np.lexsort((columns, rows))
+        rows, columns = rows[order], columns[order]
+        values, self.centres_ = (np.concatenate(v)[order] for v in (values, centres))
+        indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(y)))])
         self.patterns_ = sparse.csr_array(
-            (np.ones(len(rows)), (rows, columns)), shape=(len(y), n_slots)
+            (np.ones(len(rows)), columns, indptr), shape=(len(y), n_slots)
         )
+        self.latent_factor_ = np.zeros((n_classes, 3, 3))
+        self.residual_std_ = np.zeros((n_classes, 2))
+        slot_time = self.slots_.time_mean[columns]
+        for c in range(n_classes):
+            entry = np.flatnonzero(class_index[rows] == c)
+            _, sample = np.unique(rows[entry], return_inverse=True)
+            latents, leftover, n_entries = _joint_events.letter_latents(
+                values[entry] - self.centres_[entry],
+                slot_time[entry],
+                sample,
+                sample.max() + 1,
+            )
+            self.latent_factor_[c], self.residual_std_[c] = (
+                _joint_events.class_deviation_model(
+                    latents, leftover, sample, n_entries
+                )
+            )
         self._shape = H3.shape[1:]
         return self
 
@@ -229,13 +303,37 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         check_is_fitted(self)
         rng = self._sampling_rng(random_state)
         class_index = requested_classes(self, n_samples, y, rng)
-        codes = _writing_modes.draw_codes(
-            self.slots_,
-            self.patterns_[self._draw_members(class_index, rng)],
+        members = self._draw_members(class_index, rng)
+        # The entries (slots and centres) of every drawn member, in CSR order.
+        start = self.patterns_.indptr[members]
+        count = self.patterns_.indptr[members + 1] - start
+        sample = np.repeat(np.arange(n_samples), count)
+        entry = np.arange(len(sample)) + np.repeat(
+            start - np.cumsum(count) + count, count
+        )
+        slot = self.patterns_.indices[entry]
+        if self.event_model == "joint":
+            deviation = _joint_events.draw_deviations(
+                self.latent_factor_[class_index],
+                self.residual_std_[class_index],
+                self.slots_.time_mean[slot],
+                sample,
+                n_samples,
+                rng,
+                (self.time_scale, self.amplitude_scale),
+            )
+            time, log_amplitude = (self.centres_[entry] + deviation).T
+            amplitude = np.exp(log_amplitude)
+        else:
+            time, amplitude = _writing_modes.independent_events(
+                self.slots_, slot, rng, self.time_scale, self.amplitude_scale
+            )
+        codes = _writing_modes.place_events(
+            sample,
+            self.slots_.component[slot],
+            time,
+            amplitude,
             (n_samples,) + self._shape,
-            rng,
-            self.time_scale,
-            self.amplitude_scale,
             self._dtype,
         )
         return codes, self.classes_[class_index]

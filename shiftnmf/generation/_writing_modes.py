@@ -98,10 +98,14 @@ def event_slots(H, mode, width):
         standard deviation of its events.
     pattern : ndarray of bool of shape (n_members, n_slots)
         Which slots each sample has an event in.
+    values : ndarray of shape (n_members, n_slots, 2)
+        Each sample's time (amplitude-weighted mean, if it has several events
+        in the slot) and log amplitude (of their sum) in each of its slots; 0
+        where it has none.
     """
     n_members, n_components, n_timesteps = H.shape
     columns = {name: [] for name in Slots._fields}
-    pattern = []
+    pattern, values = [], []
     for k in range(n_components):
         member, time = np.nonzero(H[:, k, :])
         if time.size == 0:
@@ -115,9 +119,25 @@ def event_slots(H, mode, width):
         hill = np.cumsum((falling & rising) | (counts == 0))[time]
         for h in np.unique(hill):
             on = hill == h
-            log_amplitude = np.log(H[member[on], k, time[on]])
-            has = np.zeros(n_members, dtype=bool)
-            has[member[on]] = True
+            amplitude = H[member[on], k, time[on]]
+            log_amplitude = np.log(amplitude)
+            total = np.bincount(member[on], weights=amplitude, minlength=n_members)
+            has = total > 0
+            weighted = np.bincount(
+                member[on], weights=amplitude * time[on], minlength=n_members
+            )
+            values.append(
+                np.where(
+                    has[:, None],
+                    np.column_stack(
+                        [
+                            weighted / np.where(has, total, 1.0),
+                            np.log(np.where(has, total, 1.0)),
+                        ]
+                    ),
+                    0.0,
+                )
+            )
             pattern.append(has)
             columns["mode"].append(mode)
             columns["component"].append(k)
@@ -132,7 +152,9 @@ def event_slots(H, mode, width):
             for i, (name, values) in enumerate(columns.items())
         }
     )
-    return slots, np.array(pattern, dtype=bool).reshape(-1, n_members).T
+    pattern = np.array(pattern, dtype=bool).reshape(-1, n_members).T
+    values = np.array(values, dtype=np.float64).reshape(-1, n_members, 2)
+    return slots, pattern, values.transpose(1, 0, 2)
 
 
 def concatenate_slots(parts):
@@ -140,33 +162,25 @@ def concatenate_slots(parts):
     return Slots(*(np.concatenate(column) for column in zip(*parts, strict=True)))
 
 
-def draw_codes(slots, patterns, shape, rng, time_scale, amplitude_scale, dtype):
-    """Draw one set of events per requested slot pattern.
+def independent_events(slots, slot, rng, time_scale, amplitude_scale):
+    """Time and amplitude of one event in every listed slot, each on its own.
 
-    Every slot of a sample's pattern fires once: its time is drawn from a
-    Gaussian with the slot's mean and ``time_scale`` times its standard
-    deviation, rounded to the grid and kept on the time axis; its amplitude
-    from a log-normal with the slot's mean log amplitude and
-    ``amplitude_scale`` times its standard deviation.
+    The time is drawn from a Gaussian with the slot's mean and ``time_scale``
+    times its standard deviation, the amplitude from a log-normal with the
+    slot's mean log amplitude and ``amplitude_scale`` times its standard
+    deviation.
 
     Parameters
     ----------
     slots : Slots
-    patterns : scipy.sparse.csr_array of shape (n_samples, n_slots)
-        Non-zero where a sample has the slot.
-    shape : tuple
-        ``(n_samples, n_components, n_timesteps)``.
+    slot : ndarray of int of shape (n_events,)
     rng : RandomState instance
     time_scale, amplitude_scale : float
-    dtype : dtype
 
     Returns
     -------
-    codes : ndarray of the given shape and dtype
+    time, amplitude : ndarray of shape (n_events,)
     """
-    codes = np.zeros(shape, dtype=dtype)
-    sample = np.repeat(np.arange(shape[0]), np.diff(patterns.indptr))
-    slot = patterns.indices
     time = slots.time_mean[slot] + time_scale * slots.time_std[
         slot
     ] * rng.standard_normal(slot.size)
@@ -176,6 +190,27 @@ def draw_codes(slots, patterns, shape, rng, time_scale, amplitude_scale, dtype):
         * slots.log_amplitude_std[slot]
         * rng.standard_normal(slot.size)
     )
+    return time, amplitude
+
+
+def place_events(sample, component, time, amplitude, shape, dtype):
+    """Codes of the given shape holding the events, times rounded to the grid.
+
+    Times off the time axis are moved to its nearest end.
+
+    Parameters
+    ----------
+    sample, component : ndarray of int of shape (n_events,)
+    time, amplitude : ndarray of shape (n_events,)
+    shape : tuple
+        ``(n_samples, n_components, n_timesteps)``.
+    dtype : dtype
+
+    Returns
+    -------
+    codes : ndarray of the given shape and dtype
+    """
+    codes = np.zeros(shape, dtype=dtype)
     grid = np.clip(np.floor(time + 0.5), 0, shape[2] - 1).astype(np.intp)
-    np.add.at(codes, (sample, slots.component[slot], grid), amplitude)
+    np.add.at(codes, (sample, component, grid), amplitude)
     return codes
