@@ -69,6 +69,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
+from shiftnmf.generation import _writing_modes  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     copy_rate,
     discriminative_score,
@@ -83,6 +84,22 @@ from shiftnmf.metrics import (  # noqa: E402
 )
 
 GENERATORS = ("modes", "paper", "neighbourhoods")
+# Rows of the writing-mode sampler beside the default ("modes"): each is the
+# default pipeline with these sampler parameters.
+MODE_VARIANTS = {
+    "modes independent": dict(
+        event_model="independent", time_scale=0.5, amplitude_scale=0.0
+    ),
+    "modes independent 1/1": dict(
+        event_model="independent", time_scale=1.0, amplitude_scale=1.0
+    ),
+    "modes joint shrink 0": dict(pattern_shrinkage=0.0),
+    "modes joint shrink 4": dict(pattern_shrinkage=4.0),
+    "modes joint 0.5/0.5": dict(time_scale=0.5, amplitude_scale=0.5),
+    "modes joint 0 0.5/0.5": dict(
+        pattern_shrinkage=0.0, time_scale=0.5, amplitude_scale=0.5
+    ),
+}
 
 
 def _fit_lower(params, X):
@@ -160,6 +177,105 @@ class Judges:
         return row
 
 
+def _dependencies(sampler, aligned, seed):
+    """Figures on how the events of a training letter depend on each other.
+
+    Per mode of the fitted ``sampler``: every letter's time and log amplitude
+    in each of its slots. Each figure is printed beside its value with every
+    slot's values shuffled over the letters that have the slot (the null of
+    independent slots).
+    """
+    rng = np.random.RandomState(seed)
+    modes = []
+    for m in range(len(sampler.mode_class_)):
+        members = np.flatnonzero(sampler.mode_labels_ == m)
+        _, pattern, values = _writing_modes.event_slots(
+            aligned[members], m, sampler.slot_width
+        )
+        modes.append((pattern, values))
+    sizes = np.array([len(p) for p, _ in modes])
+    holders = np.concatenate([p.sum(axis=0) for p, _ in modes])
+    unique = sum(
+        (np.unique(p, axis=0, return_counts=True)[1] == 1).sum() for p, _ in modes
+    )
+    print(
+        f"\nDependencies between a training letter's events: {len(modes)} modes "
+        f"(median {np.median(sizes):.0f} letters), {len(holders) / len(modes):.1f} "
+        f"slots per mode, {np.mean(holders == 1):.2f} of the slots held by one "
+        f"letter, {unique / sizes.sum():.2f} of the letters with a pattern no "
+        "other letter of their mode has"
+    )
+
+    def shuffled(pattern, values):
+        values = values.copy()
+        for j in range(pattern.shape[1]):
+            have = np.flatnonzero(pattern[:, j])
+            values[have, j] = values[rng.permutation(have), j]
+        return values
+
+    def figures(pattern, values):
+        correlations = [[], []]
+        for a in range(pattern.shape[1]):
+            for b in range(a + 1, pattern.shape[1]):
+                both = pattern[:, a] & pattern[:, b]
+                for q in range(2):
+                    u, v = values[both, a, q], values[both, b, q]
+                    if both.sum() >= 8 and u.std() > 0 and v.std() > 0:
+                        correlations[q].append(abs(np.corrcoef(u, v)[0, 1]))
+        deviation = np.where(
+            pattern[..., None],
+            values - values.sum(0) / np.maximum(pattern.sum(0), 1)[:, None],
+            0.0,
+        )
+        n = np.maximum(pattern.sum(axis=1), 1)
+        common = (deviation.sum(axis=1) ** 2 / n[:, None]).sum(axis=0)
+        _, group = np.unique(pattern, axis=0, return_inverse=True)
+        between = np.zeros(2)
+        for g in np.unique(group):
+            inside = pattern[group.ravel() == g]
+            mean = deviation[group.ravel() == g].mean(axis=0)
+            between += (inside.sum(axis=0)[:, None] * mean**2).sum(axis=0)
+        return correlations, common, between, (deviation**2).sum(axis=(0, 1))
+
+    for label, draw in (("letters", lambda p, v: v), ("shuffled", shuffled)):
+        correlations, common, between, total = [[], []], 0.0, 0.0, 0.0
+        for pattern, values in modes:
+            c, k, b, t = figures(pattern, draw(pattern, values))
+            correlations[0] += c[0]
+            correlations[1] += c[1]
+            common, between, total = common + k, between + b, total + t
+        print(
+            f"  {label:9s} mean |r| between two slots (>= 8 letters): time "
+            f"{np.mean(correlations[0]):.2f} ({len(correlations[0])} pairs), log "
+            f"amplitude {np.mean(correlations[1]):.2f} "
+            f"({len(correlations[1])}); share of the deviations from the slot "
+            f"means common to the letter's slots: time {common[0] / total[0]:.2f}, "
+            f"log amplitude {common[1] / total[1]:.2f}; explained by the "
+            f"pattern: time {between[0] / total[0]:.2f}, log amplitude "
+            f"{between[1] / total[1]:.2f}"
+        )
+
+
+def _encode(nmf, X):
+    return nmf.transform(X)
+
+
+def _time_default_generator(nmf, codes, y, seed):
+    """Seconds to fit the default generator's aligner and sampler on ``codes``,
+    and to draw (codes and decoding) 1000 letters from it."""
+    template = make_generator(primitives=nmf, random_state=seed)
+    start = time.perf_counter()
+    aligner = clone(template[1])
+    aligned = aligner.fit_transform(codes, y)
+    fitted_aligner = time.perf_counter() - start
+    sampler = clone(template[2]).fit(aligned, y)
+    fitted = time.perf_counter() - start
+    pipe = Pipeline([("primitives", nmf), ("aligner", aligner), ("sampler", sampler)])
+    start = time.perf_counter()
+    generate(pipe, 1000, random_state=seed)
+    return fitted_aligner, fitted, time.perf_counter() - start
+
+
 def _draw(pipe, labels, seed):
     start = time.perf_counter()
     V, drawn = generate(pipe, len(labels), y=labels, random_state=seed)
@@ -180,6 +296,23 @@ def main(argv=None):
     parser.add_argument("--max-iter", type=int, default=None)
     parser.add_argument("--debias", action="store_true")
     parser.add_argument("--per-class", action="store_true", help="print per class")
+    parser.add_argument(
+        "--generators",
+        nargs="+",
+        default=list(GENERATORS) + list(MODE_VARIANTS),
+        choices=list(GENERATORS) + list(MODE_VARIANTS),
+        help="rows to draw (default: all)",
+    )
+    parser.add_argument(
+        "--dependencies",
+        action="store_true",
+        help="print how the events of the training letters depend on each other",
+    )
+    parser.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="skip timing the default generator on all 2858 letters",
+    )
     args = parser.parse_args(argv)
     seed = args.random_state
     lower = {"n_components": args.n_components, "random_state": seed}
@@ -224,10 +357,17 @@ def main(argv=None):
                 {},
             ),
         ]
-        for generator in GENERATORS:
-            template = make_generator(generator, primitives=nmf, random_state=seed)
+        for generator in args.generators:
+            template = make_generator(
+                "modes" if generator in MODE_VARIANTS else generator,
+                primitives=nmf,
+                random_state=seed,
+            )
+            template[2].set_params(**MODE_VARIANTS.get(generator, {}))
             aligner, aligned = memory.cache(_align)(template[1], codes, y)
             sampler = clone(template[2]).fit(aligned, y)
+            if args.dependencies and generator == "modes":
+                _dependencies(sampler, aligned, seed)
             pipe = Pipeline(
                 [("primitives", nmf), ("aligner", aligner), ("sampler", sampler)]
             )
@@ -249,6 +389,27 @@ def main(argv=None):
                 extra[name] = judges.recognition(V, drawn)["time SVM"][0]
             rows.append((generator, recognised, row, extra))
         _print_tables(rows, judges, per_class=args.per_class)
+        if not args.no_timing:
+            # The cost of the default generator on every letter (training and
+            # test), the lower layer fitted above only encoding them.
+            test_codes = memory.cache(_encode)(nmf, test.data)
+            length = max(codes.shape[-1], test_codes.shape[-1])
+            all_codes = np.concatenate(
+                [
+                    np.pad(c, ((0, 0), (0, 0), (0, length - c.shape[-1])))
+                    for c in (codes, test_codes)
+                ]
+            )
+            all_y = np.concatenate([y, test.target])
+            aligner_s, fit_s, draw_s = _time_default_generator(
+                nmf, all_codes, all_y, seed
+            )
+            print(
+                f"\nDefault generator on all {len(all_y)} letters: aligner and "
+                f"sampler fitted in {fit_s:.1f} s (aligner {aligner_s:.1f} s, "
+                f"sampler {fit_s - aligner_s:.1f} s); 1000 letters drawn in "
+                f"{draw_s:.2f} s"
+            )
 
 
 def _print_tables(rows, judges, *, per_class):
