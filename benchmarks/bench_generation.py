@@ -93,12 +93,9 @@ MODE_VARIANTS = {
     "modes independent 1/1": dict(
         event_model="independent", time_scale=1.0, amplitude_scale=1.0
     ),
-    "modes joint shrink 0": dict(pattern_shrinkage=0.0),
+    "modes joint shrink 1": dict(pattern_shrinkage=1.0),
     "modes joint shrink 4": dict(pattern_shrinkage=4.0),
     "modes joint 0.5/0.5": dict(time_scale=0.5, amplitude_scale=0.5),
-    "modes joint 0 0.5/0.5": dict(
-        pattern_shrinkage=0.0, time_scale=0.5, amplitude_scale=0.5
-    ),
 }
 
 

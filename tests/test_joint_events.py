@@ -81,7 +81,9 @@ def test_amplitudes_follow_the_pattern():
     H[:10, 0, 10], H[:10, 1, 20] = 2.0, 1.0
     H[10:, 0, 10] = 4.0
     y = np.zeros(20, dtype=int)
-    sampler = WritingModeSampler(n_modes=1, amplitude_scale=0.0, random_state=0)
+    sampler = WritingModeSampler(
+        n_modes=1, amplitude_scale=0.0, pattern_shrinkage=1.0, random_state=0
+    )
     codes, _ = sampler.fit(H, y).sample(200, random_state=0)
     split = codes[:, 1].any(axis=-1)
     assert 0.3 < split.mean() < 0.7

@@ -61,9 +61,9 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     every slot is drawn on its own, at the time
     :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
     :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)`. Either way times are rounded
-    to the grid, and the values are those of the pattern's mode, not of one
-    sample, so a generated letter is not a replay of the sample whose pattern
-    it has.
+    to the grid. Since the deviations are drawn with the spread of the whole
+    class, a generated letter is not a replay of the sample whose pattern it
+    has, even where that sample is its pattern's only one.
 
     Parameters
     ----------
@@ -96,10 +96,11 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         from the pattern's centres and the class's shared deviations, or each
         slot on its own from the statistics of its events (the earlier
         default, with ``time_scale=0.5`` and ``amplitude_scale=0``).
-    pattern_shrinkage : float, default=1.0
+    pattern_shrinkage : float, default=0.0
         Pseudo-samples at the mode's slot means added to the mean of every
         pattern (``"joint"`` only): 0 keeps the pattern's own mean (for a
-        pattern only one sample has, that sample's values), large values give
+        pattern only one sample has, that sample's values, about which the
+        shared deviations and residuals are then drawn), large values give
         every pattern the mode's slot means.
     random_state : int, RandomState instance or None, default=None
         Seed of the k-means in :meth:`fit` and, when :meth:`sample` is not given
@@ -184,7 +185,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         time_scale=1.0,
         amplitude_scale=1.0,
         event_model="joint",
-        pattern_shrinkage=1.0,
+        pattern_shrinkage=0.0,
         random_state=None,
     ):
         self.n_modes = n_modes
