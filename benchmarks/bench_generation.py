@@ -2,9 +2,9 @@
 
 Run from the repository root, with the shared copy of the data::
 
-    python benchmarks/bench_generation.py \
+    OMP_NUM_THREADS=1 python benchmarks/bench_generation.py \
         --data-home ../shared/data/character_trajectories/uea \
-        --cache /tmp/shiftnmf_bench_cache
+        --cache /tmp/shiftnmf_bench_cache --dependencies
 
 Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
 ``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
@@ -14,6 +14,9 @@ alignments (a joblib memory) in a folder outside the repository. Every
 generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
 fitted on those codes, is joined into a Pipeline with the fitted lower layer and
 draws ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`.
+The rows ``modes ...`` are the default pipeline with other parameters of its
+:class:`~shiftnmf.WritingModeSampler` (``MODE_VARIANTS``); ``--generators``
+picks the rows to draw.
 
 Two tables, the same columns for every row (:mod:`shiftnmf.metrics`; every
 measure over the moving part of a letter, from its first to its last step
@@ -51,7 +54,14 @@ letters; the other measures of the real training letters, held against the
 real test letters as generated letters are), and training letters encoded and
 reconstructed by the lower layer (what any generator made of these
 primitives can at best reach). ``--per-class`` adds every judge's
-recognition of every class.
+recognition of every class. ``--dependencies`` first prints how the events of
+a training letter depend on each other in the default sampler's modes (slot
+times and log amplitudes: correlations between slots, the share of their
+deviations common to a letter, the share explained by the slot pattern), each
+beside the same figure with every slot's values shuffled over its letters.
+The last line times the default generator's aligner and sampler fitted on all
+the letters (training and test, encoded by the fitted lower layer) and the
+drawing of 1000 letters; ``--no-timing`` skips it.
 """
 
 import argparse
@@ -197,10 +207,17 @@ def _dependencies(sampler, aligned, seed):
     )
     print(
         f"\nDependencies between a training letter's events: {len(modes)} modes "
-        f"(median {np.median(sizes):.0f} letters), {len(holders) / len(modes):.1f} "
+        f"(median {np.median(sizes):.0f} letters),\n{len(holders) / len(modes):.1f} "
         f"slots per mode, {np.mean(holders == 1):.2f} of the slots held by one "
-        f"letter, {unique / sizes.sum():.2f} of the letters with a pattern no "
-        "other letter of their mode has"
+        f"letter, {unique / sizes.sum():.2f} of the letters\nwith a slot pattern "
+        "no other letter of their mode has.\nColumns: mean |r| between two slots "
+        "held by 8 letters or more; share of the\n(squared) deviations from the "
+        "slot means common to all the letter's slots; share\nexplained by the "
+        "slot pattern; number of slot pairs (time, log amplitude)."
+    )
+    print(
+        f"{'':10s} {'|r| time':>9s} {'log amp':>8s} {'common time':>12s} "
+        f"{'log amp':>8s} {'pattern time':>13s} {'log amp':>8s} {'pairs':>8s}"
     )
 
     def shuffled(pattern, values):
@@ -242,14 +259,11 @@ def _dependencies(sampler, aligned, seed):
             correlations[1] += c[1]
             common, between, total = common + k, between + b, total + t
         print(
-            f"  {label:9s} mean |r| between two slots (>= 8 letters): time "
-            f"{np.mean(correlations[0]):.2f} ({len(correlations[0])} pairs), log "
-            f"amplitude {np.mean(correlations[1]):.2f} "
-            f"({len(correlations[1])}); share of the deviations from the slot "
-            f"means common to the letter's slots: time {common[0] / total[0]:.2f}, "
-            f"log amplitude {common[1] / total[1]:.2f}; explained by the "
-            f"pattern: time {between[0] / total[0]:.2f}, log amplitude "
-            f"{between[1] / total[1]:.2f}"
+            f"{label:10s} {np.mean(correlations[0]):9.2f} "
+            f"{np.mean(correlations[1]):8.2f} {common[0] / total[0]:12.2f} "
+            f"{common[1] / total[1]:8.2f} {between[0] / total[0]:13.2f} "
+            f"{between[1] / total[1]:8.2f} "
+            f"{len(correlations[0]):4d} {len(correlations[1]):3d}"
         )
 
 
