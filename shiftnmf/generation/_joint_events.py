@@ -68,7 +68,7 @@ def letter_latents(residual, slot_time, sample, n_samples):
         Mean time of every entry's slot: the stretch multiplies its distance
         from the sample's mean slot time.
     sample : ndarray of int of shape (n_entries,)
-        Sample of every entry, non-decreasing.
+        Sample of every entry, in ``range(n_samples)``.
     n_samples : int
 
     Returns
@@ -102,14 +102,13 @@ def letter_latents(residual, slot_time, sample, n_samples):
     return latents, residual - explained, n_entries
 
 
-def class_deviation_model(latents, leftover, sample, n_entries):
+def class_deviation_model(latents, leftover, n_entries):
     """Covariance of the latent values and residual spreads, pooled over a class.
 
     Parameters
     ----------
     latents : ndarray of shape (n_samples, 3)
     leftover : ndarray of shape (n_entries_total, 2)
-    sample : ndarray of int of shape (n_entries_total,)
     n_entries : ndarray of int of shape (n_samples,)
 
     Returns

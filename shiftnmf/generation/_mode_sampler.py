@@ -272,9 +272,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
                 sample.max() + 1,
             )
             self.latent_factor_[c], self.residual_std_[c] = (
-                _joint_events.class_deviation_model(
-                    latents, leftover, sample, n_entries
-                )
+                _joint_events.class_deviation_model(latents, leftover, n_entries)
             )
         self._shape = H3.shape[1:]
         return self
