@@ -2,9 +2,9 @@
 
 Run from the repository root, with the shared copy of the data::
 
-    python benchmarks/bench_generation.py \
+    OMP_NUM_THREADS=1 python benchmarks/bench_generation.py \
         --data-home ../shared/data/character_trajectories/uea \
-        --cache /tmp/shiftnmf_bench_cache
+        --cache /tmp/shiftnmf_bench_cache --dependencies
 
 Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
 ``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
@@ -14,6 +14,9 @@ alignments (a joblib memory) in a folder outside the repository. Every
 generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
 fitted on those codes, is joined into a Pipeline with the fitted lower layer and
 draws ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`.
+The rows ``modes ...`` are the default pipeline with other parameters of its
+:class:`~shiftnmf.WritingModeSampler` (``MODE_VARIANTS``); ``--generators``
+picks the rows to draw.
 
 Two tables, the same columns for every row (:mod:`shiftnmf.metrics`; every
 measure over the moving part of a letter, from its first to its last step
@@ -51,7 +54,14 @@ letters; the other measures of the real training letters, held against the
 real test letters as generated letters are), and training letters encoded and
 reconstructed by the lower layer (what any generator made of these
 primitives can at best reach). ``--per-class`` adds every judge's
-recognition of every class.
+recognition of every class. ``--dependencies`` first prints how the events of
+a training letter depend on each other in the default sampler's modes (slot
+times and log amplitudes: correlations between slots, the share of their
+deviations common to a letter, the share explained by the slot pattern), each
+beside the same figure with every slot's values shuffled over its letters.
+The last line times the default generator's aligner and sampler fitted on all
+the letters (training and test, encoded by the fitted lower layer) and the
+drawing of 1000 letters; ``--no-timing`` skips it.
 """
 
 import argparse
@@ -69,6 +79,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
+from shiftnmf.generation import _writing_modes  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     copy_rate,
     discriminative_score,
@@ -83,6 +94,19 @@ from shiftnmf.metrics import (  # noqa: E402
 )
 
 GENERATORS = ("modes", "paper", "neighbourhoods")
+# Rows of the writing-mode sampler beside the default ("modes"): each is the
+# default pipeline with these sampler parameters.
+MODE_VARIANTS = {
+    "modes independent": dict(
+        event_model="independent", time_scale=0.5, amplitude_scale=0.0
+    ),
+    "modes independent 1/1": dict(
+        event_model="independent", time_scale=1.0, amplitude_scale=1.0
+    ),
+    "modes joint shrink 1": dict(pattern_shrinkage=1.0),
+    "modes joint shrink 4": dict(pattern_shrinkage=4.0),
+    "modes joint 0.5/0.5": dict(time_scale=0.5, amplitude_scale=0.5),
+}
 
 
 def _fit_lower(params, X):
@@ -160,6 +184,109 @@ class Judges:
         return row
 
 
+def _dependencies(sampler, aligned, seed):
+    """Figures on how the events of a training letter depend on each other.
+
+    Per mode of the fitted ``sampler``: every letter's time and log amplitude
+    in each of its slots. Each figure is printed beside its value with every
+    slot's values shuffled over the letters that have the slot (the null of
+    independent slots).
+    """
+    rng = np.random.RandomState(seed)
+    modes = []
+    for m in range(len(sampler.mode_class_)):
+        members = np.flatnonzero(sampler.mode_labels_ == m)
+        _, pattern, values = _writing_modes.event_slots(
+            aligned[members], m, sampler.slot_width
+        )
+        modes.append((pattern, values))
+    sizes = np.array([len(p) for p, _ in modes])
+    holders = np.concatenate([p.sum(axis=0) for p, _ in modes])
+    unique = sum(
+        (np.unique(p, axis=0, return_counts=True)[1] == 1).sum() for p, _ in modes
+    )
+    print(
+        f"\nDependencies between a training letter's events: {len(modes)} modes "
+        f"(median {np.median(sizes):.0f} letters),\n{len(holders) / len(modes):.1f} "
+        f"slots per mode, {np.mean(holders == 1):.2f} of the slots held by one "
+        f"letter, {unique / sizes.sum():.2f} of the letters\nwith a slot pattern "
+        "no other letter of their mode has.\nColumns: mean |r| between two slots "
+        "held by 8 letters or more; share of the\n(squared) deviations from the "
+        "slot means common to all the letter's slots; share\nexplained by the "
+        "slot pattern; number of slot pairs (time, log amplitude)."
+    )
+    print(
+        f"{'':10s} {'|r| time':>9s} {'log amp':>8s} {'common time':>12s} "
+        f"{'log amp':>8s} {'pattern time':>13s} {'log amp':>8s} {'pairs':>8s}"
+    )
+
+    def shuffled(pattern, values):
+        values = values.copy()
+        for j in range(pattern.shape[1]):
+            have = np.flatnonzero(pattern[:, j])
+            values[have, j] = values[rng.permutation(have), j]
+        return values
+
+    def figures(pattern, values):
+        correlations = [[], []]
+        for a in range(pattern.shape[1]):
+            for b in range(a + 1, pattern.shape[1]):
+                both = pattern[:, a] & pattern[:, b]
+                for q in range(2):
+                    u, v = values[both, a, q], values[both, b, q]
+                    if both.sum() >= 8 and u.std() > 0 and v.std() > 0:
+                        correlations[q].append(abs(np.corrcoef(u, v)[0, 1]))
+        deviation = np.where(
+            pattern[..., None],
+            values - values.sum(0) / np.maximum(pattern.sum(0), 1)[:, None],
+            0.0,
+        )
+        n = np.maximum(pattern.sum(axis=1), 1)
+        common = (deviation.sum(axis=1) ** 2 / n[:, None]).sum(axis=0)
+        _, group = np.unique(pattern, axis=0, return_inverse=True)
+        between = np.zeros(2)
+        for g in np.unique(group):
+            inside = pattern[group.ravel() == g]
+            mean = deviation[group.ravel() == g].mean(axis=0)
+            between += (inside.sum(axis=0)[:, None] * mean**2).sum(axis=0)
+        return correlations, common, between, (deviation**2).sum(axis=(0, 1))
+
+    for label, draw in (("letters", lambda p, v: v), ("shuffled", shuffled)):
+        correlations, common, between, total = [[], []], 0.0, 0.0, 0.0
+        for pattern, values in modes:
+            c, k, b, t = figures(pattern, draw(pattern, values))
+            correlations[0] += c[0]
+            correlations[1] += c[1]
+            common, between, total = common + k, between + b, total + t
+        print(
+            f"{label:10s} {np.mean(correlations[0]):9.2f} "
+            f"{np.mean(correlations[1]):8.2f} {common[0] / total[0]:12.2f} "
+            f"{common[1] / total[1]:8.2f} {between[0] / total[0]:13.2f} "
+            f"{between[1] / total[1]:8.2f} "
+            f"{len(correlations[0]):4d} {len(correlations[1]):3d}"
+        )
+
+
+def _encode(nmf, X):
+    return nmf.transform(X)
+
+
+def _time_default_generator(nmf, codes, y, seed):
+    """Seconds to fit the default generator's aligner and sampler on ``codes``,
+    and to draw (codes and decoding) 1000 letters from it."""
+    template = make_generator(primitives=nmf, random_state=seed)
+    start = time.perf_counter()
+    aligner = clone(template[1])
+    aligned = aligner.fit_transform(codes, y)
+    fitted_aligner = time.perf_counter() - start
+    sampler = clone(template[2]).fit(aligned, y)
+    fitted = time.perf_counter() - start
+    pipe = Pipeline([("primitives", nmf), ("aligner", aligner), ("sampler", sampler)])
+    start = time.perf_counter()
+    generate(pipe, 1000, random_state=seed)
+    return fitted_aligner, fitted, time.perf_counter() - start
+
+
 def _draw(pipe, labels, seed):
     start = time.perf_counter()
     V, drawn = generate(pipe, len(labels), y=labels, random_state=seed)
@@ -180,6 +307,23 @@ def main(argv=None):
     parser.add_argument("--max-iter", type=int, default=None)
     parser.add_argument("--debias", action="store_true")
     parser.add_argument("--per-class", action="store_true", help="print per class")
+    parser.add_argument(
+        "--generators",
+        nargs="+",
+        default=list(GENERATORS) + list(MODE_VARIANTS),
+        choices=list(GENERATORS) + list(MODE_VARIANTS),
+        help="rows to draw (default: all)",
+    )
+    parser.add_argument(
+        "--dependencies",
+        action="store_true",
+        help="print how the events of the training letters depend on each other",
+    )
+    parser.add_argument(
+        "--no-timing",
+        action="store_true",
+        help="skip timing the default generator on all 2858 letters",
+    )
     args = parser.parse_args(argv)
     seed = args.random_state
     lower = {"n_components": args.n_components, "random_state": seed}
@@ -224,10 +368,17 @@ def main(argv=None):
                 {},
             ),
         ]
-        for generator in GENERATORS:
-            template = make_generator(generator, primitives=nmf, random_state=seed)
+        for generator in args.generators:
+            template = make_generator(
+                "modes" if generator in MODE_VARIANTS else generator,
+                primitives=nmf,
+                random_state=seed,
+            )
+            template[2].set_params(**MODE_VARIANTS.get(generator, {}))
             aligner, aligned = memory.cache(_align)(template[1], codes, y)
             sampler = clone(template[2]).fit(aligned, y)
+            if args.dependencies and generator == "modes":
+                _dependencies(sampler, aligned, seed)
             pipe = Pipeline(
                 [("primitives", nmf), ("aligner", aligner), ("sampler", sampler)]
             )
@@ -249,6 +400,27 @@ def main(argv=None):
                 extra[name] = judges.recognition(V, drawn)["time SVM"][0]
             rows.append((generator, recognised, row, extra))
         _print_tables(rows, judges, per_class=args.per_class)
+        if not args.no_timing:
+            # The cost of the default generator on every letter (training and
+            # test), the lower layer fitted above only encoding them.
+            test_codes = memory.cache(_encode)(nmf, test.data)
+            length = max(codes.shape[-1], test_codes.shape[-1])
+            all_codes = np.concatenate(
+                [
+                    np.pad(c, ((0, 0), (0, 0), (0, length - c.shape[-1])))
+                    for c in (codes, test_codes)
+                ]
+            )
+            all_y = np.concatenate([y, test.target])
+            aligner_s, fit_s, draw_s = _time_default_generator(
+                nmf, all_codes, all_y, seed
+            )
+            print(
+                f"\nDefault generator on all {len(all_y)} letters: aligner and "
+                f"sampler fitted in {fit_s:.1f} s (aligner {aligner_s:.1f} s, "
+                f"sampler {fit_s - aligner_s:.1f} s); 1000 letters drawn in "
+                f"{draw_s:.2f} s"
+            )
 
 
 def _print_tables(rows, judges, *, per_class):
