@@ -322,7 +322,11 @@ def test_fit_generative_then_generate_from_the_command_line(
     if generator is not None:
         argv += ["--generator", generator]
     assert main([*argv, "-q"]) == 0
-    assert isinstance(joblib.load(model)[-1], sampler)
+    fitted = joblib.load(model)
+    assert isinstance(fitted[-1], sampler)
+    # The lower layer is in the generator's own configuration.
+    assert fitted[0].reseed is (generator != "paper")
+    assert fitted[0].debias is (generator != "paper")
     out = tmp_path / "new.npz"
     argv = ["generate", str(model), "--class", "1", "--n", "4", "--out", str(out)]
     assert main([*argv, "-q"]) == 0

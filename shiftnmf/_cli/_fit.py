@@ -63,6 +63,12 @@ def _cmd_fit(args):
         raise UserError(f"--out {args.out}: {exc}") from None
     X, y, channel_names = load_data_args(args)
     model = model_from_args(args, args.n_components, shows_progress(args))
+    if args.generative:
+        # The generator's own lower-layer settings (the paper's: no debiasing,
+        # no re-seeding, ...); the command line still sets K and the penalties.
+        preset = GENERATORS[args.generator].primitives()
+        preset.pop("n_components", None)
+        model.set_params(**preset)
     log.info(
         f"fit: {model.n_components} primitives of length {model.atom_length} on "
         f"{len(X)} samples, at most {model.max_iter} iterations"
