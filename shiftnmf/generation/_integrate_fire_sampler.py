@@ -105,7 +105,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         Standard deviation, in steps, of the Gaussian smoothing of the codes
         before neighbours are found, so that samples whose events are a few
         steps apart count as close; about a quarter of the primitives' length
-        (which the sampler does not see) worked best. 0 compares raw codes.
+        (which the sampler does not see). 0 compares raw codes.
     random_state : int, RandomState instance or None, default=None
         Seed of :meth:`sample` and :meth:`simulate` when they are not given
         one. Pass an int for reproducible output; with an int, repeated calls
