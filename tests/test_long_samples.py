@@ -5,9 +5,8 @@ import pytest
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.metrics import primitive_similarity
 from shiftnmf.primitives._long_samples import encode_long, spans, window_sizes
-
-from .test_shift_semi_nmf import best_shift_similarity
 
 
 @pytest.mark.parametrize("length", [1, 99, 100, 101, 1234])
@@ -94,7 +93,5 @@ def test_partial_fit_learns_from_one_long_recording(long_sample):
     model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
     for _ in range(5):
         model.partial_fit(X)
-    similarity = np.array(
-        [[best_shift_similarity(t, w) for w in model.components_] for t in planted]
-    )
+    similarity = primitive_similarity(planted, model.components_)
     assert similarity.max(axis=1).min() >= 0.95, similarity.round(2)

@@ -5,6 +5,7 @@ import pytest
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.metrics import primitive_similarity
 from shiftnmf.primitives._convolution import (
     codes_major,
     correlate_codes,
@@ -17,8 +18,6 @@ from shiftnmf.primitives._online import (
     _surrogate,
     primitives_step,
 )
-
-from .test_shift_semi_nmf import best_shift_similarity
 
 
 @pytest.fixture(scope="module")
@@ -113,12 +112,7 @@ def test_partial_fit_recovers_planted_primitives(planted):
             model.partial_fit(planted.data[start : start + 30])
         scores.append(model.score(planted.data))
     assert model.n_steps_ == 15
-    similarity = np.array(
-        [
-            [best_shift_similarity(t, w) for w in model.components_]
-            for t in planted.components
-        ]
-    )
+    similarity = primitive_similarity(planted.components, model.components_)
     assert similarity.max(axis=1).min() >= 0.95, similarity.round(2)
     np.testing.assert_allclose((model.components_**2).sum(axis=(1, 2)), 1.0)
     # Every epoch fits the data better, and the last within 5 % of the

@@ -8,25 +8,7 @@ from sklearn.model_selection import GridSearchCV
 
 from shiftnmf import ShiftSemiNMF, pad_trajectories
 from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
-
-
-def best_shift_similarity(a, b):
-    """Largest inner product of two unit-norm primitives over relative shifts."""
-    L = a.shape[1]
-    return max(
-        max(np.sum(a[:, s:] * b[:, : L - s]), np.sum(a[:, : L - s] * b[:, s:]))
-        for s in range(L // 2)
-    )
-
-
-def fraction_in_traces(H, radius=4):
-    """Share of activations with another activation (any primitive) within radius."""
-    active = H > 0
-    n, _, t = np.nonzero(active)
-    per_step = np.pad(active.sum(axis=1), ((0, 0), (radius, radius)))
-    window = np.lib.stride_tricks.sliding_window_view(per_step, 2 * radius + 1, axis=1)
-    neighbours = window.sum(axis=2)[n, t] - 1
-    return float(np.mean(neighbours > 0))
+from shiftnmf.metrics import event_crowding, primitive_similarity
 
 
 @pytest.fixture(scope="module")
@@ -43,12 +25,7 @@ def fitted(planted):
 
 def test_planted_primitives_are_recovered(planted, fitted):
     model, codes = fitted
-    similarity = np.array(
-        [
-            [best_shift_similarity(t, w) for w in model.components_]
-            for t in planted.components
-        ]
-    )
+    similarity = primitive_similarity(planted.components, model.components_)
     assert similarity.max(axis=1).min() >= 0.9, similarity.round(2)
     np.testing.assert_allclose((model.components_**2).sum(axis=(1, 2)), 1.0)
     relative_error = np.sum(
@@ -272,11 +249,11 @@ def test_defaults_on_real_letters(real_letters):
     events = (codes > 0).sum(axis=(1, 2)).mean()
     assert relative_error < 0.1
     assert events < 8
-    assert fraction_in_traces(codes) < 0.2
+    assert event_crowding(codes) < 0.2
 
     smeared = model.set_params(competition=0.0).transform(held_out)
     assert (smeared > 0).sum(axis=(1, 2)).mean() > 3 * events
-    assert fraction_in_traces(smeared) > 0.5
+    assert event_crowding(smeared) > 0.5
 
 
 def test_n_init_keeps_the_best_initialisation(planted):
@@ -318,12 +295,7 @@ def fitted_end_point(planted):
 
 def test_end_point_term_keeps_planted_primitives_and_spikes(planted, fitted_end_point):
     model, codes = fitted_end_point
-    similarity = np.array(
-        [
-            [best_shift_similarity(t, w) for w in model.components_]
-            for t in planted.components
-        ]
-    )
+    similarity = primitive_similarity(planted.components, model.components_)
     assert similarity.max(axis=1).min() >= 0.9, similarity.round(2)
     events = (codes > 0).sum(axis=(1, 2)).mean()
     assert 3 <= events <= 6  # 4 planted events per sample
