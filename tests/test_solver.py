@@ -419,3 +419,15 @@ def test_pen_term_debias_fits_the_pen_path_on_the_support():
     state = _solver.evaluate(d.data, codes_major(refit), W, plain)
     G = samples_major(codes_gradient(state, W, plain, d.data))
     np.testing.assert_allclose(G[refit > 0], 0, atol=1e-4)
+
+
+def test_encode_with_support_reuses_the_compiled_code_step():
+    # A support taken for some samples is not C-ordered; passed as it is, it
+    # compiled a second code step (seconds on a cold start) for debiasing.
+    d = make_motion_primitives(n_samples=6, random_state=3)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None)
+    H, _ = _solver.encode(d.data, d.components, terms, max_iter=50, tol=1e-6)
+    compiled = set(_code_step.code_step.signatures)
+    H_debiased = _solver.debias(d.data, d.components, H, terms, max_iter=50, tol=1e-6)
+    assert set(_code_step.code_step.signatures) == compiled
+    assert np.all(H_debiased[H == 0] == 0)

@@ -29,7 +29,7 @@ import numba
 import numpy as np
 
 from ._competition import sample_penalty
-from ._convolution import sample_residual
+from ._convolution import copy_into, sample_residual
 from ._pen_term import sample_effective_residual, sample_pen_value
 
 
@@ -343,7 +343,6 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
     E_new, rec_new, pen_new = new[0], new[1], new[2]
     out_k, out_t, out_v, out_count = new_events
     ks, ts, hs, E1 = scratch[0], scratch[1], scratch[4], scratch[16]
-    T = E.shape[2]
     if keep_new:
         kept_events = 0
         for c in range(count):
@@ -353,7 +352,7 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
                 written += 1
                 kept_events += 1
         out_count[i] = kept_events
-        E_new[n] = E1[:, :T]
+        copy_into(E_new[n], E1)
         return written
     # A sample that gave up or would get worse keeps its codes, so F cannot
     # increase.
@@ -362,7 +361,7 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
         out_v[written] = cur_v[e]
         written += 1
     out_count[i] = cur_start[n + 1] - cur_start[n]
-    E_new[n] = E[n]
+    copy_into(E_new[n], E[n])
     rec_new[n], pen_new[n] = rec[n], pen[n]
     return written
 

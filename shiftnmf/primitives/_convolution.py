@@ -176,6 +176,18 @@ def residual(V, events, W):
 
 
 @numba.njit(nogil=True, cache=True)
+def copy_into(out, source):
+    """``out[d, t] = source[d, t]`` over ``out``'s ``(D, T)``.
+
+    An assignment of one array to another would bring numba's check of their
+    shapes, whose error message alone takes seconds to compile on a cold start.
+    """
+    for d in range(out.shape[0]):
+        for t in range(out.shape[1]):
+            out[d, t] = source[d, t]
+
+
+@numba.njit(nogil=True, cache=True)
 def sample_residual(k, t, value, start, stop, W, V_n, out):
     """``out = R_n - V_n`` from the events ``start:stop`` of one sample.
 
@@ -197,7 +209,7 @@ def _spread(k, t, value, start, W, V, R):
     out = np.empty((D, T + W.shape[2]), R.dtype)
     for n in range(N):
         sample_residual(k, t, value, start[n], start[n + 1], W, V[n], out)
-        R[n] = out[:, :T]
+        copy_into(R[n], out)
 
 
 @numba.njit(nogil=True, cache=True)

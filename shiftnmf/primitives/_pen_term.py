@@ -24,6 +24,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from ._convolution import copy_into
+
 
 class DataTerm(NamedTuple):
     """The pen-space weights and each sample's length (for the path part)."""
@@ -76,7 +78,7 @@ def _effective_residuals(E, lengths, path, end, out):
     P = np.empty(E.shape[2])
     total = np.empty(E.shape[0])
     for n in range(E.shape[0]):
-        out[n] = E[n]
+        copy_into(out[n], E[n])
         total[n] = sample_effective_residual(out[n], lengths[n], path, end, P)
     return total
 

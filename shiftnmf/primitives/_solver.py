@@ -291,7 +291,11 @@ def momentum_codes_step(
     restart = np.empty(N, dtype=bool)
     W = W.astype(dtype, copy=False)
     constraints = Constraints(
-        np.zeros((0, 0, 0), dtype=bool) if support is None else support,
+        # C order, as every other array, so that one compiled code step serves
+        # all calls (a support taken for some samples is in any layout).
+        np.zeros((0, 0, 0), dtype=bool)
+        if support is None
+        else np.ascontiguousarray(support),
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
     )
     penalty = Penalty(
