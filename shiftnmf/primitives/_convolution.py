@@ -13,7 +13,7 @@ so no FFT is used:
   gathered at, the non-zero codes (:func:`find_events`) by compiled loops that
   cost ``D * L`` per event. Even at the density of the first iterations (a
   quarter of the codes non-zero) this is as fast as a dense product; only
-  the initial noise codes, all non-zero, cost about three times more.
+  the initial noise codes, all non-zero, cost more (``bench_kernels.py``).
 
 Codes are laid out *component-major* here, ``(n_components, n_samples,
 n_timesteps)``: a block of samples is then a ``(K, b * T)`` matrix without any

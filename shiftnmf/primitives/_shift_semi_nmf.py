@@ -580,7 +580,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
            gradient steps on unit-norm primitives until it settles.
 
         The state kept between calls is these statistics (float64,
-        ``8 K^2 L^2`` bytes, 3.3 MB for the defaults) and ``n_steps_``; its
+        ``8 K^2 L^2`` bytes) and ``n_steps_``; its
         size does not depend on the number of samples seen. The first call
         (or the first after :meth:`fit`, which discards the statistics)
         initialises the primitives like :meth:`fit` (from ``random_state``),
@@ -668,8 +668,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
         Every sample is encoded on its own, deterministically (from zero codes),
         so a sample gets the same codes alone, in a batch, or in a permuted batch.
-        A sample longer than ``48 (L + w)`` steps (4608 for the defaults; ``w``
-        the competition width) is encoded in overlapping windows, in time and
+        A sample longer than ``48 (L + w)`` steps (``w`` the competition
+        width) is encoded in overlapping windows, in time and
         memory linear in its length; see :ref:`scaling`.
 
         A dask array is encoded lazily, chunk by chunk along the samples (one
