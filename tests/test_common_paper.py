@@ -1,9 +1,15 @@
 """scikit-learn compliance of the estimators in the configuration of
 ``make_generator("paper")`` (one pytest item per check)."""
 
+import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
 from shiftnmf import ActivityAligner, IntegrateFireSampler, ShiftSemiNMF, make_generator
+
+# scikit-learn's tiny data sets leave a primitive unused, as in test_common.py.
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*primitives have no activations:UserWarning"
+)
 
 _LOWER, _ALIGNER, _SAMPLER = (step for _, step in make_generator("paper").steps)
 
