@@ -44,7 +44,7 @@ from ._validation import _is_trajectory_list, pad_trajectories
 
 # primitive_similarity is re-exported: it was public here before shiftnmf.metrics.
 from .metrics import match_primitives, primitive_similarity  # noqa: F401
-from .primitives import ShiftSemiNMF
+from .primitives import ShiftSemiNMF, _alpha_max
 from .primitives._convolution import reconstruct
 
 # Progress of the searches, for logs, CI and notebooks (logging.INFO).
@@ -786,9 +786,7 @@ def alpha_max(X, atom_length):
             f"atom_length must be an int from 1 to the series length "
             f"{X.shape[2]}; got {atom_length!r}."
         )
-    energy = np.einsum("ndt,ndt->nt", X, X)
-    windows = np.lib.stride_tricks.sliding_window_view(energy, atom_length, axis=1)
-    return float(np.sqrt(windows.sum(axis=2).max()))
+    return _alpha_max.alpha_max(X, atom_length)
 
 
 def _as_trajectories(X):

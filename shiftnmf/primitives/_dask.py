@@ -14,6 +14,7 @@ import sys
 
 import numpy as np
 
+from . import _alpha_max
 from ._online import BatchStats
 
 # Partial sums combined per task in the reduction tree of batch_stats.
@@ -94,6 +95,20 @@ def batch_stats(estimator, X, W):
             for i in range(0, len(parts), _FAN_IN)
         ]
     return parts[0].compute()
+
+
+def alpha_max(X, atom_length):
+    """:func:`~shiftnmf.primitives._alpha_max.alpha_max` of dask array ``X``.
+
+    Each chunk's largest window norm is computed where it lies; only one
+    number per chunk travels.
+    """
+    import dask
+
+    X = _whole_samples(X if X.ndim == 3 else X[:, None, :])
+    blocks = X.to_delayed().ravel()
+    parts = [dask.delayed(_alpha_max.alpha_max)(block, atom_length) for block in blocks]
+    return max(dask.compute(*parts))
 
 
 def _trajectory_shape(estimator):

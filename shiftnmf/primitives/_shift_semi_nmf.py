@@ -18,7 +18,7 @@ from .._validation import (
     data_lengths,
     validate_trajectories,
 )
-from . import _dask, _solver, _tiles
+from . import _alpha_max, _dask, _solver, _tiles
 from ._convolution import codes_major, find_events, reconstruct
 from ._long_samples import encode_long, window_sizes
 from ._online import BatchStats, OnlineStats, primitives_step
@@ -99,7 +99,19 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         Weight :math:`\lambda_g` of the L1 penalty on the activations. It is in
         the units of the data: the default assumes channels scaled to unit
         variance (as in Character Trajectories). For data with standard deviation
-        ``s``, either divide the data by ``s`` or multiply ``alpha`` by ``s``.
+        ``s``, either divide the data by ``s`` or multiply ``alpha`` by ``s``,
+        or give it relative to the data with ``alpha_scale="max"``.
+    alpha_scale : {"absolute", "max"}, default="absolute"
+        How ``alpha`` is read. "absolute": it is the weight itself. "max": it
+        is a fraction of :math:`\alpha_\text{max}`, the weight above which
+        every code is zero (:func:`shiftnmf.model_selection.alpha_max`: the
+        largest norm of the data over any window of ``atom_length`` steps),
+        of the data passed to :meth:`fit` or to the first :meth:`partial_fit`
+        call. Scaling the data by ``c`` scales :math:`\alpha_\text{max}` by
+        ``c`` and the objective by ``c^2`` (the competition and pen-space
+        weights being scale-free), so the same fraction gives the same
+        primitives and codes scaled by ``c``. Fractions of 1 or more leave
+        every code zero. The weight used is ``alpha_``.
     competition : float, default=0.07
         Weight :math:`\lambda_h` of the local competition penalty; 0 switches it
         off. It is scale-free (it grows with the square of the data, like the
@@ -183,6 +195,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     ----------
     components_ : ndarray of shape (n_components, n_channels, atom_length)
         The primitives, each of unit norm jointly over channels and lags.
+    alpha_ : float
+        The L1 weight used, in the units of the data: ``alpha`` itself, or
+        with ``alpha_scale="max"`` ``alpha`` times the
+        :math:`\alpha_\text{max}` of the training data (of the first batch
+        for :meth:`partial_fit`). :meth:`transform` and :meth:`score` encode
+        with it, not with a weight of their own data.
     n_iter_ : int
         Outer iterations run by :meth:`fit` (in the kept initialisation).
     objective_ : ndarray of shape ``(n_iter_ + 1,)``
@@ -243,6 +261,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "n_components": [Interval(Integral, 1, None, closed="left")],
         "atom_length": [Interval(Integral, 1, None, closed="left")],
         "alpha": [Interval(Real, 0, None, closed="left")],
+        "alpha_scale": [StrOptions({"absolute", "max"})],
         "competition": [Interval(Real, 0, None, closed="left")],
         "competition_width": [Interval(Real, 1, None, closed="left"), None],
         "path_weight": [Interval(Real, 0, None, closed="left")],
@@ -272,6 +291,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         *,
         atom_length=32,
         alpha=0.6,
+        alpha_scale="absolute",
         competition=0.07,
         competition_width=None,
         path_weight=0.0,
@@ -292,6 +312,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_components = n_components
         self.atom_length = atom_length
         self.alpha = alpha
+        self.alpha_scale = alpha_scale
         self.competition = competition
         self.competition_width = competition_width
         self.path_weight = path_weight
@@ -315,11 +336,28 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             return 2 * self.atom_length
         return self.competition_width
 
-    def _terms(self, X3):
+    def _l1_weight(self, samples):
+        """The absolute L1 weight for training samples (3-D, list or dask array)."""
+        if self.alpha_scale == "absolute":
+            return float(self.alpha)
+        if _dask.is_dask_array(samples):
+            return self.alpha * _dask.alpha_max(samples, self.atom_length)
+        return self.alpha * _alpha_max.alpha_max(samples, self.atom_length)
+
+    def _terms(self, X3, alpha=None):
+        """The solver's terms; ``alpha`` None: the fitted ``alpha_``.
+
+        An unfitted model with absolute ``alpha`` (or one saved before
+        ``alpha_`` existed) uses ``alpha`` itself.
+        """
+        if alpha is None:
+            alpha = getattr(self, "alpha_", None)
+        if alpha is None:
+            alpha = self._l1_weight(None)
         return _solver.Terms.build(
             n_timesteps=X3.shape[2],
             atom_length=self.atom_length,
-            alpha=self.alpha,
+            alpha=alpha,
             competition=self.competition,
             width=self._width(),
             workers=1 if self.n_jobs is None else self.n_jobs,
@@ -436,10 +474,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H : ndarray of shape (n_samples, n_components, n_timesteps)
             Non-negative activations.
         """
-        rows, last_start, tiles, layout = self._training_rows(X)
+        rows, last_start, tiles, layout, alpha = self._training_rows(X)
         # Warnings point past _fit_primitives, fit_transform, _fit_context and
         # set_output's wrapper.
-        H = self._fit_primitives(rows, last_start, tiles, layout, stacklevel=5)
+        H = self._fit_primitives(rows, last_start, tiles, layout, alpha, stacklevel=5)
         X3, _, _ = self._validate(X, reset=False)
         if self.fit_transform_codes == "fit":
             return _sample_codes(H, tiles, (X3.shape[0], *H.shape[1:2], X3.shape[2]))
@@ -485,7 +523,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         A list with long recordings goes to tiles without being padded to its
         longest entry first.
 
-        Returns the rows, their last starts, the tiles (or None) and the layout.
+        Returns the rows, their last starts, the tiles (or None), the layout
+        and the L1 weight (of the samples, not of their tiles).
         """
         if _is_trajectory_list(X):
             arrays, lengths, dtype = checked_trajectory_list(X)
@@ -495,13 +534,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 V = validate_data(
                     self, V, reset=True, allow_nd=True, dtype=[np.float64, np.float32]
                 )
-                return V, last_start, tiles, "list"
+                return V, last_start, tiles, "list", self._l1_weight(arrays)
         X3, layout, _ = self._validate(X, reset=True)
-        return (*self._solver_rows(X3, X3.dtype), layout)
+        return (*self._solver_rows(X3, X3.dtype), layout, self._l1_weight(X3))
 
-    def _fit_primitives(self, V, last_start, tiles, layout, stacklevel=4):
+    def _fit_primitives(self, V, last_start, tiles, layout, alpha, stacklevel=4):
         rng = check_random_state(self.random_state)
-        terms = self._terms(V)
+        terms = self._terms(V, alpha)
         callback = None
         if self.verbose:
 
@@ -538,6 +577,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 stacklevel=stacklevel,
             )
         self.components_ = W
+        self.alpha_ = alpha
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
@@ -584,9 +624,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         size does not depend on the number of samples seen. The first call
         (or the first after :meth:`fit`, which discards the statistics)
         initialises the primitives like :meth:`fit` (from ``random_state``),
-        unless they were fitted already. Batches may have different lengths
-        but the same channels. ``max_iter``, ``tol`` and ``n_init`` apply to
-        :meth:`fit` only.
+        unless they were fitted already; with ``alpha_scale="max"`` it also
+        sets ``alpha_`` from its batch, which later batches keep. Batches may
+        have different lengths but the same channels. ``max_iter``, ``tol``
+        and ``n_init`` apply to :meth:`fit` only.
 
         A dask array is one batch whose chunks (along the samples) are encoded
         and summarised where dask runs them, e.g. on the workers of a
@@ -633,8 +674,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             X3, layout, _ = self._validate(X, reset=first)
             n_channels, dtype = X3.shape[1], X3.dtype
         if first:
+            alpha = self._l1_weight(X if _dask.is_dask_array(X) else X3)
             rng = check_random_state(self.random_state)
             self.components_ = self._initial_primitives(rng, n_channels, dtype)
+            self.alpha_ = alpha
             self.n_reseeded_ = 0
             self._fit_layout = layout
         K, L = self.n_components, self.atom_length
