@@ -347,8 +347,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     def _terms(self, X3, alpha=None):
         """The solver's terms; ``alpha`` None: the fitted ``alpha_``.
 
-        An unfitted model with absolute ``alpha`` (or one saved before
-        ``alpha_`` existed) uses ``alpha`` itself.
+        Unfitted (the benchmarks' direct solver calls), an absolute ``alpha``
+        is used as it is.
         """
         if alpha is None:
             alpha = getattr(self, "alpha_", None)
