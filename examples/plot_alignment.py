@@ -20,37 +20,24 @@ from the aligned codes (eq. 9).
 # by gradient ascent from the identity on the unsmoothed intensity, then eq. 9
 # on the aligned codes.
 # ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
-# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
-# a hash of their parameters and data), so that the examples that share a
+# fitted models (:func:`~shiftnmf.persistence.fit_or_load`: named by a hash
+# of their parameters and data), so that the examples that share a
 # model fit it once; unset, every example fits its own.
 import os
-from pathlib import Path
 
-import joblib
 import matplotlib.pyplot as plt
 import numpy as np
 
 from shiftnmf import make_generator
 from shiftnmf.datasets import fetch_character_trajectories
-from shiftnmf.persistence import load_model, save_model
+from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_intensity
 
 letters = fetch_character_trajectories(download_if_missing=False)
 X, y = letters.data, letters.target
 cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
 
-
-def fitted(pipe):
-    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
-    if cache is None:
-        return pipe.fit(X, y)
-    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
-    if not path.exists():
-        save_model(pipe.fit(X, y), path)
-    return load_model(path)
-
-
-paper = fitted(make_generator("paper", random_state=0))
+paper = fit_or_load(make_generator("paper", random_state=0), X, y, cache=cache)
 aligner = paper[1]
 print(f"offsets from {aligner.offsets_.min():.1f} to {aligner.offsets_.max():.1f}")
 print(
@@ -96,7 +83,7 @@ plot_class(aligner, "paper")
 # until the warps settle. Here it aligns the codes of the default lower layer
 # (its own ``K = 20`` primitives), for the same ten primitive indices of the
 # paper's model, which are different primitives.
-default = fitted(make_generator(random_state=0))
+default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
 plot_class(default[1], "default")
 
 # %%

@@ -17,36 +17,23 @@ integrated, they are new letters.
 # -----------------
 # Both learn ``K = 20`` primitives from all 2858 letters.
 # ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
-# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
-# a hash of their parameters and data), so that the examples that share a
+# fitted models (:func:`~shiftnmf.persistence.fit_or_load`: named by a hash
+# of their parameters and data), so that the examples that share a
 # model fit it once; unset, every example fits its own.
 import os
-from pathlib import Path
 
-import joblib
 import numpy as np
 
 from shiftnmf import generate, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
-from shiftnmf.persistence import load_model, save_model
+from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_letter_grid
 
 letters = fetch_character_trajectories(download_if_missing=False)
 X, y = letters.data, letters.target
 cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
 
-
-def fitted(pipe):
-    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
-    if cache is None:
-        return pipe.fit(X, y)
-    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
-    if not path.exists():
-        save_model(pipe.fit(X, y), path)
-    return load_model(path)
-
-
-pipe = fitted(make_generator(random_state=0))
+pipe = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
 
 # %%
 # Five new letters per class
@@ -77,7 +64,7 @@ ax.set_title("default generator: real (top) and generated letters", pad=20)
 # class written in several ways gets one blurred intensity, and its letters
 # suffer most; a spike where no training letter had an event adds nothing,
 # which leaves strokes out. :doc:`/paper` judges both generators.
-paper = fitted(make_generator("paper", random_state=0))
+paper = fit_or_load(make_generator("paper", random_state=0), X, y, cache=cache)
 generated, labels = generate(
     paper, n_samples=5 * len(classes), y=np.repeat(classes, 5), random_state=0
 )

@@ -18,37 +18,24 @@ spikes make the new letter.
 # -------------------------------
 # Primitives, alignment and sampler are fitted in one go on all 2858 letters.
 # ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
-# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
-# a hash of their parameters and data), so that the examples that share a
+# fitted models (:func:`~shiftnmf.persistence.fit_or_load`: named by a hash
+# of their parameters and data), so that the examples that share a
 # model fit it once; unset, every example fits its own.
 import os
-from pathlib import Path
 
-import joblib
 import matplotlib.pyplot as plt
 import numpy as np
 
 from shiftnmf import make_generator
 from shiftnmf.datasets import fetch_character_trajectories
-from shiftnmf.persistence import load_model, save_model
+from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_integrate_fire, plot_trajectories
 
 letters = fetch_character_trajectories(download_if_missing=False)
 X, y = letters.data, letters.target
 cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
 
-
-def fitted(pipe):
-    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
-    if cache is None:
-        return pipe.fit(X, y)
-    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
-    if not path.exists():
-        save_model(pipe.fit(X, y), path)
-    return load_model(path)
-
-
-paper = fitted(make_generator("paper", random_state=0))
+paper = fit_or_load(make_generator("paper", random_state=0), X, y, cache=cache)
 
 # %%
 # One run of the neurons for an "a"
@@ -80,7 +67,7 @@ print(
 # writing-mode sampler), which draws the events of one way of writing the
 # class instead of running neurons on the class-wide intensity.
 generated = paper[:-1].inverse_transform(simulation.codes)
-default = fitted(make_generator(random_state=0))
+default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
 default_codes, _ = default[-1].sample(1, y="a", random_state=0)
 from_modes = default[:-1].inverse_transform(default_codes)
 real = np.flatnonzero(y == "a")[:1]

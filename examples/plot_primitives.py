@@ -19,36 +19,23 @@ Fig. 7 (right).
 # objective by less than ``tol = 1e-4`` of its value, and ``max_iter`` caps
 # it.
 # ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
-# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
-# a hash of their parameters and data), so that the examples that share a
+# fitted models (:func:`~shiftnmf.persistence.fit_or_load`: named by a hash
+# of their parameters and data), so that the examples that share a
 # model fit it once; unset, every example fits its own.
 import os
-from pathlib import Path
 
-import joblib
 import numpy as np
 
 from shiftnmf import make_generator
 from shiftnmf.datasets import fetch_character_trajectories
-from shiftnmf.persistence import load_model, save_model
+from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_primitives
 
 letters = fetch_character_trajectories(download_if_missing=False)
 X, y = letters.data, letters.target
 cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
 
-
-def fitted(pipe):
-    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
-    if cache is None:
-        return pipe.fit(X, y)
-    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
-    if not path.exists():
-        save_model(pipe.fit(X, y), path)
-    return load_model(path)
-
-
-model = fitted(make_generator("paper", random_state=0))[0]
+model = fit_or_load(make_generator("paper", random_state=0), X, y, cache=cache)[0]
 start, end = model.objective_[[0, -1]] / len(X)
 print(f"objective per letter: {start:.1f} at the start, {end:.1f} at the end")
 print(f"{model.n_iter_} iterations (max_iter={model.max_iter})")

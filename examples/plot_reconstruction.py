@@ -15,37 +15,24 @@ letter is described by a handful of events: which primitive, when, how strongly.
 # 20 classes: the lower layer of ``make_generator("paper")`` (eq. 1 without
 # debiasing or re-seeding, primitives cut at the end of the padded array).
 # ``SHIFTNMF_GALLERY_CACHE`` names a folder where the docs build keeps the
-# fitted models (saved with :func:`~shiftnmf.persistence.save_model`, named by
-# a hash of their parameters and data), so that the examples that share a
+# fitted models (:func:`~shiftnmf.persistence.fit_or_load`: named by a hash
+# of their parameters and data), so that the examples that share a
 # model fit it once; unset, every example fits its own.
 import os
-from pathlib import Path
 
-import joblib
 import matplotlib.pyplot as plt
 import numpy as np
 
 from shiftnmf import activations_to_events, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
-from shiftnmf.persistence import load_model, save_model
+from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_reconstruction
 
 letters = fetch_character_trajectories(download_if_missing=False)
 X, y, lengths = letters.data, letters.target, letters.lengths
 cache = os.environ.get("SHIFTNMF_GALLERY_CACHE")
 
-
-def fitted(pipe):
-    """``pipe`` fitted on all letters, or loaded from the docs build's cache."""
-    if cache is None:
-        return pipe.fit(X, y)
-    path = Path(cache) / f"{joblib.hash((pipe.get_params(), X, y))}.joblib"
-    if not path.exists():
-        save_model(pipe.fit(X, y), path)
-    return load_model(path)
-
-
-paper = fitted(make_generator("paper", random_state=0))
+paper = fit_or_load(make_generator("paper", random_state=0), X, y, cache=cache)
 model = paper[0]
 
 # %%
@@ -93,6 +80,6 @@ plot_letter(model, codes, "paper")
 # ``ShiftSemiNMF(n_components=20)`` with its defaults (the lower layer of
 # ``make_generator()``) keeps every primitive inside its letter and debiases
 # the amplitudes of the events it finds (see :doc:`/paper`).
-default = fitted(make_generator(random_state=0))
+default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
 plot_letter(default[0], default[0].transform(letter[None]), "default")
 plt.show()

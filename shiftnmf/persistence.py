@@ -42,6 +42,7 @@ __all__ = [
     "TRUSTED_TYPES",
     "ModelFileError",
     "check_can_save",
+    "fit_or_load",
     "load_model",
     "save_model",
 ]
@@ -175,6 +176,66 @@ def save_model(model, path):
         else:
             joblib.dump(model, temporary)
     return path
+
+
+def fit_or_load(estimator, X, y=None, *, cache=None):
+    """Fit ``estimator``, or load the copy fitted before on the same inputs.
+
+    With a ``cache`` folder, the fitted estimator is saved there (a joblib
+    pickle named by a hash of the estimator's class, its parameters and the
+    data), and a later call with equal parameters and data loads it instead of
+    fitting again: what a script that plots several figures of one long fit
+    needs. The key does not see the code: a cache must not outlive the version
+    of shiftnmf (and scikit-learn) that filled it.
+
+    Parameters
+    ----------
+    estimator : estimator
+        An unfitted estimator or pipeline; fitted in place on a cache miss.
+    X : array-like or list of arrays
+        The training data, as ``estimator.fit`` takes it.
+    y : array-like or None, default=None
+        Labels, passed on to ``fit``.
+    cache : str, path-like or None, default=None
+        An existing folder for the fitted models; None fits every time.
+
+    Returns
+    -------
+    fitted : estimator
+        ``estimator`` itself after a fit, or the loaded copy.
+
+    Raises
+    ------
+    FileNotFoundError
+        If ``cache`` is not an existing folder (checked before the fit).
+
+    Examples
+    --------
+    >>> import tempfile
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.persistence import fit_or_load
+    >>> X = make_motion_primitives(n_samples=10, random_state=0).data
+    >>> folder = tempfile.mkdtemp()
+    >>> def model():
+    ...     return ShiftSemiNMF(n_components=4, atom_length=16, max_iter=5,
+    ...                         tol=0, random_state=0)
+    >>> first = fit_or_load(model(), X, cache=folder)
+    >>> again = fit_or_load(model(), X, cache=folder)  # loaded, not fitted
+    >>> (again.components_ == first.components_).all()
+    np.True_
+    """
+    if cache is None:
+        return estimator.fit(X, y)
+    folder = _check_path(cache)
+    if not folder.is_dir():
+        raise FileNotFoundError(f"The cache folder {folder} does not exist.")
+    key = joblib.hash((type_name(type(estimator)), estimator.get_params(), X, y))
+    path = folder / f"{key}.joblib"
+    if path.exists():
+        return load_model(path)
+    save_model(estimator.fit(X, y), path)
+    return estimator
 
 
 def load_model(path, trusted=None):

@@ -15,6 +15,7 @@ from shiftnmf.persistence import (
     TRUSTED_TYPES,
     ModelFileError,
     check_can_save,
+    fit_or_load,
     load_model,
     save_model,
 )
@@ -268,3 +269,35 @@ def test_folder_without_write_permission(tmp_path, model, monkeypatch):
     with pytest.raises(PermissionError, match=f"Cannot write {path}: Permission"):
         save_model(model, path)
     assert list(tmp_path.iterdir()) == []
+
+
+def _small_model(**params):
+    return ShiftSemiNMF(
+        n_components=3, atom_length=8, max_iter=5, tol=0, random_state=0, **params
+    )
+
+
+def test_fit_or_load_fits_once_per_parameters_and_data(tmp_path, data, monkeypatch):
+    first = fit_or_load(_small_model(), data.data, cache=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 1
+
+    def no_fit(self, *args, **kwargs):
+        raise AssertionError("fitted again although the cache holds the model")
+
+    monkeypatch.setattr(ShiftSemiNMF, "fit", no_fit)
+    again = fit_or_load(_small_model(), data.data, cache=tmp_path)
+    np.testing.assert_array_equal(again.components_, first.components_)
+    monkeypatch.undo()
+
+    # Other parameters or other data are other fits.
+    fit_or_load(_small_model(alpha=0.3), data.data, cache=tmp_path)
+    fit_or_load(_small_model(), data.data[:8], cache=tmp_path)
+    assert len(list(tmp_path.iterdir())) == 3
+
+
+def test_fit_or_load_without_a_cache_fits_and_checks_its_folder(tmp_path, data):
+    model = _small_model()
+    assert fit_or_load(model, data.data) is model
+    assert hasattr(model, "components_")
+    with pytest.raises(FileNotFoundError, match="does not exist"):
+        fit_or_load(_small_model(), data.data, cache=tmp_path / "missing")
