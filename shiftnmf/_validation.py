@@ -115,6 +115,17 @@ def unpad_trajectories(X, lengths):
     return [X[i, :, : int(t)] for i, t in enumerate(lengths)]
 
 
+def check_labels(name, y, n_samples):
+    """``y`` as an array of one label per trajectory, or a ValueError naming it."""
+    y = np.asarray(y)
+    if y.shape != (n_samples,):
+        raise ValueError(
+            f"{name} must have one label per trajectory, shape ({n_samples},); got "
+            f"{y.shape}."
+        )
+    return y
+
+
 def check_lengths(lengths, n_samples, n_timesteps, *, minimum=0):
     """``lengths`` as whole numbers in ``[minimum, n_timesteps]``, one per sample."""
     lengths = np.asarray(lengths)

@@ -11,6 +11,7 @@ from sklearn.preprocessing import FunctionTransformer
 from sklearn.svm import SVC
 
 from .._sklearn_compat import HasMethods, Interval, StrOptions, validate_params
+from .._validation import check_labels
 from ._pen_space import STILL_SPEED, pen_shapes
 
 
@@ -169,11 +170,7 @@ def recognition(judges, X, y):
     >>> per_class.shape
     (3,)
     """
-    y = np.asarray(y)
-    if y.shape != (len(X),):
-        raise ValueError(
-            f"y must have one label per trajectory, shape ({len(X)},); got {y.shape}."
-        )
+    y = check_labels("y", y, len(X))
     labels = np.unique(y)
     scores = {}
     for name, judge in judges.items():

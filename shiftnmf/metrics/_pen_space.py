@@ -12,7 +12,7 @@ from numbers import Integral, Real
 import numpy as np
 
 from .._sklearn_compat import Interval, StrOptions, validate_params
-from .._validation import check_lengths
+from .._validation import check_labels, check_lengths
 
 # Steps below a thousandth of the peak speed move the pen by less than any
 # drawing shows; the threshold keeps round-off from counting as movement.
@@ -256,16 +256,8 @@ def _against_reference(name, values, reference, y, y_reference):
             )
         base = reference
     else:
-        y, y_reference = np.asarray(y), np.asarray(y_reference)
-        for label, array, n in (
-            ("y", y, len(values)),
-            ("y_reference", y_reference, len(reference)),
-        ):
-            if array.shape != (n,):
-                raise ValueError(
-                    f"{label} must have one label per trajectory, shape ({n},); got "
-                    f"{array.shape}."
-                )
+        y = check_labels("y", y, len(values))
+        y_reference = check_labels("y_reference", y_reference, len(reference))
         missing = sorted(set(y.tolist()) - set(y_reference.tolist()))
         if missing:
             raise ValueError(

@@ -18,6 +18,7 @@ from .._sklearn_compat import (
     _safe_indexing,
     validate_params,
 )
+from .._validation import check_labels
 from ._judges import pen_shape_classifier
 from ._pen_space import pen_shapes, speed_profiles
 
@@ -31,16 +32,6 @@ _FEATURES = {
     "time": pen_shapes,
     "time+speed": _time_and_speed,
 }
-
-
-def _labels(name, y, n_samples):
-    y = np.asarray(y)
-    if y.shape != (n_samples,):
-        raise ValueError(
-            f"{name} must have one label per trajectory, shape ({n_samples},); got "
-            f"{y.shape}."
-        )
-    return y
 
 
 def _features(features, X, name):
@@ -190,8 +181,8 @@ def discriminative_score(
         raise ValueError("Give both y_real and y_generated, or neither.")
     if y_real is None:
         y_real, y_generated = np.zeros(len(F_real)), np.zeros(len(F_generated))
-    y_real = _labels("y_real", y_real, len(F_real))
-    y_generated = _labels("y_generated", y_generated, len(F_generated))
+    y_real = check_labels("y_real", y_real, len(F_real))
+    y_generated = check_labels("y_generated", y_generated, len(F_generated))
     if paired and not np.array_equal(y_real, y_generated):
         raise ValueError(
             "With paired=True, generated[i] stands for real[i]: the sets must be "
@@ -314,9 +305,9 @@ def train_synthetic_test_real(
 
     Here the "generated" letters are real ones, and as good to learn from.
     """
-    y_generated = _labels("y_generated", y_generated, len(generated))
-    y_real = _labels("y_real", y_real, len(real))
-    y_real_test = _labels("y_real_test", y_real_test, len(real_test))
+    y_generated = check_labels("y_generated", y_generated, len(generated))
+    y_real = check_labels("y_real", y_real, len(real))
+    y_real_test = check_labels("y_real_test", y_real_test, len(real_test))
     for name, y in (("generated", y_generated), ("real", y_real)):
         missing = sorted(set(y_real_test.tolist()) - set(y.tolist()))
         if missing:

@@ -6,6 +6,7 @@ import numpy as np
 from scipy.spatial.distance import cdist, pdist
 
 from .._sklearn_compat import Interval, validate_params
+from .._validation import check_labels
 
 
 def _check_features(name, A):
@@ -15,16 +16,6 @@ def _check_features(name, A):
     if not np.all(np.isfinite(A)):
         raise ValueError(f"{name} contains NaN or infinity.")
     return A
-
-
-def _check_labels(name, y, n_samples):
-    y = np.asarray(y)
-    if y.shape != (n_samples,):
-        raise ValueError(
-            f"{name} must have one label per sample, shape ({n_samples},); got "
-            f"{y.shape}."
-        )
-    return y
 
 
 def _inside_manifold(reference, queries, k):
@@ -101,8 +92,8 @@ def precision_recall(real, generated, *, k=3, y_real=None, y_generated=None):
         precision = float(np.mean(_inside_manifold(real, generated, k)))
         recall = float(np.mean(_inside_manifold(generated, real, k)))
         return precision, recall
-    y_real = _check_labels("y_real", y_real, len(real))
-    y_generated = _check_labels("y_generated", y_generated, len(generated))
+    y_real = check_labels("y_real", y_real, len(real))
+    y_generated = check_labels("y_generated", y_generated, len(generated))
     scores = []
     for c in np.unique(y_generated):
         real_c, generated_c = real[y_real == c], generated[y_generated == c]
