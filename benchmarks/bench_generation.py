@@ -93,7 +93,7 @@ from shiftnmf.metrics import (  # noqa: E402
     train_synthetic_test_real,
 )
 
-GENERATORS = ("modes", "paper", "neighbourhoods")
+GENERATORS = ("modes", "paper", "neighborhoods")
 # Rows of the writing-mode sampler beside the default ("modes"): each is the
 # default pipeline with these sampler parameters.
 MODE_VARIANTS = {

@@ -152,7 +152,7 @@ def _settings(args):
     if args.realign:
         aligner["fit_transform_codes"] = "realign"
     if args.no_normalise:
-        aligner["normalise_warps"] = False
+        aligner["normalize_warps"] = False
     if args.offset_bounds is not None:
         aligner["offset_bounds"] = tuple(args.offset_bounds)
     if args.stretch_bounds is not None:

@@ -291,7 +291,7 @@ def test_correlation_gradient_matches_finite_differences():
     H = (rng.random((4, 3, 30)) < 0.1) * rng.random((4, 3, 30))
     spikes = alignment.spike_trains(H)
     template_index = np.array([0, 1, 1, 0])
-    position = spikes.centre + rng.uniform(-2, 2, 4)
+    position = spikes.center + rng.uniform(-2, 2, 4)
     scale = spikes.spread * rng.uniform(0.9, 1.1, 4)
     _, gradient = alignment.correlation(
         spikes, templates, template_index, position, scale
@@ -307,7 +307,7 @@ def test_correlation_gradient_matches_finite_differences():
         assert_allclose(gradient[:, j], (up - down) / (2 * eps), rtol=1e-5)
 
 
-def test_optimiser_recovers_a_planted_warp():
+def test_optimizer_recovers_a_planted_warp():
     times = np.array([5.0, 12.0, 20.0, 31.0])
     template = np.zeros((1, 1, 40))
     template[0, 0, times.astype(int)] = 1.0
@@ -317,7 +317,7 @@ def test_optimiser_recovers_a_planted_warp():
     H = np.zeros((1, 1, 40))
     H[0, 0, np.floor(sample_times + 0.5).astype(int)] = 1.0
     spikes = alignment.spike_trains(H)
-    offsets, stretches, score = alignment.optimise_warps(
+    offsets, stretches, score = alignment.optimize_warps(
         spikes,
         alignment.smooth_templates(template, 1.0),
         np.zeros(1, dtype=int),
@@ -338,7 +338,7 @@ def test_grid_search_prefers_the_mildest_warp():
     assert_array_equal(grid[0], [0.0, 1.0])
     # A sample with no spikes scores 0 everywhere and keeps the identity.
     spikes = alignment.spike_trains(np.zeros((1, 1, 10)))
-    offsets, stretches, score = alignment.optimise_warps(
+    offsets, stretches, score = alignment.optimize_warps(
         spikes,
         np.ones((1, 1, 10)),
         np.zeros(1, dtype=int),
@@ -357,7 +357,7 @@ def test_normalised_warps_average_to_the_identity():
     H = (rng.random((6, 2, 30)) < 0.2).astype(float)
     spikes = alignment.spike_trains(H)
     class_index = np.array([0, 0, 0, 1, 1, 1])
-    offsets, stretches = alignment.normalise_warps(
+    offsets, stretches = alignment.normalize_warps(
         spikes,
         rng.uniform(-1, 3, 6),
         rng.uniform(0.9, 1.2, 6),
@@ -366,7 +366,7 @@ def test_normalised_warps_average_to_the_identity():
         (-10.0, 10.0),
         (0.5, 2.0),
     )
-    intercept = spikes.centre + offsets - stretches * spikes.centre
+    intercept = spikes.center + offsets - stretches * spikes.center
     for c in range(2):
         assert intercept[class_index == c].mean() == pytest.approx(0.0, abs=1e-12)
         assert np.log(stretches[class_index == c]).mean() == pytest.approx(
@@ -376,7 +376,7 @@ def test_normalised_warps_average_to_the_identity():
 
 def test_warps_are_kept_as_found_without_normalisation(jittered):
     spikes = alignment.spike_trains(jittered.data)
-    raw = ActivityAligner(max_iter=1, normalise_warps=False).fit(
+    raw = ActivityAligner(max_iter=1, normalize_warps=False).fit(
         jittered.data, jittered.target
     )
     # One alignment without normalisation: the optimiser's own warps against
@@ -384,7 +384,7 @@ def test_warps_are_kept_as_found_without_normalisation(jittered):
     intensity, _, _ = _class_statistics.class_event_statistics(
         jittered.data, jittered.class_index, 3
     )
-    offsets, stretches, _ = alignment.optimise_warps(
+    offsets, stretches, _ = alignment.optimize_warps(
         spikes,
         alignment.smooth_templates(intensity, 1.0),
         jittered.class_index,
@@ -417,3 +417,26 @@ def test_make_activation_timing_plants_what_it_says():
         make_activation_timing(n_classes=0)
     with pytest.raises(ValueError, match="'speed_jitter' parameter"):
         make_activation_timing(speed_jitter=1.5)
+
+
+def test_former_spelling_normalise_warps_warns_and_still_works(jittered):
+    new = ActivityAligner(max_iter=1, normalize_warps=False)
+    new.fit(jittered.data, jittered.target)
+    old = ActivityAligner(max_iter=1, normalise_warps=False)
+    with pytest.warns(FutureWarning, match="renamed normalize_warps"):
+        old.fit(jittered.data, jittered.target)
+    assert_allclose(old.offsets_, new.offsets_)
+    assert_allclose(old.stretches_, new.stretches_)
+
+
+def test_warp_tol_stops_the_ascent_and_tol_the_realignment(jittered):
+    # A coarse warp_tol ends each ascent after its first step sizes, so the
+    # warps differ; tol alone leaves every ascent as it was in one alignment.
+    fine = ActivityAligner(max_iter=1).fit(jittered.data, jittered.target)
+    coarse = ActivityAligner(max_iter=1, warp_tol=0.9).fit(
+        jittered.data, jittered.target
+    )
+    other_tol = ActivityAligner(max_iter=1, tol=0.9).fit(jittered.data, jittered.target)
+    assert not np.allclose(coarse.offsets_, fine.offsets_)
+    assert_allclose(other_tol.offsets_, fine.offsets_)
+    assert_allclose(other_tol.stretches_, fine.stretches_)

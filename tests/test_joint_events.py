@@ -102,16 +102,16 @@ def test_amplitudes_follow_the_pattern():
     assert_allclose(codes[:, 0, 10], np.sqrt(8.0))
 
 
-def test_pattern_centres_by_hand():
+def test_pattern_centers_by_hand():
     values = np.array(
         [[[1.0, 0.0], [5.0, 1.0]], [[3.0, 2.0], [7.0, 3.0]], [[8.0, 4.0], [0, 0]]]
     )
     pattern = np.array([[1, 1], [1, 1], [1, 0]], dtype=bool)
-    unshrunk = joint_events.pattern_centres(values, pattern, 0.0)
+    unshrunk = joint_events.pattern_centers(values, pattern, 0.0)
     assert_allclose(unshrunk, [[[2, 1], [6, 2]], [[2, 1], [6, 2]], [[8, 4], [0, 0]]])
     # One pseudo-sample at the slot means over every sample having the slot:
     # (1 + 3 + 8) / 3 = 4 and (0 + 2 + 4) / 3 = 2 on the first slot.
-    shrunk = joint_events.pattern_centres(values, pattern, 1.0)
+    shrunk = joint_events.pattern_centers(values, pattern, 1.0)
     assert_allclose(shrunk[2, 0], [(8 + 4) / 2, (4 + 2) / 2])
     assert_allclose(shrunk[0, 0], [(4 + 4) / 3, (2 + 2) / 3])
 

@@ -156,3 +156,10 @@ def test_pipeline_fits_and_samples():
     assert_array_equal(pipe[:-1].inverse_transform(codes), codes)
     assert codes.shape == (3, 4, 80)
     assert_array_equal(labels, "a")
+
+
+def test_former_spelling_centres_warns_and_is_centers():
+    H, y = _two_modes()
+    sampler = WritingModeSampler(n_modes=2, random_state=0).fit(H, y)
+    with pytest.warns(FutureWarning, match="renamed centers_"):
+        assert_array_equal(sampler.centres_, sampler.centers_)

@@ -101,3 +101,11 @@ def test_any_estimator_with_the_sampler_contract_generates():
 )
 def test_estimators_without_the_contract_are_not_samplers(step):
     assert not is_sampler(step)
+
+
+def test_former_generator_name_warns_and_builds_the_same_pipeline():
+    with pytest.warns(FutureWarning, match="renamed 'neighborhoods'"):
+        old = make_generator("neighbourhoods", random_state=0)
+    new = make_generator("neighborhoods", random_state=0)
+    assert [type(s) for _, s in old.steps] == [type(s) for _, s in new.steps]
+    assert old[-1].get_params() == new[-1].get_params()

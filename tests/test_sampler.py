@@ -124,7 +124,7 @@ def test_whole_class_intensity_drives_every_sample_alike(planted):
     assert_allclose(result.drive, sampler.intensity_[[0, 2, 2]])
 
 
-def test_neighbourhoods_keep_alternative_events_apart():
+def test_neighborhoods_keep_alternative_events_apart():
     # Half of the class writes its stroke with primitive 0, half with primitive
     # 1, at the same time: either event, never both.
     H = np.zeros((20, 2, 30))

@@ -1,6 +1,7 @@
 """One call from a fitted pipeline to new trajectories of a chosen class."""
 
 import inspect
+import warnings
 
 from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline, make_pipeline
@@ -8,7 +9,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import StrOptions, validate_params
 from ..primitives import ShiftSemiNMF
-from ._registry import DEFAULT_GENERATOR, GENERATORS, sampler_names
+from ._registry import DEFAULT_GENERATOR, GENERATORS, RENAMED, sampler_names
 
 __all__ = ["generate", "make_generator"]
 
@@ -47,7 +48,9 @@ PAPER_SAMPLER = {
 
 @validate_params(
     {
-        "generator": [StrOptions(set(GENERATORS))],
+        "generator": [
+            StrOptions(set(GENERATORS) | set(RENAMED), deprecated=set(RENAMED))
+        ],
         "primitives": [ShiftSemiNMF, None],
         "random_state": ["random_state"],
     },
@@ -58,15 +61,15 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
 
     Parameters
     ----------
-    generator : {"modes", "paper", "neighbourhoods"}, default="modes"
+    generator : {"modes", "paper", "neighborhoods"}, default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
         default. ``"paper"``: the model of the method's paper,
         an :class:`ActivityAligner` configured as its Sec. 3.2 describes and an
         :class:`IntegrateFireSampler` driven by each class's aligned intensity
-        (eq. 9-11), and by default its lower layer too. ``"neighbourhoods"``:
+        (eq. 9-11), and by default its lower layer too. ``"neighborhoods"``:
         the default aligner and :class:`IntegrateFireSampler` with its
-        defaults.
+        defaults (``"neighbourhoods"``, its former spelling, is deprecated).
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
         ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for
@@ -91,6 +94,14 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
     >>> pipe[0].debias, pipe[0].reseed, pipe[0].fit_transform_codes
     (False, False, 'fit')
     """
+    if generator in RENAMED:
+        warnings.warn(
+            f"generator {generator!r} was renamed {RENAMED[generator]!r} in 0.1 "
+            "and will be removed in 0.3.",
+            FutureWarning,
+            stacklevel=2,
+        )
+        generator = RENAMED[generator]
     entry = GENERATORS[generator]
     if primitives is None:
         primitives = ShiftSemiNMF(random_state=random_state, **entry.primitives())

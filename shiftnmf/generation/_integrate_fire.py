@@ -1,4 +1,4 @@
-"""Generation kernels: integrate-and-fire simulation, spike amplitudes, neighbourhoods.
+"""Generation kernels: integrate-and-fire simulation, spike amplitudes, neighborhoods.
 
 Arrays are ``(n_samples, n_components, n_timesteps)``: one neuron per sample and
 primitive, all simulated together; only time is looped over.
@@ -115,13 +115,13 @@ def smoothed_amplitudes(scaling, counts, width, *, fallback=True):
     return amplitudes
 
 
-def class_neighbourhoods(H, class_index, n_classes, n_neighbors, width):
-    """Averaging weights over each sample's nearest neighbours in its own class.
+def class_neighborhoods(H, class_index, n_classes, n_neighbors, width):
+    """Averaging weights over each sample's nearest neighbors in its own class.
 
     Samples are compared by the Euclidean distance between their codes smoothed
     over time by a Gaussian of standard deviation ``width`` (so that events a
     step or two apart count as close, and large events weigh more than small
-    ones). Every sample is its own nearest neighbour.
+    ones). Every sample is its own nearest neighbor.
 
     Parameters
     ----------
@@ -129,15 +129,15 @@ def class_neighbourhoods(H, class_index, n_classes, n_neighbors, width):
     class_index : ndarray of int of shape (n_samples,)
     n_classes : int
     n_neighbors : int
-        Neighbourhood size; a class with fewer samples uses all of them.
+        Neighborhood size; a class with fewer samples uses all of them.
     width : float
         In time steps; 0 compares the codes as they are.
 
     Returns
     -------
     weights : scipy.sparse.csr_array of shape (n_samples, n_samples)
-        Row ``n`` holds ``1 / k`` for each of the ``k`` neighbours of sample
-        ``n``, so ``weights @ codes`` averages over neighbourhoods.
+        Row ``n`` holds ``1 / k`` for each of the ``k`` neighbors of sample
+        ``n``, so ``weights @ codes`` averages over neighborhoods.
     """
     rows, columns, values = [], [], []
     for c in range(n_classes):

@@ -38,14 +38,14 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
 
     The drive is local to one way of writing the class: a training sample of
     the class is drawn at random (the *anchor*) and :math:`I` is the intensity
-    matrix of its neighbourhood, the anchor and its ``n_neighbors - 1`` nearest
-    neighbours in the class (codes compared after a Gaussian smoothing over
+    matrix of its neighborhood, the anchor and its ``n_neighbors - 1`` nearest
+    neighbors in the class (codes compared after a Gaussian smoothing over
     ``neighbor_smoothing`` steps). With ``n_neighbors=None`` it is the class's
     :math:`\hat I` itself, the model of the method's paper. Real codes need
-    the neighbourhoods: the letters of a class do not share one pattern of
+    the neighborhoods: the letters of a class do not share one pattern of
     events, because one stroke is coded by different, similar primitives, or
     at different times, in different letters. A class-wide intensity drives
-    every alternative at once; a neighbourhood of 1 would replay single
+    every alternative at once; a neighborhood of 1 would replay single
     training letters. The user guide compares both drives on Character
     Trajectories (``benchmarks/bench_generation.py``).
 
@@ -56,9 +56,9 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
 
     The threshold is absolute, in the units of the intensity: integrated over
     one event's window, :math:`I` sums to the fraction of the samples having
-    that event, ``j / n_neighbors`` in a neighbourhood, and the leak loses a
+    that event, ``j / n_neighbors`` in a neighborhood, and the leak loses a
     little of it. The default :math:`\mu_\theta = 0.4` fires an event that two
-    or three of three neighbours share, and rarely one of a single neighbour.
+    or three of three neighbors share, and rarely one of a single neighbor.
 
     Parameters
     ----------
@@ -69,12 +69,12 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         Absolute refractory time :math:`\delta t_{ref}` of eq. 10, in steps
         (at least 1; the potential is held at 0 for ``refractory - 2`` steps
         after the one following a spike). It should cover the spread of one
-        event's times within a neighbourhood, or the remainder of a spread
+        event's times within a neighborhood, or the remainder of a spread
         event fires a second spike.
     threshold_mean : float, default=0.4
         Mean threshold :math:`\mu_\theta`, in units of the intensity. Lower
         fires the rarer events too: more varied samples, fewer recognisable;
-        higher keeps only the events all neighbours share.
+        higher keeps only the events all neighbors share.
     threshold_std : float, default=0.05
         Standard deviation :math:`\sigma_\theta` of the threshold: randomness
         in which borderline events fire and when. Above about a quarter of
@@ -90,20 +90,20 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
         :math:`\tilde S`; 0 uses the mean amplitude at the step itself.
     amplitude_fallback : bool, default=True
         Where no training event is within reach of a spike, give it the mean
-        amplitude of the neighbourhood's (or class's) events of that
+        amplitude of the neighborhood's (or class's) events of that
         primitive. False gives it 0 there, so that with
         ``amplitude_smoothing=0`` every spike is scaled by :math:`\hat S`
         itself, as in the method's eq. 11 (a spike where no training event
         fell adds nothing to the movement).
     n_neighbors : int or None, default=3
-        Size of the neighbourhoods that drive the neurons; a class with fewer
+        Size of the neighborhoods that drive the neurons; a class with fewer
         samples uses all of them. The main trade-off between recognisable and
         varied samples: 1 replays the events of single training samples
         (copies), larger values recombine more samples, more varied and less
         coherent, and None uses the whole class.
     neighbor_smoothing : float, default=8.0
         Standard deviation, in steps, of the Gaussian smoothing of the codes
-        before neighbours are found, so that samples whose events are a few
+        before neighbors are found, so that samples whose events are a few
         steps apart count as close; about a quarter of the primitives' length
         (which the sampler does not see). 0 compares raw codes.
     random_state : int, RandomState instance or None, default=None
@@ -141,7 +141,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
     :func:`generate`.
 
     With ``n_neighbors`` set, the sampler keeps the (sparse) training codes, as
-    a nearest-neighbour model does.
+    a nearest-neighbor model does.
 
     Examples
     --------
@@ -225,7 +225,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
             fallback=self.amplitude_fallback,
         )
         if self.n_neighbors is not None:
-            self._neighbourhoods = _integrate_fire.class_neighbourhoods(
+            self._neighborhoods = _integrate_fire.class_neighborhoods(
                 H3, class_index, n_classes, self.n_neighbors, self.neighbor_smoothing
             )
             events = H3.reshape(H3.shape[0], -1)
@@ -254,7 +254,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
             ``codes`` (spikes times their amplitudes), all of shape
             (n_samples, n_components, n_timesteps), ``labels`` of shape
             (n_samples,), and ``anchors``, the index of the training sample
-            whose neighbourhood drove each sample (None when
+            whose neighborhood drove each sample (None when
             ``n_neighbors=None``).
         """
         check_is_fitted(self)
@@ -266,7 +266,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
             amplitudes = self.smoothed_scaling_[class_index]
         else:
             anchors = self._draw_members(class_index, rng)
-            drive, amplitudes = self._neighbourhood_drive(anchors)
+            drive, amplitudes = self._neighborhood_drive(anchors)
         shape = drive.shape
         if self.threshold_sharing == "shared":
             shape = (shape[0], 1, shape[2])
@@ -287,10 +287,10 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
             anchors=anchors,
         )
 
-    def _neighbourhood_drive(self, anchors):
-        """Intensity and smoothed amplitudes of each anchor's neighbourhood."""
+    def _neighborhood_drive(self, anchors):
+        """Intensity and smoothed amplitudes of each anchor's neighborhood."""
         shape = (len(anchors),) + self.intensity_.shape[1:]
-        weights = self._neighbourhoods[anchors]
+        weights = self._neighborhoods[anchors]
         drive = (weights @ self._events).toarray().reshape(shape)
         sums = (weights @ self._amplitudes).toarray().reshape(shape)
         scaling = np.zeros(shape)

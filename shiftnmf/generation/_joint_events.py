@@ -1,4 +1,4 @@
-"""Kernels of the joint model of a letter's events: centres and shared deviations.
+"""Kernels of the joint model of a letter's events: centers and shared deviations.
 
 A training sample of a mode has one value per slot of its pattern: the time of
 its event there (amplitude-weighted if it has several) and its log amplitude
@@ -8,7 +8,7 @@ its event there (amplitude-weighted if it has several) and its log amplitude
   with that pattern, shrunk towards the slot's mean over the whole mode with
   ``shrinkage`` pseudo-samples: an amplitude learnt where a stroke is split one
   way is not given to a pattern that splits it another way;
-* the deviations from the centres share three per-sample *latent* values, a
+* the deviations from the centers share three per-sample *latent* values, a
   time shift, a time stretch (the deviation growing linearly with the slot's
   time) and a log-size offset, drawn from a Gaussian whose covariance is
   learnt over the class (its modes are too small to learn one each);
@@ -22,7 +22,7 @@ slots ascending within a sample.
 import numpy as np
 
 
-def pattern_centres(values, pattern, shrinkage):
+def pattern_centers(values, pattern, shrinkage):
     """Each sample's centre on its slots: its pattern's mean, shrunk to the mode's.
 
     Parameters
@@ -36,7 +36,7 @@ def pattern_centres(values, pattern, shrinkage):
 
     Returns
     -------
-    centres : ndarray of shape (n_members, n_slots, 2)
+    centers : ndarray of shape (n_members, n_slots, 2)
         Zero where ``pattern`` is False.
     """
     present = pattern[..., None]
@@ -49,8 +49,8 @@ def pattern_centres(values, pattern, shrinkage):
     group_sum = np.zeros((n_groups,) + values.shape[1:])
     np.add.at(group_sum, group, np.where(present, values, 0.0))
     group_size = np.bincount(group, minlength=n_groups)[:, None, None]
-    centres = (group_sum + shrinkage * slot_mean) / (group_size + shrinkage)
-    return np.where(present, centres[group], 0.0)
+    centers = (group_sum + shrinkage * slot_mean) / (group_size + shrinkage)
+    return np.where(present, centers[group], 0.0)
 
 
 def _segment_sums(values, sample, n_samples):
@@ -82,21 +82,21 @@ def letter_latents(residual, slot_time, sample, n_samples):
     """
     n_entries = np.bincount(sample, minlength=n_samples)
     per = np.maximum(n_entries, 1)
-    centred_time = (
+    centered_time = (
         slot_time - (_segment_sums(slot_time, sample, n_samples) / per)[sample]
     )
     shift = _segment_sums(residual[:, 0], sample, n_samples) / per
     offset = _segment_sums(residual[:, 1], sample, n_samples) / per
-    spread = _segment_sums(centred_time**2, sample, n_samples)
+    spread = _segment_sums(centered_time**2, sample, n_samples)
     fits_stretch = (n_entries >= 3) & (spread > 1e-12)
     stretch = np.where(
         fits_stretch,
-        _segment_sums(centred_time * residual[:, 0], sample, n_samples)
+        _segment_sums(centered_time * residual[:, 0], sample, n_samples)
         / np.where(fits_stretch, spread, 1.0),
         0.0,
     )
     explained = np.column_stack(
-        [shift[sample] + stretch[sample] * centred_time, offset[sample]]
+        [shift[sample] + stretch[sample] * centered_time, offset[sample]]
     )
     latents = np.column_stack([shift, stretch, offset])
     return latents, residual - explained, n_entries
@@ -151,7 +151,7 @@ def class_deviation_model(latents, leftover, n_entries):
 def draw_deviations(
     latent_factor, residual_std, slot_time, sample, n_samples, rng, scales
 ):
-    """Deviations from the centres of every entry of ``n_samples`` samples.
+    """Deviations from the centers of every entry of ``n_samples`` samples.
 
     Parameters
     ----------
@@ -173,13 +173,13 @@ def draw_deviations(
         "nij,nj->ni", latent_factor, rng.standard_normal((n_samples, 3))
     )
     per = np.maximum(np.bincount(sample, minlength=n_samples), 1)
-    centred_time = (
+    centered_time = (
         slot_time - (_segment_sums(slot_time, sample, n_samples) / per)[sample]
     )
     noise = rng.standard_normal((len(sample), 2)) * residual_std[sample]
     deviations = np.column_stack(
         [
-            latents[sample, 0] + latents[sample, 1] * centred_time + noise[:, 0],
+            latents[sample, 0] + latents[sample, 1] * centered_time + noise[:, 0],
             latents[sample, 2] + noise[:, 1],
         ]
     )

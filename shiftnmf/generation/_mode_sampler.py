@@ -1,5 +1,6 @@
 """The writing-mode model: a direct statistical model of each class's events."""
 
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -47,7 +48,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         a_j = \bar a_j + \kappa \left(w + \sigma_a \eta_j\right),
 
     with :math:`\lambda` = ``time_scale`` and :math:`\kappa` =
-    ``amplitude_scale``. The *centres* :math:`\bar t_j, \bar a_j` are the
+    ``amplitude_scale``. The *centers* :math:`\bar t_j, \bar a_j` are the
     means over the mode's samples with this pattern, shrunk towards the slot
     means of the mode with ``pattern_shrinkage`` pseudo-samples, so that a
     stroke's amplitude is the one learnt where it is split the same way. The
@@ -83,17 +84,17 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         primitive.
     time_scale : float, default=1.0
         Factor on the drawn deviations of the events' times: 0 puts every
-        event at its centre (``"joint"``) or its slot's mean time
+        event at its center (``"joint"``) or its slot's mean time
         (``"independent"``), 1 draws with the spread of the training events.
     amplitude_scale : float, default=1.0
         Factor on the drawn deviations of the log amplitudes: 0 gives every
-        event its centre's (or its slot's geometric-mean) amplitude. Drawn
+        event its center's (or its slot's geometric-mean) amplitude. Drawn
         independently, amplitudes change the relative length of a letter's
         strokes and quickly deform it; drawn jointly, most of their spread is
         the letter's overall size.
     event_model : {"joint", "independent"}, default="joint"
         How the times and amplitudes of a pattern's slots are drawn: together,
-        from the pattern's centres and the class's shared deviations, or each
+        from the pattern's centers and the class's shared deviations, or each
         slot on its own from the statistics of its events (the earlier
         default, with ``time_scale=0.5`` and ``amplitude_scale=0``).
     pattern_shrinkage : float, default=0.0
@@ -126,7 +127,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         ``log_amplitude_std``.
     patterns_ : scipy.sparse.csr_array of shape (n_samples, n_slots)
         The slots of every training sample.
-    centres_ : ndarray of shape (n_entries, 2)
+    centers_ : ndarray of shape (n_entries, 2)
         Centre time and log amplitude of every stored entry of ``patterns_``
         (in its CSR order).
     latent_factor_ : ndarray of shape (n_classes, 3, 3)
@@ -219,7 +220,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         n_classes = len(self.classes_)
         self.mode_labels_ = np.zeros(len(y), dtype=np.intp)
         mode_class, mode_weight, parts = [], [], []
-        rows, columns, values, centres, n_slots = [], [], [], [], 0
+        rows, columns, values, centers, n_slots = [], [], [], [], 0
         for c in range(n_classes):
             members = np.flatnonzero(class_index == c)
             labels = _writing_modes.cluster_modes(
@@ -235,14 +236,14 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
                 slots, pattern, value = _writing_modes.event_slots(
                     H3[in_mode], len(mode_class), self.slot_width
                 )
-                centre = _joint_events.pattern_centres(
+                center = _joint_events.pattern_centers(
                     value, pattern, self.pattern_shrinkage
                 )
                 member, slot = np.nonzero(pattern)
                 rows.append(in_mode[member])
                 columns.append(n_slots + slot)
                 values.append(value[member, slot])
-                centres.append(centre[member, slot])
+                centers.append(center[member, slot])
                 n_slots += len(slots.mode)
                 parts.append(slots)
                 mode_class.append(c)
@@ -251,10 +252,10 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         self.mode_weight_ = np.asarray(mode_weight)
         self.slots_ = _writing_modes.concatenate_slots(parts)
         rows, columns = np.concatenate(rows), np.concatenate(columns)
-        # Entries in CSR order, so that centres_ lines up with patterns_.
+        # Entries in CSR order, so that centers_ lines up with patterns_.
         order = np.lexsort((columns, rows))
         rows, columns = rows[order], columns[order]
-        values, self.centres_ = (np.concatenate(v)[order] for v in (values, centres))
+        values, self.centers_ = (np.concatenate(v)[order] for v in (values, centers))
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(y)))])
         self.patterns_ = sparse.csr_array(
             (np.ones(len(rows)), columns, indptr), shape=(len(y), n_slots)
@@ -266,7 +267,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             entry = np.flatnonzero(class_index[rows] == c)
             _, sample = np.unique(rows[entry], return_inverse=True)
             latents, leftover, n_entries = _joint_events.letter_latents(
-                values[entry] - self.centres_[entry],
+                values[entry] - self.centers_[entry],
                 slot_time[entry],
                 sample,
                 sample.max() + 1,
@@ -276,6 +277,20 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             )
         self._shape = H3.shape[1:]
         return self
+
+    @property
+    def centres_(self):
+        """Former spelling of ``centers_``.
+
+        .. deprecated:: 0.1
+            Use ``centers_``; ``centres_`` will be removed in 0.3.
+        """
+        warnings.warn(
+            "centres_ was renamed centers_ in 0.1 and will be removed in 0.3.",
+            FutureWarning,
+            stacklevel=2,
+        )
+        return self.centers_
 
     def sample(self, n_samples=1, y=None, random_state=None):
         """Generate activation codes of the requested classes.
@@ -303,7 +318,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         rng = self._sampling_rng(random_state)
         class_index = requested_classes(self, n_samples, y, rng)
         members = self._draw_members(class_index, rng)
-        # The entries (slots and centres) of every drawn member, in CSR order.
+        # The entries (slots and centers) of every drawn member, in CSR order.
         start = self.patterns_.indptr[members]
         count = self.patterns_.indptr[members + 1] - start
         sample = np.repeat(np.arange(n_samples), count)
@@ -321,7 +336,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
                 rng,
                 (self.time_scale, self.amplitude_scale),
             )
-            time, log_amplitude = (self.centres_[entry] + deviation).T
+            time, log_amplitude = (self.centers_[entry] + deviation).T
             amplitude = np.exp(log_amplitude)
         else:
             time, amplitude = _writing_modes.independent_events(

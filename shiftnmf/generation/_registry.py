@@ -53,7 +53,7 @@ def _paper_primitives():
     return dict(PAPER_PRIMITIVES)
 
 
-def _neighbourhoods(random_state):
+def _neighborhoods(random_state):
     return ActivityAligner(), IntegrateFireSampler(random_state=random_state)
 
 
@@ -68,14 +68,18 @@ GENERATORS = {
         "the paper's integrate-and-fire model",
         primitives=_paper_primitives,
     ),
-    "neighbourhoods": Generator(
+    "neighborhoods": Generator(
         IntegrateFireSampler,
-        _neighbourhoods,
-        "integrate-and-fire driven by neighbourhoods",
+        _neighborhoods,
+        "integrate-and-fire driven by neighborhoods",
     ),
 }
 
 DEFAULT_GENERATOR = next(iter(GENERATORS))
+
+#: Former names, still accepted by :func:`~shiftnmf.make_generator` with a
+#: ``FutureWarning``.
+RENAMED = {"neighbourhoods": "neighborhoods"}
 
 
 def type_name(cls):

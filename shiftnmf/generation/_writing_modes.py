@@ -56,20 +56,20 @@ def cluster_modes(H, n_modes, min_mode_size, width, random_state):
         return np.zeros(len(H), dtype=np.intp)
     kmeans = KMeans(n_clusters, n_init=4, random_state=random_state).fit(features)
     labels = kmeans.labels_
-    centres = kmeans.cluster_centers_
+    centers = kmeans.cluster_centers_
     while True:
-        sizes = np.bincount(labels, minlength=len(centres))
-        if len(centres) == 1 or sizes.min() >= min_mode_size:
+        sizes = np.bincount(labels, minlength=len(centers))
+        if len(centers) == 1 or sizes.min() >= min_mode_size:
             break
-        keep = np.delete(np.arange(len(centres)), sizes.argmin())
-        centres = centres[keep]
-        distance = ((features[:, None, :] - centres[None]) ** 2).sum(axis=-1)
+        keep = np.delete(np.arange(len(centers)), sizes.argmin())
+        centers = centers[keep]
+        distance = ((features[:, None, :] - centers[None]) ** 2).sum(axis=-1)
         labels = distance.argmin(axis=1)
-        sizes = np.bincount(labels, minlength=len(centres))
-        centres = centres[sizes > 0]
+        sizes = np.bincount(labels, minlength=len(centers))
+        centers = centers[sizes > 0]
         labels = np.unique(labels, return_inverse=True)[1]
-        centres = np.stack(
-            [features[labels == m].mean(axis=0) for m in range(len(centres))]
+        centers = np.stack(
+            [features[labels == m].mean(axis=0) for m in range(len(centers))]
         )
     return labels
 

@@ -9,7 +9,7 @@ from sklearn.exceptions import ConvergenceWarning
 from sklearn.utils.validation import check_is_fitted
 
 from .. import _class_statistics
-from .._sklearn_compat import Interval, StrOptions, _fit_context
+from .._sklearn_compat import Hidden, Interval, StrOptions, _fit_context
 from .._validation import validate_activations
 from . import _warping
 
@@ -99,21 +99,28 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         best grid point.
     max_iter : int, default=20
         Maximum number of align / recompute iterations in :meth:`fit`.
-    tol : float, default=0.05
+    warp_tol : float, default=0.05
         In time steps. A sample's gradient ascent stops when its step falls
-        below ``tol``; :meth:`fit` stops when the aligned spike times moved by at
-        most ``tol`` on average in one iteration.
+        below ``warp_tol``.
+    tol : float, default=0.05
+        In time steps. :meth:`fit` stops when the aligned spike times moved by
+        at most ``tol`` on average in one iteration.
     template_smoothing : float, default=1.0
         Standard deviation, in time steps, of the Gaussian smoothing of the
         templates that the warps are fitted to (not of the stored matrices);
         0 disables it.
-    normalise_warps : bool, default=True
+    normalize_warps : bool, default=True
         Compose the warps of each class with the inverse of their mean, so that
         the aligned frame is the class's average time frame (the frame
         :meth:`inverse_transform` assumes). False keeps the warps as the
         gradient ascent found them: the aligned frame is then that of the
         templates, after one alignment (``max_iter=1``) the frame of the
         unaligned intensity :math:`I`.
+    normalise_warps : bool, default="deprecated"
+        Former spelling of ``normalize_warps``; passing it warns.
+
+        .. deprecated:: 0.1
+            Use ``normalize_warps``; ``normalise_warps`` will be removed in 0.3.
     fit_transform_codes : {"realign", "fit"}, default="realign"
         What :meth:`fit_transform` returns. "realign": every training sample
         aligned once more, by :meth:`transform`, against the final templates
@@ -176,9 +183,11 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         "step_size": [Interval(Real, 0, None, closed="neither")],
         "max_warp_iter": [Interval(Integral, 0, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
+        "warp_tol": [Interval(Real, 0, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
         "template_smoothing": [Interval(Real, 0, None, closed="left")],
-        "normalise_warps": ["boolean"],
+        "normalize_warps": ["boolean"],
+        "normalise_warps": ["boolean", Hidden(StrOptions({"deprecated"}))],
         "fit_transform_codes": [StrOptions({"realign", "fit"})],
     }
 
@@ -190,9 +199,11 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         step_size=1.0,
         max_warp_iter=50,
         max_iter=20,
+        warp_tol=0.05,
         tol=0.05,
         template_smoothing=1.0,
-        normalise_warps=True,
+        normalize_warps=True,
+        normalise_warps="deprecated",
         fit_transform_codes="realign",
     ):
         self.offset_bounds = offset_bounds
@@ -201,8 +212,10 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         self.step_size = step_size
         self.max_warp_iter = max_warp_iter
         self.max_iter = max_iter
+        self.warp_tol = warp_tol
         self.tol = tol
         self.template_smoothing = template_smoothing
+        self.normalize_warps = normalize_warps
         self.normalise_warps = normalise_warps
         self.fit_transform_codes = fit_transform_codes
 
@@ -259,9 +272,10 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             step_size=self.step_size,
             max_warp_iter=self.max_warp_iter,
             max_iter=self.max_iter,
+            warp_tol=self.warp_tol,
             tol=self.tol,
             template_smoothing=self.template_smoothing,
-            normalise=self.normalise_warps,
+            normalize=self._normalize_warps(stacklevel + 1),
         )
         # One iteration is a single alignment (the method's), not a search for
         # a fixed point that was cut short.
@@ -326,13 +340,13 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         check_is_fitted(self)
         H3, y = validate_activations(self, H, reset=False, y=y)
         spikes = _warping.spike_trains(H3)
-        settings = self._optimiser_settings()
+        settings = self._optimizer_settings()
         if y is None:
             best = np.full(H3.shape[0], -np.inf)
             offsets = np.zeros(H3.shape[0])
             stretches = np.ones(H3.shape[0])
             for c in range(len(self.classes_)):
-                class_offsets, class_stretches, score = _warping.optimise_warps(
+                class_offsets, class_stretches, score = _warping.optimize_warps(
                     spikes,
                     self._templates,
                     np.full(H3.shape[0], c),
@@ -343,7 +357,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
                 offsets[better] = class_offsets[better]
                 stretches[better] = class_stretches[better]
         else:
-            offsets, stretches, _ = _warping.optimise_warps(
+            offsets, stretches, _ = _warping.optimize_warps(
                 spikes,
                 self._templates,
                 _class_statistics.encode_labels(self.classes_, y),
@@ -375,7 +389,18 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         H3, _ = validate_activations(self, H, reset=False)
         return _as_input_layout(H3.copy(), H)
 
-    def _optimiser_settings(self):
+    def _normalize_warps(self, stacklevel):
+        if self.normalise_warps == "deprecated":
+            return self.normalize_warps
+        warnings.warn(
+            "normalise_warps was renamed normalize_warps in 0.1 and will be "
+            "removed in 0.3; pass normalize_warps instead.",
+            FutureWarning,
+            stacklevel=stacklevel,
+        )
+        return self.normalise_warps
+
+    def _optimizer_settings(self):
         offset_bounds, stretch_bounds, grid_size = self._bounds
         return dict(
             offset_bounds=offset_bounds,
@@ -383,7 +408,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             grid_size=grid_size,
             step_size=self.step_size,
             max_iter=self.max_warp_iter,
-            tol=self.tol,
+            tol=self.warp_tol,
         )
 
     def __sklearn_tags__(self):

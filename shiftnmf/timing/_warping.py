@@ -39,10 +39,10 @@ class SpikeTrains(NamedTuple):
     component: np.ndarray
     time: np.ndarray
     amplitude: np.ndarray
-    centre: np.ndarray
+    center: np.ndarray
     spread: np.ndarray
     count: np.ndarray
-    standardised_time: np.ndarray
+    standardized_time: np.ndarray
     shape: tuple
 
 
@@ -53,8 +53,8 @@ def spike_trains(H):
     -------
     spikes : SpikeTrains
         Per spike: ``sample``, ``component``, ``time`` (float), ``amplitude``
-        and ``standardised_time`` :math:`(t - c_n) / r_n`; per sample:
-        ``centre`` :math:`c_n` (the middle of the time axis for a sample
+        and ``standardized_time`` :math:`(t - c_n) / r_n`; per sample:
+        ``center`` :math:`c_n` (the middle of the time axis for a sample
         without spikes), ``spread`` :math:`r_n` and ``count``.
     """
     n_samples, _, n_timesteps = H.shape
@@ -63,9 +63,9 @@ def spike_trains(H):
     time = time_index.astype(np.float64)
     count = np.bincount(sample, minlength=n_samples)
     total = np.bincount(sample, weights=time, minlength=n_samples)
-    centre = np.full(n_samples, (n_timesteps - 1) / 2)
-    np.divide(total, count, out=centre, where=count > 0)
-    deviation = time - centre[sample]
+    center = np.full(n_samples, (n_timesteps - 1) / 2)
+    np.divide(total, count, out=center, where=count > 0)
+    deviation = time - center[sample]
     variance = np.zeros(n_samples)
     np.divide(
         np.bincount(sample, weights=deviation**2, minlength=n_samples),
@@ -79,10 +79,10 @@ def spike_trains(H):
         component=component,
         time=time,
         amplitude=amplitude,
-        centre=centre,
+        center=center,
         spread=spread,
         count=count,
-        standardised_time=deviation / spread[sample],
+        standardized_time=deviation / spread[sample],
         shape=H.shape,
     )
 
@@ -103,8 +103,8 @@ def smooth_templates(intensity, width):
 def warp_times(spikes, offsets, stretches):
     """Aligned time of every spike, :math:`c_n + d_n + b_n (t - c_n)`."""
     s = spikes.sample
-    centre = spikes.centre[s]
-    return centre + offsets[s] + stretches[s] * (spikes.time - centre)
+    center = spikes.center[s]
+    return center + offsets[s] + stretches[s] * (spikes.time - center)
 
 
 def warp_codes(spikes, offsets, stretches, dtype):
@@ -159,7 +159,7 @@ def correlation(spikes, templates, template_index, position, scale):
     padded = padded.reshape(-1)
 
     s = spikes.sample
-    z = spikes.standardised_time
+    z = spikes.standardized_time
     tau = position[s] + scale[s] * z
     clipped = np.clip(tau, -1.0, n_timesteps)
     left = np.minimum(np.floor(clipped).astype(np.intp), n_timesteps - 1)
@@ -219,7 +219,7 @@ def warp_grid(offset_bounds, stretch_bounds, grid_size):
     return np.column_stack([offset[order], stretch[order]])
 
 
-def optimise_warps(
+def optimize_warps(
     spikes,
     templates,
     template_index,
@@ -258,13 +258,13 @@ def optimise_warps(
     -------
     offsets, stretches, score : ndarray of shape (n_samples,)
     """
-    centre, spread = spikes.centre, spikes.spread
-    n_samples = centre.shape[0]
+    center, spread = spikes.center, spikes.spread
+    n_samples = center.shape[0]
     best_score = np.full(n_samples, -np.inf)
     position = np.empty(n_samples)
     scale = np.empty(n_samples)
     for offset, stretch in warp_grid(offset_bounds, stretch_bounds, grid_size):
-        trial_position = centre + offset
+        trial_position = center + offset
         trial_scale = spread * stretch
         trial_score, _ = correlation(
             spikes, templates, template_index, trial_position, trial_scale
@@ -274,8 +274,8 @@ def optimise_warps(
         position[better] = trial_position[better]
         scale[better] = trial_scale[better]
 
-    lower = np.column_stack([centre + offset_bounds[0], spread * stretch_bounds[0]])
-    upper = np.column_stack([centre + offset_bounds[1], spread * stretch_bounds[1]])
+    lower = np.column_stack([center + offset_bounds[0], spread * stretch_bounds[0]])
+    upper = np.column_stack([center + offset_bounds[1], spread * stretch_bounds[1]])
     params = np.column_stack([position, scale])
     score, gradient = correlation(spikes, templates, template_index, *params.T)
     step = np.full(n_samples, float(step_size))
@@ -297,10 +297,10 @@ def optimise_warps(
         norm = np.hypot(gradient[:, 0], gradient[:, 1])
         step[active & ~accept] /= 2.0
         active &= (norm > 0) & (step >= tol)
-    return params[:, 0] - centre, params[:, 1] / spread, score
+    return params[:, 0] - center, params[:, 1] / spread, score
 
 
-def normalise_warps(
+def normalize_warps(
     spikes, offsets, stretches, class_index, n_classes, offset_bounds, stretch_bounds
 ):
     """Compose each class's warps with the inverse of their mean warp.
@@ -314,7 +314,7 @@ def normalise_warps(
     """
     has_spikes = spikes.count > 0
     weight = has_spikes.astype(np.float64)
-    intercept = spikes.centre + offsets - stretches * spikes.centre
+    intercept = spikes.center + offsets - stretches * spikes.center
     members = np.bincount(class_index, weights=weight, minlength=n_classes)
     sums = np.stack(
         [
@@ -330,7 +330,7 @@ def normalise_warps(
     mean_stretch = np.exp(means[1])[class_index]
     new_stretches = stretches / mean_stretch
     new_intercept = (intercept - mean_intercept) / mean_stretch
-    new_offsets = new_intercept + (new_stretches - 1.0) * spikes.centre
+    new_offsets = new_intercept + (new_stretches - 1.0) * spikes.center
     new_offsets = np.where(has_spikes, np.clip(new_offsets, *offset_bounds), 0.0)
     new_stretches = np.where(has_spikes, np.clip(new_stretches, *stretch_bounds), 1.0)
     return new_offsets, new_stretches
@@ -347,18 +347,20 @@ def fit_alignment(
     step_size,
     max_warp_iter,
     max_iter,
+    warp_tol,
     tol,
     template_smoothing,
-    normalise=True,
+    normalize=True,
 ):
     """Alternate between aligning the samples and recomputing the templates.
 
     Iteration ``i`` aligns every sample to the smoothed intensity matrix of its
     class from iteration ``i - 1`` (the unaligned one first), normalises the
-    warps per class (:func:`normalise_warps`; not with ``normalise=False``), and
-    recomputes intensity and
-    scaling from the aligned codes. It stops when the spikes' aligned times moved
-    by at most ``tol`` steps on average since the previous iteration.
+    warps per class (:func:`normalize_warps`; not with ``normalize=False``), and
+    recomputes intensity and scaling from the aligned codes. Each sample's
+    gradient ascent stops at a step below ``warp_tol``; the iterations stop
+    when the spikes' aligned times moved by at most ``tol`` steps on average
+    since the previous iteration.
 
     Returns
     -------
@@ -375,7 +377,7 @@ def fit_alignment(
     intensity, scaling, _ = class_event_statistics(H, class_index, n_classes)
     previous_times = spikes.time
     for n_iter in range(1, max_iter + 1):
-        offsets, stretches, _ = optimise_warps(
+        offsets, stretches, _ = optimize_warps(
             spikes,
             smooth_templates(intensity, template_smoothing),
             class_index,
@@ -384,10 +386,10 @@ def fit_alignment(
             grid_size=grid_size,
             step_size=step_size,
             max_iter=max_warp_iter,
-            tol=tol,
+            tol=warp_tol,
         )
-        if normalise:
-            offsets, stretches = normalise_warps(
+        if normalize:
+            offsets, stretches = normalize_warps(
                 spikes,
                 offsets,
                 stretches,
