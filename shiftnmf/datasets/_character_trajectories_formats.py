@@ -7,9 +7,9 @@
   one file per channel and split, padding removed, ``?`` after the end of a series.
 
 ARFF parsing uses :func:`scipy.io.arff.loadarff`. These per-channel files are plain
-dense numeric attributes plus one nominal target, which it reads exactly and fast
-(about 0.1 s a file); what it cannot read, relational attributes, only occurs in
-the archive's combined multivariate files, which are not used here.
+dense numeric attributes plus one nominal target, which it reads exactly; what it
+cannot read, relational attributes, only occurs in the archive's combined
+multivariate files, which are not used here.
 """
 
 import numpy as np

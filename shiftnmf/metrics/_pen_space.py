@@ -123,9 +123,9 @@ def pen_shapes(
         Speed, relative to the peak, at or below which the pen counts as
         still at the ends of the trajectory. A larger value trims the ends of
         the letter, and what it trims is what a model most easily gets wrong:
-        at 0.05, the slow final hook of a 'v' (7-10 % of the peak speed) is
-        cut off real and reconstructed letters alike, so a reconstruction
-        that never draws it looks as good as one that does.
+        at 0.05, the slow final hook of a 'v' is cut off real and
+        reconstructed letters alike, so a reconstruction that never draws it
+        looks as good as one that does.
 
     Returns
     -------
