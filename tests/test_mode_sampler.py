@@ -27,7 +27,7 @@ def test_event_slots_by_hand():
     H[:, 0, 5] = 1.0
     H[:2, 0, 20] = [1.0, 4.0]
     H[np.arange(4), 1, [9, 10, 11, 10]] = [1.0, 2.0, 3.0, 4.0]
-    slots, pattern, values = writing_modes.event_slots(H, 7, width=1.0)
+    slots, pattern, values = writing_modes.event_slots(H, 7, sigma=1.0)
     assert_array_equal(slots.mode, 7)
     assert_array_equal(slots.component, [0, 0, 1])
     assert_allclose(slots.presence, [1.0, 0.5, 1.0])

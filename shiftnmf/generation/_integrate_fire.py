@@ -72,7 +72,7 @@ def integrate_and_fire(drive, thresholds, *, leak, refractory):
     return potential, spikes
 
 
-def smoothed_amplitudes(scaling, counts, width, *, fallback=True):
+def smoothed_amplitudes(scaling, counts, sigma, *, fallback=True):
     """Amplitude a spike gets at every time: a local, count-weighted mean.
 
     .. math::
@@ -80,20 +80,20 @@ def smoothed_amplitudes(scaling, counts, width, *, fallback=True):
         \\tilde S_{kt} = \\frac{\\sum_{t'} g(t - t')\\, n_{kt'} S_{kt'}}
                               {\\sum_{t'} g(t - t')\\, n_{kt'}},
 
-    with ``g`` a Gaussian of standard deviation ``width`` (truncated at 4
+    with ``g`` a Gaussian of standard deviation ``sigma`` (truncated at 4
     widths) and :math:`n_{kt}` the number of training events. Generated spikes
     often land a step or two away from every training event, where the plain
     scaling matrix is 0; this gives them the amplitude of nearby events instead.
-    Where no event is within reach (or ``width`` is 0 and none fell on the
+    Where no event is within reach (or ``sigma`` is 0 and none fell on the
     step), the mean amplitude of all the class's events of that primitive is
     used with ``fallback``, and 0 without (a primitive the class never used
-    gets 0 either way). ``width=0, fallback=False`` is the scaling matrix
+    gets 0 either way). ``sigma=0, fallback=False`` is the scaling matrix
     itself.
 
     Parameters
     ----------
     scaling, counts : ndarray of shape (n_classes, n_components, n_timesteps)
-    width : float
+    sigma : float
         In time steps.
     fallback : bool, default=True
         Whether steps without an event within reach get the mean amplitude.
@@ -107,19 +107,19 @@ def smoothed_amplitudes(scaling, counts, width, *, fallback=True):
     means = np.zeros_like(totals)
     if fallback:
         np.divide(sums.sum(axis=-1, keepdims=True), totals, out=means, where=totals > 0)
-    if width > 0:
-        sums = gaussian_filter1d(sums, width, axis=-1, mode="constant")
-        counts = gaussian_filter1d(counts, width, axis=-1, mode="constant")
+    if sigma > 0:
+        sums = gaussian_filter1d(sums, sigma, axis=-1, mode="constant")
+        counts = gaussian_filter1d(counts, sigma, axis=-1, mode="constant")
     amplitudes = np.broadcast_to(means, counts.shape).copy()
     np.divide(sums, counts, out=amplitudes, where=counts > 0)
     return amplitudes
 
 
-def class_neighborhoods(H, class_index, n_classes, n_neighbors, width):
+def class_neighborhoods(H, class_index, n_classes, n_neighbors, sigma):
     """Averaging weights over each sample's nearest neighbors in its own class.
 
     Samples are compared by the Euclidean distance between their codes smoothed
-    over time by a Gaussian of standard deviation ``width`` (so that events a
+    over time by a Gaussian of standard deviation ``sigma`` (so that events a
     step or two apart count as close, and large events weigh more than small
     ones). Every sample is its own nearest neighbor.
 
@@ -130,7 +130,7 @@ def class_neighborhoods(H, class_index, n_classes, n_neighbors, width):
     n_classes : int
     n_neighbors : int
         Neighborhood size; a class with fewer samples uses all of them.
-    width : float
+    sigma : float
         In time steps; 0 compares the codes as they are.
 
     Returns
@@ -144,8 +144,8 @@ def class_neighborhoods(H, class_index, n_classes, n_neighbors, width):
         members = np.flatnonzero(class_index == c)
         k = min(n_neighbors, len(members))
         features = H[members].astype(np.float64)
-        if width > 0:
-            features = gaussian_filter1d(features, width, axis=-1, mode="constant")
+        if sigma > 0:
+            features = gaussian_filter1d(features, sigma, axis=-1, mode="constant")
         features = features.reshape(len(members), -1)
         _, nearest = NearestNeighbors(n_neighbors=k).fit(features).kneighbors(features)
         rows.append(np.repeat(members, k))

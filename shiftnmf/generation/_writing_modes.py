@@ -26,11 +26,11 @@ class Slots(NamedTuple):
     log_amplitude_std: np.ndarray
 
 
-def cluster_modes(H, n_modes, min_mode_size, width, random_state):
+def cluster_modes(H, n_modes, min_mode_size, sigma, random_state):
     """Group the samples of one class into writing modes.
 
     Samples are compared by their codes smoothed over time with a Gaussian of
-    standard deviation ``width`` steps, so that events a few steps apart count
+    standard deviation ``sigma`` steps, so that events a few steps apart count
     as close, and clustered by k-means. Modes with fewer than
     ``min_mode_size`` samples are dissolved into the nearest remaining mode, one
     at a time, smallest first: a mode of one sample would replay it.
@@ -39,7 +39,7 @@ def cluster_modes(H, n_modes, min_mode_size, width, random_state):
     ----------
     H : ndarray of shape (n_samples, n_components, n_timesteps)
     n_modes, min_mode_size : int
-    width : float
+    sigma : float
     random_state : RandomState instance
 
     Returns
@@ -48,8 +48,8 @@ def cluster_modes(H, n_modes, min_mode_size, width, random_state):
         Mode of each sample, in ``range(n_found)`` with every mode non-empty.
     """
     features = H.astype(np.float64)
-    if width > 0:
-        features = gaussian_filter1d(features, width, axis=-1, mode="constant")
+    if sigma > 0:
+        features = gaussian_filter1d(features, sigma, axis=-1, mode="constant")
     features = features.reshape(len(H), -1)
     n_clusters = max(1, min(n_modes, len(H) // max(min_mode_size, 1)))
     if n_clusters == 1:
@@ -74,11 +74,11 @@ def cluster_modes(H, n_modes, min_mode_size, width, random_state):
     return labels
 
 
-def event_slots(H, mode, width):
+def event_slots(H, mode, sigma):
     """The slots of one mode's samples.
 
     For each primitive, the events' times are counted over the mode's samples
-    and smoothed with a Gaussian of standard deviation ``width`` steps; every
+    and smoothed with a Gaussian of standard deviation ``sigma`` steps; every
     hill of that count (between two local minima) is one slot, and its events
     are those whose time lies on the hill.
 
@@ -88,7 +88,7 @@ def event_slots(H, mode, width):
         Codes of the mode's samples.
     mode : int
         Index written into the returned ``Slots.mode``.
-    width : float
+    sigma : float
 
     Returns
     -------
@@ -111,8 +111,8 @@ def event_slots(H, mode, width):
         if time.size == 0:
             continue
         counts = np.bincount(time, minlength=n_timesteps).astype(np.float64)
-        if width > 0:
-            counts = gaussian_filter1d(counts, width, mode="constant")
+        if sigma > 0:
+            counts = gaussian_filter1d(counts, sigma, mode="constant")
         # A new hill starts at every local minimum and every empty step.
         falling = np.concatenate([[False], np.diff(counts) < 0])
         rising = np.concatenate([np.diff(counts) > 0, [False]])

@@ -87,16 +87,16 @@ def spike_trains(H):
     )
 
 
-def smooth_templates(intensity, width):
-    """Gaussian-smooth intensity matrices along time (``width`` = sigma, steps).
+def smooth_templates(intensity, sigma):
+    """Gaussian-smooth intensity matrices along time (``sigma`` in steps).
 
     The optimiser climbs these: without smoothing a spike a few steps away from
     a sharp peak feels no gradient at all.
     """
-    if width == 0:
+    if sigma == 0:
         return np.asarray(intensity, dtype=np.float64)
     return gaussian_filter1d(
-        np.asarray(intensity, dtype=np.float64), width, axis=-1, mode="constant"
+        np.asarray(intensity, dtype=np.float64), sigma, axis=-1, mode="constant"
     )
 
 
