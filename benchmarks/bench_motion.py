@@ -30,27 +30,31 @@ Printed per configuration:
   classifier trained on the generated series, and on as many real ones;
 * ``energy``: per class, the mean energy (sum of squares) of generated
   series over that of the real training series, as min / max over classes;
-  ``empty``: share of generated series with no event at all;
+  ``empty``: share of generated series with no event at all; both are
+  printed per class below the table;
 * ``phase``: per class, the standard deviation of the time of the first event
   of the class's most used primitive in generated series (their codes) over
   that in the real training series, the smallest over classes: a rhythmic
   movement starts at any phase, and a generator that fixes it gives
   recognisable series that do not vary like real ones.
 
-With ``--basic-motions DIR`` (a folder holding ``BasicMotions_TRAIN.ts`` and
-``BasicMotions_TEST.ts``), or with the ``aeon`` package installed (which
-bundles them; it is not a dependency of shiftnmf), the same table follows for
-BasicMotions of the UEA multivariate archive (timeseriesclassification.com:
-four activities, standing, walking, running and badminton, recorded by a
-smart watch's 3-D accelerometer and gyroscope; 40 training and 40 test
-series of 100 steps; see the archive for its terms of use). There the helper
-searches K in 4, 8, 16 and ``sim`` is left blank (no planted primitives).
-Without either, that part is skipped with a message. The data are read from
-where they lie and never copied into the repository.
+With ``--basic-motions DIR`` (a folder that
+:func:`shiftnmf.datasets.load_basic_motions` accepts as ``data_home``, holding
+``BasicMotions_TRAIN.ts`` and ``BasicMotions_TEST.ts``), or with them in the
+data home, the same table follows for BasicMotions of the UEA multivariate
+archive (timeseriesclassification.com: four activities, standing, walking,
+running and badminton, recorded by a smart watch's 3-D accelerometer and
+gyroscope; 40 training and 40 test series of 100 steps; see the loader's
+``DESCR`` for provenance and terms). There the helper searches K in 4, 8, 16
+and ``sim`` is left blank (no planted primitives). Without the files, that
+part is skipped with a message; nothing is downloaded. The data are read from
+where they lie and never copied into the repository. ``--ts PREFIX`` adds
+the same table for ``PREFIX_TRAIN.ts`` and ``PREFIX_TEST.ts``, any data set of
+the archive with series of equal length (such as GunPoint).
 
 Run from the repository root::
 
-    python benchmarks/bench_motion.py [--basic-motions DIR]
+    python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
 
 Everything is seeded (``--seed``, default 0); about 15 s on 2 cores for the
 synthetic set.
@@ -71,7 +75,12 @@ from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E
 from sklearn.svm import SVC  # noqa: E402
 
 from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
-from shiftnmf.datasets import make_rhythmic_motion  # noqa: E402
+from shiftnmf.datasets import (  # noqa: E402
+    DataNotFoundError,
+    load_basic_motions,
+    make_rhythmic_motion,
+)
+from shiftnmf.datasets._ts_format import _read_ts  # noqa: E402
 from shiftnmf.metrics import match_primitives  # noqa: E402
 from shiftnmf.model_selection import select_penalties  # noqa: E402
 from shiftnmf.primitives._convolution import reconstruct  # noqa: E402
@@ -108,53 +117,21 @@ def _energy_ratios(generated, y_generated, real, y_real):
     )
 
 
-def _read_ts(path):
-    """``(X, y)`` of an equal-length ``.ts`` file without time stamps or gaps."""
-    series, labels, in_data = [], [], False
-    for line in Path(path).read_text().splitlines():
-        line = line.strip()
-        if not line or line.startswith("#"):
-            continue
-        lowered = line.lower()
-        if lowered in ("@timestamps true", "@missing true", "@equallength false"):
-            raise ValueError(f"{path}: {line} is not supported by this reader.")
-        if lowered == "@data":
-            in_data = True
-        elif in_data:
-            *channels, label = line.split(":")
-            series.append([[float(v) for v in c.split(",")] for c in channels])
-            labels.append(label)
-    return np.array(series), np.array(labels)
+def load_real(folder):
+    """BasicMotions' training and test splits, or None with a message.
 
-
-def load_basic_motions(folder):
-    """BasicMotions' training and test splits, from ``folder`` or from aeon.
-
-    Returns None, with a message, when neither has them.
+    Read with :func:`shiftnmf.datasets.load_basic_motions` from ``folder``, else
+    from the data home, never downloaded.
     """
-    if folder is not None:
-        folder = Path(folder)
-        return (
-            *_read_ts(folder / "BasicMotions_TRAIN.ts"),
-            *_read_ts(folder / "BasicMotions_TEST.ts"),
-        )
     try:
-        from aeon.datasets import load_basic_motions as aeon_loader
-    except ImportError:
-        print(
-            "BasicMotions skipped: pass --basic-motions DIR (a folder with "
-            "BasicMotions_TRAIN.ts and BasicMotions_TEST.ts from "
-            "timeseriesclassification.com), or pip install aeon, which bundles them."
-        )
+        train = load_basic_motions(folder, subset="train", download_if_missing=False)
+    except DataNotFoundError as exc:
+        print(f"BasicMotions skipped: {exc.problem} Pass --basic-motions DIR.")
         return None
-    X_train, y_train = aeon_loader(split="TRAIN")
-    X_test, y_test = aeon_loader(split="TEST")
-    return (
-        np.asarray(X_train),
-        np.asarray(y_train),
-        np.asarray(X_test),
-        np.asarray(y_test),
+    X_test, y_test = load_basic_motions(
+        train.folder, subset="test", download_if_missing=False, return_X_y=True
     )
+    return train.data, train.target, X_test, y_test
 
 
 def _phase_spread(H, y):
@@ -205,6 +182,7 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed):
     generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=seed)
     codes = nmf.transform(generated)
     ratios = _energy_ratios(generated, y_generated, X_train, y_train)
+    empty = np.count_nonzero(codes, axis=(1, 2)) == 0
     phase = _phase_spread(codes, y_generated) / _phase_spread(
         nmf.transform(X_train), y_train
     )
@@ -213,7 +191,11 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed):
         "gen": judge.score(generated, y_generated),
         "TSTR": real_classifier().fit(generated, y_generated).score(X_test, y_test),
         "energy": f"{ratios.min():.2f} / {ratios.max():.2f}",
-        "empty": np.mean(np.count_nonzero(codes, axis=(1, 2)) == 0),
+        "empty": np.mean(empty),
+        "per class": [
+            f"{c} {ratio:.2f} ({np.mean(empty[y_generated == c]):.0%})"
+            for c, ratio in zip(classes, ratios, strict=True)
+        ],
         "phase": f"{np.nanmin(phase):.2f}",
     }
 
@@ -238,6 +220,14 @@ def main():
         metavar="DIR",
         help="folder with BasicMotions_TRAIN.ts and BasicMotions_TEST.ts",
     )
+    parser.add_argument(
+        "--ts",
+        metavar="PREFIX",
+        action="append",
+        default=[],
+        help="also PREFIX_TRAIN.ts and PREFIX_TEST.ts, any equal-length data set "
+        "of the UEA/UCR archive (repeatable)",
+    )
     args = parser.parse_args()
     seed = args.seed
 
@@ -248,10 +238,19 @@ def main():
     )  # fmt: skip
     print("make_rhythmic_motion (3 classes, 6 channels, 120 steps, 4 primitives)")
     run(X_train, y_train, X_test, y_test, [4, 8], args, data)
-    real = load_basic_motions(args.basic_motions)
+    real = load_real(args.basic_motions)
     if real is not None:
         print("\nBasicMotions (4 classes, 6 channels, 100 steps)")
         run(*real, [4, 8, 16], args, None)
+    for prefix in args.ts:
+        X_train, y_train, _ = _read_ts(f"{prefix}_TRAIN.ts")
+        X_test, y_test, _ = _read_ts(f"{prefix}_TEST.ts")
+        print(
+            f"\n{Path(prefix).name} ({len(np.unique(y_train))} classes, "
+            f"{X_train.shape[1]} channels, {X_train.shape[2]} steps; "
+            f"{len(X_train)} training and {len(X_test)} test series)"
+        )
+        run(X_train, y_train, X_test, y_test, [4, 8, 16], args, None)
 
 
 def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
@@ -302,6 +301,11 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             for c in columns
         ]
         print(f"{name:10s}" + "".join(cells))
+    # The issue's targets are per class: energy within 20 %, no class empty.
+    for name, row in rows.items():
+        if "per class" in row:
+            print(f"{name}, per class, energy ratio (share empty): "
+                  + ", ".join(row["per class"]))  # fmt: skip
 
 
 if __name__ == "__main__":

@@ -7,7 +7,7 @@
 # build makes a fresh one and removes it afterwards, so no fit is ever reused
 # from an older version of the code.
 # Needs the doc extra (pip install -e '.[doc]'); the gallery reads the data from
-# SHIFTNMF_DATA (see doc/install.rst). PYTHON picks the interpreter (default:
+# SHIFTNMF_DATA, and BasicMotions from SHIFTNMF_BASIC_MOTIONS (see doc/install.rst). PYTHON picks the interpreter (default:
 # python); any further arguments go to sphinx-build.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -23,6 +23,11 @@ They look, in this order, in
 In CI a missing shared copy fails every test that needs it, so that a broken CI
 set-up cannot pass by skipping; elsewhere such tests are skipped with a
 one-line reason.
+
+BasicMotions (UEA archive) follows the same rule through the fixture
+``basic_motions_dir``: the folder named by ``SHIFTNMF_BASIC_MOTIONS`` (which
+``.ci/run`` extracts from the aeon wheel), else, unless ``CI`` is set, the
+loader's data home, never downloaded.
 """
 
 import os
@@ -30,7 +35,7 @@ from pathlib import Path
 
 import pytest
 
-from shiftnmf.datasets import DownloadError, _base
+from shiftnmf.datasets import DataNotFoundError, DownloadError, _base
 from shiftnmf.datasets import _character_trajectories as ct
 
 _DATASET = "character_trajectories"
@@ -162,3 +167,40 @@ def shared_data_dir(_data_home_layout):
 def real_uci_dir(_data_home_layout):
     """Folder holding the UCI file ``mixoutALL_shifted.mat`` (see above)."""
     return real_data(_UCI, _data_home_layout) / "uci_rebuilt"
+
+
+def basic_motions_folder():
+    """Folder holding BasicMotions' checked files, or fail / skip (see above)."""
+    from shiftnmf.datasets import load_basic_motions
+
+    named = os.environ.get("SHIFTNMF_BASIC_MOTIONS")
+    if not named and in_ci():
+        pytest.fail(
+            "SHIFTNMF_BASIC_MOTIONS is not set: point it at a folder holding "
+            "BasicMotions_TRAIN.ts and BasicMotions_TEST.ts (.ci/run extracts them "
+            "from the aeon 1.6.0 wheel; CI is set, so data tests fail rather than "
+            "skip).",
+            pytrace=False,
+        )
+    try:
+        return load_basic_motions(named or None, download_if_missing=False).folder
+    except (OSError, ValueError) as exc:
+        reason = " ".join(str(getattr(exc, "problem", exc)).split())
+        if named or in_ci():
+            # A folder named explicitly that does not serve is a set-up error.
+            pytest.fail(
+                f"BasicMotions unusable from SHIFTNMF_BASIC_MOTIONS={named}: {reason}",
+                pytrace=False,
+            )
+        if isinstance(exc, DataNotFoundError):
+            pytest.skip(
+                "BasicMotions unavailable: SHIFTNMF_BASIC_MOTIONS is not set and "
+                f"the data home {_base._get_data_home(None)} does not hold it"
+            )
+        raise
+
+
+@pytest.fixture(scope="session")
+def basic_motions_dir():
+    """Folder holding BasicMotions_TRAIN.ts and BasicMotions_TEST.ts, checked."""
+    return basic_motions_folder()

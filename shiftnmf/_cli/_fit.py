@@ -33,6 +33,15 @@ def add_parser(commands, parents):
     )
     data_arguments(fit)
     model_arguments(fit, with_k=True)
+    fit.add_argument(
+        "--alpha-scale",
+        choices=("absolute", "max"),
+        default="absolute",
+        help="how --alpha is read: the L1 weight itself (absolute), or a fraction "
+        "of alpha_max, the weight above which every code of DATA is zero (max: "
+        "the same fraction suits data of any scale, e.g. --alpha 0.05; see "
+        "ShiftSemiNMF's alpha_scale) (default: %(default)s)",
+    )
     fit.add_argument("--out", required=True, metavar="MODEL", help="model file")
     fit.add_argument(
         "--generative",
@@ -63,6 +72,7 @@ def _cmd_fit(args):
         raise UserError(f"--out {args.out}: {exc}") from None
     X, y, channel_names = load_data_args(args)
     model = model_from_args(args, args.n_components, shows_progress(args))
+    model.set_params(alpha_scale=args.alpha_scale)
     if args.generative:
         # The generator's own lower-layer settings (the paper's: no debiasing,
         # no re-seeding, ...); the command line still sets K and the penalties.
@@ -98,10 +108,16 @@ def _cmd_fit(args):
     save_model(saved, args.out)
     relative_error = (model.reconstruction_err_ / np.linalg.norm(X)) ** 2
     kind = "a generative pipeline with " if args.generative else ""
+    # A relative alpha is resolved on the data; the user sees the weight used.
+    weight = (
+        f"; alpha {model.alpha:g} of alpha_max = {model.alpha_:.4g}"
+        if args.alpha_scale == "max"
+        else ""
+    )
     say(
         args,
         f"fitted {kind}{model.n_components} primitives of length "
         f"{model.atom_length} on {X.shape[0]} samples in {model.n_iter_} "
-        f"iterations; relative reconstruction error ||V - R||^2 / ||V||^2 "
-        f"{relative_error:.3f}; saved to {args.out}",
+        f"iterations{weight}; relative reconstruction error ||V - R||^2 / "
+        f"||V||^2 {relative_error:.3f}; saved to {args.out}",
     )

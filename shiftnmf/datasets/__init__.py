@@ -1,6 +1,7 @@
 """Data sets: synthetic trajectories with ground truth, and real recordings."""
 
 from ._base import DataNotFoundError, DownloadError, trajectories_to_frame
+from ._basic_motions import load_basic_motions
 from ._character_trajectories import (
     character_trajectories_channels,
     character_trajectories_classes,
@@ -19,6 +20,7 @@ __all__ = [
     "character_trajectories_channels",
     "character_trajectories_classes",
     "fetch_character_trajectories",
+    "load_basic_motions",
     "make_activation_timing",
     "make_motion_primitives",
     "make_rhythmic_motion",

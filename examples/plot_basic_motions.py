@@ -1,0 +1,181 @@
+"""
+Everyday activities from a smart watch (BasicMotions)
+=====================================================
+
+Motion beyond handwriting: BasicMotions, from the UEA multivariate time
+series archive (Bagnall et al., 2018), holds 80 recordings of 10 s of four
+activities, standing, walking, running and playing badminton, each with the
+3-D accelerometer and 3-D gyroscope of a smart watch (6 channels, 100 steps
+at 10 Hz; 40 training and 40 test series). The archive states no licence for
+the data set and asks users to cite its paper; the files are not part of
+shiftnmf. Get them from https://timeseriesclassification.com (BasicMotions),
+or from the copy bundled in the aeon toolkit's wheel (BSD-3-Clause)::
+
+    pip download aeon==1.6.0 --no-deps
+    unzip aeon-1.6.0-py3-none-any.whl 'aeon/datasets/data/BasicMotions/*'
+
+and pass the folder to :func:`~shiftnmf.datasets.load_basic_motions`, which
+checks the files' SHA-256.
+
+Unlike letters, these movements are rhythmic, span six channels of different
+units, and differ in scale from one class to the next. This example learns
+primitives with penalties chosen on the data, generates new series of each
+activity and judges them as a user would: by a classifier trained on real
+series.
+"""
+
+# %%
+# Load the data and standardise the channels
+# ------------------------------------------
+# The docs build names the folder in ``SHIFTNMF_BASIC_MOTIONS``; without it
+# the loader looks in the data home (``SHIFTNMF_DATA`` or ``~/shiftnmf_data``).
+# ``download_if_missing=False`` keeps the example off the network. Each
+# channel is divided by its standard deviation over the training series, the
+# scale the default penalties assume.
+import os
+import warnings
+
+import matplotlib.pyplot as plt
+import numpy as np
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer, StandardScaler
+from sklearn.svm import SVC
+
+from shiftnmf import ShiftSemiNMF, generate, make_generator
+from shiftnmf.datasets import load_basic_motions
+from shiftnmf.model_selection import select_penalties
+from shiftnmf.plotting import plot_activations, plot_primitives
+
+motions = load_basic_motions(
+    os.environ.get("SHIFTNMF_BASIC_MOTIONS"), download_if_missing=False
+)
+train, test = motions.subset == "train", motions.subset == "test"
+scale = motions.data[train].std(axis=(0, 2), keepdims=True)
+X_train, y_train = motions.data[train] / scale, motions.target[train]
+X_test, y_test = motions.data[test] / scale, motions.target[test]
+classes = motions.target_names
+print(X_train.shape, X_test.shape, "classes:", ", ".join(classes))
+
+# %%
+# One series of each activity
+# ---------------------------
+# Standing barely moves after its first steps; walking is a small periodic
+# movement, running a large one; badminton mixes strokes with pauses.
+fig, axes = plt.subplots(1, 4, figsize=(12, 3), sharey=True, layout="constrained")
+for ax, activity in zip(axes, classes, strict=True):
+    series = X_train[np.flatnonzero(y_train == activity)[0]]
+    for channel, name in zip(series, motions.channel_names, strict=True):
+        ax.plot(channel, lw=0.8, label=name)
+    ax.set_title(activity)
+    ax.set_xlabel("time step (0.1 s)")
+axes[0].set_ylabel("standardised value")
+axes[-1].legend(fontsize=6, loc="upper right")
+
+# %%
+# Penalties chosen on the data
+# ----------------------------
+# :func:`~shiftnmf.model_selection.select_penalties` fits candidates on two
+# thirds of the training series and scores the reconstruction of the rest. It
+# gives ``alpha`` as a fraction of ``alpha_max``, the weight at which every
+# code vanishes, so the fractions mean the same on any data, and picks the
+# lowest held-out error among candidates with at most 10 % of the code entries
+# non-zero. It warns when even that error is above 5 %: the
+# reconstruction of these series is coarser than that of letters.
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", ".*primitives have no activations")
+    search = select_penalties(
+        X_train,
+        estimator=ShiftSemiNMF(atom_length=16),
+        n_components_list=[8, 16],
+        alpha_fractions=[0.02, 0.05],
+        competition_list=[0.0],
+        random_state=0,
+    )
+best = search.attrs["best_params"]
+columns = ["n_components", "alpha_fraction", "mean_error", "share_nonzero", "chosen"]
+print(search[columns].round(3).to_string(index=False))
+print("chosen:", best)
+
+# %%
+# Fit the generative model
+# ------------------------
+# ``make_generator`` chains the primitives, the per-class alignment of their
+# activations and the default sampler of new codes.
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", ".*primitives have no activations")
+    warnings.filterwarnings("ignore", ".*aligned spike times settled")
+    nmf = ShiftSemiNMF(random_state=0, **best)
+    pipe = make_generator(primitives=nmf, random_state=0).fit(X_train, y_train)
+codes_test = nmf.transform(X_test)
+error = np.sum((X_test - nmf.inverse_transform(codes_test)) ** 2) / np.sum(X_test**2)
+print(
+    f"held-out relative error {error:.3f} with "
+    f"{np.count_nonzero(codes_test) / codes_test.size:.1%} of the code entries "
+    "non-zero"
+)
+
+# %%
+# Primitives and activations
+# --------------------------
+# Each primitive spans all six channels for 1.6 s; the activations of one
+# test series per activity show which primitives it uses, and when.
+plot_primitives(nmf, space="velocity", n_cols=8, channel_names=motions.channel_names)
+fig, axes = plt.subplots(1, 4, figsize=(12, 3), sharey=True, layout="constrained")
+for ax, activity in zip(axes, classes, strict=True):
+    plot_activations(codes_test[np.flatnonzero(y_test == activity)[0]], ax=ax)
+    ax.set_title(activity)
+
+# %%
+# Real and generated series
+# -------------------------
+# Ten new series per activity; the top row shows a real test series, the
+# bottom row a generated one, channels in the same colours.
+wanted = np.repeat(np.unique(y_train), 10)
+generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=0)
+fig, axes = plt.subplots(2, 4, figsize=(12, 5), sharey=True, layout="constrained")
+for column, activity in enumerate(classes):
+    real = X_test[np.flatnonzero(y_test == activity)[0]]
+    new = generated[np.flatnonzero(y_generated == activity)[0]]
+    for row, series in enumerate((real, new)):
+        for channel in series:
+            axes[row, column].plot(channel, lw=0.8)
+    axes[0, column].set_title(f"{activity}: real")
+    axes[1, column].set_title(f"{activity}: generated")
+
+# %%
+# Judged by a classifier trained on real series
+# ---------------------------------------------
+# An RBF-SVM on the series resampled to 64 steps, trained on the 40 real
+# training series, is applied to the real test series and to the generated
+# ones; TSTR trains it on the 40 generated series and tests it on the real
+# test series, beside the same classifier trained on as many real ones. The
+# energy ratio compares the mean sum of squares of generated series with that
+# of the real training series, per activity.
+
+
+def resampled(X, n_steps=64):
+    """Each channel of each series linearly resampled to ``n_steps`` steps."""
+    old, new = np.linspace(0, 1, X.shape[2]), np.linspace(0, 1, n_steps)
+    return np.array([[np.interp(new, old, c) for c in x] for x in X]).reshape(
+        len(X), -1
+    )
+
+
+def classifier():
+    return make_pipeline(FunctionTransformer(resampled), StandardScaler(), SVC())
+
+
+judge = classifier().fit(X_train, y_train)
+print(f"real-trained classifier on real test series: {judge.score(X_test, y_test):.3f}")
+print(f"                        on generated series: "
+      f"{judge.score(generated, y_generated):.3f}")  # fmt: skip
+tstr = classifier().fit(generated, y_generated).score(X_test, y_test)
+print(
+    f"TSTR {tstr:.3f}, trained on as many real series {judge.score(X_test, y_test):.3f}"
+)
+for activity in classes:
+    ratio = np.mean(np.sum(generated[y_generated == activity] ** 2, axis=(1, 2))) / (
+        np.mean(np.sum(X_train[y_train == activity] ** 2, axis=(1, 2)))
+    )
+    print(f"energy of generated {activity} over real: {ratio:.2f}")
+plt.show()

@@ -1,0 +1,67 @@
+"""``shiftnmf fit --alpha-scale``: alpha as the weight or relative to the data."""
+
+import joblib
+import numpy as np
+import pytest
+
+from shiftnmf._cli import main
+from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.model_selection import alpha_max
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore::sklearn.exceptions.ConvergenceWarning",
+    "ignore:.*primitives have no activations:UserWarning",
+)
+
+FAST = ["-k", "2", "--atom-length", "8", "--max-iter", "15", "--quiet"]
+
+
+@pytest.fixture(scope="module")
+def X():
+    return make_motion_primitives(
+        n_samples=12, n_components=2, n_timesteps=40, atom_length=8, n_events=2,
+        random_state=0,
+    ).data  # fmt: skip
+
+
+def fit(tmp_path, X, name, *options):
+    data, out = tmp_path / f"{name}.npz", tmp_path / f"{name}.joblib"
+    np.savez(data, X=X)
+    assert main(["fit", str(data), *FAST, "--out", str(out), *options]) == 0
+    return joblib.load(out)
+
+
+def test_max_reads_alpha_as_a_fraction_of_alpha_max(tmp_path, X, capsys):
+    model = fit(tmp_path, X, "relative", "--alpha", "0.05", "--alpha-scale", "max")
+    assert model.alpha_scale == "max" and model.alpha == 0.05
+    assert model.alpha_ == pytest.approx(0.05 * alpha_max(X, 8), rel=1e-12)
+    # The same fraction on data 100 times larger: the same codes, 100 times larger.
+    large = fit(tmp_path, 100 * X, "large", "--alpha", "0.05", "--alpha-scale", "max")
+    assert large.alpha_ == pytest.approx(100 * model.alpha_, rel=1e-12)
+    np.testing.assert_allclose(
+        large.transform(100 * X), 100 * model.transform(X), rtol=1e-5, atol=1e-8
+    )
+    capsys.readouterr()
+    main(["fit", str(tmp_path / "relative.npz"), *FAST[:-1], "--alpha", "0.05",
+          "--alpha-scale", "max", "--out", str(tmp_path / "m.joblib")])  # fmt: skip
+    out = capsys.readouterr().out
+    assert f"alpha 0.05 of alpha_max = {model.alpha_:.4g}" in out
+
+
+def test_absolute_is_the_default_and_the_weight_itself(tmp_path, X, capsys):
+    default = fit(tmp_path, X, "default", "--alpha", "0.3")
+    absolute = fit(
+        tmp_path, X, "absolute", "--alpha", "0.3", "--alpha-scale", "absolute"
+    )
+    for model in (default, absolute):
+        assert model.alpha_scale == "absolute" and model.alpha_ == 0.3
+    np.testing.assert_array_equal(default.components_, absolute.components_)
+
+
+def test_an_unknown_scale_is_refused(tmp_path, X, capsys):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    with pytest.raises(SystemExit) as info:
+        main(["fit", str(data), "--alpha-scale", "relative", "--out", "m.joblib"])
+    assert info.value.code == 2
+    assert "invalid choice: 'relative'" in capsys.readouterr().err
