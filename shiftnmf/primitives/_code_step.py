@@ -115,22 +115,91 @@ def screen(E_Y, threshold, atom_length, column):
     return count
 
 
+class Scratch(NamedTuple):
+    """Working arrays of one block, reused sample after sample."""
+
+    ks: np.ndarray  # (K T,) the candidates' primitive,
+    ts: np.ndarray  # step,
+    ys: np.ndarray  # value at Y,
+    gs: np.ndarray  # gradient (float64)
+    hs: np.ndarray  # and value at the trial
+    Y: np.ndarray  # (K, T) the extrapolated codes
+    Y_prev: np.ndarray  # (K, T) the previous codes
+    flag: np.ndarray  # (K, T) entries of the union of H's and H_prev's events
+    uk: np.ndarray  # (K T,) the union's primitives
+    ut: np.ndarray  # and steps
+    total: np.ndarray  # (T,) sum over primitives of the codes (float64)
+    smoothed: np.ndarray  # (T,) the competition kernel applied to ``total``
+    threshold: np.ndarray  # (T,) the penalties' gradient at a zero code
+    column: np.ndarray  # (T,) column of each kept step (-1: screened out)
+    windows: np.ndarray  # (T, D L) residual windows of the kept steps
+    # Residuals at Y and at the trial, with room for whole windows, (D, T + L).
+    E_Y: np.ndarray
+    E1: np.ndarray
+    pen_path: np.ndarray  # (T,) the pen path of one channel
+
+
+class Now(NamedTuple):
+    """The codes of every sample now: residual, objective's terms and events.
+
+    ``E`` ``(N, D, T)``; ``rec`` and ``pen`` float64 ``(N,)``; the events as in
+    :class:`~shiftnmf.primitives._convolution.SparseCodes`.
+    """
+
+    E: np.ndarray
+    rec: np.ndarray
+    pen: np.ndarray
+    k: np.ndarray
+    t: np.ndarray
+    value: np.ndarray
+    start: np.ndarray
+
+
+class Before(NamedTuple):
+    """The codes before, with their residual for the current primitives."""
+
+    E: np.ndarray
+    k: np.ndarray
+    t: np.ndarray
+    value: np.ndarray
+    start: np.ndarray
+
+
+class Result(NamedTuple):
+    """What the step writes for every sample of its block.
+
+    ``E``, ``rec`` and ``pen`` of the new codes, whether the sample's codes
+    ``moved`` (a step was accepted) and whether its momentum must ``restart``.
+    """
+
+    E: np.ndarray
+    rec: np.ndarray
+    pen: np.ndarray
+    moved: np.ndarray
+    restart: np.ndarray
+
+
+class NewEvents(NamedTuple):
+    """The block's new events, packed sample after sample (``count`` each)."""
+
+    k: np.ndarray
+    t: np.ndarray
+    value: np.ndarray
+    count: np.ndarray
+
+
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def _scratch(K, T, D, L, E):
-    """Working arrays of one block, reused sample after sample (dtype of ``E``)."""
+    """The :class:`Scratch` of one block (codes and residuals of ``E``'s dtype)."""
     dtype = E.dtype
-    return (
-        np.empty(K * T, np.int64), np.empty(K * T, np.int64),  # candidates' k, t
-        np.empty(K * T, dtype), np.empty(K * T), np.empty(K * T, dtype),  # y, g, h
-        np.zeros((K, T), dtype), np.zeros((K, T), dtype),  # Y, H_prev
-        np.zeros((K, T), np.bool_),  # entries of the union of H's and H_prev's
-        np.empty(K * T, np.int64), np.empty(K * T, np.int64),  # the union's k, t
-        np.empty(T), np.zeros(T), np.empty(T),  # total, smoothed, threshold
-        np.empty(T, np.int64),  # column of each kept step
-        np.empty((T, D * L), dtype),  # residual windows of the kept steps
-        # Residuals at Y and at the trial, with room for whole windows.
-        np.empty((D, T + L), dtype), np.empty((D, T + L), dtype),
-        np.empty(T),  # the pen path of one channel
+    return Scratch(
+        np.empty(K * T, np.int64), np.empty(K * T, np.int64),
+        np.empty(K * T, dtype), np.empty(K * T), np.empty(K * T, dtype),
+        np.zeros((K, T), dtype), np.zeros((K, T), dtype), np.zeros((K, T), np.bool_),
+        np.empty(K * T, np.int64), np.empty(K * T, np.int64),
+        np.empty(T), np.zeros(T), np.empty(T), np.empty(T, np.int64),
+        np.empty((T, D * L), dtype),
+        np.empty((D, T + L), dtype), np.empty((D, T + L), dtype), np.empty(T),
     )  # fmt: skip
 
 
@@ -141,19 +210,19 @@ def _extrapolate(n, beta, current, previous, scratch):
     ``Y`` and the union's ``flag`` are written into the scratch arrays, the
     union's entries listed in ``uk, ut``; returns its size.
     """
-    cur_k, cur_t, cur_v, cur_start = current[3], current[4], current[5], current[6]
-    prev_k, prev_t, prev_v, prev_start = previous[1:]
-    Y, Y_prev, flag, uk, ut = scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
+    Y, Y_prev, flag, uk, ut = (
+        scratch.Y, scratch.Y_prev, scratch.flag, scratch.uk, scratch.ut
+    )  # fmt: skip
     u = 0
-    for e in range(cur_start[n], cur_start[n + 1]):
-        k, t = cur_k[e], cur_t[e]
-        Y[k, t], flag[k, t] = cur_v[e], True
+    for e in range(current.start[n], current.start[n + 1]):
+        k, t = current.k[e], current.t[e]
+        Y[k, t], flag[k, t] = current.value[e], True
         uk[u], ut[u] = k, t
         u += 1
     if beta != 0:
-        for e in range(prev_start[n], prev_start[n + 1]):
-            k, t = prev_k[e], prev_t[e]
-            Y_prev[k, t] = prev_v[e]
+        for e in range(previous.start[n], previous.start[n + 1]):
+            k, t = previous.k[e], previous.t[e]
+            Y_prev[k, t] = previous.value[e]
             if not flag[k, t]:
                 flag[k, t] = True
                 uk[u], ut[u] = k, t
@@ -174,8 +243,10 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     :mod:`shiftnmf.primitives._pen_term`), whose correlation with the
     primitives is the data term's gradient.
     """
-    Y, uk, ut = scratch[5], scratch[8], scratch[9]
-    total, smoothed, threshold, E_Y = scratch[10], scratch[11], scratch[12], scratch[15]
+    Y, uk, ut = scratch.Y, scratch.uk, scratch.ut
+    total, smoothed, threshold, E_Y = (
+        scratch.total, scratch.smoothed, scratch.threshold, scratch.E_Y
+    )  # fmt: skip
     D, T = E.shape[1], E.shape[2]
     total[:] = 0.0
     linear, square = 0.0, 0.0
@@ -195,7 +266,7 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     )  # fmt: skip
     if data_term.path != 0 or data_term.end != 0:
         f += sample_effective_residual(
-            E_Y, data_term.lengths[n], data_term.path, data_term.end, scratch[17]
+            E_Y, data_term.lengths[n], data_term.path, data_term.end, scratch.pen_path
         )
     for t in range(T):
         threshold[t] = penalty.alpha + 2 * penalty.competition * smoothed[t]
@@ -221,7 +292,9 @@ def _kept_gradient(W_cols, atom_length, scratch):
 
     Returns ``G`` ``(kept, K)``; ``column`` numbers the kept steps.
     """
-    threshold, column, windows, E_Y = scratch[12], scratch[13], scratch[14], scratch[15]
+    threshold, column, windows, E_Y = (
+        scratch.threshold, scratch.column, scratch.windows, scratch.E_Y
+    )  # fmt: skip
     D, T = E_Y.shape[0], E_Y.shape[1] - atom_length
     kept = screen(E_Y[:, :T], threshold, atom_length, column)
     for t in range(T):
@@ -241,9 +314,9 @@ def _candidates(n, u, G, W, competition, constraints, scratch):
     where screening left the step out), then the zero codes at the kept steps
     whose gradient is negative (elsewhere ``max(Y - step G, 0)`` stays 0).
     """
-    ks, ts, ys, gs = scratch[0], scratch[1], scratch[2], scratch[3]
-    Y, flag, uk, ut = scratch[5], scratch[7], scratch[8], scratch[9]
-    threshold, column, E_Y = scratch[12], scratch[13], scratch[15]
+    ks, ts, ys, gs = scratch.ks, scratch.ts, scratch.ys, scratch.gs
+    Y, flag, uk, ut = scratch.Y, scratch.flag, scratch.uk, scratch.ut
+    threshold, column, E_Y = scratch.threshold, scratch.column, scratch.E_Y
     K, D, L = W.shape
     T = Y.shape[1]
     support = constraints.support
@@ -281,7 +354,9 @@ def _candidates(n, u, G, W, competition, constraints, scratch):
 @numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
 def _clear_union(u, scratch):
     """Zero the union's entries of Y, H_prev and flag for the next sample."""
-    Y, Y_prev, flag, uk, ut = scratch[5], scratch[6], scratch[7], scratch[8], scratch[9]
+    Y, Y_prev, flag, uk, ut = (
+        scratch.Y, scratch.Y_prev, scratch.flag, scratch.uk, scratch.ut
+    )  # fmt: skip
     for j in range(u):
         k, t = uk[j], ut[j]
         Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
@@ -295,8 +370,8 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
     whether a step was accepted, and the trial's ``1/2 ||E||^2`` and penalty;
     ``hs`` and ``E1`` hold the trial's codes and residual.
     """
-    ks, ts, ys, gs, hs = scratch[0], scratch[1], scratch[2], scratch[3], scratch[4]
-    total, smoothed, E1 = scratch[10], scratch[11], scratch[16]
+    ks, ts, ys, gs, hs = scratch.ks, scratch.ts, scratch.ys, scratch.gs, scratch.hs
+    total, smoothed, E1 = scratch.total, scratch.smoothed, scratch.E1
     T = total.size
     rec1, pen1 = 0.0, 0.0
     for attempt in range(search.max_backtracks + 1):
@@ -339,10 +414,8 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
 
     Returns the number of events written so far in the block.
     """
-    E, rec, pen, cur_k, cur_t, cur_v, cur_start = current
-    E_new, rec_new, pen_new = new[0], new[1], new[2]
     out_k, out_t, out_v, out_count = new_events
-    ks, ts, hs, E1 = scratch[0], scratch[1], scratch[4], scratch[16]
+    ks, ts, hs, E1 = scratch.ks, scratch.ts, scratch.hs, scratch.E1
     if keep_new:
         kept_events = 0
         for c in range(count):
@@ -352,17 +425,17 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
                 written += 1
                 kept_events += 1
         out_count[i] = kept_events
-        copy_into(E_new[n], E1)
+        copy_into(new.E[n], E1)
         return written
     # A sample that gave up or would get worse keeps its codes, so F cannot
     # increase.
-    for e in range(cur_start[n], cur_start[n + 1]):
-        out_k[written], out_t[written] = cur_k[e], cur_t[e]
-        out_v[written] = cur_v[e]
+    for e in range(current.start[n], current.start[n + 1]):
+        out_k[written], out_t[written] = current.k[e], current.t[e]
+        out_v[written] = current.value[e]
         written += 1
-    out_count[i] = cur_start[n + 1] - cur_start[n]
-    copy_into(E_new[n], E[n])
-    rec_new[n], pen_new[n] = rec[n], pen[n]
+    out_count[i] = current.start[n + 1] - current.start[n]
+    copy_into(new.E[n], current.E[n])
+    new.rec[n], new.pen[n] = current.rec[n], current.pen[n]
     return written
 
 
@@ -373,27 +446,23 @@ def code_step(
 ):  # fmt: skip
     """Step the codes of the samples ``block = (first, last)``; ``new`` gets the result.
 
-    ``current`` is ``(E, rec, pen, k, t, value, start)``: the residual ``E``
-    ``(N, D, T)`` of all the codes now, their objective's terms and their
-    events (see :class:`~shiftnmf.primitives._convolution.SparseCodes`);
-    ``previous`` is ``(E, k, t, value, start)`` of the codes before, with the
-    residual for the current primitives. ``Y = H + beta (H - H_prev)``;
+    ``current`` (:class:`Now`) holds the codes of all samples now,
+    ``previous`` (:class:`Before`) the codes before. ``Y = H + beta (H -
+    H_prev)``;
     ``atoms`` is ``(W, W_cols)``, the primitives and the same as a contiguous
     ``(D * L, K)`` matrix; ``penalty``, ``constraints`` and ``search`` are
     :class:`Penalty`, :class:`Constraints` and :class:`Search`, ``data_term``
     the pen-space weights (:class:`~shiftnmf.primitives._pen_term.DataTerm`;
     ``rec`` includes that part). ``step`` is
-    updated in place; ``new`` is ``(E, rec, pen, moved, restart)`` of all
-    samples, filled here for the block, and ``new_events`` ``(k, t, value,
-    count)`` receives the block's new events (``count`` per sample, at most
-    ``K * T`` each, packed sample after sample). Codes exist only as events:
+    updated in place; ``new`` (:class:`Result`, of all samples) is filled
+    here for the block, and ``new_events`` (:class:`NewEvents`) receives the
+    block's new events (at most ``K * T`` per sample). Codes exist only as events:
     a dense ``(K, N, T)`` array would cost a pass over memory, mostly zeros,
     at every step. Whole arrays and an offset, not views, are passed so that
     numba knows the rows to be contiguous.
     """
-    E, rec, pen = current[0], current[1], current[2]
-    E_prev = previous[0]
-    rec_new, pen_new, moved, restart = new[1], new[2], new[3], new[4]
+    E, rec, pen, E_prev = current.E, current.rec, current.pen, previous.E
+    rec_new, pen_new, moved, restart = new.rec, new.pen, new.moved, new.restart
     W, W_cols = atoms
     K, D, L = W.shape
     T = E.shape[2]

@@ -36,7 +36,16 @@ from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
 from .._validation import data_lengths
-from ._code_step import Constraints, Penalty, Search, code_step
+from ._code_step import (
+    Before,
+    Constraints,
+    NewEvents,
+    Now,
+    Penalty,
+    Result,
+    Search,
+    code_step,
+)
 from ._competition import penalties, triangular_kernel
 from ._convolution import (
     SparseCodes,
@@ -307,27 +316,27 @@ def momentum_codes_step(
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
     now, before = state.events, previous.events
+    current = Now(state.E, state.rec, state.pen, now.k, now.t, now.value, now.start)
+    past = Before(previous.E, before.k, before.t, before.value, before.start)
+    result = Result(E_new, rec_new, pen_new, moved, restart)
     rows = blocks(N, block_rows(W.shape[1], terms.atom_length, T, V.itemsize))
     found = [None] * len(rows)
 
     def step_rows(index):
         block = rows[index]
         b = block.stop - block.start
-        events = (  # room for every code of the block
+        events = NewEvents(  # room for every code of the block
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, dtype),
             np.empty(b, np.int64),
         )
         code_step(
-            V, (state.E, state.rec, state.pen, now.k, now.t, now.value, now.start),
-            (previous.E, before.k, before.t, before.value, before.start),
-            (block.start, block.stop), beta, (W, W_cols), penalty, data_term,
-            constraints, step, search, (E_new, rec_new, pen_new, moved, restart),
-            events,
+            V, current, past, (block.start, block.stop), beta, (W, W_cols),
+            penalty, data_term, constraints, step, search, result, events,
         )  # fmt: skip
-        used = int(events[3].sum())
-        found[index] = (*(part[:used].copy() for part in events[:3]), events[3])
+        used = int(events.count.sum())
+        found[index] = (*(part[:used].copy() for part in events[:3]), events.count)
 
     _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
     new = State(_joined_events(found), K, E_new, rec_new, pen_new)
