@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from shiftnmf.primitives._competition import (
-    kernel_max_lag,
+    kernel_reach,
     penalties,
     smooth,
     triangular_kernel,
@@ -23,13 +23,13 @@ def _penalty_and_gradient(H, width):
 def test_triangular_kernel_shape():
     z = triangular_kernel(4)
     np.testing.assert_allclose(z, [0.25, 0.5, 0.75, 1.0, 0.75, 0.5, 0.25])
-    assert kernel_max_lag(1) == 0
+    assert kernel_reach(1) == 0
 
 
 @pytest.mark.parametrize("width", [1, 2.5, 8, 64])
 def test_kernel_is_equation_8(width):
     # Activations compete up to ceil(w) - 1 steps apart: at w = 2L, 2L - 1.
-    m = kernel_max_lag(width)
+    m = kernel_reach(width)
     np.testing.assert_allclose(
         triangular_kernel(width), competition_kernel(np.arange(-m, m + 1), width)
     )
@@ -40,8 +40,8 @@ def test_kernel_is_equation_8(width):
 def test_default_kernel_at_half_a_primitive():
     # The value the paper's kernel takes at L / 2 for L = 32, w = 2L.
     z = triangular_kernel(64)
-    assert kernel_max_lag(64) == 63
-    assert z[kernel_max_lag(64) + 16] == pytest.approx(0.75)
+    assert kernel_reach(64) == 63
+    assert z[kernel_reach(64) + 16] == pytest.approx(0.75)
 
 
 @pytest.mark.parametrize("width", [2, 5, 8, 64])
@@ -83,7 +83,7 @@ def test_smoothing_is_the_full_convolution_cut_to_the_series(width):
     z = triangular_kernel(width)
     out = np.empty(25)
     smooth(total, width, out)
-    m = kernel_max_lag(width)
+    m = kernel_reach(width)
     np.testing.assert_allclose(out, np.convolve(total, z)[m : m + 25], atol=1e-13)
 
 

@@ -24,14 +24,19 @@ import numba
 import numpy as np
 
 
-def kernel_max_lag(width):
-    """Largest ``|dt|`` at which the triangular kernel of ``width`` is non-zero."""
-    return max(0, math.ceil(width) - 1)
+@numba.njit(nogil=True, cache=True)
+def kernel_reach(width):
+    """The competition's reach: the largest ``|dt|`` at which ``z`` is non-zero.
+
+    Codes further apart than this do not compete. Compiled, so that the
+    kernels and Python share this one definition.
+    """
+    return max(0, int(math.ceil(width)) - 1)
 
 
 def triangular_kernel(width):
-    """Kernel values ``z(dt)`` for ``dt = -m, ..., m`` with ``m = kernel_max_lag``."""
-    m = kernel_max_lag(width)
+    """Kernel values ``z(dt)`` for ``dt = -m, ..., m`` with ``m = kernel_reach``."""
+    m = kernel_reach(width)
     lags = np.arange(-m, m + 1)
     return 1.0 - np.abs(lags) / width
 
@@ -40,14 +45,14 @@ def triangular_kernel(width):
 def smooth(total, width, out):
     """``out = z * total`` for one sample's total activity ``total`` ``(T,)``.
 
-    With ``a = width`` and ``m = kernel_max_lag(width)``, ``z(dt) = (a -
+    With ``a = width`` and ``m = kernel_reach(width)``, ``z(dt) = (a -
     |dt|) / a`` for ``|dt| <= m``, so ``z * total`` is ``a`` times a moving sum
     minus a moving sum weighted by ``|dt|``: both come from running sums of
     ``total[j]`` and ``j * total[j]``, in ``O(T)`` whatever the width.
     """
     T = total.size
     a = width
-    m = max(0, int(math.ceil(a)) - 1)
+    m = kernel_reach(a)
     plain = np.zeros(T + 1)  # plain[j] = sum(total[:j])
     ramp = np.zeros(T + 1)  # ramp[j] = sum(i * total[i] for i < j)
     for j in range(T):

@@ -14,14 +14,14 @@ as much as the solver's own path-dependence (measured in the tests and in
 ``benchmarks/bench_long_recording.py``).
 """
 
-import math
-
 import numpy as np
+
+from ._competition import kernel_reach
 
 
 def window_sizes(atom_length, width):
     """``(core, margin)`` in steps, for primitives and competition of these widths."""
-    margin = 4 * (atom_length + math.ceil(width))
+    margin = 4 * (atom_length + kernel_reach(width) + 1)
     return 4 * margin, margin
 
 

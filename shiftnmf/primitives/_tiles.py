@@ -30,7 +30,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ._competition import sample_penalty, smooth
+from ._competition import kernel_reach, sample_penalty, smooth
 from ._convolution import codes_major, find_events, residual
 
 # A sample is tiled once it is longer than this many competition reaches (or
@@ -83,7 +83,9 @@ def plan(lengths, atom_length, width):
 
     Returns None when no sample is long enough to be tiled.
     """
-    reach = max(atom_length, math.ceil(width))
+    # Steps over which a code reaches: a primitive's length, or the lags at
+    # which it competes.
+    reach = max(atom_length, kernel_reach(width) + 1)
     long = lengths > _LONG * reach
     if not long.any():
         return None
@@ -329,7 +331,7 @@ def _row_penalties(
     t, value, start = events
     width, alpha, competition = weights
     own, field, cross = out
-    m = max(0, int(math.ceil(width)) - 1)  # the competition's reach
+    m = kernel_reach(width)
     total, smoothed = np.zeros(T), np.empty(T)
     around, around_smoothed = np.empty(2 * m), np.empty(2 * m)
     for r in range(first, stop):
