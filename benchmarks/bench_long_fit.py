@@ -54,8 +54,8 @@ from shiftnmf import ShiftSemiNMF, pad_trajectories
 from shiftnmf._validation import data_lengths
 from shiftnmf.metrics import match_primitives
 from shiftnmf.primitives import _tiles
-from shiftnmf.primitives._competition import penalties
 from shiftnmf.primitives._convolution import codes_major, reconstruct
+from shiftnmf.primitives._penalties import L1, Competition, combine, values
 
 
 def fit(X, seed):
@@ -73,7 +73,8 @@ def objective(model, X):
     X3 = pad_trajectories(X)[0] if isinstance(X, list) else X
     E = reconstruct(H, model.components_) - X3
     width = 2 * model.atom_length
-    pen = penalties(codes_major(H), width, model.alpha, model.competition)
+    weights = combine([L1(model.alpha), Competition(model.competition, width)])
+    pen = values(codes_major(H), weights)
     return 0.5 * float(np.sum(E * E)) + float(pen.sum())
 
 

@@ -9,6 +9,7 @@ import numpy as np
 from shiftnmf.primitives._competition import smooth
 from shiftnmf.primitives._convolution import codes_major, dense_codes
 from shiftnmf.primitives._pen_term import effective_residual
+from shiftnmf.primitives._penalties import L1, Competition
 
 
 def reconstruct(H, W):
@@ -158,5 +159,21 @@ def codes_gradient(state, W, terms, V=None):
     if terms.pen_space:
         E = effective_residual(E, terms.data_term(E if V is None else V))
     return correlate_atoms(E, W) + penalty_gradient(
-        state_codes(state), terms.width, terms.alpha, terms.competition
+        state_codes(state), *model_weights(terms)
     )
+
+
+def model_weights(terms):
+    """``(width, alpha, competition)`` of the model's penalties in ``terms``.
+
+    Penalties left out (as debiasing leaves them) count as weight 0.
+    """
+    width, alpha, competition = 1.0, 0.0, 0.0
+    for penalty in terms.penalties:
+        if isinstance(penalty, L1):
+            alpha = penalty.alpha
+        elif isinstance(penalty, Competition):
+            width, competition = penalty.width, penalty.weight
+        else:
+            raise TypeError(f"No brute-force form of {penalty!r}.")
+    return width, alpha, competition

@@ -1,13 +1,9 @@
 import numpy as np
 import pytest
 
-from shiftnmf.primitives._competition import (
-    kernel_reach,
-    penalties,
-    smooth,
-    triangular_kernel,
-)
+from shiftnmf.primitives._competition import kernel_reach, smooth, triangular_kernel
 from shiftnmf.primitives._convolution import codes_major
+from shiftnmf.primitives._penalties import L1, Competition, combine, values
 
 from ._reference import competition as reference_competition
 from ._reference import competition_kernel, penalty_gradient, samples_major
@@ -17,7 +13,7 @@ def _penalty_and_gradient(H, width):
     """Penalty per sample and gradient ``(N, K, T)`` of codes ``H`` ``(N, K, T)``."""
     Hk = codes_major(H)  # the solver's layout
     gradient = penalty_gradient(Hk, width, 0.0, 1.0)
-    return penalties(Hk, width, 0.0, 1.0), samples_major(gradient)
+    return values(Hk, combine([Competition(1.0, width)])), samples_major(gradient)
 
 
 def test_triangular_kernel_shape():
@@ -91,5 +87,7 @@ def test_l1_term_and_its_gradient():
     rng = np.random.default_rng(4)
     H = np.abs(rng.standard_normal((2, 3, 12)))
     Hk = codes_major(H)
-    np.testing.assert_allclose(penalties(Hk, 6, 0.7, 0.0), 0.7 * H.sum(axis=(1, 2)))
+    np.testing.assert_allclose(
+        values(Hk, combine([L1(0.7), Competition(0.0, 6.0)])), 0.7 * H.sum(axis=(1, 2))
+    )
     np.testing.assert_allclose(penalty_gradient(Hk, 6, 0.7, 0.0), 0.7)

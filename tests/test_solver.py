@@ -1,5 +1,3 @@
-from dataclasses import replace
-
 import numpy as np
 import pytest
 
@@ -415,7 +413,7 @@ def test_pen_term_debias_fits_the_pen_path_on_the_support():
     W = d.components
     H, _ = _solver.encode(d.data, W, terms, max_iter=500, tol=1e-9)
     refit = _solver.debias(d.data, W, H, terms, max_iter=5000, tol=1e-14)
-    plain = replace(terms, alpha=0.0, competition=0.0)
+    plain = terms.debiased()
     state = _solver.evaluate(d.data, codes_major(refit), W, plain)
     G = samples_major(codes_gradient(state, W, plain, d.data))
     np.testing.assert_allclose(G[refit > 0], 0, atol=1e-4)

@@ -6,8 +6,9 @@ the CPU cache:
 
 - **Screening.** With unit-norm primitives, Cauchy-Schwarz bounds the data
   term's gradient, ``|G[k, t]| <= ||E_Y[:, t:t+L]||``. Where this window norm
-  is below the penalties' gradient ``alpha + 2 competition (z * s)[t]``, no
-  zero code at ``t`` can turn positive, so the gradient there is not computed
+  is below the penalties' gradient at a zero code (the *threshold* of
+  :mod:`shiftnmf.primitives._penalties`), no zero code at ``t`` can turn
+  positive, so the gradient there is not computed
   (:func:`screen`; the step is exactly the unscreened one). Late in a fit the
   residual is small and most steps are screened out. The gradient at the
   kept steps is one small BLAS product of the gathered residual windows with
@@ -28,24 +29,15 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
-from ._competition import sample_penalty
 from ._convolution import copy_into, sample_residual
 from ._pen_term import sample_effective_residual, sample_pen_value
-
-
-class Penalty(NamedTuple):
-    """The penalties' weights and the competition kernel's width.
-
-    ``field`` ``(N, T)`` adds ``sum_t field[n, t] * sum_k H[n, k, t]`` to sample
-    ``n``'s penalty, or is a ``(0, 0)`` array for none: the competition with
-    codes held fixed outside the sample (the neighbouring tiles of a long one,
-    :mod:`shiftnmf.primitives._tiles`) is linear in its codes.
-    """
-
-    width: float
-    alpha: float
-    competition: float
-    field: np.ndarray
+from ._penalties import (
+    FAST_SUMS,
+    field_value,
+    sample_value,
+    self_curvature,
+    zero_gradient,
+)
 
 
 class Search(NamedTuple):
@@ -67,12 +59,7 @@ class Constraints(NamedTuple):
     last_start: np.ndarray
 
 
-# Sums may be reordered (and so vectorised); nothing else of IEEE arithmetic
-# is relaxed, so NaN and infinities still propagate.
-_FAST_SUMS = {"reassoc", "contract"}
-
-
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _half_square(E):
     """``1/2 ||E||^2`` of a ``(D, T)`` array, summed in float64."""
     total = 0.0
@@ -188,7 +175,7 @@ class NewEvents(NamedTuple):
     count: np.ndarray
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _scratch(K, T, D, L, E):
     """The :class:`Scratch` of one block (codes and residuals of ``E``'s dtype)."""
     dtype = E.dtype
@@ -203,7 +190,7 @@ def _scratch(K, T, D, L, E):
     )  # fmt: skip
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _extrapolate(n, beta, current, previous, scratch):
     """``Y = H + beta (H - H_prev)`` of sample ``n`` on the union of their events.
 
@@ -233,7 +220,7 @@ def _extrapolate(n, beta, current, previous, scratch):
     return u
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     """F of sample ``n`` at ``Y``; fills its residual and the penalties' gradient.
 
@@ -260,33 +247,20 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
             E_Y[d, t] = E[n, d, t] + beta * (E[n, d, t] - E_prev[n, d, t])
         for t in range(T, E_Y.shape[1]):
             E_Y[d, t] = 0
-    f = _half_square(E_Y[:, :T]) + sample_penalty(
-        total, linear, square, penalty.width, penalty.alpha, penalty.competition,
-        smoothed,
-    )  # fmt: skip
+    f = _half_square(E_Y[:, :T]) + sample_value(
+        penalty, total, linear, square, smoothed
+    )
     if data_term.path != 0 or data_term.end != 0:
         f += sample_effective_residual(
             E_Y, data_term.lengths[n], data_term.path, data_term.end, scratch.pen_path
         )
-    for t in range(T):
-        threshold[t] = penalty.alpha + 2 * penalty.competition * smoothed[t]
+    zero_gradient(penalty, n, smoothed, threshold)
     if penalty.field.size:
-        f += _field_term(penalty.field, n, total)
-        for t in range(T):
-            threshold[t] += penalty.field[n, t]
+        f += field_value(penalty.field, n, total)
     return f
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
-def _field_term(field, n, total):
-    """``sum_t field[n, t] * total[t]``: sample ``n``'s penalty from the field."""
-    term = 0.0
-    for t in range(total.size):
-        term += field[n, t] * total[t]
-    return term
-
-
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _kept_gradient(W_cols, atom_length, scratch):
     """The data term's gradient at the steps screening keeps: one BLAS product.
 
@@ -306,8 +280,8 @@ def _kept_gradient(W_cols, atom_length, scratch):
     return np.dot(windows[:kept], W_cols)
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
-def _candidates(n, u, G, W, competition, constraints, scratch):
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+def _candidates(n, u, G, W, penalty, constraints, scratch):
     """List the entries that can be non-zero after the step; returns how many.
 
     First the entries of ``Y``'s events (their gradient computed on its own
@@ -321,6 +295,7 @@ def _candidates(n, u, G, W, competition, constraints, scratch):
     T = Y.shape[1]
     support = constraints.support
     constrained = support.size > 0
+    curvature = self_curvature(penalty)
     count = 0
     for j in range(u):
         k, t = uk[j], ut[j]
@@ -333,7 +308,7 @@ def _candidates(n, u, G, W, competition, constraints, scratch):
             for d in range(D):
                 for lag in range(L):
                     g += W[k, d, lag] * E_Y[d, t + lag]
-        g += threshold[t] - 2 * competition * y
+        g += threshold[t] + curvature * y
         if y != 0 or g < 0:
             ks[count], ts[count], ys[count], gs[count] = k, t, y, g
             count += 1
@@ -351,7 +326,7 @@ def _candidates(n, u, G, W, competition, constraints, scratch):
     return count
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _clear_union(u, scratch):
     """Zero the union's entries of Y, H_prev and flag for the next sample."""
     Y, Y_prev, flag, uk, ut = (
@@ -362,7 +337,7 @@ def _clear_union(u, scratch):
         Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scratch):
     """Halve sample ``n``'s step until the sufficient-decrease condition holds.
 
@@ -393,12 +368,9 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
             rec1 += sample_pen_value(
                 E1[:, :T], data_term.lengths[n], data_term.path, data_term.end
             )
-        pen1 = sample_penalty(
-            total, linear, square, penalty.width, penalty.alpha,
-            penalty.competition, smoothed,
-        )  # fmt: skip
+        pen1 = sample_value(penalty, total, linear, square, smoothed)
         if penalty.field.size:
-            pen1 += _field_term(penalty.field, n, total)
+            pen1 += field_value(penalty.field, n, total)
         model = f_base + lin_model + quad_model / (2 * eta)
         if rec1 + pen1 <= model + search.slack * abs(f_base):
             if attempt == 0:
@@ -408,7 +380,7 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
     return False, rec1, pen1
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
     """Write sample ``n``'s result (the trial, or its codes as they were).
 
@@ -439,7 +411,7 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
     return written
 
 
-@numba.njit(nogil=True, cache=True, fastmath=_FAST_SUMS)
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def code_step(
     V, current, previous, block, beta, atoms, penalty, data_term, constraints, step,
     search, new, new_events,
@@ -451,7 +423,8 @@ def code_step(
     H_prev)``;
     ``atoms`` is ``(W, W_cols)``, the primitives and the same as a contiguous
     ``(D * L, K)`` matrix; ``penalty``, ``constraints`` and ``search`` are
-    :class:`Penalty`, :class:`Constraints` and :class:`Search`, ``data_term``
+    :class:`~shiftnmf.primitives._penalties.Weights`, :class:`Constraints` and
+    :class:`Search`, ``data_term``
     the pen-space weights (:class:`~shiftnmf.primitives._pen_term.DataTerm`;
     ``rec`` includes that part). ``step`` is
     updated in place; ``new`` (:class:`Result`, of all samples) is filled
@@ -473,7 +446,7 @@ def code_step(
         u = _extrapolate(n, beta[n], current, previous, scratch)
         f_base = _objective_at_y(E, E_prev, n, beta[n], u, penalty, data_term, scratch)
         G = _kept_gradient(W_cols, L, scratch)
-        count = _candidates(n, u, G, W, penalty.competition, constraints, scratch)
+        count = _candidates(n, u, G, W, penalty, constraints, scratch)
         _clear_union(u, scratch)
         accepted, rec1, pen1 = _backtrack(
             V[n], W, count, f_base, step, n, penalty, data_term, search, scratch

@@ -15,7 +15,8 @@ The kernel is a ramp on either side, so ``z * s_n`` costs ``O(T)`` per sample
 from running sums (:func:`smooth`), however wide the kernel. Codes are
 component-major, ``(K, N, T)``, as in :mod:`shiftnmf.primitives._convolution`. The
 kernels are compiled by numba and release the GIL, so threads can share the
-samples.
+samples. The penalty as the solver sees it is
+:class:`~shiftnmf.primitives._penalties.Competition`.
 """
 
 import math
@@ -67,7 +68,7 @@ def smooth(total, width, out):
 
 
 @numba.njit(nogil=True, cache=True)
-def _sample_totals(Hk, n, total):
+def sample_totals(Hk, n, total):
     """Fill ``total`` with ``sum_k H[k, n]``; return ``sum(H_n)`` and ``||H_n||^2``."""
     total[:] = 0.0
     linear, square = 0.0, 0.0
@@ -82,29 +83,52 @@ def _sample_totals(Hk, n, total):
 
 
 @numba.njit(nogil=True, cache=True)
-def sample_penalty(total, linear, square, width, alpha, competition, smoothed):
-    """``alpha * sum(H_n) + competition * h_n`` of one sample from its totals.
+def competition_of_totals(total, square, width, smoothed):
+    """``h_n`` of one sample from its total activity ``total`` ``(T,)`` and
+    ``square = ||H_n||^2``; ``smoothed`` receives ``z * total``."""
+    smooth(total, width, smoothed)
+    return np.dot(total, smoothed) - square
 
-    ``total`` is ``sum_k H[k, n]`` ``(T,)``, ``linear`` the sum of the codes and
-    ``square`` their squared norm. ``smoothed`` receives ``z * total`` (it is
-    left as it is without competition).
+
+@numba.njit(cache=True)
+def events_competition(t, value, a, b, width, total, smoothed):
+    """``h`` of the events ``a:b`` of one row (``total``, ``smoothed``: scratch).
+
+    ``h = sum_{i != j} v_i v_j z(t_i - t_j)``: over pairs of events where they
+    are few, by smoothing their total activity where they are many.
     """
-    pen = alpha * linear
-    if competition > 0:
-        smooth(total, width, smoothed)
-        pen += competition * (np.dot(total, smoothed) - square)
-    return pen
+    n = b - a
+    if n * n <= 4 * total.size:
+        h = 0.0
+        for i in range(a, b):
+            for j in range(i + 1, b):
+                lag = abs(t[i] - t[j])
+                if lag < width:
+                    h += value[i] * value[j] * (1.0 - lag / width)
+        return 2.0 * h
+    total[:] = 0.0
+    square = 0.0
+    for e in range(a, b):
+        total[t[e]] += value[e]
+        square += np.float64(value[e]) ** 2
+    return competition_of_totals(total, square, width, smoothed)
 
 
-@numba.njit(nogil=True, cache=True)
-def penalties(Hk, width, alpha, competition):
-    """``alpha * sum(H_n) + competition * h_n`` for every sample, float64 ``(N,)``."""
-    K, N, T = Hk.shape
-    pen = np.empty(N)
-    total, smoothed = np.empty(T), np.empty(T)
-    for n in range(N):
-        linear, square = _sample_totals(Hk, n, total)
-        pen[n] = sample_penalty(
-            total, linear, square, width, alpha, competition, smoothed
-        )
-    return pen
+@numba.njit(cache=True)
+def edge_field(t, value, a, b, lo, width, scale, around, smoothed, field, at):
+    """Add the competition field of a neighbour's events ``a:b`` near its edge.
+
+    Its events at steps ``lo..lo+m`` (``m``: the competition's reach) are
+    summed into the second half of ``around`` ``(2 m,)`` when ``lo`` is 0 (the
+    tile after) and into the first half otherwise (the tile before); smoothed,
+    they give the field at the tile's steps ``at..at+2m``.
+    """
+    m = around.size // 2
+    around[:] = 0.0
+    shift = m - lo if lo == 0 else -lo
+    for e in range(a, b):
+        if lo <= t[e] < lo + m:
+            around[t[e] + shift] += value[e]
+    smooth(around, width, smoothed)
+    for i in range(max(0, -at), min(2 * m, field.size - at)):
+        field[at + i] += scale * smoothed[i]

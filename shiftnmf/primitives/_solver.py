@@ -5,7 +5,9 @@ Minimises (eqs. 1-8 of the method)
 ``F(H, W) = 1/2 ||V - R||^2 + alpha * sum(H) + competition * h(H)``,  ``H >= 0``,
 
 where ``R`` convolves the codes with the unit-norm primitives and ``h`` is the
-local competition penalty of :mod:`shiftnmf.primitives._competition`. The data
+local competition penalty of :mod:`shiftnmf.primitives._competition`; the
+penalties are :class:`~shiftnmf.primitives._penalties.CodePenalty` objects,
+L1 and the competition by default. The data
 term may also weigh the residual of the pen path and of its end point
 (:mod:`shiftnmf.primitives._pen_term`); with both weights 0 it is eq. 1's.
 
@@ -41,12 +43,10 @@ from ._code_step import (
     Constraints,
     NewEvents,
     Now,
-    Penalty,
     Result,
     Search,
     code_step,
 )
-from ._competition import penalties, triangular_kernel
 from ._convolution import (
     SparseCodes,
     block_rows,
@@ -62,6 +62,7 @@ from ._convolution import (
     take_events,
 )
 from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_values
+from ._penalties import L1, Competition, combine, values
 from ._tiles import (
     field_term,
     fold,
@@ -82,11 +83,10 @@ _ARMIJO = 1e-4
 class Terms:
     """Hyper-parameters shared by all steps."""
 
-    alpha: float
-    competition: float
+    # The penalties on the codes (:class:`~._penalties.CodePenalty`).
+    penalties: tuple
     n_timesteps: int
     atom_length: int
-    width: float  # of the competition kernel
     workers: int | None  # threads over blocks of samples (None: 1, -1: all cores)
     # Weights of the pen path's and the end point's residual in the data term.
     path_weight: float = 0.0
@@ -97,16 +97,25 @@ class Terms:
         cls, n_timesteps, atom_length, alpha, competition, width, workers,
         path_weight=0.0, end_weight=0.0,
     ):  # fmt: skip
+        """The terms of the model: L1 of weight ``alpha`` and the competition
+        of weight ``competition`` and kernel ``width``."""
         return cls(
-            alpha=float(alpha),
-            competition=float(competition),
+            penalties=(L1(float(alpha)), Competition(float(competition), float(width))),
             n_timesteps=n_timesteps,
             atom_length=atom_length,
-            width=float(width),
             workers=workers,
             path_weight=float(path_weight),
             end_weight=float(end_weight),
         )
+
+    def weights(self, field=None):
+        """The penalties' :class:`~._penalties.Weights` (``field`` None: none)."""
+        return combine(self.penalties, field)
+
+    def debiased(self):
+        """The terms with the penalties that debiasing drops left out."""
+        kept = (penalty.debiased() for penalty in self.penalties)
+        return replace(self, penalties=tuple(p for p in kept if p is not None))
 
     @property
     def pen_space(self):
@@ -133,7 +142,7 @@ class State:
     # 1/2 ||E_n||^2, float64 (N,); None for tiles, whose F counts only their
     # cores (see _tiles.squared_error) and whose step computes its own.
     rec: np.ndarray | None
-    pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
+    pen: np.ndarray  # the penalties of each sample's codes, float64 (N,)
     # With tiles: each row's penalty of its own codes alone (pen adds their
     # competition with the neighbours' codes).
     own: np.ndarray | None = None
@@ -202,7 +211,7 @@ def evaluate(V, H, W, terms, tiles=None):
     events = find_events(H)
     E = residual(V, events, W)
     if tiles is None:
-        pen = penalties(H, terms.width, terms.alpha, terms.competition)
+        pen = values(H, terms.weights())
         return State(events, H.shape[0], E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
@@ -247,10 +256,8 @@ def codes_lipschitz(W, terms):
     per_frequency = np.linalg.svd(W_hat.transpose(2, 0, 1), compute_uv=False)
     bound = float(per_frequency.max()) ** 2
     bound *= curvature_factor(terms.path_weight, terms.end_weight, terms.n_timesteps)
-    if terms.competition > 0:
-        # The kernel is non-negative, so its largest gain is the sum of its taps.
-        gain = float(triangular_kernel(terms.width).sum())
-        bound += 2 * terms.competition * (W.shape[0] * gain + 1)
+    for penalty in terms.penalties:
+        bound += penalty.lipschitz(W.shape[0])
     return bound
 
 
@@ -282,7 +289,7 @@ def momentum_codes_step(
     it are held at zero: the projection is onto ``{H >= 0, H = 0 off it}``.
     Likewise the codes of sample ``n`` after ``last_start[n]`` stay zero (None:
     no limit). ``field`` ``(N, T)`` adds a penalty linear in each sample's
-    activity (see :class:`~shiftnmf.primitives._code_step.Penalty`; None: none),
+    activity (see :class:`~shiftnmf.primitives._penalties.Weights`; None: none),
     which ``state.pen`` must include.
 
     Returns the new state, momentum, step sizes, and masks of the samples that
@@ -307,10 +314,7 @@ def momentum_codes_step(
         else np.ascontiguousarray(support),
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
     )
-    penalty = Penalty(
-        terms.width, terms.alpha, terms.competition,
-        np.zeros((0, 0)) if field is None else field,
-    )  # fmt: skip
+    penalty = terms.weights(field)
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
     data_term = terms.data_term(V)
 
@@ -658,9 +662,10 @@ def _write_codes(H, rows, events):
 def debias(V, W, H, terms, *, max_iter, tol):
     """Refit the amplitudes of the events in ``H`` by non-negative least squares.
 
-    The events (non-zero entries) are kept and the penalties dropped, which
-    undoes the shrinkage of the amplitudes by the L1 and competition terms.
-    Starting from ``H`` the squared error can only go down.
+    The events (non-zero entries) are kept and the penalties dropped (all
+    that :meth:`Terms.debiased` leaves out), which undoes the shrinkage of the
+    amplitudes by the L1 and competition terms. Starting from ``H`` the
+    squared error can only go down.
     """
-    plain = replace(terms, alpha=0.0, competition=0.0)
+    plain = terms.debiased()
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]

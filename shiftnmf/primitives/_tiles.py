@@ -18,7 +18,7 @@ odd ones are held fixed, then the odd tiles. In its pass a tile is an
 ordinary sample of the solver: its data are the sample less the fixed
 neighbours' reconstruction, and its competition with their codes is a
 penalty linear in its own codes (the ``field`` of
-:class:`~shiftnmf.primitives._code_step.Penalty`). So every tile has its own
+:class:`~shiftnmf.primitives._penalties.Weights`). So every tile has its own
 step size, momentum and restarts, and ``F`` stays exactly the objective of
 the whole samples: where the tiles are cut changes the optimiser's path, not
 the problem.
@@ -30,8 +30,9 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ._competition import kernel_reach, sample_penalty, smooth
+from ._competition import edge_field, events_competition, kernel_reach
 from ._convolution import codes_major, find_events, residual
+from ._penalties import value_from_parts
 
 # A sample is tiled once it is longer than this many competition reaches (or
 # primitive lengths): shorter ones gain too little from it.
@@ -251,8 +252,8 @@ def squared_error(E, tiles):
 class RowPenalties:
     """The penalties of every row's codes (float64).
 
-    ``own`` is ``alpha sum(H_r) + competition h(H_r)``; ``field`` ``(n_rows,
-    T)`` the gradient of the competition with the neighbouring tiles' codes,
+    ``own`` is the penalty of the row's codes alone; ``field`` ``(n_rows, T)``
+    the gradient of the competition with the neighbouring tiles' codes,
     and ``cross`` its value ``sum_t field[r, t] sum_k H[r, k, t]``.
     """
 
@@ -274,54 +275,9 @@ def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
     own_pen, field, cross = np.zeros(n), np.zeros((n, T)), np.zeros(n)
     _row_penalties(
         (events.t, events.value, events.start), first, stop, tiles.before,
-        tiles.after, tiles.core, T, (terms.width, terms.alpha, terms.competition),
-        own, (own_pen, field, cross),
+        tiles.after, tiles.core, T, terms.weights(), own, (own_pen, field, cross),
     )  # fmt: skip
     return RowPenalties(own_pen if own else None, field, cross)
-
-
-@numba.njit(cache=True)
-def _edge_field(t, value, a, b, lo, width, scale, around, smoothed, field, at):
-    """Add the competition field of a neighbour's events ``a:b`` near its edge.
-
-    Its events at steps ``lo..lo+m`` (``m``: the competition's reach) are
-    summed into the second half of ``around`` ``(2 m,)`` when ``lo`` is 0 (the
-    tile after) and into the first half otherwise (the tile before); smoothed,
-    they give the field at the tile's steps ``at..at+2m``.
-    """
-    m = around.size // 2
-    around[:] = 0.0
-    shift = m - lo if lo == 0 else -lo
-    for e in range(a, b):
-        if lo <= t[e] < lo + m:
-            around[t[e] + shift] += value[e]
-    smooth(around, width, smoothed)
-    for i in range(max(0, -at), min(2 * m, field.size - at)):
-        field[at + i] += scale * smoothed[i]
-
-
-@numba.njit(cache=True)
-def _own_competition(t, value, a, b, width, total, smoothed):
-    """``h`` of the events ``a:b`` of one row (``total``, ``smoothed``: scratch).
-
-    ``h = sum_{i != j} v_i v_j z(t_i - t_j)``: over pairs of events where they
-    are few, by smoothing their total activity where they are many.
-    """
-    n = b - a
-    if n * n <= 4 * total.size:
-        h = 0.0
-        for i in range(a, b):
-            for j in range(i + 1, b):
-                lag = abs(t[i] - t[j])
-                if lag < width:
-                    h += value[i] * value[j] * (1.0 - lag / width)
-        return 2.0 * h
-    total[:] = 0.0
-    square = 0.0
-    for e in range(a, b):
-        total[t[e]] += value[e]
-        square += np.float64(value[e]) ** 2
-    return sample_penalty(total, 0.0, square, width, 0.0, 1.0, smoothed)
 
 
 @numba.njit(cache=True)
@@ -329,7 +285,7 @@ def _row_penalties(
     events, first, stop, before, after, core, T, weights, own_too, out
 ):  # fmt: skip
     t, value, start = events
-    width, alpha, competition = weights
+    width, coupling = weights.width, weights.coupling
     own, field, cross = out
     m = kernel_reach(width)
     total, smoothed = np.zeros(T), np.empty(T)
@@ -338,28 +294,29 @@ def _row_penalties(
         i = r - first
         a, b = start[r], start[r + 1]
         if own_too:
-            linear = 0.0
+            linear, square, h = 0.0, 0.0, 0.0
             for e in range(a, b):
                 linear += value[e]
-            own[i] = alpha * linear
-            if competition > 0:
-                own[i] += competition * _own_competition(
-                    t, value, a, b, width, total, smoothed
-                )
-        if competition == 0:
+                square += np.float64(value[e]) ** 2
+            if coupling > 0:
+                h = events_competition(t, value, a, b, width, total, smoothed)
+            own[i] = value_from_parts(weights, linear, h, square)
+        # Only the coupling reaches across tiles: the other penalties are
+        # sums over the codes.
+        if coupling == 0:
             continue
-        scale = 2 * competition
+        scale = 2 * coupling
         # The tile before reaches this one's steps -m..m from its last m
         # steps, the tile after its steps core-m..core+m from its first m.
         if before[r] >= 0:
             n = before[r]
-            _edge_field(
+            edge_field(
                 t, value, start[n], start[n + 1], core - m, width, scale, around,
                 around_smoothed, field[i], -m,
             )  # fmt: skip
         if after[r] >= 0:
             n = after[r]
-            _edge_field(
+            edge_field(
                 t, value, start[n], start[n + 1], 0, width, scale, around,
                 around_smoothed, field[i], core - m,
             )  # fmt: skip
