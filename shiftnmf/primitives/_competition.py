@@ -35,11 +35,17 @@ def kernel_reach(width):
     return max(0, int(math.ceil(width)) - 1)
 
 
+@numba.njit(nogil=True, cache=True)
+def kernel_at(lag, width):
+    """``z(lag)``: the triangular kernel of ``width`` at one lag."""
+    lag = abs(lag)
+    return 1.0 - lag / width if lag < width else 0.0
+
+
 def triangular_kernel(width):
     """Kernel values ``z(dt)`` for ``dt = -m, ..., m`` with ``m = kernel_reach``."""
     m = kernel_reach(width)
-    lags = np.arange(-m, m + 1)
-    return 1.0 - np.abs(lags) / width
+    return np.array([kernel_at(lag, width) for lag in range(-m, m + 1)])
 
 
 @numba.njit(nogil=True, cache=True)
@@ -100,11 +106,12 @@ def events_competition(t, value, a, b, width, total, smoothed):
     n = b - a
     if n * n <= 4 * total.size:
         h = 0.0
+        m = kernel_reach(width)
         for i in range(a, b):
             for j in range(i + 1, b):
-                lag = abs(t[i] - t[j])
-                if lag < width:
-                    h += value[i] * value[j] * (1.0 - lag / width)
+                lag = t[i] - t[j]
+                if abs(lag) <= m:
+                    h += value[i] * value[j] * kernel_at(lag, width)
         return 2.0 * h
     total[:] = 0.0
     square = 0.0

@@ -112,6 +112,11 @@ class Terms:
         """The penalties' :class:`~._penalties.Weights` (``field`` None: none)."""
         return combine(self.penalties, field)
 
+    @property
+    def reach(self):
+        """The largest lag at which the penalties couple two codes."""
+        return max((penalty.reach for penalty in self.penalties), default=0)
+
     def debiased(self):
         """The terms with the penalties that debiasing drops left out."""
         kept = (penalty.debiased() for penalty in self.penalties)

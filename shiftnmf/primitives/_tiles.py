@@ -275,19 +275,20 @@ def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
     own_pen, field, cross = np.zeros(n), np.zeros((n, T)), np.zeros(n)
     _row_penalties(
         (events.t, events.value, events.start), first, stop, tiles.before,
-        tiles.after, tiles.core, T, terms.weights(), own, (own_pen, field, cross),
+        tiles.after, tiles.core, T, terms.weights(), terms.reach, own,
+        (own_pen, field, cross),
     )  # fmt: skip
     return RowPenalties(own_pen if own else None, field, cross)
 
 
 @numba.njit(cache=True)
 def _row_penalties(
-    events, first, stop, before, after, core, T, weights, own_too, out
+    events, first, stop, before, after, core, T, weights, m, own_too, out
 ):  # fmt: skip
+    """``m``: the lags up to which the penalties couple codes."""
     t, value, start = events
     width, coupling = weights.width, weights.coupling
     own, field, cross = out
-    m = kernel_reach(width)
     total, smoothed = np.zeros(T), np.empty(T)
     around, around_smoothed = np.empty(2 * m), np.empty(2 * m)
     for r in range(first, stop):
