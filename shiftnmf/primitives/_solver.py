@@ -267,12 +267,15 @@ def codes_lipschitz(W, terms):
 
 
 def _joined_events(found):
-    """The :class:`SparseCodes` of all samples from the blocks' ``(k, t, value,
-    count)``."""
-    counts = np.concatenate([count for *_, count in found])
+    """The :class:`SparseCodes` of all samples from the blocks' events
+    (:class:`~shiftnmf.primitives._code_step.NewEvents`)."""
+    counts = np.concatenate([part.count for part in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
-    k, t, value = (np.concatenate([part[i] for part in found]) for i in range(3))
+    k, t, value = (
+        np.concatenate([getattr(part, name) for part in found])
+        for name in ("k", "t", "value")
+    )
     return SparseCodes(k, t, value, start)
 
 
@@ -345,7 +348,10 @@ def momentum_codes_step(
             penalty, data_term, constraints, step, search, result, events,
         )  # fmt: skip
         used = int(events.count.sum())
-        found[index] = (*(part[:used].copy() for part in events[:3]), events.count)
+        found[index] = NewEvents(
+            events.k[:used].copy(), events.t[:used].copy(),
+            events.value[:used].copy(), events.count,
+        )  # fmt: skip
 
     _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
     new = State(_joined_events(found), K, E_new, rec_new, pen_new)
