@@ -132,6 +132,7 @@ def test_competition_reach_is_where_two_codes_stop_competing(width):
         Hk[0, 0, 50], Hk[1, 0, 50 + lag] = 1.0, 1.0
         assert (values(Hk, weights)[0] > 0) == competes
     assert L1(1.0).reach == 0 and SquaredL2(1.0).reach == 0
+    assert _solver.Terms.build(300, 16, 0.1, 0.0, width, None).reach == reach
 
 
 def test_debias_drops_every_penalty_of_the_model():

@@ -59,62 +59,22 @@ class Constraints(NamedTuple):
     last_start: np.ndarray
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
-def _half_square(E):
-    """``1/2 ||E||^2`` of a ``(D, T)`` array, summed in float64."""
-    total = 0.0
-    for d in range(E.shape[0]):
-        for t in range(E.shape[1]):
-            total += np.float64(E[d, t]) ** 2
-    return 0.5 * total
-
-
-# Screening keeps a margin for the rounding of the gradient and of the
-# primitives' unit norm, far above either in float32 and float64.
-_SCREEN_MARGIN = 1e-4
-
-
-@numba.njit(nogil=True, cache=True)
-def screen(E_Y, threshold, atom_length, column):
-    """The steps of one sample whose gradient is needed, numbered in ``column``.
-
-    ``E_Y`` ``(D, T)`` is the sample's residual at ``Y`` and ``threshold``
-    ``(T,)`` the penalties' gradient at a zero code. ``column[t]`` becomes the
-    index of step ``t`` among the kept ones, or -1 where the window norm
-    ``||E_Y[:, t:t+L]||`` is below the threshold. Returns the number kept.
-    """
-    D, T = E_Y.shape
-    energy = 0.0  # ||E_Y[:, t:t+L]||^2, slid along t
-    for t in range(min(T, atom_length)):
-        for d in range(D):
-            energy += np.float64(E_Y[d, t]) ** 2
-    count = 0
-    for t in range(T):
-        if np.sqrt(max(energy, 0.0)) * (1 + _SCREEN_MARGIN) >= threshold[t]:
-            column[t] = count
-            count += 1
-        else:
-            column[t] = -1
-        for d in range(D):
-            energy -= np.float64(E_Y[d, t]) ** 2
-            if t + atom_length < T:
-                energy += np.float64(E_Y[d, t + atom_length]) ** 2
-    return count
-
-
 class Scratch(NamedTuple):
     """Working arrays of one block, reused sample after sample."""
 
-    ks: np.ndarray  # (K T,) the candidates' primitive,
-    ts: np.ndarray  # step,
-    ys: np.ndarray  # value at Y,
-    gs: np.ndarray  # gradient (float64)
-    hs: np.ndarray  # and value at the trial
+    # (K T,) each candidate's primitive, step, value at Y, gradient (float64)
+    # and value at the trial.
+    ks: np.ndarray
+    ts: np.ndarray
+    ys: np.ndarray
+    gs: np.ndarray
+    hs: np.ndarray
     Y: np.ndarray  # (K, T) the extrapolated codes
     Y_prev: np.ndarray  # (K, T) the previous codes
     flag: np.ndarray  # (K, T) entries of the union of H's and H_prev's events
-    uk: np.ndarray  # (K T,) the union's primitives
-    ut: np.ndarray  # and steps
+    # (K T,) the primitive and step of each entry of the union.
+    uk: np.ndarray
+    ut: np.ndarray
     total: np.ndarray  # (T,) sum over primitives of the codes (float64)
     smoothed: np.ndarray  # (T,) the competition kernel applied to ``total``
     threshold: np.ndarray  # (T,) the penalties' gradient at a zero code
@@ -173,6 +133,49 @@ class NewEvents(NamedTuple):
     t: np.ndarray
     value: np.ndarray
     count: np.ndarray
+
+
+@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+def _half_square(E):
+    """``1/2 ||E||^2`` of a ``(D, T)`` array, summed in float64."""
+    total = 0.0
+    for d in range(E.shape[0]):
+        for t in range(E.shape[1]):
+            total += np.float64(E[d, t]) ** 2
+    return 0.5 * total
+
+
+# Screening keeps a margin for the rounding of the gradient and of the
+# primitives' unit norm, far above either in float32 and float64.
+_SCREEN_MARGIN = 1e-4
+
+
+@numba.njit(nogil=True, cache=True)
+def screen(E_Y, threshold, atom_length, column):
+    """The steps of one sample whose gradient is needed, numbered in ``column``.
+
+    ``E_Y`` ``(D, T)`` is the sample's residual at ``Y`` and ``threshold``
+    ``(T,)`` the penalties' gradient at a zero code. ``column[t]`` becomes the
+    index of step ``t`` among the kept ones, or -1 where the window norm
+    ``||E_Y[:, t:t+L]||`` is below the threshold. Returns the number kept.
+    """
+    D, T = E_Y.shape
+    energy = 0.0  # ||E_Y[:, t:t+L]||^2, slid along t
+    for t in range(min(T, atom_length)):
+        for d in range(D):
+            energy += np.float64(E_Y[d, t]) ** 2
+    count = 0
+    for t in range(T):
+        if np.sqrt(max(energy, 0.0)) * (1 + _SCREEN_MARGIN) >= threshold[t]:
+            column[t] = count
+            count += 1
+        else:
+            column[t] = -1
+        for d in range(D):
+            energy -= np.float64(E_Y[d, t]) ** 2
+            if t + atom_length < T:
+                energy += np.float64(E_Y[d, t + atom_length]) ** 2
+    return count
 
 
 @numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)

@@ -272,10 +272,9 @@ def _joined_events(found):
     counts = np.concatenate([part.count for part in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
-    k, t, value = (
-        np.concatenate([getattr(part, name) for part in found])
-        for name in ("k", "t", "value")
-    )
+    k = np.concatenate([part.k for part in found])
+    t = np.concatenate([part.t for part in found])
+    value = np.concatenate([part.value for part in found])
     return SparseCodes(k, t, value, start)
 
 
