@@ -5,7 +5,9 @@ Minimises (eqs. 1-8 of the method)
 ``F(H, W) = 1/2 ||V - R||^2 + alpha * sum(H) + competition * h(H)``,  ``H >= 0``,
 
 where ``R`` convolves the codes with the unit-norm primitives and ``h`` is the
-local competition penalty of :mod:`shiftnmf.primitives._competition`. The data
+local competition penalty of :mod:`shiftnmf.primitives._competition`; the
+penalties are :class:`~shiftnmf.primitives._penalties.CodePenalty` objects,
+L1 and the competition by default. The data
 term may also weigh the residual of the pen path and of its end point
 (:mod:`shiftnmf.primitives._pen_term`); with both weights 0 it is eq. 1's.
 
@@ -36,8 +38,15 @@ from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
 from .._validation import data_lengths
-from ._code_step import Constraints, Penalty, Search, code_step
-from ._competition import penalties, triangular_kernel
+from ._code_step import (
+    Before,
+    Constraints,
+    NewEvents,
+    Now,
+    Result,
+    Search,
+    code_step,
+)
 from ._convolution import (
     SparseCodes,
     block_rows,
@@ -53,6 +62,7 @@ from ._convolution import (
     take_events,
 )
 from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_values
+from ._penalties import L1, Competition, combine, values
 from ._tiles import (
     field_term,
     fold,
@@ -73,11 +83,10 @@ _ARMIJO = 1e-4
 class Terms:
     """Hyper-parameters shared by all steps."""
 
-    alpha: float
-    competition: float
+    # The penalties on the codes (:class:`~._penalties.CodePenalty`).
+    penalties: tuple
     n_timesteps: int
     atom_length: int
-    width: float  # of the competition kernel
     workers: int | None  # threads over blocks of samples (None: 1, -1: all cores)
     # Weights of the pen path's and the end point's residual in the data term.
     path_weight: float = 0.0
@@ -88,16 +97,30 @@ class Terms:
         cls, n_timesteps, atom_length, alpha, competition, width, workers,
         path_weight=0.0, end_weight=0.0,
     ):  # fmt: skip
+        """The terms of the model: L1 of weight ``alpha`` and the competition
+        of weight ``competition`` and kernel ``width``."""
         return cls(
-            alpha=float(alpha),
-            competition=float(competition),
+            penalties=(L1(float(alpha)), Competition(float(competition), float(width))),
             n_timesteps=n_timesteps,
             atom_length=atom_length,
-            width=float(width),
             workers=workers,
             path_weight=float(path_weight),
             end_weight=float(end_weight),
         )
+
+    def weights(self, field=None):
+        """The penalties' :class:`~._penalties.Weights` (``field`` None: none)."""
+        return combine(self.penalties, field)
+
+    @property
+    def reach(self):
+        """The largest lag at which the penalties couple two codes."""
+        return max((penalty.reach for penalty in self.penalties), default=0)
+
+    def debiased(self):
+        """The terms with the penalties that debiasing drops left out."""
+        kept = (penalty.debiased() for penalty in self.penalties)
+        return replace(self, penalties=tuple(p for p in kept if p is not None))
 
     @property
     def pen_space(self):
@@ -124,7 +147,7 @@ class State:
     # 1/2 ||E_n||^2, float64 (N,); None for tiles, whose F counts only their
     # cores (see _tiles.squared_error) and whose step computes its own.
     rec: np.ndarray | None
-    pen: np.ndarray  # alpha sum(H_n) + competition h_n, float64 (N,)
+    pen: np.ndarray  # the penalties of each sample's codes, float64 (N,)
     # With tiles: each row's penalty of its own codes alone (pen adds their
     # competition with the neighbours' codes).
     own: np.ndarray | None = None
@@ -193,7 +216,7 @@ def evaluate(V, H, W, terms, tiles=None):
     events = find_events(H)
     E = residual(V, events, W)
     if tiles is None:
-        pen = penalties(H, terms.width, terms.alpha, terms.competition)
+        pen = values(H, terms.weights())
         return State(events, H.shape[0], E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
@@ -238,20 +261,20 @@ def codes_lipschitz(W, terms):
     per_frequency = np.linalg.svd(W_hat.transpose(2, 0, 1), compute_uv=False)
     bound = float(per_frequency.max()) ** 2
     bound *= curvature_factor(terms.path_weight, terms.end_weight, terms.n_timesteps)
-    if terms.competition > 0:
-        # The kernel is non-negative, so its largest gain is the sum of its taps.
-        gain = float(triangular_kernel(terms.width).sum())
-        bound += 2 * terms.competition * (W.shape[0] * gain + 1)
+    for penalty in terms.penalties:
+        bound += penalty.lipschitz(W.shape[0])
     return bound
 
 
 def _joined_events(found):
-    """The :class:`SparseCodes` of all samples from the blocks' ``(k, t, value,
-    count)``."""
-    counts = np.concatenate([count for *_, count in found])
+    """The :class:`SparseCodes` of all samples from the blocks' events
+    (:class:`~shiftnmf.primitives._code_step.NewEvents`)."""
+    counts = np.concatenate([part.count for part in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
-    k, t, value = (np.concatenate([part[i] for part in found]) for i in range(3))
+    k = np.concatenate([part.k for part in found])
+    t = np.concatenate([part.t for part in found])
+    value = np.concatenate([part.value for part in found])
     return SparseCodes(k, t, value, start)
 
 
@@ -273,7 +296,7 @@ def momentum_codes_step(
     it are held at zero: the projection is onto ``{H >= 0, H = 0 off it}``.
     Likewise the codes of sample ``n`` after ``last_start[n]`` stay zero (None:
     no limit). ``field`` ``(N, T)`` adds a penalty linear in each sample's
-    activity (see :class:`~shiftnmf.primitives._code_step.Penalty`; None: none),
+    activity (see :class:`~shiftnmf.primitives._penalties.Weights`; None: none),
     which ``state.pen`` must include.
 
     Returns the new state, momentum, step sizes, and masks of the samples that
@@ -298,36 +321,36 @@ def momentum_codes_step(
         else np.ascontiguousarray(support),
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
     )
-    penalty = Penalty(
-        terms.width, terms.alpha, terms.competition,
-        np.zeros((0, 0)) if field is None else field,
-    )  # fmt: skip
+    penalty = terms.weights(field)
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
     data_term = terms.data_term(V)
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
     now, before = state.events, previous.events
+    current = Now(state.E, state.rec, state.pen, now.k, now.t, now.value, now.start)
+    past = Before(previous.E, before.k, before.t, before.value, before.start)
+    result = Result(E_new, rec_new, pen_new, moved, restart)
     rows = blocks(N, block_rows(W.shape[1], terms.atom_length, T, V.itemsize))
     found = [None] * len(rows)
 
     def step_rows(index):
         block = rows[index]
         b = block.stop - block.start
-        events = (  # room for every code of the block
+        events = NewEvents(  # room for every code of the block
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, np.int32),
             np.empty(b * K * T, dtype),
             np.empty(b, np.int64),
         )
         code_step(
-            V, (state.E, state.rec, state.pen, now.k, now.t, now.value, now.start),
-            (previous.E, before.k, before.t, before.value, before.start),
-            (block.start, block.stop), beta, (W, W_cols), penalty, data_term,
-            constraints, step, search, (E_new, rec_new, pen_new, moved, restart),
-            events,
+            V, current, past, (block.start, block.stop), beta, (W, W_cols),
+            penalty, data_term, constraints, step, search, result, events,
         )  # fmt: skip
-        used = int(events[3].sum())
-        found[index] = (*(part[:used].copy() for part in events[:3]), events[3])
+        used = int(events.count.sum())
+        found[index] = NewEvents(
+            events.k[:used].copy(), events.t[:used].copy(),
+            events.value[:used].copy(), events.count,
+        )  # fmt: skip
 
     _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
     new = State(_joined_events(found), K, E_new, rec_new, pen_new)
@@ -649,9 +672,10 @@ def _write_codes(H, rows, events):
 def debias(V, W, H, terms, *, max_iter, tol):
     """Refit the amplitudes of the events in ``H`` by non-negative least squares.
 
-    The events (non-zero entries) are kept and the penalties dropped, which
-    undoes the shrinkage of the amplitudes by the L1 and competition terms.
-    Starting from ``H`` the squared error can only go down.
+    The events (non-zero entries) are kept and the penalties dropped (all
+    that :meth:`Terms.debiased` leaves out), which undoes the shrinkage of the
+    amplitudes by the L1 and competition terms. Starting from ``H`` the
+    squared error can only go down.
     """
-    plain = replace(terms, alpha=0.0, competition=0.0)
+    plain = terms.debiased()
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]
