@@ -78,9 +78,9 @@ def test_fitted_attributes(jittered, fitted):
 
 
 def test_aligned_matrices_are_those_of_the_fitted_warps(jittered, fitted):
-    spikes = alignment.spike_trains(jittered.data)
+    events = alignment.event_times(jittered.data)
     aligned = alignment.warp_codes(
-        spikes, fitted.offsets_, fitted.stretches_, np.float64
+        events, fitted.offsets_, fitted.stretches_, np.float64
     )
     intensity, scaling, _ = _class_statistics.class_event_statistics(
         aligned, jittered.class_index, 3
@@ -104,7 +104,7 @@ def test_transform_of_training_data_reproduces_fitted_warps(jittered, fitted):
     intensity, _, _ = _class_statistics.class_event_statistics(
         aligned, jittered.class_index, 3
     )
-    # The fit converged, so re-aligning moves at most a few spikes by a step.
+    # The fit converged, so re-aligning moves at most a few events by a step.
     assert np.abs(intensity - fitted.aligned_intensity_).sum() < 0.1 * 3 * 4
 
 
@@ -121,14 +121,14 @@ def test_transform_moves_whole_spikes(jittered, fitted):
 def test_colliding_spikes_add_up_and_outside_ones_go_to_the_end():
     H = np.zeros((1, 1, 10))
     H[0, 0, [3, 4, 8]] = [1.0, 2.0, 4.0]
-    spikes = alignment.spike_trains(H)
-    # Around the centre 5, stretch 0.1 sends the spikes to 4.8, 4.9 and 5.3.
-    squeezed = alignment.warp_codes(spikes, np.zeros(1), np.full(1, 0.1), float)
+    events = alignment.event_times(H)
+    # Around the centre 5, stretch 0.1 sends the events to 4.8, 4.9 and 5.3.
+    squeezed = alignment.warp_codes(events, np.zeros(1), np.full(1, 0.1), float)
     assert_array_equal(squeezed[0, 0], [0, 0, 0, 0, 0, 7.0, 0, 0, 0, 0])
     # Shifted by 6 to 9, 10 and 14: the last two land on the end, nothing is lost.
-    pushed = alignment.warp_codes(spikes, np.full(1, 6.0), np.ones(1), float)
+    pushed = alignment.warp_codes(events, np.full(1, 6.0), np.ones(1), float)
     assert_array_equal(pushed[0, 0], [0, 0, 0, 0, 0, 0, 0, 0, 0, 7.0])
-    pulled = alignment.warp_codes(spikes, np.full(1, -4.0), np.ones(1), float)
+    pulled = alignment.warp_codes(events, np.full(1, -4.0), np.ones(1), float)
     assert_array_equal(pulled[0, 0], [3.0, 0, 0, 0, 4.0, 0, 0, 0, 0, 0])
 
 
@@ -289,20 +289,20 @@ def test_correlation_gradient_matches_finite_differences():
     rng = np.random.default_rng(0)
     templates = alignment.smooth_templates(rng.random((2, 3, 30)), 1.5)
     H = (rng.random((4, 3, 30)) < 0.1) * rng.random((4, 3, 30))
-    spikes = alignment.spike_trains(H)
+    events = alignment.event_times(H)
     template_index = np.array([0, 1, 1, 0])
-    position = spikes.center + rng.uniform(-2, 2, 4)
-    scale = spikes.spread * rng.uniform(0.9, 1.1, 4)
+    position = events.center + rng.uniform(-2, 2, 4)
+    scale = events.spread * rng.uniform(0.9, 1.1, 4)
     _, gradient = alignment.correlation(
-        spikes, templates, template_index, position, scale
+        events, templates, template_index, position, scale
     )
     eps = 1e-6
     for j, (dp, ds) in enumerate([(eps, 0.0), (0.0, eps)]):
         up, _ = alignment.correlation(
-            spikes, templates, template_index, position + dp, scale + ds
+            events, templates, template_index, position + dp, scale + ds
         )
         down, _ = alignment.correlation(
-            spikes, templates, template_index, position - dp, scale - ds
+            events, templates, template_index, position - dp, scale - ds
         )
         assert_allclose(gradient[:, j], (up - down) / (2 * eps), rtol=1e-5)
 
@@ -316,9 +316,9 @@ def test_optimizer_recovers_a_planted_warp():
     sample_times = centre + 2.0 + (times - centre) / 1.1
     H = np.zeros((1, 1, 40))
     H[0, 0, np.floor(sample_times + 0.5).astype(int)] = 1.0
-    spikes = alignment.spike_trains(H)
+    events = alignment.event_times(H)
     offsets, stretches, score = alignment.optimize_warps(
-        spikes,
+        events,
         alignment.smooth_templates(template, 1.0),
         np.zeros(1, dtype=int),
         offset_bounds=(-5.0, 5.0),
@@ -328,7 +328,7 @@ def test_optimizer_recovers_a_planted_warp():
         max_iter=100,
         tol=1e-3,
     )
-    aligned = alignment.warp_codes(spikes, offsets, stretches, float)
+    aligned = alignment.warp_codes(events, offsets, stretches, float)
     assert_array_equal(np.flatnonzero(aligned), times.astype(int))
     assert stretches[0] == pytest.approx(1.1, abs=0.05)
 
@@ -336,10 +336,10 @@ def test_optimizer_recovers_a_planted_warp():
 def test_grid_search_prefers_the_mildest_warp():
     grid = alignment.warp_grid((-2.0, 4.0), (0.9, 1.2), (4, 3))
     assert_array_equal(grid[0], [0.0, 1.0])
-    # A sample with no spikes scores 0 everywhere and keeps the identity.
-    spikes = alignment.spike_trains(np.zeros((1, 1, 10)))
+    # A sample with no events scores 0 everywhere and keeps the identity.
+    events = alignment.event_times(np.zeros((1, 1, 10)))
     offsets, stretches, score = alignment.optimize_warps(
-        spikes,
+        events,
         np.ones((1, 1, 10)),
         np.zeros(1, dtype=int),
         offset_bounds=(-2.0, 4.0),
@@ -355,10 +355,10 @@ def test_grid_search_prefers_the_mildest_warp():
 def test_normalised_warps_average_to_the_identity():
     rng = np.random.default_rng(1)
     H = (rng.random((6, 2, 30)) < 0.2).astype(float)
-    spikes = alignment.spike_trains(H)
+    events = alignment.event_times(H)
     class_index = np.array([0, 0, 0, 1, 1, 1])
     offsets, stretches = alignment.normalize_warps(
-        spikes,
+        events,
         rng.uniform(-1, 3, 6),
         rng.uniform(0.9, 1.2, 6),
         class_index,
@@ -366,7 +366,7 @@ def test_normalised_warps_average_to_the_identity():
         (-10.0, 10.0),
         (0.5, 2.0),
     )
-    intercept = spikes.center + offsets - stretches * spikes.center
+    intercept = events.center + offsets - stretches * events.center
     for c in range(2):
         assert intercept[class_index == c].mean() == pytest.approx(0.0, abs=1e-12)
         assert np.log(stretches[class_index == c]).mean() == pytest.approx(
@@ -375,7 +375,7 @@ def test_normalised_warps_average_to_the_identity():
 
 
 def test_warps_are_kept_as_found_without_normalisation(jittered):
-    spikes = alignment.spike_trains(jittered.data)
+    events = alignment.event_times(jittered.data)
     raw = ActivityAligner(max_iter=1, normalize_warps=False).fit(
         jittered.data, jittered.target
     )
@@ -385,7 +385,7 @@ def test_warps_are_kept_as_found_without_normalisation(jittered):
         jittered.data, jittered.class_index, 3
     )
     offsets, stretches, _ = alignment.optimize_warps(
-        spikes,
+        events,
         alignment.smooth_templates(intensity, 1.0),
         jittered.class_index,
         offset_bounds=(-10.0, 10.0),

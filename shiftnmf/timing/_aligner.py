@@ -58,14 +58,14 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
 
         \tau = c_n + d_n + b_n (t - c_n),
 
-    with :math:`c_n` its mean spike time, offset :math:`d_n` and stretch
+    with :math:`c_n` its mean event time, offset :math:`d_n` and stretch
     :math:`b_n`, chosen to maximise the normalised cross-correlation of the
-    warped spike train with the class template,
+    warped event train with the class template,
 
     .. math::
 
         \rho_n(d, b) = \frac{\sum_s \tilde I_{k_s}(\tau_s)}
-                            {\sqrt{n_{spikes}}\; \lVert \tilde I \rVert_F},
+                            {\sqrt{n_{events}}\; \lVert \tilde I \rVert_F},
 
     where :math:`\tilde I` is the intensity matrix smoothed by a Gaussian of
     width ``template_smoothing`` and linearly interpolated between time steps.
@@ -74,13 +74,13 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
     The warps of each class are then normalised so that their mean is the
     identity (the aligned frame is the class's average time frame), the aligned
     matrices :math:`\hat I, \hat S` are recomputed from the aligned codes, and
-    the two steps alternate until the aligned spike times settle.
+    the two steps alternate until the aligned event times settle.
 
-    A warped spike is moved, whole, to the grid point nearest its aligned time;
-    amplitudes landing on the same point add up, and spikes warped outside the
+    A warped event is moved, whole, to the grid point nearest its aligned time;
+    amplitudes landing on the same point add up, and events warped outside the
     time axis are put on its nearest end, so the total amplitude of every
     primitive is kept: letters start with a primitive at or near ``t = 0``, and
-    dropping the spikes of samples aligned a few steps earlier than their
+    dropping the events of samples aligned a few steps earlier than their
     recording would take the first stroke from many of them.
 
     Parameters
@@ -103,7 +103,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         In time steps. A sample's gradient ascent stops when its step falls
         below ``warp_tol``.
     tol : float, default=0.05
-        In time steps. :meth:`fit` stops when the aligned spike times moved by
+        In time steps. :meth:`fit` stops when the aligned event times moved by
         at most ``tol`` on average in one iteration.
     template_smoothing : float, default=1.0
         Standard deviation, in time steps, of the Gaussian smoothing of the
@@ -282,7 +282,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         if not converged and self.tol > 0 and self.max_iter > 1:
             warnings.warn(
                 f"Maximum number of iterations {self.max_iter} reached before the "
-                "aligned spike times settled. Increase max_iter or tol.",
+                "aligned event times settled. Increase max_iter or tol.",
                 ConvergenceWarning,
                 stacklevel=stacklevel,
             )
@@ -335,11 +335,11 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         Returns
         -------
         H_aligned : ndarray of the same shape and dtype as H
-            Every spike moved to the grid point nearest its aligned time.
+            Every event moved to the grid point nearest its aligned time.
         """
         check_is_fitted(self)
         H3, y = validate_activations(self, H, reset=False, y=y)
-        spikes = _warping.spike_trains(H3)
+        events = _warping.event_times(H3)
         settings = self._optimizer_settings()
         if y is None:
             best = np.full(H3.shape[0], -np.inf)
@@ -347,7 +347,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             stretches = np.ones(H3.shape[0])
             for c in range(len(self.classes_)):
                 class_offsets, class_stretches, score = _warping.optimize_warps(
-                    spikes,
+                    events,
                     self._templates,
                     np.full(H3.shape[0], c),
                     **settings,
@@ -358,12 +358,12 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
                 stretches[better] = class_stretches[better]
         else:
             offsets, stretches, _ = _warping.optimize_warps(
-                spikes,
+                events,
                 self._templates,
                 _class_statistics.encode_labels(self.classes_, y),
                 **settings,
             )
-        aligned = _warping.warp_codes(spikes, offsets, stretches, H3.dtype)
+        aligned = _warping.warp_codes(events, offsets, stretches, H3.dtype)
         return _as_input_layout(aligned, H)
 
     def inverse_transform(self, H):

@@ -1,7 +1,7 @@
-"""Numerical kernels of the activity alignment: spike trains, warps, optimiser.
+"""Numerical kernels of the activity alignment: event times, warps, optimizer.
 
 Activations ``H`` are ``(n_samples, n_components, n_timesteps)``; their non-zero
-entries are the events ("spikes"). Everything here works on plain arrays and
+entries are its events. Everything here works on plain arrays and
 knows nothing of estimators.
 
 A sample's warp maps its time ``t`` to aligned (template) time
@@ -10,17 +10,17 @@ A sample's warp maps its time ``t`` to aligned (template) time
 
     \\tau = c_n + d_n + b_n (t - c_n),
 
-where :math:`c_n` is the sample's mean spike time, :math:`d_n` the offset (how
-far the spike centroid moves) and :math:`b_n` the stretch (``b > 1`` spreads the
-spikes out, i.e. undoes a faster execution). Pivoting at the centroid keeps
+where :math:`c_n` is the sample's mean event time, :math:`d_n` the offset (how
+far the event centroid moves) and :math:`b_n` the stretch (``b > 1`` spreads the
+events out, i.e. undoes a faster execution). Pivoting at the centroid keeps
 offset and stretch nearly uncorrelated in the objective, so box bounds on both
 are meaningful and the gradient ascent is well conditioned. Internally the
 optimiser uses :math:`m_n = c_n + d_n` and :math:`\\beta_n = b_n r_n` with
 :math:`r_n = \\max(\\mathrm{std}(t), 1)`, so that both gradient coordinates are
 in time steps.
 
-Per-sample sums use ``np.bincount`` over the spike list, which adds each
-sample's spikes in the same order whatever else is in the batch: results do not
+Per-sample sums use ``np.bincount`` over the event list, which adds each
+sample's events in the same order whatever else is in the batch: results do not
 depend on which other samples are aligned together.
 """
 
@@ -32,7 +32,7 @@ from scipy.ndimage import gaussian_filter1d
 from .._class_statistics import class_event_statistics
 
 
-class SpikeTrains(NamedTuple):
+class EventTimes(NamedTuple):
     """The events of a batch of activations, flattened in C order."""
 
     sample: np.ndarray
@@ -46,16 +46,16 @@ class SpikeTrains(NamedTuple):
     shape: tuple
 
 
-def spike_trains(H):
+def event_times(H):
     """Collect the events of ``H`` (n_samples, n_components, n_timesteps).
 
     Returns
     -------
-    spikes : SpikeTrains
-        Per spike: ``sample``, ``component``, ``time`` (float), ``amplitude``
+    events : EventTimes
+        Per event: ``sample``, ``component``, ``time`` (float), ``amplitude``
         and ``standardized_time`` :math:`(t - c_n) / r_n`; per sample:
         ``center`` :math:`c_n` (the middle of the time axis for a sample
-        without spikes), ``spread`` :math:`r_n` and ``count``.
+        without events), ``spread`` :math:`r_n` and ``count``.
     """
     n_samples, _, n_timesteps = H.shape
     sample, component, time_index = np.nonzero(H)
@@ -74,7 +74,7 @@ def spike_trains(H):
         where=count > 0,
     )
     spread = np.maximum(np.sqrt(variance), 1.0)
-    return SpikeTrains(
+    return EventTimes(
         sample=sample,
         component=component,
         time=time,
@@ -90,7 +90,7 @@ def spike_trains(H):
 def smooth_templates(intensity, sigma):
     """Gaussian-smooth intensity matrices along time (``sigma`` in steps).
 
-    The optimiser climbs these: without smoothing a spike a few steps away from
+    The optimiser climbs these: without smoothing a event a few steps away from
     a sharp peak feels no gradient at all.
     """
     if sigma == 0:
@@ -100,17 +100,17 @@ def smooth_templates(intensity, sigma):
     )
 
 
-def warp_times(spikes, offsets, stretches):
-    """Aligned time of every spike, :math:`c_n + d_n + b_n (t - c_n)`."""
-    s = spikes.sample
-    center = spikes.center[s]
-    return center + offsets[s] + stretches[s] * (spikes.time - center)
+def warp_times(events, offsets, stretches):
+    """Aligned time of every event, :math:`c_n + d_n + b_n (t - c_n)`."""
+    s = events.sample
+    center = events.center[s]
+    return center + offsets[s] + stretches[s] * (events.time - center)
 
 
-def warp_codes(spikes, offsets, stretches, dtype):
-    """Move every spike to the grid point nearest its aligned time.
+def warp_codes(events, offsets, stretches, dtype):
+    """Move every event to the grid point nearest its aligned time.
 
-    Amplitudes landing on the same grid point are summed. Spikes that land
+    Amplitudes landing on the same grid point are summed. Events that land
     outside ``[0, n_timesteps)`` are put on the nearest end: letters start with
     a primitive at or near ``t = 0``, and a sample aligned a few steps earlier
     than its recording would otherwise lose its first stroke. The total
@@ -118,27 +118,27 @@ def warp_codes(spikes, offsets, stretches, dtype):
 
     Returns
     -------
-    aligned : ndarray of shape ``spikes.shape`` and the given dtype
+    aligned : ndarray of shape ``events.shape`` and the given dtype
     """
-    aligned = np.zeros(spikes.shape, dtype=dtype)
-    grid = np.floor(warp_times(spikes, offsets, stretches) + 0.5)
-    grid = np.clip(grid, 0, spikes.shape[2] - 1).astype(np.intp)
-    np.add.at(aligned, (spikes.sample, spikes.component, grid), spikes.amplitude)
+    aligned = np.zeros(events.shape, dtype=dtype)
+    grid = np.floor(warp_times(events, offsets, stretches) + 0.5)
+    grid = np.clip(grid, 0, events.shape[2] - 1).astype(np.intp)
+    np.add.at(aligned, (events.sample, events.component, grid), events.amplitude)
     return aligned
 
 
-def correlation(spikes, templates, template_index, position, scale):
+def correlation(events, templates, template_index, position, scale):
     """Normalised cross-correlation of each sample with its template, and gradient.
 
-    The warped binary spike train of sample ``n`` is a sum of unit impulses at
+    The warped binary event train of sample ``n`` is a sum of unit impulses at
     :math:`\\tau_s = m_n + \\beta_n z_s`; its cross-correlation with the linearly
     interpolated template :math:`\\tilde I` is :math:`\\sum_s \\tilde I_{k_s}(\\tau_s)`,
-    divided by :math:`\\sqrt{n_{spikes}}\\,\\lVert \\tilde I \\rVert_F` so that scores
+    divided by :math:`\\sqrt{n_{events}}\\,\\lVert \\tilde I \\rVert_F` so that scores
     of different classes are comparable. The template is 0 outside its time axis.
 
     Parameters
     ----------
-    spikes : SpikeTrains
+    events : EventTimes
     templates : ndarray of shape (n_templates, n_components, n_timesteps)
     template_index : ndarray of int of shape (n_samples,)
         Template each sample is compared with.
@@ -153,18 +153,18 @@ def correlation(spikes, templates, template_index, position, scale):
         derivatives where the interpolant has a kink).
     """
     n_templates, n_components, n_timesteps = templates.shape
-    n_samples = spikes.shape[0]
+    n_samples = events.shape[0]
     padded = np.zeros((n_templates, n_components, n_timesteps + 2))
     padded[:, :, 1:-1] = templates
     padded = padded.reshape(-1)
 
-    s = spikes.sample
-    z = spikes.standardized_time
+    s = events.sample
+    z = events.standardized_time
     tau = position[s] + scale[s] * z
     clipped = np.clip(tau, -1.0, n_timesteps)
     left = np.minimum(np.floor(clipped).astype(np.intp), n_timesteps - 1)
     frac = clipped - left
-    row = (template_index[s] * n_components + spikes.component) * (n_timesteps + 2)
+    row = (template_index[s] * n_components + events.component) * (n_timesteps + 2)
     low = padded[row + left + 1]
     high = padded[row + left + 2]
     slope = high - low
@@ -172,7 +172,7 @@ def correlation(spikes, templates, template_index, position, scale):
     slope[(tau < -1.0) | (tau >= n_timesteps)] = 0.0
 
     norms = np.sqrt(np.einsum("ckt,ckt->c", templates, templates))
-    denominator = np.sqrt(spikes.count) * norms[template_index]
+    denominator = np.sqrt(events.count) * norms[template_index]
     weight = np.zeros(n_samples)
     np.divide(1.0, denominator, out=weight, where=denominator > 0)
     score = weight * np.bincount(s, weights=value, minlength=n_samples)
@@ -220,7 +220,7 @@ def warp_grid(offset_bounds, stretch_bounds, grid_size):
 
 
 def optimize_warps(
-    spikes,
+    events,
     templates,
     template_index,
     *,
@@ -241,7 +241,7 @@ def optimize_warps(
 
     Parameters
     ----------
-    spikes : SpikeTrains
+    events : EventTimes
     templates : ndarray of shape (n_templates, n_components, n_timesteps)
         Smoothed intensity matrices.
     template_index : ndarray of int of shape (n_samples,)
@@ -258,7 +258,7 @@ def optimize_warps(
     -------
     offsets, stretches, score : ndarray of shape (n_samples,)
     """
-    center, spread = spikes.center, spikes.spread
+    center, spread = events.center, events.spread
     n_samples = center.shape[0]
     best_score = np.full(n_samples, -np.inf)
     position = np.empty(n_samples)
@@ -267,7 +267,7 @@ def optimize_warps(
         trial_position = center + offset
         trial_scale = spread * stretch
         trial_score, _ = correlation(
-            spikes, templates, template_index, trial_position, trial_scale
+            events, templates, template_index, trial_position, trial_scale
         )
         better = trial_score > best_score
         best_score[better] = trial_score[better]
@@ -277,7 +277,7 @@ def optimize_warps(
     lower = np.column_stack([center + offset_bounds[0], spread * stretch_bounds[0]])
     upper = np.column_stack([center + offset_bounds[1], spread * stretch_bounds[1]])
     params = np.column_stack([position, scale])
-    score, gradient = correlation(spikes, templates, template_index, *params.T)
+    score, gradient = correlation(events, templates, template_index, *params.T)
     step = np.full(n_samples, float(step_size))
     norm = np.hypot(gradient[:, 0], gradient[:, 1])
     active = (norm > 0) & (step >= tol)
@@ -288,7 +288,7 @@ def optimize_warps(
         np.divide(gradient, norm[:, None], out=direction, where=active[:, None])
         trial = np.clip(params + step[:, None] * direction, lower, upper)
         trial_score, trial_gradient = correlation(
-            spikes, templates, template_index, *trial.T
+            events, templates, template_index, *trial.T
         )
         accept = active & (trial_score > score)
         params[accept] = trial[accept]
@@ -301,7 +301,7 @@ def optimize_warps(
 
 
 def normalize_warps(
-    spikes, offsets, stretches, class_index, n_classes, offset_bounds, stretch_bounds
+    events, offsets, stretches, class_index, n_classes, offset_bounds, stretch_bounds
 ):
     """Compose each class's warps with the inverse of their mean warp.
 
@@ -309,12 +309,12 @@ def normalize_warps(
     :math:`\\bar a + \\bar b t` (arithmetic mean intercept, geometric mean
     stretch); after composing with its inverse the mean warp is the identity, so
     the aligned frame stays the class's average time frame instead of drifting
-    or shrinking over the iterations. Samples without spikes keep the identity.
+    or shrinking over the iterations. Samples without events keep the identity.
     The result is clipped to the bounds again.
     """
-    has_spikes = spikes.count > 0
-    weight = has_spikes.astype(np.float64)
-    intercept = spikes.center + offsets - stretches * spikes.center
+    has_events = events.count > 0
+    weight = has_events.astype(np.float64)
+    intercept = events.center + offsets - stretches * events.center
     members = np.bincount(class_index, weights=weight, minlength=n_classes)
     sums = np.stack(
         [
@@ -330,9 +330,9 @@ def normalize_warps(
     mean_stretch = np.exp(means[1])[class_index]
     new_stretches = stretches / mean_stretch
     new_intercept = (intercept - mean_intercept) / mean_stretch
-    new_offsets = new_intercept + (new_stretches - 1.0) * spikes.center
-    new_offsets = np.where(has_spikes, np.clip(new_offsets, *offset_bounds), 0.0)
-    new_stretches = np.where(has_spikes, np.clip(new_stretches, *stretch_bounds), 1.0)
+    new_offsets = new_intercept + (new_stretches - 1.0) * events.center
+    new_offsets = np.where(has_events, np.clip(new_offsets, *offset_bounds), 0.0)
+    new_stretches = np.where(has_events, np.clip(new_stretches, *stretch_bounds), 1.0)
     return new_offsets, new_stretches
 
 
@@ -359,7 +359,7 @@ def fit_alignment(
     warps per class (:func:`normalize_warps`; not with ``normalize=False``), and
     recomputes intensity and scaling from the aligned codes. Each sample's
     gradient ascent stops at a step below ``warp_tol``; the iterations stop
-    when the spikes' aligned times moved by at most ``tol`` steps on average
+    when the events' aligned times moved by at most ``tol`` steps on average
     since the previous iteration.
 
     Returns
@@ -373,12 +373,12 @@ def fit_alignment(
     n_iter : int
     converged : bool
     """
-    spikes = spike_trains(H)
+    events = event_times(H)
     intensity, scaling, _ = class_event_statistics(H, class_index, n_classes)
-    previous_times = spikes.time
+    previous_times = events.time
     for n_iter in range(1, max_iter + 1):
         offsets, stretches, _ = optimize_warps(
-            spikes,
+            events,
             smooth_templates(intensity, template_smoothing),
             class_index,
             offset_bounds=offset_bounds,
@@ -390,7 +390,7 @@ def fit_alignment(
         )
         if normalize:
             offsets, stretches = normalize_warps(
-                spikes,
+                events,
                 offsets,
                 stretches,
                 class_index,
@@ -398,9 +398,9 @@ def fit_alignment(
                 offset_bounds,
                 stretch_bounds,
             )
-        aligned = warp_codes(spikes, offsets, stretches, H.dtype)
+        aligned = warp_codes(events, offsets, stretches, H.dtype)
         intensity, scaling, _ = class_event_statistics(aligned, class_index, n_classes)
-        times = warp_times(spikes, offsets, stretches)
+        times = warp_times(events, offsets, stretches)
         moved = np.abs(times - previous_times).mean() if times.size else 0.0
         previous_times = times
         if moved <= tol:
