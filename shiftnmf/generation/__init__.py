@@ -4,9 +4,11 @@ turn them into movements."""
 from ._generate import check_generative_pipeline, generate, make_generator
 from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
+from ._rhythm_sampler import RhythmSampler
 
 __all__ = [
     "IntegrateFireSampler",
+    "RhythmSampler",
     "WritingModeSampler",
     "check_generative_pipeline",
     "generate",

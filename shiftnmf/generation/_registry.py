@@ -14,6 +14,7 @@ from typing import NamedTuple
 from ..timing import ActivityAligner
 from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
+from ._rhythm_sampler import RhythmSampler
 from ._writing_modes import Slots
 
 
@@ -53,6 +54,24 @@ def _paper_primitives():
     return dict(PAPER_PRIMITIVES)
 
 
+# Every warp the identity: the series of a rhythmic class start at random
+# phases, and aligning them would stretch their periods.
+IDENTITY_ALIGNER = {
+    "offset_bounds": (0.0, 0.0),
+    "stretch_bounds": (1.0, 1.0),
+    "grid_size": (1, 1),
+    "max_warp_iter": 0,
+    "max_iter": 1,
+}
+
+
+def _rhythm(random_state):
+    return (
+        ActivityAligner(**IDENTITY_ALIGNER),
+        RhythmSampler(random_state=random_state),
+    )
+
+
 def _neighbourhoods(random_state):
     return ActivityAligner(), IntegrateFireSampler(random_state=random_state)
 
@@ -72,6 +91,12 @@ GENERATORS = {
         IntegrateFireSampler,
         _neighbourhoods,
         "integrate-and-fire driven by neighbourhoods",
+    ),
+    "rhythm": Generator(
+        RhythmSampler,
+        _rhythm,
+        "cycles of rhythmic classes from a random phase",
+        holds=(WritingModeSampler, Slots),
     ),
 }
 
