@@ -18,6 +18,8 @@ of ``alpha_max``, no competition, K 8 on the synthetic set and 16 on
 BasicMotions). As many series per class are generated as the training set
 has. Printed per lower layer and generator:
 
+* a row ``rebuilt``, the ceiling: the real series rebuilt from their own
+  codes (test series judged, training series trained on and measured);
 * ``svm`` / ``1nn``: accuracy on the generated series of an RBF-SVM and of a
   1-nearest-neighbour classifier trained on the real training series (both on
   series resampled to 64 steps and standardised); ``real`` the same on the
@@ -100,7 +102,27 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
     wanted = np.repeat(classes, n_per_class)
     real_copy = np.median(_nearest_distances(X_test, X_train))
     real_phase = _phase_spread(H_train, y_train)
-    rows = {}
+    # The ceiling: the real series rebuilt from their own codes.
+    rebuilt_train = nmf.inverse_transform(H_train)
+    rebuilt_test = nmf.inverse_transform(nmf.transform(X_test))
+    ratios = _energy_ratios(rebuilt_train, y_train, X_train, y_train)
+    rows = {
+        "rebuilt": {
+            "real": judges["svm"].score(X_test, y_test),
+            "svm": judges["svm"].score(rebuilt_test, y_test),
+            "1nn": judges["1nn"].score(rebuilt_test, y_test),
+            "TSTR": real_classifier().fit(rebuilt_train, y_train).score(X_test, y_test),
+            "TRTR": judges["svm"].score(X_test, y_test),
+            "TSTR 1nn": nearest_neighbour()
+            .fit(rebuilt_train, y_train)
+            .score(X_test, y_test),
+            "TRTR 1nn": judges["1nn"].score(X_test, y_test),
+            "energy": f"{ratios.min():.2f}/{ratios.max():.2f}",
+            "empty": np.mean(np.count_nonzero(H_train, axis=(1, 2)) == 0),
+            "copy": np.nan,
+            "phase": "",
+        }
+    }
     for name in COMPARED:
         aligner, sampler = GENERATORS[name].build(seed)
         pipe = make_pipeline(nmf, aligner, sampler)

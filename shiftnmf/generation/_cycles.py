@@ -87,7 +87,7 @@ def class_period(r, min_period, relative_height=0.8):
     period : float
         Refined between steps; NaN when ``r`` has no local maximum there.
     height : float
-        ``r`` at the period's lag (0 without one): how periodic the class is.
+        ``r`` at the period's lag (0 without one).
     """
     lags = np.arange(max(min_period, 1), len(r) - 1)
     peaks = lags[(r[lags] > r[lags - 1]) & (r[lags] >= r[lags + 1])]
@@ -113,17 +113,22 @@ def series_periods(r, period, tolerance):
     -------
     periods : ndarray of shape (n_samples,)
         The class's period for a series without a peak in the window.
+    heights : ndarray of shape (n_samples,)
+        ``r`` at every series' peak, 0 without one: how periodic the series
+        is, whatever the spread of the periods in its class.
     """
     low = max(int(np.floor(period / (1.0 + tolerance))), 1)
     high = min(int(np.ceil(period * (1.0 + tolerance))), r.shape[1] - 2)
     periods = np.full(len(r), period)
+    heights = np.zeros(len(r))
     if high < low:
-        return periods
+        return periods, heights
     for n, values in enumerate(r):
         lag = low + int(np.argmax(values[low : high + 1]))
         if values[lag] > 0 and values[lag - 1] < values[lag] >= values[lag + 1]:
             periods[n] = _parabolic_peak(values, lag)
-    return periods
+            heights[n] = values[lag]
+    return periods, heights
 
 
 def _folds(times, components, weights, series, phase, n_series, shape, width):

@@ -23,12 +23,12 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
     * finds the class's period :math:`P_c`: the shortest lag, at least
       ``min_period``, at a peak of the mean over its series of the normalised
       autocorrelation of their codes (each primitive with itself, smoothed
-      over ``smoothing`` steps) within 0.8 of the highest peak; a class whose
-      peak is below ``min_periodicity`` (or that has none, or no whole cycle)
-      is not periodic;
+      over ``smoothing`` steps) within 0.8 of the highest peak;
     * gives every series :math:`n` its own period :math:`P_n`, its highest
-      autocorrelation within a factor ``1 + period_tolerance`` of
-      :math:`P_c`, and its phase :math:`\theta_n`, by matching its codes
+      autocorrelation peak within a factor ``1 + period_tolerance`` of
+      :math:`P_c`; a class whose series peak below ``min_periodicity`` on
+      average (or that has no peak, or no whole cycle) is not periodic;
+    * gives every series its phase :math:`\theta_n`, by matching its codes
       folded at :math:`P_n` to the class's folded template (circular
       cross-correlation, the template refined three times); phase 0 is
       where the template is lowest, so that cycles start between events;
@@ -72,8 +72,9 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         Longest period searched, in steps; None is two thirds of the series
         length (a period seen at least one and a half times).
     min_periodicity : float, default=0.5
-        Smallest autocorrelation at a class's period for it to be periodic,
-        in ``[0, 1]``; 1 treats every class as not periodic.
+        Smallest mean autocorrelation of a class's series at their periods
+        for it to be periodic, in ``[0, 1]``; 1 treats (almost) every class as
+        not periodic.
     period_tolerance : float, default=0.25
         How far a series' period may lie from its class's: within a factor
         ``1 + period_tolerance``.
@@ -95,7 +96,8 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
     periodic_ : ndarray of bool of shape (n_classes,)
         Which classes are generated cycle by cycle.
     periodicity_ : ndarray of shape (n_classes,)
-        Mean autocorrelation at the class's period (0 without a peak).
+        Mean over the class's series of their autocorrelation at their own
+        period (0 for a series without a peak there).
     class_period_ : ndarray of shape (n_classes,)
         Period :math:`P_c` of every class, in steps (NaN without a peak).
     period_ : ndarray of shape (n_samples,)
@@ -216,11 +218,14 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
             if max_lag < max(self.min_period, 1) + 1:
                 continue
             r = _cycles.autocorrelations(H3[members], max_lag, self.smoothing)
-            period, height = _cycles.class_period(r.mean(axis=0), self.min_period)
-            self.class_period_[c], self.periodicity_[c] = period, height
-            if not height >= self.min_periodicity:
+            period, _ = _cycles.class_period(r.mean(axis=0), self.min_period)
+            self.class_period_[c] = period
+            if np.isnan(period):
                 continue
-            periods = _cycles.series_periods(r, period, self.period_tolerance)
+            periods, heights = _cycles.series_periods(r, period, self.period_tolerance)
+            self.periodicity_[c] = heights.mean()
+            if not self.periodicity_[c] >= self.min_periodicity:
+                continue
             amplitude = H3[members][series, component, time].astype(np.float64)
             offsets = _cycles.start_phases(
                 time, component, amplitude, series, periods, n_components,

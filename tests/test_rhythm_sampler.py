@@ -1,0 +1,171 @@
+"""RhythmSampler: periods and phases recovered from planted periodic codes, and
+new codes that repeat the class's cycle from random phases."""
+
+import numpy as np
+import pytest
+from scipy.ndimage import gaussian_filter1d
+
+from shiftnmf import (
+    ActivityAligner,
+    RhythmSampler,
+    ShiftSemiNMF,
+    WritingModeSampler,
+    generate,
+    make_generator,
+)
+from shiftnmf.datasets import make_activation_timing, make_rhythmic_motion
+
+
+@pytest.fixture(scope="module")
+def planted():
+    return make_rhythmic_motion(n_per_class=30, random_state=0)
+
+
+@pytest.fixture(scope="module")
+def fitted(planted):
+    return RhythmSampler(random_state=0).fit(planted.activations, planted.target)
+
+
+def _resultant(phases):
+    """Length of the mean unit vector of phases (fractions of a cycle)."""
+    return np.abs(np.mean(np.exp(2j * np.pi * np.asarray(phases))))
+
+
+def test_planted_periods_are_recovered(planted, fitted):
+    assert fitted.periodic_.all()
+    np.testing.assert_allclose(fitted.class_period_, planted.class_periods, atol=1.0)
+    assert np.abs(fitted.period_ - planted.periods).max() < 1.5
+    for c in range(len(fitted.classes_)):
+        members = planted.target == c
+        assert (
+            np.corrcoef(fitted.period_[members], planted.periods[members])[0, 1] > 0.9
+        )
+        # The planted relative spread of the periods is 0.03.
+        assert 0.015 < fitted.log_period_[c, 1] < 0.06
+
+
+def test_planted_start_phases_are_recovered_up_to_the_cycle_origin(planted, fitted):
+    for c in range(len(fitted.classes_)):
+        members = planted.target == c
+        planted_phase = planted.starts[members] / planted.periods[members]
+        # The cycle's phase 0 is the sampler's choice: one constant apart.
+        assert _resultant(fitted.start_phase_[members] - planted_phase) > 0.95
+        # The planted starts are uniform over the cycle, and so are the fitted.
+        assert _resultant(fitted.start_phase_[members]) < 0.45
+
+
+def _first_events(codes, k, period):
+    """Time of every series' first event of primitive ``k``, over the period."""
+    return np.array([np.flatnonzero(c[k])[0] for c in codes if c[k].any()]) / period
+
+
+def test_sampled_codes_repeat_the_class_period_from_random_phases(planted, fitted):
+    for c in range(len(fitted.classes_)):
+        codes, labels = fitted.sample(40, y=c, random_state=1)
+        assert (labels == c).all()
+        assert np.count_nonzero(codes, axis=(1, 2)).min() > 0
+        # A sampler fitted on the generated codes finds the class's period.
+        refit = RhythmSampler().fit(codes, labels)
+        assert abs(refit.class_period_[0] - planted.class_periods[c]) < 1.0
+        # Every primitive fires once a period.
+        for k in np.flatnonzero(planted.class_primitives[c]):
+            gaps = np.concatenate([np.diff(np.flatnonzero(h[k])) for h in codes])
+            assert abs(np.median(gaps) - planted.class_periods[c]) <= 1.0
+            # The series start anywhere in the cycle, as the real ones do.
+            assert _resultant(_first_events(codes, k, planted.class_periods[c])) < 0.45
+        assert _resultant(refit.start_phase_) < 0.45
+
+
+def test_generated_codes_are_not_copies(planted):
+    train = np.arange(len(planted.target)) % 2 == 0
+    H, y = planted.activations, planted.target
+    sampler = RhythmSampler(random_state=0).fit(H[train], y[train])
+    codes, labels = sampler.sample(45, y=np.repeat([0, 1, 2], 15), random_state=0)
+
+    def nearest(A, B):
+        a = gaussian_filter1d(A, 2.0, axis=-1).reshape(len(A), -1)
+        b = gaussian_filter1d(B, 2.0, axis=-1).reshape(len(B), -1)
+        return np.sqrt(((a[:, None] - b[None]) ** 2).sum(axis=-1)).min(axis=1)
+
+    generated = nearest(codes, H[train])
+    held_out = nearest(H[~train], H[train])
+    assert np.median(generated) > 0.5 * np.median(held_out)
+    assert generated.min() > 0
+
+
+def test_same_random_state_same_codes(fitted):
+    a, ya = fitted.sample(10, random_state=3)
+    b, yb = fitted.sample(10, random_state=3)
+    c, _ = fitted.sample(10, random_state=4)
+    np.testing.assert_array_equal(a, b)
+    np.testing.assert_array_equal(ya, yb)
+    assert not np.array_equal(a, c)
+    refit = RhythmSampler(random_state=0).fit(*_planted_arrays())
+    np.testing.assert_array_equal(refit.sample(10)[0], fitted.sample(10)[0])
+
+
+def _planted_arrays():
+    data = make_rhythmic_motion(n_per_class=30, random_state=0)
+    return data.activations, data.target
+
+
+def test_classes_without_a_period_fall_back_to_writing_modes(planted):
+    timing = make_activation_timing(random_state=0)  # one event per primitive
+    n_steps = planted.activations.shape[2]
+    discrete = np.zeros((len(timing.data),) + planted.activations.shape[1:])
+    discrete[:, :, : timing.data.shape[2]] = timing.data
+    H = np.concatenate([planted.activations, discrete])
+    y = np.concatenate([planted.target.astype(str), timing.target])
+    sampler = RhythmSampler(random_state=0).fit(H, y)
+    rhythmic = np.isin(sampler.classes_, ["0", "1", "2"])
+    np.testing.assert_array_equal(sampler.periodic_, rhythmic)
+    assert isinstance(sampler.fallback_, WritingModeSampler)
+    np.testing.assert_array_equal(sampler.fallback_.classes_, ["a", "b", "c"])
+    codes, labels = sampler.sample(12, y=["a", "0"] * 6, random_state=0)
+    assert codes.shape == (12,) + H.shape[1:] and n_steps == H.shape[2]
+    assert np.count_nonzero(codes, axis=(1, 2)).min() > 0
+    # A letter-like class gets one event per primitive, as its samples have.
+    assert np.count_nonzero(codes[labels == "a"], axis=2).max() <= 2
+
+
+def test_bad_input_raises_clear_errors(planted):
+    H, y = planted.activations, planted.target
+    with pytest.raises(ValueError, match="Negative"):
+        RhythmSampler().fit(-H, y)
+    with pytest.raises(ValueError, match="NaN"):
+        RhythmSampler().fit(np.where(H > 0, np.nan, 0.0), y)
+    with pytest.raises(ValueError, match="ndim=4"):
+        RhythmSampler().fit(H[..., None], y)
+    with pytest.raises(ValueError, match="requires y"):
+        RhythmSampler().fit(H, None)
+    sampler = RhythmSampler().fit(H, y)
+    with pytest.raises(ValueError, match="7"):
+        sampler.sample(2, y=7)
+    with pytest.raises(ValueError, match="n_samples"):
+        sampler.sample(0)
+    with pytest.raises(ValueError, match="min_periodicity"):
+        RhythmSampler(min_periodicity=2.0).fit(H, y)
+
+
+def test_nothing_passed_is_mutated(planted):
+    H, y = planted.activations.copy(), planted.target.copy()
+    wanted = np.array([0, 1, 2, 0])
+    sampler = RhythmSampler(random_state=0).fit(H, y)
+    sampler.sample(4, y=wanted)
+    np.testing.assert_array_equal(H, planted.activations)
+    np.testing.assert_array_equal(y, planted.target)
+    np.testing.assert_array_equal(wanted, [0, 1, 2, 0])
+
+
+def test_make_generator_rhythm_keeps_the_series_timing():
+    data = make_rhythmic_motion(n_per_class=8, random_state=1)
+    lower = ShiftSemiNMF(n_components=4, atom_length=16, max_iter=30, random_state=0)
+    pipe = make_generator("rhythm", primitives=lower, random_state=0)
+    assert isinstance(pipe[1], ActivityAligner)
+    pipe.fit(data.data, data.target)
+    H = pipe[0].transform(data.data)
+    # The aligner keeps every warp the identity: periods are not stretched.
+    np.testing.assert_array_equal(pipe[1].transform(H, data.target), H)
+    movements, labels = generate(pipe, 6, y=2, random_state=0)
+    assert movements.shape == (6,) + data.data.shape[1:]
+    assert (labels == 2).all()
