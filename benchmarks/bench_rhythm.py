@@ -15,8 +15,11 @@ Every channel is divided by its training standard deviation. Two lower
 layers: ``defaults`` (``ShiftSemiNMF(n_components=8, atom_length=16)``) and
 ``dense`` (what ``select_penalties`` chose in ``bench_motion.py``: alpha 0.02
 of ``alpha_max``, no competition, K 8 on the synthetic set and 16 on
-BasicMotions). As many series per class are generated as the training set
-has. Printed per lower layer and generator:
+BasicMotions). Five times as many series per class are generated as the
+training set has: TSTR trains on sets of as many as the training set has
+(so that it compares with TRTR), the other measures use them all (less
+noise than a set as small as the real one). Printed per lower layer and
+generator:
 
 * a row ``rebuilt``, the ceiling: the real series rebuilt from their own
   codes (test series judged, training series trained on and measured);
@@ -25,8 +28,9 @@ has. Printed per lower layer and generator:
   series resampled to 64 steps and standardised); ``real`` the same on the
   real test series;
 * ``TSTR`` / ``TRTR``: accuracy on the real test series of the same two
-  classifiers trained on the generated series, and on the real training
-  series (as many);
+  classifiers trained on generated series (as many per class as the real
+  training set has; the mean over five disjoint such sets), and on the real
+  training series;
 * ``energy``: per class, mean energy of the generated series over that of the
   real training series, smallest / largest; ``empty``: share of generated
   series without events;
@@ -70,6 +74,8 @@ from shiftnmf.datasets import make_rhythmic_motion  # noqa: E402
 from shiftnmf.generation._registry import GENERATORS  # noqa: E402
 
 COMPARED = ("modes", "rhythm")
+#: Generated series judged per real training series of a class.
+N_JUDGED = 5
 
 
 def nearest_neighbour():
@@ -99,7 +105,7 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
     }
     classes = np.unique(y_train)
     n_per_class = int(np.min([np.sum(y_train == c) for c in classes]))
-    wanted = np.repeat(classes, n_per_class)
+    many = np.repeat(classes, N_JUDGED * n_per_class)
     real_copy = np.median(_nearest_distances(X_test, X_train))
     real_phase = _phase_spread(H_train, y_train)
     # The ceiling: the real series rebuilt from their own codes.
@@ -127,16 +133,33 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
         aligner, sampler = GENERATORS[name].build(seed)
         pipe = make_pipeline(nmf, aligner, sampler)
         pipe[1:].fit(H_train, y_train)
-        generated, y_gen = generate(pipe, len(wanted), y=wanted, random_state=seed)
-        codes, _ = sampler.sample(len(wanted), y=wanted, random_state=seed)
+        generated, y_gen = generate(pipe, len(many), y=many, random_state=seed)
+        codes, _ = sampler.sample(len(many), y=many, random_state=seed)
+        # TSTR trains on as many generated series as there are real ones: the
+        # mean over the N_JUDGED disjoint sets of that size.
+        blocks = [
+            np.concatenate(
+                [np.flatnonzero(y_gen == c)[b * n_per_class : (b + 1) * n_per_class]
+                 for c in classes]
+            )
+            for b in range(N_JUDGED)
+        ]  # fmt: skip
         ratios = _energy_ratios(generated, y_gen, X_train, y_train)
         row = {"real": judges["svm"].score(X_test, y_test)}
         for judge_name, judge in judges.items():
             row[judge_name] = judge.score(generated, y_gen)
-        row["TSTR"] = real_classifier().fit(generated, y_gen).score(X_test, y_test)
+        row["TSTR"] = np.mean(
+            [
+                real_classifier().fit(generated[b], y_gen[b]).score(X_test, y_test)
+                for b in blocks
+            ]
+        )
         row["TRTR"] = judges["svm"].score(X_test, y_test)
-        row["TSTR 1nn"] = (
-            nearest_neighbour().fit(generated, y_gen).score(X_test, y_test)
+        row["TSTR 1nn"] = np.mean(
+            [
+                nearest_neighbour().fit(generated[b], y_gen[b]).score(X_test, y_test)
+                for b in blocks
+            ]
         )
         row["TRTR 1nn"] = judges["1nn"].score(X_test, y_test)
         row["energy"] = f"{ratios.min():.2f}/{ratios.max():.2f}"

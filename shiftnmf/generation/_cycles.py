@@ -309,9 +309,16 @@ def class_cycles(events, periods, offsets, window, n_components, width):
     n_slots, n_series = len(slot_phase), len(periods)
     slot_mean = np.bincount(slot, weights=log_amplitudes, minlength=n_slots)
     slot_mean /= np.bincount(slot, minlength=n_slots)
-    per_series = np.bincount(series, minlength=n_series)
-    size = np.bincount(series, weights=log_amplitudes - slot_mean[slot],
-                       minlength=n_series) / np.maximum(per_series, 1)  # fmt: skip
+    # A series' size is weighted by amplitude: the small events that dense
+    # codes scatter about vary most in log amplitude and say least about it.
+    amplitudes = np.exp(log_amplitudes)
+    per_series = np.bincount(series, weights=amplitudes, minlength=n_series)
+    size = np.bincount(
+        series, weights=amplitudes * (log_amplitudes - slot_mean[slot]),
+        minlength=n_series,
+    ) / np.where(per_series > 0, per_series, 1.0)  # fmt: skip
+    # Sizes about their class mean, which the cycles' amplitudes keep.
+    size[per_series > 0] -= size[per_series > 0].mean()
     size_std = float(np.std(size[per_series > 0], ddof=1)) if (
         (per_series > 0).sum() >= 2
     ) else 0.0  # fmt: skip
