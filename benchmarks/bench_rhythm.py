@@ -32,11 +32,14 @@ generator:
   training set has; the mean over five disjoint such sets), and on the real
   training series;
 * ``energy``: per class, mean energy of the generated series over that of the
-  real training series, smallest / largest; ``empty``: share of generated
+  real training series, smallest / largest, and ``vs rebuilt`` the same over
+  the energy of the rebuilt training series (what the codes can give back);
+  ``empty``: share of generated
   series without events;
 * ``copy``: median distance of a generated series to its nearest training
-  series over the median distance of a real test series to its nearest
-  training series (1: as far as new real series; near 0: copies);
+  series over the same for the rebuilt test series, which lack the noise of
+  real series as generated ones do (1: as far from the training series as
+  new real movements; near 0: copies);
 * ``phase``: as in ``bench_motion.py``, the spread of the first event's time
   in generated over real series, smallest over classes.
 
@@ -106,12 +109,13 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
     classes = np.unique(y_train)
     n_per_class = int(np.min([np.sum(y_train == c) for c in classes]))
     many = np.repeat(classes, N_JUDGED * n_per_class)
-    real_copy = np.median(_nearest_distances(X_test, X_train))
     real_phase = _phase_spread(H_train, y_train)
     # The ceiling: the real series rebuilt from their own codes.
     rebuilt_train = nmf.inverse_transform(H_train)
     rebuilt_test = nmf.inverse_transform(nmf.transform(X_test))
     ratios = _energy_ratios(rebuilt_train, y_train, X_train, y_train)
+    # Rebuilt series lack the real ones' noise, and so do generated ones.
+    real_copy = np.median(_nearest_distances(rebuilt_test, X_train))
     rows = {
         "rebuilt": {
             "real": judges["svm"].score(X_test, y_test),
@@ -124,6 +128,7 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
             .score(X_test, y_test),
             "TRTR 1nn": judges["1nn"].score(X_test, y_test),
             "energy": f"{ratios.min():.2f}/{ratios.max():.2f}",
+            "vs rebuilt": "",
             "empty": np.mean(np.count_nonzero(H_train, axis=(1, 2)) == 0),
             "copy": np.nan,
             "phase": "",
@@ -163,6 +168,8 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
         )
         row["TRTR 1nn"] = judges["1nn"].score(X_test, y_test)
         row["energy"] = f"{ratios.min():.2f}/{ratios.max():.2f}"
+        ratios = _energy_ratios(generated, y_gen, rebuilt_train, y_train)
+        row["vs rebuilt"] = f"{ratios.min():.2f}/{ratios.max():.2f}"
         row["empty"] = np.mean(np.count_nonzero(codes, axis=(1, 2)) == 0)
         row["copy"] = np.median(_nearest_distances(generated, X_train)) / real_copy
         phase = _phase_spread(nmf.transform(generated), y_gen) / real_phase
@@ -175,7 +182,7 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
 
 COLUMNS = [
     "real", "svm", "1nn", "TSTR", "TRTR", "TSTR 1nn", "TRTR 1nn", "energy",
-    "empty", "copy", "phase",
+    "vs rebuilt", "empty", "copy", "phase",
 ]  # fmt: skip
 
 
@@ -194,14 +201,14 @@ def print_table(title, X_train, y_train, X_test, y_test, dense_k, seed):
         ),  # fmt: skip
     }
     print(title)
-    print(f"{'':18s}" + "".join(f"{c:>10s}" for c in COLUMNS))
+    print(f"{'':18s}" + "".join(f"{c:>11s}" for c in COLUMNS))
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*primitives have no activations")
         for config, nmf in configs.items():
             rows = rows_for(nmf, X_train, y_train, X_test, y_test, seed)
             for name, row in rows.items():
                 cells = "".join(
-                    f"{row[c]:10.3f}" if isinstance(row[c], float) else f"{row[c]:>10s}"
+                    f"{row[c]:11.3f}" if isinstance(row[c], float) else f"{row[c]:>11s}"
                     for c in COLUMNS
                 )
                 extra = (

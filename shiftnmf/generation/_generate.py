@@ -58,7 +58,7 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
 
     Parameters
     ----------
-    generator : {"modes", "paper", "neighbourhoods"}, default="modes"
+    generator : {"modes", "paper", "neighbourhoods", "rhythm"}, default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
         default. ``"paper"``: the model of the method's paper,
@@ -66,7 +66,11 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         :class:`IntegrateFireSampler` driven by each class's aligned intensity
         (eq. 9-11), and by default its lower layer too. ``"neighbourhoods"``:
         the default aligner and :class:`IntegrateFireSampler` with its
-        defaults.
+        defaults. ``"rhythm"``: for rhythmic movements, an
+        :class:`ActivityAligner` whose warps are all the identity and a
+        :class:`RhythmSampler`, which lays each periodic class's cycles from a
+        random phase (and generates the other classes as ``"modes"`` does, on
+        unaligned codes).
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
         ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for
