@@ -128,6 +128,18 @@ def test_classes_without_a_period_fall_back_to_writing_modes(planted):
     assert np.count_nonzero(codes[labels == "a"], axis=2).max() <= 2
 
 
+def test_periods_beyond_the_searched_range_are_not_periods(planted):
+    # The planted periods are 32 to 48 steps; none is searched up to 20.
+    sampler = RhythmSampler(max_period=20, random_state=0)
+    sampler.fit(planted.activations, planted.target)
+    assert not sampler.periodic_.any()
+    assert np.isnan(sampler.period_).all() and len(sampler.cycle_class_) == 0
+    np.testing.assert_array_equal(sampler.fallback_.classes_, [0, 1, 2])
+    codes, _ = sampler.sample(3, y=1, random_state=0)
+    expected, _ = sampler.fallback_.sample(3, y=[1, 1, 1], random_state=0)
+    np.testing.assert_array_equal(codes, expected)
+
+
 def test_bad_input_raises_clear_errors(planted):
     H, y = planted.activations, planted.target
     with pytest.raises(ValueError, match="Negative"):
