@@ -14,6 +14,7 @@ from shiftnmf import (
     make_generator,
 )
 from shiftnmf.datasets import make_activation_timing, make_rhythmic_motion
+from shiftnmf.generation import _cycles
 
 
 @pytest.fixture(scope="module")
@@ -181,3 +182,20 @@ def test_make_generator_rhythm_keeps_the_series_timing():
     movements, labels = generate(pipe, 6, y=2, random_state=0)
     assert movements.shape == (6,) + data.data.shape[1:]
     assert (labels == 2).all()
+
+
+def test_autocorrelation_is_the_normalised_overlap_of_each_primitive():
+    rng = np.random.RandomState(0)
+    H = rng.rand(3, 2, 30) * (rng.rand(3, 2, 30) < 0.2)
+    r = _cycles.autocorrelations(H, 20, 0.0)
+    for n in range(3):
+        for lag in range(21):
+            head, tail = H[n, :, : 30 - lag], H[n, :, lag:]
+            norm = np.sqrt((head**2).sum() * (tail**2).sum())
+            expected = (head * tail).sum() / norm if norm > 0 else 0.0
+            assert r[n, lag] == pytest.approx(expected)
+    # A train with one event every 7 steps has its period at 7, not 14 or 21.
+    train = np.zeros((1, 1, 60))
+    train[0, 0, 3::7] = 1.0
+    r = _cycles.autocorrelations(train, 40, 1.0)[0]
+    assert _cycles.class_period(r, 2) == pytest.approx(7.0, abs=0.05)

@@ -5,8 +5,9 @@ class repeats one *cycle* of events at a period of its own in every series,
 from a start phase of its own. The kernels estimate a series' period from the
 autocorrelation of its codes, its phase from the circular cross-correlation of
 its codes folded at that period with the class's folded template, and then
-describe the class's cycle as *slots* (the events of one primitive at about
-one phase) and every whole training cycle as the slots it holds.
+cut the series into cycles, each event given to the cycle of its *slot* (the
+events of one primitive at about one phase), keeping the whole ones; new
+series are laid from drawn whole cycles.
 
 Phases are fractions of a cycle in ``[0, 1)``; times are in steps.
 """
@@ -86,16 +87,13 @@ def class_period(r, min_period, relative_height=0.8):
     -------
     period : float
         Refined between steps; NaN when ``r`` has no local maximum there.
-    height : float
-        ``r`` at the period's lag (0 without one).
     """
     lags = np.arange(max(min_period, 1), len(r) - 1)
     peaks = lags[(r[lags] > r[lags - 1]) & (r[lags] >= r[lags + 1])]
     if peaks.size == 0:
-        return np.nan, 0.0
+        return np.nan
     best = r[peaks].max()
-    first = peaks[r[peaks] >= relative_height * best][0]
-    return _parabolic_peak(r, first), float(r[first])
+    return _parabolic_peak(r, peaks[r[peaks] >= relative_height * best][0])
 
 
 def series_periods(r, period, tolerance):

@@ -218,7 +218,7 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
             if max_lag < max(self.min_period, 1) + 1:
                 continue
             r = _cycles.autocorrelations(H3[members], max_lag, self.smoothing)
-            period, _ = _cycles.class_period(r.mean(axis=0), self.min_period)
+            period = _cycles.class_period(r.mean(axis=0), self.min_period)
             self.class_period_[c] = period
             if np.isnan(period):
                 continue
