@@ -310,7 +310,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
                 judge,
                 seed,
                 args.generator,
-            )  # fmt: skip
+            )
             for name, nmf in configs.items()
         }
     columns = [
