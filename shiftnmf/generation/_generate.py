@@ -61,7 +61,7 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
 
     Parameters
     ----------
-    generator : {"modes", "paper", "neighborhoods"}, default="modes"
+    generator : {"modes", "paper", "neighborhoods", "rhythm"}, default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
         default. ``"paper"``: the model of the method's paper,
@@ -70,6 +70,11 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         (eq. 9-11), and by default its lower layer too. ``"neighborhoods"``:
         the default aligner and :class:`IntegrateFireSampler` with its
         defaults (``"neighbourhoods"``, its former spelling, is deprecated).
+        ``"rhythm"``: for rhythmic movements, an
+        :class:`ActivityAligner` whose warps are all the identity and a
+        :class:`RhythmSampler`, which lays each periodic class's cycles from a
+        random phase (and generates the other classes as ``"modes"`` does, on
+        unaligned codes).
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
         ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for
