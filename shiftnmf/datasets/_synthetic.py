@@ -7,7 +7,8 @@ from scipy.ndimage import gaussian_filter1d
 from sklearn.utils import Bunch, check_random_state
 
 from .._sklearn_compat import Interval, validate_params
-from ..primitives._convolution import reconstruct
+from .._unit_norm import unit_normalize
+from ..primitives import reconstruct
 
 
 def _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness):
@@ -15,7 +16,7 @@ def _smooth_primitives(rng, n_components, n_channels, atom_length, smoothness):
     W = gaussian_filter1d(W, sigma=smoothness * atom_length, axis=-1, mode="constant")
     # A Hann taper brings every primitive to zero at both ends, like a stroke.
     W *= np.hanning(atom_length + 2)[1:-1]
-    return W / np.sqrt(np.einsum("kdl,kdl->k", W, W))[:, None, None]
+    return unit_normalize(W)
 
 
 def _event_times(rng, n_events, first, last, min_separation):

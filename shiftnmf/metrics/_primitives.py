@@ -4,6 +4,8 @@ import numpy as np
 from scipy import fft as sp_fft
 from scipy.optimize import linear_sum_assignment
 
+from .._unit_norm import unit_normalize
+
 
 def _unit(W):
     W = np.asarray(W, dtype=np.float64)
@@ -14,9 +16,8 @@ def _unit(W):
             "Primitives must have shape (n_components, n_channels, atom_length); "
             f"got shape {W.shape}."
         )
-    norms = np.sqrt(np.einsum("kdl,kdl->k", W, W))
-    # A zero primitive matches nothing: its similarities come out 0.
-    return W / np.where(norms > 0, norms, 1.0)[:, None, None]
+    # A zero primitive stays zero and matches nothing: its similarities are 0.
+    return unit_normalize(W)
 
 
 def _similarity_and_lag(components_a, components_b):

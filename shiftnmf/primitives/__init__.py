@@ -1,5 +1,11 @@
-"""The primitive layer: shift-invariant semi-NMF with local competition."""
+"""The primitive layer: shift-invariant semi-NMF with local competition.
 
+Besides the estimator, the layer gives the package's other modules the
+model's reconstruction (eq. 2, :func:`reconstruct`), so that none of them
+imports the layer's private modules.
+"""
+
+from ._convolution import reconstruct as reconstruct
 from ._shift_semi_nmf import ShiftSemiNMF
 
 __all__ = ["ShiftSemiNMF"]

@@ -37,6 +37,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from .._unit_norm import unit_normalize
 from ._convolution import correlate_codes, event_samples, residual
 from ._solver import (
     _ARMIJO,
@@ -44,7 +45,6 @@ from ._solver import (
     _MAX_BACKTRACKS,
     largest_windows,
     tangent,
-    unit_normalize,
 )
 
 

@@ -35,6 +35,7 @@ from joblib import effective_n_jobs
 from scipy import fft as sp_fft
 from threadpoolctl import threadpool_limits
 
+from .._unit_norm import unit_normalize
 from .._validation import data_lengths
 from ._code_step import Constraints, Penalty, Search, code_step
 from ._competition import penalties, triangular_kernel
@@ -163,12 +164,6 @@ def _for_each(function, items, n_threads):
     with ThreadPoolExecutor(n_threads) as pool:
         for _ in pool.map(function, items):
             pass
-
-
-def unit_normalize(W):
-    """Primitives scaled to unit norm jointly over channels and lags."""
-    norms = np.sqrt(np.einsum("kdl,kdl->k", W, W))
-    return W / norms[:, None, None]
 
 
 def half_squared_norms(E):
