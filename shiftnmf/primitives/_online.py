@@ -33,19 +33,13 @@ number of samples.
 """
 
 from dataclasses import dataclass
+from functools import partial
 
 import numba
 import numpy as np
 
-from .._unit_norm import unit_normalize
 from ._convolution import correlate_codes, event_samples, residual
-from ._solver import (
-    _ARMIJO,
-    _GROW,
-    _MAX_BACKTRACKS,
-    largest_windows,
-    tangent,
-)
+from ._solver import largest_windows, sphere_step, tangent
 
 
 @numba.njit(nogil=True, cache=True)
@@ -250,22 +244,12 @@ def primitives_step(stats, W, *, max_iter=50, tol=1e-6):
     f, G = _surrogate(stats, W)
     n_iter = 0
     while n_iter < max_iter:
-        G = tangent(G, W)
-        g2 = float(np.sum(G * G))
-        if g2 == 0.0:
-            break
-        for attempt in range(_MAX_BACKTRACKS + 1):
-            W1 = unit_normalize(W - mu * G)
-            f1, G1 = _surrogate(stats, W1)
-            if f1 <= f - _ARMIJO * mu * g2:
-                mu *= _GROW if attempt == 0 else 1.0
-                break
-            mu *= 0.5
-        else:
+        step = sphere_step(W, tangent(G, W), mu, f, partial(_surrogate, stats))
+        if step.W is None:
             break  # no step lowers the surrogate: W is a minimiser to rounding
         n_iter += 1
-        decrease = f - f1
-        W, f, G = W1, f1, G1
+        decrease = f - step.f
+        W, f, G, mu = step.W, step.f, step.extra, step.mu
         if decrease <= tol * abs(f):
             break
     return W.astype(dtype, copy=False), n_iter

@@ -29,6 +29,7 @@ events.
 
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
+from typing import NamedTuple
 
 import numpy as np
 from joblib import effective_n_jobs
@@ -372,31 +373,67 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
     return State(events, K, E, None, pen, own), momentum, step
 
 
-def atoms_step(V, state, W, mu, terms, tiles=None):
-    """One gradient step on the unit-norm primitives ``W``.
+class SphereStep(NamedTuple):
+    """The outcome of :func:`sphere_step`."""
 
-    The gradient's radial component is removed, a step of size ``mu`` taken and
-    the primitives renormalised; ``mu`` is halved until the Armijo condition holds.
+    W: np.ndarray | None  # the accepted primitives; None: no step was taken
+    f: float | None  # the objective there
+    extra: object  # what the objective returned with it
+    mu: float  # the step size for the next step
+
+
+def sphere_step(W, G, mu, f, objective, *, slack=0.0):
+    """An Armijo (backtracking) step of unit-norm primitives ``W`` along ``-G``.
+
+    ``G`` is a gradient with its radial part removed (:func:`tangent`), ``f``
+    the objective at ``W``, and ``objective(W1)`` returns the objective at
+    trial primitives ``W1`` with anything the caller wants to keep of that
+    evaluation. The trial ``W - mu G``, renormalised, is accepted once its
+    objective is at most ``f - _ARMIJO mu ||G||^2 + slack``; until then ``mu``
+    is halved, at most ``_MAX_BACKTRACKS`` times. A first trial accepted
+    grows ``mu`` for the next step. The primitives' step of :func:`fit` and
+    of ``partial_fit`` (:func:`~shiftnmf.primitives._online.primitives_step`)
+    are both this rule.
+
+    Returns a :class:`SphereStep`; its ``W`` is None where ``G`` is zero or no
+    trial was accepted (``mu`` is then the last one tried, halved).
+    """
+    g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
+    if g2 == 0.0:
+        return SphereStep(None, None, None, mu)
+    for attempt in range(_MAX_BACKTRACKS + 1):
+        W1 = unit_normalize(W - W.dtype.type(mu) * G)
+        f1, extra = objective(W1)
+        if f1 <= f - _ARMIJO * mu * g2 + slack:
+            return SphereStep(W1, f1, extra, mu * (_GROW if attempt == 0 else 1.0))
+        mu *= 0.5
+    return SphereStep(None, None, None, mu)
+
+
+def atoms_step(V, state, W, mu, terms, tiles=None):
+    """One gradient step on the unit-norm primitives ``W`` (:func:`sphere_step`).
+
+    The data term is evaluated at the codes of ``state``; a slack of a few
+    rounding errors of it keeps a step that only rounding would reject.
 
     Returns the new primitives, the updated state and step size.
     """
     G = tangent(atoms_gradient(state, terms, V), W)
-    g2 = float(np.einsum("kdl,kdl->", G, G, dtype=np.float64))
-    if g2 == 0.0:
-        return W, state, mu
     rec_old = _squared_error(state.E, state.rec, tiles)
-    slack = 16 * np.finfo(W.dtype).eps * rec_old
-    for attempt in range(_MAX_BACKTRACKS + 1):
-        W1 = unit_normalize(W - W.dtype.type(mu) * G)
+
+    def data_term(W1):
         E1 = residual(V, state.events, W1)
         if tiles is not None:
             fold(E1, V, tiles)
         rec1 = None if tiles is not None else data_terms(E1, V, terms)
-        if _squared_error(E1, rec1, tiles) <= rec_old - _ARMIJO * mu * g2 + slack:
-            new_state = replace(state, E=E1, rec=rec1)
-            return W1, new_state, mu * (_GROW if attempt == 0 else 1.0)
-        mu *= 0.5
-    return W, state, mu
+        return _squared_error(E1, rec1, tiles), (E1, rec1)
+
+    slack = 16 * np.finfo(W.dtype).eps * rec_old
+    step = sphere_step(W, G, mu, rec_old, data_term, slack=slack)
+    if step.W is None:
+        return W, state, step.mu
+    E1, rec1 = step.extra
+    return step.W, replace(state, E=E1, rec=rec1), step.mu
 
 
 def atoms_lipschitz(H, terms):
