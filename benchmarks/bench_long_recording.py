@@ -34,7 +34,9 @@ from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf._validation import data_lengths
+from shiftnmf.primitives._encoding import encode_in_one_piece
 from shiftnmf.primitives._long_samples import encode_long, window_sizes
+from shiftnmf.primitives._rows import last_starts
 
 
 def recording(letters, n_timesteps):
@@ -72,8 +74,14 @@ def main():
         model = ShiftSemiNMF(tol=1e-3, random_state=0).fit(X_train)
     model.transform(X_test[:8])  # compile (or load) the kernels once
 
+    def encode(X, last_start):
+        return encode_in_one_piece(
+            X, model.components_, model._terms(X), last_start,
+            max_iter=model.transform_max_iter, tol=model.transform_tol, debias=True,
+        )  # fmt: skip
+
     def one_piece(X):
-        return model._encode_batch(X, model._last_start(X))
+        return encode(X, last_starts(X, model.atom_length, inside=True))
 
     def error(X, H):
         R = model.inverse_transform(H)
@@ -106,8 +114,8 @@ def main():
     core, margin = window_sizes(model.atom_length, model._width())
     other = np.zeros((1, model.n_components, X.shape[2]))
     encode_long(
-        X[0], other[0], 1000, margin, model._encode_batch,
-        last_start=model._last_start(X)[0], group=16,
+        X[0], other[0], 1000, margin, encode,
+        last_start=last_starts(X, model.atom_length, inside=True)[0], group=16,
     )  # fmt: skip
     grids = np.sum((model.inverse_transform(other) - R) ** 2) / np.sum(X**2)
     shifted = np.concatenate([np.zeros_like(X[:, :, :1]), X], axis=2)

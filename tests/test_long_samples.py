@@ -6,7 +6,9 @@ import pytest
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.metrics import primitive_similarity
+from shiftnmf.primitives._encoding import encode_in_one_piece
 from shiftnmf.primitives._long_samples import encode_long, spans, window_sizes
+from shiftnmf.primitives._rows import last_starts
 
 
 @pytest.mark.parametrize("length", [1, 99, 100, 101, 1234])
@@ -48,6 +50,18 @@ def long_sample():
     return model, d.data
 
 
+def in_one_piece(model):
+    """``encode(X, last_start)`` in one piece, with ``model``'s primitives and terms."""
+
+    def encode(X, last_start):
+        return encode_in_one_piece(
+            X, model.components_, model._terms(X), last_start,
+            max_iter=model.transform_max_iter, tol=model.transform_tol, debias=True,
+        )  # fmt: skip
+
+    return encode
+
+
 def relative_energy(A, X):
     return float(np.sum(A**2) / np.sum(X**2))
 
@@ -57,7 +71,7 @@ def test_long_sample_encodes_as_well_as_in_one_piece(long_sample):
     core, margin = window_sizes(16, 32)
     assert X.shape[2] > 2 * (core + 2 * margin)  # so transform uses windows
     H = model.transform(X)
-    whole = model._encode_batch(X, model._last_start(X))
+    whole = in_one_piece(model)(X, last_starts(X, 16, inside=True))
     R, R_whole = model.inverse_transform(H), model.inverse_transform(whole)
     error, error_whole = relative_energy(X - R, X), relative_energy(X - R_whole, X)
     assert error < 1.02 * error_whole, (error, error_whole)
@@ -68,8 +82,8 @@ def test_long_sample_encodes_as_well_as_in_one_piece(long_sample):
     # the encoding in one piece; see benchmarks/bench_long_recording.py.)
     other = np.zeros_like(H)
     encode_long(
-        X[0], other[0], 500, margin, model._encode_batch,
-        last_start=model._last_start(X)[0], group=4,
+        X[0], other[0], 500, margin, in_one_piece(model),
+        last_start=last_starts(X, 16, inside=True)[0], group=4,
     )  # fmt: skip
     shift = relative_energy(model.inverse_transform(other) - R, X)
     assert shift < 1e-4 * error, (shift, error)

@@ -1,7 +1,6 @@
 """The primitive-learning layer: shift-invariant semi-NMF with local competition."""
 
 import warnings
-from functools import partial
 from numbers import Integral, Real
 
 import numpy as np
@@ -15,30 +14,11 @@ from .._validation import (
     _is_trajectory_list,
     check_min_timesteps,
     checked_trajectory_list,
-    data_lengths,
     validate_trajectories,
 )
-from . import _alpha_max, _dask, _solver, _tiles
+from . import _alpha_max, _dask, _encoding, _rows, _solver
 from ._convolution import codes_major, find_events, reconstruct
-from ._long_samples import encode_long, window_sizes
 from ._online import BatchStats, OnlineStats, primitives_step
-
-# Windows of a long sample encoded per solver call (see _long_samples): enough
-# to amortise the per-call overhead, few enough to bound the working memory.
-_WINDOWS_PER_CALL = 16
-
-
-def _sample_codes(H, tiles, shape):
-    """The fit's codes of the solver's rows, on the samples' own time axes."""
-    if tiles is None:
-        return H
-    codes = np.zeros(shape, H.dtype)
-    # A tile's codes lie in its core; a short sample's row is the sample.
-    spans = np.where(tiles.tiled, tiles.core, H.shape[2])
-    for row, (n, start) in enumerate(zip(tiles.sample, tiles.offset, strict=True)):
-        stop = min(start + spans[row], shape[2])
-        codes[n, :, start:stop] = H[row, :, : stop - start]
-    return codes
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -374,62 +354,14 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             fitted_layout=None if reset else self._fit_layout,
         )
 
-    def _last_start(self, X3):
-        """Last step at which each sample may start a primitive (None: any)."""
-        if self.boundary == "cut":
-            return None
-        lengths = data_lengths(X3)
-        short = np.flatnonzero((lengths > 0) & (lengths < self.atom_length))
-        if short.size:
-            n = int(short[0])
-            raise ValueError(
-                f"Trajectory {n} ends (its last non-zero step) after {lengths[n]} "
-                f"steps, fewer than atom_length = {self.atom_length}; with "
-                "boundary='inside' each primitive must fit within its sample. Use "
-                "a shorter atom_length or boundary='cut'."
-            )
-        return (lengths - self.atom_length).astype(np.int64)
-
-    def _encode_batch(self, X3, last_start, debias=None):
-        """The codes of X3, every sample in one piece (``debias`` None: as set)."""
-        W = self.components_.astype(X3.dtype, copy=False)
-        terms = self._terms(X3)
-        options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
-        H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
-        if self.debias if debias is None else debias:
-            H = _solver.debias(X3, W, H, terms, **options)
-        return H
-
     def _encode(self, X3, debias=None):
-        """The codes of X3; samples longer than a few windows window by window."""
-        last_start = self._last_start(X3)
-        core, margin = window_sizes(self.atom_length, self._width())
-        lengths = data_lengths(X3)
-        # Up to two windows' length, windows would cost more than they save.
-        long = lengths > 2 * (core + 2 * margin)
-        if not long.any():
-            return self._encode_batch(X3, last_start, debias)
-        if self.path_weight or self.end_weight:
-            raise NotImplementedError(
-                f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
-                "in windows, which the pen-space data term (path_weight, "
-                "end_weight) does not support: it couples the whole sample. Set "
-                "both to 0 for long recordings."
-            )
-        H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
-        short = np.flatnonzero(~long)
-        if short.size:
-            H[short] = self._encode_batch(
-                X3[short], None if last_start is None else last_start[short], debias
-            )
-        for n in np.flatnonzero(long):
-            encode_long(
-                X3[n, :, : lengths[n]], H[n, :, : lengths[n]], core, margin,
-                partial(self._encode_batch, debias=debias),
-                last_start=None if last_start is None else last_start[n],
-                group=_WINDOWS_PER_CALL,
-            )  # fmt: skip
-        return H
+        """The codes of X3 with the fitted primitives (``debias`` None: as set)."""
+        return _encoding.encode(
+            X3, self.components_.astype(X3.dtype, copy=False), self._terms(X3),
+            width=self._width(), inside=self.boundary == "inside",
+            max_iter=self.transform_max_iter, tol=self.transform_tol,
+            debias=self.debias if debias is None else debias,
+        )  # fmt: skip
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -480,7 +412,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H = self._fit_primitives(rows, last_start, tiles, layout, alpha, stacklevel=5)
         X3, _, _ = self._validate(X, reset=False)
         if self.fit_transform_codes == "fit":
-            return _sample_codes(H, tiles, (X3.shape[0], *H.shape[1:2], X3.shape[2]))
+            shape = (X3.shape[0], *H.shape[1:2], X3.shape[2])
+            return _rows.sample_codes(H, tiles, shape)
         return self._encode(X3)
 
     def _initial_primitives(self, rng, n_channels, dtype):
@@ -502,20 +435,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         )  # fmt: skip
 
     def _solver_rows(self, samples, dtype):
-        """The solver's rows, their last starts and tiles (None: the samples).
-
-        ``samples`` is a 3-D array (returned as it is when nothing is tiled)
-        or a list of ``(D, T_i)`` arrays.
-        """
-        last_start = self._last_start(samples)
-        lengths = data_lengths(samples)
-        tiles = _tiles.plan(lengths, self.atom_length, self._width())
-        if tiles is None:
-            return samples, last_start, None
-        starts = _tiles.row_last_starts(
-            tiles, lengths, self.atom_length, inside=self.boundary == "inside"
-        )
-        return _tiles.tile_rows(samples, tiles, dtype), starts, tiles
+        return _rows.training_rows(
+            samples, dtype, self.atom_length, self._width(),
+            inside=self.boundary == "inside",
+        )  # fmt: skip
 
     def _training_rows(self, X):
         """The validated training data as the solver's rows (see :meth:`fit`).
@@ -581,11 +504,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        if tiles is None:
-            residual = reconstruct(H, W) - V
-            self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
-        else:
-            self.reconstruction_err_ = _tiles.reconstruction_error(V, H, W, tiles)
+        self.reconstruction_err_ = _rows.reconstruction_error(
+            _rows.Rows(V, last_start, tiles), H, W
+        )
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)

@@ -1,0 +1,80 @@
+"""The codes of samples for fixed primitives (``transform``, ``partial_fit``).
+
+Every sample is encoded on its own from zero codes
+(:func:`~shiftnmf.primitives._solver.encode`), then optionally debiased. A
+sample longer than two windows is encoded window by window
+(:mod:`shiftnmf.primitives._long_samples`), in time and memory linear in its
+length; the others in one piece, all together.
+"""
+
+from dataclasses import replace
+
+import numpy as np
+
+from .._validation import data_lengths
+from . import _solver
+from ._long_samples import encode_long, window_sizes
+from ._rows import last_starts
+
+# Windows of a long sample encoded per solver call (see _long_samples): enough
+# to amortise the per-call overhead, few enough to bound the working memory.
+_WINDOWS_PER_CALL = 16
+
+
+def encode_in_one_piece(X3, W, terms, last_start, *, max_iter, tol, debias):
+    """The codes ``(N, K, T)`` of ``X3`` ``(N, D, T)``, every sample in one piece.
+
+    ``terms`` are the solver's (their length is taken from ``X3``),
+    ``last_start`` as :func:`~shiftnmf.primitives._rows.last_starts` gives it;
+    ``max_iter`` and ``tol`` stop each sample's encoding and its debiasing.
+    """
+    terms = replace(terms, n_timesteps=X3.shape[2])
+    options = dict(max_iter=max_iter, tol=tol)
+    H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
+    if debias:
+        H = _solver.debias(X3, W, H, terms, **options)
+    return H
+
+
+def encode(X3, W, terms, *, width, inside, max_iter, tol, debias):
+    """The codes ``(N, K, T)`` of ``X3`` ``(N, D, T)``; long samples in windows.
+
+    ``width`` is the competition kernel's, which with the primitives' length
+    sets the windows; ``inside`` is the ``boundary="inside"`` rule; the other
+    arguments are :func:`encode_in_one_piece`'s.
+    """
+    atom_length = W.shape[2]
+    last_start = last_starts(X3, atom_length, inside=inside)
+    core, margin = window_sizes(atom_length, width)
+    lengths = data_lengths(X3)
+    options = dict(max_iter=max_iter, tol=tol, debias=debias)
+    # Up to two windows' length, windows would cost more than they save.
+    long = lengths > 2 * (core + 2 * margin)
+    if not long.any():
+        return encode_in_one_piece(X3, W, terms, last_start, **options)
+    if terms.pen_space:
+        raise NotImplementedError(
+            f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
+            "in windows, which the pen-space data term (path_weight, "
+            "end_weight) does not support: it couples the whole sample. Set "
+            "both to 0 for long recordings."
+        )
+    H = np.zeros((X3.shape[0], W.shape[0], X3.shape[2]), X3.dtype)
+    short = np.flatnonzero(~long)
+    if short.size:
+        H[short] = encode_in_one_piece(
+            X3[short], W, terms, None if last_start is None else last_start[short],
+            **options,
+        )  # fmt: skip
+
+    def encode_windows(windows, last_start):
+        return encode_in_one_piece(windows, W, terms, last_start, **options)
+
+    for n in np.flatnonzero(long):
+        encode_long(
+            X3[n, :, : lengths[n]], H[n, :, : lengths[n]], core, margin,
+            encode_windows,
+            last_start=None if last_start is None else last_start[n],
+            group=_WINDOWS_PER_CALL,
+        )  # fmt: skip
+    return H
