@@ -16,7 +16,7 @@ from .._validation import (
     checked_trajectory_list,
     validate_trajectories,
 )
-from . import _alpha_max, _dask, _encoding, _rows, _solver
+from . import _alpha_max, _dask, _encoding, _restarts, _rows, _solver
 from ._convolution import codes_major, find_events, reconstruct
 from ._online import BatchStats, OnlineStats, primitives_step
 
@@ -406,33 +406,15 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H : ndarray of shape (n_samples, n_components, n_timesteps)
             Non-negative activations.
         """
-        rows, last_start, tiles, layout, alpha = self._training_rows(X)
+        rows, layout, alpha = self._training_rows(X)
         # Warnings point past _fit_primitives, fit_transform, _fit_context and
         # set_output's wrapper.
-        H = self._fit_primitives(rows, last_start, tiles, layout, alpha, stacklevel=5)
+        H = self._fit_primitives(rows, layout, alpha, stacklevel=5)
         X3, _, _ = self._validate(X, reset=False)
         if self.fit_transform_codes == "fit":
             shape = (X3.shape[0], *H.shape[1:2], X3.shape[2])
-            return _rows.sample_codes(H, tiles, shape)
+            return _rows.sample_codes(H, rows.tiles, shape)
         return self._encode(X3)
-
-    def _initial_primitives(self, rng, n_channels, dtype):
-        shape = (self.n_components, n_channels, self.atom_length)
-        return _solver.unit_normalize(rng.standard_normal(shape).astype(dtype))
-
-    def _fit_once(self, V, last_start, tiles, rng, terms, callback):
-        K = self.n_components
-        W0 = self._initial_primitives(rng, V.shape[1], V.dtype)
-        # Small initial codes: the first code step then behaves as if it started
-        # from zero, while the noise breaks the symmetry between primitives.
-        scale = 1e-3 * float(np.sqrt(np.mean(V * V))) or 1e-3
-        H0 = np.abs(rng.standard_normal((V.shape[0], K, V.shape[2])))
-        H0 = (H0 * scale).astype(V.dtype, copy=False)
-        return _solver.fit(
-            V, W0, H0, terms, max_iter=self.max_iter, tol=self.tol,
-            last_start=last_start, callback=callback, tiles=tiles,
-            reseed_interval=10 if self.reseed else 0,
-        )  # fmt: skip
 
     def _solver_rows(self, samples, dtype):
         return _rows.training_rows(
@@ -446,40 +428,29 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         A list with long recordings goes to tiles without being padded to its
         longest entry first.
 
-        Returns the rows, their last starts, the tiles (or None), the layout
-        and the L1 weight (of the samples, not of their tiles).
+        Returns the :class:`~shiftnmf.primitives._rows.Rows`, the layout and
+        the L1 weight (of the samples, not of their tiles).
         """
         if _is_trajectory_list(X):
             arrays, lengths, dtype = checked_trajectory_list(X)
             check_min_timesteps(lengths, self.atom_length, listed=True)
-            V, last_start, tiles = self._solver_rows(arrays, dtype)
-            if tiles is not None:
+            rows = self._solver_rows(arrays, dtype)
+            if rows.tiles is not None:
                 V = validate_data(
-                    self, V, reset=True, allow_nd=True, dtype=[np.float64, np.float32]
-                )
-                return V, last_start, tiles, "list", self._l1_weight(arrays)
+                    self, rows.V, reset=True, allow_nd=True,
+                    dtype=[np.float64, np.float32],
+                )  # fmt: skip
+                return rows._replace(V=V), "list", self._l1_weight(arrays)
         X3, layout, _ = self._validate(X, reset=True)
-        return (*self._solver_rows(X3, X3.dtype), layout, self._l1_weight(X3))
+        return self._solver_rows(X3, X3.dtype), layout, self._l1_weight(X3)
 
-    def _fit_primitives(self, V, last_start, tiles, layout, alpha, stacklevel=4):
-        rng = check_random_state(self.random_state)
-        terms = self._terms(V, alpha)
-        callback = None
-        if self.verbose:
-
-            def callback(n_iter, objective):
-                if n_iter % self.verbose == 0:
-                    print(f"Iteration {n_iter:4d}: objective {objective:.6g}")
-
-        best = None
-        for restart in range(self.n_init):
-            if self.verbose and self.n_init > 1:
-                print(f"Initialisation {restart + 1} of {self.n_init}")
-            run = self._fit_once(V, last_start, tiles, rng, terms, callback)
-            if best is None or run[2][-1] < best[2][-1]:
-                best = run
-        W, H, objective, n_iter, n_reseeded = best
-
+    def _fit_primitives(self, rows, layout, alpha, stacklevel=4):
+        W, H, objective, n_iter, n_reseeded = _restarts.fit(
+            rows, self._terms(rows.V, alpha), self.n_components,
+            check_random_state(self.random_state), n_init=self.n_init,
+            max_iter=self.max_iter, tol=self.tol, reseed=self.reseed,
+            verbose=self.verbose,
+        )  # fmt: skip
         converged = len(objective) >= 2 and (
             objective[-2] - objective[-1] <= self.tol * abs(objective[-2])
         )
@@ -504,9 +475,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        self.reconstruction_err_ = _rows.reconstruction_error(
-            _rows.Rows(V, last_start, tiles), H, W
-        )
+        self.reconstruction_err_ = _rows.reconstruction_error(rows, H, W)
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)
@@ -597,7 +566,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         if first:
             alpha = self._l1_weight(X if _dask.is_dask_array(X) else X3)
             rng = check_random_state(self.random_state)
-            self.components_ = self._initial_primitives(rng, n_channels, dtype)
+            self.components_ = _restarts.initial_primitives(
+                rng, self.n_components, n_channels, self.atom_length, dtype
+            )
             self.alpha_ = alpha
             self.n_reseeded_ = 0
             self._fit_layout = layout
