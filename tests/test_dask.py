@@ -43,9 +43,10 @@ ENCODED_BLOCKS = []
 
 
 class RecordingSemiNMF(ShiftSemiNMF):
-    def _encode(self, X3, **options):
-        ENCODED_BLOCKS.append(X3.shape[0])
-        return super()._encode(X3, **options)
+    def transform(self, X):
+        if isinstance(X, np.ndarray):  # a block, not the whole dask array
+            ENCODED_BLOCKS.append(X.shape[0])
+        return super().transform(X)
 
 
 def load(data, start, rows):
@@ -177,3 +178,20 @@ def test_partial_fit_checks_a_dask_batch_before_computing(data):
     model.partial_fit(da.from_array(data[:10]))
     with pytest.raises(ValueError, match="expects 2"):
         model.partial_fit(da.from_array(data[:10, :1]))
+
+
+def test_invalid_values_in_a_dask_batch_raise_as_in_memory(data):
+    X = data[:20].copy()
+    X[13, 1, 7] = np.inf
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    with pytest.raises(ValueError) as in_memory:
+        model.partial_fit(X)
+    with (
+        dask.config.set(scheduler="synchronous"),
+        pytest.raises(ValueError) as chunked,
+    ):
+        ShiftSemiNMF(n_components=4, atom_length=16).partial_fit(
+            da.from_array(X, chunks=7)
+        )
+    assert "infinity" in str(in_memory.value)
+    assert str(chunked.value) == str(in_memory.value)

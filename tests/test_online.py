@@ -12,10 +12,13 @@ from shiftnmf.primitives._convolution import (
     find_events,
     reconstruct,
 )
+from shiftnmf.primitives._encoding import encode
 from shiftnmf.primitives._online import (
     BatchStats,
     OnlineStats,
     _surrogate,
+    batch_stats,
+    learn_batch,
     primitives_step,
 )
 
@@ -204,3 +207,38 @@ def test_partial_fit_refuses_the_pen_path_term(planted):
         ShiftSemiNMF(n_components=2, atom_length=16, path_weight=0.01).partial_fit(
             planted.data[:10]
         )
+
+
+def test_a_batch_is_summarised_from_its_codes_without_debiasing(planted):
+    model = ShiftSemiNMF(n_components=4, atom_length=16, end_weight=0.3).fit(
+        planted.data[:20]
+    )
+    V, W = planted.data[20:40], model.components_
+    terms, options = model._terms(V), model._encoding_options()
+    batch = batch_stats(V, W, terms, **options)
+    H = encode(V, W, terms, debias=False, **options)
+    expected = BatchStats.of(V, find_events(codes_major(H)), W, 0.3)
+    np.testing.assert_array_equal(batch.gram, expected.gram)
+    np.testing.assert_array_equal(batch.cross, expected.cross)
+    assert batch.energy == expected.energy and batch.n_samples == 20
+    np.testing.assert_array_equal(batch.counts, expected.counts)
+
+
+def test_learning_from_a_batch_reseeds_forgets_and_folds_it_in(planted):
+    V = planted.data[:30]
+    W = planted.components
+    H = sparse_codes((30, 4, V.shape[2]), 0.02, seed=0)
+    H[:, 3] = 0  # primitive 3 has no events in this batch
+    batch = batch_of(V, H, W)
+    old = stats_of(V, sparse_codes(H.shape, 0.02, seed=1), W)
+    for reseed_dead, expected_reseeded in [(True, 1), (False, 0)]:
+        stats = OnlineStats(old.gram.copy(), old.cross.copy(), old.energy, 1.0, 1)
+        W1, n_reseeded = learn_batch(stats, batch, W, reseed_dead=reseed_dead)
+        assert n_reseeded == expected_reseeded and stats.n_steps == 2
+        np.testing.assert_allclose(np.sum(W1**2, axis=(1, 2)), 1.0)
+        if reseed_dead:
+            # What the past held of primitive 3 is gone, and the batch has none.
+            assert np.all(stats.gram[3] == 0) and np.all(stats.cross[3] == 0)
+            assert primitive_similarity(batch.windows[:1], W1[3:])[0, 0] > 0.99
+        else:
+            assert np.any(stats.gram[3] != 0)

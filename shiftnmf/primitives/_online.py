@@ -30,6 +30,10 @@ surrogate over unit-norm primitives with the solver's primitive step (a
 tangent gradient step, renormalisation and Armijo backtracking), repeated
 until it settles: it costs ``O((K L)^2 D)`` per step, independent of the
 number of samples.
+
+One batch is one call of ``partial_fit``: :func:`batch_stats` encodes it and
+summarises it, and :func:`learn_batch` re-seeds, forgets, folds it in and
+moves the primitives.
 """
 
 from dataclasses import dataclass
@@ -38,8 +42,15 @@ from functools import partial
 import numba
 import numpy as np
 
-from ._convolution import correlate_codes, event_samples, residual
-from ._solver import largest_windows, sphere_step, tangent
+from . import _encoding
+from ._convolution import (
+    codes_major,
+    correlate_codes,
+    event_samples,
+    find_events,
+    residual,
+)
+from ._solver import largest_windows, reseed, sphere_step, tangent
 
 
 @numba.njit(nogil=True, cache=True)
@@ -253,3 +264,33 @@ def primitives_step(stats, W, *, max_iter=50, tol=1e-6):
         if decrease <= tol * abs(f):
             break
     return W.astype(dtype, copy=False), n_iter
+
+
+def batch_stats(X3, W, terms, **options):
+    """The :class:`BatchStats` of trajectories ``X3`` encoded with primitives ``W``.
+
+    The batch is encoded as :func:`~shiftnmf.primitives._encoding.encode`
+    does with ``terms`` and ``options`` (its keywords but ``debias``), without
+    debiasing, as the fit's codes are; ``terms`` give the end point's weight.
+    """
+    H = _encoding.encode(X3, W, terms, debias=False, **options)
+    return BatchStats.of(X3, find_events(codes_major(H)), W, terms.end_weight)
+
+
+def learn_batch(stats, batch, W, *, reseed_dead):
+    """Learn from one batch: the new primitives and how many were re-seeded.
+
+    With ``reseed_dead``, the primitives of ``W`` without events in ``batch``
+    (:class:`BatchStats`) are re-seeded from its largest residual windows and
+    their statistics forgotten; the batch is then folded into ``stats``
+    (:class:`OnlineStats`, in place) and the primitives moved to lower their
+    surrogate (:func:`primitives_step`).
+    """
+    dead = batch.counts == 0
+    n_reseeded = 0
+    if reseed_dead and dead.any():
+        W = reseed(W, batch.windows, dead)
+        stats.forget(dead)
+        n_reseeded = int(dead.sum())
+    stats.update(batch)
+    return primitives_step(stats, W)[0], n_reseeded

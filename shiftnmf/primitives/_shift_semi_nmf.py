@@ -16,9 +16,9 @@ from .._validation import (
     checked_trajectory_list,
     validate_trajectories,
 )
-from . import _alpha_max, _dask, _encoding, _restarts, _rows, _solver
-from ._convolution import codes_major, find_events, reconstruct
-from ._online import BatchStats, OnlineStats, primitives_step
+from . import _alpha_max, _dask, _encoding, _online, _restarts, _rows, _solver
+from ._convolution import reconstruct
+from ._online import OnlineStats
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -325,7 +325,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         return self.alpha * _alpha_max.alpha_max(samples, self.atom_length)
 
     def _terms(self, X3, alpha=None):
-        """The solver's terms; ``alpha`` None: the fitted ``alpha_``.
+        """The solver's terms for trajectories ``X3``; ``alpha`` None: ``alpha_``.
+
+        The terms take their length from ``X3``'s last axis (3-D arrays, or
+        a 2-D dask batch).
 
         Unfitted (the benchmarks' direct solver calls), an absolute ``alpha``
         is used as it is.
@@ -335,7 +338,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         if alpha is None:
             alpha = self._l1_weight(None)
         return _solver.Terms.build(
-            n_timesteps=X3.shape[2],
+            n_timesteps=X3.shape[-1],
             atom_length=self.atom_length,
             alpha=alpha,
             competition=self.competition,
@@ -354,13 +357,19 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             fitted_layout=None if reset else self._fit_layout,
         )
 
+    def _encoding_options(self):
+        """The keywords of :func:`~shiftnmf.primitives._encoding.encode` but debias."""
+        return dict(
+            width=self._width(), inside=self.boundary == "inside",
+            max_iter=self.transform_max_iter, tol=self.transform_tol,
+        )  # fmt: skip
+
     def _encode(self, X3, debias=None):
         """The codes of X3 with the fitted primitives (``debias`` None: as set)."""
         return _encoding.encode(
             X3, self.components_.astype(X3.dtype, copy=False), self._terms(X3),
-            width=self._width(), inside=self.boundary == "inside",
-            max_iter=self.transform_max_iter, tol=self.transform_tol,
             debias=self.debias if debias is None else debias,
+            **self._encoding_options(),
         )  # fmt: skip
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -482,11 +491,6 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.__dict__.pop("_online_stats", None)
         return H
 
-    def _batch_stats(self, X3, W):
-        """Encode a batch with primitives ``W`` and summarise it for learning."""
-        H = self._encode(X3, debias=False)
-        return BatchStats.of(X3, find_events(codes_major(H)), W, self.end_weight)
-
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None):
         """Update the primitives from one batch of trajectories X.
@@ -558,42 +562,43 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 "end_weight alone."
             )
         first = not hasattr(self, "components_")
-        if _dask.is_dask_array(X):
-            layout, n_channels, dtype = _dask.check_batch(self, X, reset=first)
+        on_dask = _dask.is_dask_array(X)
+        if on_dask:
+            layout, n_features, n_channels, dtype = _dask.check_batch(
+                X, self.atom_length, type(self).__name__,
+                fitted=None if first else (self._fit_layout, self.n_features_in_),
+            )  # fmt: skip
+            if first:
+                self.n_features_in_ = n_features
         else:
-            X3, layout, _ = self._validate(X, reset=first)
-            n_channels, dtype = X3.shape[1], X3.dtype
+            X, layout, _ = self._validate(X, reset=first)
+            n_channels, dtype = X.shape[1], X.dtype
         if first:
-            alpha = self._l1_weight(X if _dask.is_dask_array(X) else X3)
-            rng = check_random_state(self.random_state)
+            alpha = self._l1_weight(X)
             self.components_ = _restarts.initial_primitives(
-                rng, self.n_components, n_channels, self.atom_length, dtype
-            )
+                check_random_state(self.random_state), self.n_components,
+                n_channels, self.atom_length, dtype,
+            )  # fmt: skip
             self.alpha_ = alpha
             self.n_reseeded_ = 0
             self._fit_layout = layout
-        K, L = self.n_components, self.atom_length
         stats = getattr(self, "_online_stats", None)
         if stats is None:
-            stats = OnlineStats.empty(K, n_channels, L)
+            stats = OnlineStats.empty(self.n_components, n_channels, self.atom_length)
         W = self.components_.astype(dtype, copy=False)
-        if _dask.is_dask_array(X):
-            batch = _dask.batch_stats(self, X, W)
+        terms, options = self._terms(X), self._encoding_options()
+        if on_dask:
+            batch = _dask.batch_stats(X, W, terms, type(self).__name__, **options)
         else:
-            batch = self._batch_stats(X3, W)
-        dead = batch.counts == 0
-        if self.reseed and dead.any():
-            W = _solver.reseed(W, batch.windows, dead)
-            stats.forget(dead)
-            self.n_reseeded_ += int(dead.sum())
-        stats.update(batch)
-        W, _ = primitives_step(stats, W)
+            batch = _online.batch_stats(X, W, terms, **options)
+        W, n_reseeded = _online.learn_batch(stats, batch, W, reseed_dead=self.reseed)
         if self.verbose and stats.n_steps % self.verbose == 0:
             print(
                 f"Batch {stats.n_steps:4d}: data term per sample "
                 f"{stats.surrogate(W):.6g}"
             )
         self.components_ = W
+        self.n_reseeded_ += n_reseeded
         self._online_stats = stats
         self.n_steps_ = stats.n_steps
         return self
@@ -627,7 +632,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         if _dask.is_dask_array(X):
-            return _dask.transform(self, X)
+            return _dask.transform(self, X, self._fit_layout)
         X3, _, _ = self._validate(X, reset=False)
         return self._encode(X3)
 
@@ -652,7 +657,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         if _dask.is_dask_array(X):
-            return _dask.inverse_transform(self, X)
+            return _dask.inverse_transform(self, X, self._fit_layout)
         H = check_array(
             X, allow_nd=True, dtype=[np.float64, np.float32], input_name="activations"
         )
