@@ -562,17 +562,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 "end_weight alone."
             )
         first = not hasattr(self, "components_")
-        on_dask = _dask.is_dask_array(X)
-        if on_dask:
-            layout, n_features, n_channels, dtype = _dask.check_batch(
-                X, self.atom_length, type(self).__name__,
-                fitted=None if first else (self._fit_layout, self.n_features_in_),
-            )  # fmt: skip
-            if first:
-                self.n_features_in_ = n_features
-        else:
-            X, layout, _ = self._validate(X, reset=first)
-            n_channels, dtype = X.shape[1], X.dtype
+        X, layout, n_channels, dtype = self._check_batch(X, first=first)
         if first:
             alpha = self._l1_weight(X)
             self.components_ = _restarts.initial_primitives(
@@ -586,11 +576,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         if stats is None:
             stats = OnlineStats.empty(self.n_components, n_channels, self.atom_length)
         W = self.components_.astype(dtype, copy=False)
-        terms, options = self._terms(X), self._encoding_options()
-        if on_dask:
-            batch = _dask.batch_stats(X, W, terms, type(self).__name__, **options)
-        else:
-            batch = _online.batch_stats(X, W, terms, **options)
+        batch = self._batch_stats(X, W)
         W, n_reseeded = _online.learn_batch(stats, batch, W, reseed_dead=self.reseed)
         if self.verbose and stats.n_steps % self.verbose == 0:
             print(
@@ -602,6 +588,30 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self._online_stats = stats
         self.n_steps_ = stats.n_steps
         return self
+
+    def _check_batch(self, X, *, first):
+        """A batch for partial_fit, checked: ``(X, layout, n_channels, dtype)``.
+
+        ``X`` comes back as a 3-D array, or as the dask array it was (its
+        values are checked where its chunks are encoded).
+        """
+        if not _dask.is_dask_array(X):
+            X3, layout, _ = self._validate(X, reset=first)
+            return X3, layout, X3.shape[1], X3.dtype
+        layout, n_features, n_channels, dtype = _dask.check_batch(
+            X, self.atom_length, type(self).__name__,
+            fitted=None if first else (self._fit_layout, self.n_features_in_),
+        )  # fmt: skip
+        if first:
+            self.n_features_in_ = n_features
+        return X, layout, n_channels, dtype
+
+    def _batch_stats(self, X, W):
+        """The statistics of batch ``X`` encoded with primitives ``W``."""
+        terms, options = self._terms(X), self._encoding_options()
+        if _dask.is_dask_array(X):
+            return _dask.batch_stats(X, W, terms, type(self).__name__, **options)
+        return _online.batch_stats(X, W, terms, **options)
 
     def transform(self, X):
         """Encode X with the fitted primitives.
