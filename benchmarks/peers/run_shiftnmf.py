@@ -28,7 +28,7 @@ def main():
     lam, max_iter, tol = problem["alpha"], problem["max_iter"], problem["tol"]
     N, _, T = V.shape
 
-    # Small non-negative initial codes, as ShiftSemiNMF._fit_once draws them.
+    # Small non-negative initial codes, as shiftnmf.primitives._restarts draws them.
     rng = np.random.default_rng(problem["seed"])
     scale = 1e-3 * float(np.sqrt(np.mean(V * V))) or 1e-3
     H0 = np.abs(rng.standard_normal((N, K, T))) * scale
