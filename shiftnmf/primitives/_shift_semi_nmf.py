@@ -18,7 +18,6 @@ from .._validation import (
 )
 from . import _alpha_max, _dask, _encoding, _online, _restarts, _rows, _solver
 from ._convolution import reconstruct
-from ._online import OnlineStats
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -574,7 +573,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             self._fit_layout = layout
         stats = getattr(self, "_online_stats", None)
         if stats is None:
-            stats = OnlineStats.empty(self.n_components, n_channels, self.atom_length)
+            stats = _online.OnlineStats.empty(
+                self.n_components, n_channels, self.atom_length
+            )
         W = self.components_.astype(dtype, copy=False)
         batch = self._batch_stats(X, W)
         W, n_reseeded = _online.learn_batch(stats, batch, W, reseed_dead=self.reseed)
