@@ -1,7 +1,6 @@
 """The primitive-learning layer: shift-invariant semi-NMF with local competition."""
 
 import warnings
-from functools import partial
 from numbers import Integral, Real
 
 import numpy as np
@@ -15,30 +14,10 @@ from .._validation import (
     _is_trajectory_list,
     check_min_timesteps,
     checked_trajectory_list,
-    data_lengths,
     validate_trajectories,
 )
-from . import _alpha_max, _dask, _solver, _tiles
-from ._convolution import codes_major, find_events, reconstruct
-from ._long_samples import encode_long, window_sizes
-from ._online import BatchStats, OnlineStats, primitives_step
-
-# Windows of a long sample encoded per solver call (see _long_samples): enough
-# to amortise the per-call overhead, few enough to bound the working memory.
-_WINDOWS_PER_CALL = 16
-
-
-def _sample_codes(H, tiles, shape):
-    """The fit's codes of the solver's rows, on the samples' own time axes."""
-    if tiles is None:
-        return H
-    codes = np.zeros(shape, H.dtype)
-    # A tile's codes lie in its core; a short sample's row is the sample.
-    spans = np.where(tiles.tiled, tiles.core, H.shape[2])
-    for row, (n, start) in enumerate(zip(tiles.sample, tiles.offset, strict=True)):
-        stop = min(start + spans[row], shape[2])
-        codes[n, :, start:stop] = H[row, :, : stop - start]
-    return codes
+from . import _alpha_max, _dask, _encoding, _online, _restarts, _rows, _solver
+from ._convolution import reconstruct
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -345,7 +324,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         return self.alpha * _alpha_max.alpha_max(samples, self.atom_length)
 
     def _terms(self, X3, alpha=None):
-        """The solver's terms; ``alpha`` None: the fitted ``alpha_``.
+        """The solver's terms for trajectories ``X3``; ``alpha`` None: ``alpha_``.
+
+        The terms take their length from ``X3``'s last axis (3-D arrays, or
+        a 2-D dask batch).
 
         Unfitted (the benchmarks' direct solver calls), an absolute ``alpha``
         is used as it is.
@@ -355,7 +337,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         if alpha is None:
             alpha = self._l1_weight(None)
         return _solver.Terms.build(
-            n_timesteps=X3.shape[2],
+            n_timesteps=X3.shape[-1],
             atom_length=self.atom_length,
             alpha=alpha,
             competition=self.competition,
@@ -374,62 +356,20 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             fitted_layout=None if reset else self._fit_layout,
         )
 
-    def _last_start(self, X3):
-        """Last step at which each sample may start a primitive (None: any)."""
-        if self.boundary == "cut":
-            return None
-        lengths = data_lengths(X3)
-        short = np.flatnonzero((lengths > 0) & (lengths < self.atom_length))
-        if short.size:
-            n = int(short[0])
-            raise ValueError(
-                f"Trajectory {n} ends (its last non-zero step) after {lengths[n]} "
-                f"steps, fewer than atom_length = {self.atom_length}; with "
-                "boundary='inside' each primitive must fit within its sample. Use "
-                "a shorter atom_length or boundary='cut'."
-            )
-        return (lengths - self.atom_length).astype(np.int64)
-
-    def _encode_batch(self, X3, last_start, debias=None):
-        """The codes of X3, every sample in one piece (``debias`` None: as set)."""
-        W = self.components_.astype(X3.dtype, copy=False)
-        terms = self._terms(X3)
-        options = dict(max_iter=self.transform_max_iter, tol=self.transform_tol)
-        H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
-        if self.debias if debias is None else debias:
-            H = _solver.debias(X3, W, H, terms, **options)
-        return H
+    def _encoding_options(self):
+        """The keywords of :func:`~shiftnmf.primitives._encoding.encode` but debias."""
+        return dict(
+            width=self._width(), inside=self.boundary == "inside",
+            max_iter=self.transform_max_iter, tol=self.transform_tol,
+        )  # fmt: skip
 
     def _encode(self, X3, debias=None):
-        """The codes of X3; samples longer than a few windows window by window."""
-        last_start = self._last_start(X3)
-        core, margin = window_sizes(self.atom_length, self._width())
-        lengths = data_lengths(X3)
-        # Up to two windows' length, windows would cost more than they save.
-        long = lengths > 2 * (core + 2 * margin)
-        if not long.any():
-            return self._encode_batch(X3, last_start, debias)
-        if self.path_weight or self.end_weight:
-            raise NotImplementedError(
-                f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
-                "in windows, which the pen-space data term (path_weight, "
-                "end_weight) does not support: it couples the whole sample. Set "
-                "both to 0 for long recordings."
-            )
-        H = np.zeros((X3.shape[0], self.n_components, X3.shape[2]), X3.dtype)
-        short = np.flatnonzero(~long)
-        if short.size:
-            H[short] = self._encode_batch(
-                X3[short], None if last_start is None else last_start[short], debias
-            )
-        for n in np.flatnonzero(long):
-            encode_long(
-                X3[n, :, : lengths[n]], H[n, :, : lengths[n]], core, margin,
-                partial(self._encode_batch, debias=debias),
-                last_start=None if last_start is None else last_start[n],
-                group=_WINDOWS_PER_CALL,
-            )  # fmt: skip
-        return H
+        """The codes of X3 with the fitted primitives (``debias`` None: as set)."""
+        return _encoding.encode(
+            X3, self.components_.astype(X3.dtype, copy=False), self._terms(X3),
+            debias=self.debias if debias is None else debias,
+            **self._encoding_options(),
+        )  # fmt: skip
 
     @_fit_context(prefer_skip_nested_validation=True)
     def fit(self, X, y=None):
@@ -474,48 +414,21 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H : ndarray of shape (n_samples, n_components, n_timesteps)
             Non-negative activations.
         """
-        rows, last_start, tiles, layout, alpha = self._training_rows(X)
+        rows, layout, alpha = self._training_rows(X)
         # Warnings point past _fit_primitives, fit_transform, _fit_context and
         # set_output's wrapper.
-        H = self._fit_primitives(rows, last_start, tiles, layout, alpha, stacklevel=5)
+        H = self._fit_primitives(rows, layout, alpha, stacklevel=5)
         X3, _, _ = self._validate(X, reset=False)
         if self.fit_transform_codes == "fit":
-            return _sample_codes(H, tiles, (X3.shape[0], *H.shape[1:2], X3.shape[2]))
+            shape = (X3.shape[0], *H.shape[1:2], X3.shape[2])
+            return _rows.sample_codes(H, rows.tiles, shape)
         return self._encode(X3)
 
-    def _initial_primitives(self, rng, n_channels, dtype):
-        shape = (self.n_components, n_channels, self.atom_length)
-        return _solver.unit_normalize(rng.standard_normal(shape).astype(dtype))
-
-    def _fit_once(self, V, last_start, tiles, rng, terms, callback):
-        K = self.n_components
-        W0 = self._initial_primitives(rng, V.shape[1], V.dtype)
-        # Small initial codes: the first code step then behaves as if it started
-        # from zero, while the noise breaks the symmetry between primitives.
-        scale = 1e-3 * float(np.sqrt(np.mean(V * V))) or 1e-3
-        H0 = np.abs(rng.standard_normal((V.shape[0], K, V.shape[2])))
-        H0 = (H0 * scale).astype(V.dtype, copy=False)
-        return _solver.fit(
-            V, W0, H0, terms, max_iter=self.max_iter, tol=self.tol,
-            last_start=last_start, callback=callback, tiles=tiles,
-            reseed_interval=10 if self.reseed else 0,
-        )  # fmt: skip
-
     def _solver_rows(self, samples, dtype):
-        """The solver's rows, their last starts and tiles (None: the samples).
-
-        ``samples`` is a 3-D array (returned as it is when nothing is tiled)
-        or a list of ``(D, T_i)`` arrays.
-        """
-        last_start = self._last_start(samples)
-        lengths = data_lengths(samples)
-        tiles = _tiles.plan(lengths, self.atom_length, self._width())
-        if tiles is None:
-            return samples, last_start, None
-        starts = _tiles.row_last_starts(
-            tiles, lengths, self.atom_length, inside=self.boundary == "inside"
-        )
-        return _tiles.tile_rows(samples, tiles, dtype), starts, tiles
+        return _rows.training_rows(
+            samples, dtype, self.atom_length, self._width(),
+            inside=self.boundary == "inside",
+        )  # fmt: skip
 
     def _training_rows(self, X):
         """The validated training data as the solver's rows (see :meth:`fit`).
@@ -523,40 +436,29 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         A list with long recordings goes to tiles without being padded to its
         longest entry first.
 
-        Returns the rows, their last starts, the tiles (or None), the layout
-        and the L1 weight (of the samples, not of their tiles).
+        Returns the :class:`~shiftnmf.primitives._rows.Rows`, the layout and
+        the L1 weight (of the samples, not of their tiles).
         """
         if _is_trajectory_list(X):
             arrays, lengths, dtype = checked_trajectory_list(X)
             check_min_timesteps(lengths, self.atom_length, listed=True)
-            V, last_start, tiles = self._solver_rows(arrays, dtype)
-            if tiles is not None:
+            rows = self._solver_rows(arrays, dtype)
+            if rows.tiles is not None:
                 V = validate_data(
-                    self, V, reset=True, allow_nd=True, dtype=[np.float64, np.float32]
-                )
-                return V, last_start, tiles, "list", self._l1_weight(arrays)
+                    self, rows.V, reset=True, allow_nd=True,
+                    dtype=[np.float64, np.float32],
+                )  # fmt: skip
+                return rows._replace(V=V), "list", self._l1_weight(arrays)
         X3, layout, _ = self._validate(X, reset=True)
-        return (*self._solver_rows(X3, X3.dtype), layout, self._l1_weight(X3))
+        return self._solver_rows(X3, X3.dtype), layout, self._l1_weight(X3)
 
-    def _fit_primitives(self, V, last_start, tiles, layout, alpha, stacklevel=4):
-        rng = check_random_state(self.random_state)
-        terms = self._terms(V, alpha)
-        callback = None
-        if self.verbose:
-
-            def callback(n_iter, objective):
-                if n_iter % self.verbose == 0:
-                    print(f"Iteration {n_iter:4d}: objective {objective:.6g}")
-
-        best = None
-        for restart in range(self.n_init):
-            if self.verbose and self.n_init > 1:
-                print(f"Initialisation {restart + 1} of {self.n_init}")
-            run = self._fit_once(V, last_start, tiles, rng, terms, callback)
-            if best is None or run[2][-1] < best[2][-1]:
-                best = run
-        W, H, objective, n_iter, n_reseeded = best
-
+    def _fit_primitives(self, rows, layout, alpha, stacklevel=4):
+        W, H, objective, n_iter, n_reseeded = _restarts.fit(
+            rows, self._terms(rows.V, alpha), self.n_components,
+            check_random_state(self.random_state), n_init=self.n_init,
+            max_iter=self.max_iter, tol=self.tol, reseed=self.reseed,
+            verbose=self.verbose,
+        )  # fmt: skip
         converged = len(objective) >= 2 and (
             objective[-2] - objective[-1] <= self.tol * abs(objective[-2])
         )
@@ -581,21 +483,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        if tiles is None:
-            residual = reconstruct(H, W) - V
-            self.reconstruction_err_ = float(np.sqrt(np.sum(residual * residual)))
-        else:
-            self.reconstruction_err_ = _tiles.reconstruction_error(V, H, W, tiles)
+        self.reconstruction_err_ = _rows.reconstruction_error(rows, H, W)
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)
         self.__dict__.pop("_online_stats", None)
         return H
-
-    def _batch_stats(self, X3, W):
-        """Encode a batch with primitives ``W`` and summarise it for learning."""
-        H = self._encode(X3, debias=False)
-        return BatchStats.of(X3, find_events(codes_major(H)), W, self.end_weight)
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None):
@@ -668,43 +561,58 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 "end_weight alone."
             )
         first = not hasattr(self, "components_")
-        if _dask.is_dask_array(X):
-            layout, n_channels, dtype = _dask.check_batch(self, X, reset=first)
-        else:
-            X3, layout, _ = self._validate(X, reset=first)
-            n_channels, dtype = X3.shape[1], X3.dtype
+        X, layout, n_channels, dtype = self._check_batch(X, first=first)
         if first:
-            alpha = self._l1_weight(X if _dask.is_dask_array(X) else X3)
-            rng = check_random_state(self.random_state)
-            self.components_ = self._initial_primitives(rng, n_channels, dtype)
+            alpha = self._l1_weight(X)
+            self.components_ = _restarts.initial_primitives(
+                check_random_state(self.random_state), self.n_components,
+                n_channels, self.atom_length, dtype,
+            )  # fmt: skip
             self.alpha_ = alpha
             self.n_reseeded_ = 0
             self._fit_layout = layout
-        K, L = self.n_components, self.atom_length
         stats = getattr(self, "_online_stats", None)
         if stats is None:
-            stats = OnlineStats.empty(K, n_channels, L)
+            stats = _online.OnlineStats.empty(
+                self.n_components, n_channels, self.atom_length
+            )
         W = self.components_.astype(dtype, copy=False)
-        if _dask.is_dask_array(X):
-            batch = _dask.batch_stats(self, X, W)
-        else:
-            batch = self._batch_stats(X3, W)
-        dead = batch.counts == 0
-        if self.reseed and dead.any():
-            W = _solver.reseed(W, batch.windows, dead)
-            stats.forget(dead)
-            self.n_reseeded_ += int(dead.sum())
-        stats.update(batch)
-        W, _ = primitives_step(stats, W)
+        batch = self._batch_stats(X, W)
+        W, n_reseeded = _online.learn_batch(stats, batch, W, reseed_dead=self.reseed)
         if self.verbose and stats.n_steps % self.verbose == 0:
             print(
                 f"Batch {stats.n_steps:4d}: data term per sample "
                 f"{stats.surrogate(W):.6g}"
             )
         self.components_ = W
+        self.n_reseeded_ += n_reseeded
         self._online_stats = stats
         self.n_steps_ = stats.n_steps
         return self
+
+    def _check_batch(self, X, *, first):
+        """A batch for partial_fit, checked: ``(X, layout, n_channels, dtype)``.
+
+        ``X`` comes back as a 3-D array, or as the dask array it was (its
+        values are checked where its chunks are encoded).
+        """
+        if not _dask.is_dask_array(X):
+            X3, layout, _ = self._validate(X, reset=first)
+            return X3, layout, X3.shape[1], X3.dtype
+        layout, n_features, n_channels, dtype = _dask.check_batch(
+            X, self.atom_length, type(self).__name__,
+            fitted=None if first else (self._fit_layout, self.n_features_in_),
+        )  # fmt: skip
+        if first:
+            self.n_features_in_ = n_features
+        return X, layout, n_channels, dtype
+
+    def _batch_stats(self, X, W):
+        """The statistics of batch ``X`` encoded with primitives ``W``."""
+        terms, options = self._terms(X), self._encoding_options()
+        if _dask.is_dask_array(X):
+            return _dask.batch_stats(X, W, terms, type(self).__name__, **options)
+        return _online.batch_stats(X, W, terms, **options)
 
     def transform(self, X):
         """Encode X with the fitted primitives.
@@ -735,7 +643,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         if _dask.is_dask_array(X):
-            return _dask.transform(self, X)
+            return _dask.transform(self, X, self._fit_layout)
         X3, _, _ = self._validate(X, reset=False)
         return self._encode(X3)
 
@@ -760,7 +668,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         if _dask.is_dask_array(X):
-            return _dask.inverse_transform(self, X)
+            return _dask.inverse_transform(self, X, self._fit_layout)
         H = check_array(
             X, allow_nd=True, dtype=[np.float64, np.float32], input_name="activations"
         )
