@@ -120,7 +120,7 @@ def samples_major(Hk):
     return np.ascontiguousarray(Hk.transpose(1, 0, 2))
 
 
-def correlate_atoms(E, W):
+def correlate_primitives(E, W):
     """``G[k, n, t] = sum_d sum_l W[k, d, l] E[n, d, t + l]``, ``E`` 0 past ``T``.
 
     The gradient of ``1/2 ||E||^2`` with respect to the codes ``(K, N, T)`` when
@@ -158,7 +158,7 @@ def codes_gradient(state, W, terms, V=None):
     E = state.E
     if terms.pen_space:
         E = effective_residual(E, terms.data_term(E if V is None else V))
-    return correlate_atoms(E, W) + penalty_gradient(
+    return correlate_primitives(E, W) + penalty_gradient(
         state_codes(state), *model_weights(terms)
     )
 

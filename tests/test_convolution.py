@@ -12,7 +12,7 @@ from shiftnmf.primitives._convolution import (
     take_events,
 )
 
-from ._reference import correlate_atoms, samples_major
+from ._reference import correlate_primitives, samples_major
 from ._reference import reconstruct as reference_reconstruct
 
 
@@ -38,7 +38,7 @@ def test_correlations_are_adjoints_of_the_convolution(problem):
     # the exact adjoints (gradients) of eq. 2, boundaries included.
     H, W, E = problem
     lhs = np.sum(E * reference_reconstruct(H, W))
-    corr_h = samples_major(correlate_atoms(E, W))
+    corr_h = samples_major(correlate_primitives(E, W))
     Hk = codes_major(H)
     corr_w = correlate_codes(find_events(Hk), E, W.shape[0], W.shape[2])
     assert corr_h.shape == H.shape and corr_w.shape == W.shape
@@ -94,7 +94,7 @@ def test_float32_stays_float32(problem):
     H, W, E = problem
     H32, W32, E32 = (a.astype(np.float32) for a in (H, W, E))
     assert reconstruct(H32, W32).dtype == np.float32
-    assert correlate_atoms(E32, W32).dtype == np.float32
+    assert correlate_primitives(E32, W32).dtype == np.float32
     Hk = codes_major(H32)
     assert correlate_codes(find_events(Hk), E32, 4, 7).dtype == np.float32
     assert convolve(find_events(Hk), W, 3, 23).dtype == np.float32

@@ -19,7 +19,7 @@ from shiftnmf.primitives._online import (
     _surrogate,
     batch_stats,
     learn_batch,
-    primitives_step,
+    surrogate_step,
 )
 
 
@@ -100,7 +100,7 @@ def test_primitive_step_recovers_primitives_from_their_codes(planted):
     rng = np.random.default_rng(0)
     W0 = W + 0.3 * rng.standard_normal(W.shape)
     W0 /= np.sqrt((W0**2).sum(axis=(1, 2)))[:, None, None]
-    W1, n_iter = primitives_step(stats, W0, max_iter=200)
+    W1, n_iter = surrogate_step(stats, W0, max_iter=200)
     assert n_iter > 1
     np.testing.assert_allclose((W1**2).sum(axis=(1, 2)), 1.0)
     assert stats.surrogate(W1) < stats.surrogate(W0)
@@ -197,7 +197,7 @@ def test_statistics_with_the_end_point_term_give_its_data_term(planted):
     state = _solver.evaluate(V, codes_major(H), W, terms)
     value, gradient = _surrogate(stats, W)
     np.testing.assert_allclose(value, state.rec.sum() / 20, rtol=1e-12)
-    expected = _solver.atoms_gradient(state, terms, V) / 20
+    expected = _solver.primitives_gradient(state, terms, V) / 20
     np.testing.assert_allclose(gradient, expected, rtol=1e-10, atol=1e-12)
     assert value > _surrogate(stats_of(V, H, W), W)[0]
 

@@ -47,7 +47,7 @@ def test_process_workers_do_not_oversubscribe():
     pools = joblib.Parallel(n_jobs=2)(joblib.delayed(_pools)() for _ in range(2))
     limit = max(1, os.cpu_count() // 2)
     assert all(n <= limit for worker in pools for n in worker)
-    assert ShiftSemiNMF()._terms(np.zeros((1, 1, 40))).workers == 1
+    assert ShiftSemiNMF()._terms(np.zeros((1, 1, 40))).n_jobs == 1
 
 
 def test_search_on_a_local_dask_cluster(X):

@@ -174,7 +174,7 @@ def test_an_added_penalty_enters_the_objective_and_the_gradient(ridge_problem):
     assert state.f.sum() == pytest.approx(ridge_objective(V, H, W, 2.0), rel=1e-10)
     # The data term's gradient by brute force, the penalties' through the
     # interface, against finite differences of the whole objective.
-    data_gradient = _reference.correlate_atoms(state.E, W)
+    data_gradient = _reference.correlate_primitives(state.E, W)
     G, _ = interface_gradient(codes_major(H), terms.weights())
     G = _reference.samples_major(data_gradient + G)
     eps = 1e-6
@@ -208,7 +208,7 @@ def test_a_fit_with_an_added_penalty_decreases_it_and_shrinks_the_codes(
     H_ridge, _ = _solver.encode(V, W, terms, max_iter=3000, tol=1e-13)
     H_plain, _ = _solver.encode(V, W, plain, max_iter=3000, tol=1e-13)
     state = _solver.evaluate(V, codes_major(H_ridge), W, terms)
-    G = _reference.correlate_atoms(state.E, W)
+    G = _reference.correlate_primitives(state.E, W)
     G = _reference.samples_major(
         G + interface_gradient(codes_major(H_ridge), terms.weights())[0]
     )

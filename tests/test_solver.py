@@ -55,7 +55,7 @@ def test_atoms_gradient_through_normalisation_matches_finite_differences(problem
     V, W, H, terms = problem
     W_unit, state = _state(V, W, H, terms)
     norms = np.sqrt((W**2).sum(axis=(1, 2)))
-    G = _solver.tangent(_solver.atoms_gradient(state, terms), W_unit)
+    G = _solver.tangent(_solver.primitives_gradient(state, terms), W_unit)
     G /= norms[:, None, None]
     eps = 1e-6
     for idx in [(0, 0, 0), (1, 1, 4), (2, 0, 2), (2, 1, 3)]:
@@ -114,7 +114,7 @@ def test_dead_atoms_are_reseeded_from_residual():
     H[:, 3] = 0.0
     state = _solver.evaluate(d.data, codes_major(H), W, terms)
     dead = np.array([False, False, False, True])
-    W_new = _solver.reseed_dead_atoms(W, state.E, dead)
+    W_new = _solver.reseed_dead_primitives(W, state.E, dead)
     np.testing.assert_array_equal(W_new[:3], W[:3])
     assert np.all(np.isfinite(W_new))
     np.testing.assert_allclose((W_new[3] ** 2).sum(), 1.0)
@@ -222,8 +222,8 @@ def test_threads_give_the_same_result(monkeypatch):
     W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
     H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
     results = []
-    for workers in (None, 2):
-        terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, workers)
+    for n_jobs in (None, 2):
+        terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, n_jobs)
         W, H, objective, _, _ = _solver.fit(d.data, W0, H0, terms, max_iter=20, tol=0)
         codes, n_iter = _solver.encode(d.data, W, terms, max_iter=50, tol=1e-8)
         results.append((W, H, objective, codes, n_iter))
@@ -311,7 +311,7 @@ def test_pen_term_atoms_gradient_matches_finite_differences(pen_problem, path, e
     terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, path, end)
     W_unit, state = _state(V, W, H, terms)
     norms = np.sqrt((W**2).sum(axis=(1, 2)))
-    G = _solver.tangent(_solver.atoms_gradient(state, terms, V), W_unit)
+    G = _solver.tangent(_solver.primitives_gradient(state, terms, V), W_unit)
     G /= norms[:, None, None]
     eps = 1e-6
     for idx in [(0, 0, 0), (1, 1, 4), (2, 0, 2), (2, 1, 3)]:

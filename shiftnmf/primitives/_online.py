@@ -25,7 +25,7 @@ summary.
 :class:`OnlineStats` keeps their running averages; each batch's share is
 weighted as in scikit-learn's ``MiniBatchDictionaryLearning`` (Mairal's
 ``theta`` rule), so that the codes found with the early, poorer primitives
-count less as the stream goes on. :func:`primitives_step` then minimises this
+count less as the stream goes on. :func:`surrogate_step` then minimises this
 surrogate over unit-norm primitives with the solver's primitive step (a
 tangent gradient step, renormalisation and Armijo backtracking), repeated
 until it settles: it costs ``O((K L)^2 D)`` per step, independent of the
@@ -233,7 +233,7 @@ def _surrogate(stats, W):
     return value, gradient
 
 
-def primitives_step(stats, W, *, max_iter=50, tol=1e-6):
+def surrogate_step(stats, W, *, max_iter=50, tol=1e-6):
     """Unit-norm primitives that lower the surrogate of ``stats``, from ``W``.
 
     Gradient steps along the sphere (the radial part of the gradient removed,
@@ -284,7 +284,7 @@ def learn_batch(stats, batch, W, *, reseed_dead):
     (:class:`BatchStats`) are re-seeded from its largest residual windows and
     their statistics forgotten; the batch is then folded into ``stats``
     (:class:`OnlineStats`, in place) and the primitives moved to lower their
-    surrogate (:func:`primitives_step`).
+    surrogate (:func:`surrogate_step`).
     """
     dead = batch.counts == 0
     n_reseeded = 0
@@ -293,4 +293,4 @@ def learn_batch(stats, batch, W, *, reseed_dead):
         stats.forget(dead)
         n_reseeded = int(dead.sum())
     stats.update(batch)
-    return primitives_step(stats, W)[0], n_reseeded
+    return surrogate_step(stats, W)[0], n_reseeded

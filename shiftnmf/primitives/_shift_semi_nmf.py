@@ -342,7 +342,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             alpha=alpha,
             competition=self.competition,
             width=self._width(),
-            workers=1 if self.n_jobs is None else self.n_jobs,
+            n_jobs=1 if self.n_jobs is None else self.n_jobs,
             path_weight=self.path_weight,
             end_weight=self.end_weight,
         )

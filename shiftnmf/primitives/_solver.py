@@ -89,14 +89,14 @@ class Terms:
     penalties: tuple
     n_timesteps: int
     atom_length: int
-    workers: int | None  # threads over blocks of samples (None: 1, -1: all cores)
+    n_jobs: int | None  # threads over blocks of samples (None: 1, -1: all cores)
     # Weights of the pen path's and the end point's residual in the data term.
     path_weight: float = 0.0
     end_weight: float = 0.0
 
     @classmethod
     def build(
-        cls, n_timesteps, atom_length, alpha, competition, width, workers,
+        cls, n_timesteps, atom_length, alpha, competition, width, n_jobs,
         path_weight=0.0, end_weight=0.0,
     ):  # fmt: skip
         """The terms of the model: L1 of weight ``alpha`` and the competition
@@ -105,7 +105,7 @@ class Terms:
             penalties=(L1(float(alpha)), Competition(float(competition), float(width))),
             n_timesteps=n_timesteps,
             atom_length=atom_length,
-            workers=workers,
+            n_jobs=n_jobs,
             path_weight=float(path_weight),
             end_weight=float(end_weight),
         )
@@ -166,13 +166,13 @@ class State:
         )  # fmt: skip
 
 
-def _n_threads(workers):
-    """Thread count for ``workers`` (joblib's convention: -1 is all cores).
+def _n_threads(n_jobs):
+    """Thread count for ``n_jobs`` (joblib's convention: -1 is all cores).
 
     joblib counts the cores this process may use (cgroup and affinity limits)
     and honours ``joblib.parallel_config``.
     """
-    return 1 if workers is None else effective_n_jobs(workers)
+    return 1 if n_jobs is None else effective_n_jobs(n_jobs)
 
 
 def _for_each(function, items, n_threads):
@@ -230,7 +230,7 @@ def _squared_error(E, rec, tiles):
     return float(rec.sum()) if tiles is None else squared_error(E, tiles)
 
 
-def atoms_gradient(state, terms, V=None):
+def primitives_gradient(state, terms, V=None):
     """``dF/dW_hat`` of shape ``(K, D, L)``, at the unit-norm primitives.
 
     ``V`` gives the samples' lengths to a pen-path term (unused without one).
@@ -348,7 +348,7 @@ def momentum_codes_step(
             events.value[:used].copy(), events.count,
         )  # fmt: skip
 
-    _for_each(step_rows, range(len(rows)), _n_threads(terms.workers))
+    _for_each(step_rows, range(len(rows)), _n_threads(terms.n_jobs))
     new = State(_joined_events(found), K, E_new, rec_new, pen_new)
     momentum = np.where(restart, 1.0, momentum_next)
     return new, momentum, step, restart, moved
@@ -415,7 +415,7 @@ def sphere_step(W, G, mu, f, objective, *, slack=0.0):
     objective is at most ``f - _ARMIJO mu ||G||^2 + slack``; until then ``mu``
     is halved, at most ``_MAX_BACKTRACKS`` times. A first trial accepted
     grows ``mu`` for the next step. The primitives' step of :func:`fit` and
-    of ``partial_fit`` (:func:`~shiftnmf.primitives._online.primitives_step`)
+    of ``partial_fit`` (:func:`~shiftnmf.primitives._online.surrogate_step`)
     are both this rule.
 
     Returns a :class:`SphereStep`; its ``W`` is None where ``G`` is zero or no
@@ -433,7 +433,7 @@ def sphere_step(W, G, mu, f, objective, *, slack=0.0):
     return SphereStep(None, None, None, mu)
 
 
-def atoms_step(V, state, W, mu, terms, tiles=None):
+def primitives_step(V, state, W, mu, terms, tiles=None):
     """One gradient step on the unit-norm primitives ``W`` (:func:`sphere_step`).
 
     The data term is evaluated at the codes of ``state``; a slack of a few
@@ -441,7 +441,7 @@ def atoms_step(V, state, W, mu, terms, tiles=None):
 
     Returns the new primitives, the updated state and step size.
     """
-    G = tangent(atoms_gradient(state, terms, V), W)
+    G = tangent(primitives_gradient(state, terms, V), W)
     rec_old = _squared_error(state.E, state.rec, tiles)
 
     def data_term(W1):
@@ -459,7 +459,7 @@ def atoms_step(V, state, W, mu, terms, tiles=None):
     return step.W, replace(state, E=E1, rec=rec1), step.mu
 
 
-def atoms_lipschitz(H, terms):
+def primitives_lipschitz(H, terms):
     """Upper bound on the curvature of F in W at codes ``H`` ``(N, K, T)``.
 
     Used for the first primitive step, from the dense initial codes.
@@ -510,7 +510,7 @@ def reseed(W, windows, dead):
     return W
 
 
-def reseed_dead_atoms(W, E, dead):
+def reseed_dead_primitives(W, E, dead):
     """Replace primitives with no activations by the largest windows of ``E``.
 
     ``E`` is the residual ``R - V`` ``(N, D, T)``. The windows are taken from
@@ -592,7 +592,7 @@ def _fit(
     previous = state
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
-    mu = 1.0 / atoms_lipschitz(H, terms)
+    mu = 1.0 / primitives_lipschitz(H, terms)
     objective = [_objective(state, tiles)]
     n_reseeded = 0
     n_iter = 0
@@ -606,13 +606,13 @@ def _fit(
                 V, state, previous, momentum, W, step, terms, last_start, tiles
             )
         previous, state = state, new
-        W, state, mu = atoms_step(V, state, W, mu, terms, tiles)
+        W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
             previous.E = residual(V, previous.events, W)
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = np.bincount(state.events.k, minlength=W.shape[0]) == 0
             if dead.any():
-                W = reseed_dead_atoms(W, state.E, dead)
+                W = reseed_dead_primitives(W, state.E, dead)
                 n_reseeded += int(dead.sum())
                 # The previous codes may use the replaced primitives: restart.
                 previous, momentum = state, np.ones_like(momentum)
