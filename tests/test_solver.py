@@ -50,7 +50,7 @@ def test_codes_gradient_matches_finite_differences(problem):
         np.testing.assert_allclose(G[idx], numeric, rtol=1e-6, atol=1e-8)
 
 
-def test_atoms_gradient_through_normalisation_matches_finite_differences(problem):
+def test_primitives_gradient_through_normalization_matches_finite_differences(problem):
     # dF/dW for raw W is the tangential part of dF/dW_hat divided by ||W_k||.
     V, W, H, terms = problem
     W_unit, state = _state(V, W, H, terms)
@@ -106,7 +106,7 @@ def test_encode_is_sample_independent():
     assert len(set(n_iter.tolist())) > 1  # samples do stop on their own
 
 
-def test_dead_atoms_are_reseeded_from_residual():
+def test_dead_primitives_are_reseeded_from_residual():
     d = make_motion_primitives(n_samples=10, random_state=2)
     terms = _solver.Terms.build(100, 16, 0.3, 0.0, 32, None)
     W = d.components.copy()
@@ -306,7 +306,7 @@ def test_pen_term_codes_gradient_matches_finite_differences(pen_problem, path, e
 
 
 @pytest.mark.parametrize(("path", "end"), PEN_WEIGHTS)
-def test_pen_term_atoms_gradient_matches_finite_differences(pen_problem, path, end):
+def test_pen_term_primitives_gradient_matches_finite_differences(pen_problem, path, end):
     V, W, H, lengths = pen_problem
     terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, path, end)
     W_unit, state = _state(V, W, H, terms)

@@ -75,7 +75,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     atom_length : int, default=32
         Length ``L`` of every primitive, in time steps (160 ms at 200 Hz).
     alpha : float, default=0.6
-        Weight :math:`\lambda_g` of the L1 penalty on the activations. It is in
+        Weight :math:`\alpha` of the L1 penalty on the activations (the
+        paper's :math:`\lambda_g`). It is in
         the units of the data: the default assumes channels scaled to unit
         variance (as in Character Trajectories). For data with standard deviation
         ``s``, either divide the data by ``s`` or multiply ``alpha`` by ``s``,

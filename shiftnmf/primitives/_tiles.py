@@ -232,11 +232,11 @@ def _pass_data(E, k, t, value, start, W, first_tile, data):
             # (steps >= core); most events reach neither.
             head, tail = min(L, L - 1 - first), max(0, core - first)
             for d in range(D):
-                atom, row = W[k[e], d], data[n, d]
+                primitive, row = W[k[e], d], data[n, d]
                 for lag in range(head):
-                    row[first + lag] += v * atom[lag]
+                    row[first + lag] += v * primitive[lag]
                 for lag in range(tail, L):
-                    row[first + lag] += v * atom[lag]
+                    row[first + lag] += v * primitive[lag]
 
 
 def squared_error(E, tiles):
