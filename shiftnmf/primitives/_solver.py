@@ -202,21 +202,21 @@ def data_terms(E, V, terms):
     return rec
 
 
-def evaluate(V, H, W, terms, tiles=None):
-    """The state (and per-sample objective) of codes ``H`` ``(K, N, T)``.
+def evaluate(V, Hk, W, terms, tiles=None):
+    """The state (and per-sample objective) of codes ``Hk`` ``(K, N, T)``.
 
-    With :class:`~shiftnmf.primitives._tiles.Tiles`, ``V`` and ``H`` are their
+    With :class:`~shiftnmf.primitives._tiles.Tiles`, ``V`` and ``Hk`` are their
     rows, ``E`` holds each row's whole span of its sample's residual and the
     rows' ``pen`` sum to the samples' penalties.
     """
-    events = find_events(H)
+    events = find_events(Hk)
     E = residual(V, events, W)
     if tiles is None:
-        pen = values(H, terms.weights())
-        return State(events, H.shape[0], E, data_terms(E, V, terms), pen)
+        pen = values(Hk, terms.weights())
+        return State(events, Hk.shape[0], E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
-    return State(events, H.shape[0], E, None, parts.own + 0.5 * parts.cross, parts.own)
+    return State(events, Hk.shape[0], E, None, parts.own + 0.5 * parts.cross, parts.own)
 
 
 def _objective(state, tiles):
