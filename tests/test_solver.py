@@ -306,7 +306,9 @@ def test_pen_term_codes_gradient_matches_finite_differences(pen_problem, path, e
 
 
 @pytest.mark.parametrize(("path", "end"), PEN_WEIGHTS)
-def test_pen_term_primitives_gradient_matches_finite_differences(pen_problem, path, end):
+def test_pen_term_primitives_gradient_matches_finite_differences(
+    pen_problem, path, end
+):
     V, W, H, lengths = pen_problem
     terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, path, end)
     W_unit, state = _state(V, W, H, terms)
