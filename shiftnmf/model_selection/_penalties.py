@@ -1,0 +1,423 @@
+"""Choosing alpha, competition, K and L by held-out error at a target sparsity."""
+
+import logging
+import warnings
+from numbers import Integral, Real
+
+import numpy as np
+import pandas as pd
+from joblib import Parallel, delayed
+from sklearn.utils import check_random_state
+
+from .. import primitives
+from .._sklearn_compat import Number, _safe_indexing, validate_params
+from .._validation import _is_trajectory_list, pad_trajectories
+from ..primitives import ShiftSemiNMF, reconstruct
+from ._n_components import _fit_on, _splits
+from ._scoring import _find_shift_nmf
+
+# Progress of the searches, for logs, CI and notebooks (logging.INFO).
+_logger = logging.getLogger("shiftnmf.model_selection")
+
+
+class PenaltyChoiceWarning(UserWarning):
+    """The penalties :func:`select_penalties` chose give a poor or a dense fit.
+
+    *Sparse but poor*: the chosen candidate meets the sparsity target but its
+    held-out relative error is above ``max_error``; more primitives, longer
+    ones, or a looser sparsity target may help. *Dense*: no candidate meets
+    the sparsity target, and the sparsest one is reported; larger alpha
+    fractions or competition weights, or fewer primitives, may reach it.
+    """
+
+
+def alpha_max(X, atom_length):
+    r"""The L1 weight above which every code of ``X`` is zero, for any primitives.
+
+    For unit-norm primitives the gradient of the reconstruction term at
+    ``H = 0`` is the correlation of each primitive with the data, which by the
+    Cauchy-Schwarz inequality is at most the norm of the data in a window of
+    ``atom_length`` steps (jointly over channels); the competition penalty is
+    quadratic and has no gradient at zero. So for
+
+    .. math::
+
+        \alpha \ge \alpha_\text{max} = \max_{n, t}
+        \lVert V_{n, :, t:t+L} \rVert_F
+
+    the zero codes are optimal whatever the primitives, and ``alpha`` given as
+    a fraction of :math:`\alpha_\text{max}` means the same on data of any
+    scale (alphacsc's ``reg`` is such a fraction).
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Trajectories (or a list of ``(n_channels, T_i)`` arrays, or a 2-D
+        array of one channel).
+    atom_length : int
+        Length ``L`` of the primitives, at most the length of the series.
+
+    Returns
+    -------
+    alpha_max : float
+        In the units of ``X``.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.model_selection import alpha_max
+    >>> X = np.zeros((1, 2, 10)); X[0, :, 4] = [3.0, 4.0]
+    >>> alpha_max(X, 3)
+    5.0
+    >>> alpha_max(100 * X, 3)
+    500.0
+    """
+    X = _as_trajectories(X)
+    if not isinstance(atom_length, Integral) or not 1 <= atom_length <= X.shape[2]:
+        raise ValueError(
+            f"atom_length must be an int from 1 to the series length "
+            f"{X.shape[2]}; got {atom_length!r}."
+        )
+    return primitives.alpha_max(X, atom_length)
+
+
+def _as_trajectories(X):
+    """``X`` as a float 3-D array (lists zero-padded, 2-D as one channel)."""
+    if _is_trajectory_list(X):
+        X, _ = pad_trajectories(X)
+    X = np.asarray(X, dtype=float)
+    if X.ndim == 2:
+        X = X[:, None, :]
+    if X.ndim != 3 or X.shape[0] == 0 or X.shape[2] == 0:
+        raise ValueError(
+            "X must be (n_samples, n_channels, n_timesteps), (n_samples, "
+            f"n_timesteps) or a list of (n_channels, T_i) arrays; got shape {X.shape}."
+        )
+    if not np.isfinite(X).all():
+        raise ValueError("X holds NaN or infinite values.")
+    return X
+
+
+def _penalty_fit(estimator, X, y, train, test, params):
+    """Held-out ``(relative error, share of non-zero entries, events per series)``."""
+    model = _fit_on(estimator, X, y, train, params)
+    before, fitted = _find_shift_nmf(model)
+    X_test = _safe_indexing(X, test)
+    for step in before:
+        X_test = step.transform(X_test)
+    X_test = np.asarray(X_test, dtype=float)
+    if X_test.ndim == 2:
+        X_test = X_test[:, None, :]
+    H = fitted.transform(X_test)
+    residual = X_test - reconstruct(H, fitted.components_)
+    error = float(np.sum(residual**2) / np.sum(X_test**2))
+    nonzero = np.count_nonzero(H)
+    return error, nonzero / H.size, nonzero / len(H)
+
+
+def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, comps):
+    _, inner = _find_shift_nmf(estimator)
+    ks = [inner.n_components] if n_components_list is None else n_components_list
+    ls = [inner.atom_length] if atom_length_list is None else atom_length_list
+    for name, values in (("n_components_list", ks), ("atom_length_list", ls)):
+        if len(values) == 0 or any(
+            not isinstance(v, Integral) or isinstance(v, bool) or v < 1 for v in values
+        ):
+            raise ValueError(f"{name} must hold positive integers; got {values!r}.")
+    for name, values, high in (
+        ("alpha_fractions", alphas, 1.0),
+        ("competition_list", comps, np.inf),
+    ):
+        if len(values) == 0 or any(
+            not isinstance(v, Real) or not 0 <= v < high for v in values
+        ):
+            raise ValueError(
+                f"{name} must hold numbers in [0, {high:g}); got {values!r}."
+            )
+    return [
+        (int(k), int(L), float(a), float(c))
+        for k in ks
+        for L in ls
+        for a in alphas
+        for c in comps
+    ]
+
+
+@validate_params(
+    {
+        "X": ["array-like", list],
+        "y": ["array-like", None],
+        "estimator": "no_validation",  # any ShiftSemiNMF or pipeline holding one
+        "n_components_list": [list, tuple, None],
+        "atom_length_list": [list, tuple, None],
+        "alpha_fractions": [list, tuple],
+        "competition_list": [list, tuple],
+        "max_share_nonzero": [Number(Real, 0, 1, closed="right"), None],
+        "max_events_per_series": [Number(Real, 0, None, closed="neither"), None],
+        "max_error": [Number(Real, 0, None, closed="neither")],
+        "cv": ["cv_object"],
+        "n_jobs": [Integral, None],
+        "random_state": ["random_state"],
+        "verbose": ["verbose"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def select_penalties(
+    X,
+    y=None,
+    *,
+    estimator=None,
+    n_components_list=None,
+    atom_length_list=None,
+    alpha_fractions=(0.02, 0.05, 0.1, 0.2),
+    competition_list=(0.0, 0.07),
+    max_share_nonzero=0.1,
+    max_events_per_series=None,
+    max_error=0.05,
+    cv=3,
+    n_jobs=None,
+    random_state=None,
+    verbose=0,
+):
+    r"""Choose ``alpha``, ``competition``, K and L by held-out error at a sparsity.
+
+    The right L1 weight depends on the data's scale and structure, so this
+    helper searches it on the user's data. ``alpha`` is given as a fraction
+    of :func:`alpha_max` (the weight at which every code vanishes, computed
+    from all of ``X`` for each ``atom_length``), so the same fractions mean the
+    same on any data; the absolute value is passed to
+    :class:`~shiftnmf.ShiftSemiNMF` and reported. ``competition`` is already
+    scale-free and is searched as given.
+
+    Every candidate (the product of the lists) is fitted on the training part
+    of each split of ``cv`` and its held-out series are encoded; for these the
+    helper measures the *relative error*, :math:`\sum \lVert V - R \rVert^2 /
+    \sum \lVert V \rVert^2` (the share of the held-out energy not explained),
+    the *share of non-zero entries* of the codes ``H`` and the *events per
+    series* (non-zero entries per series). A candidate is *sparse enough*
+    when its mean share and events over the splits are at most
+    ``max_share_nonzero`` and ``max_events_per_series`` (each None for no
+    limit); of these, the one with the lowest mean relative error is chosen.
+
+    A :class:`PenaltyChoiceWarning` is given when the chosen fit is sparse but
+    poor (relative error above ``max_error``), or when no candidate is sparse
+    enough (then the sparsest is chosen, by share of entries and then by
+    events, and the warning says it is dense).
+
+    Every split uses one seed, drawn from ``random_state``, for all
+    candidates, so that they differ only in their parameters. Progress goes
+    to the ``shiftnmf.model_selection`` logger (INFO), one line per fit.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Trajectories (or a list of ``(n_channels, T_i)`` arrays, zero-padded).
+    y : array-like of shape (n_samples,), default=None
+        Labels, passed to the estimator's ``fit`` and to ``cv``.
+    estimator : ShiftSemiNMF or Pipeline, default=None
+        Template whose other parameters are kept (``n_init``, ``max_iter``,
+        ``boundary``...). None means ``ShiftSemiNMF()``. The error is measured
+        where its ShiftSemiNMF step sees the data (after a scaler, say), but
+        ``alpha_max`` is computed on ``X``: put no scaling step before it.
+    n_components_list : list of int, default=None
+        Candidate numbers of primitives; None: the estimator's.
+    atom_length_list : list of int, default=None
+        Candidate primitive lengths; None: the estimator's.
+    alpha_fractions : list of float, default=(0.02, 0.05, 0.1, 0.2)
+        Candidate L1 weights as fractions of :func:`alpha_max`, in [0, 1).
+    competition_list : list of float, default=(0.0, 0.07)
+        Candidate competition weights (absolute: they are scale-free).
+    max_share_nonzero : float or None, default=0.1
+        Largest mean share of non-zero code entries of a sparse enough fit.
+    max_events_per_series : float or None, default=None
+        Largest mean number of events per series of a sparse enough fit.
+    max_error : float, default=0.05
+        Held-out relative error above which the chosen fit is called poor.
+    cv : int or cross-validation splitter, default=3
+        An int means that many shuffled folds.
+    n_jobs : int, default=None
+        Fits run in parallel through joblib (None means 1).
+    random_state : int, RandomState instance or None, default=None
+        Seeds the folds and the fits.
+    verbose : int, default=0
+        Also print the progress lines (0: only the logger).
+
+    Returns
+    -------
+    results : pandas.DataFrame
+        One row per candidate with ``n_components``, ``atom_length``,
+        ``alpha_fraction``, ``alpha`` (absolute), ``competition``,
+        ``mean_error`` and ``std_error`` (held-out relative error over the
+        splits), ``share_nonzero``, ``events_per_series``, ``sparse_enough``
+        and ``chosen``. ``results.attrs["best_params"]`` holds the chosen
+        parameters to pass to ShiftSemiNMF (``n_components``, ``atom_length``,
+        ``alpha``, ``competition``), and ``attrs["alpha_max"]`` the
+        :func:`alpha_max` of every ``atom_length``.
+
+    Raises
+    ------
+    ValueError
+        If a candidate list is empty or holds values out of range, ``X`` is
+        not trajectories (or all zeros), or ``cv`` gives fewer than 2 splits.
+    TypeError
+        If ``estimator`` holds no ShiftSemiNMF.
+
+    See Also
+    --------
+    select_n_components : Held-out error and primitive stability per K.
+    alpha_max : The weight the alpha fractions are relative to.
+
+    Examples
+    --------
+    >>> from shiftnmf import ShiftSemiNMF
+    >>> from shiftnmf.datasets import make_rhythmic_motion
+    >>> from shiftnmf.model_selection import select_penalties
+    >>> X = make_rhythmic_motion(n_per_class=10, random_state=0).data
+    >>> results = select_penalties(
+    ...     X, estimator=ShiftSemiNMF(n_components=4, atom_length=16, n_init=3),
+    ...     alpha_fractions=[0.02, 0.1], competition_list=[0.07],
+    ...     random_state=0)
+    >>> sorted(results.attrs["best_params"])
+    ['alpha', 'atom_length', 'competition', 'n_components']
+    >>> int(results["chosen"].sum())
+    1
+    """
+    estimator = ShiftSemiNMF() if estimator is None else estimator
+    candidates = _penalty_candidates(
+        estimator,
+        n_components_list,
+        atom_length_list,
+        alpha_fractions,
+        competition_list,
+    )
+    X_checked = _as_trajectories(X)
+    if _is_trajectory_list(X):
+        X = X_checked
+    scales = {L: alpha_max(X_checked, L) for L in {c[1] for c in candidates}}
+    if min(scales.values()) == 0:
+        raise ValueError("X is all zeros: there is nothing to encode.")
+    rng = check_random_state(random_state)
+    splits = _splits(X, y, cv, rng)
+    seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
+    tasks = [(c, s) for c in candidates for s in range(len(splits))]
+
+    def params(candidate, s):
+        k, L, fraction, competition = candidate
+        return {
+            "n_components": k,
+            "atom_length": L,
+            "alpha": fraction * scales[L],
+            "competition": competition,
+            "random_state": int(seeds[s]),
+        }
+
+    outputs = Parallel(n_jobs=n_jobs, return_as="generator")(
+        delayed(_penalty_fit)(estimator, X, y, splits[s][0], splits[s][1], params(c, s))
+        for c, s in tasks
+    )
+    measured = {}
+    for done, ((c, s), output) in enumerate(zip(tasks, outputs, strict=True), 1):
+        measured[c, s] = output
+        line = (
+            f"fit {done}/{len(tasks)}: K={c[0]}, L={c[1]}, alpha {c[2]:g} of "
+            f"alpha_max, competition {c[3]:g}, split {s + 1}/{len(splits)}: "
+            f"held-out relative error {output[0]:.3g}, {output[2]:.1f} events "
+            "per series"
+        )
+        _logger.info("select_penalties: %s", line)
+        if verbose:
+            print(f"[select_penalties] {line}", flush=True)
+    results = _penalty_table(candidates, measured, len(splits), scales)
+    sparse = np.ones(len(results), dtype=bool)
+    if max_share_nonzero is not None:
+        sparse &= results["share_nonzero"].to_numpy() <= max_share_nonzero
+    if max_events_per_series is not None:
+        sparse &= results["events_per_series"].to_numpy() <= max_events_per_series
+    results["sparse_enough"] = sparse
+    if sparse.any():
+        best = int(results["mean_error"].where(sparse, np.inf).to_numpy().argmin())
+    else:
+        best = int(
+            np.lexsort((results["events_per_series"], results["share_nonzero"]))[0]
+        )
+    results["chosen"] = np.arange(len(results)) == best
+    row = results.iloc[best]
+    results.attrs.update(
+        best_params={
+            "n_components": int(row["n_components"]),
+            "atom_length": int(row["atom_length"]),
+            "alpha": float(row["alpha"]),
+            "competition": float(row["competition"]),
+        },
+        alpha_max=scales,
+    )
+    _warn_penalties(
+        row, sparse.any(), max_error, max_share_nonzero, max_events_per_series
+    )
+    return results
+
+
+def _penalty_table(candidates, measured, n_splits, scales):
+    rows = []
+    for c in candidates:
+        errors, shares, events = np.array([measured[c, s] for s in range(n_splits)]).T
+        k, L, fraction, competition = c
+        rows.append(
+            (
+                k,
+                L,
+                fraction,
+                fraction * scales[L],
+                competition,
+                errors.mean(),
+                errors.std(),
+                shares.mean(),
+                events.mean(),
+            )
+        )
+    return pd.DataFrame(
+        rows,
+        columns=[
+            "n_components",
+            "atom_length",
+            "alpha_fraction",
+            "alpha",
+            "competition",
+            "mean_error",
+            "std_error",
+            "share_nonzero",
+            "events_per_series",
+        ],
+    )
+
+
+def _warn_penalties(row, any_sparse, max_error, max_share, max_events):
+    chosen = (
+        f"K={int(row['n_components'])}, L={int(row['atom_length'])}, alpha "
+        f"{row['alpha_fraction']:g} of alpha_max, competition {row['competition']:g}"
+    )
+    if not any_sparse:
+        limits = " and ".join(
+            text
+            for text in (
+                None if max_share is None else f"{max_share:g} of the entries",
+                None if max_events is None else f"{max_events:g} events per series",
+            )
+            if text
+        )
+        warnings.warn(
+            f"No candidate is sparse enough (at most {limits} non-zero); the "
+            f"sparsest, {chosen}, is dense: {row['share_nonzero']:.3g} of the "
+            f"entries, {row['events_per_series']:.1f} events per series. Try "
+            "larger alpha fractions or competition weights, or fewer primitives.",
+            PenaltyChoiceWarning,
+            stacklevel=4,
+        )
+    if row["mean_error"] > max_error:
+        warnings.warn(
+            f"The chosen fit, {chosen}, is poor: its held-out relative error "
+            f"{row['mean_error']:.3g} is above max_error={max_error:g}. Try more "
+            "or longer primitives, or a looser sparsity target.",
+            PenaltyChoiceWarning,
+            stacklevel=4,
+        )
