@@ -1,6 +1,7 @@
 """``shiftnmf select-penalties``: alpha, competition, K and L at a target sparsity."""
 
 import argparse
+import inspect
 
 from .. import ShiftSemiNMF
 from .._files import atomic_write
@@ -57,6 +58,17 @@ def add_parser(commands, parents):
         "suit data of any scale.",
     )
     data_arguments(select)
+    _candidate_arguments(select, defaults)
+    _target_arguments(select)
+    _fit_arguments(select, defaults)
+    random_state_argument(select)
+    select.add_argument("--out", metavar="CSV", help="also write the table here")
+    select.set_defaults(run=_cmd_select_penalties)
+
+
+def _candidate_arguments(select, defaults):
+    """The candidate lists, each defaulting to the estimator's or the helper's."""
+    helper = inspect.signature(select_penalties).parameters
     select.add_argument(
         "--k",
         type=_list_of(int, "ints"),
@@ -74,7 +86,7 @@ def add_parser(commands, parents):
     select.add_argument(
         "--alpha-fractions",
         type=_list_of(float, "numbers"),
-        default=[0.02, 0.05, 0.1, 0.2],
+        default=list(helper["alpha_fractions"].default),
         metavar="LIST",
         help="candidate L1 weights as fractions of alpha_max, below 1 "
         "(default: %(default)s)",
@@ -82,14 +94,19 @@ def add_parser(commands, parents):
     select.add_argument(
         "--competition",
         type=_list_of(float, "numbers"),
-        default=[0.0, 0.07],
+        default=list(helper["competition_list"].default),
         metavar="LIST",
         help="candidate competition weights (default: %(default)s)",
     )
+
+
+def _target_arguments(select):
+    """The sparsity target and the error above which a choice is poor."""
+    helper = inspect.signature(select_penalties).parameters
     select.add_argument(
         "--max-share-nonzero",
         type=float,
-        default=0.1,
+        default=helper["max_share_nonzero"].default,
         metavar="SHARE",
         help="largest share of non-zero code entries of a sparse enough fit "
         "(default: %(default)s)",
@@ -97,7 +114,7 @@ def add_parser(commands, parents):
     select.add_argument(
         "--max-events",
         type=float,
-        default=None,
+        default=helper["max_events_per_series"].default,
         metavar="N",
         help="largest number of events per series of a sparse enough fit "
         "(default: no limit)",
@@ -105,12 +122,20 @@ def add_parser(commands, parents):
     select.add_argument(
         "--max-error",
         type=float,
-        default=0.05,
+        default=helper["max_error"].default,
         help="held-out relative error above which the chosen fit is called poor "
         "(default: %(default)s)",
     )
+
+
+def _fit_arguments(select, defaults):
+    """How each candidate is fitted: folds, restarts, iterations, parallel fits."""
+    helper = inspect.signature(select_penalties).parameters
     select.add_argument(
-        "--cv", type=positive_int, default=3, help="folds (default: %(default)s)"
+        "--cv",
+        type=positive_int,
+        default=helper["cv"].default,
+        help="folds (default: %(default)s)",
     )
     select.add_argument(
         "--n-init",
@@ -131,9 +156,6 @@ def add_parser(commands, parents):
         metavar="N",
         help="parallel fits (-1: all cores; default: 1)",
     )
-    random_state_argument(select)
-    select.add_argument("--out", metavar="CSV", help="also write the table here")
-    select.set_defaults(run=_cmd_select_penalties)
 
 
 def _cmd_select_penalties(args):
