@@ -298,6 +298,38 @@ def select_penalties(
         raise ValueError("X is all zeros: there is nothing to encode.")
     rng = check_random_state(random_state)
     splits = _splits(X, y, cv, rng)
+    measured = _measure_candidates(
+        estimator, X, y, candidates, splits, scales, rng, n_jobs, verbose
+    )
+    results = _penalty_table(candidates, measured, len(splits), scales)
+    best = _choose(results, max_share_nonzero, max_events_per_series)
+    row = results.iloc[best]
+    results.attrs.update(
+        best_params={
+            "n_components": int(row["n_components"]),
+            "atom_length": int(row["atom_length"]),
+            "alpha": float(row["alpha"]),
+            "competition": float(row["competition"]),
+        },
+        alpha_max=scales,
+    )
+    _warn_penalties(
+        row,
+        results["sparse_enough"].any(),
+        max_error,
+        max_share_nonzero,
+        max_events_per_series,
+    )
+    return results
+
+
+def _measure_candidates(estimator, X, y, candidates, splits, scales, rng, n_jobs,
+                        verbose):  # fmt: skip
+    """``{(candidate, split): held-out measures}``; one seed per split for all.
+
+    Progress goes to the logger, one line per fit, and to stdout with
+    ``verbose``.
+    """
     seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
     tasks = [(c, s) for c in candidates for s in range(len(splits))]
 
@@ -327,7 +359,15 @@ def select_penalties(
         _logger.info("select_penalties: %s", line)
         if verbose:
             print(f"[select_penalties] {line}", flush=True)
-    results = _penalty_table(candidates, measured, len(splits), scales)
+    return measured
+
+
+def _choose(results, max_share_nonzero, max_events_per_series):
+    """Mark the sparse enough candidates and the chosen one; return its index.
+
+    The lowest mean error among the sparse enough candidates, or, when none
+    is, the sparsest (by share of non-zero entries, then by events).
+    """
     sparse = np.ones(len(results), dtype=bool)
     if max_share_nonzero is not None:
         sparse &= results["share_nonzero"].to_numpy() <= max_share_nonzero
@@ -341,20 +381,7 @@ def select_penalties(
             np.lexsort((results["events_per_series"], results["share_nonzero"]))[0]
         )
     results["chosen"] = np.arange(len(results)) == best
-    row = results.iloc[best]
-    results.attrs.update(
-        best_params={
-            "n_components": int(row["n_components"]),
-            "atom_length": int(row["atom_length"]),
-            "alpha": float(row["alpha"]),
-            "competition": float(row["competition"]),
-        },
-        alpha_max=scales,
-    )
-    _warn_penalties(
-        row, sparse.any(), max_error, max_share_nonzero, max_events_per_series
-    )
-    return results
+    return best
 
 
 def _penalty_table(candidates, measured, n_splits, scales):
