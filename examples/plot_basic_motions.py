@@ -130,6 +130,13 @@ for ax, activity in zip(axes, classes, strict=True):
 # -------------------------
 # Ten new series per activity; the top row shows a real test series, the
 # bottom row a generated one, channels in the same colours.
+#
+# Look at the first steps: the real series move from the first step, the
+# generated ones start flat. An activation cannot start before the first
+# step, so the movement already under way when a recording starts is only
+# explained where the beginning of a primitive happens to fit it, and the
+# generator, drawing events from the training codes, rarely puts one at
+# step 0. Letters, which start at rest, do not show this.
 wanted = np.repeat(np.unique(y_train), 10)
 generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=0)
 fig, axes = plt.subplots(2, 4, figsize=(12, 5), sharey=True, layout="constrained")
