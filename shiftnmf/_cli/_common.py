@@ -171,12 +171,7 @@ def model_arguments(parser, *, with_k):
         metavar="W",
         help="width of the competition kernel (default: 2 * atom length)",
     )
-    parser.add_argument(
-        "--max-iter",
-        type=positive_int,
-        default=defaults["max_iter"],
-        help="maximum iterations of a fit (default: %(default)s)",
-    )
+    max_iter_argument(parser)
     parser.add_argument(
         "--tol",
         type=float,
@@ -184,6 +179,27 @@ def model_arguments(parser, *, with_k):
         help="relative objective decrease that stops a fit (default: %(default)s)",
     )
     random_state_argument(parser)
+
+
+def max_iter_argument(parser):
+    """Add ``--max-iter`` with the estimator's default to ``parser``."""
+    parser.add_argument(
+        "--max-iter",
+        type=positive_int,
+        default=ShiftSemiNMF().max_iter,
+        help="maximum iterations of a fit (default: %(default)s)",
+    )
+
+
+def n_jobs_argument(parser):
+    """Add ``--n-jobs N`` (parallel fits) to ``parser``."""
+    parser.add_argument(
+        "--n-jobs",
+        type=int,
+        default=None,
+        metavar="N",
+        help="parallel fits (-1: all cores; default: 1)",
+    )
 
 
 def random_state_argument(parser, help="seed"):

@@ -11,6 +11,7 @@ from ._common import (
     log,
     model_arguments,
     model_from_args,
+    n_jobs_argument,
     positive_int,
 )
 from ._files_io import load_data_args
@@ -87,13 +88,7 @@ def add_parser(commands, parents):
         "held-out error per added primitive, as a fraction of the current error "
         "(default: %(default)s)",
     )
-    select.add_argument(
-        "--n-jobs",
-        type=int,
-        default=None,
-        metavar="N",
-        help="parallel fits (-1: all cores; default: 1)",
-    )
+    n_jobs_argument(select)
     select.add_argument("--out", metavar="CSV", help="also write the table here")
     select.set_defaults(run=_cmd_select_k)
 

@@ -10,6 +10,8 @@ from ._common import (
     check_output,
     data_arguments,
     log,
+    max_iter_argument,
+    n_jobs_argument,
     positive_int,
     random_state_argument,
 )
@@ -143,19 +145,8 @@ def _fit_arguments(select, defaults):
         default=defaults["n_init"],
         help="restarts per fit, best kept (default: %(default)s)",
     )
-    select.add_argument(
-        "--max-iter",
-        type=positive_int,
-        default=defaults["max_iter"],
-        help="maximum iterations of a fit (default: %(default)s)",
-    )
-    select.add_argument(
-        "--n-jobs",
-        type=int,
-        default=None,
-        metavar="N",
-        help="parallel fits (-1: all cores; default: 1)",
-    )
+    max_iter_argument(select)
+    n_jobs_argument(select)
 
 
 def _cmd_select_penalties(args):
