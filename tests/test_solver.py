@@ -154,6 +154,37 @@ def test_debias_is_non_negative_least_squares_on_the_support():
     assert after < before
 
 
+@pytest.mark.parametrize("dtype", [np.float64, np.float32])
+def test_exact_debias_meets_the_projected_gradient_refit(monkeypatch, dtype):
+    # The exact refit and the projected-gradient one (taken by samples with
+    # more events than _EXACT_EVENTS) solve the same convex problem: the
+    # exact one ends no higher, both satisfy its optimality conditions, and
+    # events that hit the end of the series (truncated primitives) are
+    # refitted as they are.
+    d = make_motion_primitives(n_samples=6, noise=0.05, random_state=4)
+    V, W = d.data.astype(dtype), d.components.astype(dtype)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None)
+    H, _ = _solver.encode(V, W, terms, max_iter=500, tol=1e-9)
+    H[0, 1, 95] = 0.5  # a primitive cut by the end of the series
+    exact = _solver.debias(V, W, H, terms, max_iter=5000, tol=1e-14)
+    monkeypatch.setattr(_solver, "_EXACT_EVENTS", 0)
+    stepped = _solver.debias(V, W, H, terms, max_iter=5000, tol=1e-14)
+    assert exact.dtype == stepped.dtype == dtype
+    plain = terms.debiased()
+
+    def error(codes):
+        return _solver.evaluate(V, codes_major(codes), W, plain).rec
+
+    assert np.all(error(exact) <= error(stepped) * (1 + 1e-6))
+    tolerance = 1e-3 if dtype == np.float32 else 1e-6
+    np.testing.assert_allclose(exact, stepped, atol=tolerance)
+    state = _solver.evaluate(V, codes_major(exact), W, plain)
+    G = samples_major(codes_gradient(state, W, plain, V))
+    np.testing.assert_allclose(G[exact > 0], 0, atol=10 * tolerance)
+    assert np.all(G[(H > 0) & (exact == 0)] >= -10 * tolerance)
+    assert np.all(exact[H == 0] == 0)
+
+
 @pytest.mark.parametrize("competition", [0.0, 0.2])
 @pytest.mark.parametrize("constrained", [False, True])
 def test_code_step_matches_the_reference_step(competition, constrained):
@@ -421,9 +452,10 @@ def test_pen_term_debias_fits_the_pen_path_on_the_support():
 
 def test_encode_with_support_reuses_the_compiled_code_step():
     # A support taken for some samples is not C-ordered; passed as it is, it
-    # compiled a second code step (seconds on a cold start) for debiasing.
+    # compiled a second code step (seconds on a cold start) for debiasing
+    # under the pen-space term, which takes the projected-gradient refit.
     d = make_motion_primitives(n_samples=6, random_state=3)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None, 0.0, 0.5)
     H, _ = _solver.encode(d.data, d.components, terms, max_iter=50, tol=1e-6)
     compiled = set(_code_step.code_step.signatures)
     H_debiased = _solver.debias(d.data, d.components, H, terms, max_iter=50, tol=1e-6)

@@ -35,6 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from joblib import effective_n_jobs
 from scipy import fft as sp_fft
+from scipy.optimize import nnls
 from threadpoolctl import threadpool_limits
 
 from .._validation import data_lengths
@@ -676,6 +677,59 @@ def debias(V, W, H, terms, *, max_iter, tol):
     that :meth:`Terms.debiased` leaves out), which undoes the shrinkage of the
     amplitudes by the L1 and competition terms. Starting from ``H`` the
     squared error can only go down.
+
+    With no penalty left and the plain data term, each sample's refit is a
+    least-squares problem in its few events: samples with at most
+    ``_EXACT_EVENTS`` of them are solved exactly (:func:`exact_amplitudes`);
+    the others, and every sample under the pen-space data term or a kept
+    penalty, by the projected-gradient steps of :func:`encode` on the support
+    (``max_iter``, ``tol``).
     """
+    V, W, H = _kernel_arrays(V, W, H)
     plain = terms.debiased()
+    if plain.penalties or plain.pen_space:
+        return _refit_on_support(V, W, H, plain, max_iter, tol)
+    few = np.count_nonzero(H, axis=(1, 2)) <= _EXACT_EVENTS
+    refit = np.empty_like(H)
+    refit[few] = exact_amplitudes(V[few], W, H[few])
+    if not few.all():
+        many = ~few
+        refit[many] = _refit_on_support(V[many], W, H[many], plain, max_iter, tol)
+    return refit
+
+
+# The largest number of events of a sample that debiasing solves exactly. The
+# active-set solver's cost grows about with the cube of the events, the
+# projected-gradient steps' only linearly; letters have about 5.
+_EXACT_EVENTS = 64
+
+
+def _refit_on_support(V, W, H, plain, max_iter, tol):
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]
+
+
+def exact_amplitudes(V, W, H):
+    """The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
+
+    Each sample's columns are its events' primitives, shifted and truncated to
+    the series (eq. 2); Lawson and Hanson's active-set method
+    (:func:`scipy.optimize.nnls`) solves the sample exactly, in float64.
+    Returns the refitted codes, of ``V``'s dtype.
+    """
+    N, D, T = V.shape
+    L = W.shape[2]
+    refit = np.zeros(H.shape, V.dtype)
+    W64 = W.astype(np.float64)
+    channels, lags = np.arange(D)[None, :, None], np.arange(L)[None, None, :]
+    for n in range(N):
+        k, t = np.nonzero(H[n])
+        if k.size == 0:
+            continue
+        # Room for whole primitives past the end, which the truncation drops.
+        columns = np.zeros((k.size, D, T + L))
+        columns[np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags] = (
+            W64[k]
+        )
+        A = columns[:, :, :T].reshape(k.size, D * T).T
+        refit[n, k, t] = nnls(A, V[n].reshape(-1).astype(np.float64))[0]
+    return refit
