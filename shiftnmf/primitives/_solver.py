@@ -633,18 +633,12 @@ def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
     previous = state
     step = np.full(n_samples, 1.0 / codes_lipschitz(W, terms))
     momentum = np.ones(n_samples)
+    # The samples still stepped, taken anew only when some finish.
+    active = (V, support, last_start)
     for _ in range(max_iter):
         plain = momentum == 1.0  # this step has no extrapolation
         new, momentum, step, restart, moved = momentum_codes_step(
-            V[rows],
-            state,
-            previous,
-            momentum,
-            W,
-            step,
-            terms,
-            None if support is None else support[:, rows],
-            None if last_start is None else last_start[rows],
+            active[0], state, previous, momentum, W, step, terms, *active[1:]
         )
         n_iter[rows] += 1
         decrease = state.f - new.f
@@ -659,6 +653,11 @@ def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
             keep = np.flatnonzero(~done)
             rows, step, momentum = rows[keep], step[keep], momentum[keep]
             state, previous = state.take(keep), previous.take(keep)
+            active = (
+                V[rows],
+                None if support is None else support[:, rows],
+                None if last_start is None else last_start[rows],
+            )
         if rows.size == 0:
             break
     _write_codes(H_out, rows, state.events)
