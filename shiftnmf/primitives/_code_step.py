@@ -443,7 +443,7 @@ def code_step(
     K, D, L = W.shape
     T = E.shape[2]
     scratch = _scratch(K, T, D, L, E)
-    written = 0
+    written = np.int64(0)  # not a literal: one compiled _store
     for i in range(block[1] - block[0]):
         n = block[0] + i
         u = _extrapolate(n, beta[n], current, previous, scratch)
