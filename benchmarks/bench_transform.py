@@ -12,7 +12,8 @@ It prints every run's seconds and the median over rounds of the baseline's
 time over this checkout's, then compares the two checkouts' codes: the mean
 objective ``F`` per letter of the encode (penalties included), the mean
 squared error ``1/2 ||V - R||^2`` per letter after debiasing, the share of
-letters whose events differ and the largest difference of a code. On a shared
+letters whose events differ and the largest difference of a code. Last, the
+code steps the encode gives each test letter in this checkout. On a shared
 machine single timings are noisy: compare the ratios.
 
 Run from the repository root::
@@ -86,21 +87,24 @@ def compare(model, X, here, base):
         return state.f
 
     result = {}
+    labels = {"encode": "F", "transform": "1/2 ||V - R||^2"}
     for name, the_terms in (("encode", terms), ("transform", terms.debiased())):
         f_here, f_base = (
             objective(here[name], the_terms),
             objective(base[name], the_terms),
         )
-        result[name] = {
-            "F/letter here": float(f_here.mean()),
-            "F/letter base": float(f_base.mean()),
-            "relative": float((f_here.mean() - f_base.mean()) / f_base.mean()),
+        result[f"{name}: {labels[name]} per letter"] = {
+            "here": float(f_here.mean()),
+            "baseline": float(f_base.mean()),
+            "relative difference": float(
+                (f_here.mean() - f_base.mean()) / f_base.mean()
+            ),
             "letters lower": float(np.mean(f_here < f_base * (1 - 1e-9))),
             "letters higher": float(np.mean(f_here > f_base * (1 + 1e-9))),
-            "events differ": float(
+            "letters with other events": float(
                 np.mean(((here[name] > 0) != (base[name] > 0)).any(axis=(1, 2)))
             ),
-            "max |dH|": float(np.abs(here[name] - base[name]).max()),
+            "largest code difference": float(np.abs(here[name] - base[name]).max()),
         }
     return result
 
@@ -153,7 +157,24 @@ def main():
         print(f"{name}: baseline / this checkout, median of {args.rounds} rounds: "
               f"{np.median(ratios):.2f}")  # fmt: skip
     for name, numbers in compare(model, X, codes["here"], codes["base"]).items():
-        print(name, ", ".join(f"{key} {value:.6g}" for key, value in numbers.items()))
+        print(f"{name}:")
+        print("   ", ", ".join(f"{key} {value:.6g}" for key, value in numbers.items()))
+    print(steps_per_letter(model, X))
+
+
+def steps_per_letter(model, X):
+    """The distribution of the encode's code steps over the letters ``X``."""
+    from shiftnmf.primitives import _solver
+
+    _, n_iter = _solver.encode(
+        X, model.components_, model._terms(X), last_start=model._last_start(X),
+        max_iter=model.transform_max_iter, tol=model.transform_tol,
+    )  # fmt: skip
+    low, middle, high = np.percentile(n_iter, [10, 50, 90])
+    return (
+        f"code steps per letter: mean {n_iter.mean():.1f}, median {middle:.0f}, "
+        f"10-90 % {low:.0f}-{high:.0f}, most {n_iter.max()}"
+    )
 
 
 if __name__ == "__main__":
