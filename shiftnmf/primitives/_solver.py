@@ -689,6 +689,8 @@ def debias(V, W, H, terms, *, max_iter, tol):
     if plain.penalties or plain.pen_space:
         return _refit_on_support(V, W, H, plain, max_iter, tol)
     few = np.count_nonzero(H, axis=(1, 2)) <= _EXACT_EVENTS
+    if few.all():  # no copies of the codes where every sample is solved exactly
+        return exact_amplitudes(V, W, H)
     refit = np.empty_like(H)
     refit[few] = exact_amplitudes(V[few], W, H[few])
     if not few.all():
@@ -720,8 +722,10 @@ def exact_amplitudes(V, W, H):
     refit = np.zeros(H.shape, V.dtype)
     W64 = W.astype(np.float64)
     channels, lags = np.arange(D)[None, :, None], np.arange(L)[None, None, :]
+    samples, ks, ts = np.nonzero(H)  # sample by sample
+    bounds = np.searchsorted(samples, np.arange(N + 1))
     for n in range(N):
-        k, t = np.nonzero(H[n])
+        k, t = ks[bounds[n] : bounds[n + 1]], ts[bounds[n] : bounds[n + 1]]
         if k.size == 0:
             continue
         # Room for whole primitives past the end, which the truncation drops.
