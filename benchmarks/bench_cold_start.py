@@ -14,6 +14,7 @@ Run::
     python benchmarks/bench_cold_start.py
     python benchmarks/bench_cold_start.py --rounds 3
     python benchmarks/bench_cold_start.py --checkout ../other   # another tree
+    python benchmarks/bench_cold_start.py --functions   # where the compile goes
 """
 
 import argparse
@@ -26,13 +27,36 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 
-# The measured process: times the import, the fit and the transform.
+# The measured process: times the import, the fit and the transform, and
+# with --functions the compilation of every numba function (numba's compile
+# events; a function's time includes that of the functions it calls).
 _CHILD = """
-import json, time, warnings
+import json, sys, time, warnings
+from collections import Counter
 start = time.perf_counter()
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
 imported = time.perf_counter() - start
+from numba.core import event
+
+compiled, begun = Counter(), {}
+
+
+def key(ev):
+    return id(ev.data["dispatcher"]), str(ev.data["args"])
+
+
+class Compiles(event.Listener):
+    def on_start(self, ev):
+        begun[key(ev)] = time.perf_counter()
+
+    def on_end(self, ev):
+        name = ev.data["dispatcher"].py_func.__qualname__
+        compiled[name] += time.perf_counter() - begun.pop(key(ev))
+
+
+if sys.argv[1:] == ["functions"]:
+    event.register("numba:compile", Compiles())
 X = make_motion_primitives(
     n_samples=100, n_components=5, n_timesteps=182, atom_length=32,
     n_events=5, random_state=0,
@@ -46,17 +70,20 @@ with warnings.catch_warnings():
     start = time.perf_counter()
     model.transform(X)
     transformed = time.perf_counter() - start
-print(json.dumps({"import": imported, "fit": fitted, "transform": transformed}))
+print(json.dumps({
+    "import": imported, "fit": fitted, "transform": transformed,
+    "functions": compiled.most_common(12),
+}))
 """
 
 
-def run_once(cache_dir, root):
+def run_once(cache_dir, root, functions=False):
     env = dict(os.environ, NUMBA_CACHE_DIR=str(cache_dir))
     env["PYTHONPATH"] = os.pathsep.join(
         [str(root), *filter(None, [os.environ.get("PYTHONPATH")])]
     )
     done = subprocess.run(
-        [sys.executable, "-c", _CHILD],
+        [sys.executable, "-c", _CHILD, *(["functions"] if functions else [])],
         env=env,
         cwd=root,
         capture_output=True,
@@ -75,21 +102,33 @@ def main():
         default=ROOT,
         help="root of the checkout whose shiftnmf is measured (default: this one)",
     )
+    parser.add_argument(
+        "--functions",
+        action="store_true",
+        help="print the compile time of the slowest numba functions of each cold run",
+    )
     args = parser.parse_args()
     print(f"shiftnmf from {args.checkout.resolve()}")
     print(f"{'round':>5} {'cache':>5} {'import s':>8} {'fit s':>7} {'transform s':>11}")
     for number in range(1, args.rounds + 1):
         with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache_dir:
             runs = {
-                name: run_once(cache_dir, args.checkout) for name in ("cold", "warm")
+                name: run_once(cache_dir, args.checkout, args.functions)
+                for name in ("cold", "warm")
             }
         for name, times in runs.items():
             print(
                 f"{number:5d} {name:>5} {times['import']:8.2f} {times['fit']:7.2f} "
                 f"{times['transform']:11.2f}"
             )
+        functions = runs["cold"].pop("functions")
+        runs["warm"].pop("functions")
         excess = sum(runs["cold"].values()) - sum(runs["warm"].values())
         print(f"{number:5d} cold - warm, import + fit + transform: {excess:.2f} s")
+        if args.functions:
+            print("      compile s, inclusive, of the slowest numba functions:")
+            for name, seconds in functions:
+                print(f"      {seconds:7.2f}  {name}")
 
 
 if __name__ == "__main__":
