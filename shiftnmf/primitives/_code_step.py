@@ -39,6 +39,11 @@ from ._penalties import (
     zero_gradient,
 )
 
+# The helpers of code_step, with its floating-point rules, are inlined into it
+# by numba: typed and optimised once, inside it, rather than each compiled on
+# its own first, which cost seconds of a cold start (see doc/performance.rst).
+_inlined = numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS, inline="always")
+
 
 class Search(NamedTuple):
     """The backtracking rule of every sample's step."""
@@ -178,7 +183,7 @@ def screen(E_Y, threshold, atom_length, column):
     return count
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _scratch(K, T, D, L, E):
     """The :class:`Scratch` of one block (codes and residuals of ``E``'s dtype)."""
     dtype = E.dtype
@@ -193,7 +198,7 @@ def _scratch(K, T, D, L, E):
     )  # fmt: skip
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _extrapolate(n, beta, current, previous, scratch):
     """``Y = H + beta (H - H_prev)`` of sample ``n`` on the union of their events.
 
@@ -223,7 +228,7 @@ def _extrapolate(n, beta, current, previous, scratch):
     return u
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     """F of sample ``n`` at ``Y``; fills its residual and the penalties' gradient.
 
@@ -263,7 +268,7 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     return f
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _kept_gradient(W_cols, atom_length, scratch):
     """The data term's gradient at the steps screening keeps: one BLAS product.
 
@@ -283,7 +288,7 @@ def _kept_gradient(W_cols, atom_length, scratch):
     return np.dot(windows[:kept], W_cols)
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _candidates(n, u, G, W, penalty, constraints, scratch):
     """List the entries that can be non-zero after the step; returns how many.
 
@@ -329,7 +334,7 @@ def _candidates(n, u, G, W, penalty, constraints, scratch):
     return count
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _clear_union(u, scratch):
     """Zero the union's entries of Y, H_prev and flag for the next sample."""
     Y, Y_prev, flag, uk, ut = (
@@ -340,7 +345,7 @@ def _clear_union(u, scratch):
         Y[k, t], Y_prev[k, t], flag[k, t] = 0, 0, False
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scratch):
     """Halve sample ``n``'s step until the sufficient-decrease condition holds.
 
@@ -383,7 +388,7 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
     return False, rec1, pen1
 
 
-@numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
+@_inlined
 def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
     """Write sample ``n``'s result (the trial, or its codes as they were).
 
