@@ -49,11 +49,13 @@ def test_long_samples_are_encoded_window_by_window_beside_short_ones(model):
     X = np.concatenate([short, long])
     W, terms = model.components_, model._terms(X)
     H = encode(X, W, terms, width=32, inside=True, **options(model))
-    # The short sample gets the codes it gets alone; the long one, those of
-    # its windows, within its last start.
+    # The short sample gets the events it gets alone (their exact refit may
+    # round differently over its zero padding); the long one, those of its
+    # windows, within its last start.
     alone = encode(short[:, :, :100], W, model._terms(short[:, :, :100]), width=32,
                    inside=True, **options(model))  # fmt: skip
-    np.testing.assert_array_equal(H[0, :, :100], alone[0])
+    np.testing.assert_array_equal(H[0, :, :100] > 0, alone[0] > 0)
+    np.testing.assert_allclose(H[0, :, :100], alone[0], rtol=1e-10, atol=1e-12)
     assert np.all(H[0, :, 100:] == 0)
     assert np.all(H[1, :, n_timesteps - 16 + 1 :] == 0)
     residual = X[1] - model.inverse_transform(H[1:])[0]

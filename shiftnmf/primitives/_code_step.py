@@ -95,7 +95,7 @@ class Now(NamedTuple):
     """The codes of every sample now: residual, objective's terms and events.
 
     ``E`` ``(N, D, T)``; ``rec`` and ``pen`` float64 ``(N,)``; the events as in
-    :class:`~shiftnmf.primitives._convolution.SparseCodes`.
+    :class:`~shiftnmf.primitives._convolution.Events`.
     """
 
     E: np.ndarray
@@ -421,15 +421,15 @@ def _store(n, i, keep_new, count, current, new, new_events, written, scratch):
 
 @numba.njit(nogil=True, cache=True, fastmath=FAST_SUMS)
 def code_step(
-    V, current, previous, block, beta, atoms, penalty, data_term, constraints, step,
-    search, new, new_events,
+    V, current, previous, block, beta, primitives, penalty, data_term, constraints,
+    step, search, new, new_events,
 ):  # fmt: skip
     """Step the codes of the samples ``block = (first, last)``; ``new`` gets the result.
 
     ``current`` (:class:`Now`) holds the codes of all samples now,
     ``previous`` (:class:`Before`) the codes before. ``Y = H + beta (H -
     H_prev)``;
-    ``atoms`` is ``(W, W_cols)``, the primitives and the same as a contiguous
+    ``primitives`` is ``(W, W_cols)``, the primitives and the same as a contiguous
     ``(D * L, K)`` matrix; ``penalty``, ``constraints`` and ``search`` are
     :class:`~shiftnmf.primitives._penalties.Weights`, :class:`Constraints` and
     :class:`Search`, ``data_term``
@@ -444,7 +444,7 @@ def code_step(
     """
     E, rec, pen, E_prev = current.E, current.rec, current.pen, previous.E
     rec_new, pen_new, moved, restart = new.rec, new.pen, new.moved, new.restart
-    W, W_cols = atoms
+    W, W_cols = primitives
     K, D, L = W.shape
     T = E.shape[2]
     scratch = _scratch(K, T, D, L, E)

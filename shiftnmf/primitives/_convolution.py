@@ -48,7 +48,7 @@ def codes_major(H):
     return np.ascontiguousarray(H.transpose(1, 0, 2))
 
 
-class SparseCodes(NamedTuple):
+class Events(NamedTuple):
     """The non-zero codes of a ``(K, N, T)`` array, sample by sample.
 
     Sample-major order keeps the kernels that spread or gather them in one
@@ -78,30 +78,30 @@ def dense_codes(events, n_components, n_timesteps):
 
 
 def take_events(events, samples):
-    """The :class:`SparseCodes` of the samples ``samples`` (index array), renumbered."""
+    """The :class:`Events` of the samples ``samples`` (index array), renumbered."""
     counts = events.start[samples + 1] - events.start[samples]
     start = np.zeros(samples.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
     # Positions of the kept events: each sample's run start[n]:start[n + 1].
     offsets = np.repeat(events.start[samples] - start[:-1], counts)
     index = np.arange(start[-1]) + offsets
-    return SparseCodes(events.k[index], events.t[index], events.value[index], start)
+    return Events(events.k[index], events.t[index], events.value[index], start)
 
 
 def slice_events(events, samples):
-    """The :class:`SparseCodes` of the samples of the slice ``samples``, renumbered."""
+    """The :class:`Events` of the samples of the slice ``samples``, renumbered."""
     first, stop, _ = samples.indices(events.start.size - 1)
     a, b = events.start[first], events.start[stop]
-    return SparseCodes(
+    return Events(
         events.k[a:b], events.t[a:b], events.value[a:b],
         events.start[first : stop + 1] - a,
     )  # fmt: skip
 
 
 def join_events(parts):
-    """The :class:`SparseCodes` of the samples of ``parts``, one after the other."""
+    """The :class:`Events` of the samples of ``parts``, one after the other."""
     ends = np.cumsum([0] + [part.start[-1] for part in parts[:-1]])
-    return SparseCodes(
+    return Events(
         *(np.concatenate([part[i] for part in parts]) for i in range(3)),
         np.concatenate(
             [parts[0].start[:1]]
@@ -111,8 +111,8 @@ def join_events(parts):
 
 
 def find_events(Hk):
-    """The :class:`SparseCodes` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
-    return SparseCodes(*_find_events(Hk))
+    """The :class:`Events` (non-zero entries) of codes ``Hk`` ``(K, N, T)``."""
+    return Events(*_find_events(Hk))
 
 
 @numba.njit(nogil=True, cache=True)
@@ -156,13 +156,13 @@ def spread_sample(k, t, value, start, stop, W, out):
             continue
         for d in range(D):
             # 1-D contiguous slices: the loop over the lags then vectorises.
-            window, atom = out[d, t[i] : t[i] + L], W[k[i], d]
+            window, primitive = out[d, t[i] : t[i] + L], W[k[i], d]
             for lag in range(L):
-                window[lag] += v * atom[lag]
+                window[lag] += v * primitive[lag]
 
 
 def convolve(events, W, n_samples, n_timesteps):
-    """Reconstruction ``R`` ``(N, D, T)`` from the :class:`SparseCodes` of codes."""
+    """Reconstruction ``R`` ``(N, D, T)`` from the :class:`Events` of codes."""
     shape = (n_samples, W.shape[1], n_timesteps)
     return residual(np.zeros(shape, dtype=events.value.dtype), events, W)
 
@@ -231,7 +231,7 @@ def correlate_codes(events, E, n_components, atom_length):
     """``G[k, d, l] = sum_n sum_t H[k, n, t] E[n, d, t + l]`` of shape ``(K, D, L)``.
 
     The gradient of ``1/2 ||E||^2`` with respect to the primitives when
-    ``E = R - V``; the codes ``H`` are given by their :class:`SparseCodes`.
+    ``E = R - V``; the codes ``H`` are given by their :class:`Events`.
     """
     shape = (n_components, E.shape[1], atom_length)
     G = np.zeros(shape, dtype=np.result_type(events.value, E))

@@ -19,7 +19,7 @@ keeps :func:`encode` sample-independent. The primitive step is a backtracking
 renormalisation.
 
 Inside the solver the codes exist only as their non-zero entries
-(:class:`~shiftnmf.primitives._convolution.SparseCodes`): they are a few
+(:class:`~shiftnmf.primitives._convolution.Events`): they are a few
 percent of the entries or less, and every kernel works from them. :func:`fit`
 and :func:`encode` take and return dense codes in the public ``(N, K, T)``
 layout. The code step runs over blocks of samples
@@ -51,7 +51,7 @@ from ._code_step import (
     code_step,
 )
 from ._convolution import (
-    SparseCodes,
+    Events,
     block_rows,
     blocks,
     codes_major,
@@ -144,7 +144,7 @@ class Terms:
 class State:
     """Codes, as events, with everything derived from them that the next step needs."""
 
-    events: SparseCodes  # the non-zero codes, sample by sample
+    events: Events  # the non-zero codes, sample by sample
     n_components: int
     E: np.ndarray  # residual R - V, (N, D, T)
     # 1/2 ||E_n||^2, float64 (N,); None for tiles, whose F counts only their
@@ -264,7 +264,7 @@ def codes_lipschitz(W, terms):
 
 
 def _joined_events(found):
-    """The :class:`SparseCodes` of all samples from the blocks' events
+    """The :class:`Events` of all samples from the blocks' events
     (:class:`~shiftnmf.primitives._code_step.NewEvents`)."""
     counts = np.concatenate([part.count for part in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
@@ -272,7 +272,7 @@ def _joined_events(found):
     k = np.concatenate([part.k for part in found])
     t = np.concatenate([part.t for part in found])
     value = np.concatenate([part.value for part in found])
-    return SparseCodes(k, t, value, start)
+    return Events(k, t, value, start)
 
 
 def momentum_codes_step(

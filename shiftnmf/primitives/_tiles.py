@@ -265,7 +265,7 @@ class RowPenalties:
 def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
     """The :class:`RowPenalties` of the rows ``rows`` (a slice) of the codes.
 
-    ``events`` are the :class:`SparseCodes` of all rows: the neighbours'
+    ``events`` are the :class:`Events` of all rows: the neighbours'
     activity enters the field. With ``own=False`` only the field and the cross
     terms are computed (``own`` is None): the solver keeps each row's own
     penalty from its last step.
