@@ -80,7 +80,10 @@ axes[-1].legend(fontsize=6, loc="upper right")
 # code vanishes, so the fractions mean the same on any data, and picks the
 # lowest held-out error among candidates with at most 10 % of the code entries
 # non-zero. It warns when even that error is above 5 %: the
-# reconstruction of these series is coarser than that of letters.
+# reconstruction of these series is coarser than that of letters. It also
+# warns that its choice, 16 primitives and the smaller alpha fraction, is an
+# end of this small grid (kept small so that the example runs in seconds): a
+# search of one's own data should widen the grid the way the warning says.
 with warnings.catch_warnings():
     warnings.filterwarnings("ignore", ".*primitives have no activations")
     search = select_penalties(

@@ -9,6 +9,7 @@ import pytest
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_rhythmic_motion
 from shiftnmf.model_selection import (
+    GridEdgeWarning,
     PenaltyChoiceWarning,
     alpha_max,
     select_penalties,
@@ -19,6 +20,8 @@ pytestmark = pytest.mark.filterwarnings(
     # Short fits of few primitives are poor; the warning is tested on its own.
     "ignore:The chosen fit.*is poor:shiftnmf.model_selection.PenaltyChoiceWarning",
     "ignore::sklearn.exceptions.ConvergenceWarning",
+    # Small grids often choose an end; the warning is tested on its own below.
+    "ignore:select_penalties chose an end:shiftnmf.model_selection.GridEdgeWarning",
 )
 
 
@@ -225,3 +228,47 @@ def test_bad_estimator_and_data(tiny):
         select_penalties(tiny.data, estimator=object())
     with pytest.raises(ValueError, match="all zeros"):
         select_penalties(np.zeros((6, 2, 40)), estimator=ShiftSemiNMF(atom_length=8))
+
+
+def _grid_edge_messages(tiny, **grid):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", GridEdgeWarning)
+        results = select_penalties(
+            tiny.data,
+            estimator=ShiftSemiNMF(max_iter=30),
+            max_share_nonzero=0.1,
+            random_state=0,
+            **grid,
+        )
+    chosen = results[results["chosen"]].iloc[0]
+    return chosen, [str(w.message) for w in caught if w.category is GridEdgeWarning]
+
+
+def test_warns_when_the_choice_is_an_end_of_the_grid(tiny):
+    # Two lengths, one of each other list: the longer primitives explain more
+    # of the held-out series, so the largest L wins and is named.
+    chosen, messages = _grid_edge_messages(
+        tiny,
+        n_components_list=[4],
+        atom_length_list=[8, 16],
+        alpha_fractions=[0.1],
+        competition_list=[0.07],
+    )
+    assert len(messages) == 1
+    end = "largest" if chosen["atom_length"] == 16 else "smallest"
+    assert f"L {chosen['atom_length']:g} is the {end} candidate" in messages[0]
+    assert "K " not in messages[0] and "alpha" not in messages[0]
+
+
+def test_no_grid_edge_warning_for_an_inner_choice_or_competition_zero(tiny):
+    # The smallest alpha fraction is too dense for the target, the largest
+    # explains less: the middle one is chosen, and competition 0 is no end.
+    chosen, messages = _grid_edge_messages(
+        tiny,
+        n_components_list=[4],
+        atom_length_list=[16],
+        alpha_fractions=[0.0001, 0.1, 0.9],
+        competition_list=[0.0],
+    )
+    assert chosen["alpha_fraction"] == 0.1
+    assert messages == []

@@ -14,6 +14,7 @@ from .._sklearn_compat import Number, _safe_indexing, validate_params
 from .._validation import _is_trajectory_list, pad_trajectories
 from ..primitives import ShiftSemiNMF, reconstruct
 from ._n_components import _fit_on, _splits
+from ._rules import GridEdgeWarning
 from ._scoring import _find_shift_nmf
 
 # Progress of the searches, for logs, CI and notebooks (logging.INFO).
@@ -202,7 +203,11 @@ def select_penalties(
     A :class:`PenaltyChoiceWarning` is given when the chosen fit is sparse but
     poor (relative error above ``max_error``), or when no candidate is sparse
     enough (then the sparsest is chosen, by share of entries and then by
-    events, and the warning says it is dense).
+    events, and the warning says it is dense). A :class:`GridEdgeWarning` is
+    given when a sparse enough choice sits at an end of a candidate list
+    that could go on (the largest or smallest K or L, the smallest or
+    largest alpha fraction, the largest competition weight): the grid, not
+    the data, may have made it, and the warning says which way to widen it.
 
     Every split uses one seed, drawn from ``random_state``, for all
     candidates, so that they differ only in their parameters. Progress goes
@@ -320,7 +325,38 @@ def select_penalties(
         max_share_nonzero,
         max_events_per_series,
     )
+    if results["sparse_enough"].any():
+        _warn_at_grid_edges(row, candidates)
     return results
+
+
+def _warn_at_grid_edges(row, candidates):
+    """GridEdgeWarning naming every list whose end the chosen ``row`` sits at."""
+    edges = []
+    # (column, its name, whether the low end and the high end can go further)
+    for i, (column, name, low_open, high_open) in enumerate(
+        (
+            ("n_components", "K", True, True),
+            ("atom_length", "L", True, True),
+            ("alpha_fraction", "the alpha fraction", True, True),
+            ("competition", "the competition weight", False, True),
+        )
+    ):
+        values = sorted({candidate[i] for candidate in candidates})
+        if len(values) < 2:
+            continue
+        chosen = row[column]
+        if high_open and chosen == values[-1]:
+            edges.append(f"{name} {chosen:g} is the largest candidate: try larger")
+        elif low_open and chosen == values[0] and chosen > 0:
+            edges.append(f"{name} {chosen:g} is the smallest candidate: try smaller")
+    if edges:
+        warnings.warn(
+            "select_penalties chose an end of its grid, where the grid rather "
+            "than the data may have made the choice: " + "; ".join(edges) + ".",
+            GridEdgeWarning,
+            stacklevel=4,  # past select_penalties and its parameter check
+        )
 
 
 def _measure_candidates(estimator, X, y, candidates, splits, scales, rng, n_jobs,
