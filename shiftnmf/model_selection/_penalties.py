@@ -280,7 +280,7 @@ def select_penalties(
     >>> X = make_rhythmic_motion(n_per_class=10, random_state=0).data
     >>> results = select_penalties(
     ...     X, estimator=ShiftSemiNMF(n_components=4, atom_length=16, n_init=3),
-    ...     alpha_fractions=[0.02, 0.1], competition_list=[0.07],
+    ...     alpha_fractions=[0.0001, 0.02, 0.1], competition_list=[0.07],
     ...     random_state=0)
     >>> sorted(results.attrs["best_params"])
     ['alpha', 'atom_length', 'competition', 'n_components']
