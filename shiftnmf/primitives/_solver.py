@@ -725,9 +725,7 @@ def debias(V, W, H, terms, *, max_iter, tol):
         return exact_amplitudes(V, W, H)
     refit = np.empty_like(H)
     refit[few] = exact_amplitudes(V[few], W, H[few])
-    if not few.all():
-        many = ~few
-        refit[many] = _refit_on_support(V[many], W, H[many], plain, max_iter, tol)
+    refit[~few] = _refit_on_support(V[~few], W, H[~few], plain, max_iter, tol)
     return refit
 
 
