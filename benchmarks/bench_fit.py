@@ -15,6 +15,8 @@ Run::
     python benchmarks/bench_fit.py --sizes 300 --dtype float32
     python benchmarks/bench_fit.py --sizes 2858 --n-jobs 2    # two threads
     python benchmarks/bench_fit.py --sizes 300 --n-components 40 --transform-size 0
+    python benchmarks/bench_fit.py --sizes 2858 --competition 0.07 \
+        --competition-width method    # the former default kernel
 """
 
 import argparse
@@ -68,6 +70,12 @@ def main():
     parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     parser.add_argument("--n-jobs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--competition", type=float, default=None)
+    parser.add_argument(
+        "--competition-width",
+        default=None,
+        help="steps, or 'method' for the method's 2 * atom length",
+    )
     parser.add_argument(
         "--transform-size", type=int, default=1436, help="0 skips the timing"
     )
@@ -79,6 +87,12 @@ def main():
     )
     args = parser.parse_args()
 
+    kernel = {}
+    if args.competition is not None:
+        kernel["competition"] = args.competition
+    if args.competition_width is not None:
+        width = args.competition_width
+        kernel["competition_width"] = None if width == "method" else float(width)
     X_all, source = load_letters(max(args.sizes), args.seed)
     X_all = X_all.astype(args.dtype)
     print(f"data: {source}, {X_all.shape}, {args.dtype}")
@@ -96,6 +110,7 @@ def main():
             max_iter=args.max_iter,
             n_jobs=args.n_jobs,
             random_state=args.seed,
+            **kernel,
         )
         with warnings.catch_warnings():
             warnings.simplefilter("ignore", ConvergenceWarning)

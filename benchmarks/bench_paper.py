@@ -181,7 +181,10 @@ def main(argv=None):
 
     with tempfile.TemporaryDirectory() as scratch:
         memory = joblib.Memory(args.cache or scratch, verbose=0)
-        nmf, codes, lower_warnings = memory.cache(_fit_lower)(lower, X)
+        # Keyed on every parameter, defaults included: a cache made before the
+        # defaults changed must not be reused.
+        every = make_generator("paper")[0].set_params(**lower).get_params()
+        nmf, codes, lower_warnings = memory.cache(_fit_lower)(every, X)
         if args.no_trim:
             print(f"fitted on the UCI windows ({X.shape[-1]} steps)")
         aligner, aligned, align_warnings = memory.cache(_align)(

@@ -89,6 +89,22 @@ BEFORE = dict(alpha=0.3, competition=0.2, competition_width=L, boundary="cut")
 # padded array, no debiasing.
 CONFIGS = {
     "default": {},
+    # The competition kernel's width (issue 20): the method's w = 2L with the
+    # former default weight, and narrower kernels, which let successive
+    # strokes keep their own events.
+    "w 2L, c 0.07": dict(competition=0.07, competition_width=None),
+    "w 8, c 0.1": dict(competition=0.1),
+    "w 8, c 0.15": dict(competition=0.15),
+    "w 8, c 0.3": dict(competition=0.3),
+    "w 12, c 0.2": dict(competition_width=12.0),
+    "w 16, c 0.2": dict(competition_width=16.0),
+    "w 8, c 0.2, end 0.1": dict(end_weight=0.1),
+}
+# The configurations tried while choosing the former defaults, each on the
+# former kernel (w = 2L, competition 0.07) unless it names its own: the tables
+# of the User Guide measured with them are reproduced under the same names.
+FORMER = dict(competition=0.07, competition_width=None)
+LEGACY = {
     "before": dict(BEFORE, debias=False),
     "before, debias": BEFORE,
     "eq. 8, old weights, cut": dict(
@@ -128,6 +144,7 @@ CONFIGS = {
     "path 1e-3": dict(path_weight=1e-3),
     "end 0.1, path 1e-4": dict(end_weight=0.1, path_weight=1e-4),
 }
+CONFIGS.update({name: {**FORMER, **params} for name, params in LEGACY.items()})
 
 
 def evaluate(name, params, train, test, judges):

@@ -5,7 +5,7 @@ Activations with and without competition (Fig. 4)
 Without a competition term, a shift-invariant factorisation smears its
 activations: a primitive is switched on over a run of neighbouring time steps,
 and several similar primitives share the work. The local competition penalty
-of :class:`~shiftnmf.ShiftSemiNMF` (weight ``competition``, 0.07 by default)
+of :class:`~shiftnmf.ShiftSemiNMF` (weight ``competition``, 0.2 by default)
 makes activations that overlap in time and in primitive expensive, so each part
 of a letter is claimed by one spike of one primitive.
 """
@@ -16,7 +16,7 @@ of a letter is claimed by one spike of one primitive.
 # Both learn ``K = 20`` primitives, as in the paper, from 10 letters of each of
 # the 20 classes (a subsample, to keep the example short), in the paper's
 # configuration of the lower layer (that of ``make_generator("paper")``); only
-# ``competition`` differs: the default 0.07 (the paper gives no value for
+# ``competition`` differs: the default 0.2 (the paper gives no value for
 # :math:`\lambda_h`) and 0. Without competition the codes are dense and each
 # iteration costs more, so both fits run a fixed 150 iterations (``tol=0``)
 # instead of running to convergence.

@@ -220,7 +220,7 @@ def test_select_k_says_when_the_choice_is_the_end_of_the_grid(npz, capsys):
 
 
 def test_select_k_prints_disagreeing_criteria(npz, capsys, monkeypatch):
-    import shiftnmf.model_selection as model_selection
+    from shiftnmf._cli import _select_k
 
     results = pd.DataFrame(
         {"n_components": [2, 4, 6], "mean_error": [9.0, 5.0, 4.0],
@@ -232,7 +232,7 @@ def test_select_k_prints_disagreeing_criteria(npz, capsys, monkeypatch):
         "elbow": 4, "relative_decrease": 6,
     }  # fmt: skip
     monkeypatch.setattr(
-        model_selection, "select_n_components", lambda *args, **kwargs: results
+        _select_k, "select_n_components", lambda *args, **kwargs: results
     )
     assert main(["select-k", str(npz), "--k", "2:6:2"]) == 0
     out = capsys.readouterr().out

@@ -1,4 +1,4 @@
-"""``shiftnmf fit --alpha-scale``: alpha as the weight or relative to the data."""
+"""``shiftnmf fit``: alpha as the weight or relative to the data; the kernel width."""
 
 import joblib
 import numpy as np
@@ -65,3 +65,20 @@ def test_an_unknown_scale_is_refused(tmp_path, X, capsys):
         main(["fit", str(data), "--alpha-scale", "relative", "--out", "m.joblib"])
     assert info.value.code == 2
     assert "invalid choice: 'relative'" in capsys.readouterr().err
+
+
+def test_competition_width_default_steps_and_the_methods_width(tmp_path, X):
+    assert fit(tmp_path, X, "narrow").competition_width == 8.0
+    method = fit(tmp_path, X, "method", "--competition-width", "method")
+    assert method.competition_width is None and method._width() == 16
+    wide = fit(tmp_path, X, "wide", "--competition-width", "12")
+    assert wide.competition_width == 12.0
+
+
+@pytest.mark.parametrize("width", ["paper", "0.5"])
+def test_competition_width_bad_values_are_refused(tmp_path, X, capsys, width):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    with pytest.raises(SystemExit):
+        main(["fit", str(data), *FAST, "--competition-width", width])
+    assert "--competition-width" in capsys.readouterr().err

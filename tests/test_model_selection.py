@@ -294,7 +294,12 @@ def test_select_n_components_recovers_known_k(seed, true_k):
     results = select_n_components(
         data.data,
         range(1, true_k + 3),
-        estimator=ShiftSemiNMF(atom_length=16),
+        # The method's kernel (w = 2L): with the default narrow one, K + 2
+        # primitives of these planted sets come out nearly as reproducible as
+        # the true K (0.96 against 0.99), and stability tells K less clearly.
+        estimator=ShiftSemiNMF(
+            atom_length=16, competition=0.07, competition_width=None
+        ),
         cv=4,
         n_init=2,
         random_state=0,

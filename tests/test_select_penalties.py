@@ -79,7 +79,7 @@ def _search(data, **params):
         data.data,
         estimator=ShiftSemiNMF(n_components=4, atom_length=16, n_init=3),
         alpha_fractions=[0.02, 0.1, 0.4],
-        competition_list=[0.0, 0.07],
+        competition_list=[0.0, 0.2],
         random_state=0,
         **params,
     )

@@ -247,12 +247,14 @@ def test_defaults_on_real_letters(real_letters):
         held_out**2
     )
     events = (codes > 0).sum(axis=(1, 2)).mean()
-    assert relative_error < 0.1
-    assert events < 8
-    assert event_crowding(codes) < 0.2
+    assert relative_error < 0.05
+    # A letter has a few strokes; the narrow competition kernel keeps each
+    # stroke's events apart without making the strokes compete.
+    assert events < 12
+    assert event_crowding(codes) < 0.1
 
     smeared = model.set_params(competition=0.0).transform(held_out)
-    assert (smeared > 0).sum(axis=(1, 2)).mean() > 3 * events
+    assert (smeared > 0).sum(axis=(1, 2)).mean() > 2 * events
     assert event_crowding(smeared) > 0.5
 
 

@@ -237,7 +237,12 @@ def test_fit_on_a_long_recording_matches_the_segmented_data(recording):
     """A recording and the same data cut into pieces reach the same quality."""
     X = recording.data
     pieces = X[0].reshape(X.shape[1], 20, -1).transpose(1, 0, 2)
-    options = dict(n_components=4, atom_length=L, alpha=0.1, n_init=5, random_state=0)
+    # The method's kernel: with the default narrow one, this recording's fit
+    # ends in codes that a fresh encoding improves on by 15 %.
+    options = dict(
+        n_components=4, atom_length=L, alpha=0.1, competition=0.07,
+        competition_width=WIDTH, n_init=5, random_state=0,
+    )  # fmt: skip
     whole = ShiftSemiNMF(**options).fit(X)
     cut = ShiftSemiNMF(**options).fit(pieces)
     # The pieces cannot hold the primitives across their cuts: the whole

@@ -30,6 +30,21 @@ def positive_int(text):
     return value
 
 
+def _competition_width(text):
+    """A width in steps (at least 1), or None (the method's ``2 L``) for "method"."""
+    if text == "method":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is neither a number of steps nor 'method'"
+        ) from None
+    if not value >= 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
+    return value
+
+
 def check_output(path, suffixes, option):
     """Fail before any work when ``path`` cannot be written as one of ``suffixes``."""
     path = Path(path)
@@ -166,10 +181,13 @@ def model_arguments(parser, *, with_k):
     )
     parser.add_argument(
         "--competition-width",
-        type=float,
-        default=None,
+        type=_competition_width,
+        default=defaults["competition_width"],
         metavar="W",
-        help="width of the competition kernel (default: 2 * atom length)",
+        help=(
+            "width of the competition kernel in steps, or 'method' for the "
+            "method's 2 * atom length (default: %(default)s)"
+        ),
     )
     max_iter_argument(parser)
     parser.add_argument(

@@ -23,6 +23,8 @@ __all__ = ["generate", "make_generator"]
 # of benchmarks/bench_paper.py; see doc/paper.rst.
 PAPER_PRIMITIVES = {
     "n_components": 20,
+    "competition": 0.07,
+    "competition_width": None,
     "debias": False,
     "boundary": "cut",
     "reseed": False,

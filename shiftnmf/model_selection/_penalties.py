@@ -171,7 +171,7 @@ def select_penalties(
     n_components_list=None,
     atom_length_list=None,
     alpha_fractions=(0.02, 0.05, 0.1, 0.2),
-    competition_list=(0.0, 0.07),
+    competition_list=(0.0, 0.2),
     max_share_nonzero=0.1,
     max_events_per_series=None,
     max_error=0.05,
@@ -230,7 +230,7 @@ def select_penalties(
         Candidate primitive lengths; None: the estimator's.
     alpha_fractions : list of float, default=(0.02, 0.05, 0.1, 0.2)
         Candidate L1 weights as fractions of :func:`alpha_max`, in [0, 1).
-    competition_list : list of float, default=(0.0, 0.07)
+    competition_list : list of float, default=(0.0, 0.2)
         Candidate competition weights (absolute: they are scale-free).
     max_share_nonzero : float or None, default=0.1
         Largest mean share of non-zero code entries of a sparse enough fit.

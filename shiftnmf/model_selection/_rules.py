@@ -293,7 +293,7 @@ def relative_decrease_rule(rel_tol=0.01, *, score="score"):
     >>> search = GridSearchCV(ShiftSemiNMF(atom_length=16, random_state=0),
     ...                       {"n_components": [1, 2, 3]}, cv=3,
     ...                       scoring=reconstruction_scorer,
-    ...                       refit=relative_decrease_rule(0.05),
+    ...                       refit=relative_decrease_rule(0.2),
     ...                       error_score="raise")
     >>> search.fit(X).best_params_
     {'n_components': 2}

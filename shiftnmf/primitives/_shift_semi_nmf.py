@@ -92,17 +92,20 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         weights being scale-free), so the same fraction gives the same
         primitives and codes scaled by ``c``. Fractions of 1 or more leave
         every code zero. The weight used is ``alpha_``.
-    competition : float, default=0.07
+    competition : float, default=0.2
         Weight :math:`\lambda_h` of the local competition penalty; 0 switches it
         off. It is scale-free (it grows with the square of the data, like the
         reconstruction term). Higher values give fewer, more isolated events
         and a coarser reconstruction; 0 gives smeared traces of many small
         activations.
-    competition_width : float, default=None
+    competition_width : float or None, default=8.0
         Width ``w`` (in time steps) of the triangular competition kernel (eq. 8
         of the method): two activations compete when they are less than ``w``
-        steps apart, the more the closer. None means ``2 * atom_length``, the
-        method's choice.
+        steps apart, the more the closer. A narrow kernel keeps events from
+        crowding into smeared traces but lets the successive strokes of a
+        movement, a primitive length or more apart, each keep their own event;
+        a wide one makes strokes compete too, and the slow, low-energy ones
+        lose. None means ``2 * atom_length``, the method's choice.
     path_weight : float, default=0.0
         Weight :math:`\beta_p` of the pen path's residual in the data term. A
         slow stroke left out costs little in the velocities but moves the pen
@@ -272,8 +275,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         atom_length=32,
         alpha=0.6,
         alpha_scale="absolute",
-        competition=0.07,
-        competition_width=None,
+        competition=0.2,
+        competition_width=8.0,
         path_weight=0.0,
         end_weight=0.0,
         boundary="inside",
