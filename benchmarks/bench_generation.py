@@ -103,9 +103,11 @@ MODE_VARIANTS = {
     "modes independent 1/1": dict(
         event_model="independent", time_scale=1.0, amplitude_scale=1.0
     ),
-    "modes joint shrink 1": dict(pattern_shrinkage=1.0),
+    "modes joint shrink 0, 1/1": dict(pattern_shrinkage=0.0, amplitude_scale=1.0),
+    "modes joint shrink 0": dict(pattern_shrinkage=0.0),
+    "modes joint 1/1": dict(amplitude_scale=1.0),
     "modes joint shrink 4": dict(pattern_shrinkage=4.0),
-    "modes joint 0.5/0.5": dict(time_scale=0.5, amplitude_scale=0.5),
+    "modes joint 0.5/0.5": dict(time_scale=0.5),
 }
 
 
@@ -346,7 +348,10 @@ def main(argv=None):
     with tempfile.TemporaryDirectory() as scratch:
         memory = joblib.Memory(args.cache or scratch, verbose=0)
         start = time.perf_counter()
-        nmf, codes = memory.cache(_fit_lower)(lower, X)
+        # Keyed on every parameter, defaults included: a cache made before the
+        # defaults changed must not be reused.
+        every = ShiftSemiNMF(**lower).get_params()
+        nmf, codes = memory.cache(_fit_lower)(every, X)
         print(
             f"{len(y)} training letters encoded, "
             f"{np.count_nonzero(codes) / len(codes):.1f} events per letter "

@@ -63,10 +63,13 @@ def test_joint_model_recovers_a_planted_stretch():
 
 def test_joint_model_recovers_a_planted_letter_size():
     H, y = _planted(size_std=0.3)
-    time, amplitude = _fit_sample(H, y)
+    time, amplitude = _fit_sample(H, y, amplitude_scale=1.0)
     log_amplitude = np.log(amplitude)
     assert np.corrcoef(log_amplitude[:, 0], log_amplitude[:, 2])[0, 1] > 0.95
     assert_allclose(log_amplitude.std(axis=0), 0.3, rtol=0.2)
+    # The default draws half the learnt spread.
+    _, amplitude = _fit_sample(H, y)
+    assert_allclose(np.log(amplitude).std(axis=0), 0.15, rtol=0.2)
     # The strokes keep their proportions 1 : 2 : 3.
     assert_allclose(amplitude[:, 1] / amplitude[:, 0], 2.0, rtol=1e-6)
     _, amplitude = _fit_sample(H, y, **INDEPENDENT)

@@ -62,9 +62,11 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     every slot is drawn on its own, at the time
     :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
     :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)`. Either way times are rounded
-    to the grid. Since the deviations are drawn with the spread of the whole
-    class, a generated letter is not a replay of the sample whose pattern it
-    has, even where that sample is its pattern's only one.
+    to the grid. The deviations are learnt about centers that hold the samples
+    themselves, so they understate how far another letter of a pattern lies
+    (for a pattern of one sample they are zero): letters drawn from such a
+    pattern stay close to its sample, the more so the more events a sample
+    has. The User Guide measures the share of near-copies.
 
     Parameters
     ----------
@@ -86,23 +88,27 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         Factor on the drawn deviations of the events' times: 0 puts every
         event at its center (``"joint"``) or its slot's mean time
         (``"independent"``), 1 draws with the spread of the training events.
-    amplitude_scale : float, default=1.0
+    amplitude_scale : float, default=0.5
         Factor on the drawn deviations of the log amplitudes: 0 gives every
         event its center's (or its slot's geometric-mean) amplitude. Drawn
         independently, amplitudes change the relative length of a letter's
         strokes and quickly deform it; drawn jointly, most of their spread is
-        the letter's overall size.
+        the letter's overall size, but what each slot draws on its own still
+        changes the relative length of the strokes, hence half of it by
+        default.
     event_model : {"joint", "independent"}, default="joint"
         How the times and amplitudes of a pattern's slots are drawn: together,
         from the pattern's centers and the class's shared deviations, or each
         slot on its own from the statistics of its events (the earlier
         default, with ``time_scale=0.5`` and ``amplitude_scale=0``).
-    pattern_shrinkage : float, default=0.0
+    pattern_shrinkage : float, default=1.0
         Pseudo-samples at the mode's slot means added to the mean of every
         pattern (``"joint"`` only): 0 keeps the pattern's own mean (for a
         pattern only one sample has, that sample's values, about which the
-        shared deviations and residuals are then drawn), large values give
-        every pattern the mode's slot means.
+        shared deviations and residuals are then drawn: near-copies of it),
+        large values give every pattern the mode's slot means. With codes of
+        many events most patterns are one sample's, so the default moves
+        each halfway to the mode's means.
     random_state : int, RandomState instance or None, default=None
         Seed of the k-means in :meth:`fit` and, when :meth:`sample` is not given
         one, of the draws. With an int, repeated calls return the same
@@ -184,9 +190,9 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         mode_smoothing=8.0,
         slot_width=2.0,
         time_scale=1.0,
-        amplitude_scale=1.0,
+        amplitude_scale=0.5,
         event_model="joint",
-        pattern_shrinkage=0.0,
+        pattern_shrinkage=1.0,
         random_state=None,
     ):
         self.n_modes = n_modes
