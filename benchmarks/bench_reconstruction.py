@@ -53,7 +53,8 @@ Run from the repository root, with the shared copy of the data::
 every one, about 20 s each on a 2-core machine); ``--per-class`` prints, for
 the first one, every class's recognition by each judge beside that of the
 real test letters of the class, and its median ratios and end-point error.
-Everything is seeded (``random_state=0``).
+A configuration's ``encode`` entry is set on the fitted model before it
+encodes (the fit itself without it). Everything is seeded (``random_state=0``).
 """
 
 import argparse
@@ -99,6 +100,10 @@ CONFIGS = {
     "w 12, c 0.2": dict(competition_width=12.0),
     "w 16, c 0.2": dict(competition_width=16.0),
     "w 8, c 0.2, end 0.1": dict(end_weight=0.1),
+    # The end-point term in the encoding only: the default fit, then
+    # set_params(end_weight=...) before transform.
+    "encode end 0.03": dict(encode=dict(end_weight=0.03)),
+    "encode end 0.1": dict(encode=dict(end_weight=0.1)),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables
@@ -148,12 +153,15 @@ CONFIGS.update({name: {**FORMER, **params} for name, params in LEGACY.items()})
 
 
 def evaluate(name, params, train, test, judges):
+    params = dict(params)
+    encode = params.pop("encode", {})
     model = ShiftSemiNMF(**{"n_components": 20, "random_state": 0, **params})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         start = time.perf_counter()
         model.fit(train.data)
         fit_time = time.perf_counter() - start
+    model.set_params(**encode)
     H = model.transform(test.data)
     R = model.inverse_transform(H)
     V, y = test.data, test.target
