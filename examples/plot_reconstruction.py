@@ -79,7 +79,11 @@ plot_letter(model, codes, "paper")
 # ---------------------------------
 # ``ShiftSemiNMF(n_components=20)`` with its defaults (the lower layer of
 # ``make_generator()``) keeps every primitive inside its letter and debiases
-# the amplitudes of the events it finds (see :doc:`/paper`).
+# the amplitudes of the events it finds (see :doc:`/paper`). Its competition
+# kernel is narrow (8 steps against the paper's 64), so successive strokes do
+# not compete: the letter takes about twice as many events, two or so per
+# stroke, and its pen path, the slow parts included, follows the real one
+# more closely.
 default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
 plot_letter(default[0], default[0].transform(letter[None]), "default")
 plt.show()
