@@ -28,7 +28,8 @@ def test_the_run_with_the_lowest_objective_is_kept(problem):
     assert len(set(finals)) == 3  # the initialisations differ
     kept = runs[int(np.argmin(finals))]
     np.testing.assert_array_equal(best.W, kept.W)
-    np.testing.assert_array_equal(best.H, kept.H)
+    for field, other in zip(best.codes, kept.codes, strict=True):
+        np.testing.assert_array_equal(field, other)
     assert best.objective == kept.objective and best.n_iter == kept.n_iter
 
 

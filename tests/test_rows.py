@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from shiftnmf.primitives._convolution import reconstruct
+from shiftnmf.primitives._convolution import codes_major, find_events, reconstruct
 from shiftnmf.primitives._rows import (
     Rows,
     last_starts,
@@ -64,7 +64,8 @@ def test_tiles_put_codes_and_error_back_on_the_samples():
     H_rows[tiles.tiled, :, tiles.core :] = 0
     # ... and the rows' error is the samples' error.
     expected = np.linalg.norm(X - reconstruct(H, W))
-    assert reconstruction_error(rows, H_rows, W) == pytest.approx(expected, rel=1e-10)
+    events = find_events(codes_major(H_rows))
+    assert reconstruction_error(rows, events, W) == pytest.approx(expected, rel=1e-10)
 
 
 def test_reconstruction_error_of_plain_rows():
@@ -72,5 +73,5 @@ def test_reconstruction_error_of_plain_rows():
     W = rng.standard_normal((2, 1, 4))
     H = np.abs(rng.standard_normal((3, 2, 20)))
     V = rng.standard_normal((3, 1, 20))
-    error = reconstruction_error(Rows(V, None, None), H, W)
+    error = reconstruction_error(Rows(V, None, None), find_events(codes_major(H)), W)
     assert error == pytest.approx(np.linalg.norm(V - reconstruct(H, W)), rel=1e-12)

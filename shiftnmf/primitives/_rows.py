@@ -12,7 +12,7 @@ import numpy as np
 
 from .._validation import data_lengths
 from . import _tiles
-from ._convolution import reconstruct
+from ._convolution import convolve
 
 
 class Rows(NamedTuple):
@@ -75,9 +75,12 @@ def sample_codes(H, tiles, shape):
     return codes
 
 
-def reconstruction_error(rows, H, W):
-    """``||V - R||`` of the samples, from the codes ``H`` of their :class:`Rows`."""
+def reconstruction_error(rows, events, W):
+    """``||V - R||`` of the samples, from the :class:`Events` of the codes of
+    their :class:`Rows` (in :func:`find_events`'s order)."""
     if rows.tiles is None:
-        residual = reconstruct(H, W) - rows.V
+        V = rows.V
+        W = np.ascontiguousarray(W, dtype=V.dtype)
+        residual = convolve(events, W, V.shape[0], V.shape[2]) - V
         return float(np.sqrt(np.sum(residual * residual)))
-    return _tiles.reconstruction_error(rows.V, H, W, rows.tiles)
+    return _tiles.reconstruction_error(rows.V, events, W, rows.tiles)

@@ -17,7 +17,7 @@ from .._validation import (
     validate_trajectories,
 )
 from . import _alpha_max, _dask, _encoding, _online, _restarts, _rows, _solver
-from ._convolution import reconstruct
+from ._convolution import dense_codes, reconstruct
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -418,11 +418,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         rows, layout, alpha = self._training_rows(X)
         # Warnings point past _fit_primitives, fit_transform, _fit_context and
         # set_output's wrapper.
-        H = self._fit_primitives(rows, layout, alpha, stacklevel=5)
+        codes = self._fit_primitives(rows, layout, alpha, stacklevel=5)
         X3, _, _ = self._validate(X, reset=False)
         if self.fit_transform_codes == "fit":
-            shape = (X3.shape[0], *H.shape[1:2], X3.shape[2])
-            return _rows.sample_codes(H, rows.tiles, shape)
+            K = self.n_components
+            H = dense_codes(codes, K, rows.V.shape[2])
+            return _rows.sample_codes(H, rows.tiles, (X3.shape[0], K, X3.shape[2]))
         return self._encode(X3)
 
     def _solver_rows(self, samples, dtype):
@@ -454,7 +455,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         return self._solver_rows(X3, X3.dtype), layout, self._l1_weight(X3)
 
     def _fit_primitives(self, rows, layout, alpha, stacklevel=4):
-        W, H, objective, n_iter, n_reseeded = _restarts.fit(
+        W, codes, objective, n_iter, n_reseeded = _restarts.fit(
             rows, self._terms(rows.V, alpha), self.n_components,
             check_random_state(self.random_state), n_init=self.n_init,
             max_iter=self.max_iter, tol=self.tol, reseed=self.reseed,
@@ -470,7 +471,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 ConvergenceWarning,
                 stacklevel=stacklevel,
             )
-        dead = H.max(axis=(0, 2)) <= 0
+        dead = np.bincount(codes.k, minlength=self.n_components) == 0
         if dead.any():
             warnings.warn(
                 f"{int(dead.sum())} of {self.n_components} primitives have no "
@@ -484,12 +485,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        self.reconstruction_err_ = _rows.reconstruction_error(rows, H, W)
+        self.reconstruction_err_ = _rows.reconstruction_error(rows, codes, W)
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)
         self.__dict__.pop("_online_stats", None)
-        return H
+        return codes
 
     @_fit_context(prefer_skip_nested_validation=True)
     def partial_fit(self, X, y=None):

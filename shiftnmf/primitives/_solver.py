@@ -59,7 +59,6 @@ from ._convolution import (
     dense_codes,
     event_samples,
     find_events,
-    join_events,
     residual,
     slice_events,
     take_events,
@@ -206,18 +205,38 @@ def data_terms(E, V, terms):
 def evaluate(V, Hk, W, terms, tiles=None):
     """The state (and per-sample objective) of codes ``Hk`` ``(K, N, T)``.
 
+    ``Hk`` None stands for codes that are all zero, without the dense array.
     With :class:`~shiftnmf.primitives._tiles.Tiles`, ``V`` and ``Hk`` are their
     rows, ``E`` holds each row's whole span of its sample's residual and the
     rows' ``pen`` sum to the samples' penalties.
     """
-    events = find_events(Hk)
+    K = W.shape[0]
+    events = no_events(V.shape[0], V.dtype) if Hk is None else find_events(Hk)
     E = residual(V, events, W)
     if tiles is None:
-        pen = values(Hk, terms.weights())
-        return State(events, Hk.shape[0], E, data_terms(E, V, terms), pen)
+        pen = np.zeros(V.shape[0]) if Hk is None else values(Hk, terms.weights())
+        return State(events, K, E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
-    return State(events, Hk.shape[0], E, None, parts.own + 0.5 * parts.cross, parts.own)
+    return State(events, K, E, None, parts.own + 0.5 * parts.cross, parts.own)
+
+
+def no_events(n_samples, dtype):
+    """The :class:`Events` of ``n_samples`` samples whose codes are all zero."""
+    return Events(
+        np.empty(0, np.int32), np.empty(0, np.int32), np.empty(0, dtype),
+        np.zeros(n_samples + 1, np.int64),
+    )  # fmt: skip
+
+
+def ordered_events(events):
+    """``events`` in :func:`find_events`'s order: by sample, primitive, step.
+
+    The code step writes each sample's events in the order it finds them;
+    sums over events in this order equal those over the dense codes' events.
+    """
+    order = np.lexsort((events.t, events.k, event_samples(events)))
+    return Events(events.k[order], events.t[order], events.value[order], events.start)
 
 
 def _objective(state, tiles):
@@ -265,14 +284,27 @@ def codes_lipschitz(W, terms):
 
 def _joined_events(found):
     """The :class:`Events` of all samples from the blocks' events
-    (:class:`~shiftnmf.primitives._code_step.NewEvents`)."""
+    (:class:`~shiftnmf.primitives._code_step.NewEvents`), which it empties."""
     counts = np.concatenate([part.count for part in found])
     start = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=start[1:])
-    k = np.concatenate([part.k for part in found])
-    t = np.concatenate([part.t for part in found])
-    value = np.concatenate([part.value for part in found])
-    return Events(k, t, value, start)
+    return Events(*_concatenated_fields(found), start)
+
+
+def _concatenated_fields(parts):
+    """The ``k``, ``t`` and ``value`` arrays of ``parts``, each concatenated.
+
+    ``parts`` (a list of tuples that start with those three) is emptied, and
+    each field's parts are let go once copied: where the codes are dense, as
+    in the first iterations, the events held twice are then one field's.
+    """
+    columns = [[part[i] for part in parts] for i in range(3)]
+    parts.clear()
+    joined = []
+    for column in columns:
+        joined.append(np.concatenate(column))
+        column.clear()
+    return joined
 
 
 def momentum_codes_step(
@@ -368,13 +400,19 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
     Returns the new state, momentum and step sizes.
     """
     K = state.n_components
-    E, events = state.E.copy(), state.events
+    E = state.E.copy()
     momentum, step = momentum.copy(), step.copy()
     pen, own = state.pen.copy(), state.own.copy()
+    stepped = []  # the new events of each pass
     for number, (rows, inner) in enumerate(tiles.passes):
-        parts = row_penalties(events, tiles, terms, rows, own=False)
+        # The first pass's neighbours keep their codes; the second's are the
+        # first pass's rows, just stepped (numbered from row 0, as they are).
+        parts = row_penalties(
+            state.events, tiles, terms, rows, own=False,
+            neighbours=stepped[0] if stepped else None,
+        )  # fmt: skip
         now = State(
-            slice_events(events, rows), K, E[rows], half_squared_norms(E[rows]),
+            slice_events(state.events, rows), K, E[rows], half_squared_norms(E[rows]),
             own[rows] + parts.cross,
         )  # fmt: skip
         data = pass_data(V[rows], now.E, now.events, W, inner.start)
@@ -384,16 +422,20 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
             data, now, State(before, K, E_before, None, None), momentum[rows], W,
             step[rows], terms, last_start=last_start[rows], field=parts.field,
         )  # fmt: skip
+        del now, data, E_before
         E[rows] = new.E
         own[rows] = new.pen - field_term(new.events, parts.field)
         # The competition of two neighbours is counted in the second one's
         # pass only, so that the rows' penalties sum to F's.
         pen[rows] = own[rows] if number == 0 else new.pen
         share_halos(E, rows, tiles)
-        events = join_events(
-            [slice_events(events, slice(0, rows.start)), new.events,
-             slice_events(events, slice(rows.stop, None))]
-        )  # fmt: skip
+        stepped.append(new.events)
+        del new
+    # The passes are the rows in order, each counted from its first row.
+    start = np.concatenate(
+        [stepped[0].start, stepped[1].start[1:] + stepped[0].start[-1]]
+    )
+    events = Events(*_concatenated_fields(stepped), start)
     return State(events, K, E, None, pen, own), momentum, step
 
 
@@ -460,15 +502,28 @@ def primitives_step(V, state, W, mu, terms, tiles=None):
     return step.W, replace(state, E=E1, rec=rec1), step.mu
 
 
-def primitives_lipschitz(H, terms):
-    """Upper bound on the curvature of F in W at codes ``H`` ``(N, K, T)``.
+def primitives_lipschitz(events, n_components, n_timesteps, terms):
+    """Upper bound on the curvature of F in W at the codes of ``events``.
 
-    Used for the first primitive step, from the dense initial codes.
+    Used for the first primitive step. The codes ``(N, T)`` of one primitive
+    at a time are made dense, which bounds the memory of them and their
+    spectra.
     """
     n_fft = _fft_length(terms.n_timesteps, terms.atom_length)
     power = np.zeros(n_fft // 2 + 1)
-    for k in range(H.shape[1]):  # one at a time bounds the spectra's memory
-        H_hat = sp_fft.rfft(H[:, k], n=n_fft)
+    n_samples = events.start.size - 1
+    codes = np.empty((n_samples, n_timesteps), events.value.dtype)
+    # Samples of about 2**18 events at a time: index arrays over all events
+    # would outgrow the codes when they start dense.
+    chunks = blocks(n_samples, max(1, (n_samples << 18) // max(events.k.size, 1)))
+    for k in range(n_components):
+        codes[:] = 0
+        for chunk in chunks:
+            part = slice_events(events, chunk)
+            mine = part.k == k
+            rows = chunk.start + event_samples(part)[mine]
+            codes[rows, part.t[mine]] = part.value[mine]
+        H_hat = sp_fft.rfft(codes, n=n_fft)
         power += np.einsum("nf,nf->f", H_hat, H_hat.conj()).real
     factor = curvature_factor(terms.path_weight, terms.end_weight, terms.n_timesteps)
     return max(float(power.max()) * factor, np.finfo(np.float64).tiny)
@@ -523,7 +578,7 @@ def reseed_dead_primitives(W, E, dead):
 
 def fit(
     V, W, H, terms, *, max_iter, tol, last_start=None, reseed_interval=10,
-    callback=None, tiles=None,
+    callback=None, tiles=None, dense=True,
 ):  # fmt: skip
     """Alternate code and primitive steps from ``(W, H)`` until F settles.
 
@@ -538,12 +593,17 @@ def fit(
     ----------
     V : ndarray (N, D, T)
     W : ndarray (K, D, L), unit-norm initial primitives
-    H : ndarray (N, K, T), non-negative initial codes
+    H : ndarray (N, K, T), non-negative initial codes, or None: all zero. Codes
+        that start at zero give the primitives no curvature: the first
+        primitive step's size then comes from the first code step's codes.
+    dense : bool, return the codes as a dense array or as their
+        :class:`~shiftnmf.primitives._convolution.Events` (in the order of
+        :func:`~shiftnmf.primitives._convolution.find_events`)
 
     Returns
     -------
     W : ndarray (K, D, L), unit-norm primitives
-    H : ndarray (N, K, T), the codes at the last iteration
+    H : ndarray (N, K, T), or Events, the codes at the last iteration
     objective : list of float, F before the first and after every iteration
     n_iter : int
     n_reseeded : int, primitives re-seeded because they had lost all activations
@@ -557,10 +617,18 @@ def fit(
     # Threads share the blocks of samples (see _for_each); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
     with threadpool_limits(1, user_api="blas"):
-        return _fit(
-            V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback,
+        Hk = None if H is None else codes_major(_cut_codes(H, last_start))
+        del H  # the state holds the codes' events; the dense arrays can go
+        state = evaluate(V, Hk, W, terms, tiles)
+        del Hk
+        W, events, objective, n_iter, n_reseeded = _fit(
+            V, W, state, terms, max_iter, tol, last_start, reseed_interval, callback,
             tiles,
         )  # fmt: skip
+    codes = (
+        dense_codes(events, W.shape[0], V.shape[2]) if dense else ordered_events(events)
+    )
+    return W, codes, objective, n_iter, n_reseeded
 
 
 def _kernel_arrays(V, *others):
@@ -586,14 +654,13 @@ def _cut_codes(H, last_start):
 
 
 def _fit(
-    V, W, H, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
+    V, W, state, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
 ):  # fmt: skip
-    H = _cut_codes(H, last_start)
-    state = evaluate(V, codes_major(H), W, terms, tiles)
     previous = state
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
-    mu = 1.0 / primitives_lipschitz(H, terms)
+    # None while the codes are all zero (their primitives' gradient is too).
+    mu = _first_primitive_step(state, V.shape[2], terms)
     objective = [_objective(state, tiles)]
     n_reseeded = 0
     n_iter = 0
@@ -607,9 +674,14 @@ def _fit(
                 V, state, previous, momentum, W, step, terms, last_start, tiles
             )
         previous, state = state, new
+        del new  # its residual goes once the primitives move
+        if mu is None:
+            mu = _first_primitive_step(state, V.shape[2], terms)
         W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
             previous.E = residual(V, previous.events, W)
+        else:
+            previous.E = None  # the tiled step recomputes it pass by pass
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = np.bincount(state.events.k, minlength=W.shape[0]) == 0
             if dead.any():
@@ -623,8 +695,16 @@ def _fit(
         last = objective[-2]
         if tol > 0 and last - objective[-1] <= tol * abs(last):
             break
-    H = dense_codes(state.events, W.shape[0], V.shape[2])
-    return W, H, objective, n_iter, n_reseeded
+    return W, state.events, objective, n_iter, n_reseeded
+
+
+def _first_primitive_step(state, n_timesteps, terms):
+    """The primitives' first step size at the codes of ``state`` (None: all zero)."""
+    if state.events.k.size == 0:
+        return None
+    return 1.0 / primitives_lipschitz(
+        state.events, state.n_components, n_timesteps, terms
+    )
 
 
 def encode(V, W, terms, *, max_iter, tol, H0=None, support=None, last_start=None):

@@ -31,7 +31,7 @@ import numba
 import numpy as np
 
 from ._competition import edge_field, events_competition, kernel_reach
-from ._convolution import codes_major, find_events, residual
+from ._convolution import residual
 from ._penalties import value_from_parts
 
 # A sample is tiled once it is longer than this many competition reaches (or
@@ -262,19 +262,23 @@ class RowPenalties:
     cross: np.ndarray
 
 
-def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
+def row_penalties(events, tiles, terms, rows=slice(None), *, own=True, neighbours=None):
     """The :class:`RowPenalties` of the rows ``rows`` (a slice) of the codes.
 
     ``events`` are the :class:`Events` of all rows: the neighbours'
-    activity enters the field. With ``own=False`` only the field and the cross
-    terms are computed (``own`` is None): the solver keeps each row's own
-    penalty from its last step.
+    activity enters the field. ``neighbours`` (None: ``events``) gives the
+    neighbours' events instead, numbered as the rows are; it need not
+    hold the rows past the last neighbour. With ``own=False`` only the field
+    and the cross terms are computed (``own`` is None): the solver keeps each
+    row's own penalty from its last step.
     """
     first, stop, _ = rows.indices(tiles.sample.size)
     n, T = stop - first, tiles.n_timesteps
     own_pen, field, cross = np.zeros(n), np.zeros((n, T)), np.zeros(n)
+    around = events if neighbours is None else neighbours
     _row_penalties(
-        (events.t, events.value, events.start), first, stop, tiles.before,
+        (events.t, events.value, events.start),
+        (around.t, around.value, around.start), first, stop, tiles.before,
         tiles.after, tiles.core, T, terms.weights(), terms.reach, own,
         (own_pen, field, cross),
     )  # fmt: skip
@@ -283,10 +287,12 @@ def row_penalties(events, tiles, terms, rows=slice(None), *, own=True):
 
 @numba.njit(cache=True)
 def _row_penalties(
-    events, first, stop, before, after, core, T, weights, m, own_too, out
+    events, neighbours, first, stop, before, after, core, T, weights, m, own_too,
+    out,
 ):  # fmt: skip
     """``m``: the lags up to which the penalties couple codes."""
     t, value, start = events
+    t_around, value_around, start_around = neighbours
     width, coupling = weights.width, weights.coupling
     own, field, cross = out
     total, smoothed = np.zeros(T), np.empty(T)
@@ -312,14 +318,14 @@ def _row_penalties(
         if before[r] >= 0:
             n = before[r]
             edge_field(
-                t, value, start[n], start[n + 1], core - m, width, scale, around,
-                around_smoothed, field[i], -m,
+                t_around, value_around, start_around[n], start_around[n + 1],
+                core - m, width, scale, around, around_smoothed, field[i], -m,
             )  # fmt: skip
         if after[r] >= 0:
             n = after[r]
             edge_field(
-                t, value, start[n], start[n + 1], 0, width, scale, around,
-                around_smoothed, field[i], core - m,
+                t_around, value_around, start_around[n], start_around[n + 1], 0,
+                width, scale, around, around_smoothed, field[i], core - m,
             )  # fmt: skip
         for e in range(a, b):
             cross[i] += field[i, t[e]] * value[e]
@@ -339,7 +345,8 @@ def _field_term(t, value, start, field, out):
             out[n] += field[n, t[e]] * value[e]
 
 
-def reconstruction_error(V, H, W, tiles):
-    """``||V - R||`` of the samples from their rows' data ``V`` and codes ``H``."""
-    E = fold(residual(V, find_events(codes_major(H)), W), V, tiles)
+def reconstruction_error(V, events, W, tiles):
+    """``||V - R||`` of the samples from their rows' data ``V`` and the
+    :class:`Events` of their codes."""
+    E = fold(residual(V, events, W), V, tiles)
     return math.sqrt(2 * squared_error(E, tiles))
