@@ -133,6 +133,30 @@ def test_row_penalties_sum_to_the_samples_and_the_field_is_their_gradient(layout
     np.testing.assert_allclose(part.field, parts.field[rows], rtol=1e-12)
 
 
+def test_the_field_can_come_from_the_neighbours_events_alone(layout):
+    """The second pass reads its neighbours, the first pass's rows, from their
+    own events: the same field as from the events of all rows."""
+    _, _, tiles, last_start, _, H_rows = layout
+    terms = _solver.Terms.build(tiles.n_timesteps, L, 0.3, 0.2, WIDTH, None)
+    (first, _), (second, _) = tiles.passes
+    H_new = H_rows.copy()
+    H_new[first] = random_row_codes(tiles, last_start, 3, np.random.default_rng(5))[
+        first
+    ]
+    H_joined = H_rows.copy()
+    H_joined[first] = H_new[first]
+    joined = _tiles.row_penalties(
+        find_events(codes_major(H_joined)), tiles, terms, second, own=False
+    )
+    apart = _tiles.row_penalties(
+        find_events(codes_major(H_rows)), tiles, terms, second, own=False,
+        neighbours=find_events(codes_major(H_new[first])),
+    )  # fmt: skip
+    assert np.any(joined.field != 0)
+    np.testing.assert_array_equal(apart.field, joined.field)
+    np.testing.assert_array_equal(apart.cross, joined.cross)
+
+
 def test_pass_data_is_the_sample_less_the_neighbours(layout):
     X, _, tiles, _, W, H_rows = layout
     V = _tiles.tile_rows(X, tiles, X.dtype)
@@ -179,7 +203,8 @@ def recording():
     )  # fmt: skip
 
 
-def tiled_fit(X, max_iter=40, seed=0, competition=0.05):
+def tiled_fit(X, max_iter=40, seed=0, competition=0.05, start="noise"):
+    """A fit of the rows of ``X``'s tiles, from small noise codes or zero."""
     lengths = np.full(X.shape[0], X.shape[2])
     tiles = _tiles.plan(lengths, L, WIDTH)
     last_start = _tiles.row_last_starts(tiles, lengths, L, inside=True)
@@ -187,7 +212,9 @@ def tiled_fit(X, max_iter=40, seed=0, competition=0.05):
     terms = _solver.Terms.build(tiles.n_timesteps, L, 0.1, competition, WIDTH, None)
     rng = np.random.default_rng(seed)
     W0 = _solver.unit_normalize(rng.standard_normal((4, X.shape[1], L)))
-    H0 = 1e-3 * np.abs(rng.standard_normal((V.shape[0], 4, V.shape[2])))
+    H0 = None
+    if start == "noise":
+        H0 = 1e-3 * np.abs(rng.standard_normal((V.shape[0], 4, V.shape[2])))
     W, H, objective, _, _ = _solver.fit(
         V, W0, H0, terms, max_iter=max_iter, tol=0, last_start=last_start,
         tiles=tiles,
@@ -195,24 +222,29 @@ def tiled_fit(X, max_iter=40, seed=0, competition=0.05):
     return W, untile(H, tiles, X.shape[0], X.shape[2]), np.array(objective)
 
 
-def best_tiled_fit(X, max_iter, seeds=(0, 1, 2)):
+def best_tiled_fit(X, max_iter, seeds=(0, 1, 2), start="noise"):
     """The fit of lowest objective over a few initialisations (as n_init)."""
     return min(
-        (tiled_fit(X, max_iter, seed) for seed in seeds), key=lambda fit: fit[2][-1]
+        (tiled_fit(X, max_iter, seed, start=start) for seed in seeds),
+        key=lambda fit: fit[2][-1],
     )
 
 
-def test_tiled_fit_reports_the_whole_samples_objective_and_never_raises_it(recording):
+@pytest.mark.parametrize("start", ["noise", "zero"])
+def test_tiled_fit_reports_the_whole_samples_objective_and_never_raises_it(
+    recording, start
+):
     X = recording.data
-    W, H, objective = tiled_fit(X)
+    W, H, objective = tiled_fit(X, start=start)
     assert np.all(np.diff(objective) <= 1e-10 * objective[:-1])
     expected = _reference.objective(X, H, W, 0.1, 0.05, WIDTH)
     assert objective[-1] == pytest.approx(expected, rel=1e-10)
 
 
-def test_tiled_fit_recovers_planted_primitives_across_the_tiles(recording):
+@pytest.mark.parametrize("start", ["noise", "zero"])
+def test_tiled_fit_recovers_planted_primitives_across_the_tiles(recording, start):
     X = recording.data
-    W, H, _ = best_tiled_fit(X, max_iter=150)
+    W, H, _ = best_tiled_fit(X, max_iter=150, start=start)
     _, _, similarity = match_primitives(recording.components, W)
     assert similarity.min() > 0.95, similarity
     # Events across the tiles' edges are reconstructed as well as the others.
@@ -224,11 +256,12 @@ def test_tiled_fit_recovers_planted_primitives_across_the_tiles(recording):
     assert energy[near].mean() < 1.5 * energy[~near].mean()
 
 
-def test_where_the_tiles_are_cut_barely_changes_the_fit(recording):
+@pytest.mark.parametrize("start", ["noise", "zero"])
+def test_where_the_tiles_are_cut_barely_changes_the_fit(recording, start):
     X = recording.data
     shifted = np.concatenate([np.zeros((1, X.shape[1], 37)), X], axis=2)
-    W, _, objective = best_tiled_fit(X, max_iter=150)
-    W_shifted, _, objective_shifted = best_tiled_fit(shifted, max_iter=150)
+    W, _, objective = best_tiled_fit(X, max_iter=150, start=start)
+    W_shifted, _, objective_shifted = best_tiled_fit(shifted, 150, start=start)
     assert objective_shifted[-1] == pytest.approx(objective[-1], rel=0.01)
     assert match_primitives(W, W_shifted)[2].min() > 0.98
 
