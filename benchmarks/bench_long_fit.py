@@ -32,6 +32,12 @@ objectives and how similar the two sets of primitives are (the mean
 similarity of the one-to-one pairs of ``shiftnmf.metrics.match_primitives``),
 beside their similarity to the separate letters' primitives.
 
+The cost table gives for each length the fit's time, iterations, final
+objective F, the peak memory of the fit (the peak resident memory while it
+ran, less the memory before it; Linux only) and the process's peak. With
+``--start noise`` the recordings' codes start as the method's small noise at
+every entry, as on main, rather than at zero.
+
 Run::
 
     python benchmarks/bench_long_fit.py
@@ -41,9 +47,11 @@ Run::
 
 import argparse
 import copy
+import functools
 import resource
 import time
 import warnings
+from pathlib import Path
 from unittest import mock
 
 import numpy as np
@@ -53,7 +61,7 @@ from sklearn.exceptions import ConvergenceWarning
 from shiftnmf import ShiftSemiNMF, pad_trajectories
 from shiftnmf._validation import data_lengths
 from shiftnmf.metrics import match_primitives
-from shiftnmf.primitives import _tiles
+from shiftnmf.primitives import _restarts, _tiles
 from shiftnmf.primitives._convolution import codes_major, reconstruct
 from shiftnmf.primitives._penalties import L1, Competition, combine, values
 
@@ -65,6 +73,24 @@ def fit(X, seed):
         warnings.simplefilter("ignore", ConvergenceWarning)
         model.fit(X)
     return time.perf_counter() - start, model
+
+
+def resident_mb():
+    """The process's resident memory now and its peak since the last
+    :func:`reset_peak`, in MB (NaN where /proc does not say)."""
+    status = Path("/proc/self/status")
+    if not status.exists():
+        return float("nan"), float("nan")
+    fields = dict(line.split(":", 1) for line in status.read_text().splitlines())
+    return tuple(int(fields[name].split()[0]) / 1024 for name in ("VmRSS", "VmHWM"))
+
+
+def reset_peak():
+    """Start the peak resident memory afresh (Linux; elsewhere a no-op)."""
+    try:
+        Path("/proc/self/clear_refs").write_text("5")
+    except OSError:
+        pass
 
 
 def objective(model, X):
@@ -100,7 +126,14 @@ def main():
     parser.add_argument(
         "--lengths-only", action="store_true", help="print only the cost table"
     )
+    parser.add_argument(
+        "--start", choices=["default", "noise"], default="default",
+        help="the codes' start for long samples: the default (zero) or the "
+        "method's small noise at every entry",
+    )  # fmt: skip
     args = parser.parse_args()
+    if args.start == "noise":
+        _restarts.fit = functools.partial(_restarts.fit, initial_codes="noise")
 
     X = load("train")[: args.letters]
     lengths = data_lengths(X)
@@ -177,24 +210,34 @@ def compare(runs, args, recording, mixed, letters):
 
 
 def lengths_table(args, letters):
-    """Fit time against the recording's length.
+    """Fit time, objective and memory against the recording's length.
 
-    The peak RSS is the process's so far: with the lengths in increasing
-    order, it is at most that of the longest fit yet.
+    ``fit MB`` is the peak resident memory during the fit less that before
+    it; ``peak RSS MB`` the process's so far (with the lengths in increasing
+    order, at most that of the longest fit yet).
     """
     print(f"\ncost against the recording's length (seed {args.seeds[0]})")
     header = f"{'steps':>8} {'fit s':>7} {'iter':>5} {'s/iter':>7}"
-    print(f"{header} {'s/iter/1e4 steps':>17} {'peak RSS MB':>12}")
+    print(
+        f"{header} {'s/iter/1e4 steps':>17} {'F':>10} {'fit MB':>7} "
+        f"{'MB/hour':>8} {'peak RSS MB':>12}"
+    )
     for factor in sorted(args.factors):
         count = int(round(factor * len(letters)))
         parts = [letters[n % len(letters)] for n in range(count)]
         data = np.concatenate(parts, axis=1)[None]
+        del parts
+        before, _ = resident_mb()
+        reset_peak()
         seconds, model = fit(data, args.seeds[0])
+        fit_mb = resident_mb()[1] - before
         per_iter = seconds / model.n_iter_
         rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+        hours = data.shape[2] / (200 * 3600)  # at 200 Hz
         print(
             f"{data.shape[2]:8d} {seconds:7.2f} {model.n_iter_:5d} {per_iter:7.4f} "
-            f"{per_iter / data.shape[2] * 1e4:17.4f} {rss:12.0f}",
+            f"{per_iter / data.shape[2] * 1e4:17.4f} {model.objective_[-1]:10.1f} "
+            f"{fit_mb:7.0f} {fit_mb / hours:8.0f} {rss:12.0f}",
             flush=True,
         )
 
