@@ -7,8 +7,9 @@ run with the lowest final objective is kept.
 
 Rows that hold tiles of long samples start their codes at zero instead: noise
 at every step of an hour's recording is a dense array of its codes, many times
-the data, while the first code step zeroes almost all of it anyway (see
-:ref:`scaling`). ``initial_codes="noise"`` keeps the method's start for them.
+the data, while the first code step from zero leaves about as many codes as
+from the noise and the fits end at the same objective (see :ref:`scaling`).
+``initial_codes="noise"`` keeps the method's start for them.
 """
 
 from typing import NamedTuple

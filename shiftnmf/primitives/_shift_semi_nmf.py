@@ -127,7 +127,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         can run on past a sample's end.
     n_init : int, default=1
         Number of initialisations (Gaussian-noise primitives, small positive
-        noise codes, as in the method); the fit with the lowest final objective
+        noise codes, as in the method; zero codes for long samples fitted as
+        tiles, see :ref:`scaling`); the fit with the lowest final objective
         is kept. The objective is not convex: a few restarts avoid poor local
         optima, at ``n_init`` times the cost.
     max_iter : int, default=500

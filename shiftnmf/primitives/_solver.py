@@ -74,6 +74,12 @@ from ._tiles import (
     squared_error,
 )
 
+# Codes that start at zero give the primitives' first step no curvature to be
+# sized by. It then backtracks from this many times the bound at the first
+# codes, as it did from the tiny curvature of the method's noise codes: from
+# the bound itself it was so short that fits without the competition ended
+# 1-2 % higher (see the scaling page).
+_FROM_ZERO_REACH = 2.0**20
 # Backtracking halves a step at most this often before giving up on a sample for
 # this iteration (its codes then stay as they were, which cannot raise F).
 _MAX_BACKTRACKS = 40
@@ -676,7 +682,7 @@ def _fit(
         previous, state = state, new
         del new  # its residual goes once the primitives move
         if mu is None:
-            mu = _first_primitive_step(state, V.shape[2], terms)
+            mu = _first_primitive_step(state, V.shape[2], terms, _FROM_ZERO_REACH)
         W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
             previous.E = residual(V, previous.events, W)
@@ -698,11 +704,12 @@ def _fit(
     return W, state.events, objective, n_iter, n_reseeded
 
 
-def _first_primitive_step(state, n_timesteps, terms):
-    """The primitives' first step size at the codes of ``state`` (None: all zero)."""
+def _first_primitive_step(state, n_timesteps, terms, reach=1.0):
+    """``reach`` over the primitives' curvature bound at the codes of ``state``
+    (None where they are all zero)."""
     if state.events.k.size == 0:
         return None
-    return 1.0 / primitives_lipschitz(
+    return reach / primitives_lipschitz(
         state.events, state.n_components, n_timesteps, terms
     )
 
