@@ -38,6 +38,9 @@ def long_rows():
 
 def traced_peak(function):
     """The result of ``function()`` and the peak of NumPy's memory during it."""
+    # A first, untraced call compiles the kernels (with an empty numba cache
+    # the compiler's own allocations would be traced too).
+    function()
     tracemalloc.start()
     try:
         result = function()

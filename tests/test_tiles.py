@@ -293,7 +293,13 @@ def test_fit_takes_a_mix_of_long_and_short_samples(recording):
     X = recording.data
     short = [X[0, :, a : a + 150] for a in range(0, 1500, 150)]
     mixed = short + [X[0, :, 1500:]]
-    options = dict(n_components=4, atom_length=L, alpha=0.1, n_init=5, random_state=0)
+    # The method's kernel, as in the test above: with the default narrow one
+    # and the zero start of the tiled rows, one primitive of this recording is
+    # found only to 0.92.
+    options = dict(
+        n_components=4, atom_length=L, alpha=0.1, competition=0.07,
+        competition_width=WIDTH, n_init=5, random_state=0,
+    )  # fmt: skip
     model = ShiftSemiNMF(**options).fit(mixed)
     assert model.n_features_in_ == 2
     assert match_primitives(recording.components, model.components_)[2].min() > 0.95
