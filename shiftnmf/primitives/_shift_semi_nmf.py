@@ -475,7 +475,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
                 ConvergenceWarning,
                 stacklevel=stacklevel,
             )
-        dead = np.bincount(codes.k, minlength=self.n_components) == 0
+        dead = _solver.dead_primitives(codes, self.n_components)
         if dead.any():
             warnings.warn(
                 f"{int(dead.sum())} of {self.n_components} primitives have no "

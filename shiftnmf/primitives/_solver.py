@@ -235,6 +235,11 @@ def no_events(n_samples, dtype):
     )  # fmt: skip
 
 
+def dead_primitives(events, n_components):
+    """Boolean mask of the primitives that have no event in ``events``."""
+    return np.bincount(events.k, minlength=n_components) == 0
+
+
 def ordered_events(events):
     """``events`` in :func:`find_events`'s order: by sample, primitive, step.
 
@@ -689,7 +694,7 @@ def _fit(
         else:
             previous.E = None  # the tiled step recomputes it pass by pass
         if reseed_interval and n_iter % reseed_interval == 0:
-            dead = np.bincount(state.events.k, minlength=W.shape[0]) == 0
+            dead = dead_primitives(state.events, W.shape[0])
             if dead.any():
                 W = reseed_dead_primitives(W, state.E, dead)
                 n_reseeded += int(dead.sum())
