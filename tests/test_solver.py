@@ -253,13 +253,15 @@ def test_threads_give_the_same_result(monkeypatch):
     W0 = _solver.unit_normalize(rng.standard_normal((4, 2, 16)))
     H0 = 1e-3 * np.abs(rng.standard_normal((40, 4, 100)))
     results = []
-    for n_jobs in (None, 2):
+    # Three threads share the 40 samples, and their 20 blocks, unevenly.
+    for n_jobs in (None, 2, 3):
         terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, n_jobs)
         W, H, objective, _, _ = _solver.fit(d.data, W0, H0, terms, max_iter=20, tol=0)
         codes, n_iter = _solver.encode(d.data, W, terms, max_iter=50, tol=1e-8)
         results.append((W, H, objective, codes, n_iter))
-    for one, two in zip(*results, strict=True):
-        np.testing.assert_array_equal(one, two)
+    for one, *others in zip(*results, strict=True):
+        for other in others:
+            np.testing.assert_array_equal(one, other)
 
 
 def test_float32_encode_stops_at_its_precision():

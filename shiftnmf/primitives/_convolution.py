@@ -26,6 +26,8 @@ from typing import NamedTuple
 import numba
 import numpy as np
 
+from ._threads import for_each, shares
+
 # Working memory per block of samples of the code step, sized by the lagged
 # windows of the residual that a block could gather at most. Blocks are the
 # unit of work shared by the threads.
@@ -167,11 +169,29 @@ def convolve(events, W, n_samples, n_timesteps):
     return residual(np.zeros(shape, dtype=events.value.dtype), events, W)
 
 
-def residual(V, events, W):
-    """``R - V`` for the codes of ``events``, in one pass over memory."""
+# Events above which the residual's samples are shared among threads: below,
+# starting the work on a second thread costs about what it saves.
+_EVENTS_FOR_THREADS = 2**16
+
+
+def residual(V, events, W, n_jobs=None):
+    """``R - V`` for the codes of ``events``, in one pass over memory.
+
+    ``n_jobs`` threads each take a share of the samples (the result is the
+    same).
+    """
     E = np.empty_like(V)
     W = W.astype(V.dtype, copy=False)
-    _spread(events.k, events.t, events.value, events.start, W, V, E)
+
+    def spread_share(part):
+        first, stop = part
+        _spread(
+            events.k, events.t, events.value, events.start[first : stop + 1], W,
+            V[first:stop], E[first:stop],
+        )  # fmt: skip
+
+    parts = shares(V.shape[0], n_jobs if events.k.size > _EVENTS_FOR_THREADS else 1)
+    for_each(spread_share, parts, len(parts))
     return E
 
 

@@ -29,12 +29,10 @@ entries that can be non-zero afterwards, so it costs in proportion to the
 events.
 """
 
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
-from joblib import effective_n_jobs
 from scipy import fft as sp_fft
 from scipy.optimize import nnls
 from threadpoolctl import threadpool_limits
@@ -65,6 +63,7 @@ from ._convolution import (
 )
 from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_values
 from ._penalties import L1, Competition, combine, values
+from ._threads import for_each, shares
 from ._tiles import (
     field_term,
     fold,
@@ -172,30 +171,6 @@ class State:
         )  # fmt: skip
 
 
-def _n_threads(n_jobs):
-    """Thread count for ``n_jobs`` (joblib's convention: -1 is all cores).
-
-    joblib counts the cores this process may use (cgroup and affinity limits)
-    and honours ``joblib.parallel_config``.
-    """
-    return 1 if n_jobs is None else effective_n_jobs(n_jobs)
-
-
-def _for_each(function, items, n_threads):
-    """``function(item)`` for every item, on ``n_threads`` threads.
-
-    The blocks of samples are independent and NumPy releases the GIL in its
-    loops and matrix products, so threads share the work without copies.
-    """
-    if n_threads == 1 or len(items) == 1:
-        for item in items:
-            function(item)
-        return
-    with ThreadPoolExecutor(n_threads) as pool:
-        for _ in pool.map(function, items):
-            pass
-
-
 def half_squared_norms(E):
     return 0.5 * np.einsum("ndt,ndt->n", E, E, dtype=np.float64)
 
@@ -218,7 +193,7 @@ def evaluate(V, Hk, W, terms, tiles=None):
     """
     K = W.shape[0]
     events = no_events(V.shape[0], V.dtype) if Hk is None else find_events(Hk)
-    E = residual(V, events, W)
+    E = residual(V, events, W, terms.n_jobs)
     if tiles is None:
         pen = np.zeros(V.shape[0]) if Hk is None else values(Hk, terms.weights())
         return State(events, K, E, data_terms(E, V, terms), pen)
@@ -392,7 +367,14 @@ def momentum_codes_step(
             events.value[:used].copy(), events.count,
         )  # fmt: skip
 
-    _for_each(step_rows, range(len(rows)), _n_threads(terms.n_jobs))
+    def step_share(part):
+        for index in range(*part):
+            step_rows(index)
+
+    # One contiguous share of blocks per thread: a task per block cost more
+    # in handing out than the threads gained.
+    parts = shares(len(rows), terms.n_jobs)
+    for_each(step_share, parts, len(parts))
     new = State(_joined_events(found), K, E_new, rec_new, pen_new)
     momentum = np.where(restart, 1.0, momentum_next)
     return new, momentum, step, restart, moved
@@ -428,7 +410,7 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
         )  # fmt: skip
         data = pass_data(V[rows], now.E, now.events, W, inner.start)
         before = slice_events(previous.events, rows)
-        E_before = residual(data, before, W)
+        E_before = residual(data, before, W, terms.n_jobs)
         new, momentum[rows], step[rows], _, _ = momentum_codes_step(
             data, now, State(before, K, E_before, None, None), momentum[rows], W,
             step[rows], terms, last_start=last_start[rows], field=parts.field,
@@ -499,7 +481,7 @@ def primitives_step(V, state, W, mu, terms, tiles=None):
     rec_old = _squared_error(state.E, state.rec, tiles)
 
     def data_term(W1):
-        E1 = residual(V, state.events, W1)
+        E1 = residual(V, state.events, W1, terms.n_jobs)
         if tiles is not None:
             fold(E1, V, tiles)
         rec1 = None if tiles is not None else data_terms(E1, V, terms)
@@ -690,7 +672,7 @@ def _fit(
             mu = _first_primitive_step(state, V.shape[2], terms, _FROM_ZERO_REACH)
         W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
-            previous.E = residual(V, previous.events, W)
+            previous.E = residual(V, previous.events, W, terms.n_jobs)
         else:
             previous.E = None  # the tiled step recomputes it pass by pass
         if reseed_interval and n_iter % reseed_interval == 0:
@@ -728,14 +710,35 @@ def encode(V, W, terms, *, max_iter, tol, H0=None, support=None, last_start=None
     outside it at zero, and so does ``last_start`` after each sample's entry.
     ``H0``, ``support`` and the result are ``(N, K, T)``.
 
+    The samples are independent, so ``terms.n_jobs`` threads each encode
+    their own share of them from start to end: the codes are those of one
+    thread, and no thread waits for the others at every step.
+
     Returns
     -------
     H : ndarray (N, K, T)
     n_iter : ndarray of int (N,), code steps used per sample
     """
     V, W, H0 = _kernel_arrays(V, W, H0)
+    n_samples = V.shape[0]
+    one_thread = replace(terms, n_jobs=1)
+    parts = shares(n_samples, terms.n_jobs)
+    if len(parts) <= 1:
+        with threadpool_limits(1, user_api="blas"):
+            return _encode(V, W, one_thread, max_iter, tol, H0, support, last_start)
+    H = np.empty((n_samples, W.shape[0], terms.n_timesteps), V.dtype)
+    n_iter = np.empty(n_samples, dtype=int)
+
+    def encode_share(part):
+        rows = slice(*part)
+        H[rows], n_iter[rows] = _encode(
+            V[rows], W, one_thread, max_iter, tol,
+            *(None if a is None else a[rows] for a in (H0, support, last_start)),
+        )  # fmt: skip
+
     with threadpool_limits(1, user_api="blas"):
-        return _encode(V, W, terms, max_iter, tol, H0, support, last_start)
+        for_each(encode_share, parts, len(parts))
+    return H, n_iter
 
 
 def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
@@ -814,9 +817,9 @@ def debias(V, W, H, terms, *, max_iter, tol):
         return _refit_on_support(V, W, H, plain, max_iter, tol)
     few = np.count_nonzero(H, axis=(1, 2)) <= _EXACT_EVENTS
     if few.all():  # no copies of the codes where every sample is solved exactly
-        return exact_amplitudes(V, W, H)
+        return exact_amplitudes(V, W, H, terms.n_jobs)
     refit = np.empty_like(H)
-    refit[few] = exact_amplitudes(V[few], W, H[few])
+    refit[few] = exact_amplitudes(V[few], W, H[few], terms.n_jobs)
     refit[~few] = _refit_on_support(V[~few], W, H[~few], plain, max_iter, tol)
     return refit
 
@@ -831,13 +834,14 @@ def _refit_on_support(V, W, H, plain, max_iter, tol):
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]
 
 
-def exact_amplitudes(V, W, H):
+def exact_amplitudes(V, W, H, n_jobs=None):
     """The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
 
     Each sample's columns are its events' primitives, shifted and truncated to
     the series (eq. 2); Lawson and Hanson's active-set method
     (:func:`scipy.optimize.nnls`) solves the sample exactly, in float64.
-    Returns the refitted codes, of ``V``'s dtype.
+    ``n_jobs`` threads share the samples. Returns the refitted codes, of
+    ``V``'s dtype.
     """
     N, D, T = V.shape
     L = W.shape[2]
@@ -846,15 +850,20 @@ def exact_amplitudes(V, W, H):
     channels, lags = np.arange(D)[None, :, None], np.arange(L)[None, None, :]
     samples, ks, ts = np.nonzero(H)  # sample by sample
     bounds = np.searchsorted(samples, np.arange(N + 1))
-    for n in range(N):
-        k, t = ks[bounds[n] : bounds[n + 1]], ts[bounds[n] : bounds[n + 1]]
-        if k.size == 0:
-            continue
-        # Room for whole primitives past the end, which the truncation drops.
-        columns = np.zeros((k.size, D, T + L))
-        columns[np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags] = (
-            W64[k]
-        )
-        A = columns[:, :, :T].reshape(k.size, D * T).T
-        refit[n, k, t] = nnls(A, V[n].reshape(-1).astype(np.float64))[0]
+
+    def refit_share(part):
+        for n in range(*part):
+            k, t = ks[bounds[n] : bounds[n + 1]], ts[bounds[n] : bounds[n + 1]]
+            if k.size == 0:
+                continue
+            # Room for whole primitives past the end, which the truncation drops.
+            columns = np.zeros((k.size, D, T + L))
+            columns[
+                np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags
+            ] = W64[k]
+            A = columns[:, :, :T].reshape(k.size, D * T).T
+            refit[n, k, t] = nnls(A, V[n].reshape(-1).astype(np.float64))[0]
+
+    parts = shares(N, n_jobs)
+    for_each(refit_share, parts, len(parts))
     return refit

@@ -1,0 +1,51 @@
+"""Threads over the samples: the compiled kernels release the GIL.
+
+The samples (or blocks of them) of a step are independent, and the kernels
+that handle them, compiled by numba with ``nogil``, and NumPy's loops and
+matrix products release the GIL, so threads share the work without copies.
+"""
+
+import os
+from concurrent.futures import ThreadPoolExecutor
+
+import numpy as np
+from joblib import effective_n_jobs
+
+
+def n_threads(n_jobs):
+    """Thread count for ``n_jobs`` (joblib's convention: -1 is all cores).
+
+    joblib counts the cores this process may use (cgroup and affinity limits)
+    and honours ``joblib.parallel_config``.
+    """
+    return 1 if n_jobs is None else effective_n_jobs(n_jobs)
+
+
+# The pools of this process by size: starting threads for every call cost
+# more than a late iteration's residual takes. Keyed by the process too, since
+# a forked child inherits the pool but not its threads.
+_POOLS = {}
+
+
+def _pool(n_threads):
+    key = (os.getpid(), n_threads)
+    if key not in _POOLS:
+        _POOLS[key] = ThreadPoolExecutor(n_threads, thread_name_prefix="shiftnmf")
+    return _POOLS[key]
+
+
+def for_each(function, items, n_threads):
+    """``function(item)`` for every item, on ``n_threads`` threads."""
+    if n_threads <= 1 or len(items) <= 1:
+        for item in items:
+            function(item)
+        return
+    for _ in _pool(n_threads).map(function, items):
+        pass
+
+
+def shares(n_samples, n_jobs):
+    """Contiguous ranges ``(start, stop)`` of samples, one per thread of ``n_jobs``."""
+    bounds = np.linspace(0, n_samples, min(n_threads(n_jobs), n_samples) + 1)
+    bounds = bounds.astype(np.int64)
+    return list(zip(bounds[:-1], bounds[1:], strict=True))
