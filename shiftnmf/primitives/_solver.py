@@ -607,7 +607,7 @@ def fit(
             "for samples fitted as tiles; set both to 0 to fit long recordings."
         )
     V, W, H = _kernel_arrays(V, W, H)
-    # Threads share the blocks of samples (see _for_each); BLAS in each block
+    # Threads share the blocks of samples (see _threads); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
     with threadpool_limits(1, user_api="blas"):
         Hk = None if H is None else codes_major(_cut_codes(H, last_start))
