@@ -63,7 +63,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     grow together. The last term keeps the expected squared amplitude of the
     full spread (:math:`\kappa = 1`) whatever :math:`\kappa`: drawn at a
     reduced spread about the mean log amplitude, events would also lose
-    energy, the more the denser the codes. With ``event_model="independent"``
+    energy. With ``event_model="independent"``
     every slot is drawn on its own, at the time
     :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
     :math:`\exp \mathcal N(m_j + (1 - \kappa^2) s_j^2, (\kappa s_j)^2)`.

@@ -167,8 +167,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         eq. 1 of the method, learned together with the primitives), not
         debiased.
     n_jobs : int, default=None
-        Threads sharing the blocks of samples in every code step. None means
-        1; -1 means all cores.
+        Threads sharing the samples: in :meth:`transform` each encodes its
+        share of them, in :meth:`fit` each steps a share of the codes at
+        every iteration. The results do not depend on it. None means 1; -1
+        means all cores.
     random_state : int, RandomState instance or None, default=None
         Seeds the initialisations of :meth:`fit` (:meth:`transform` is
         deterministic).
