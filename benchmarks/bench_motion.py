@@ -30,8 +30,9 @@ Printed per configuration:
   classifier trained on the generated series, and on as many real ones;
 * ``energy``: per class, the mean energy (sum of squares) of generated
   series over that of the real training series, as min / max over classes;
-  ``empty``: share of generated series with no event at all; both are
-  printed per class below the table;
+  ``empty``: share of generated series with no event at all; both over a
+  second draw of ``ENERGY_PER_CLASS`` (200) series per class, and printed
+  per class below the table;
 * ``phase``: per class, the standard deviation of the time of the first event
   of the class's most used primitive in generated series (their codes) over
   that in the real training series, the smallest over classes: a rhythmic
@@ -112,6 +113,10 @@ def real_classifier():
     )
 
 
+# Series per class drawn for the energy and empty columns.
+ENERGY_PER_CLASS = 200
+
+
 def _energy_ratios(generated, y_generated, real, y_real):
     return np.array(
         [
@@ -188,8 +193,13 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed,
     wanted = np.repeat(classes, n_per_class)
     generated, y_generated = generate(pipe, len(wanted), y=wanted, random_state=seed)
     codes = nmf.transform(generated)
-    ratios = _energy_ratios(generated, y_generated, X_train, y_train)
-    empty = np.count_nonzero(codes, axis=(1, 2)) == 0
+    # A class's mean energy over as few series as the training set has varies
+    # by a tenth or more from draw to draw: the energy and the empty share are
+    # taken over a draw of ENERGY_PER_CLASS series per class.
+    many = np.repeat(classes, ENERGY_PER_CLASS)
+    drawn, y_drawn = generate(pipe, len(many), y=many, random_state=seed + 1)
+    ratios = _energy_ratios(drawn, y_drawn, X_train, y_train)
+    empty = np.count_nonzero(nmf.transform(drawn), axis=(1, 2)) == 0
     phase = _phase_spread(codes, y_generated) / _phase_spread(
         nmf.transform(X_train), y_train
     )
@@ -200,7 +210,7 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judge, seed,
         "energy": f"{ratios.min():.2f} / {ratios.max():.2f}",
         "empty": np.mean(empty),
         "per class": [
-            f"{c} {ratio:.2f} ({np.mean(empty[y_generated == c]):.0%})"
+            f"{c} {ratio:.2f} ({np.mean(empty[y_drawn == c]):.0%})"
             for c, ratio in zip(classes, ratios, strict=True)
         ],
         "phase": f"{np.nanmin(phase):.2f}",
