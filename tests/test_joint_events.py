@@ -91,14 +91,9 @@ def test_amplitudes_follow_the_pattern():
     split = codes[:, 1].any(axis=-1)
     assert 0.3 < split.mean() < 0.7
     first = codes[:, 0, 10]
-    # Shrunk by one pseudo-letter towards the geometric mean sqrt(8), and
-    # raised by the learnt log-amplitude variance that the draw leaves out.
-    variance = np.sum(sampler.latent_factor_[0, 2] ** 2)
-    variance += sampler.residual_std_[0, 1] ** 2
-    assert variance > 0
-    for part, own in ((split, 2.0), (~split, 4.0)):
-        center = (10 * np.log(own) + np.log(8) / 2) / 11
-        assert_allclose(first[part], np.exp(center + variance))
+    # Shrunk by one pseudo-letter towards the geometric mean sqrt(8).
+    assert_allclose(first[split], np.exp((10 * np.log(2) + np.log(8) / 2) / 11))
+    assert_allclose(first[~split], np.exp((10 * np.log(4) + np.log(8) / 2) / 11))
     # With the spread drawn, the split and the whole stroke stay apart.
     codes, _ = sampler.set_params(amplitude_scale=1.0).sample(200, random_state=0)
     split = codes[:, 1].any(axis=-1)
@@ -107,23 +102,7 @@ def test_amplitudes_follow_the_pattern():
         n_modes=1, event_model="independent", amplitude_scale=0.0, random_state=0
     ).fit(H, y)
     codes, _ = independent.sample(200, random_state=0)
-    # The slot's log amplitudes, log 2 and log 4, have variance (log 2 / 2)^2.
-    assert_allclose(codes[:, 0, 10], np.sqrt(8.0) * np.exp((np.log(2) / 2) ** 2))
-
-
-@pytest.mark.parametrize("event_model", ["joint", "independent"])
-def test_a_reduced_amplitude_spread_keeps_the_energy(event_model):
-    # Log-normal letter sizes: drawn at a fraction of their spread about the
-    # geometric mean, the squared amplitudes would fall by exp(-2 (1 - k^2) s^2),
-    # 13 % at k = 0.5 and s = 0.3.
-    H, y = _planted(size_std=0.3, n=400)
-    real = np.mean(H.max(axis=-1) ** 2, axis=0)
-    for scale in (0.0, 0.5, 1.0):
-        params = dict(event_model=event_model, amplitude_scale=scale)
-        if event_model == "independent":
-            params["time_scale"] = 1.0
-        _, amplitude = _fit_sample(H, y, n=4000, **params)
-        assert_allclose(np.mean(amplitude**2, axis=0), real, rtol=0.06)
+    assert_allclose(codes[:, 0, 10], np.sqrt(8.0))
 
 
 def test_pattern_centers_by_hand():

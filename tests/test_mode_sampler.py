@@ -61,14 +61,10 @@ def test_times_and_amplitudes_come_from_the_slots():
         n_modes=1, time_scale=0.0, random_state=0, **independent
     )
     codes, _ = one_mode.fit(H, y).sample(50)
-    # time_scale=0: every event at its slot's mean time; amplitude_scale=0:
-    # the amplitude whose square is the expected one of the slot's log-normal,
-    # exp(2 m + 2 s^2), not the geometric mean exp(m) that would shrink the
-    # movement's energy.
+    # time_scale=0: every event at its slot's mean time, with its slot's
+    # geometric-mean amplitude.
     assert_array_equal(np.flatnonzero(codes[:, 2].any(axis=0)), [30])
-    logs = np.log(H[:, 2, 30])
-    assert logs.std() > 0.1
-    assert_allclose(codes[:, 2, 30], np.exp(logs.mean() + logs.var()))
+    assert_allclose(codes[:, 2, 30], np.exp(np.log(H[:, 2, 30]).mean()))
     jittered = WritingModeSampler(time_scale=0.5, random_state=0, **independent)
     jittered = jittered.fit(H, y).sample(200)[0]
     times = np.nonzero(jittered[:, 0])[1]

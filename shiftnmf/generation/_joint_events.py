@@ -21,8 +21,6 @@ slots ascending within a sample.
 
 import numpy as np
 
-from ._writing_modes import energy_offset
-
 
 def pattern_centers(values, pattern, shrinkage):
     """Each sample's centre on its slots: its pattern's mean, shrunk to the mode's.
@@ -170,9 +168,6 @@ def draw_deviations(
     Returns
     -------
     deviations : ndarray of shape (n_entries, 2)
-        Of time and log amplitude; the latter about an offset that keeps the
-        expected squared amplitude of the full spread
-        (:func:`~shiftnmf.generation._writing_modes.energy_offset`).
     """
     latents = np.einsum(
         "nij,nj->ni", latent_factor, rng.standard_normal((n_samples, 3))
@@ -187,8 +182,5 @@ def draw_deviations(
             latents[sample, 0] + latents[sample, 1] * centered_time + noise[:, 0],
             latents[sample, 2] + noise[:, 1],
         ]
-    ) * np.asarray(scales)
-    log_size_variance = np.einsum("ni,ni->n", latent_factor[:, 2], latent_factor[:, 2])
-    variance = log_size_variance[sample] + residual_std[sample, 1] ** 2
-    deviations[:, 1] += energy_offset(variance, scales[1])
-    return deviations
+    )
+    return deviations * np.asarray(scales)

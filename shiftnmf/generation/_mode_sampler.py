@@ -45,8 +45,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
 
         t_j = \bar t_j + \lambda \left(u + v\, (\mu_j - \bar\mu)
               + \sigma_t \varepsilon_j\right), \qquad
-        a_j = \bar a_j + \kappa \left(w + \sigma_a \eta_j\right)
-              + (1 - \kappa^2) \left(\sigma_w^2 + \sigma_a^2\right),
+        a_j = \bar a_j + \kappa \left(w + \sigma_a \eta_j\right),
 
     with :math:`\lambda` = ``time_scale`` and :math:`\kappa` =
     ``amplitude_scale``. The *centers* :math:`\bar t_j, \bar a_j` are the
@@ -57,21 +56,17 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     :math:`\bar\mu`) and log size :math:`w` are one draw from a Gaussian whose
     covariance is that of the training samples' least-squares values, learnt
     over the class; :math:`\varepsilon_j, \eta_j` are independent standard
-    normal, :math:`\sigma_t, \sigma_a` the class's pooled residual
-    spreads and :math:`\sigma_w^2` the variance of :math:`w`. A late stroke
-    thus moves with the early one it follows, and the strokes of a letter
-    grow together. The last term keeps the expected squared amplitude of the
-    full spread (:math:`\kappa = 1`) whatever :math:`\kappa`: drawn at a
-    reduced spread about the mean log amplitude, events would also lose
-    energy. With ``event_model="independent"``
+    normal, and :math:`\sigma_t, \sigma_a` the class's pooled residual
+    spreads. A late stroke thus moves with the early one it follows, and the
+    strokes of a letter grow together. With ``event_model="independent"``
     every slot is drawn on its own, at the time
     :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
-    :math:`\exp \mathcal N(m_j + (1 - \kappa^2) s_j^2, (\kappa s_j)^2)`.
-    Either way times are rounded to the grid. The deviations are learnt about
-    centers that hold the samples themselves, so they understate how far another
-    letter of a pattern lies (for a pattern of one sample they are zero): letters
-    drawn from such a pattern stay close to its sample, the more so the more events
-    a sample has. The User Guide measures the share of near-copies.
+    :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)`. Either way times are rounded
+    to the grid. The deviations are learnt about centers that hold the samples
+    themselves, so they understate how far another letter of a pattern lies
+    (for a pattern of one sample they are zero): letters drawn from such a
+    pattern stay close to its sample, the more so the more events a sample
+    has. The User Guide measures the share of near-copies.
 
     Parameters
     ----------
@@ -95,8 +90,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         (``"independent"``), 1 draws with the spread of the training events.
     amplitude_scale : float, default=0.5
         Factor on the drawn deviations of the log amplitudes: 0 gives every
-        event one amplitude, its center's (or its slot's mean log amplitude)
-        raised to keep the expected squared amplitude of the full spread. Drawn
+        event its center's (or its slot's geometric-mean) amplitude. Drawn
         independently, amplitudes change the relative length of a letter's
         strokes and quickly deform it; drawn jointly, most of their spread is
         the letter's overall size, but what each slot draws on its own still

@@ -166,10 +166,9 @@ def independent_events(slots, slot, rng, time_scale, amplitude_scale):
     """Time and amplitude of one event in every listed slot, each on its own.
 
     The time is drawn from a Gaussian with the slot's mean and ``time_scale``
-    times its standard deviation, the amplitude from a log-normal with
-    ``amplitude_scale`` times the standard deviation of the slot's log
-    amplitudes, about a mean that keeps the expected squared amplitude (see
-    :func:`energy_offset`).
+    times its standard deviation, the amplitude from a log-normal with the
+    slot's mean log amplitude and ``amplitude_scale`` times its standard
+    deviation.
 
     Parameters
     ----------
@@ -185,24 +184,13 @@ def independent_events(slots, slot, rng, time_scale, amplitude_scale):
     time = slots.time_mean[slot] + time_scale * slots.time_std[
         slot
     ] * rng.standard_normal(slot.size)
-    spread = slots.log_amplitude_std[slot]
     amplitude = np.exp(
         slots.log_amplitude_mean[slot]
-        + energy_offset(spread**2, amplitude_scale)
-        + amplitude_scale * spread * rng.standard_normal(slot.size)
+        + amplitude_scale
+        * slots.log_amplitude_std[slot]
+        * rng.standard_normal(slot.size)
     )
     return time, amplitude
-
-
-def energy_offset(variance, scale):
-    """What to add to a log amplitude drawn at ``scale`` times its spread.
-
-    A log amplitude ``a ~ N(m, variance)`` gives ``E[exp(2 a)] = exp(2 m + 2
-    variance)``. Drawn at ``scale`` times its standard deviation, about ``m +
-    (1 - scale**2) variance``, it keeps that expected squared amplitude, so
-    a reduced spread does not also shrink the movements' energy.
-    """
-    return (1.0 - scale**2) * variance
 
 
 def place_events(sample, component, time, amplitude, shape, dtype):
