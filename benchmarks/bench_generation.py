@@ -108,6 +108,8 @@ MODE_VARIANTS = {
     "modes joint 1/1": dict(amplitude_scale=1.0),
     "modes joint shrink 4": dict(pattern_shrinkage=4.0),
     "modes joint 0.5/0.5": dict(time_scale=0.5),
+    "modes n_modes 5": dict(n_modes=5),
+    "modes n_modes 5, slots 4": dict(n_modes=5, slot_width=4.0),
 }
 
 
