@@ -12,7 +12,9 @@ README asks, the benchmark fits two lower layers, the user's way:
   :func:`shiftnmf.model_selection.select_penalties` picks on the training
   series (K in 4, 8; L 16; alpha 0.02 to 0.2 of ``alpha_max``; competition 0
   or 0.07; at most 10 % of the entries non-zero, the issue's target, or
-  what ``--max-share-nonzero`` and ``--max-events`` ask; 3 folds).
+  what ``--max-share-nonzero`` and ``--max-events`` ask; 3 folds; the grid
+  widened past a chosen end up to ``--grid-extensions`` times, by default
+  not at all, as the helper's own default).
 
 Each is fitted inside ``make_generator(primitives=...)`` (the default
 generator) on the training series, and 20 series per class are generated.
@@ -233,6 +235,12 @@ def main():
         help="also at most this many events per series (default: no limit)",
     )
     parser.add_argument(
+        "--grid-extensions",
+        type=int,
+        default=0,
+        help="the helper's grid_extensions (default: %(default)s, its default)",
+    )
+    parser.add_argument(
         "--basic-motions",
         metavar="DIR",
         help="folder with BasicMotions_TRAIN.ts and BasicMotions_TEST.ts",
@@ -294,6 +302,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             competition_list=[0.0, 0.07],
             max_share_nonzero=args.max_share_nonzero,
             max_events_per_series=args.max_events,
+            grid_extensions=args.grid_extensions,
             random_state=seed,
         )
         best = search.attrs["best_params"]

@@ -26,6 +26,7 @@ def npz(tmp_path):
 def test_prints_the_table_and_the_choice(tmp_path, npz, capsys):
     table = tmp_path / "penalties.csv"
     argv = ["select-penalties", str(npz), *FAST, "--alpha-fractions", "0.02,0.1"]
+    argv += ["--grid-extensions", "0"]
     assert main([*argv, "--competition", "0.07", "--out", str(table)]) == 0
     captured = capsys.readouterr()
     assert "held-out rel. error" in captured.out
@@ -50,9 +51,21 @@ def test_warns_when_no_candidate_is_sparse_enough(npz, capsys):
     assert "Traceback" not in err
 
 
+def test_widens_the_grid_past_a_chosen_end(tmp_path, npz, capsys):
+    table = tmp_path / "penalties.csv"
+    argv = ["select-penalties", str(npz), *FAST, "--alpha-fractions", "0.02,0.1"]
+    argv += ["--competition", "0.07", "--grid-extensions", "1", "--out", str(table)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    # The smallest fraction was chosen: the grid went on to half of it, once.
+    assert "widened the grid past its chosen end: alpha_fraction 0.01" in err
+    assert pd.read_csv(table)["alpha_fraction"].tolist() == [0.02, 0.1, 0.01]
+
+
 @pytest.mark.parametrize(
     "extra, code, message",
     [
+        (["--grid-extensions", "-1"], 2, "must be at least 0"),
         (["--alpha-fractions", "a,b"], 2, "not a comma-separated list"),
         (["--competition", "-1"], 2, "no negative value"),
         (["--alpha-fractions", "1.5"], 1, "alpha_fractions must hold"),

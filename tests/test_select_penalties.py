@@ -4,6 +4,7 @@ import logging
 import warnings
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from shiftnmf import ShiftSemiNMF
@@ -14,6 +15,7 @@ from shiftnmf.model_selection import (
     alpha_max,
     select_penalties,
 )
+from shiftnmf.model_selection._grid import widen
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore:.*primitives have no activations:UserWarning",
@@ -272,3 +274,69 @@ def test_no_grid_edge_warning_for_an_inner_choice_or_competition_zero(tiny):
     )
     assert chosen["alpha_fraction"] == 0.1
     assert messages == []
+
+
+def test_grid_widens_each_list_its_own_way():
+    candidates = [(k, 16, a, c) for k in (2, 4) for a in (0.3, 0.6) for c in (0.0, 0.1)]
+    row = {
+        "n_components": 4,
+        "atom_length": 16,
+        "alpha_fraction": 0.6,
+        "competition": 0.1,
+    }
+    new, added = widen(row, candidates)
+    # K doubles, the fraction doubles below 1 (else halfway to it), the
+    # competition doubles; only the candidates not measured are new.
+    assert added == [("n_components", 8), ("alpha_fraction", 0.8), ("competition", 0.2)]
+    assert len(new) == 3 * 3 * 3 - len(candidates)
+    assert not set(new) & set(candidates)
+    row = {
+        "n_components": 2,
+        "atom_length": 16,
+        "alpha_fraction": 0.3,
+        "competition": 0.0,
+    }
+    _, added = widen(row, candidates)
+    # Nothing is smaller than no competition; L is never widened.
+    assert added == [("n_components", 1), ("alpha_fraction", 0.15)]
+    ones = [(k, L, 0.3, 0.0) for k in (1, 2) for L in (8, 16)]
+    row = {
+        "n_components": 1,
+        "atom_length": 8,
+        "alpha_fraction": 0.3,
+        "competition": 0.0,
+    }
+    assert widen(row, ones) == ([], [])
+
+
+def test_widens_past_the_largest_k_and_measures_only_new_candidates(tiny, caplog):
+    params = dict(
+        estimator=ShiftSemiNMF(atom_length=8, max_iter=30),
+        n_components_list=[1, 2],
+        alpha_fractions=[0.1],
+        competition_list=[0.07],
+        max_share_nonzero=None,
+        cv=2,
+        random_state=0,
+    )
+    with caplog.at_level("INFO", logger="shiftnmf.model_selection"):
+        widened = select_penalties(tiny.data, grid_extensions=2, **params)
+    fits = [r for r in caplog.records if "select_penalties: fit " in r.getMessage()]
+    given = select_penalties(tiny.data, **params)  # the grid as given
+    # More primitives explain more: the largest K wins, and the grid goes on.
+    assert given.attrs["widened"] == [] and len(given) == 2
+    assert widened.attrs["widened"][0] == [("n_components", 4)]
+    assert 1 <= len(widened.attrs["widened"]) <= 2
+    assert len(widened) == 2 + len(widened.attrs["widened"])
+    assert len(fits) == 2 * len(widened)  # each candidate fitted once per fold
+    # The given candidates keep their measures: the same folds and seeds.
+    pd.testing.assert_frame_equal(
+        widened.iloc[:2].drop(columns=["sparse_enough", "chosen"]),
+        given.drop(columns=["sparse_enough", "chosen"]),
+    )
+    assert widened["chosen"].iloc[2:].any()
+
+
+def test_grid_extensions_must_not_be_negative(tiny):
+    with pytest.raises(ValueError, match="grid_extensions"):
+        select_penalties(tiny.data, grid_extensions=-1)

@@ -12,6 +12,7 @@ from ._common import (
     log,
     max_iter_argument,
     n_jobs_argument,
+    non_negative_int,
     positive_int,
     random_state_argument,
 )
@@ -128,6 +129,15 @@ def _target_arguments(select):
         help="held-out relative error above which the chosen fit is called poor "
         "(default: %(default)s)",
     )
+    select.add_argument(
+        "--grid-extensions",
+        type=non_negative_int,
+        default=helper["grid_extensions"].default,
+        metavar="N",
+        help="most times a candidate list is widened past a chosen end, K "
+        "doubled or halved, the alpha fraction halved or doubled, the "
+        "competition doubled; 0: the grid as given (default: %(default)s)",
+    )
 
 
 def _fit_arguments(select, defaults):
@@ -162,7 +172,8 @@ def _cmd_select_penalties(args):
     )  # fmt: skip
     log.info(
         f"select-penalties: {n_candidates} candidates x {args.cv} folds = "
-        f"{n_candidates * args.cv} fits on {len(X)} samples"
+        f"{n_candidates * args.cv} fits on {len(X)} samples, more if the grid "
+        "is widened"
     )
     # A PenaltyChoiceWarning (poor or dense) is printed as a warning line.
     results = select_penalties(
@@ -175,6 +186,7 @@ def _cmd_select_penalties(args):
         max_share_nonzero=args.max_share_nonzero,
         max_events_per_series=args.max_events,
         max_error=args.max_error,
+        grid_extensions=args.grid_extensions,
         cv=args.cv,
         n_jobs=args.n_jobs,
         random_state=args.random_state,

@@ -13,6 +13,7 @@ from .. import primitives
 from .._sklearn_compat import Number, _safe_indexing, validate_params
 from .._validation import _is_trajectory_list, pad_trajectories
 from ..primitives import ShiftSemiNMF, reconstruct
+from ._grid import grid_edges, widen
 from ._n_components import _fit_on, _splits
 from ._rules import GridEdgeWarning
 from ._scoring import _find_shift_nmf
@@ -156,6 +157,7 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
         "max_share_nonzero": [Number(Real, 0, 1, closed="right"), None],
         "max_events_per_series": [Number(Real, 0, None, closed="neither"), None],
         "max_error": [Number(Real, 0, None, closed="neither")],
+        "grid_extensions": [Number(Integral, 0, None, closed="left")],
         "cv": ["cv_object"],
         "n_jobs": [Integral, None],
         "random_state": ["random_state"],
@@ -175,6 +177,7 @@ def select_penalties(
     max_share_nonzero=0.1,
     max_events_per_series=None,
     max_error=0.05,
+    grid_extensions=0,
     cv=3,
     n_jobs=None,
     random_state=None,
@@ -203,11 +206,17 @@ def select_penalties(
     A :class:`PenaltyChoiceWarning` is given when the chosen fit is sparse but
     poor (relative error above ``max_error``), or when no candidate is sparse
     enough (then the sparsest is chosen, by share of entries and then by
-    events, and the warning says it is dense). A :class:`GridEdgeWarning` is
-    given when a sparse enough choice sits at an end of a candidate list
-    that could go on (the largest or smallest K or L, the smallest or
-    largest alpha fraction, the largest competition weight): the grid, not
-    the data, may have made it, and the warning says which way to widen it.
+    events, and the warning says it is dense).
+
+    A sparse enough choice at an end of a candidate list that could go on
+    (the largest or smallest K or L, the smallest or largest alpha fraction,
+    the largest competition weight) may have been made by the grid, not the
+    data. The helper then widens that list one step, up to
+    ``grid_extensions`` times: K doubled or halved, the alpha fraction
+    halved or doubled (below 1), the competition weight doubled; it fits
+    only the new candidates and chooses again. L is not widened. A
+    :class:`GridEdgeWarning` is given when the final choice still sits at an
+    end, and says which way to widen the grid.
 
     Every split uses one seed, drawn from ``random_state``, for all
     candidates, so that they differ only in their parameters. Progress goes
@@ -238,6 +247,12 @@ def select_penalties(
         Largest mean number of events per series of a sparse enough fit.
     max_error : float, default=0.05
         Held-out relative error above which the chosen fit is called poor.
+    grid_extensions : int, default=0
+        Most times the candidate lists are widened past a chosen end (see
+        above); 0 searches the grid as given. A share of non-zero entries
+        is a share of ``K * T``: doubling K halves it for the same codes, so
+        a widened grid can reach the sparsity target with denser codes per
+        series (see the User Guide).
     cv : int or cross-validation splitter, default=3
         An int means that many shuffled folds.
     n_jobs : int, default=None
@@ -254,7 +269,9 @@ def select_penalties(
         ``alpha_fraction``, ``alpha`` (absolute), ``competition``,
         ``mean_error`` and ``std_error`` (held-out relative error over the
         splits), ``share_nonzero``, ``events_per_series``, ``sparse_enough``
-        and ``chosen``. ``results.attrs["best_params"]`` holds the chosen
+        and ``chosen``; the candidates of the widened grid follow those
+        given. ``results.attrs["widened"]`` lists, per widening, the
+        ``(column, value)`` pairs added, and ``attrs["best_params"]`` the chosen
         parameters to pass to ShiftSemiNMF (``n_components``, ``atom_length``,
         ``alpha``, ``competition``), and ``attrs["alpha_max"]`` the
         :func:`alpha_max` of every ``atom_length``.
@@ -303,13 +320,30 @@ def select_penalties(
         raise ValueError("X is all zeros: there is nothing to encode.")
     rng = check_random_state(random_state)
     splits = _splits(X, y, cv, rng)
-    measured = _measure_candidates(
-        estimator, X, y, candidates, splits, scales, rng, n_jobs, verbose
-    )
-    results = _penalty_table(candidates, measured, len(splits), scales)
-    best = _choose(results, max_share_nonzero, max_events_per_series)
-    row = results.iloc[best]
+    seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
+    options = (splits, scales, seeds, n_jobs, verbose)
+    measured = _measure_candidates(estimator, X, y, candidates, *options)
+    widened = []
+    while True:
+        results = _penalty_table(candidates, measured, len(splits), scales)
+        best = _choose(results, max_share_nonzero, max_events_per_series)
+        row = results.iloc[best]
+        if len(widened) == grid_extensions or not results["sparse_enough"].any():
+            break
+        new, added = widen(row, candidates)
+        if not new:
+            break
+        widened.append(added)
+        line = "widened the grid past its chosen end: " + ", ".join(
+            f"{column} {value:g}" for column, value in added
+        )
+        _logger.info("select_penalties: %s", line)
+        if verbose:
+            print(f"[select_penalties] {line}", flush=True)
+        measured.update(_measure_candidates(estimator, X, y, new, *options))
+        candidates = candidates + new
     results.attrs.update(
+        widened=widened,
         best_params={
             "n_components": int(row["n_components"]),
             "atom_length": int(row["atom_length"]),
@@ -332,24 +366,11 @@ def select_penalties(
 
 def _warn_at_grid_edges(row, candidates):
     """GridEdgeWarning naming every list whose end the chosen ``row`` sits at."""
-    edges = []
-    # (column, its name, whether the low end and the high end can go further)
-    for i, (column, name, low_open, high_open) in enumerate(
-        (
-            ("n_components", "K", True, True),
-            ("atom_length", "L", True, True),
-            ("alpha_fraction", "the alpha fraction", True, True),
-            ("competition", "the competition weight", False, True),
-        )
-    ):
-        values = sorted({candidate[i] for candidate in candidates})
-        if len(values) < 2:
-            continue
-        chosen = row[column]
-        if high_open and chosen == values[-1]:
-            edges.append(f"{name} {chosen:g} is the largest candidate: try larger")
-        elif low_open and chosen == values[0] and chosen > 0:
-            edges.append(f"{name} {chosen:g} is the smallest candidate: try smaller")
+    edges = [
+        f"{name} {row[column]:g} is the {end} candidate: try "
+        f"{'larger' if end == 'largest' else 'smaller'}"
+        for column, name, end in grid_edges(row, candidates)
+    ]
     if edges:
         warnings.warn(
             "select_penalties chose an end of its grid, where the grid rather "
@@ -359,14 +380,14 @@ def _warn_at_grid_edges(row, candidates):
         )
 
 
-def _measure_candidates(estimator, X, y, candidates, splits, scales, rng, n_jobs,
+def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds, n_jobs,
                         verbose):  # fmt: skip
-    """``{(candidate, split): held-out measures}``; one seed per split for all.
+    """``{(candidate, split): held-out measures}``; split ``s`` fits every
+    candidate with the seed ``seeds[s]``.
 
     Progress goes to the logger, one line per fit, and to stdout with
     ``verbose``.
     """
-    seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
     tasks = [(c, s) for c in candidates for s in range(len(splits))]
 
     def params(candidate, s):
