@@ -374,7 +374,8 @@ def _warn_at_grid_edges(row, candidates):
     if edges:
         warnings.warn(
             "select_penalties chose an end of its grid, where the grid rather "
-            "than the data may have made the choice: " + "; ".join(edges) + ".",
+            "than the data may have made the choice: " + "; ".join(edges) + " "
+            "(grid_extensions=N widens every list but L's itself).",
             GridEdgeWarning,
             stacklevel=4,  # past select_penalties and its parameter check
         )
