@@ -18,6 +18,18 @@ _LISTS = (
 )
 
 
+def grid_product(ks, ls, alphas, comps):
+    """The candidates ``(K, L, alpha fraction, competition)`` of four lists,
+    in their order."""
+    return [
+        (int(k), int(L), float(a), float(c))
+        for k in ks
+        for L in ls
+        for a in alphas
+        for c in comps
+    ]
+
+
 def grid_lists(candidates):
     """Each parameter's sorted values over ``candidates``, by column."""
     return {
@@ -75,12 +87,5 @@ def widen(row, candidates):
     if not added:
         return [], []
     known = set(candidates)
-    new = [
-        (k, L, a, c)
-        for k in lists["n_components"]
-        for L in lists["atom_length"]
-        for a in lists["alpha_fraction"]
-        for c in lists["competition"]
-        if (k, L, a, c) not in known
-    ]
-    return new, added
+    widened = grid_product(*(lists[column] for column, *_ in _LISTS))
+    return [c for c in widened if c not in known], added

@@ -13,7 +13,7 @@ from .. import primitives
 from .._sklearn_compat import Number, _safe_indexing, validate_params
 from .._validation import _is_trajectory_list, pad_trajectories
 from ..primitives import ShiftSemiNMF, reconstruct
-from ._grid import grid_edges, widen
+from ._grid import grid_edges, grid_product, widen
 from ._n_components import _fit_on, _splits
 from ._rules import GridEdgeWarning
 from ._scoring import _find_shift_nmf
@@ -136,13 +136,7 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
             raise ValueError(
                 f"{name} must hold numbers in [0, {high:g}); got {values!r}."
             )
-    return [
-        (int(k), int(L), float(a), float(c))
-        for k in ks
-        for L in ls
-        for a in alphas
-        for c in comps
-    ]
+    return grid_product(ks, ls, alphas, comps)
 
 
 @validate_params(
