@@ -188,7 +188,7 @@ def _scratch(K, T, D, L, E):
     """The :class:`Scratch` of one block (codes and residuals of ``E``'s dtype)."""
     dtype = E.dtype
     return Scratch(
-        np.empty(K * T, np.int64), np.empty(K * T, np.int64),
+        np.empty(K * T, np.int32), np.empty(K * T, np.int32),
         np.empty(K * T, dtype), np.empty(K * T), np.empty(K * T, dtype),
         np.zeros((K, T), dtype), np.zeros((K, T), dtype), np.zeros((K, T), np.bool_),
         np.empty(K * T, np.int64), np.empty(K * T, np.int64),
@@ -304,7 +304,7 @@ def _candidates(n, u, G, W, penalty, constraints, scratch):
     support = constraints.support
     constrained = support.size > 0
     curvature = self_curvature(penalty)
-    count = 0
+    count = np.int64(0)  # not a literal: one compiled sample_residual
     for j in range(u):
         k, t = uk[j], ut[j]
         y = Y[k, t]
@@ -370,7 +370,7 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
             total[ts[c]] += h
             linear += h
             square += h * h
-        sample_residual(ks, ts, hs, 0, count, W, V_n, E1)
+        sample_residual(ks, ts, hs, np.int64(0), count, W, V_n, E1)
         rec1 = _half_square(E1[:, :T])
         if data_term.path != 0 or data_term.end != 0:
             rec1 += sample_pen_value(
