@@ -14,9 +14,10 @@ alignments (a joblib memory) in a folder outside the repository. Every
 generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
 fitted on those codes, is joined into a Pipeline with the fitted lower layer and
 draws ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`.
-The rows ``modes ...`` are the default pipeline with other parameters of its
-:class:`~shiftnmf.WritingModeSampler` (``MODE_VARIANTS``); ``--generators``
-picks the rows to draw.
+The rows ``modes ...`` and ``left out ...`` are the default pipeline with other
+parameters of its :class:`~shiftnmf.WritingModeSampler` (``MODE_VARIANTS``;
+``left out``: deviations learnt without each letter, ``LEFT_OUT``);
+``--generators`` picks the rows to draw.
 
 Two tables, the same columns for every row (:mod:`shiftnmf.metrics`; every
 measure over the moving part of a letter, from its first to its last step
@@ -96,20 +97,22 @@ from shiftnmf.metrics import (  # noqa: E402
 GENERATORS = ("modes", "paper", "neighborhoods")
 # Rows of the writing-mode sampler beside the default ("modes"): each is the
 # default pipeline with these sampler parameters.
+LEFT_OUT = dict(deviations="leave_one_out", pattern_shrinkage=2.0, amplitude_scale=0.1)
 MODE_VARIANTS = {
+    "modes joint shrink 0, 1/1": dict(pattern_shrinkage=0.0, amplitude_scale=1.0),
     "modes independent": dict(
         event_model="independent", time_scale=0.5, amplitude_scale=0.0
     ),
     "modes independent 1/1": dict(
         event_model="independent", time_scale=1.0, amplitude_scale=1.0
     ),
-    "modes joint shrink 0, 1/1": dict(pattern_shrinkage=0.0, amplitude_scale=1.0),
-    "modes joint shrink 0": dict(pattern_shrinkage=0.0),
-    "modes joint 1/1": dict(amplitude_scale=1.0),
-    "modes joint shrink 4": dict(pattern_shrinkage=4.0),
-    "modes joint 0.5/0.5": dict(time_scale=0.5),
     "modes n_modes 5": dict(n_modes=5),
-    "modes n_modes 5, slots 4": dict(n_modes=5, slot_width=4.0),
+    "left out": LEFT_OUT,
+    "left out, shrink 1": {**LEFT_OUT, "pattern_shrinkage": 1.0},
+    "left out, shrink 4": {**LEFT_OUT, "pattern_shrinkage": 4.0},
+    "left out, amplitude 0.5": {**LEFT_OUT, "amplitude_scale": 0.5},
+    "left out, time 0.5": {**LEFT_OUT, "time_scale": 0.5},
+    "left out, n_modes 5": {**LEFT_OUT, "n_modes": 5},
 }
 
 

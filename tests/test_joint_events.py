@@ -119,6 +119,67 @@ def test_pattern_centers_by_hand():
     assert_allclose(shrunk[0, 0], [(4 + 4) / 3, (2 + 2) / 3])
 
 
+def test_left_out_centers_by_hand():
+    values = np.array(
+        [[[1.0, 0.0], [5.0, 1.0]], [[3.0, 2.0], [7.0, 3.0]], [[8.0, 4.0], [0, 0]]]
+    )
+    pattern = np.array([[1, 1], [1, 1], [1, 0]], dtype=bool)
+    # Unshrunk, a member's centre is the mean of the others with its pattern;
+    # member 2 is alone with its pattern.
+    centers, defined = joint_events.left_out_centers(values, pattern, 0.0)
+    assert_array_equal(defined, [[1, 1], [1, 1], [0, 0]])
+    assert_allclose(centers[0], values[1])
+    assert_allclose(centers[1], values[0])
+    # Shrunk by one pseudo-sample at the others' slot mean: for member 0 on
+    # slot 0, (3 + (3 + 8) / 2) / 2 and (2 + (2 + 4) / 2) / 2.
+    centers, defined = joint_events.left_out_centers(values, pattern, 1.0)
+    assert_array_equal(defined, pattern)
+    assert_allclose(centers[0], [[4.25, 2.5], [7.0, 3.0]])
+    assert_allclose(centers[2, 0], [(1 + 3) / 2, (0 + 2) / 2])
+    # A slot only one member has tells nothing of its spread.
+    alone = np.array([[1, 1], [1, 0], [1, 0]], dtype=bool)
+    _, defined = joint_events.left_out_centers(values, alone, 1.0)
+    assert_array_equal(defined, [[1, 0], [1, 0], [1, 0]])
+
+
+def _unique_patterns(n=100, time_std=2.0, seed=0):
+    """Primitives 0, 1, 2 at steps 20, 30, 40, each with its own time noise,
+    and every letter one more event of a primitive no other letter uses: every
+    letter's slot pattern is its own."""
+    rng = np.random.RandomState(seed)
+    H = np.zeros((n, 3 + n, 60))
+    for k, base in enumerate((20, 30, 40)):
+        step = np.round(base + rng.normal(0.0, time_std, n)).astype(int)
+        H[np.arange(n), k, step] = 1.0
+    H[np.arange(n), 3 + np.arange(n), 50] = 1.0
+    return H, np.zeros(n, dtype=int)
+
+
+@pytest.mark.parametrize("shrinkage", [1.0, 2.0])
+def test_left_out_deviations_have_the_spread_of_new_letters(shrinkage):
+    """Patterns of one letter each. Left out, a letter's deviations on the
+    three shared slots are those of a new letter, independent with the
+    planted spread 2: the shift (their mean) varies by 4 / 3 and the one
+    direction that shift and stretch leave (1 degree of freedom) keeps 2.
+    About centers that hold the letter they shrink by ``s / (1 + s)``, and
+    the extra slot, its own, counts as a deviation of 0."""
+    H, y = _unique_patterns()
+    params = dict(
+        n_modes=1, slot_width=6.0, pattern_shrinkage=shrinkage, random_state=0
+    )
+    left_out = WritingModeSampler(deviations="leave_one_out", **params).fit(H, y)
+    factor = left_out.latent_factor_[0]
+    assert_allclose((factor @ factor.T)[0, 0], 4.0 / 3.0, rtol=0.3)
+    assert_allclose(left_out.residual_std_[0, 0], 2.0, rtol=0.2)
+    in_sample = WritingModeSampler(**params).fit(H, y)
+    assert in_sample.residual_std_[0, 0] < 0.8 * left_out.residual_std_[0, 0]
+    spread = [
+        sampler.sample(2000, random_state=1)[0][:, :3].argmax(axis=-1).std(axis=0)
+        for sampler in (left_out, in_sample)
+    ]
+    assert np.all(spread[0] > 1.2 * spread[1])
+
+
 def test_letter_latents_recover_shift_stretch_and_size():
     slot_time = np.array([10.0, 20.0, 30.0, 10.0, 30.0])
     sample = np.array([0, 0, 0, 1, 1])
@@ -143,6 +204,7 @@ def test_letter_latents_recover_shift_stretch_and_size():
     [
         ({"event_model": "gaussian"}, "'event_model' parameter"),
         ({"pattern_shrinkage": -1.0}, "'pattern_shrinkage' parameter"),
+        ({"deviations": "pooled"}, "'deviations' parameter"),
     ],
 )
 def test_bad_parameters_raise(params, message):

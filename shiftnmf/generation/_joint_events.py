@@ -8,6 +8,9 @@ its event there (amplitude-weighted if it has several) and its log amplitude
   with that pattern, shrunk towards the slot's mean over the whole mode with
   ``shrinkage`` pseudo-samples: an amplitude learnt where a stroke is split one
   way is not given to a pattern that splits it another way;
+* the spread of the deviations is learnt about each sample's centre computed
+  without it (:func:`left_out_centers`), as a new sample of the pattern would
+  deviate, or about the centers themselves, which hold the sample;
 * the deviations from the centers share three per-sample *latent* values, a
   time shift, a time stretch (the deviation growing linearly with the slot's
   time) and a log-size offset, drawn from a Gaussian whose covariance is
@@ -20,6 +23,19 @@ slots ascending within a sample.
 """
 
 import numpy as np
+
+
+def _pattern_sums(values, pattern):
+    """Each member's values, and the sums and counts it is centred with."""
+    own = np.where(pattern[..., None], values, 0.0)
+    _, group = np.unique(pattern, axis=0, return_inverse=True)
+    group = group.ravel()
+    n_groups = group.max() + 1
+    group_sum = np.zeros((n_groups,) + values.shape[1:])
+    np.add.at(group_sum, group, own)
+    group_size = np.bincount(group, minlength=n_groups)[:, None, None]
+    slot_count = pattern.sum(axis=0)[:, None]
+    return own, own.sum(axis=0), slot_count, group_sum[group], group_size[group]
 
 
 def pattern_centers(values, pattern, shrinkage):
@@ -39,18 +55,37 @@ def pattern_centers(values, pattern, shrinkage):
     centers : ndarray of shape (n_members, n_slots, 2)
         Zero where ``pattern`` is False.
     """
-    present = pattern[..., None]
-    total = np.where(present, values, 0.0).sum(axis=0)
-    count = pattern.sum(axis=0)[:, None]
-    slot_mean = total / np.maximum(count, 1)
-    _, group = np.unique(pattern, axis=0, return_inverse=True)
-    group = group.ravel()
-    n_groups = group.max() + 1
-    group_sum = np.zeros((n_groups,) + values.shape[1:])
-    np.add.at(group_sum, group, np.where(present, values, 0.0))
-    group_size = np.bincount(group, minlength=n_groups)[:, None, None]
+    _, total, slot_count, group_sum, group_size = _pattern_sums(values, pattern)
+    slot_mean = total / np.maximum(slot_count, 1)
     centers = (group_sum + shrinkage * slot_mean) / (group_size + shrinkage)
-    return np.where(present, centers[group], 0.0)
+    return np.where(pattern[..., None], centers, 0.0)
+
+
+def left_out_centers(values, pattern, shrinkage):
+    """Each sample's centre as :func:`pattern_centers` gives it without the sample.
+
+    The pattern's mean and the mode's slot means are taken over the other
+    members: the centre from which the model would predict the sample had it
+    not seen it, so that the deviations about it have the spread of a new
+    sample's.
+
+    Returns
+    -------
+    centers : ndarray of shape (n_members, n_slots, 2)
+    defined : ndarray of bool of shape (n_members, n_slots)
+        False where ``pattern`` is, and on the slots no other member has
+        (and, with ``shrinkage=0``, on the patterns no other member has):
+        there the other members say nothing of the sample.
+    """
+    own, total, slot_count, group_sum, group_size = _pattern_sums(values, pattern)
+    others = slot_count[None] - 1
+    slot_mean = (total[None] - own) / np.maximum(others, 1)
+    weight = group_size - 1 + shrinkage
+    defined = pattern & (others[..., 0] > 0) & (weight[..., 0] > 0)
+    centers = (group_sum - own + shrinkage * slot_mean) / np.where(
+        weight > 0, weight, 1.0
+    )
+    return np.where(defined[..., None], centers, 0.0), defined
 
 
 def _segment_sums(values, sample, n_samples):

@@ -58,15 +58,18 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     over the class; :math:`\varepsilon_j, \eta_j` are independent standard
     normal, and :math:`\sigma_t, \sigma_a` the class's pooled residual
     spreads. A late stroke thus moves with the early one it follows, and the
-    strokes of a letter grow together. With ``event_model="independent"``
+    strokes of a letter grow together. The spreads are learnt from the
+    training samples' deviations from their centers. A pattern is mostly one
+    sample's, and about a centre that holds the sample its deviations are
+    small (for a pattern of one sample, ``s / (1 + s)`` of them with
+    :math:`s` = ``pattern_shrinkage``), so that letters drawn from it stay
+    close to that sample; ``deviations="leave_one_out"`` learns them about
+    each sample's centre computed without it, the spread of a new sample.
+    With ``event_model="independent"``
     every slot is drawn on its own, at the time
     :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
     :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)`. Either way times are rounded
-    to the grid. The deviations are learnt about centers that hold the samples
-    themselves, so they understate how far another letter of a pattern lies
-    (for a pattern of one sample they are zero): letters drawn from such a
-    pattern stay close to its sample, the more so the more events a sample
-    has. The User Guide measures the share of near-copies.
+    to the grid. The User Guide measures the share of near-copies.
 
     Parameters
     ----------
@@ -95,7 +98,8 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         strokes and quickly deform it; drawn jointly, most of their spread is
         the letter's overall size, but what each slot draws on its own still
         changes the relative length of the strokes, hence half of it by
-        default.
+        default (with ``deviations="leave_one_out"``, whose spreads are
+        larger, a tenth suits letters).
     event_model : {"joint", "independent"}, default="joint"
         How the times and amplitudes of a pattern's slots are drawn: together,
         from the pattern's centers and the class's shared deviations, or each
@@ -109,6 +113,17 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         large values give every pattern the mode's slot means. With codes of
         many events most patterns are one sample's, so the default moves
         each halfway to the mode's means.
+    deviations : {"in_sample", "leave_one_out"}, default="in_sample"
+        Where the spreads of the deviations are learnt from (``"joint"``
+        only): from the centers themselves, which hold the sample and so
+        understate the spread; or from every training sample's deviations
+        from its centre computed without it, the spread of a new sample of
+        its pattern. Left out, the slots that no other sample of the mode has
+        say nothing of the spread and are not counted. On Character
+        Trajectories, ``"leave_one_out"`` with ``pattern_shrinkage=2`` and
+        ``amplitude_scale=0.1`` draws far fewer near-copies of the training
+        letters (User Guide); on other movements it has generated less
+        faithfully, so it is not the default.
     random_state : int, RandomState instance or None, default=None
         Seed of the k-means in :meth:`fit` and, when :meth:`sample` is not given
         one, of the draws. With an int, repeated calls return the same
@@ -180,6 +195,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         "amplitude_scale": [Interval(Real, 0, None, closed="left")],
         "event_model": [StrOptions({"joint", "independent"})],
         "pattern_shrinkage": [Interval(Real, 0, None, closed="left")],
+        "deviations": [StrOptions({"in_sample", "leave_one_out"})],
         "random_state": ["random_state"],
     }
 
@@ -193,6 +209,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         amplitude_scale=0.5,
         event_model="joint",
         pattern_shrinkage=1.0,
+        deviations="in_sample",
         random_state=None,
     ):
         self.n_modes = n_modes
@@ -203,6 +220,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         self.amplitude_scale = amplitude_scale
         self.event_model = event_model
         self.pattern_shrinkage = pattern_shrinkage
+        self.deviations = deviations
         self.random_state = random_state
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -227,6 +245,9 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         self.mode_labels_ = np.zeros(len(y), dtype=np.intp)
         mode_class, mode_weight, parts = [], [], []
         rows, columns, values, centers, n_slots = [], [], [], [], 0
+        # Per entry, the centre its deviation is measured from, and whether
+        # it is measured at all.
+        origins, measured = [], []
         for c in range(n_classes):
             members = np.flatnonzero(class_index == c)
             labels = _writing_modes.cluster_modes(
@@ -245,11 +266,18 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
                 center = _joint_events.pattern_centers(
                     value, pattern, self.pattern_shrinkage
                 )
+                origin, known = center, pattern
+                if self.deviations == "leave_one_out":
+                    origin, known = _joint_events.left_out_centers(
+                        value, pattern, self.pattern_shrinkage
+                    )
                 member, slot = np.nonzero(pattern)
                 rows.append(in_mode[member])
                 columns.append(n_slots + slot)
                 values.append(value[member, slot])
                 centers.append(center[member, slot])
+                origins.append(origin[member, slot])
+                measured.append(known[member, slot])
                 n_slots += len(slots.mode)
                 parts.append(slots)
                 mode_class.append(c)
@@ -261,7 +289,9 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         # Entries in CSR order, so that centers_ lines up with patterns_.
         order = np.lexsort((columns, rows))
         rows, columns = rows[order], columns[order]
-        values, self.centers_ = (np.concatenate(v)[order] for v in (values, centers))
+        values, self.centers_, origins, measured = (
+            np.concatenate(v)[order] for v in (values, centers, origins, measured)
+        )
         indptr = np.concatenate([[0], np.cumsum(np.bincount(rows, minlength=len(y)))])
         self.patterns_ = sparse.csr_array(
             (np.ones(len(rows)), columns, indptr), shape=(len(y), n_slots)
@@ -270,13 +300,13 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         self.residual_std_ = np.zeros((n_classes, 2))
         slot_time = self.slots_.time_mean[columns]
         for c in range(n_classes):
-            entry = np.flatnonzero(class_index[rows] == c)
-            _, sample = np.unique(rows[entry], return_inverse=True)
+            entry = np.flatnonzero((class_index[rows] == c) & measured)
+            members, sample = np.unique(rows[entry], return_inverse=True)
             latents, leftover, n_entries = _joint_events.letter_latents(
-                values[entry] - self.centers_[entry],
+                values[entry] - origins[entry],
                 slot_time[entry],
                 sample,
-                sample.max() + 1,
+                len(members),
             )
             self.latent_factor_[c], self.residual_std_[c] = (
                 _joint_events.class_deviation_model(latents, leftover, n_entries)
