@@ -301,12 +301,12 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         slot_time = self.slots_.time_mean[columns]
         for c in range(n_classes):
             entry = np.flatnonzero((class_index[rows] == c) & measured)
-            members, sample = np.unique(rows[entry], return_inverse=True)
+            samples, sample = np.unique(rows[entry], return_inverse=True)
             latents, leftover, n_entries = _joint_events.letter_latents(
                 values[entry] - origins[entry],
                 slot_time[entry],
                 sample,
-                len(members),
+                len(samples),
             )
             self.latent_factor_[c], self.residual_std_[c] = (
                 _joint_events.class_deviation_model(latents, leftover, n_entries)
