@@ -30,7 +30,7 @@ import numba
 import numpy as np
 
 from ._convolution import copy_into, sample_residual
-from ._pen_term import sample_effective_residual, sample_pen_value
+from ._pen_term import sample_effective_term, sample_pen_term
 from ._penalties import (
     FAST_SUMS,
     field_value,
@@ -258,10 +258,7 @@ def _objective_at_y(E, E_prev, n, beta, u, penalty, data_term, scratch):
     f = _half_square(E_Y[:, :T]) + sample_value(
         penalty, total, linear, square, smoothed
     )
-    if data_term.path != 0 or data_term.end != 0:
-        f += sample_effective_residual(
-            E_Y, data_term.lengths[n], data_term.path, data_term.end, scratch.pen_path
-        )
+    f += sample_effective_term(data_term, E_Y, n, scratch.pen_path)
     zero_gradient(penalty, n, smoothed, threshold)
     if penalty.field.size:
         f += field_value(penalty.field, n, total)
@@ -372,10 +369,7 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
             square += h * h
         sample_residual(ks, ts, hs, np.int64(0), count, W, V_n, E1)
         rec1 = _half_square(E1[:, :T])
-        if data_term.path != 0 or data_term.end != 0:
-            rec1 += sample_pen_value(
-                E1[:, :T], data_term.lengths[n], data_term.path, data_term.end
-            )
+        rec1 += sample_pen_term(data_term, E1[:, :T], n)
         pen1 = sample_value(penalty, total, linear, square, smoothed)
         if penalty.field.size:
             pen1 += field_value(penalty.field, n, total)
@@ -434,7 +428,7 @@ def code_step(
     :class:`~shiftnmf.primitives._penalties.Weights`, :class:`Constraints` and
     :class:`Search`, ``data_term``
     the pen-space weights (:class:`~shiftnmf.primitives._pen_term.DataTerm`;
-    ``rec`` includes that part). ``step`` is
+    ``rec`` includes that part), or None without them. ``step`` is
     updated in place; ``new`` (:class:`Result`, of all samples) is filled
     here for the block, and ``new_events`` (:class:`NewEvents`) receives the
     block's new events (at most ``K * T`` per sample). Codes exist only as events:

@@ -23,6 +23,8 @@ from typing import NamedTuple
 
 import numba
 import numpy as np
+from numba.core import types
+from numba.extending import overload
 
 from ._convolution import copy_into
 
@@ -71,6 +73,43 @@ def sample_effective_residual(E, length, path, end, P):
                 back += P[t]
             E[d, t] += path * back + end * running
     return 0.5 * total
+
+
+# The code step takes ``term=None`` when the data term has no pen-space part:
+# numba then compiles it without the pen-space code, chosen by type below,
+# which cut seconds from a first fit's compilation (see doc/performance.rst).
+
+
+def sample_pen_term(term, E, n):
+    """:func:`sample_pen_value` of sample ``n``'s ``E``, or 0 when ``term`` is None."""
+    if term is None:
+        return 0.0
+    return sample_pen_value(E, term.lengths[n], term.path, term.end)
+
+
+def sample_effective_term(term, E, n, P):
+    """:func:`sample_effective_residual` of sample ``n``, or 0 when ``term`` is None."""
+    if term is None:
+        return 0.0
+    return sample_effective_residual(E, term.lengths[n], term.path, term.end, P)
+
+
+@overload(sample_pen_term)
+def _sample_pen_term(term, E, n):
+    if isinstance(term, types.NoneType):
+        return lambda term, E, n: 0.0
+    return lambda term, E, n: sample_pen_value(E, term.lengths[n], term.path, term.end)
+
+
+@overload(sample_effective_term)
+def _sample_effective_term(term, E, n, P):
+    if isinstance(term, types.NoneType):
+        return lambda term, E, n, P: 0.0
+
+    def effective(term, E, n, P):
+        return sample_effective_residual(E, term.lengths[n], term.path, term.end, P)
+
+    return effective
 
 
 @numba.njit(nogil=True, cache=True)

@@ -338,7 +338,7 @@ def momentum_codes_step(
     )
     penalty = terms.weights(field)
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
-    data_term = terms.data_term(V)
+    data_term = terms.data_term(V) if terms.pen_space else None
 
     W_cols = np.ascontiguousarray(W.reshape(W.shape[0], -1).T)
     now, before = state.events, previous.events
