@@ -16,8 +16,8 @@ fitted on those codes, is joined into a Pipeline with the fitted lower layer and
 draws ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`.
 The rows ``modes ...`` and ``left out ...`` are the default pipeline with other
 parameters of its :class:`~shiftnmf.WritingModeSampler` (``MODE_VARIANTS``;
-``left out``: deviations learnt without each letter, ``LEFT_OUT``);
-``--generators`` picks the rows to draw.
+``left out``: those of ``"modes-left-out"``, deviations learnt without each
+letter, and the change named); ``--generators`` picks the rows to draw.
 
 Two tables, the same columns for every row (:mod:`shiftnmf.metrics`; every
 measure over the moving part of a letter, from its first to its last step
@@ -81,6 +81,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
 from shiftnmf.generation import _writing_modes  # noqa: E402
+from shiftnmf.generation._registry import LEFT_OUT_SAMPLER  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     copy_rate,
     discriminative_score,
@@ -94,10 +95,9 @@ from shiftnmf.metrics import (  # noqa: E402
     train_synthetic_test_real,
 )
 
-GENERATORS = ("modes", "paper", "neighborhoods")
+GENERATORS = ("modes", "modes-left-out", "paper", "neighborhoods")
 # Rows of the writing-mode sampler beside the default ("modes"): each is the
 # default pipeline with these sampler parameters.
-LEFT_OUT = dict(deviations="leave_one_out", pattern_shrinkage=2.0, amplitude_scale=0.1)
 MODE_VARIANTS = {
     "modes joint shrink 0, 1/1": dict(pattern_shrinkage=0.0, amplitude_scale=1.0),
     "modes independent": dict(
@@ -107,12 +107,11 @@ MODE_VARIANTS = {
         event_model="independent", time_scale=1.0, amplitude_scale=1.0
     ),
     "modes n_modes 5": dict(n_modes=5),
-    "left out": LEFT_OUT,
-    "left out, shrink 1": {**LEFT_OUT, "pattern_shrinkage": 1.0},
-    "left out, shrink 4": {**LEFT_OUT, "pattern_shrinkage": 4.0},
-    "left out, amplitude 0.5": {**LEFT_OUT, "amplitude_scale": 0.5},
-    "left out, time 0.5": {**LEFT_OUT, "time_scale": 0.5},
-    "left out, n_modes 5": {**LEFT_OUT, "n_modes": 5},
+    "left out, shrink 1": {**LEFT_OUT_SAMPLER, "pattern_shrinkage": 1.0},
+    "left out, shrink 4": {**LEFT_OUT_SAMPLER, "pattern_shrinkage": 4.0},
+    "left out, amplitude 0.5": {**LEFT_OUT_SAMPLER, "amplitude_scale": 0.5},
+    "left out, time 0.5": {**LEFT_OUT_SAMPLER, "time_scale": 0.5},
+    "left out, n_modes 5": {**LEFT_OUT_SAMPLER, "n_modes": 5},
 }
 
 

@@ -49,7 +49,8 @@ def test_make_generator_takes_exactly_the_registered_names():
 def test_the_cli_offers_the_registered_generators(capsys):
     with pytest.raises(SystemExit):
         main(["fit", "--help"])
-    out = " ".join(capsys.readouterr().out.split())
+    # argparse wraps the help at spaces and after hyphens.
+    out = " ".join(capsys.readouterr().out.split()).replace("- ", "-")
     assert "{" + ",".join(GENERATORS) + "}" in out
     for entry in GENERATORS.values():
         assert entry.summary in out

@@ -63,10 +63,16 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
 
     Parameters
     ----------
-    generator : {"modes", "paper", "neighborhoods", "rhythm"}, default="modes"
+    generator : {"modes", "modes-left-out", "paper", "neighborhoods", \
+            "rhythm"}, default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
-        default. ``"paper"``: the model of the method's paper,
+        default. ``"modes-left-out"``: the same with the sampler's spreads
+        learnt from every sample's deviations from its centre computed
+        without it (``deviations="leave_one_out"``, ``pattern_shrinkage=2``,
+        ``amplitude_scale=0.1``): on Character Trajectories far fewer
+        near-copies of the training letters, on other movements less faithful
+        so far (User Guide). ``"paper"``: the model of the method's paper,
         an :class:`ActivityAligner` configured as its Sec. 3.2 describes and an
         :class:`IntegrateFireSampler` driven by each class's aligned intensity
         (eq. 9-11), and by default its lower layer too. ``"neighborhoods"``:

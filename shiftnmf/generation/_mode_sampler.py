@@ -121,9 +121,9 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         its pattern. Left out, the slots that no other sample of the mode has
         say nothing of the spread and are not counted. On Character
         Trajectories, ``"leave_one_out"`` with ``pattern_shrinkage=2`` and
-        ``amplitude_scale=0.1`` draws far fewer near-copies of the training
-        letters (User Guide); on other movements it has generated less
-        faithfully, so it is not the default.
+        ``amplitude_scale=0.1`` (``make_generator("modes-left-out")``) draws
+        far fewer near-copies of the training letters (User Guide); on other
+        movements it has generated less faithfully, so it is not the default.
     random_state : int, RandomState instance or None, default=None
         Seed of the k-means in :meth:`fit` and, when :meth:`sample` is not given
         one, of the draws. With an int, repeated calls return the same

@@ -38,6 +38,22 @@ def _modes(random_state):
     return ActivityAligner(), WritingModeSampler(random_state=random_state)
 
 
+#: The :class:`WritingModeSampler` of ``"modes-left-out"``: spreads learnt
+#: without each sample, at the shrinkage and amplitude spread measured for
+#: Character Trajectories (User Guide, writing modes).
+LEFT_OUT_SAMPLER = {
+    "deviations": "leave_one_out",
+    "pattern_shrinkage": 2.0,
+    "amplitude_scale": 0.1,
+}
+
+
+def _modes_left_out(random_state):
+    return ActivityAligner(), WritingModeSampler(
+        random_state=random_state, **LEFT_OUT_SAMPLER
+    )
+
+
 def _paper(random_state):
     # The preset is documented beside make_generator, which imports this module.
     from ._generate import PAPER_ALIGNER, PAPER_SAMPLER
@@ -80,6 +96,13 @@ def _neighborhoods(random_state):
 GENERATORS = {
     "modes": Generator(
         WritingModeSampler, _modes, "the writing-mode sampler", holds=(Slots,)
+    ),
+    "modes-left-out": Generator(
+        WritingModeSampler,
+        _modes_left_out,
+        "the writing-mode sampler with spreads learnt without each sample "
+        "(fewer near-copies of the training samples)",
+        holds=(Slots,),
     ),
     "paper": Generator(
         IntegrateFireSampler,
