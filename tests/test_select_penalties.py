@@ -276,37 +276,29 @@ def test_no_grid_edge_warning_for_an_inner_choice_or_competition_zero(tiny):
     assert messages == []
 
 
+def _chosen(n_components, atom_length, alpha_fraction, competition):
+    """A chosen row of the helper's results, as ``widen`` reads it."""
+    return {
+        "n_components": n_components,
+        "atom_length": atom_length,
+        "alpha_fraction": alpha_fraction,
+        "competition": competition,
+    }
+
+
 def test_grid_widens_each_list_its_own_way():
     candidates = [(k, 16, a, c) for k in (2, 4) for a in (0.3, 0.6) for c in (0.0, 0.1)]
-    row = {
-        "n_components": 4,
-        "atom_length": 16,
-        "alpha_fraction": 0.6,
-        "competition": 0.1,
-    }
-    new, added = widen(row, candidates)
+    new, added = widen(_chosen(4, 16, 0.6, 0.1), candidates)
     # K doubles, the fraction doubles below 1 (else halfway to it), the
     # competition doubles; only the candidates not measured are new.
     assert added == [("n_components", 8), ("alpha_fraction", 0.8), ("competition", 0.2)]
     assert len(new) == 3 * 3 * 3 - len(candidates)
     assert not set(new) & set(candidates)
-    row = {
-        "n_components": 2,
-        "atom_length": 16,
-        "alpha_fraction": 0.3,
-        "competition": 0.0,
-    }
-    _, added = widen(row, candidates)
+    _, added = widen(_chosen(2, 16, 0.3, 0.0), candidates)
     # Nothing is smaller than no competition; L is never widened.
     assert added == [("n_components", 1), ("alpha_fraction", 0.15)]
     ones = [(k, L, 0.3, 0.0) for k in (1, 2) for L in (8, 16)]
-    row = {
-        "n_components": 1,
-        "atom_length": 8,
-        "alpha_fraction": 0.3,
-        "competition": 0.0,
-    }
-    assert widen(row, ones) == ([], [])
+    assert widen(_chosen(1, 8, 0.3, 0.0), ones) == ([], [])
 
 
 def test_widens_past_the_largest_k_and_measures_only_new_candidates(tiny, caplog):
