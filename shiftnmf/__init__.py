@@ -9,6 +9,7 @@ from ._position import velocity_to_position
 from ._validation import pad_trajectories, unpad_trajectories
 from .generation import (
     IntegrateFireSampler,
+    ResidualNoise,
     RhythmSampler,
     WritingModeSampler,
     check_generative_pipeline,
@@ -23,6 +24,7 @@ __version__ = "0.1.0.dev0"
 __all__ = [
     "ActivityAligner",
     "IntegrateFireSampler",
+    "ResidualNoise",
     "RhythmSampler",
     "ShiftSemiNMF",
     "WritingModeSampler",

@@ -34,6 +34,7 @@ from sklearn.base import BaseEstimator
 from sklearn.exceptions import InconsistentVersionWarning
 
 from ._files import atomic_write
+from .generation import ResidualNoise
 from .generation._registry import generator_types, type_name
 from .primitives import ShiftSemiNMF
 from .timing import ActivityAligner
@@ -71,6 +72,7 @@ TRUSTED_TYPES = tuple(
             "scipy.sparse._csr.csr_array",
             type_name(ShiftSemiNMF),
             type_name(ActivityAligner),
+            type_name(ResidualNoise),
             *generator_types(),
         }
     )

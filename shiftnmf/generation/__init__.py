@@ -4,10 +4,12 @@ turn them into movements."""
 from ._generate import check_generative_pipeline, generate, make_generator
 from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
+from ._residual_noise import ResidualNoise
 from ._rhythm_sampler import RhythmSampler
 
 __all__ = [
     "IntegrateFireSampler",
+    "ResidualNoise",
     "RhythmSampler",
     "WritingModeSampler",
     "check_generative_pipeline",

@@ -3,6 +3,7 @@
 import inspect
 import warnings
 
+import numpy as np
 from sklearn.exceptions import NotFittedError
 from sklearn.pipeline import Pipeline, make_pipeline
 from sklearn.utils.validation import check_is_fitted
@@ -10,6 +11,7 @@ from sklearn.utils.validation import check_is_fitted
 from .._sklearn_compat import StrOptions, validate_params
 from ..primitives import ShiftSemiNMF
 from ._registry import DEFAULT_GENERATOR, GENERATORS, RENAMED, sampler_names
+from ._residual_noise import ResidualNoise
 
 __all__ = ["generate", "make_generator"]
 
@@ -122,7 +124,7 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
     return make_pipeline(primitives, aligner, sampler)
 
 
-def generate(pipeline, n_samples=1, *, y=None, random_state=None):
+def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
     """Generate new trajectories from a fitted generative pipeline.
 
     Draws activation codes with the pipeline's final sampler (such as a
@@ -145,8 +147,14 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     y : label or array-like of shape (n_samples,), default=None
         Class to generate: one label for all, or one per trajectory. None draws
         the classes by their frequency in the training data.
+    noise : ResidualNoise or None, default=None
+        A fitted :class:`ResidualNoise` whose noise of each trajectory's class
+        is added to it: what the primitives leave out of a recording (sensor
+        noise, tremor). None adds nothing: the movement as the primitives
+        give it.
     random_state : int, RandomState instance or None, default=None
-        Seed of this draw; None uses the sampler's own ``random_state``. The same
+        Seed of this draw (of the codes and of the noise); None uses the
+        sampler's and the noise model's own ``random_state``. The same
         seed gives the same trajectories.
 
     Returns
@@ -162,11 +170,12 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     Raises
     ------
     TypeError
-        If ``pipeline`` is not a Pipeline, or a step before the sampler has no
-        ``inverse_transform``.
+        If ``pipeline`` is not a Pipeline, a step before the sampler has no
+        ``inverse_transform``, or ``noise`` is not a ResidualNoise.
     ValueError
-        If the pipeline does not end in a sampler or has no ShiftSemiNMF, or
-        for an unknown label or a bad ``n_samples``.
+        If the pipeline does not end in a sampler or has no ShiftSemiNMF, for
+        an unknown label or a bad ``n_samples``, or if ``noise`` has other
+        channels or classes than the pipeline.
     sklearn.exceptions.NotFittedError
         If the pipeline is not fitted.
 
@@ -189,8 +198,34 @@ def generate(pipeline, n_samples=1, *, y=None, random_state=None):
     ((3, 2, 100), [1, 1, 1])
     """
     sampler = check_generative_pipeline(pipeline)
+    if noise is not None and not isinstance(noise, ResidualNoise):
+        raise TypeError(
+            f"noise must be a fitted ResidualNoise or None; got {type(noise).__name__}."
+        )
     codes, labels = sampler.sample(n_samples, y=y, random_state=random_state)
-    return pipeline[:-1].inverse_transform(codes), labels
+    trajectories = pipeline[:-1].inverse_transform(codes)
+    if noise is not None:
+        check_is_fitted(noise)
+        missing = np.setdiff1d(labels, noise.classes_)
+        if len(missing):
+            raise ValueError(
+                f"noise has no model of class(es) {missing[:10].tolist()}, which "
+                "the pipeline generates: fit it on residuals of every class."
+            )
+        drawn, _ = noise.sample(
+            n_samples,
+            y=labels,
+            n_timesteps=trajectories.shape[-1],
+            random_state=random_state,
+        )
+        if drawn.shape != trajectories.shape:
+            raise ValueError(
+                f"noise gives series of shape {drawn.shape[1:]}, the pipeline "
+                f"{trajectories.shape[1:]}: fit the ResidualNoise on residuals of "
+                "the pipeline's training data."
+            )
+        trajectories = trajectories + drawn
+    return trajectories, labels
 
 
 def check_generative_pipeline(pipeline):
