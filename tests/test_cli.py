@@ -335,6 +335,27 @@ def test_fit_generative_then_generate_from_the_command_line(
         assert set(saved["y"].tolist()) == {1}
 
 
+def test_fit_generative_with_noise_then_generate_with_and_without(tmp_path, npz):
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--noise"]
+    assert main([*argv, "--out", str(model), "-q"]) == 0
+    fitted = joblib.load(model)
+    assert fitted.residual_noise_.classes_.tolist() == [0, 1]
+    noisy, clean = tmp_path / "noisy.npz", tmp_path / "clean.npz"
+    argv = ["generate", str(model), "--class", "1", "--n", "4", "-q"]
+    assert main([*argv, "--random-state", "5", "--out", str(noisy)]) == 0
+    assert main([*argv, "--random-state", "5", "--no-noise", "--out", str(clean)]) == 0
+    drawn, _ = fitted.residual_noise_.sample(4, y=1, random_state=5)
+    with np.load(noisy) as a, np.load(clean) as b:
+        np.testing.assert_allclose(a["X"] - b["X"], drawn, atol=1e-12)
+
+
+def test_noise_needs_the_generative_model(tmp_path, npz, capsys):
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--noise", "--out", "m.joblib"]
+    assert main(argv) == 1
+    assert "--noise is part of the generative model" in _error_of(capsys)
+
+
 def test_fit_generative_needs_labels(tmp_path, data, capsys):
     path = tmp_path / "unlabelled.npz"
     np.savez(path, X=data.data)

@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ..generation import make_generator
+from ..generation import ResidualNoise, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..persistence import check_can_save, save_model
 from ._common import (
@@ -60,6 +60,14 @@ def add_parser(commands, parents):
         help=f"with --generative: {generators} (default: %(default)s; see "
         "shiftnmf.make_generator)",
     )
+    fit.add_argument(
+        "--noise",
+        action="store_true",
+        help="with --generative: also learn each class's noise, what the "
+        "primitives leave out of DATA (a ResidualNoise), which `shiftnmf "
+        "generate` then adds; for recordings such as accelerometers, not for "
+        "movements that stop within the series (letters)",
+    )
     fit.set_defaults(run=_cmd_fit)
 
 
@@ -70,6 +78,8 @@ def _cmd_fit(args):
         check_can_save(args.out)
     except ImportError as exc:
         raise UserError(f"--out {args.out}: {exc}") from None
+    if args.noise and not args.generative:
+        raise UserError("--noise is part of the generative model: add --generative.")
     X, y, channel_names = load_data_args(args)
     model = model_from_args(args, args.n_components, shows_progress(args))
     model.set_params(alpha_scale=args.alpha_scale)
@@ -103,6 +113,11 @@ def _cmd_fit(args):
             )
             saved.example_trajectories_ = X[keep]
             saved.example_labels_ = np.asarray(y)[keep]
+            if args.noise:
+                residual = X - model.inverse_transform(model.transform(X))
+                saved.residual_noise_ = ResidualNoise(
+                    random_state=args.random_state
+                ).fit(residual, y)
         else:
             model.fit(X)
     save_model(saved, args.out)

@@ -54,6 +54,12 @@ def add_parser(commands, parents):
         "panel, below a row of real letters of the class when the model holds "
         "them (models of shiftnmf fit --generative do)",
     )
+    generate.add_argument(
+        "--no-noise",
+        action="store_true",
+        help="leave out the noise of a model fitted with --noise: the movements "
+        "as the primitives give them",
+    )
     random_state_argument(generate)
     generate.set_defaults(run=_cmd_generate)
 
@@ -81,9 +87,13 @@ def _cmd_generate(args):
         ) from None
     classes = sampler.classes_
     label = _match_label(args.class_label, classes)
-    X, y = generate(model, y=label, n_samples=args.n, random_state=args.random_state)
+    noise = None if args.no_noise else getattr(model, "residual_noise_", None)
+    X, y = generate(
+        model, y=label, n_samples=args.n, noise=noise, random_state=args.random_state
+    )
     write_trajectories(args.out, X, y, getattr(model, "channel_names_", None))
-    say(args, f"wrote {args.n} samples of class {label} to {args.out}")
+    with_noise = " with the residual's noise" if noise is not None else ""
+    say(args, f"wrote {args.n} samples of class {label}{with_noise} to {args.out}")
     if args.figure:
         examples = getattr(model, "example_trajectories_", None)
         if examples is not None:
