@@ -183,9 +183,45 @@ tstr = classifier().fit(generated, y_generated).score(X_test, y_test)
 print(
     f"TSTR {tstr:.3f}, trained on as many real series {judge.score(X_test, y_test):.3f}"
 )
-for activity in classes:
-    ratio = np.mean(np.sum(generated[y_generated == activity] ** 2, axis=(1, 2))) / (
-        np.mean(np.sum(X_train[y_train == activity] ** 2, axis=(1, 2)))
-    )
+
+
+def energy_ratios(series, labels):
+    """Per activity, the mean sum of squares over that of the real series."""
+    return {
+        activity: np.mean(np.sum(series[labels == activity] ** 2, axis=(1, 2)))
+        / np.mean(np.sum(X_train[y_train == activity] ** 2, axis=(1, 2)))
+        for activity in classes
+    }
+
+
+for activity, ratio in energy_ratios(generated, y_generated).items():
     print(f"energy of generated {activity} over real: {ratio:.2f}")
+
+# %%
+# What the primitives leave out: the residual's noise
+# ---------------------------------------------------
+# The codes explain the movement; a watch also records tremor, sensor noise
+# and small corrections, which the primitives leave in the residual. Standing
+# is mostly that, so its generated series above carry too little energy.
+# :class:`~shiftnmf.ResidualNoise` learns, per activity, the spectra of the
+# training series' residuals (each channel's power at every frequency, and how
+# the channels move together), and ``generate(..., noise=...)`` adds noise
+# drawn with them to the generated movements. The same seed gives the same
+# movements, so the figures differ by the noise alone. Over ten series per
+# activity the energy ratios vary by a tenth or more from draw to draw;
+# ``benchmarks/bench_motion.py`` takes them over 200 (see the User Guide).
+from shiftnmf import ResidualNoise  # noqa: E402
+
+residual = X_train - nmf.inverse_transform(nmf.transform(X_train))
+noise = ResidualNoise(random_state=0).fit(residual, y_train)
+noisy, _ = generate(pipe, len(wanted), y=wanted, noise=noise, random_state=0)
+fig, axes = plt.subplots(1, 4, figsize=(12, 2.8), sharey=True, layout="constrained")
+for ax, activity in zip(axes, classes, strict=True):
+    for channel in noisy[np.flatnonzero(y_generated == activity)[0]]:
+        ax.plot(channel, lw=0.8)
+    ax.set_title(f"{activity}: generated, with noise")
+print(f"real-trained classifier on them: {judge.score(noisy, y_generated):.3f}")
+print(f"TSTR {classifier().fit(noisy, y_generated).score(X_test, y_test):.3f}")
+for activity, ratio in energy_ratios(noisy, y_generated).items():
+    print(f"energy of generated {activity} with noise over real: {ratio:.2f}")
 plt.show()

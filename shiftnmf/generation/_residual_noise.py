@@ -65,14 +65,14 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
         Class labels.
     class_prior_ : ndarray of shape (n_classes,)
         Share of the training series in each class.
-    spectra_ : ndarray of shape (n_classes, segment_length_ // 2 + 1, \
-            n_channels, n_channels), complex
-        Per class, the cross-spectral density at the frequencies
-        ``j / segment_length_`` (cycles per step), ``j = 0 ..
-        segment_length_ // 2``, of the residuals divided by the envelope.
-    envelope_ : ndarray of shape (n_classes, n_channels, n_timesteps_) or None
-        Per class, each channel's root mean square residual at each step; None
-        with ``envelope=False``.
+    spectra_ : ndarray of shape (n_classes, n_frequencies, n_channels, n_channels)
+        Per class, the cross-spectral density (complex) at the
+        ``n_frequencies = segment_length_ // 2 + 1`` frequencies
+        ``j / segment_length_`` (cycles per step), of the residuals divided
+        by the envelope.
+    envelope_ : ndarray of shape (n_classes, n_channels, n_timesteps) or None
+        Per class, each channel's root mean square residual at each of the
+        ``n_timesteps_`` steps; None with ``envelope=False``.
     segment_length_ : int
         The segment length used.
     n_timesteps_ : int
