@@ -96,7 +96,11 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
     added to: it suits recordings (accelerometers, gait, joint angles) more
     than movements that start and stop at different steps within a padded
     array, such as the letters of Character Trajectories, where noise goes on
-    after a short letter ends for as long as the class's long ones go on.
+    after a short letter ends for as long as the class's long ones go on. It
+    models a residual that looks like noise; where the residual is what the
+    primitives miss of each movement, noise drawn with the class's envelope
+    lands where a given movement has none, and generated series become
+    harder to recognise (the User Guide measures both cases).
 
     Examples
     --------
