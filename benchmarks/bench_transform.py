@@ -165,9 +165,11 @@ def main():
 def steps_per_letter(model, X):
     """The distribution of the encode's code steps over the letters ``X``."""
     from shiftnmf.primitives import _solver
+    from shiftnmf.primitives._rows import last_starts
 
+    last_start = last_starts(X, model.atom_length, inside=model.boundary == "inside")
     _, n_iter = _solver.encode(
-        X, model.components_, model._terms(X), last_start=model._last_start(X),
+        X, model.components_, model._terms(X), last_start=last_start,
         max_iter=model.transform_max_iter, tol=model.transform_tol,
     )  # fmt: skip
     low, middle, high = np.percentile(n_iter, [10, 50, 90])
