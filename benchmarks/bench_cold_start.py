@@ -6,7 +6,11 @@ synthetic samples (``make_motion_primitives``, 2 channels, 182 steps) and a
 (cold: every kernel is compiled), then the same again with that folder filled
 by the first run (warm: the compiled kernels are loaded). Prints the seconds of
 the import, the fit and the transform of each run, and the cold run's excess
-over the warm one. ``--rounds`` repeats the cold/warm pair, each round with a
+over the warm one, and the CPU seconds of each process (the import, the
+data, the fit and the transform, over all its threads), which another load of the
+machine changes less than the wall-clock time: on the shared 2-core machine
+of the project the wall-clock excess of the same tree varied from 7 to 13 s
+within an hour. ``--rounds`` repeats the cold/warm pair, each round with a
 new folder.
 
 Run::
@@ -33,6 +37,7 @@ ROOT = Path(__file__).resolve().parents[1]
 _CHILD = """
 import json, sys, time, warnings
 from collections import Counter
+cpu = time.process_time()
 start = time.perf_counter()
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
@@ -72,7 +77,7 @@ with warnings.catch_warnings():
     transformed = time.perf_counter() - start
 print(json.dumps({
     "import": imported, "fit": fitted, "transform": transformed,
-    "functions": compiled.most_common(12),
+    "cpu": time.process_time() - cpu, "functions": compiled.most_common(12),
 }))
 """
 
@@ -109,7 +114,10 @@ def main():
     )
     args = parser.parse_args()
     print(f"shiftnmf from {args.checkout.resolve()}")
-    print(f"{'round':>5} {'cache':>5} {'import s':>8} {'fit s':>7} {'transform s':>11}")
+    print(
+        f"{'round':>5} {'cache':>5} {'import s':>8} {'fit s':>7} {'transform s':>11} "
+        f"{'CPU s':>6}"
+    )
     for number in range(1, args.rounds + 1):
         with tempfile.TemporaryDirectory(prefix="numba-cache-") as cache_dir:
             runs = {
@@ -119,12 +127,16 @@ def main():
         for name, times in runs.items():
             print(
                 f"{number:5d} {name:>5} {times['import']:8.2f} {times['fit']:7.2f} "
-                f"{times['transform']:11.2f}"
+                f"{times['transform']:11.2f} {times['cpu']:6.2f}"
             )
         functions = runs["cold"].pop("functions")
         runs["warm"].pop("functions")
+        cpu = runs["cold"].pop("cpu") - runs["warm"].pop("cpu")
         excess = sum(runs["cold"].values()) - sum(runs["warm"].values())
-        print(f"{number:5d} cold - warm, import + fit + transform: {excess:.2f} s")
+        print(
+            f"{number:5d} cold - warm, import + fit + transform: {excess:.2f} s "
+            f"({cpu:.2f} s of CPU)"
+        )
         if args.functions:
             print("      compile s, inclusive, of the slowest numba functions:")
             for name, seconds in functions:
