@@ -232,3 +232,21 @@ def test_noise_model_survives_saving(tmp_path, two_classes, suffix):
     noise = ResidualNoise(random_state=0).fit(*two_classes)
     loaded = load_model(save_model(noise, tmp_path / f"noise{suffix}"))
     np.testing.assert_array_equal(loaded.sample(3)[0], noise.sample(3)[0])
+
+
+def test_one_channel_pipelines_get_one_channel_noise():
+    data = make_motion_primitives(
+        n_samples=30, n_channels=1, n_classes=2, random_state=1
+    )
+    X = data.data[:, 0, :]  # 2-D: one channel
+    lower = ShiftSemiNMF(
+        n_components=3, atom_length=16, max_iter=20, tol=0, random_state=0
+    )
+    pipe = make_generator(primitives=lower, random_state=0).fit(X, data.target)
+    noise = ResidualNoise(random_state=0).fit(
+        X - lower.inverse_transform(lower.transform(X)), data.target
+    )
+    noisy, _ = generate(pipe, 5, noise=noise, random_state=0)
+    clean, _ = generate(pipe, 5, random_state=0)
+    assert noisy.shape == clean.shape == (5, X.shape[1])
+    assert not np.allclose(noisy, clean)
