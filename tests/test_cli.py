@@ -345,7 +345,8 @@ def test_fit_generative_with_noise_then_generate_with_and_without(tmp_path, npz)
     argv = ["generate", str(model), "--class", "1", "--n", "4", "-q"]
     assert main([*argv, "--random-state", "5", "--out", str(noisy)]) == 0
     assert main([*argv, "--random-state", "5", "--no-noise", "--out", str(clean)]) == 0
-    drawn, _ = fitted.residual_noise_.sample(4, y=1, random_state=5)
+    seed = np.random.SeedSequence(5).spawn(1)[0].generate_state(1)[0]
+    drawn, _ = fitted.residual_noise_.sample(4, y=1, random_state=int(seed))
     with np.load(noisy) as a, np.load(clean) as b:
         np.testing.assert_allclose(a["X"] - b["X"], drawn, atol=1e-12)
 

@@ -204,7 +204,10 @@ def test_generate_adds_the_noise_of_each_class(pipeline):
     clean, labels = generate(pipe, 6, random_state=5)
     noisy, noisy_labels = generate(pipe, 6, noise=noise, random_state=5)
     np.testing.assert_array_equal(labels, noisy_labels)
-    drawn, _ = noise.sample(6, y=labels, random_state=5)
+    # The noise's seed is spawned from the draw's, not the same.
+    seed = np.random.SeedSequence(5).spawn(1)[0].generate_state(1)[0]
+    drawn, _ = noise.sample(6, y=labels, random_state=int(seed))
+    assert not np.allclose(drawn, noise.sample(6, y=labels, random_state=5)[0])
     np.testing.assert_allclose(noisy, clean + drawn)
     many, many_labels = generate(pipe, 400, y=1, noise=noise, random_state=0)
     clean_many, _ = generate(pipe, 400, y=1, random_state=0)

@@ -2,6 +2,7 @@
 
 import inspect
 import warnings
+from numbers import Integral
 
 import numpy as np
 from sklearn.exceptions import NotFittedError
@@ -153,9 +154,9 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
         noise, tremor). None adds nothing: the movement as the primitives
         give it.
     random_state : int, RandomState instance or None, default=None
-        Seed of this draw (of the codes and of the noise); None uses the
-        sampler's and the noise model's own ``random_state``. The same
-        seed gives the same trajectories.
+        Seed of this draw (of the codes, and of the noise from a seed spawned
+        from it); None uses the sampler's and the noise model's own
+        ``random_state``. The same seed gives the same trajectories.
 
     Returns
     -------
@@ -216,7 +217,7 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
             n_samples,
             y=labels,
             n_timesteps=trajectories.shape[-1],
-            random_state=random_state,
+            random_state=_noise_seed(random_state),
         )
         if drawn.shape != trajectories.shape:
             raise ValueError(
@@ -226,6 +227,20 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
             )
         trajectories = trajectories + drawn
     return trajectories, labels
+
+
+def _noise_seed(random_state):
+    """The noise's seed for a draw seeded ``random_state``.
+
+    A generator seeded alike to the sampler's would draw the same numbers,
+    so an integer seed gives the noise a seed spawned from it; a RandomState
+    goes on after the sampler's draws.
+    """
+    if isinstance(random_state, Integral) and not isinstance(random_state, bool):
+        return int(
+            np.random.SeedSequence(random_state).spawn(1)[0].generate_state(1)[0]
+        )
+    return random_state
 
 
 def check_generative_pipeline(pipeline):
