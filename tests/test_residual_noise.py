@@ -181,6 +181,8 @@ def test_bad_input_is_refused(two_classes):
     noise = ResidualNoise().fit(X, y)
     with pytest.raises(ValueError, match="n_timesteps"):
         noise.sample(2, n_timesteps=0)
+    with pytest.raises(TypeError, match="n_timesteps"):
+        noise.sample(2, n_timesteps=2.5)
     with pytest.raises(ValueError, match="longer than the training series"):
         noise.sample(2, n_timesteps=91)
     with pytest.raises(ValueError):

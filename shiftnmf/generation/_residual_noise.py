@@ -4,6 +4,7 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator
+from sklearn.utils import check_scalar
 from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import Interval, _fit_context
@@ -222,14 +223,7 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
         check_is_fitted(self)
         if n_timesteps is None:
             n_timesteps = self.n_timesteps_
-        if (
-            not isinstance(n_timesteps, Integral)
-            or isinstance(n_timesteps, bool)
-            or n_timesteps < 1
-        ):
-            raise ValueError(
-                f"n_timesteps must be a positive integer or None; got {n_timesteps!r}."
-            )
+        check_scalar(n_timesteps, "n_timesteps", Integral, min_val=1)
         if self.envelope and n_timesteps > self.n_timesteps_:
             raise ValueError(
                 f"n_timesteps = {n_timesteps} is longer than the training series "
