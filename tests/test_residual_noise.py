@@ -176,7 +176,7 @@ def test_bad_input_is_refused(two_classes):
         ResidualNoise().fit(bad, y)
     with pytest.raises(ValueError, match="fewer than segment_length = 128"):
         ResidualNoise(segment_length=128).fit(X, y)
-    with pytest.raises(ValueError, match="trajectory 1"):
+    with pytest.raises(ValueError, match="series 1 has 1 steps"):
         ResidualNoise().fit([X[0], X[1][:, :1]], [0, 1])
     noise = ResidualNoise().fit(X, y)
     with pytest.raises(ValueError, match="n_timesteps"):

@@ -156,9 +156,7 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
             raise ValueError(
                 "ResidualNoise requires y to be passed, but the target y is None."
             )
-        X3, self._layout, lengths = validate_trajectories(
-            self, X, reset=True, min_timesteps=2
-        )
+        X3, self._layout, lengths = validate_trajectories(self, X, reset=True)
         y = check_labels("y", y, len(X3))
         if lengths is None:
             lengths = np.full(len(X3), X3.shape[2])
@@ -170,8 +168,9 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
         )
         if shortest < max(m, 2):
             raise ValueError(
-                f"Residual series {int(np.argmin(lengths))} has {shortest} steps, "
-                f"fewer than segment_length = {max(m, 2)}."
+                f"Residual series {int(np.argmin(lengths))} has {shortest} steps "
+                f"(n_features = {shortest} for 2-D input), fewer than "
+                f"segment_length = {max(m, 2)}."
             )
         self.classes_, class_index = np.unique(y, return_inverse=True)
         self.class_prior_ = np.bincount(class_index) / len(y)
