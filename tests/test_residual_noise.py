@@ -4,7 +4,14 @@ channels of known processes, per class, and added to generated movements."""
 import numpy as np
 import pytest
 
-from shiftnmf import ResidualNoise, ShiftSemiNMF, generate, make_generator
+from shiftnmf import (
+    ResidualNoise,
+    ShiftSemiNMF,
+    generate,
+    make_generator,
+    pad_trajectories,
+    unpad_trajectories,
+)
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.generation._stationary_noise import (
     cross_spectra,
@@ -255,3 +262,24 @@ def test_one_channel_pipelines_get_one_channel_noise():
     clean, _ = generate(pipe, 5, random_state=0)
     assert noisy.shape == clean.shape == (5, X.shape[1])
     assert not np.allclose(noisy, clean)
+
+
+# Random series: the aligner's timing of their codes need not settle.
+@pytest.mark.filterwarnings("ignore:Maximum number of iterations:UserWarning")
+def test_the_user_guide_recipe_for_series_of_different_lengths():
+    rng = np.random.RandomState(0)
+    X = [rng.standard_normal((2, n)) for n in rng.randint(40, 80, 20)]
+    y = np.repeat([0, 1], 10)
+    lower = ShiftSemiNMF(n_components=3, atom_length=8, max_iter=10, random_state=0)
+    pipe = make_generator(primitives=lower, random_state=0).fit(X, y)
+    padded, lengths = pad_trajectories(X)
+    residual = unpad_trajectories(
+        padded - lower.inverse_transform(lower.transform(X)), lengths
+    )
+    noise = ResidualNoise(random_state=0).fit(residual, y)
+    movements, _ = generate(pipe, 3, noise=noise, random_state=0)
+    assert movements.shape == (3, 2, max(lengths))
+    # Past the longest series of a class its envelope, and so its noise, is 0.
+    for c in (0, 1):
+        longest = max(lengths[y == c])
+        assert np.all(noise.envelope_[c][:, longest:] == 0)
