@@ -19,22 +19,32 @@ class ClassSamplerMixin:
     """Class bookkeeping of a sampler fitted with ``fit(H, y)``.
 
     Sets ``classes_``, ``class_prior_`` and the training samples grouped by
-    class in :meth:`_validate_classes`, and draws training samples of the
-    requested classes in :meth:`_draw_members`.
+    class in :meth:`_validate_classes` (the labels alone in
+    :meth:`_set_classes`), and draws training samples of the requested
+    classes in :meth:`_draw_members`.
     """
 
-    def _validate_classes(self, H, y):
-        """Validated codes ``(N, K, T)`` and each sample's class index."""
+    def _require_y(self, y):
         if y is None:
             raise ValueError(
                 f"{type(self).__name__} requires y to be passed, but the target y "
                 "is None."
             )
-        H3, y = validate_activations(self, H, reset=True, y=y)
+
+    def _set_classes(self, y):
+        """Set ``classes_`` and ``class_prior_``; each sample's class index and
+        the size of every class."""
         self.classes_, class_index = np.unique(y, return_inverse=True)
-        check_every_class_has_events(self.classes_, H3, class_index)
         sizes = np.bincount(class_index, minlength=len(self.classes_))
         self.class_prior_ = sizes / len(y)
+        return class_index, sizes
+
+    def _validate_classes(self, H, y):
+        """Validated codes ``(N, K, T)`` and each sample's class index."""
+        self._require_y(y)
+        H3, y = validate_activations(self, H, reset=True, y=y)
+        class_index, sizes = self._set_classes(y)
+        check_every_class_has_events(self.classes_, H3, class_index)
         # Training samples grouped by class, to draw members of a class at once.
         self._by_class = np.argsort(class_index, kind="stable")
         self._class_sizes = sizes

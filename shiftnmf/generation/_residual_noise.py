@@ -152,10 +152,7 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
         self : ResidualNoise
             The fitted model.
         """
-        if y is None:
-            raise ValueError(
-                "ResidualNoise requires y to be passed, but the target y is None."
-            )
+        self._require_y(y)
         X3, self._layout, lengths = validate_trajectories(self, X, reset=True)
         y = check_labels("y", y, len(X3))
         if lengths is None:
@@ -172,8 +169,7 @@ class ResidualNoise(ClassSamplerMixin, BaseEstimator):
                 f"(n_features = {shortest} for 2-D input), fewer than "
                 f"segment_length = {max(m, 2)}."
             )
-        self.classes_, class_index = np.unique(y, return_inverse=True)
-        self.class_prior_ = np.bincount(class_index) / len(y)
+        class_index, _ = self._set_classes(y)
         n_classes, n_channels, n_timesteps = len(self.classes_), *X3.shape[1:]
         self.envelope_ = (
             np.zeros((n_classes, n_channels, n_timesteps)) if self.envelope else None
