@@ -8,6 +8,7 @@ from ._event_table import activations_to_events, events_to_activations
 from ._position import velocity_to_position
 from ._validation import pad_trajectories, unpad_trajectories
 from .generation import (
+    BlockSampler,
     IntegrateFireSampler,
     ResidualNoise,
     RhythmSampler,
@@ -23,6 +24,7 @@ __version__ = "0.1.0.dev0"
 
 __all__ = [
     "ActivityAligner",
+    "BlockSampler",
     "IntegrateFireSampler",
     "ResidualNoise",
     "RhythmSampler",

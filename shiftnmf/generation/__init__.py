@@ -1,6 +1,7 @@
 """The generation layer: samplers of new activation codes, and the pipelines that
 turn them into movements."""
 
+from ._block_sampler import BlockSampler
 from ._generate import check_generative_pipeline, generate, make_generator
 from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
@@ -8,6 +9,7 @@ from ._residual_noise import ResidualNoise
 from ._rhythm_sampler import RhythmSampler
 
 __all__ = [
+    "BlockSampler",
     "IntegrateFireSampler",
     "ResidualNoise",
     "RhythmSampler",

@@ -67,7 +67,7 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
     Parameters
     ----------
     generator : {"modes", "modes-left-out", "paper", "neighborhoods", \
-            "rhythm"}, default="modes"
+            "rhythm", "blocks"}, default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
         default. ``"modes-left-out"``: the same with the sampler's spreads
@@ -85,7 +85,9 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         :class:`ActivityAligner` whose warps are all the identity and a
         :class:`RhythmSampler`, which lays each periodic class's cycles from a
         random phase (and generates the other classes as ``"modes"`` does, on
-        unaligned codes).
+        unaligned codes). ``"blocks"``: for ongoing activities (standing,
+        running), the same identity aligner and a :class:`BlockSampler`,
+        which splices blocks of the training codes of a class.
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
         ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for

@@ -12,6 +12,7 @@ from collections.abc import Callable
 from typing import NamedTuple
 
 from ..timing import ActivityAligner
+from ._block_sampler import BlockSampler
 from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
 from ._rhythm_sampler import RhythmSampler
@@ -88,6 +89,13 @@ def _rhythm(random_state):
     )
 
 
+def _blocks(random_state):
+    return (
+        ActivityAligner(**IDENTITY_ALIGNER),
+        BlockSampler(random_state=random_state),
+    )
+
+
 def _neighborhoods(random_state):
     return ActivityAligner(), IntegrateFireSampler(random_state=random_state)
 
@@ -120,6 +128,11 @@ GENERATORS = {
         _rhythm,
         "cycles of rhythmic classes from a random phase",
         holds=(WritingModeSampler, Slots),
+    ),
+    "blocks": Generator(
+        BlockSampler,
+        _blocks,
+        "ongoing activities as mosaics of blocks of the training codes",
     ),
 }
 

@@ -1,0 +1,219 @@
+"""The block model: codes of ongoing activities, as mosaics of training blocks."""
+
+from numbers import Integral
+
+import numpy as np
+from sklearn.base import BaseEstimator
+from sklearn.utils.validation import check_is_fitted
+
+from .._sklearn_compat import Interval, _fit_context
+from . import _blocks
+from ._class_sampling import ClassSamplerMixin, requested_classes
+from ._writing_modes import place_events
+
+
+class BlockSampler(ClassSamplerMixin, BaseEstimator):
+    r"""Generate activation codes of ongoing activities, block by block.
+
+    A recording of an ongoing activity (standing, running, playing badminton)
+    is a window cut from a movement that goes on before and after it, and its
+    codes may hold hundreds of events with no shape that the series share.
+    :meth:`fit` keeps every class's events and its *event window*, the first
+    and last step at which the class has events. A new series of the class is
+    filled from the window's first step to its last with blocks of
+    consecutive steps, each of a length :math:`\ell \sim
+    \operatorname{Geometric}(1 / B)` (mean :math:`B`, the last block cut at
+    the window's end) and each copied from a training series of the class
+    drawn uniformly:
+
+    * by default from the steps that the block fills, so that every event
+      keeps its time. What happens at a given time of a recording then
+      belongs to the class, as in recordings locked to a protocol (each one
+      started at the same moment of a task); for recordings of a movement
+      that looks alike at every time it costs nothing but variety;
+    * with ``anchored=False`` from a start drawn uniformly over the window,
+      wrapping round it: the *stationary bootstrap* of Politis and Romano
+      (1994), applied to the codes, for recordings that start at any moment
+      of the activity.
+
+    Within a block the events keep their primitives, amplitudes and
+    relative times, so that primitives that fire together to shape one
+    movement still do, and the density and amplitudes of events, hence the
+    series' energy, are those of the class. Each series mixes blocks of
+    several training series, so it is not a replay of one. Splicing codes
+    rather than series joins blocks without a jump: a primitive that starts
+    near a block's end overlaps the next.
+
+    The model is for activities without a shape in time. Letters and other
+    discrete movements would have their strokes shuffled (or, anchored,
+    mixed from letters written at other speeds): see
+    :class:`WritingModeSampler`; rhythmic ones their cycles cut at random
+    phases: see :class:`RhythmSampler`.
+
+    Parameters
+    ----------
+    block_length : int or None, default=None
+        Mean block length :math:`B`, in steps. Longer blocks keep more of a
+        training series' structure over time, and so copy longer stretches of
+        it. None is an eighth of each class's event window (at least 1 step).
+    anchored : bool, default=True
+        Copy every block from the steps it fills, keeping every event at its
+        time; False copies it from a random start.
+    random_state : int, RandomState instance or None, default=None
+        Seed of the draws when :meth:`sample` is not given one. With an int,
+        repeated calls return the same samples.
+
+    Attributes
+    ----------
+    classes_ : ndarray of shape (n_classes,)
+        Class labels.
+    class_prior_ : ndarray of shape (n_classes,)
+        Relative frequency of each class in the training data.
+    window_ : ndarray of int of shape (n_classes, 2)
+        First and last step at which each class has events.
+    block_length_ : ndarray of shape (n_classes,)
+        Mean block length :math:`B` of every class, in steps.
+    series_indptr_ : ndarray of int of shape (n_samples + 1,)
+        The events of training series ``n`` are entries
+        ``series_indptr_[n]:series_indptr_[n + 1]`` of the three arrays below,
+        in order of time.
+    event_component_, event_time_ : ndarray of int of shape (n_events,)
+        Primitive and step of every training event.
+    event_amplitude_ : ndarray of shape (n_events,)
+        Amplitude of every training event.
+    n_features_in_ : int
+        Number of primitives (``n_timesteps`` for 2-D input).
+
+    See Also
+    --------
+    RhythmSampler : Rhythmic movements, cycle by cycle from a random phase.
+    WritingModeSampler : Discrete movements such as letters.
+    generate : Samples trajectories from a fitted pipeline in one call.
+
+    Notes
+    -----
+    Fit it on unaligned codes: ``make_generator("blocks")`` puts an
+    :class:`ActivityAligner` that keeps every warp the identity before it.
+    A generated series copies blocks of :math:`B` steps on average: measure
+    how near it lies to the training series (the User Guide does, for both
+    kinds of block) before using it where copies matter.
+
+    References
+    ----------
+    D. N. Politis and J. P. Romano, "The stationary bootstrap", Journal of the
+    American Statistical Association 89(428), 1303-1313, 1994.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf import BlockSampler
+    >>> rng = np.random.RandomState(0)
+    >>> H = (rng.random_sample((10, 2, 60)) > 0.9) * rng.random_sample((10, 2, 60))
+    >>> sampler = BlockSampler(block_length=10, random_state=0)
+    >>> sampler = sampler.fit(H, [0] * 10)
+    >>> codes, labels = sampler.sample(300, y=0)
+    >>> codes.shape
+    (300, 2, 60)
+    >>> # As many events per series as the training series have, on average.
+    >>> per_series = np.count_nonzero(codes, axis=(1, 2)).mean()
+    >>> round(float(per_series), 2), float(np.count_nonzero(H, axis=(1, 2)).mean())
+    (13.52, 13.5)
+    """
+
+    _parameter_constraints: dict = {
+        "block_length": [Interval(Integral, 1, None, closed="left"), None],
+        "anchored": ["boolean"],
+        "random_state": ["random_state"],
+    }
+
+    def __init__(self, block_length=None, anchored=True, random_state=None):
+        self.block_length = block_length
+        self.anchored = anchored
+        self.random_state = random_state
+
+    @_fit_context(prefer_skip_nested_validation=True)
+    def fit(self, H, y):
+        """Keep every class's events and event window.
+
+        Parameters
+        ----------
+        H : array-like of shape (n_samples, n_components, n_timesteps)
+            Non-negative unaligned activations; a 2-D array is one component.
+        y : array-like of shape (n_samples,)
+            Class labels.
+
+        Returns
+        -------
+        self : object
+            Fitted sampler.
+        """
+        H3, class_index = self._validate_classes(H, y)
+        (
+            self.series_indptr_,
+            self.event_component_,
+            self.event_time_,
+            self.event_amplitude_,
+        ) = _blocks.series_events(H3)
+        n_classes = len(self.classes_)
+        self.window_ = np.zeros((n_classes, 2), dtype=np.intp)
+        for c in range(n_classes):
+            time = np.nonzero(H3[class_index == c])[2]
+            self.window_[c] = time.min(), time.max()
+        span = self.window_[:, 1] - self.window_[:, 0] + 1
+        self.block_length_ = (
+            np.maximum(span / 8.0, 1.0)
+            if self.block_length is None
+            else np.full(n_classes, float(self.block_length))
+        )
+        self._shape = H3.shape[1:]
+        return self
+
+    def sample(self, n_samples=1, y=None, random_state=None):
+        """Generate activation codes of the requested classes.
+
+        Parameters
+        ----------
+        n_samples : int, default=1
+            Number of samples to generate.
+        y : label or array-like of shape (n_samples,), default=None
+            Class to generate: one label for all samples, or one per sample.
+            None draws the classes from ``class_prior_``.
+        random_state : int, RandomState instance or None, default=None
+            Seed for this call; None uses the estimator's ``random_state``.
+
+        Returns
+        -------
+        codes : ndarray of shape (n_samples, n_components, n_timesteps)
+            Events in the frame of the training codes; feed them to
+            ``ShiftSemiNMF.inverse_transform`` to get trajectories.
+        labels : ndarray of shape (n_samples,)
+            Class of each sample.
+        """
+        check_is_fitted(self)
+        rng = self._sampling_rng(random_state)
+        class_index = requested_classes(self, n_samples, y, rng)
+        events = (
+            self.series_indptr_,
+            self.event_component_,
+            self.event_time_,
+            self.event_amplitude_,
+        )
+        sample, component, time, amplitude = [], [], [], []
+        for n, c in enumerate(class_index):
+            window = tuple(self.window_[c])
+            plan = _blocks.block_plan(rng, window, self.block_length_[c], self.anchored)
+            members = self._draw_members(np.full(len(plan[0]), c), rng)
+            k, t, a = _blocks.copy_blocks(events, members, plan, window)
+            sample.append(np.full(len(k), n))
+            component.append(k)
+            time.append(t)
+            amplitude.append(a)
+        codes = place_events(
+            np.concatenate(sample),
+            np.concatenate(component),
+            np.concatenate(time),
+            np.concatenate(amplitude),
+            (n_samples,) + self._shape,
+            self._dtype,
+        )
+        return codes, self.classes_[class_index]
