@@ -20,7 +20,8 @@ checks the files' SHA-256.
 Unlike letters, these movements are rhythmic, span six channels of different
 units, and differ in scale from one class to the next. This example learns
 primitives with penalties chosen on the data, generates new series of each
-activity and judges them as a user would: by a classifier trained on real
+activity (with the default generator, then from blocks of the training
+codes) and judges them as a user would: by a classifier trained on real
 series.
 """
 
@@ -224,4 +225,32 @@ print(f"real-trained classifier on them: {judge.score(noisy, y_generated):.3f}")
 print(f"TSTR {classifier().fit(noisy, y_generated).score(X_test, y_test):.3f}")
 for activity, ratio in energy_ratios(noisy, y_generated).items():
     print(f"energy of generated {activity} with noise over real: {ratio:.2f}")
+
+# %%
+# Ongoing activities: blocks of the training codes
+# ------------------------------------------------
+# Running or badminton has no shape in time that every recording shares, and
+# its codes hold many events that writing modes fit poorly.
+# ``make_generator("blocks")`` keeps the codes' timing and ends in a
+# :class:`~shiftnmf.BlockSampler`, which fills a new series with blocks of
+# consecutive steps, each copied from a training series of the activity at
+# the steps it fills: the events keep their times, their density and their
+# amplitudes, and each series mixes several training series. The same
+# primitives are fitted again (same parameters and seed), and the same noise
+# is added.
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", ".*primitives have no activations")
+    blocks = make_generator(
+        "blocks", primitives=ShiftSemiNMF(random_state=0, **best), random_state=0
+    ).fit(X_train, y_train)
+spliced, _ = generate(blocks, len(wanted), y=wanted, noise=noise, random_state=0)
+fig, axes = plt.subplots(1, 4, figsize=(12, 2.8), sharey=True, layout="constrained")
+for ax, activity in zip(axes, classes, strict=True):
+    for channel in spliced[np.flatnonzero(y_generated == activity)[0]]:
+        ax.plot(channel, lw=0.8)
+    ax.set_title(f"{activity}: blocks, with noise")
+print(f"real-trained classifier on them: {judge.score(spliced, y_generated):.3f}")
+print(f"TSTR {classifier().fit(spliced, y_generated).score(X_test, y_test):.3f}")
+for activity, ratio in energy_ratios(spliced, y_generated).items():
+    print(f"energy of spliced {activity} with noise over real: {ratio:.2f}")
 plt.show()
