@@ -216,15 +216,23 @@ from shiftnmf import ResidualNoise  # noqa: E402
 residual = X_train - nmf.inverse_transform(nmf.transform(X_train))
 noise = ResidualNoise(random_state=0).fit(residual, y_train)
 noisy, _ = generate(pipe, len(wanted), y=wanted, noise=noise, random_state=0)
-fig, axes = plt.subplots(1, 4, figsize=(12, 2.8), sharey=True, layout="constrained")
-for ax, activity in zip(axes, classes, strict=True):
-    for channel in noisy[np.flatnonzero(y_generated == activity)[0]]:
-        ax.plot(channel, lw=0.8)
-    ax.set_title(f"{activity}: generated, with noise")
-print(f"real-trained classifier on them: {judge.score(noisy, y_generated):.3f}")
-print(f"TSTR {classifier().fit(noisy, y_generated).score(X_test, y_test):.3f}")
-for activity, ratio in energy_ratios(noisy, y_generated).items():
-    print(f"energy of generated {activity} with noise over real: {ratio:.2f}")
+
+
+def show_and_judge(series, name):
+    """One series per activity, and the judges' figures for all of them."""
+    fig, axes = plt.subplots(1, 4, figsize=(12, 2.8), sharey=True, layout="constrained")
+    for ax, activity in zip(axes, classes, strict=True):
+        for channel in series[np.flatnonzero(y_generated == activity)[0]]:
+            ax.plot(channel, lw=0.8)
+        ax.set_title(f"{activity}: {name}")
+    recognised = judge.score(series, y_generated)
+    tstr = classifier().fit(series, y_generated).score(X_test, y_test)
+    print(f"{name}: real-trained classifier {recognised:.3f}, TSTR {tstr:.3f}")
+    for activity, ratio in energy_ratios(series, y_generated).items():
+        print(f"  energy of {activity} over real: {ratio:.2f}")
+
+
+show_and_judge(noisy, "generated, with noise")
 
 # %%
 # Ongoing activities: blocks of the training codes
@@ -244,13 +252,5 @@ with warnings.catch_warnings():
         "blocks", primitives=ShiftSemiNMF(random_state=0, **best), random_state=0
     ).fit(X_train, y_train)
 spliced, _ = generate(blocks, len(wanted), y=wanted, noise=noise, random_state=0)
-fig, axes = plt.subplots(1, 4, figsize=(12, 2.8), sharey=True, layout="constrained")
-for ax, activity in zip(axes, classes, strict=True):
-    for channel in spliced[np.flatnonzero(y_generated == activity)[0]]:
-        ax.plot(channel, lw=0.8)
-    ax.set_title(f"{activity}: blocks, with noise")
-print(f"real-trained classifier on them: {judge.score(spliced, y_generated):.3f}")
-print(f"TSTR {classifier().fit(spliced, y_generated).score(X_test, y_test):.3f}")
-for activity, ratio in energy_ratios(spliced, y_generated).items():
-    print(f"energy of spliced {activity} with noise over real: {ratio:.2f}")
+show_and_judge(spliced, "blocks, with noise")
 plt.show()
