@@ -100,6 +100,11 @@ CONFIGS = {
     "w 12, c 0.2": dict(competition_width=12.0),
     "w 16, c 0.2": dict(competition_width=16.0),
     "w 8, c 0.2, end 0.1": dict(end_weight=0.1),
+    # Longer primitives, to cover a stroke with one event.
+    "w 8, L 40": dict(atom_length=40),
+    "w 8, L 48": dict(atom_length=48),
+    "w 12, L 48": dict(atom_length=48, competition_width=12.0),
+    "w 8, L 48, a 1.0": dict(atom_length=48, alpha=1.0),
     # The end-point term in the encoding only: the default fit, then
     # set_params(end_weight=...) before transform.
     "encode end 0.03": dict(encode=dict(end_weight=0.03)),
