@@ -215,3 +215,25 @@ def test_anchored_blocks_keep_every_event_at_its_time():
     free = BlockSampler(block_length=6, anchored=False, random_state=0).fit(H, y)
     free, _ = free.sample(200)
     assert np.nonzero(free[:, 0])[1].max() > 30
+
+
+def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):
+    from shiftnmf.datasets import load_basic_motions
+
+    X, y = load_basic_motions(basic_motions_dir, subset="train", return_X_y=True)
+    X = X / X.std(axis=(0, 2), keepdims=True)
+    nmf = ShiftSemiNMF(
+        n_components=16, atom_length=16, alpha=0.02, alpha_scale="max",
+        competition=0.0, random_state=0,
+    ).fit(X)  # fmt: skip
+    H = nmf.transform(X)
+    assert np.count_nonzero(H) / len(H) > 50  # dense: tens of events per series
+    rebuilt = nmf.inverse_transform(H)
+    sampler = BlockSampler(random_state=0).fit(H, y)
+    for c in np.unique(y):
+        codes, _ = sampler.sample(200, y=c)
+        generated = nmf.inverse_transform(codes)
+        ratio = np.mean(generated**2) / np.mean(rebuilt[y == c] ** 2)
+        # Blocks keep the class's events; only their overlaps at the joins
+        # are new.
+        assert 0.75 < ratio < 1.25, (c, ratio)
