@@ -154,16 +154,19 @@ def test_debias_is_non_negative_least_squares_on_the_support():
     assert after < before
 
 
+@pytest.mark.parametrize("end_weight", [0.0, 0.5])
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
-def test_exact_debias_meets_the_projected_gradient_refit(monkeypatch, dtype):
+def test_exact_debias_meets_the_projected_gradient_refit(
+    monkeypatch, dtype, end_weight
+):
     # The exact refit and the projected-gradient one (taken by samples with
-    # more events than _EXACT_EVENTS) solve the same convex problem: the
-    # exact one ends no higher, both satisfy its optimality conditions, and
-    # events that hit the end of the series (truncated primitives) are
-    # refitted as they are.
+    # more events than _EXACT_EVENTS) solve the same convex problem, with or
+    # without the end-point term: the exact one ends no higher, both satisfy
+    # its optimality conditions, and events that hit the end of the series
+    # (truncated primitives) are refitted as they are.
     d = make_motion_primitives(n_samples=6, noise=0.05, random_state=4)
     V, W = d.data.astype(dtype), d.components.astype(dtype)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None, 0.0, end_weight)
     H, _ = _solver.encode(V, W, terms, max_iter=500, tol=1e-9)
     H[0, 1, 95] = 0.5  # a primitive cut by the end of the series
     exact = _solver.debias(V, W, H, terms, max_iter=5000, tol=1e-14)
@@ -457,9 +460,9 @@ def test_pen_term_debias_fits_the_pen_path_on_the_support():
 def test_encode_with_support_reuses_the_compiled_code_step():
     # A support taken for some samples is not C-ordered; passed as it is, it
     # compiled a second code step (seconds on a cold start) for debiasing
-    # under the pen-space term, which takes the projected-gradient refit.
+    # under the pen-path term, which takes the projected-gradient refit.
     d = make_motion_primitives(n_samples=6, random_state=3)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None, 0.0, 0.5)
+    terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None, 1e-4, 0.0)
     H, _ = _solver.encode(d.data, d.components, terms, max_iter=50, tol=1e-6)
     compiled = set(_code_step.code_step.signatures)
     H_debiased = _solver.debias(d.data, d.components, H, terms, max_iter=50, tol=1e-6)

@@ -804,22 +804,23 @@ def debias(V, W, H, terms, *, max_iter, tol):
     amplitudes by the L1 and competition terms. Starting from ``H`` the
     squared error can only go down.
 
-    With no penalty left and the plain data term, each sample's refit is a
-    least-squares problem in its few events: samples with at most
-    ``_EXACT_EVENTS`` of them are solved exactly (:func:`exact_amplitudes`);
-    the others, and every sample under the pen-space data term or a kept
-    penalty, by the projected-gradient steps of :func:`encode` on the support
-    (``max_iter``, ``tol``).
+    With no penalty left and no pen-path term, each sample's refit is a
+    least-squares problem in its few events (the end-point term adds ``D``
+    rows to it): samples with at most ``_EXACT_EVENTS`` of them are solved
+    exactly (:func:`exact_amplitudes`); the others, and every sample under the
+    pen-path term or a kept penalty, by the projected-gradient steps of
+    :func:`encode` on the support (``max_iter``, ``tol``).
     """
     V, W, H = _kernel_arrays(V, W, H)
     plain = terms.debiased()
-    if plain.penalties or plain.pen_space:
+    if plain.penalties or plain.path_weight:
         return _refit_on_support(V, W, H, plain, max_iter, tol)
+    end = plain.end_weight
     few = np.count_nonzero(H, axis=(1, 2)) <= _EXACT_EVENTS
     if few.all():  # no copies of the codes where every sample is solved exactly
-        return exact_amplitudes(V, W, H, terms.n_jobs)
+        return exact_amplitudes(V, W, H, terms.n_jobs, end_weight=end)
     refit = np.empty_like(H)
-    refit[few] = exact_amplitudes(V[few], W, H[few], terms.n_jobs)
+    refit[few] = exact_amplitudes(V[few], W, H[few], terms.n_jobs, end_weight=end)
     refit[~few] = _refit_on_support(V[~few], W, H[~few], plain, max_iter, tol)
     return refit
 
@@ -834,15 +835,19 @@ def _refit_on_support(V, W, H, plain, max_iter, tol):
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]
 
 
-def exact_amplitudes(V, W, H, n_jobs=None):
-    """The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
+def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0):
+    r"""The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
 
     Each sample's columns are its events' primitives, shifted and truncated to
     the series (eq. 2); Lawson and Hanson's active-set method
-    (:func:`scipy.optimize.nnls`) solves the sample exactly, in float64.
+    (:func:`scipy.optimize.nnls`) solves the sample exactly, in float64. The
+    end-point term :math:`\tfrac{\beta_e}2 \sum_d (\sum_t (V - R)_{dt})^2`
+    of weight ``end_weight`` is ``D`` more rows of the same problem: each
+    column's sum over time and the data's, times :math:`\sqrt{\beta_e}`.
     ``n_jobs`` threads share the samples. Returns the refitted codes, of
     ``V``'s dtype.
     """
+    root = np.sqrt(end_weight)
     N, D, T = V.shape
     L = W.shape[2]
     refit = np.zeros(H.shape, V.dtype)
@@ -862,7 +867,12 @@ def exact_amplitudes(V, W, H, n_jobs=None):
                 np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags
             ] = W64[k]
             A = columns[:, :, :T].reshape(k.size, D * T).T
-            refit[n, k, t] = nnls(A, V[n].reshape(-1).astype(np.float64))[0]
+            b = V[n].reshape(-1).astype(np.float64)
+            if end_weight:
+                ends = root * columns[:, :, :T].sum(axis=2).T
+                A = np.vstack([A, ends])
+                b = np.concatenate([b, root * V[n].sum(axis=1, dtype=np.float64)])
+            refit[n, k, t] = nnls(A, b)[0]
 
     parts = shares(N, n_jobs)
     for_each(refit_share, parts, len(parts))
