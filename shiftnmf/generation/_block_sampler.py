@@ -48,7 +48,8 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     discrete movements would have their strokes shuffled (or, anchored,
     mixed from letters written at other speeds): see
     :class:`WritingModeSampler`; rhythmic ones their cycles cut at random
-    phases: see :class:`RhythmSampler`.
+    phases (on a gait recording cut into windows, every stride is broken at
+    the joins; see the User Guide): see :class:`RhythmSampler`.
 
     Parameters
     ----------
