@@ -40,7 +40,7 @@ Run from the repository root::
 
     python benchmarks/bench_gait.py --daphnet PATH/S06R02E0.csv [--seed 0]
 
-About 30 s on 2 cores.
+About 10 s on 2 cores.
 """
 
 import argparse
