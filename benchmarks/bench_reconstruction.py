@@ -105,6 +105,11 @@ CONFIGS = {
     "w 8, L 48": dict(atom_length=48),
     "w 12, L 48": dict(atom_length=48, competition_width=12.0),
     "w 8, L 48, a 1.0": dict(atom_length=48, alpha=1.0),
+    # More primitives, so that each stroke may have its own.
+    "w 8, K 40": dict(n_components=40),
+    "w 12, K 40": dict(n_components=40, competition_width=12.0),
+    "w 16, K 40": dict(n_components=40, competition_width=16.0),
+    "w 16, K 40, L 40": dict(n_components=40, competition_width=16.0, atom_length=40),
     # The end-point term in the encoding only: the default fit, then
     # set_params(end_weight=...) before transform.
     "encode end 0.03": dict(encode=dict(end_weight=0.03)),
