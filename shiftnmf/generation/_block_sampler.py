@@ -44,12 +44,12 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     rather than series joins blocks without a jump: a primitive that starts
     near a block's end overlaps the next.
 
-    The model is for activities without a shape in time. Letters and other
-    discrete movements would have their strokes shuffled (or, anchored,
-    mixed from letters written at other speeds): see
-    :class:`WritingModeSampler`; rhythmic ones their cycles cut at random
-    phases (on a gait recording cut into windows, every stride is broken at
-    the joins; see the User Guide): see :class:`RhythmSampler`.
+    The model is for activities without a shape in time. Discrete movements
+    such as letters would have their strokes shuffled (or, anchored, mixed
+    from letters written at other speeds): use :class:`WritingModeSampler`.
+    Rhythmic recordings cut at random phases would have their cycles broken
+    at the joins (on a gait recording cut into windows, the stride is lost;
+    see the User Guide): use :class:`RhythmSampler`.
 
     Parameters
     ----------
