@@ -27,8 +27,10 @@ generator:
   codes (test series judged, training series trained on and measured);
 * a row ``rolled``: the real test series, each rolled round by a random number
   of steps, judged (``svm`` / ``1nn``): near ``real``, the judges do not mind
-  when things happen; far below, the data are locked in time, and a
-  generator that draws phases afresh is judged down for it;
+  when things happen; far below, they match waveforms at the times they were
+  trained on (too few training series to cover every phase, or recordings
+  locked in time), and a generator that draws phases afresh is judged down
+  for it;
 * ``svm`` / ``1nn``: accuracy on the generated series of an RBF-SVM and of a
   1-nearest-neighbour classifier trained on the real training series (both on
   series resampled to 64 steps and standardised); ``real`` the same on the
