@@ -15,6 +15,7 @@ from sklearn.pipeline import make_pipeline
 import shiftnmf
 from shiftnmf import (
     ActivityAligner,
+    BlockSampler,
     IntegrateFireSampler,
     ShiftSemiNMF,
     WritingModeSampler,
@@ -312,7 +313,11 @@ def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
 
 @pytest.mark.parametrize(
     "generator, sampler",
-    [(None, WritingModeSampler), ("paper", IntegrateFireSampler)],
+    [
+        (None, WritingModeSampler),
+        ("paper", IntegrateFireSampler),
+        ("blocks", BlockSampler),
+    ],
 )
 def test_fit_generative_then_generate_from_the_command_line(
     tmp_path, npz, generator, sampler
