@@ -5,7 +5,8 @@ Side by side, on the same fitted primitives, ``make_generator("modes")`` (the
 writing-mode sampler after the default aligner), ``make_generator("rhythm")``
 (:class:`shiftnmf.RhythmSampler` after an aligner that keeps every warp the
 identity) and ``make_generator("blocks")`` (:class:`shiftnmf.BlockSampler`
-after the same aligner; the row ``free`` with ``anchored=False``), on:
+after the same aligner; the rows ``blocks 5`` and ``blocks 25`` with blocks of
+5 and 25 steps on average, ``free`` with ``anchored=False``), on:
 
 * :func:`shiftnmf.datasets.make_rhythmic_motion` with 40 series per class,
   half for training, half for testing (as ``bench_motion.py``), at two seeds;
@@ -89,6 +90,8 @@ COMPARED = (
     ("modes", "modes", {}),
     ("rhythm", "rhythm", {}),
     ("blocks", "blocks", {}),
+    ("blocks 5", "blocks", {"block_length": 5}),
+    ("blocks 25", "blocks", {"block_length": 25}),
     ("free", "blocks", {"anchored": False}),
 )
 #: Generated series judged per real training series of a class.
