@@ -17,7 +17,8 @@ for training, the other half for testing. The lower layer is the choice of
 :func:`shiftnmf.model_selection.select_penalties` on the training windows (K in
 4, 8, 16; L 32, half a stride; its default alpha fractions; competition 0 or
 0.07). Then every generator of the table is fitted on the same primitives and
-draws 100 windows. Printed:
+draws 100 windows (the rows ``blocks``, ``free`` and ``matched``: the block
+generator with ``source`` "anchored", "random" and "matched"). Printed:
 
 * the helper's choice, the held-out relative error of the test windows and
   their events per window;
@@ -67,7 +68,8 @@ COMPARED = (
     ("modes", "modes", {}),
     ("rhythm", "rhythm", {}),
     ("blocks", "blocks", {}),
-    ("free", "blocks", {"anchored": False}),
+    ("free", "blocks", {"source": "random"}),
+    ("matched", "blocks", {"source": "matched"}),
 )
 
 

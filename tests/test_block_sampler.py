@@ -8,6 +8,8 @@ from shiftnmf import BlockSampler, ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import make_rhythmic_motion
 from shiftnmf.generation import _blocks
 
+SOURCES = ["anchored", "random", "matched"]
+
 
 def _stationary_codes(n_samples=30, n_components=3, n_timesteps=80, seed=0):
     """Events at random steps with random amplitudes; each primitive 1 is
@@ -68,10 +70,10 @@ def test_copied_blocks_are_the_source_shifted_and_wrapped_round_the_window():
     assert got == [(2, 0, 3.0), (7, 1, 4.0), (8, 0, 1.0), (11, 0, 2.0), (15, 0, 3.0)]
 
 
-@pytest.mark.parametrize("anchored", [True, False])
-def test_every_generated_event_is_an_event_of_its_class(codes, anchored):
+@pytest.mark.parametrize("source", SOURCES)
+def test_every_generated_event_is_an_event_of_its_class(codes, source):
     H, y = codes
-    sampler = BlockSampler(block_length=10, anchored=anchored, random_state=0)
+    sampler = BlockSampler(block_length=10, source=source, random_state=0)
     sampler.fit(H, y)
     generated, labels = sampler.sample(40, y=[0, 1] * 20)
     np.testing.assert_array_equal(labels, [0, 1] * 20)
@@ -85,10 +87,13 @@ def test_every_generated_event_is_an_event_of_its_class(codes, anchored):
             assert t.min() >= w[0] and t.max() <= w[1]
 
 
-@pytest.mark.parametrize("anchored", [True, False])
-def test_density_amplitudes_and_energy_are_those_of_the_class(codes, anchored):
+@pytest.mark.parametrize("source", SOURCES)
+def test_density_amplitudes_and_energy_are_those_of_the_class(codes, source):
     H, y = codes
-    sampler = BlockSampler(anchored=anchored, random_state=0).fit(H, y)
+    # Matched joins follow dense stretches with dense ones: here, where every
+    # series' events cluster by chance, 5 to 16 % more pairs over three seeds.
+    low, high = (0.9, 1.1) if source != "matched" else (0.9, 1.2)
+    sampler = BlockSampler(source=source, random_state=0).fit(H, y)
     for c in (0, 1):
         generated, _ = sampler.sample(600, y=c)
         real = H[y == c]
@@ -98,18 +103,18 @@ def test_density_amplitudes_and_energy_are_those_of_the_class(codes, anchored):
                 / len(generated)
                 / (np.count_nonzero(real[:, part]) / len(real))
             )
-            assert 0.9 < ratio < 1.1
+            assert low < ratio < high
         energy = (generated**2).sum() / len(generated) / ((real**2).sum() / len(real))
-        assert 0.85 < energy < 1.15
+        assert low - 0.05 < energy < high + 0.05
 
 
-@pytest.mark.parametrize("anchored", [True, False])
-def test_blocks_keep_events_that_belong_together(codes, anchored):
+@pytest.mark.parametrize("source", SOURCES)
+def test_blocks_keep_events_that_belong_together(codes, source):
     H, y = codes
     # In the training codes every primitive 1 has its primitive 2 three
     # steps later, with the same amplitude.
     for B, least in ((40, 0.85), (4, 0.2)):
-        sampler = BlockSampler(block_length=B, anchored=anchored, random_state=1)
+        sampler = BlockSampler(block_length=B, source=source, random_state=1)
         sampler.fit(H, y)
         generated, _ = sampler.sample(300, y=0)
         first = np.nonzero(generated[:, 1, :-3])
@@ -119,10 +124,10 @@ def test_blocks_keep_events_that_belong_together(codes, anchored):
         assert kept.mean() < 1.0 if B == 4 else True
 
 
-@pytest.mark.parametrize("anchored", [True, False])
-def test_generated_series_mix_several_training_series(codes, anchored):
+@pytest.mark.parametrize("source", SOURCES)
+def test_generated_series_mix_several_training_series(codes, source):
     H, y = codes
-    sampler = BlockSampler(anchored=anchored, random_state=0).fit(H, y)
+    sampler = BlockSampler(source=source, random_state=0).fit(H, y)
     generated, _ = sampler.sample(200, y=0)
     real = H[y == 0]
     # The amplitude of primitive 1 names the training series it came from.
@@ -212,7 +217,7 @@ def test_anchored_blocks_keep_every_event_at_its_time():
     both = [g for g in generated if g[0].any() and g[1].any()]
     assert np.mean([g[0].max() == g[1].max() for g in both]) < 0.3
     # Unanchored blocks move the events over the whole window.
-    free = BlockSampler(block_length=6, anchored=False, random_state=0).fit(H, y)
+    free = BlockSampler(block_length=6, source="random", random_state=0).fit(H, y)
     free, _ = free.sample(200)
     assert np.nonzero(free[:, 0])[1].max() > 30
 
@@ -237,3 +242,23 @@ def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):
         # Blocks keep the class's events; only their overlaps at the joins
         # are new.
         assert 0.75 < ratio < 1.25, (c, ratio)
+
+
+def test_matched_joins_keep_the_rhythm_that_random_starts_break():
+    # One primitive every 10 steps from a random phase: blocks of 4 steps on
+    # average from random starts break the period at almost every join;
+    # matched joins continue it.
+    rng = np.random.RandomState(0)
+    H = np.zeros((30, 1, 100))
+    for n in range(30):
+        H[n, 0, rng.randint(10) :: 10] = rng.uniform(0.5, 2.0)
+    y = np.zeros(30, dtype=int)
+
+    def on_period(source):
+        sampler = BlockSampler(block_length=4, source=source, random_state=0)
+        generated, _ = sampler.fit(H, y).sample(100)
+        gaps = np.concatenate([np.diff(np.flatnonzero(g[0])) for g in generated])
+        return np.mean(gaps == 10)
+
+    assert on_period("matched") > 0.9
+    assert on_period("random") < 0.5

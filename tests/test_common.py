@@ -1,11 +1,11 @@
 """scikit-learn compliance of every estimator of the three layers (one pytest item
-per check), the samplers as every registered generator builds them, and the
-residual's noise model."""
+per check), the samplers as every registered generator builds them (and the
+block sampler with its other sources), and the residual's noise model."""
 
 import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
 
-from shiftnmf import ActivityAligner, ResidualNoise, ShiftSemiNMF
+from shiftnmf import ActivityAligner, BlockSampler, ResidualNoise, ShiftSemiNMF
 from shiftnmf.generation._registry import GENERATORS
 
 # The checks fit primitives that some of their tiny inputs do not use.
@@ -21,6 +21,9 @@ pytestmark = pytest.mark.filterwarnings(
         ShiftSemiNMF(n_components=2, atom_length=2, max_iter=20, random_state=0),
         ActivityAligner(grid_size=(3, 3), max_warp_iter=5, max_iter=3),
         *(entry.build(0)[1] for entry in GENERATORS.values()),
+        # The block sampler's other sources, which the registry does not build.
+        BlockSampler(source="random", random_state=0),
+        BlockSampler(source="matched", random_state=0),
         ResidualNoise(random_state=0),
     ]
 )

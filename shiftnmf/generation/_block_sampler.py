@@ -6,7 +6,7 @@ import numpy as np
 from sklearn.base import BaseEstimator
 from sklearn.utils.validation import check_is_fitted
 
-from .._sklearn_compat import Interval, _fit_context
+from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _blocks
 from ._class_sampling import ClassSamplerMixin, requested_classes
 from ._writing_modes import place_events
@@ -24,17 +24,28 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     consecutive steps, each of a length :math:`\ell \sim
     \operatorname{Geometric}(1 / B)` (mean :math:`B`, the last block cut at
     the window's end) and each copied from a training series of the class
-    drawn uniformly:
+    drawn:
 
-    * by default from the steps that the block fills, so that every event
-      keeps its time. What happens at a given time of a recording then
-      belongs to the class, as in recordings locked to a protocol (each one
-      started at the same moment of a task); for recordings of a movement
-      that looks alike at every time it costs nothing but variety;
-    * with ``anchored=False`` from a start drawn uniformly over the window,
-      wrapping round it: the *stationary bootstrap* of Politis and Romano
-      (1994), applied to the codes, for recordings that start at any moment
-      of the activity.
+    * by default (``source="anchored"``) a random one, from the steps that the
+      block fills, so that every event keeps its time. What happens at a
+      given time of a recording then belongs to the class, as in recordings
+      locked to a protocol (each one started at the same moment of a task);
+      for recordings of a movement that looks alike at every time it costs
+      nothing but variety;
+    * with ``source="random"`` a random one, from a start drawn uniformly
+      over the window, wrapping round it: the *stationary bootstrap* of
+      Politis and Romano (1994), applied to the codes, for recordings that
+      start at any moment of the activity;
+    * with ``source="matched"`` (after a first block anchored) a random
+      one other than the previous block's, from the start whose codes over
+      the ``context_length`` steps before it (and back to the new series'
+      latest event) best match those of the new series before the join
+      (cosine of the codes smoothed forward over 2 steps), as motion graphs
+      join clips where the poses agree (Kovar, Gleicher and Pighin, 2002).
+      For rhythmic recordings cut at random phases, whose cycles the other
+      two break at every join; joins follow dense stretches with dense
+      ones, so where events cluster the series may hold somewhat more of
+      them than the training series (up to 14 % in the tests).
 
     Within a block the events keep their primitives, amplitudes and
     relative times, so that primitives that fire together to shape one
@@ -47,9 +58,6 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     The model is for activities without a shape in time. Discrete movements
     such as letters would have their strokes shuffled (or, anchored, mixed
     from letters written at other speeds): use :class:`WritingModeSampler`.
-    Rhythmic recordings cut at random phases would have their cycles broken
-    at the joins (on a gait recording cut into windows, the stride is lost;
-    see the User Guide): use :class:`RhythmSampler`.
 
     Parameters
     ----------
@@ -57,9 +65,11 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         Mean block length :math:`B`, in steps. Longer blocks keep more of a
         training series' structure over time, and so copy longer stretches of
         it. None is an eighth of each class's event window (at least 1 step).
-    anchored : bool, default=True
-        Copy every block from the steps it fills, keeping every event at its
-        time; False copies it from a random start.
+    source : {"anchored", "random", "matched"}, default="anchored"
+        Where every block is copied from (see above).
+    context_length : int or None, default=None
+        Steps compared before every join with ``source="matched"``; None is
+        the mean block length (rounded, at least 1 step).
     random_state : int, RandomState instance or None, default=None
         Seed of the draws when :meth:`sample` is not given one. With an int,
         repeated calls return the same samples.
@@ -123,13 +133,21 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
 
     _parameter_constraints: dict = {
         "block_length": [Interval(Integral, 1, None, closed="left"), None],
-        "anchored": ["boolean"],
+        "source": [StrOptions({"anchored", "random", "matched"})],
+        "context_length": [Interval(Integral, 1, None, closed="left"), None],
         "random_state": ["random_state"],
     }
 
-    def __init__(self, block_length=None, anchored=True, random_state=None):
+    def __init__(
+        self,
+        block_length=None,
+        source="anchored",
+        context_length=None,
+        random_state=None,
+    ):
         self.block_length = block_length
-        self.anchored = anchored
+        self.source = source
+        self.context_length = context_length
         self.random_state = random_state
 
     @_fit_context(prefer_skip_nested_validation=True)
@@ -199,11 +217,24 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
             self.event_time_,
             self.event_amplitude_,
         )
+        classes = {}  # the matched joins' dense codes of every class drawn
         sample, component, time, amplitude = [], [], [], []
         for n, c in enumerate(class_index):
             window = tuple(self.window_[c])
-            plan = _blocks.block_plan(rng, window, self.block_length_[c], self.anchored)
+            length = self.block_length_[c]
+            plan = _blocks.block_plan(rng, window, length, self.source != "random")
             members = self._draw_members(np.full(len(plan[0]), c), rng)
+            if self.source == "matched":
+                if c not in classes:
+                    own = self._members_of(c)
+                    classes[c] = own, _blocks.dense_codes(events, own, self._shape)
+                own, codes = classes[c]
+                first = int(np.flatnonzero(own == members[0])[0])
+                context = self.context_length or max(int(round(length)), 1)
+                chosen, sources = _blocks.matched_sources(
+                    rng, codes, plan, window, context, first
+                )
+                members, plan = own[chosen], (plan[0], plan[1], sources)
             k, t, a = _blocks.copy_blocks(events, members, plan, window)
             sample.append(np.full(len(k), n))
             component.append(k)

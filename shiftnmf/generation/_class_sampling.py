@@ -58,6 +58,11 @@ class ClassSamplerMixin:
             self.random_state if random_state is None else random_state
         )
 
+    def _members_of(self, c):
+        """Every training sample of class index ``c``, in order."""
+        stop = int(np.cumsum(self._class_sizes)[c])
+        return self._by_class[stop - self._class_sizes[c] : stop]
+
     def _draw_members(self, class_index, rng):
         """One training sample, drawn uniformly, of each requested class."""
         sizes = self._class_sizes[class_index]
