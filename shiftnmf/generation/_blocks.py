@@ -162,7 +162,8 @@ def matched_sources(rng, codes, plan, window, context, first):
     stretches lie within the class's window. The series is drawn first, and
     only the start matched, because choosing the series by the match too
     favours the series that match many contexts: on codes of independent
-    events, a fifth more events than the training series have. The context
+    events, 6 % more events than the training series have (1 % with the
+    series drawn). The context
     reaches back to the new series' latest event where that lies further.
     Where the new series has no event yet, or no start fits, the block
     continues the previous block's source, or failing that copies it at the
