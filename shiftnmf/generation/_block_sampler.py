@@ -228,11 +228,11 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
                 if c not in classes:
                     own = self._members_of(c)
                     classes[c] = own, _blocks.dense_codes(events, own, self._shape)
-                own, codes = classes[c]
+                own, class_codes = classes[c]
                 first = int(np.flatnonzero(own == members[0])[0])
                 context = self.context_length or max(int(round(length)), 1)
                 chosen, sources = _blocks.matched_sources(
-                    rng, codes, plan, window, context, first
+                    rng, class_codes, plan, window, context, first
                 )
                 members, plan = own[chosen], (plan[0], plan[1], sources)
             k, t, a = _blocks.copy_blocks(events, members, plan, window)
