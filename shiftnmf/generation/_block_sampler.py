@@ -106,13 +106,16 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     Fit it on unaligned codes: ``make_generator("blocks")`` puts an
     :class:`ActivityAligner` that keeps every warp the identity before it.
     A generated series copies blocks of :math:`B` steps on average: measure
-    how near it lies to the training series (the User Guide does, for both
-    kinds of block) before using it where copies matter.
+    how near it lies to the training series (the User Guide does, for every
+    source) before using it where copies matter.
 
     References
     ----------
     D. N. Politis and J. P. Romano, "The stationary bootstrap", Journal of the
     American Statistical Association 89(428), 1303-1313, 1994.
+
+    L. Kovar, M. Gleicher and F. Pighin, "Motion graphs", ACM Transactions on
+    Graphics 21(3), 473-482, 2002 (SIGGRAPH).
 
     Examples
     --------
