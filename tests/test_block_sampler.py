@@ -4,7 +4,13 @@ checked against what the stationary bootstrap must keep and must not copy."""
 import numpy as np
 import pytest
 
-from shiftnmf import BlockSampler, ShiftSemiNMF, generate, make_generator
+from shiftnmf import (
+    BlockSampler,
+    ResidualNoise,
+    ShiftSemiNMF,
+    generate,
+    make_generator,
+)
 from shiftnmf.datasets import make_rhythmic_motion
 from shiftnmf.generation import _blocks
 
@@ -223,6 +229,7 @@ def test_anchored_blocks_keep_every_event_at_its_time():
 
 
 def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):
+    # The real data set, in CI; see tests/conftest.py.
     from shiftnmf.datasets import load_basic_motions
 
     X, y = load_basic_motions(basic_motions_dir, subset="train", return_X_y=True)
@@ -234,6 +241,7 @@ def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):
     H = nmf.transform(X)
     assert np.count_nonzero(H) / len(H) > 50  # dense: tens of events per series
     rebuilt = nmf.inverse_transform(H)
+    noise = ResidualNoise(random_state=0).fit(X - rebuilt, y)
     sampler = BlockSampler(random_state=0).fit(H, y)
     for c in np.unique(y):
         codes, _ = sampler.sample(200, y=c)
@@ -242,6 +250,12 @@ def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):
         # Blocks keep the class's events; only their overlaps at the joins
         # are new.
         assert 0.75 < ratio < 1.25, (c, ratio)
+        # With what the codes leave out added back, every class's energy is
+        # within 20 % of the real class's (issue 25's target; measured
+        # 0.85-0.95, where the codes alone give Standing 0.34).
+        noisy = generated + noise.sample(200, y=c)[0]
+        real = np.mean(noisy**2) / np.mean(X[y == c] ** 2)
+        assert 0.8 < real < 1.2, (c, real)
 
 
 def test_matched_joins_keep_the_rhythm_that_random_starts_break():
