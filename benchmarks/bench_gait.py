@@ -18,7 +18,8 @@ for training, the other half for testing. The lower layer is the choice of
 4, 8, 16; L 32, half a stride; its default alpha fractions; competition 0 or
 0.07). Then every generator of the table is fitted on the same primitives and
 draws 100 windows (the rows ``blocks``, ``free`` and ``matched``: the block
-generator with ``source`` "anchored", "random" and "matched"). Printed:
+sampler with ``source`` "anchored", "random" and "matched", the last as
+``make_generator("blocks-matched")`` builds it). Printed:
 
 * the helper's choice, the held-out relative error of the test windows and
   their events per window;
@@ -69,7 +70,7 @@ COMPARED = (
     ("rhythm", "rhythm", {}),
     ("blocks", "blocks", {}),
     ("free", "blocks", {"source": "random"}),
-    ("matched", "blocks", {"source": "matched"}),
+    ("matched", "blocks-matched", {}),
 )
 
 

@@ -6,8 +6,8 @@ writing-mode sampler after the default aligner), ``make_generator("rhythm")``
 (:class:`shiftnmf.RhythmSampler` after an aligner that keeps every warp the
 identity) and ``make_generator("blocks")`` (:class:`shiftnmf.BlockSampler`
 after the same aligner; the rows ``blocks 5`` and ``blocks 25`` with blocks of
-5 and 25 steps on average, ``free`` with ``source="random"``, ``matched`` with
-``source="matched"``), on:
+5 and 25 steps on average, ``free`` with ``source="random"``; ``matched``:
+``make_generator("blocks-matched")``), on:
 
 * :func:`shiftnmf.datasets.make_rhythmic_motion` with 40 series per class,
   half for training, half for testing (as ``bench_motion.py``), at two seeds;
@@ -94,7 +94,7 @@ COMPARED = (
     ("blocks 5", "blocks", {"block_length": 5}),
     ("blocks 25", "blocks", {"block_length": 25}),
     ("free", "blocks", {"source": "random"}),
-    ("matched", "blocks", {"source": "matched"}),
+    ("matched", "blocks-matched", {}),
 )
 #: Generated series judged per real training series of a class.
 N_JUDGED = 5

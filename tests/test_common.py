@@ -1,6 +1,6 @@
 """scikit-learn compliance of every estimator of the three layers (one pytest item
 per check), the samplers as every registered generator builds them (and the
-block sampler with its other sources), and the residual's noise model."""
+block sampler with its random source), and the residual's noise model."""
 
 import pytest
 from sklearn.utils.estimator_checks import parametrize_with_checks
@@ -21,9 +21,8 @@ pytestmark = pytest.mark.filterwarnings(
         ShiftSemiNMF(n_components=2, atom_length=2, max_iter=20, random_state=0),
         ActivityAligner(grid_size=(3, 3), max_warp_iter=5, max_iter=3),
         *(entry.build(0)[1] for entry in GENERATORS.values()),
-        # The block sampler's other sources, which the registry does not build.
+        # The block sampler's source that no registered generator uses.
         BlockSampler(source="random", random_state=0),
-        BlockSampler(source="matched", random_state=0),
         ResidualNoise(random_state=0),
     ]
 )

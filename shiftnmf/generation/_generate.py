@@ -67,7 +67,7 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
     Parameters
     ----------
     generator : {"modes", "modes-left-out", "paper", "neighborhoods", \
-            "rhythm", "blocks"}, default="modes"
+            "rhythm", "blocks", "blocks-matched"}, default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
         default. ``"modes-left-out"``: the same with the sampler's spreads
@@ -87,7 +87,10 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         random phase (and generates the other classes as ``"modes"`` does, on
         unaligned codes). ``"blocks"``: for ongoing activities (standing,
         running), the same identity aligner and a :class:`BlockSampler`,
-        which splices blocks of the training codes of a class.
+        which splices blocks of the training codes of a class at the steps
+        they fill; ``"blocks-matched"``: the same with every block joined
+        where the codes before it match (``source="matched"``), for rhythmic
+        recordings cut at random phases, such as gait.
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
         ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for

@@ -96,6 +96,13 @@ def _blocks(random_state):
     )
 
 
+def _blocks_matched(random_state):
+    return (
+        ActivityAligner(**IDENTITY_ALIGNER),
+        BlockSampler(source="matched", random_state=random_state),
+    )
+
+
 def _neighborhoods(random_state):
     return ActivityAligner(), IntegrateFireSampler(random_state=random_state)
 
@@ -133,6 +140,12 @@ GENERATORS = {
         BlockSampler,
         _blocks,
         "ongoing activities as mosaics of blocks of the training codes",
+    ),
+    "blocks-matched": Generator(
+        BlockSampler,
+        _blocks_matched,
+        "the same, each block joined where the codes before it match (rhythmic "
+        "recordings cut at random phases, such as gait)",
     ),
 }
 
