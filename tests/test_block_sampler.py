@@ -177,10 +177,21 @@ def test_bad_input_raises_clear_errors(codes):
     bad[0, 0, 0] = np.nan
     with pytest.raises(ValueError, match="NaN"):
         BlockSampler().fit(bad, y)
+    bad[0, 0, 0] = np.inf
+    with pytest.raises(ValueError, match="infinity"):
+        BlockSampler().fit(bad, y)
+    with pytest.raises(ValueError, match="dim"):
+        BlockSampler().fit(H[..., None], y)
+    with pytest.raises(ValueError, match="inconsistent|samples"):
+        BlockSampler().fit(H, y[:-1])
     with pytest.raises(ValueError, match="no events"):
         BlockSampler().fit(np.where((y == 1)[:, None, None], H, 0.0), y)
     with pytest.raises(ValueError, match="block_length"):
         BlockSampler(block_length=0).fit(H, y)
+    with pytest.raises(ValueError, match="source"):
+        BlockSampler(source="nearest").fit(H, y)
+    with pytest.raises(ValueError, match="context_length"):
+        BlockSampler(context_length=0).fit(H, y)
     sampler = BlockSampler().fit(H, y)
     with pytest.raises(ValueError, match="7"):
         sampler.sample(3, y=7)
@@ -276,3 +287,13 @@ def test_matched_joins_keep_the_rhythm_that_random_starts_break():
 
     assert on_period("matched") > 0.9
     assert on_period("random") < 0.5
+
+
+@pytest.mark.parametrize("source", SOURCES)
+def test_series_shorter_than_the_smoothing_are_sampled(source):
+    # Matched joins smooth over 7 steps; a 5-step series must still work.
+    H = np.zeros((6, 2, 5))
+    H[np.arange(6), np.arange(6) % 2, np.arange(6) % 5] = 1.0
+    sampler = BlockSampler(block_length=1, source=source, random_state=0)
+    generated, _ = sampler.fit(H, [0] * 6).sample(20)
+    assert generated.shape == (20, 2, 5) and generated.any()

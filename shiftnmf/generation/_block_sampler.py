@@ -220,7 +220,7 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
             self.event_time_,
             self.event_amplitude_,
         )
-        classes = {}  # the matched joins' dense codes of every class drawn
+        classes = {}  # the matched joins' codes of every class drawn
         sample, component, time, amplitude = [], [], [], []
         for n, c in enumerate(class_index):
             window = tuple(self.window_[c])
@@ -230,12 +230,12 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
             if self.source == "matched":
                 if c not in classes:
                     own = self._members_of(c)
-                    classes[c] = own, _blocks.dense_codes(events, own, self._shape)
-                own, class_codes = classes[c]
+                    classes[c] = own, _blocks.class_codes(events, own, self._shape)
+                own, table = classes[c]
                 first = int(np.flatnonzero(own == members[0])[0])
                 context = self.context_length or max(int(round(length)), 1)
                 chosen, sources = _blocks.matched_sources(
-                    rng, class_codes, plan, window, context, first
+                    rng, table, plan, window, context, first
                 )
                 members, plan = own[chosen], (plan[0], plan[1], sources)
             k, t, a = _blocks.copy_blocks(events, members, plan, window)

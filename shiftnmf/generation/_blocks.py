@@ -16,6 +16,8 @@ The training events are kept as :func:`series_events` returns them; times
 are steps.
 """
 
+from typing import NamedTuple
+
 import numpy as np
 from scipy.signal import correlate
 
@@ -26,6 +28,8 @@ from scipy.signal import correlate
 # ending at the join, cannot have; a symmetric kernel chose sources followed
 # by silence, and the new series came out with a third fewer events.
 MATCH_SMOOTHING = 2.0
+# The steps an event's smoothing reaches forward.
+_REACH = int(np.ceil(3 * MATCH_SMOOTHING))
 # Matched joins draw among the sources whose cosine is within this of the
 # best: sparse codes tie often, and always taking the first of the ties
 # would copy the same stretch again and again. It is small because a window
@@ -131,26 +135,41 @@ def copy_blocks(events, members, plan, window):
 
 def _forward_smoothed(codes):
     """``codes`` smoothed along time by a half-Gaussian that looks back only."""
-    taps = np.arange(int(np.ceil(3 * MATCH_SMOOTHING)) + 1)
+    taps = np.arange(_REACH + 1)
     weights = np.exp(-0.5 * (taps / MATCH_SMOOTHING) ** 2)
     smoothed = np.zeros(codes.shape)
     T = codes.shape[-1]
-    for lag, weight in zip(taps, weights, strict=True):
+    for lag, weight in zip(taps[taps < T], weights[taps < T], strict=True):
         smoothed[..., lag:] += weight * codes[..., : T - lag]
     return smoothed
 
 
-def dense_codes(events, members, shape):
-    """The codes ``(len(members), K, T)`` of the given training series."""
+class ClassCodes(NamedTuple):
+    """A class's training codes as matched joins compare them."""
+
+    codes: np.ndarray  # (n_series, K, T)
+    smoothed: np.ndarray  # the codes smoothed forward
+    # (n_series, T + 1) running sums of the smoothed energy over time, for the
+    # norm of any window.
+    energy: np.ndarray
+
+
+def class_codes(events, members, shape):
+    """The :class:`ClassCodes` of the given training series."""
     indptr, component, time, amplitude = events
     codes = np.zeros((len(members),) + tuple(shape))
     for i, member in enumerate(members):
         own = slice(indptr[member], indptr[member + 1])
         codes[i, component[own], time[own]] = amplitude[own]
-    return codes
+    smoothed = _forward_smoothed(codes)
+    energy = np.concatenate(
+        [np.zeros((len(codes), 1)), np.cumsum((smoothed**2).sum(axis=1), axis=1)],
+        axis=1,
+    )
+    return ClassCodes(codes, smoothed, energy)
 
 
-def matched_sources(rng, codes, plan, window, context, first):
+def matched_sources(rng, table, plan, window, context, first):
     """Which series, and from which step, every block of a new series copies.
 
     The first block copies series ``first`` at the steps it fills. Every
@@ -172,8 +191,8 @@ def matched_sources(rng, codes, plan, window, context, first):
     Parameters
     ----------
     rng : RandomState instance
-    codes : ndarray of shape (n_series, n_components, n_timesteps)
-        The class's training codes (see :func:`dense_codes`).
+    table : ClassCodes
+        The class's training codes (see :func:`class_codes`).
     plan : tuple of ndarray
         The ``starts`` and ``lengths`` of :func:`block_plan` (anchored).
     window : tuple of int
@@ -186,16 +205,10 @@ def matched_sources(rng, codes, plan, window, context, first):
     Returns
     -------
     members, sources : ndarray of int of shape (n_blocks,)
-        Each block's series (an index into ``codes``) and source start.
+        Each block's series (an index into ``table.codes``) and source start.
     """
     low, high = window
-    smoothed = _forward_smoothed(codes)
-    # Running sums of every series' smoothed energy, for the norm of any of
-    # its windows.
-    energy = np.concatenate(
-        [np.zeros((len(codes), 1)), np.cumsum((smoothed**2).sum(axis=1), axis=1)],
-        axis=1,
-    )
+    codes, smoothed, energy = table
     new = np.zeros(codes.shape[1:])
     members, sources = [], []
     follow = None  # the step after the previous block's source
@@ -212,7 +225,9 @@ def matched_sources(rng, codes, plan, window, context, first):
             # Window starts w = s - span with both stretches in the window.
             w_low, w_high = low, high - length + 1 - span
             if last_event is not None and span > 0 and w_high >= w_low:
-                before = _forward_smoothed(new)[:, start - span : start]
+                # Only the context, and the events whose smoothing reaches it.
+                lead = max(start - span - _REACH, 0)
+                before = _forward_smoothed(new[:, lead:start])[:, start - span - lead :]
                 others = np.flatnonzero(np.arange(len(codes)) != members[-1])
                 member = int(rng.choice(others)) if others.size else member
                 series = smoothed[member, :, w_low : w_high + span]
