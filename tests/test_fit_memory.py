@@ -9,7 +9,7 @@ import pytest
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
-from shiftnmf.primitives import _restarts, _solver
+from shiftnmf.primitives import _restarts, _solver, _tiles
 from shiftnmf.primitives._convolution import (
     codes_major,
     dense_codes,
@@ -180,3 +180,77 @@ def test_every_row_of_a_tiled_fit_starts_at_zero_codes():
     )  # fmt: skip
     expected = 0.5 * sum(np.sum(x**2) for x in samples)
     assert run.objective[0] == pytest.approx(expected, rel=1e-12)
+
+
+def test_dense_rows_are_dropped_from_the_codes_before(long_rows):
+    _, rows, _, _ = long_rows
+    tiles = rows.tiles
+    rng = np.random.default_rng(0)
+    n_rows, T = rows.V.shape[0], rows.V.shape[2]
+    # Rows 0 and 3 hold codes at half their cores' entries, the others a few.
+    H = np.zeros((n_rows, K, T))
+    density = np.full(n_rows, 0.01)
+    density[[0, 3]] = 0.5
+    core = rng.random((n_rows, K, tiles.core)) < density[:, None, None]
+    H[:, :, : tiles.core] = core * rng.random(core.shape)
+    events = find_events(codes_major(H))
+    kept, dense = _tiles.dense_rows_dropped(events, K, tiles, fraction=0.2)
+    assert np.flatnonzero(dense).tolist() == [0, 3]
+    H_kept = dense_codes(kept, K, T)
+    np.testing.assert_array_equal(H_kept[dense], 0)
+    np.testing.assert_array_equal(H_kept[~dense], H[~dense])
+    # Without dense rows the events are handed back as they are.
+    sparse = find_events(codes_major(np.where(dense[:, None, None], 0, H)))
+    same, none = _tiles.dense_rows_dropped(sparse, K, tiles, fraction=0.2)
+    assert same is sparse and not none.any()
+
+
+def test_dropped_codes_before_are_let_go(long_rows, monkeypatch):
+    X, _, _, dense = long_rows
+    model = ShiftSemiNMF(n_components=K, atom_length=L, max_iter=4, random_state=0)
+    found = _tiles.dense_rows_dropped
+
+    def peak(fraction):
+        monkeypatch.setattr(
+            _solver, "dense_rows_dropped",
+            lambda events, n_components, tiles: found(
+                events, n_components, tiles, fraction
+            ),
+        )  # fmt: skip
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return traced_peak(lambda: model.fit(X))[1], model.objective_.copy()
+
+    # Every row dropped (no momentum at all), against none.
+    dropped, F_dropped = peak(0.0)
+    kept, F_kept = peak(np.inf)
+    # The codes of the first iterations are events at 13-20 % of the cores'
+    # entries, 16 bytes each: the set no longer held is some fifth of a dense
+    # float64 array of the codes (a leftover reference would keep it all).
+    assert kept - dropped > dense / 8, (kept, dropped, dense)
+    assert np.all(np.diff(F_dropped) <= 0) and np.all(np.diff(F_kept) <= 0)
+    assert not np.array_equal(F_dropped, F_kept)
+
+
+def test_events_in_their_own_maps_give_the_same_fit(monkeypatch):
+    X = make_motion_primitives(
+        n_samples=1, n_timesteps=6000, atom_length=L, n_events=200, noise=0.01,
+        random_state=0,
+    ).data  # fmt: skip
+
+    def fit():
+        model = ShiftSemiNMF(n_components=4, atom_length=L, max_iter=20, random_state=0)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            return model.fit(X)
+
+    heap = fit()
+    # Every array of events mapped, however small.
+    monkeypatch.setattr(_solver, "_MAPPED_BYTES", 0)
+    mapped = fit()
+    np.testing.assert_array_equal(mapped.objective_, heap.objective_)
+    np.testing.assert_array_equal(mapped.components_, heap.components_)
+    array = _solver._mapped(1000, np.int32)
+    assert array.dtype == np.int32 and array.shape == (1000,)
+    assert array.flags.writeable and array.flags.c_contiguous
+    assert _solver._mapped(0, np.float64).shape == (0,)

@@ -183,6 +183,8 @@ def test_a_tiled_code_step_keeps_its_state_exact(layout):
     state = _solver.evaluate(V, codes_major(H_now), W, terms, tiles)
     n_rows = V.shape[0]
     momentum, step = np.full(n_rows, 2.0), np.full(n_rows, 0.05)
+    # Taken first: the step brings the state's residual up to date in place.
+    before = _solver._objective(state, tiles)
     new, _, _ = _solver.tiled_codes_step(
         V, state, previous, momentum, W, step, terms, last_start, tiles
     )
@@ -190,7 +192,6 @@ def test_a_tiled_code_step_keeps_its_state_exact(layout):
     fresh = _solver.evaluate(V, codes, W, terms, tiles)
     np.testing.assert_allclose(new.E, fresh.E, atol=1e-12)
     assert new.pen.sum() == pytest.approx(fresh.pen.sum(), rel=1e-12)
-    before = _solver._objective(state, tiles)
     assert _solver._objective(new, tiles) < before
 
 

@@ -29,6 +29,7 @@ entries that can be non-zero afterwards, so it costs in proportion to the
 events.
 """
 
+import mmap
 from dataclasses import dataclass, replace
 from typing import NamedTuple
 
@@ -65,6 +66,7 @@ from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_value
 from ._penalties import L1, Competition, combine, values
 from ._threads import for_each, shares
 from ._tiles import (
+    dense_rows_dropped,
     field_term,
     fold,
     pass_data,
@@ -73,6 +75,10 @@ from ._tiles import (
     squared_error,
 )
 
+# Arrays of events from this many bytes (8 MB) on get their own map (see
+# _mapped). From 1 MB on, the faults of fresh maps cost fits of letters 3 %
+# per iteration, and the hour's fit held no less.
+_MAPPED_BYTES = 1 << 23
 # Codes that start at zero give the primitives' first step no curvature to be
 # sized by. It then backtracks from this many times the bound at the first
 # codes, as it did from the tiny curvature of the method's noise codes: from
@@ -281,16 +287,44 @@ def _concatenated_fields(parts):
     """The ``k``, ``t`` and ``value`` arrays of ``parts``, each concatenated.
 
     ``parts`` (a list of tuples that start with those three) is emptied, and
-    each field's parts are let go once copied: where the codes are dense, as
-    in the first iterations, the events held twice are then one field's.
+    each part of a field is let go as soon as it is copied: where the codes
+    are dense, as in the first iterations, the events held twice are then
+    one part's of one field.
     """
     columns = [[part[i] for part in parts] for i in range(3)]
     parts.clear()
     joined = []
     for column in columns:
-        joined.append(np.concatenate(column))
-        column.clear()
+        out = _mapped(sum(a.size for a in column), column[0].dtype)
+        at = 0
+        for j in range(len(column)):
+            size = column[j].size
+            out[at : at + size] = column[j]
+            column[j] = None
+            at += size
+        joined.append(out)
     return joined
+
+
+def _mapped(size, dtype):
+    """An uninitialised 1-D array, in its own anonymous memory map if large.
+
+    The codes' events are the largest arrays of a fit, made once per step and
+    let go a step or two later. From the heap, glibc kept much of their
+    memory after they went (it raises its threshold for mapping an
+    allocation to the size of the last large one freed, and returns the heap
+    only from its top), so a long fit's resident memory ran 50 to 70 MB an
+    hour of data above what it held. A private map goes back to the system
+    with its array; it is faulted in at once, since every entry is written
+    next.
+    """
+    dtype = np.dtype(dtype)
+    nbytes = size * dtype.itemsize
+    # No map is empty; Windows has no private anonymous maps.
+    if nbytes < max(_MAPPED_BYTES, 1) or not hasattr(mmap, "MAP_PRIVATE"):
+        return np.empty(size, dtype)
+    flags = mmap.MAP_PRIVATE | getattr(mmap, "MAP_POPULATE", 0)  # Linux only
+    return np.frombuffer(mmap.mmap(-1, nbytes, flags=flags), dtype)
 
 
 def momentum_codes_step(
@@ -348,15 +382,10 @@ def momentum_codes_step(
     rows = blocks(N, block_rows(W.shape[1], terms.atom_length, T, V.itemsize))
     found = [None] * len(rows)
 
-    def step_rows(index):
+    def step_rows(index, room):
         block = rows[index]
         b = block.stop - block.start
-        events = NewEvents(  # room for every code of the block
-            np.empty(b * K * T, np.int32),
-            np.empty(b * K * T, np.int32),
-            np.empty(b * K * T, dtype),
-            np.empty(b, np.int64),
-        )
+        events = NewEvents(*(a[: b * K * T] for a in room), np.empty(b, np.int64))
         code_step(
             V, current, past, (block.start, block.stop), beta, (W, W_cols),
             penalty, data_term, constraints, step, search, result, events,
@@ -368,8 +397,14 @@ def momentum_codes_step(
         )  # fmt: skip
 
     def step_share(part):
+        # Room for every code of a block, reused by the share's blocks: a new
+        # one for each block left the heap fragmented, which held on to
+        # memory after the step.
+        size = max(rows[i].stop - rows[i].start for i in range(*part)) * K * T
+        room = (np.empty(size, np.int32), np.empty(size, np.int32))
+        room += (np.empty(size, dtype),)
         for index in range(*part):
-            step_rows(index)
+            step_rows(index, room)
 
     # One contiguous share of blocks per thread: a task per block cost more
     # in handing out than the threads gained.
@@ -388,12 +423,13 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
     with their codes as a ``field``; the shared halos of the residual are
     brought up to date after each pass (:mod:`shiftnmf.primitives._tiles`).
     ``previous.E`` is not used: the previous codes' residual is recomputed
-    against each pass's data.
+    against each pass's data. So ``state.E`` is brought up to date in place
+    and becomes the new state's: the codes before it need none.
 
     Returns the new state, momentum and step sizes.
     """
     K = state.n_components
-    E = state.E.copy()
+    E = state.E
     momentum, step = momentum.copy(), step.copy()
     pen, own = state.pen.copy(), state.own.copy()
     stepped = []  # the new events of each pass
@@ -410,7 +446,14 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
         )  # fmt: skip
         data = pass_data(V[rows], now.E, now.events, W, inner.start)
         before = slice_events(previous.events, rows)
-        E_before = residual(data, before, W, terms.n_jobs)
+        # Rows that restart their momentum do not read the codes before (the
+        # step's extrapolation weighs them by 0), so where all restart, as
+        # in the first iterations, their residual is not computed.
+        E_before = (
+            now.E
+            if np.all(momentum[rows] == 1.0)
+            else residual(data, before, W, terms.n_jobs)
+        )
         new, momentum[rows], step[rows], _, _ = momentum_codes_step(
             data, now, State(before, K, E_before, None, None), momentum[rows], W,
             step[rows], terms, last_start=last_start[rows], field=parts.field,
@@ -610,13 +653,13 @@ def fit(
     # Threads share the blocks of samples (see _threads); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
     with threadpool_limits(1, user_api="blas"):
-        Hk = None if H is None else codes_major(_cut_codes(H, last_start))
+        # Handed over in a list that _fit empties, so that no frame holds the
+        # first state (and its residual) once the fit has stepped past it.
+        first = [_initial_state(V, W, H, terms, last_start, tiles)]
         del H  # the state holds the codes' events; the dense arrays can go
-        state = evaluate(V, Hk, W, terms, tiles)
-        del Hk
         W, events, objective, n_iter, n_reseeded = _fit(
-            V, W, state, terms, max_iter, tol, last_start, reseed_interval, callback,
-            tiles,
+            V, W, first, terms, max_iter, tol, last_start, reseed_interval,
+            callback, tiles,
         )  # fmt: skip
     codes = (
         dense_codes(events, W.shape[0], V.shape[2]) if dense else ordered_events(events)
@@ -639,6 +682,12 @@ def _kernel_arrays(V, *others):
     return (V, *others)
 
 
+def _initial_state(V, W, H, terms, last_start, tiles):
+    """The :class:`State` of the codes ``H`` (None: all zero) cut at ``last_start``."""
+    Hk = None if H is None else codes_major(_cut_codes(H, last_start))
+    return evaluate(V, Hk, W, terms, tiles)
+
+
 def _cut_codes(H, last_start):
     """``H`` ``(N, K, T)`` with the codes after each sample's ``last_start`` zeroed."""
     if last_start is None:
@@ -647,9 +696,9 @@ def _cut_codes(H, last_start):
 
 
 def _fit(
-    V, W, state, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
+    V, W, first, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
 ):  # fmt: skip
-    previous = state
+    previous = state = first.pop()
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
     # None while the codes are all zero (their primitives' gradient is too).
@@ -668,13 +717,18 @@ def _fit(
             )
         previous, state = state, new
         del new  # its residual goes once the primitives move
+        if tiles is not None:
+            # The tiled step recomputes the previous codes' residual pass by
+            # pass.
+            kept, dense = dense_rows_dropped(previous.events, W.shape[0], tiles)
+            previous = replace(previous, events=kept, E=None)
+            momentum[dense] = 1.0
+            del kept
         if mu is None:
             mu = _first_primitive_step(state, V.shape[2], terms, _FROM_ZERO_REACH)
         W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
             previous.E = residual(V, previous.events, W, terms.n_jobs)
-        else:
-            previous.E = None  # the tiled step recomputes it pass by pass
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = dead_primitives(state.events, W.shape[0])
             if dead.any():

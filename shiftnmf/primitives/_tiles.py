@@ -39,6 +39,9 @@ from ._penalties import value_from_parts
 _LONG = 8
 # Core of the tiles, in reaches, where no short sample sets the rows' length.
 _CORE = 4
+# A row whose codes are non-zero at more than this fraction of its core's
+# entries takes its next code step without momentum (see dense_rows_dropped).
+DENSE = 0.2
 
 
 @dataclass(frozen=True)
@@ -237,6 +240,27 @@ def _pass_data(E, k, t, value, start, W, first_tile, data):
                     row[first + lag] += v * primitive[lag]
                 for lag in range(tail, L):
                     row[first + lag] += v * primitive[lag]
+
+
+def dense_rows_dropped(events, n_components, tiles, fraction=DENSE):
+    """``events`` without the rows whose codes are dense, and those rows.
+
+    The previous codes serve only the momentum, so a row that restarts its
+    momentum needs none. In the first iterations the codes from random
+    primitives are a faint haze at a quarter or more of the entries: a row
+    that holds more than ``fraction`` of its core's entries restarts, so
+    that the fit does not hold three dense sets of codes at once (the
+    codes before, now and after a step), whose events set its peak memory.
+    """
+    counts = np.diff(events.start)
+    dense = counts > fraction * n_components * tiles.core
+    if not dense.any():
+        return events, dense
+    keep = np.repeat(~dense, counts)
+    start = np.zeros_like(events.start)
+    np.cumsum(np.where(dense, 0, counts), out=start[1:])
+    kept = type(events)(events.k[keep], events.t[keep], events.value[keep], start)
+    return kept, dense
 
 
 def squared_error(E, tiles):
