@@ -116,3 +116,22 @@ def test_dense_codes_invert_find_events():
     np.testing.assert_array_equal(
         dense_codes(find_events(Hk), 3, 17), samples_major(Hk)
     )
+
+
+def test_the_primitives_gradient_does_not_depend_on_threads():
+    rng = np.random.default_rng(3)
+    # Enough events for the threads to share the parts of the samples.
+    H = rng.random((300, 5, 120)) * (rng.random((300, 5, 120)) < 0.5)
+    E = rng.standard_normal((300, 2, 120))
+    events = find_events(codes_major(H))
+    assert events.k.size > 2**16
+    one = correlate_codes(events, E, 5, 9, n_jobs=1)
+    for n_jobs in (2, 3, -1):
+        np.testing.assert_array_equal(correlate_codes(events, E, 5, 9, n_jobs), one)
+    # The sum over the parts is the gradient: sum_n,t H[n,k,t] E[n,d,t+l].
+    expected = np.zeros_like(one)
+    for lag in range(9):
+        expected[:, :, lag] = np.einsum(
+            "nkt,ndt->kd", H[:, :, : 120 - lag], E[:, :, lag:]
+        )
+    np.testing.assert_allclose(one, expected, rtol=1e-10)

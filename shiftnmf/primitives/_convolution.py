@@ -169,9 +169,18 @@ def convolve(events, W, n_samples, n_timesteps):
     return residual(np.zeros(shape, dtype=events.value.dtype), events, W)
 
 
-# Events above which the residual's samples are shared among threads: below,
-# starting the work on a second thread costs about what it saves.
-_EVENTS_FOR_THREADS = 2**16
+# Work (entries of the residual plus multiply-adds of the events) above which
+# the residual and the primitives' gradient are shared among threads: below,
+# handing a share to a second thread (some 50 microseconds) costs about what
+# it saves (400 letters and their 4400 events: 0.096 ms on one thread, 0.106
+# ms on two; 1422 letters: 0.32 ms and 0.23 ms).
+_WORK_FOR_THREADS = 2**19
+
+
+def _threads_for(events, E, atom_length, n_jobs):
+    """``n_jobs``, or 1 where the work on ``events`` and ``E`` is too small."""
+    work = E.size + events.k.size * E.shape[1] * atom_length
+    return n_jobs if work > _WORK_FOR_THREADS else 1
 
 
 def residual(V, events, W, n_jobs=None):
@@ -190,7 +199,7 @@ def residual(V, events, W, n_jobs=None):
             V[first:stop], E[first:stop],
         )  # fmt: skip
 
-    parts = shares(V.shape[0], n_jobs if events.k.size > _EVENTS_FOR_THREADS else 1)
+    parts = shares(V.shape[0], _threads_for(events, V, W.shape[2], n_jobs))
     for_each(spread_share, parts, len(parts))
     return E
 
@@ -247,16 +256,47 @@ def _gather(k, t, value, start, E, G):
                     g[lag] += v * e[lag]
 
 
-def correlate_codes(events, E, n_components, atom_length):
+# The primitives' gradient is summed in this many parts of the samples, of
+# about as many events each, whatever the number of threads: the threads
+# share the parts, and the parts' sums are added in their order, so the
+# result does not depend on n_jobs.
+_GATHER_PARTS = 8
+
+
+def correlate_codes(events, E, n_components, atom_length, n_jobs=None):
     """``G[k, d, l] = sum_n sum_t H[k, n, t] E[n, d, t + l]`` of shape ``(K, D, L)``.
 
     The gradient of ``1/2 ||E||^2`` with respect to the primitives when
     ``E = R - V``; the codes ``H`` are given by their :class:`Events`.
+    ``n_jobs`` threads share its parts (the result is the same).
     """
     shape = (n_components, E.shape[1], atom_length)
-    G = np.zeros(shape, dtype=np.result_type(events.value, E))
-    _gather(events.k, events.t, events.value, events.start, E, G)
-    return G
+    dtype = np.result_type(events.value, E)
+    N = E.shape[0]
+    cuts = np.searchsorted(
+        events.start, events.start[-1] * np.arange(1, _GATHER_PARTS) / _GATHER_PARTS
+    )
+    bounds = np.unique(np.concatenate([[0], np.clip(cuts, 0, N), [N]]))
+    parts = list(zip(bounds[:-1], bounds[1:], strict=True))
+    G = np.zeros((len(parts), *shape), dtype=dtype)
+
+    def gather_part(index):
+        first, stop = parts[index]
+        _gather(
+            events.k, events.t, events.value, events.start[first : stop + 1],
+            E[first:stop], G[index],
+        )  # fmt: skip
+
+    def gather_share(share):
+        for index in range(*share):
+            gather_part(index)
+
+    work = shares(len(parts), _threads_for(events, E, atom_length, n_jobs))
+    for_each(gather_share, work, len(work))
+    total = G[0]
+    for part in G[1:]:
+        total += part
+    return total
 
 
 def reconstruct(H, W):

@@ -250,7 +250,9 @@ def primitives_gradient(state, terms, V=None):
     E = state.E
     if terms.pen_space:
         E = effective_residual(E, terms.data_term(state.E if V is None else V))
-    return correlate_codes(state.events, E, state.n_components, terms.atom_length)
+    return correlate_codes(
+        state.events, E, state.n_components, terms.atom_length, terms.n_jobs
+    )
 
 
 def tangent(G, W_hat):

@@ -40,8 +40,14 @@ def for_each(function, items, n_threads):
         for item in items:
             function(item)
         return
-    for _ in _pool(n_threads).map(function, items):
-        pass
+    # The calling thread takes the first item itself rather than wait idle:
+    # one hand-over fewer, which late steps, a fraction of a millisecond
+    # each, feel.
+    pool = _pool(n_threads)
+    pending = [pool.submit(function, item) for item in items[1:]]
+    function(items[0])
+    for future in pending:
+        future.result()
 
 
 def shares(n_samples, n_jobs):
