@@ -248,9 +248,10 @@ def dense_rows_dropped(events, n_components, tiles, fraction=DENSE):
     The previous codes serve only the momentum, so a row that restarts its
     momentum needs none. In the first iterations the codes from random
     primitives are a faint haze at a quarter or more of the entries: a row
-    that holds more than ``fraction`` of its core's entries restarts, so
-    that the fit does not hold three dense sets of codes at once (the
-    codes before, now and after a step), whose events set its peak memory.
+    that holds more than ``fraction`` of ``K * core`` entries (the short
+    samples' rows of a mixed fit too) restarts, so that the fit does not
+    hold three dense sets of codes at once (the codes before, now and after
+    a step), whose events set its peak memory.
     """
     counts = np.diff(events.start)
     dense = counts > fraction * n_components * tiles.core
