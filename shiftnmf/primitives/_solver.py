@@ -721,7 +721,7 @@ def _fit(
         del new  # its residual goes once the primitives move
         if tiles is not None:
             # The tiled step recomputes the previous codes' residual pass by
-            # pass.
+            # pass, and dense rows step on without their previous codes.
             kept, dense = dense_rows_dropped(previous.events, W.shape[0], tiles)
             previous = replace(previous, events=kept, E=None)
             momentum[dense] = 1.0

@@ -35,7 +35,8 @@ def _pool(n_threads):
 
 
 def for_each(function, items, n_threads):
-    """``function(item)`` for every item, on ``n_threads`` threads."""
+    """``function(item)`` for every item of the list ``items``, on
+    ``n_threads`` threads (the calling one among them)."""
     if n_threads <= 1 or len(items) <= 1:
         for item in items:
             function(item)
