@@ -4,11 +4,10 @@ from numbers import Integral
 
 import numpy as np
 from sklearn.base import BaseEstimator
-from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _blocks
-from ._class_sampling import ClassSamplerMixin, requested_classes
+from ._class_sampling import ClassSamplerMixin
 from ._writing_modes import place_events
 
 
@@ -211,9 +210,7 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         labels : ndarray of shape (n_samples,)
             Class of each sample.
         """
-        check_is_fitted(self)
-        rng = self._sampling_rng(random_state)
-        class_index = requested_classes(self, n_samples, y, rng)
+        rng, class_index = self._sampling_request(n_samples, y, random_state)
         events = (
             self.series_indptr_,
             self.event_component_,

@@ -10,6 +10,7 @@ from numbers import Integral
 
 import numpy as np
 from sklearn.utils import check_random_state
+from sklearn.utils.validation import check_is_fitted
 
 from .._class_statistics import encode_labels
 from .._validation import validate_activations
@@ -57,6 +58,13 @@ class ClassSamplerMixin:
         return check_random_state(
             self.random_state if random_state is None else random_state
         )
+
+    def _sampling_request(self, n_samples, y, random_state):
+        """The generator of a ``sample`` call and the class index of every
+        sample it is to draw (see :func:`requested_classes`)."""
+        check_is_fitted(self)
+        rng = self._sampling_rng(random_state)
+        return rng, requested_classes(self, n_samples, y, rng)
 
     def _members_of(self, c):
         """Every training sample of class index ``c``, in order."""

@@ -6,12 +6,11 @@ import numpy as np
 from scipy import sparse
 from sklearn.base import BaseEstimator
 from sklearn.utils import Bunch
-from sklearn.utils.validation import check_is_fitted
 
 from .._class_statistics import class_event_statistics
 from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _integrate_fire
-from ._class_sampling import ClassSamplerMixin, requested_classes
+from ._class_sampling import ClassSamplerMixin
 
 
 class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
@@ -257,9 +256,7 @@ class IntegrateFireSampler(ClassSamplerMixin, BaseEstimator):
             whose neighborhood drove each sample (None when
             ``n_neighbors=None``).
         """
-        check_is_fitted(self)
-        rng = self._sampling_rng(random_state)
-        class_index = requested_classes(self, n_samples, y, rng)
+        rng, class_index = self._sampling_request(n_samples, y, random_state)
         if self.n_neighbors is None:
             anchors = None
             drive = self.intensity_[class_index]

@@ -7,11 +7,10 @@ import numpy as np
 from scipy import sparse
 from sklearn.base import BaseEstimator
 from sklearn.utils import check_random_state
-from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _joint_events, _writing_modes
-from ._class_sampling import ClassSamplerMixin, requested_classes
+from ._class_sampling import ClassSamplerMixin
 
 
 class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
@@ -350,9 +349,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         labels : ndarray of shape (n_samples,)
             Class of each sample.
         """
-        check_is_fitted(self)
-        rng = self._sampling_rng(random_state)
-        class_index = requested_classes(self, n_samples, y, rng)
+        rng, class_index = self._sampling_request(n_samples, y, random_state)
         members = self._draw_members(class_index, rng)
         # The entries (slots and centers) of every drawn member, in CSR order.
         start = self.patterns_.indptr[members]

@@ -4,11 +4,10 @@ from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator
-from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import Interval, _fit_context
 from . import _cycles
-from ._class_sampling import ClassSamplerMixin, requested_classes
+from ._class_sampling import ClassSamplerMixin
 from ._mode_sampler import WritingModeSampler
 from ._writing_modes import place_events
 
@@ -299,9 +298,7 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         labels : ndarray of shape (n_samples,)
             Class of each sample.
         """
-        check_is_fitted(self)
-        rng = self._sampling_rng(random_state)
-        class_index = requested_classes(self, n_samples, y, rng)
+        rng, class_index = self._sampling_request(n_samples, y, random_state)
         codes = np.zeros((n_samples,) + self._shape, dtype=self._dtype)
         periodic = self.periodic_[class_index]
         if not periodic.all():
