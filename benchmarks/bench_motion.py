@@ -60,10 +60,12 @@ the archive with series of equal length (such as GunPoint).
 Run from the repository root::
 
     python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
-        [--generator NAME]
+        [--generator NAME] [--debias-end-weight W]
 
 ``--generator`` names the generator of :func:`shiftnmf.make_generator` that
 the table is printed for (default ``modes``; ``rhythm`` for rhythmic data).
+``--debias-end-weight`` sets ``ShiftSemiNMF(debias_end_weight=...)`` in the
+helper's search and in both fits (default: the estimator's, 0).
 
 Everything is seeded (``--seed``, default 0); about 15 s on 2 cores for the
 synthetic set.
@@ -292,6 +294,13 @@ def main():
         "of the UEA/UCR archive (repeatable)",
     )
     parser.add_argument(
+        "--debias-end-weight",
+        type=float,
+        default=ShiftSemiNMF().debias_end_weight,
+        help="ShiftSemiNMF's debias_end_weight in every fit (default: "
+        "%(default)s, its default)",
+    )
+    parser.add_argument(
         "--generator",
         choices=list(GENERATORS),
         default=DEFAULT_GENERATOR,
@@ -330,11 +339,12 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
     # The judge and TRTR: trained on the real training series, all of them
     # (as many per class as are generated).
     judge = real_classifier().fit(X_train, y_train)
+    refit = {"debias_end_weight": args.debias_end_weight}
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*primitives have no activations")
         search = select_penalties(
             X_train,
-            estimator=ShiftSemiNMF(atom_length=16),
+            estimator=ShiftSemiNMF(atom_length=16, **refit),
             n_components_list=n_components_list,
             alpha_fractions=[0.02, 0.05, 0.1, 0.2],
             competition_list=[0.0, 0.07],
@@ -353,8 +363,10 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             f"{chosen['mean_error']:.3g}"
         )
         configs = {
-            "defaults": ShiftSemiNMF(n_components=8, atom_length=16, random_state=seed),
-            "helper": ShiftSemiNMF(random_state=seed, **best),
+            "defaults": ShiftSemiNMF(
+                n_components=8, atom_length=16, random_state=seed, **refit
+            ),
+            "helper": ShiftSemiNMF(random_state=seed, **best, **refit),
         }
         rows = {
             name + suffix: row

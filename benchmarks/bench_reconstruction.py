@@ -114,6 +114,9 @@ CONFIGS = {
     # set_params(end_weight=...) before transform.
     "encode end 0.03": dict(encode=dict(end_weight=0.03)),
     "encode end 0.1": dict(encode=dict(end_weight=0.1)),
+    # The end-point term in the debiasing refit alone (debias_end_weight).
+    "refit end 0.03": dict(encode=dict(debias_end_weight=0.03)),
+    "refit end 0.1": dict(encode=dict(debias_end_weight=0.1)),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables

@@ -1,5 +1,8 @@
 """Long samples encoded in overlapping windows."""
 
+import pickle
+from dataclasses import replace
+
 import numpy as np
 import pytest
 
@@ -51,11 +54,13 @@ def long_sample():
 
 
 def in_one_piece(model):
-    """``encode(X, last_start)`` in one piece, with ``model``'s primitives and terms."""
+    """``encode(X, last_start)`` in one piece, with ``model``'s primitives and terms
+    as windows have them (their refit without the end point's term)."""
 
     def encode(X, last_start):
+        terms = replace(model._terms(X), debias_end_weight=0.0)
         return encode_in_one_piece(
-            X, model.components_, model._terms(X), last_start,
+            X, model.components_, terms, last_start,
             max_iter=model.transform_max_iter, tol=model.transform_tol, debias=True,
         )  # fmt: skip
 
@@ -87,6 +92,12 @@ def test_long_sample_encodes_as_well_as_in_one_piece(long_sample):
     )  # fmt: skip
     shift = relative_energy(model.inverse_transform(other) - R, X)
     assert shift < 1e-4 * error, (shift, error)
+
+
+def test_long_sample_windows_are_refitted_without_the_end_point(long_sample):
+    model, X = long_sample
+    weighted = pickle.loads(pickle.dumps(model)).set_params(debias_end_weight=0.1)
+    np.testing.assert_array_equal(weighted.transform(X), model.transform(X))
 
 
 def test_long_sample_codes_do_not_depend_on_the_batch(long_sample):

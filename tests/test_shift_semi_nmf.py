@@ -332,7 +332,40 @@ def test_end_point_term_transform_codes_samples_independently(
     )
 
 
-@pytest.mark.parametrize("params", [{"end_weight": -0.1}, {"path_weight": -1.0}])
+def test_debias_end_weight_sizes_the_events_found_for_the_end_point(planted, fitted):
+    # The added weight changes the refit alone: the events stay those the
+    # encoding found, their amplitudes solve the refit's least squares with
+    # the end point's D rows (zero gradient on every event, checked here from
+    # the residual itself), and the pen's end comes closer as the weight grows
+    # while the velocity error grows a little.
+    model = clone_with(fitted[0])
+    V = planted.data
+    W = model.components_
+    found = model.set_params(debias=False).transform(V) > 0
+    model.set_params(debias=True)
+    ends, errors = [], []
+    for weight in (0.0, 0.03, 1.0):
+        H = model.set_params(debias_end_weight=weight).transform(V)
+        assert np.all(found[H > 0])
+        E = model.inverse_transform(H) - V
+        end = E.sum(axis=2)
+        n, k, t = np.nonzero(H)
+        L = W.shape[2]
+        windows = np.stack([E[i, :, s : s + L] for i, s in zip(n, t, strict=True)])
+        gradient = np.einsum("edl,edl->e", W[k], windows) + weight * np.einsum(
+            "ed,ed->e", W[k].sum(axis=2), end[n]
+        )
+        np.testing.assert_allclose(gradient, 0, atol=1e-8)
+        ends.append(np.median(np.linalg.norm(end, axis=1)))
+        errors.append(float(np.sum(E**2)))
+    assert ends[0] > ends[1] > ends[2]
+    assert errors[0] < errors[1] < errors[2] < 1.5 * errors[0]
+
+
+@pytest.mark.parametrize(
+    "params",
+    [{"end_weight": -0.1}, {"path_weight": -1.0}, {"debias_end_weight": -0.1}],
+)
 def test_bad_pen_weights_raise_value_error(planted, params):
     with pytest.raises(ValueError):
         ShiftSemiNMF(**{"atom_length": 16, **params}).fit(planted.data[:5])

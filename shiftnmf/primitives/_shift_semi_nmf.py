@@ -154,6 +154,20 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         included. It applies to :meth:`transform` (and so
         :meth:`fit_transform` and :meth:`score`), not to the learning of the
         primitives.
+    debias_end_weight : float, default=0.0
+        Weight added to ``end_weight`` in the debiasing refit alone. The
+        encoding finds the events; the refit then sizes them so that the
+        pen also ends where the movement does (the sum of the velocities over
+        the sample), for a slightly larger velocity error. The events stay
+        those the encoding found and the refit is still solved exactly, so it
+        costs neither events nor time. Meant for velocities whose running sum
+        is a position (a pen, a hand, an end effector): on handwriting 0.03
+        brings the pen's end three times closer; on other signals, such as
+        accelerations, the sum is not a place to reach and the term only
+        distorts the amplitudes (see the User Guide). Like ``end_weight`` it
+        is scale-free. Samples long enough to be encoded in windows (see
+        :ref:`scaling`) are refitted without it: a window's sum is not the
+        sample's end point. Unused when ``debias=False``.
     reseed : bool, default=True
         Re-seed a primitive that has lost all its activations from the window
         of largest residual: every 10 iterations in :meth:`fit`, and in every
@@ -259,6 +273,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
         "transform_tol": [Interval(Real, 0, None, closed="left")],
         "debias": ["boolean"],
+        "debias_end_weight": [Interval(Real, 0, None, closed="left")],
         "reseed": ["boolean"],
         "fit_transform_codes": [StrOptions({"encode", "fit"})],
         # joblib's convention: 0 threads means nothing, -1 all cores.
@@ -289,6 +304,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         transform_max_iter=1000,
         transform_tol=1e-7,
         debias=True,
+        debias_end_weight=0.0,
         reseed=True,
         fit_transform_codes="encode",
         n_jobs=None,
@@ -310,6 +326,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.transform_max_iter = transform_max_iter
         self.transform_tol = transform_tol
         self.debias = debias
+        self.debias_end_weight = debias_end_weight
         self.reseed = reseed
         self.fit_transform_codes = fit_transform_codes
         self.n_jobs = n_jobs
@@ -352,6 +369,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             n_jobs=1 if self.n_jobs is None else self.n_jobs,
             path_weight=self.path_weight,
             end_weight=self.end_weight,
+            debias_end_weight=self.debias_end_weight,
         )
 
     def _validate(self, X, *, reset):

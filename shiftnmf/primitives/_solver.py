@@ -104,11 +104,13 @@ class Terms:
     # Weights of the pen path's and the end point's residual in the data term.
     path_weight: float = 0.0
     end_weight: float = 0.0
+    # Added to end_weight in the debiasing refit only (see debiased()).
+    debias_end_weight: float = 0.0
 
     @classmethod
     def build(
         cls, n_timesteps, atom_length, alpha, competition, width, n_jobs,
-        path_weight=0.0, end_weight=0.0,
+        path_weight=0.0, end_weight=0.0, debias_end_weight=0.0,
     ):  # fmt: skip
         """The terms of the model: L1 of weight ``alpha`` and the competition
         of weight ``competition`` and kernel ``width``."""
@@ -119,6 +121,7 @@ class Terms:
             n_jobs=n_jobs,
             path_weight=float(path_weight),
             end_weight=float(end_weight),
+            debias_end_weight=float(debias_end_weight),
         )
 
     def weights(self, field=None):
@@ -131,9 +134,15 @@ class Terms:
         return max((penalty.reach for penalty in self.penalties), default=0)
 
     def debiased(self):
-        """The terms with the penalties that debiasing drops left out."""
+        """The terms debiasing refits under: the penalties it drops left out,
+        and ``debias_end_weight`` added to the end point's weight."""
         kept = (penalty.debiased() for penalty in self.penalties)
-        return replace(self, penalties=tuple(p for p in kept if p is not None))
+        return replace(
+            self,
+            penalties=tuple(p for p in kept if p is not None),
+            end_weight=self.end_weight + self.debias_end_weight,
+            debias_end_weight=0.0,
+        )
 
     @property
     def pen_space(self):
@@ -857,8 +866,9 @@ def debias(V, W, H, terms, *, max_iter, tol):
 
     The events (non-zero entries) are kept and the penalties dropped (all
     that :meth:`Terms.debiased` leaves out), which undoes the shrinkage of the
-    amplitudes by the L1 and competition terms. Starting from ``H`` the
-    squared error can only go down.
+    amplitudes by the L1 and competition terms; the end point's weight is
+    ``end_weight + debias_end_weight``. Starting from ``H`` the refit's data
+    term can only go down.
 
     With no penalty left and no pen-path term, each sample's refit is a
     least-squares problem in its few events (the end-point term adds ``D``
