@@ -1,4 +1,5 @@
-"""``shiftnmf fit``: alpha as the weight or relative to the data; the kernel width."""
+"""``shiftnmf fit``: alpha as the weight or relative to the data; the kernel width;
+the end point's weight in the refit."""
 
 import joblib
 import numpy as np
@@ -82,3 +83,19 @@ def test_competition_width_bad_values_are_refused(tmp_path, X, capsys, width):
     with pytest.raises(SystemExit):
         main(["fit", str(data), *FAST, "--competition-width", width])
     assert "--competition-width" in capsys.readouterr().err
+
+
+def test_debias_end_weight_default_and_given(tmp_path, X):
+    assert fit(tmp_path, X, "plain").debias_end_weight == 0.0
+    pen = fit(tmp_path, X, "pen", "--debias-end-weight", "0.03")
+    assert pen.debias_end_weight == 0.03
+
+
+@pytest.mark.parametrize("weight", ["-0.1", "nan", "inf", "heavy"])
+def test_debias_end_weight_bad_values_are_refused(tmp_path, X, capsys, weight):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    with pytest.raises(SystemExit) as info:
+        main(["fit", str(data), *FAST, "--debias-end-weight", weight, "--out", "m"])
+    assert info.value.code == 2
+    assert "--debias-end-weight" in capsys.readouterr().err

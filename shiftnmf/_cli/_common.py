@@ -54,6 +54,17 @@ def _competition_width(text):
     return value
 
 
+def _weight(text):
+    """A finite weight >= 0."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0 <= value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
+    return value
+
+
 def check_output(path, suffixes, option):
     """Fail before any work when ``path`` cannot be written as one of ``suffixes``."""
     path = Path(path)
@@ -121,6 +132,7 @@ def model_from_args(args, n_components, progress):
         competition_width=args.competition_width,
         max_iter=args.max_iter,
         tol=args.tol,
+        debias_end_weight=args.debias_end_weight,
         random_state=args.random_state,
         # One progress line every 10 iterations keeps a terminal readable.
         verbose=10 if progress else 0,
@@ -196,6 +208,16 @@ def model_arguments(parser, *, with_k):
         help=(
             "width of the competition kernel in steps, or 'method' for the "
             "method's 2 * atom length (default: %(default)s)"
+        ),
+    )
+    parser.add_argument(
+        "--debias-end-weight",
+        type=_weight,
+        default=defaults["debias_end_weight"],
+        metavar="WEIGHT",
+        help=(
+            "weight of the pen's end point in the refit of the amplitudes, for "
+            "velocities of a pen or hand, e.g. 0.03 (default: %(default)s)"
         ),
     )
     max_iter_argument(parser)
