@@ -18,6 +18,7 @@ letter is described by a handful of events: which primitive, when, how strongly.
 # fitted models (:func:`~shiftnmf.persistence.fit_or_load`: named by a hash
 # of their parameters and data), so that the examples that share a
 # model fit it once; unset, every example fits its own.
+import copy
 import os
 
 import matplotlib.pyplot as plt
@@ -86,4 +87,19 @@ plot_letter(model, codes, "paper")
 # more closely.
 default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
 plot_letter(default[0], default[0].transform(letter[None]), "default")
+plt.show()
+
+# %%
+# Pen velocities: the end point in the refit
+# ------------------------------------------
+# The debiasing refit sizes the events to the velocities alone, so small
+# errors add up along the letter and the pen can end a little away from the
+# real end. ``debias_end_weight`` also weighs the end point in that refit: the
+# events stay those found above, only their amplitudes change. On all test
+# letters 0.03 brings the median end-point error from 0.18 to 0.06 of the
+# letter's size at the same recognition (see the user guide); it is off by
+# default because for signals that are not velocities of a position, such as
+# accelerations, their sum is no place to reach.
+pen = copy.deepcopy(default[0]).set_params(debias_end_weight=0.03)
+plot_letter(pen, pen.transform(letter[None]), "default, debias_end_weight=0.03")
 plt.show()
