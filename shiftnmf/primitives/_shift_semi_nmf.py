@@ -161,10 +161,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         the sample), for a slightly larger velocity error. The events stay
         those the encoding found and the refit is still solved exactly, so it
         costs neither events nor time. Meant for velocities whose running sum
-        is a position (a pen, a hand, an end effector): on handwriting 0.03
-        brings the pen's end three times closer; on other signals, such as
-        accelerations, the sum is not a place to reach and the term only
-        distorts the amplitudes (see the User Guide). Like ``end_weight`` it
+        is a position (a pen, a hand, an end effector), for which 0.03 is a
+        good start; on other signals, such as accelerations, the sum is not a
+        place to reach and the term only distorts the amplitudes (both
+        measured in the User Guide). Like ``end_weight`` it
         is scale-free. Samples long enough to be encoded in windows (see
         :ref:`scaling`) are refitted without it: a window's sum is not the
         sample's end point. Unused when ``debias=False``.
