@@ -364,7 +364,13 @@ def test_debias_end_weight_sizes_the_events_found_for_the_end_point(planted, fit
 
 @pytest.mark.parametrize(
     "params",
-    [{"end_weight": -0.1}, {"path_weight": -1.0}, {"debias_end_weight": -0.1}],
+    [
+        {"end_weight": -0.1},
+        {"path_weight": -1.0},
+        {"debias_end_weight": -0.1},
+        {"debias_end_weight": np.nan},
+        {"debias_end_weight": np.inf},
+    ],
 )
 def test_bad_pen_weights_raise_value_error(planted, params):
     with pytest.raises(ValueError):
