@@ -154,19 +154,26 @@ def test_debias_is_non_negative_least_squares_on_the_support():
     assert after < before
 
 
-@pytest.mark.parametrize("end_weight", [0.0, 0.5])
+@pytest.mark.parametrize(
+    "path_weight, end_weight", [(0.0, 0.0), (0.0, 0.5), (1e-3, 0.0), (1e-3, 0.5)]
+)
 @pytest.mark.parametrize("dtype", [np.float64, np.float32])
 def test_exact_debias_meets_the_projected_gradient_refit(
-    monkeypatch, dtype, end_weight
+    monkeypatch, dtype, path_weight, end_weight
 ):
     # The exact refit and the projected-gradient one (taken by samples with
     # more events than _EXACT_EVENTS) solve the same convex problem, with or
-    # without the end-point term: the exact one ends no higher, both satisfy
-    # its optimality conditions, and events that hit the end of the series
-    # (truncated primitives) are refitted as they are.
+    # without the pen-space terms (the steps take their gradient from the
+    # compiled running sums, the exact refit from rows of least squares): the
+    # exact one ends no higher, both satisfy its optimality conditions, and
+    # events that hit the end of the series (truncated primitives) are
+    # refitted as they are.
     d = make_motion_primitives(n_samples=6, noise=0.05, random_state=4)
     V, W = d.data.astype(dtype), d.components.astype(dtype)
-    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None, 0.0, end_weight)
+    V[2, :, 80:] = 0  # a shorter sample: the path is summed over its own steps
+    terms = _solver.Terms.build(
+        100, 16, 0.3, 0.2, 32, None, path_weight, end_weight
+    )
     H, _ = _solver.encode(V, W, terms, max_iter=500, tol=1e-9)
     H[0, 1, 95] = 0.5  # a primitive cut by the end of the series
     exact = _solver.debias(V, W, H, terms, max_iter=5000, tol=1e-14)
@@ -179,7 +186,9 @@ def test_exact_debias_meets_the_projected_gradient_refit(
         return _solver.evaluate(V, codes_major(codes), W, plain).rec
 
     assert np.all(error(exact) <= error(stepped) * (1 + 1e-6))
-    tolerance = 1e-3 if dtype == np.float32 else 1e-6
+    # In float32 the steps stop early where the path term's curvature (up to
+    # path_weight * T^2) makes the problem ill-conditioned.
+    tolerance = (3e-3 if path_weight else 1e-3) if dtype == np.float32 else 1e-6
     np.testing.assert_allclose(exact, stepped, atol=tolerance)
     state = _solver.evaluate(V, codes_major(exact), W, plain)
     G = samples_major(codes_gradient(state, W, plain, V))
@@ -457,10 +466,12 @@ def test_pen_term_debias_fits_the_pen_path_on_the_support():
     np.testing.assert_allclose(G[refit > 0], 0, atol=1e-4)
 
 
-def test_encode_with_support_reuses_the_compiled_code_step():
+def test_encode_with_support_reuses_the_compiled_code_step(monkeypatch):
     # A support taken for some samples is not C-ordered; passed as it is, it
     # compiled a second code step (seconds on a cold start) for debiasing
-    # under the pen-path term, which takes the projected-gradient refit.
+    # under the pen-path term by the projected-gradient refit, which samples
+    # with many events take.
+    monkeypatch.setattr(_solver, "_EXACT_EVENTS", 0)
     d = make_motion_primitives(n_samples=6, random_state=3)
     terms = _solver.Terms.build(100, 16, 0.3, 0.1, 32, None, 1e-4, 0.0)
     H, _ = _solver.encode(d.data, d.components, terms, max_iter=50, tol=1e-6)

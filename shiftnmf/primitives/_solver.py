@@ -104,13 +104,16 @@ class Terms:
     # Weights of the pen path's and the end point's residual in the data term.
     path_weight: float = 0.0
     end_weight: float = 0.0
-    # Added to end_weight in the debiasing refit only (see debiased()).
+    # Added to end_weight and path_weight in the debiasing refit only (see
+    # debiased()).
     debias_end_weight: float = 0.0
+    debias_path_weight: float = 0.0
 
     @classmethod
     def build(
         cls, n_timesteps, atom_length, alpha, competition, width, n_jobs,
         path_weight=0.0, end_weight=0.0, debias_end_weight=0.0,
+        debias_path_weight=0.0,
     ):  # fmt: skip
         """The terms of the model: L1 of weight ``alpha`` and the competition
         of weight ``competition`` and kernel ``width``."""
@@ -122,6 +125,7 @@ class Terms:
             path_weight=float(path_weight),
             end_weight=float(end_weight),
             debias_end_weight=float(debias_end_weight),
+            debias_path_weight=float(debias_path_weight),
         )
 
     def weights(self, field=None):
@@ -135,13 +139,16 @@ class Terms:
 
     def debiased(self):
         """The terms debiasing refits under: the penalties it drops left out,
-        and ``debias_end_weight`` added to the end point's weight."""
+        and ``debias_end_weight`` and ``debias_path_weight`` added to the end
+        point's and the pen path's weights."""
         kept = (penalty.debiased() for penalty in self.penalties)
         return replace(
             self,
             penalties=tuple(p for p in kept if p is not None),
             end_weight=self.end_weight + self.debias_end_weight,
+            path_weight=self.path_weight + self.debias_path_weight,
             debias_end_weight=0.0,
+            debias_path_weight=0.0,
         )
 
     @property
@@ -867,26 +874,27 @@ def debias(V, W, H, terms, *, max_iter, tol):
     The events (non-zero entries) are kept and the penalties dropped (all
     that :meth:`Terms.debiased` leaves out), which undoes the shrinkage of the
     amplitudes by the L1 and competition terms; the end point's weight is
-    ``end_weight + debias_end_weight``. Starting from ``H`` the refit's data
+    ``end_weight + debias_end_weight`` and the pen path's ``path_weight +
+    debias_path_weight``. Starting from ``H`` the refit's data
     term can only go down.
 
-    With no penalty left and no pen-path term, each sample's refit is a
-    least-squares problem in its few events (the end-point term adds ``D``
-    rows to it): samples with at most ``_EXACT_EVENTS`` of them are solved
-    exactly (:func:`exact_amplitudes`); the others, and every sample under the
-    pen-path term or a kept penalty, by the projected-gradient steps of
-    :func:`encode` on the support (``max_iter``, ``tol``).
+    With no penalty left, each sample's refit is a least-squares problem in
+    its few events (the pen-space terms add rows to it): samples with at most
+    ``_EXACT_EVENTS`` of them are solved exactly (:func:`exact_amplitudes`);
+    the others, and every sample under a kept penalty, by the
+    projected-gradient steps of :func:`encode` on the support (``max_iter``,
+    ``tol``).
     """
     V, W, H = _kernel_arrays(V, W, H)
     plain = terms.debiased()
-    if plain.penalties or plain.path_weight:
+    if plain.penalties:
         return _refit_on_support(V, W, H, plain, max_iter, tol)
-    end = plain.end_weight
+    weights = dict(end_weight=plain.end_weight, path_weight=plain.path_weight)
     few = np.count_nonzero(H, axis=(1, 2)) <= _EXACT_EVENTS
     if few.all():  # no copies of the codes where every sample is solved exactly
-        return exact_amplitudes(V, W, H, terms.n_jobs, end_weight=end)
+        return exact_amplitudes(V, W, H, terms.n_jobs, **weights)
     refit = np.empty_like(H)
-    refit[few] = exact_amplitudes(V[few], W, H[few], terms.n_jobs, end_weight=end)
+    refit[few] = exact_amplitudes(V[few], W, H[few], terms.n_jobs, **weights)
     refit[~few] = _refit_on_support(V[~few], W, H[~few], plain, max_iter, tol)
     return refit
 
@@ -901,19 +909,19 @@ def _refit_on_support(V, W, H, plain, max_iter, tol):
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]
 
 
-def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0):
+def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
     r"""The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
 
     Each sample's columns are its events' primitives, shifted and truncated to
     the series (eq. 2); Lawson and Hanson's active-set method
     (:func:`scipy.optimize.nnls`) solves the sample exactly, in float64. The
-    end-point term :math:`\tfrac{\beta_e}2 \sum_d (\sum_t (V - R)_{dt})^2`
-    of weight ``end_weight`` is ``D`` more rows of the same problem: each
-    column's sum over time and the data's, times :math:`\sqrt{\beta_e}`.
-    ``n_jobs`` threads share the samples. Returns the refitted codes, of
-    ``V``'s dtype.
+    pen-space terms of :mod:`~shiftnmf.primitives._pen_term` are more rows of
+    the same problem, times the root of their weight: the end-point term
+    (``end_weight``) ``D`` rows, each column's sum over time and the data's;
+    the pen-path term (``path_weight``) ``D * T_n`` rows, the columns' and the
+    data's running sums over the sample's own ``T_n`` steps. ``n_jobs``
+    threads share the samples. Returns the refitted codes, of ``V``'s dtype.
     """
-    root = np.sqrt(end_weight)
     N, D, T = V.shape
     L = W.shape[2]
     refit = np.zeros(H.shape, V.dtype)
@@ -921,6 +929,7 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0):
     channels, lags = np.arange(D)[None, :, None], np.arange(L)[None, None, :]
     samples, ks, ts = np.nonzero(H)  # sample by sample
     bounds = np.searchsorted(samples, np.arange(N + 1))
+    lengths = data_lengths(V) if path_weight else None
 
     def refit_share(part):
         for n in range(*part):
@@ -932,13 +941,19 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0):
             columns[
                 np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags
             ] = W64[k]
-            A = columns[:, :, :T].reshape(k.size, D * T).T
-            b = V[n].reshape(-1).astype(np.float64)
+            columns = columns[:, :, :T]
+            data = V[n].astype(np.float64)
+            rows, targets = [columns.reshape(k.size, D * T).T], [data.reshape(-1)]
             if end_weight:
-                ends = root * columns[:, :, :T].sum(axis=2).T
-                A = np.vstack([A, ends])
-                b = np.concatenate([b, root * V[n].sum(axis=1, dtype=np.float64)])
-            refit[n, k, t] = nnls(A, b)[0]
+                root = np.sqrt(end_weight)
+                rows.append(root * columns.sum(axis=2).T)
+                targets.append(root * data.sum(axis=1))
+            if path_weight:
+                root, steps = np.sqrt(path_weight), lengths[n]
+                paths = np.cumsum(columns[:, :, :steps], axis=2)
+                rows.append(root * paths.reshape(k.size, D * steps).T)
+                targets.append(root * np.cumsum(data[:, :steps], axis=1).reshape(-1))
+            refit[n, k, t] = nnls(np.vstack(rows), np.concatenate(targets))[0]
 
     parts = shares(N, n_jobs)
     for_each(refit_share, parts, len(parts))
