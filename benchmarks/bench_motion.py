@@ -60,11 +60,12 @@ the archive with series of equal length (such as GunPoint).
 Run from the repository root::
 
     python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
-        [--generator NAME] [--debias-end-weight W]
+        [--generator NAME] [--debias-end-weight W] [--debias-path-weight W]
 
 ``--generator`` names the generator of :func:`shiftnmf.make_generator` that
 the table is printed for (default ``modes``; ``rhythm`` for rhythmic data).
-``--debias-end-weight`` sets ``ShiftSemiNMF(debias_end_weight=...)`` in the
+``--debias-end-weight`` and ``--debias-path-weight`` set
+``ShiftSemiNMF(debias_end_weight=..., debias_path_weight=...)`` in the
 helper's search and in both fits (default: the estimator's, 0).
 
 Everything is seeded (``--seed``, default 0); about 15 s on 2 cores for the
@@ -301,6 +302,13 @@ def main():
         "%(default)s, its default)",
     )
     parser.add_argument(
+        "--debias-path-weight",
+        type=float,
+        default=ShiftSemiNMF().debias_path_weight,
+        help="ShiftSemiNMF's debias_path_weight in every fit (default: "
+        "%(default)s, its default)",
+    )
+    parser.add_argument(
         "--generator",
         choices=list(GENERATORS),
         default=DEFAULT_GENERATOR,
@@ -339,7 +347,10 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
     # The judge and TRTR: trained on the real training series, all of them
     # (as many per class as are generated).
     judge = real_classifier().fit(X_train, y_train)
-    refit = {"debias_end_weight": args.debias_end_weight}
+    refit = {
+        "debias_end_weight": args.debias_end_weight,
+        "debias_path_weight": args.debias_path_weight,
+    }
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", ".*primitives have no activations")
         search = select_penalties(

@@ -117,6 +117,13 @@ CONFIGS = {
     # The end-point term in the debiasing refit alone (debias_end_weight).
     "refit end 0.03": dict(encode=dict(debias_end_weight=0.03)),
     "refit end 0.1": dict(encode=dict(debias_end_weight=0.1)),
+    # The pen path in the debiasing refit alone (debias_path_weight), with
+    # and without the end point.
+    "refit path 1e-4": dict(encode=dict(debias_path_weight=1e-4)),
+    "refit path 1e-3": dict(encode=dict(debias_path_weight=1e-3)),
+    "refit path 1e-3, end 0.03": dict(
+        encode=dict(debias_path_weight=1e-3, debias_end_weight=0.03)
+    ),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables

@@ -85,17 +85,23 @@ def test_competition_width_bad_values_are_refused(tmp_path, X, capsys, width):
     assert "--competition-width" in capsys.readouterr().err
 
 
-def test_debias_end_weight_default_and_given(tmp_path, X):
-    assert fit(tmp_path, X, "plain").debias_end_weight == 0.0
-    pen = fit(tmp_path, X, "pen", "--debias-end-weight", "0.03")
+def test_debias_weights_default_and_given(tmp_path, X):
+    plain = fit(tmp_path, X, "plain")
+    assert plain.debias_end_weight == plain.debias_path_weight == 0.0
+    pen = fit(
+        tmp_path, X, "pen", "--debias-end-weight", "0.03",
+        "--debias-path-weight", "0.001",
+    )  # fmt: skip
     assert pen.debias_end_weight == 0.03
+    assert pen.debias_path_weight == 0.001
 
 
+@pytest.mark.parametrize("option", ["--debias-end-weight", "--debias-path-weight"])
 @pytest.mark.parametrize("weight", ["-0.1", "nan", "inf", "heavy"])
-def test_debias_end_weight_bad_values_are_refused(tmp_path, X, capsys, weight):
+def test_debias_weights_bad_values_are_refused(tmp_path, X, capsys, option, weight):
     data = tmp_path / "x.npz"
     np.savez(data, X=X)
     with pytest.raises(SystemExit) as info:
-        main(["fit", str(data), *FAST, "--debias-end-weight", weight, "--out", "m"])
+        main(["fit", str(data), *FAST, option, weight, "--out", "m"])
     assert info.value.code == 2
-    assert "--debias-end-weight" in capsys.readouterr().err
+    assert option in capsys.readouterr().err

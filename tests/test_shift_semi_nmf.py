@@ -362,6 +362,45 @@ def test_debias_end_weight_sizes_the_events_found_for_the_end_point(planted, fit
     assert errors[0] < errors[1] < errors[2] < 1.5 * errors[0]
 
 
+def test_debias_path_weight_sizes_the_events_found_for_the_pen_path(planted, fitted):
+    # The pen path's weight in the refit alone: the events stay those the
+    # encoding found, their amplitudes solve the refit's least squares (zero
+    # gradient on every event, from the residual and its running sum, over
+    # each sample's own steps), and the pen path comes closer as the weight
+    # grows while the velocity error grows a little. One sample is cut
+    # short, so that its path is summed over fewer steps than the array has.
+    model = clone_with(fitted[0])
+    V = planted.data[:40].copy()
+    V[3, :, 70:] = 0
+    lengths = [100] * 40
+    lengths[3] = 70
+    W = model.components_
+    L = W.shape[2]
+    found = model.set_params(debias=False).transform(V) > 0
+    model.set_params(debias=True)
+    paths, errors = [], []
+    for weight in (0.0, 1e-3, 1e-1):
+        H = model.set_params(debias_path_weight=weight).transform(V)
+        assert np.all(found[H > 0])
+        E = model.inverse_transform(H) - V
+        P = np.cumsum(E, axis=2)
+        for i in range(40):
+            P[i, :, lengths[i] :] = 0  # the path is weighed over the sample's steps
+        n, k, t = np.nonzero(H)
+        gradient = []
+        for i, j, s in zip(n, k, t, strict=True):
+            column = np.zeros_like(V[0])
+            column[:, s : s + L] = W[j][:, : V.shape[2] - s]
+            gradient.append(
+                np.sum(column * E[i]) + weight * np.sum(np.cumsum(column, axis=1) * P[i])
+            )
+        np.testing.assert_allclose(gradient, 0, atol=1e-8)
+        paths.append(float(np.sum(P**2)))
+        errors.append(float(np.sum(E**2)))
+    assert paths[0] > paths[1] > paths[2]
+    assert errors[0] < errors[1] < errors[2] < 1.5 * errors[0]
+
+
 @pytest.mark.parametrize(
     "params",
     [
@@ -370,6 +409,9 @@ def test_debias_end_weight_sizes_the_events_found_for_the_end_point(planted, fit
         {"debias_end_weight": -0.1},
         {"debias_end_weight": np.nan},
         {"debias_end_weight": np.inf},
+        {"debias_path_weight": -1e-3},
+        {"debias_path_weight": np.nan},
+        {"debias_path_weight": np.inf},
     ],
 )
 def test_bad_pen_weights_raise_value_error(planted, params):

@@ -133,6 +133,7 @@ def model_from_args(args, n_components, progress):
         max_iter=args.max_iter,
         tol=args.tol,
         debias_end_weight=args.debias_end_weight,
+        debias_path_weight=args.debias_path_weight,
         random_state=args.random_state,
         # One progress line every 10 iterations keeps a terminal readable.
         verbose=10 if progress else 0,
@@ -218,6 +219,16 @@ def model_arguments(parser, *, with_k):
         help=(
             "weight of the pen's end point in the refit of the amplitudes, for "
             "velocities of a pen or hand, e.g. 0.03 (default: %(default)s)"
+        ),
+    )
+    parser.add_argument(
+        "--debias-path-weight",
+        type=_weight,
+        default=defaults["debias_path_weight"],
+        metavar="WEIGHT",
+        help=(
+            "weight of the pen path in the refit of the amplitudes, for "
+            "velocities of a pen or hand, e.g. 0.001 (default: %(default)s)"
         ),
     )
     max_iter_argument(parser)

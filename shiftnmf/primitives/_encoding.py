@@ -67,8 +67,9 @@ def encode(X3, W, terms, *, width, inside, max_iter, tol, debias):
             **options,
         )  # fmt: skip
 
-    # A window's sum is not the sample's end point: its refit leaves it out.
-    in_windows = replace(terms, debias_end_weight=0.0)
+    # A window's sums are not the sample's end point or path: its refit
+    # leaves them out.
+    in_windows = replace(terms, debias_end_weight=0.0, debias_path_weight=0.0)
 
     def encode_windows(windows, last_start):
         return encode_in_one_piece(windows, W, in_windows, last_start, **options)

@@ -168,6 +168,16 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         is scale-free. Samples long enough to be encoded in windows (see
         :ref:`scaling`) are refitted without it: a window's sum is not the
         sample's end point. Unused when ``debias=False``.
+    debias_path_weight : float, default=0.0
+        Weight added to ``path_weight`` in the debiasing refit alone: the
+        events the encoding found are sized so that the whole pen path (the
+        running sum of the velocities) follows the movement's, not only its
+        velocities. As with ``debias_end_weight`` the events stay the same and
+        the refit is solved exactly, at no cost in time; it is meant for
+        velocities whose running sum is a position (1e-3 is a good start for
+        letters), and it weighs the path at every step, so its effect grows
+        with the samples' length. Samples encoded in windows are refitted
+        without it. Unused when ``debias=False``.
     reseed : bool, default=True
         Re-seed a primitive that has lost all its activations from the window
         of largest residual: every 10 iterations in :meth:`fit`, and in every
@@ -274,6 +284,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "transform_tol": [Interval(Real, 0, None, closed="left")],
         "debias": ["boolean"],
         "debias_end_weight": [Interval(Real, 0, None, closed="left")],
+        "debias_path_weight": [Interval(Real, 0, None, closed="left")],
         "reseed": ["boolean"],
         "fit_transform_codes": [StrOptions({"encode", "fit"})],
         # joblib's convention: 0 threads means nothing, -1 all cores.
@@ -305,6 +316,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         transform_tol=1e-7,
         debias=True,
         debias_end_weight=0.0,
+        debias_path_weight=0.0,
         reseed=True,
         fit_transform_codes="encode",
         n_jobs=None,
@@ -327,6 +339,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.transform_tol = transform_tol
         self.debias = debias
         self.debias_end_weight = debias_end_weight
+        self.debias_path_weight = debias_path_weight
         self.reseed = reseed
         self.fit_transform_codes = fit_transform_codes
         self.n_jobs = n_jobs
@@ -370,6 +383,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             path_weight=self.path_weight,
             end_weight=self.end_weight,
             debias_end_weight=self.debias_end_weight,
+            debias_path_weight=self.debias_path_weight,
         )
 
     def _validate(self, X, *, reset):
