@@ -55,10 +55,12 @@ def long_sample():
 
 def in_one_piece(model):
     """``encode(X, last_start)`` in one piece, with ``model``'s primitives and terms
-    as windows have them (their refit without the end point's term)."""
+    as windows have them (their refit without the pen-space terms)."""
 
     def encode(X, last_start):
-        terms = replace(model._terms(X), debias_end_weight=0.0)
+        terms = replace(
+            model._terms(X), debias_end_weight=0.0, debias_path_weight=0.0
+        )
         return encode_in_one_piece(
             X, model.components_, terms, last_start,
             max_iter=model.transform_max_iter, tol=model.transform_tol, debias=True,
@@ -94,9 +96,12 @@ def test_long_sample_encodes_as_well_as_in_one_piece(long_sample):
     assert shift < 1e-4 * error, (shift, error)
 
 
-def test_long_sample_windows_are_refitted_without_the_end_point(long_sample):
+@pytest.mark.parametrize(
+    "weights", [{"debias_end_weight": 0.1}, {"debias_path_weight": 1e-3}]
+)
+def test_long_sample_windows_are_refitted_without_the_pen_terms(long_sample, weights):
     model, X = long_sample
-    weighted = pickle.loads(pickle.dumps(model)).set_params(debias_end_weight=0.1)
+    weighted = pickle.loads(pickle.dumps(model)).set_params(**weights)
     np.testing.assert_array_equal(weighted.transform(X), model.transform(X))
 
 
