@@ -8,7 +8,8 @@ Run from the repository root, with the shared copy of the data::
 
 Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
 ``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
-``--atom-length``, ``--max-iter``, ``--debias``) on the official UEA training
+``--atom-length``, ``--max-iter``, ``--debias``, ``--debias-end-weight``,
+``--debias-path-weight``) on the official UEA training
 split and encodes the training letters; ``--cache`` keeps that fit and the
 alignments (a joblib memory) in a folder outside the repository. Every
 generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
@@ -312,6 +313,8 @@ def main(argv=None):
     parser.add_argument("--competition-width", type=int, default=None)
     parser.add_argument("--max-iter", type=int, default=None)
     parser.add_argument("--debias", action="store_true")
+    parser.add_argument("--debias-end-weight", type=float, default=None)
+    parser.add_argument("--debias-path-weight", type=float, default=None)
     parser.add_argument("--per-class", action="store_true", help="print per class")
     parser.add_argument(
         "--generators",
@@ -333,7 +336,10 @@ def main(argv=None):
     args = parser.parse_args(argv)
     seed = args.random_state
     lower = {"n_components": args.n_components, "random_state": seed}
-    for name in ("atom_length", "alpha", "competition", "competition_width"):
+    for name in (
+        "atom_length", "alpha", "competition", "competition_width",
+        "debias_end_weight", "debias_path_weight",
+    ):  # fmt: skip
         if getattr(args, name) is not None:
             lower[name] = getattr(args, name)
     if args.max_iter is not None:
