@@ -58,9 +58,7 @@ def in_one_piece(model):
     as windows have them (their refit without the pen-space terms)."""
 
     def encode(X, last_start):
-        terms = replace(
-            model._terms(X), debias_end_weight=0.0, debias_path_weight=0.0
-        )
+        terms = replace(model._terms(X), debias_end_weight=0.0, debias_path_weight=0.0)
         return encode_in_one_piece(
             X, model.components_, terms, last_start,
             max_iter=model.transform_max_iter, tol=model.transform_tol, debias=True,

@@ -391,9 +391,8 @@ def test_debias_path_weight_sizes_the_events_found_for_the_pen_path(planted, fit
         for i, j, s in zip(n, k, t, strict=True):
             column = np.zeros_like(V[0])
             column[:, s : s + L] = W[j][:, : V.shape[2] - s]
-            gradient.append(
-                np.sum(column * E[i]) + weight * np.sum(np.cumsum(column, axis=1) * P[i])
-            )
+            path = np.cumsum(column, axis=1)
+            gradient.append(np.sum(column * E[i]) + weight * np.sum(path * P[i]))
         np.testing.assert_allclose(gradient, 0, atol=1e-8)
         paths.append(float(np.sum(P**2)))
         errors.append(float(np.sum(E**2)))

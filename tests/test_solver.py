@@ -171,9 +171,7 @@ def test_exact_debias_meets_the_projected_gradient_refit(
     d = make_motion_primitives(n_samples=6, noise=0.05, random_state=4)
     V, W = d.data.astype(dtype), d.components.astype(dtype)
     V[2, :, 80:] = 0  # a shorter sample: the path is summed over its own steps
-    terms = _solver.Terms.build(
-        100, 16, 0.3, 0.2, 32, None, path_weight, end_weight
-    )
+    terms = _solver.Terms.build(100, 16, 0.3, 0.2, 32, None, path_weight, end_weight)
     H, _ = _solver.encode(V, W, terms, max_iter=500, tol=1e-9)
     H[0, 1, 95] = 0.5  # a primitive cut by the end of the series
     exact = _solver.debias(V, W, H, terms, max_iter=5000, tol=1e-14)
