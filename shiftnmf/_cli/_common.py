@@ -211,26 +211,20 @@ def model_arguments(parser, *, with_k):
             "method's 2 * atom length (default: %(default)s)"
         ),
     )
-    parser.add_argument(
-        "--debias-end-weight",
-        type=_weight,
-        default=defaults["debias_end_weight"],
-        metavar="WEIGHT",
-        help=(
-            "weight of the pen's end point in the refit of the amplitudes, for "
-            "velocities of a pen or hand, e.g. 0.03 (default: %(default)s)"
-        ),
-    )
-    parser.add_argument(
-        "--debias-path-weight",
-        type=_weight,
-        default=defaults["debias_path_weight"],
-        metavar="WEIGHT",
-        help=(
-            "weight of the pen path in the refit of the amplitudes, for "
-            "velocities of a pen or hand, e.g. 0.001 (default: %(default)s)"
-        ),
-    )
+    for term, what, example in (
+        ("end", "the pen's end point", 0.03),
+        ("path", "the pen path", 0.001),
+    ):
+        parser.add_argument(
+            f"--debias-{term}-weight",
+            type=_weight,
+            default=defaults[f"debias_{term}_weight"],
+            metavar="WEIGHT",
+            help=(
+                f"weight of {what} in the refit of the amplitudes, for velocities "
+                f"of a pen or hand, e.g. {example} (default: %(default)s)"
+            ),
+        )
     max_iter_argument(parser)
     parser.add_argument(
         "--tol",
