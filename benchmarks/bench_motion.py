@@ -82,9 +82,6 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sklearn.model_selection import train_test_split  # noqa: E402
-from sklearn.pipeline import make_pipeline  # noqa: E402
-from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
-from sklearn.svm import SVC  # noqa: E402
 
 from shiftnmf import (  # noqa: E402
     ResidualNoise,
@@ -99,31 +96,9 @@ from shiftnmf.datasets import (  # noqa: E402
 )
 from shiftnmf.datasets._ts_format import _read_ts  # noqa: E402
 from shiftnmf.generation._registry import DEFAULT_GENERATOR, GENERATORS  # noqa: E402
-from shiftnmf.metrics import match_primitives  # noqa: E402
+from shiftnmf.metrics import match_primitives, series_classifier  # noqa: E402
 from shiftnmf.model_selection import select_penalties  # noqa: E402
 from shiftnmf.primitives._convolution import reconstruct  # noqa: E402
-
-N_STEPS = 64
-
-
-def _resampled(X):
-    """Every series linearly resampled to N_STEPS steps, channels side by side."""
-    X = np.asarray(X)
-    old = np.linspace(0.0, 1.0, X.shape[2])
-    new = np.linspace(0.0, 1.0, N_STEPS)
-    out = np.empty((len(X), X.shape[1], N_STEPS))
-    for n in range(len(X)):
-        for d in range(X.shape[1]):
-            out[n, d] = np.interp(new, old, X[n, d])
-    return out.reshape(len(X), -1)
-
-
-def real_classifier():
-    """The judge of the issue: an RBF-SVM on series resampled to 64 steps."""
-    return make_pipeline(
-        FunctionTransformer(_resampled), StandardScaler(), SVC(kernel="rbf")
-    )
-
 
 # Series per class drawn for the energy and empty columns.
 ENERGY_PER_CLASS = 200
@@ -249,7 +224,7 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judge, see
     )
     return {
         "gen": judge.score(generated, y_generated),
-        "TSTR": real_classifier().fit(generated, y_generated).score(X_test, y_test),
+        "TSTR": series_classifier().fit(generated, y_generated).score(X_test, y_test),
         "energy": f"{ratios.min():.2f} / {ratios.max():.2f}",
         "empty": np.mean(empty),
         "per class": [
@@ -346,7 +321,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
     X_train, X_test = X_train / scale, X_test / scale
     # The judge and TRTR: trained on the real training series, all of them
     # (as many per class as are generated).
-    judge = real_classifier().fit(X_train, y_train)
+    judge = series_classifier().fit(X_train, y_train)
     refit = {
         "debias_end_weight": args.debias_end_weight,
         "debias_path_weight": args.debias_path_weight,

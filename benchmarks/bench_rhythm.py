@@ -73,18 +73,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_motion import (  # noqa: E402
     _energy_ratios,
     _phase_spread,
-    _resampled,
     load_real,
-    real_classifier,
 )
 from sklearn.model_selection import train_test_split  # noqa: E402
 from sklearn.neighbors import KNeighborsClassifier  # noqa: E402
 from sklearn.pipeline import make_pipeline  # noqa: E402
-from sklearn.preprocessing import FunctionTransformer, StandardScaler  # noqa: E402
 
 from shiftnmf import ShiftSemiNMF, generate  # noqa: E402
 from shiftnmf.datasets import make_rhythmic_motion  # noqa: E402
 from shiftnmf.generation._registry import GENERATORS  # noqa: E402
+from shiftnmf.metrics import series_classifier  # noqa: E402
 
 #: Rows: (label, generator of make_generator, parameters set on its sampler).
 COMPARED = (
@@ -102,9 +100,7 @@ N_JUDGED = 5
 
 def nearest_neighbour():
     """The second judge: 1-NN on the same features as the SVM."""
-    return make_pipeline(
-        FunctionTransformer(_resampled), StandardScaler(), KNeighborsClassifier(1)
-    )
+    return series_classifier(KNeighborsClassifier(1))
 
 
 def _nearest_distances(X, reference):
@@ -122,7 +118,7 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
     nmf.fit(X_train)
     H_train = nmf.transform(X_train)
     judges = {
-        "svm": real_classifier().fit(X_train, y_train),
+        "svm": series_classifier().fit(X_train, y_train),
         "1nn": nearest_neighbour().fit(X_train, y_train),
     }
     classes = np.unique(y_train)
@@ -146,7 +142,9 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
             "real": judges["svm"].score(X_test, y_test),
             "svm": judges["svm"].score(rebuilt_test, y_test),
             "1nn": judges["1nn"].score(rebuilt_test, y_test),
-            "TSTR": real_classifier().fit(rebuilt_train, y_train).score(X_test, y_test),
+            "TSTR": series_classifier()
+            .fit(rebuilt_train, y_train)
+            .score(X_test, y_test),
             "TRTR": judges["svm"].score(X_test, y_test),
             "TSTR 1nn": nearest_neighbour()
             .fit(rebuilt_train, y_train)
@@ -181,7 +179,7 @@ def rows_for(nmf, X_train, y_train, X_test, y_test, seed):
             row[judge_name] = judge.score(generated, y_gen)
         row["TSTR"] = np.mean(
             [
-                real_classifier().fit(generated[b], y_gen[b]).score(X_test, y_test)
+                series_classifier().fit(generated[b], y_gen[b]).score(X_test, y_test)
                 for b in blocks
             ]
         )

@@ -20,8 +20,11 @@ Shapes and per-sample measures:
 * :func:`speed_after_end` measures how much a reconstruction still moves after
   the end of the letter it reconstructs.
 
-Judges, trained on real letters only:
+Judges, trained on real movements only:
 
+* :func:`series_classifier` classifies any movement by its series resampled
+  to a fixed length (an RBF-SVM on the standardised channels), for data that
+  are not letters;
 * :func:`pen_shape_classifier` classifies shapes (nearest neighbours, an RBF
   support-vector classifier or any classifier, on time or arc-length paths);
   :func:`pen_shape_judges` are the four judges of the benchmarks, and
@@ -64,6 +67,7 @@ from ._pen_space import (
 from ._primitives import match_primitives, primitive_similarity
 from ._real_or_generated import discriminative_score, train_synthetic_test_real
 from ._sample_sets import copy_rate, precision_recall, spread_ratio
+from ._series import series_classifier
 
 __all__ = [
     "copy_rate",
@@ -81,6 +85,7 @@ __all__ = [
     "precision_recall",
     "primitive_similarity",
     "recognition",
+    "series_classifier",
     "speed_after_end",
     "speed_profiles",
     "spread_ratio",
