@@ -14,7 +14,10 @@ README asks, the benchmark fits two lower layers, the user's way:
   or 0.07; at most 10 % of the entries non-zero, the issue's target, or
   what ``--max-share-nonzero`` and ``--max-events`` ask; 3 folds; the grid
   widened past a chosen end up to ``--grid-extensions`` times, by default
-  not at all, as the helper's own default).
+  not at all, as the helper's own default). With ``--criterion tstr`` the
+  helper chooses among the sparse enough candidates within its error limit
+  by the TSTR of the series that ``--generator`` draws from their codes, on
+  its own folds of the training series.
 
 Each is fitted inside ``make_generator(primitives=...)`` (the default
 generator) on the training series, and 20 series per class are generated:
@@ -60,7 +63,8 @@ the archive with series of equal length (such as GunPoint).
 Run from the repository root::
 
     python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
-        [--generator NAME] [--debias-end-weight W] [--debias-path-weight W]
+        [--generator NAME] [--criterion tstr] [--debias-end-weight W]
+        [--debias-path-weight W]
 
 ``--generator`` names the generator of :func:`shiftnmf.make_generator` that
 the table is printed for (default ``modes``; ``rhythm`` for rhythmic data).
@@ -257,6 +261,13 @@ def main():
         help="the helper's grid_extensions (default: %(default)s, its default)",
     )
     parser.add_argument(
+        "--criterion",
+        choices=("error", "tstr"),
+        default="error",
+        help="the helper's criterion; tstr judges the series of --generator "
+        "(default: %(default)s, its default)",
+    )
+    parser.add_argument(
         "--basic-motions",
         metavar="DIR",
         help="folder with BasicMotions_TRAIN.ts and BasicMotions_TEST.ts",
@@ -330,6 +341,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
         warnings.filterwarnings("ignore", ".*primitives have no activations")
         search = select_penalties(
             X_train,
+            y_train,
             estimator=ShiftSemiNMF(atom_length=16, **refit),
             n_components_list=n_components_list,
             alpha_fractions=[0.02, 0.05, 0.1, 0.2],
@@ -337,6 +349,8 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             max_share_nonzero=args.max_share_nonzero,
             max_events_per_series=args.max_events,
             grid_extensions=args.grid_extensions,
+            criterion=args.criterion,
+            generator=args.generator,
             random_state=seed,
         )
         best = search.attrs["best_params"]

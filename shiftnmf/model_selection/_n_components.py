@@ -7,7 +7,7 @@ import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 from sklearn.base import clone
-from sklearn.model_selection import KFold, check_cv
+from sklearn.model_selection import KFold, StratifiedKFold, check_cv
 from sklearn.utils import check_random_state
 
 from .._sklearn_compat import Number, StrOptions, _safe_indexing, validate_params
@@ -232,10 +232,12 @@ def select_n_components(
     return results
 
 
-def _splits(X, y, cv, rng):
-    """The ``(train, test)`` index pairs of ``cv``; an int means shuffled KFold."""
+def _splits(X, y, cv, rng, *, stratified=False):
+    """The ``(train, test)`` index pairs of ``cv``; an int means shuffled KFold
+    (StratifiedKFold on ``y`` if ``stratified``)."""
     if isinstance(cv, Integral) and not isinstance(cv, bool):
-        cv = KFold(cv, shuffle=True, random_state=rng.randint(np.iinfo(np.int32).max))
+        folds = StratifiedKFold if stratified else KFold
+        cv = folds(cv, shuffle=True, random_state=rng.randint(np.iinfo(np.int32).max))
     splits = list(check_cv(cv, y).split(X, y))
     if len(splits) < 2:
         raise ValueError(f"cv must give at least 2 splits; got {len(splits)}.")

@@ -10,8 +10,17 @@ from joblib import Parallel, delayed
 from sklearn.utils import check_random_state
 
 from .. import primitives
-from .._sklearn_compat import Number, _safe_indexing, validate_params
+from .._sklearn_compat import (
+    HasMethods,
+    Number,
+    StrOptions,
+    _safe_indexing,
+    validate_params,
+)
 from .._validation import _is_trajectory_list, pad_trajectories
+from ..generation import generate, make_generator
+from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
+from ..metrics import series_classifier, train_synthetic_test_real
 from ..primitives import ShiftSemiNMF, reconstruct
 from ._grid import grid_edges, grid_product, widen
 from ._n_components import _fit_on, _splits
@@ -100,21 +109,63 @@ def _as_trajectories(X):
     return X
 
 
-def _penalty_fit(estimator, X, y, train, test, params):
-    """Held-out ``(relative error, share of non-zero entries, events per series)``."""
+def _seen_by(before, X):
+    """``X`` where the ShiftSemiNMF step sees it: through the steps ``before``."""
+    for step in before:
+        X = step.transform(X)
+    X = np.asarray(X, dtype=float)
+    return X[:, None, :] if X.ndim == 2 else X
+
+
+def _penalty_fit(estimator, X, y, train, test, params, generation):
+    """Held-out ``(relative error, share of non-zero entries, events per series)``,
+    then ``(TSTR, TRTR)`` when ``generation`` is ``(generator, classifier)``."""
     model = _fit_on(estimator, X, y, train, params)
     before, fitted = _find_shift_nmf(model)
-    X_test = _safe_indexing(X, test)
-    for step in before:
-        X_test = step.transform(X_test)
-    X_test = np.asarray(X_test, dtype=float)
-    if X_test.ndim == 2:
-        X_test = X_test[:, None, :]
+    X_test = _seen_by(before, _safe_indexing(X, test))
     H = fitted.transform(X_test)
     residual = X_test - reconstruct(H, fitted.components_)
     error = float(np.sum(residual**2) / np.sum(X_test**2))
     nonzero = np.count_nonzero(H)
-    return error, nonzero / H.size, nonzero / len(H)
+    measures = (error, nonzero / H.size, nonzero / len(H))
+    if generation is None:
+        return measures
+    X_train = _seen_by(before, _safe_indexing(X, train))
+    y_train, y_test = _safe_indexing(y, train), _safe_indexing(y, test)
+    return measures + _tstr(
+        fitted, generation, X_train, y_train, X_test, y_test, params["random_state"]
+    )
+
+
+def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
+    """TSTR and TRTR on the held-out series of a generator on ``fitted``'s codes.
+
+    The generator's aligner and sampler are fitted on the codes of the
+    training series, and it draws as many series per class as they hold.
+    Both are NaN when the sampler refuses the codes (a class without events:
+    there is nothing to draw it from).
+    """
+    generator, classifier = generation
+    pipe = make_generator(generator, primitives=fitted, random_state=seed)
+    try:
+        # The primitives are fitted already: only the steps after them learn.
+        pipe[1:].fit(fitted.transform(X_train), y_train)
+    except ValueError as exc:
+        _logger.info("select_penalties: no generator from these codes: %s", exc)
+        return np.nan, np.nan
+    generated, y_generated = generate(
+        pipe, len(y_train), y=np.asarray(y_train), random_state=seed
+    )
+    return train_synthetic_test_real(
+        generated,
+        y_generated,
+        X_train,
+        y_train,
+        X_test,
+        y_test,
+        estimator=series_classifier() if classifier is None else classifier,
+        random_state=seed,
+    )
 
 
 def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, comps):
@@ -152,6 +203,9 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
         "max_events_per_series": [Number(Real, 0, None, closed="neither"), None],
         "max_error": [Number(Real, 0, None, closed="neither")],
         "grid_extensions": [Number(Integral, 0, None, closed="left")],
+        "criterion": [StrOptions({"error", "tstr"})],
+        "generator": [StrOptions(set(GENERATORS))],
+        "classifier": [HasMethods(["fit", "predict"]), None],
         "cv": ["cv_object"],
         "n_jobs": [Integral, None],
         "random_state": ["random_state"],
@@ -172,6 +226,9 @@ def select_penalties(
     max_events_per_series=None,
     max_error=0.05,
     grid_extensions=0,
+    criterion="error",
+    generator=DEFAULT_GENERATOR,
+    classifier=None,
     cv=3,
     n_jobs=None,
     random_state=None,
@@ -196,6 +253,21 @@ def select_penalties(
     when its mean share and events over the splits are at most
     ``max_share_nonzero`` and ``max_events_per_series`` (each None for no
     limit); of these, the one with the lowest mean relative error is chosen.
+
+    With ``criterion="tstr"`` the helper chooses for generation instead. On
+    every split it also fits ``make_generator(generator)`` on the candidate's
+    codes of the training series, draws as many series per class as these
+    hold, trains ``classifier`` on the drawn series alone and scores it on
+    the held-out real series (*train on synthetic, test on real*, TSTR; see
+    :func:`~shiftnmf.metrics.train_synthetic_test_real`); it is NaN where the
+    generator refuses the codes (a class without events). Of the sparse enough
+    candidates whose mean relative error is at most ``max_error``, the one
+    with the highest mean TSTR is chosen (ties: the lower error); when none
+    is that good, the lowest error is chosen, as with ``"error"``. A sparse
+    fit that reconstructs the series well can still generate poorly (codes
+    whose events only rebuild a movement together, at their exact times),
+    which the error does not see. The folds are stratified by class, so that
+    every class has training series in every split.
 
     A :class:`PenaltyChoiceWarning` is given when the chosen fit is sparse but
     poor (relative error above ``max_error``), or when no candidate is sparse
@@ -240,15 +312,29 @@ def select_penalties(
     max_events_per_series : float or None, default=None
         Largest mean number of events per series of a sparse enough fit.
     max_error : float, default=0.05
-        Held-out relative error above which the chosen fit is called poor.
+        Held-out relative error above which the chosen fit is called poor;
+        with ``criterion="tstr"``, also the largest error of a candidate that
+        is chosen by its TSTR.
     grid_extensions : int, default=0
         Most times the candidate lists are widened past a chosen end (see
         above); 0 searches the grid as given. A share of non-zero entries
         is a share of ``K * T``: doubling K halves it for the same codes, so
         a widened grid can reach the sparsity target with denser codes per
         series (see the User Guide).
+    criterion : {"error", "tstr"}, default="error"
+        What chooses among the sparse enough candidates: the held-out
+        relative error, or the TSTR of their generated series (see above;
+        needs ``y``).
+    generator : str, default="modes"
+        The generator of :func:`~shiftnmf.make_generator` whose series the
+        TSTR criterion judges (``"rhythm"`` for periodic movements).
+    classifier : classifier, default=None
+        The TSTR classifier, trained on generated series (cloned); it takes
+        trajectories as the ShiftSemiNMF step sees them. None is
+        :func:`~shiftnmf.metrics.series_classifier`.
     cv : int or cross-validation splitter, default=3
-        An int means that many shuffled folds.
+        An int means that many shuffled folds (stratified by class with
+        ``criterion="tstr"``).
     n_jobs : int, default=None
         Fits run in parallel through joblib (None means 1).
     random_state : int, RandomState instance or None, default=None
@@ -262,9 +348,11 @@ def select_penalties(
         One row per candidate with ``n_components``, ``atom_length``,
         ``alpha_fraction``, ``alpha`` (absolute), ``competition``,
         ``mean_error`` and ``std_error`` (held-out relative error over the
-        splits), ``share_nonzero``, ``events_per_series``, ``sparse_enough``
-        and ``chosen``; the candidates of the widened grid follow those
-        given. ``results.attrs["widened"]`` lists, per widening, the
+        splits), ``share_nonzero``, ``events_per_series``, with
+        ``criterion="tstr"`` ``mean_tstr``, ``std_tstr`` and ``mean_trtr``
+        (the same classifier trained on as many real series), then
+        ``sparse_enough`` and ``chosen``; the candidates of the widened grid
+        follow those given. ``results.attrs["widened"]`` lists, per widening, the
         ``(column, value)`` pairs added, and ``attrs["best_params"]`` the chosen
         parameters to pass to ShiftSemiNMF (``n_components``, ``atom_length``,
         ``alpha``, ``competition``), and ``attrs["alpha_max"]`` the
@@ -274,7 +362,8 @@ def select_penalties(
     ------
     ValueError
         If a candidate list is empty or holds values out of range, ``X`` is
-        not trajectories (or all zeros), or ``cv`` gives fewer than 2 splits.
+        not trajectories (or all zeros), ``cv`` gives fewer than 2 splits, or
+        ``criterion="tstr"`` is given without ``y``.
     TypeError
         If ``estimator`` holds no ShiftSemiNMF.
 
@@ -312,15 +401,24 @@ def select_penalties(
     scales = {L: alpha_max(X_checked, L) for L in {c[1] for c in candidates}}
     if min(scales.values()) == 0:
         raise ValueError("X is all zeros: there is nothing to encode.")
+    generation = None
+    if criterion == "tstr":
+        if y is None:
+            raise ValueError(
+                "criterion='tstr' needs the class labels y: the generated series "
+                "are drawn per class."
+            )
+        generation = (generator, classifier)
     rng = check_random_state(random_state)
-    splits = _splits(X, y, cv, rng)
+    splits = _splits(X, y, cv, rng, stratified=generation is not None)
     seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
-    options = (splits, scales, seeds, n_jobs, verbose)
+    options = (splits, scales, seeds, generation, n_jobs, verbose)
     measured = _measure_candidates(estimator, X, y, candidates, *options)
+    limits = (max_share_nonzero, max_events_per_series, criterion, max_error)
     widened = []
     while True:
         results = _penalty_table(candidates, measured, len(splits), scales)
-        best = _choose(results, max_share_nonzero, max_events_per_series)
+        best = _choose(results, *limits)
         row = results.iloc[best]
         if len(widened) == grid_extensions or not results["sparse_enough"].any():
             break
@@ -375,8 +473,8 @@ def _warn_at_grid_edges(row, candidates):
         )
 
 
-def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds, n_jobs,
-                        verbose):  # fmt: skip
+def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
+                        generation, n_jobs, verbose):  # fmt: skip
     """``{(candidate, split): held-out measures}``; split ``s`` fits every
     candidate with the seed ``seeds[s]``.
 
@@ -396,7 +494,7 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds, n_jo
         }
 
     outputs = Parallel(n_jobs=n_jobs, return_as="generator")(
-        delayed(_penalty_fit)(estimator, X, y, splits[s][0], splits[s][1], params(c, s))
+        delayed(_penalty_fit)(estimator, X, y, *splits[s], params(c, s), generation)
         for c, s in tasks
     )
     measured = {}
@@ -406,7 +504,7 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds, n_jo
             f"fit {done}/{len(tasks)}: K={c[0]}, L={c[1]}, alpha {c[2]:g} of "
             f"alpha_max, competition {c[3]:g}, split {s + 1}/{len(splits)}: "
             f"held-out relative error {output[0]:.3g}, {output[2]:.1f} events "
-            "per series"
+            "per series" + ("" if generation is None else f", TSTR {output[3]:.3g}")
         )
         _logger.info("select_penalties: %s", line)
         if verbose:
@@ -414,11 +512,13 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds, n_jo
     return measured
 
 
-def _choose(results, max_share_nonzero, max_events_per_series):
+def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_error):
     """Mark the sparse enough candidates and the chosen one; return its index.
 
-    The lowest mean error among the sparse enough candidates, or, when none
-    is, the sparsest (by share of non-zero entries, then by events).
+    The lowest mean error among the sparse enough candidates (with
+    ``criterion="tstr"``, the highest mean TSTR of those within
+    ``max_error``, if any), or, when none is sparse enough, the sparsest (by
+    share of non-zero entries, then by events).
     """
     sparse = np.ones(len(results), dtype=bool)
     if max_share_nonzero is not None:
@@ -426,8 +526,13 @@ def _choose(results, max_share_nonzero, max_events_per_series):
     if max_events_per_series is not None:
         sparse &= results["events_per_series"].to_numpy() <= max_events_per_series
     results["sparse_enough"] = sparse
-    if sparse.any():
-        best = int(results["mean_error"].where(sparse, np.inf).to_numpy().argmin())
+    error = results["mean_error"].to_numpy()
+    good = sparse & (error <= max_error)
+    if criterion == "tstr" and good.any():
+        order = np.lexsort((error, -results["mean_tstr"].to_numpy()))
+        best = int(order[good[order]][0])
+    elif sparse.any():
+        best = int(np.where(sparse, error, np.inf).argmin())
     else:
         best = int(
             np.lexsort((results["events_per_series"], results["share_nonzero"]))[0]
@@ -439,35 +544,37 @@ def _choose(results, max_share_nonzero, max_events_per_series):
 def _penalty_table(candidates, measured, n_splits, scales):
     rows = []
     for c in candidates:
-        errors, shares, events = np.array([measured[c, s] for s in range(n_splits)]).T
+        splits = np.array([measured[c, s] for s in range(n_splits)])
+        errors, shares, events = splits[:, :3].T
         k, L, fraction, competition = c
-        rows.append(
-            (
-                k,
-                L,
-                fraction,
-                fraction * scales[L],
-                competition,
-                errors.mean(),
-                errors.std(),
-                shares.mean(),
-                events.mean(),
-            )
-        )
-    return pd.DataFrame(
-        rows,
-        columns=[
-            "n_components",
-            "atom_length",
-            "alpha_fraction",
-            "alpha",
-            "competition",
-            "mean_error",
-            "std_error",
-            "share_nonzero",
-            "events_per_series",
-        ],
-    )
+        row = [
+            k,
+            L,
+            fraction,
+            fraction * scales[L],
+            competition,
+            errors.mean(),
+            errors.std(),
+            shares.mean(),
+            events.mean(),
+        ]
+        if splits.shape[1] > 3:
+            row += [splits[:, 3].mean(), splits[:, 3].std(), splits[:, 4].mean()]
+        rows.append(row)
+    columns = [
+        "n_components",
+        "atom_length",
+        "alpha_fraction",
+        "alpha",
+        "competition",
+        "mean_error",
+        "std_error",
+        "share_nonzero",
+        "events_per_series",
+    ]
+    if len(rows[0]) > len(columns):
+        columns += ["mean_tstr", "std_tstr", "mean_trtr"]
+    return pd.DataFrame(rows, columns=columns)
 
 
 def _warn_penalties(row, any_sparse, max_error, max_share, max_events):

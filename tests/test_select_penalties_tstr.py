@@ -1,0 +1,185 @@
+"""Tests of select_penalties(criterion="tstr"): penalties chosen for generation."""
+
+import numpy as np
+import pandas as pd
+import pytest
+from sklearn.base import BaseEstimator, ClassifierMixin
+
+from shiftnmf import ShiftSemiNMF, generate, make_generator
+from shiftnmf.datasets import make_rhythmic_motion
+from shiftnmf.model_selection import select_penalties
+from shiftnmf.model_selection._penalties import _choose
+
+pytestmark = pytest.mark.filterwarnings(
+    "ignore:.*primitives have no activations:UserWarning",
+    "ignore:The chosen fit.*is poor:shiftnmf.model_selection.PenaltyChoiceWarning",
+    "ignore::sklearn.exceptions.ConvergenceWarning",
+    "ignore:select_penalties chose an end:shiftnmf.model_selection.GridEdgeWarning",
+)
+
+FAST = {"n_components": 4, "atom_length": 16, "max_iter": 60}
+
+
+@pytest.fixture(scope="module")
+def rhythmic():
+    return make_rhythmic_motion(n_per_class=10, random_state=0)
+
+
+def _table(error, tstr, share=None):
+    error = np.asarray(error, dtype=float)
+    return pd.DataFrame(
+        {
+            "mean_error": error,
+            "share_nonzero": np.full(len(error), 0.05) if share is None else share,
+            "events_per_series": np.full(len(error), 5.0),
+            "mean_tstr": np.asarray(tstr, dtype=float),
+        }
+    )
+
+
+def test_choose_takes_the_best_tstr_within_the_error_limit():
+    # Candidate 0 has the lowest error, 2 the best TSTR but too large an
+    # error, 1 the best TSTR within the limit.
+    table = _table([0.01, 0.04, 0.2], [0.5, 0.8, 0.9])
+    assert _choose(table, 0.1, None, "tstr", 0.05) == 1
+    assert table["chosen"].tolist() == [False, True, False]
+    # The error criterion ignores the TSTR column.
+    assert _choose(_table([0.01, 0.04, 0.2], [0.5, 0.8, 0.9]), 0.1, None,
+                   "error", 0.05) == 0  # fmt: skip
+    # Ties in TSTR go to the lower error.
+    assert _choose(_table([0.03, 0.02, 0.04], [0.8, 0.8, 0.8]), 0.1, None,
+                   "tstr", 0.05) == 1  # fmt: skip
+    # A dense candidate is not chosen for its TSTR.
+    dense = _table([0.01, 0.02], [0.9, 0.6], share=np.array([0.3, 0.05]))
+    assert _choose(dense, 0.1, None, "tstr", 0.05) == 1
+
+
+def test_choose_falls_back_to_the_lowest_error_when_none_is_good_enough():
+    table = _table([0.3, 0.2, 0.4], [0.9, 0.5, 0.95])
+    assert _choose(table, 0.1, None, "tstr", 0.05) == 1
+    # None sparse enough: the sparsest, whatever the criterion.
+    dense = _table([0.01, 0.02], [0.9, 0.6], share=np.array([0.3, 0.2]))
+    assert _choose(dense, 0.1, None, "tstr", 0.05) == 1
+
+
+def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
+    results = select_penalties(
+        rhythmic.data,
+        rhythmic.target,
+        estimator=ShiftSemiNMF(**FAST),
+        alpha_fractions=[0.02, 0.1, 0.9],
+        competition_list=[0.07],
+        max_error=1.0,
+        criterion="tstr",
+        generator="rhythm",
+        cv=2,
+        random_state=0,
+    )
+    assert {"mean_tstr", "std_tstr", "mean_trtr"} <= set(results.columns)
+    # At 0.9 of alpha_max some class has no events: nothing to generate it
+    # from, so no TSTR, and that candidate is not chosen for one.
+    drawn = results["mean_tstr"].notna().to_numpy()
+    assert drawn.tolist() == [True, True, False]
+    assert results.loc[drawn, ["mean_tstr", "mean_trtr"]].stack().between(0, 1).all()
+    assert results.loc[drawn, "mean_trtr"].min() > 0.5
+    good = results["sparse_enough"] & (results["mean_error"] <= 1.0)
+    assert good.any()
+    chosen = results[results["chosen"]].iloc[0]
+    assert chosen["mean_tstr"] == results.loc[good, "mean_tstr"].max()
+    # The same seed gives the same table.
+    again = select_penalties(
+        rhythmic.data,
+        rhythmic.target,
+        estimator=ShiftSemiNMF(**FAST),
+        alpha_fractions=[0.02, 0.1, 0.9],
+        competition_list=[0.07],
+        max_error=1.0,
+        criterion="tstr",
+        generator="rhythm",
+        cv=2,
+        random_state=0,
+    )
+    pd.testing.assert_frame_equal(results, again)
+
+
+class _Recorder(ClassifierMixin, BaseEstimator):
+    """Nearest class mean on the raw series; keeps what it was trained on."""
+
+    trained_on = []
+
+    def fit(self, X, y):
+        X = np.asarray(X).reshape(len(X), -1)
+        self.classes_ = np.unique(y)
+        self.means_ = np.stack([X[np.asarray(y) == c].mean(axis=0)
+                                for c in self.classes_])  # fmt: skip
+        _Recorder.trained_on.append(X.copy())
+        return self
+
+    def predict(self, X):
+        X = np.asarray(X).reshape(len(X), -1)
+        distance = ((X[:, None, :] - self.means_[None]) ** 2).sum(axis=-1)
+        return self.classes_[distance.argmin(axis=1)]
+
+
+def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic):
+    """Recomputed by hand for explicit folds: the generator learns from the
+    training fold only, the classifier from its draws, and it is scored on
+    the held-out fold."""
+    X, y = rhythmic.data, rhythmic.target
+    # Folds whose held-out parts are no training part of the other, so
+    # that a swap of the two would show.
+    third = np.arange(len(X)) % 3
+    folds = [(np.flatnonzero(third != 0), np.flatnonzero(third == 0)),
+             (np.flatnonzero(third != 1), np.flatnonzero(third == 1))]  # fmt: skip
+    _Recorder.trained_on = []
+    X_before, y_before = X.copy(), y.copy()
+    results = select_penalties(
+        X,
+        y,
+        estimator=ShiftSemiNMF(**FAST),
+        alpha_fractions=[0.05],
+        competition_list=[0.07],
+        criterion="tstr",
+        generator="modes",
+        classifier=_Recorder(),
+        cv=folds,
+        random_state=0,
+    )
+    np.testing.assert_array_equal(X, X_before)
+    np.testing.assert_array_equal(y, y_before)
+    # Per split, one classifier on drawn series, none of them a real one,
+    # and one on exactly the real training fold: never on a held-out series.
+    real = {x.tobytes() for x in X}
+    trained = [{row.tobytes() for row in t} for t in _Recorder.trained_on]
+    assert len(trained) == 4
+    train_folds = [{X[i].tobytes() for i in train} for train, _ in folds]
+    assert sorted(t == f for t in trained for f in train_folds).count(True) == 2
+    assert sum(not t & real for t in trained) == 2
+    seeds = np.random.RandomState(0).randint(np.iinfo(np.int32).max, size=2)
+    tstr, trtr = [], []
+    alpha = results["alpha"].iloc[0]
+    for (train, test), seed in zip(folds, seeds, strict=True):
+        nmf = ShiftSemiNMF(**FAST, alpha=alpha, competition=0.07,
+                           random_state=int(seed)).fit(X[train])  # fmt: skip
+        pipe = make_generator("modes", primitives=nmf, random_state=int(seed))
+        pipe[1:].fit(nmf.transform(X[train]), y[train])
+        drawn, y_drawn = generate(pipe, len(train), y=y[train], random_state=int(seed))
+        assert np.abs(drawn).sum() > 0
+        tstr.append(_Recorder().fit(drawn, y_drawn).score(X[test], y[test]))
+        trtr.append(_Recorder().fit(X[train], y[train]).score(X[test], y[test]))
+    assert results["mean_tstr"].iloc[0] == pytest.approx(np.mean(tstr))
+    assert results["mean_trtr"].iloc[0] == pytest.approx(np.mean(trtr))
+
+
+def test_tstr_needs_labels_and_known_options(rhythmic):
+    X = rhythmic.data
+    with pytest.raises(ValueError, match="criterion='tstr' needs the class labels"):
+        select_penalties(X, criterion="tstr", estimator=ShiftSemiNMF(**FAST))
+    for params, name in (
+        ({"criterion": "likelihood"}, "criterion"),
+        ({"criterion": "tstr", "generator": "gan"}, "generator"),
+        ({"criterion": "tstr", "classifier": "svm"}, "classifier"),
+    ):
+        with pytest.raises(ValueError, match=name):
+            select_penalties(X, rhythmic.target, estimator=ShiftSemiNMF(**FAST),
+                             **params)  # fmt: skip
