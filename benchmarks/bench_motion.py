@@ -10,11 +10,12 @@ README asks, the benchmark fits two lower layers, the user's way:
   default penalties (a small K, L below the shortest period);
 * ``helper``: the ``alpha``, ``competition`` and K that
   :func:`shiftnmf.model_selection.select_penalties` picks on the training
-  series (K in 4, 8; L 16; alpha 0.02 to 0.2 of ``alpha_max``; competition 0
-  or 0.07; at most 10 % of the entries non-zero, the issue's target, or
-  what ``--max-share-nonzero`` and ``--max-events`` ask; 3 folds; the grid
-  widened past a chosen end up to ``--grid-extensions`` times, by default
-  not at all, as the helper's own default). With ``--criterion tstr`` the
+  series (K in 4, 8; L 16, or ``--atom-lengths``; alpha 0.02 to 0.2 of
+  ``alpha_max``; competition 0 or 0.07; at most 10 % of the entries
+  non-zero, the issue's target, or what ``--max-share-nonzero`` and
+  ``--max-events`` ask; 3 folds; the grid widened past a chosen end up to
+  ``--grid-extensions`` times, by default not at all, as the helper's own
+  default). With ``--criterion tstr`` the
   helper chooses among the sparse enough candidates within its error limit
   by the TSTR of the series that ``--generator`` draws from their codes, on
   its own folds of the training series.
@@ -63,8 +64,8 @@ the archive with series of equal length (such as GunPoint).
 Run from the repository root::
 
     python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
-        [--generator NAME] [--criterion tstr] [--debias-end-weight W]
-        [--debias-path-weight W]
+        [--generator NAME] [--criterion tstr] [--atom-lengths 16,32]
+        [--debias-end-weight W] [--debias-path-weight W]
 
 ``--generator`` names the generator of :func:`shiftnmf.make_generator` that
 the table is printed for (default ``modes``; ``rhythm`` for rhythmic data).
@@ -268,6 +269,13 @@ def main():
         "(default: %(default)s, its default)",
     )
     parser.add_argument(
+        "--atom-lengths",
+        type=lambda text: [int(part) for part in text.split(",")],
+        default=[16],
+        metavar="LIST",
+        help="the helper's candidate primitive lengths (default: 16)",
+    )
+    parser.add_argument(
         "--basic-motions",
         metavar="DIR",
         help="folder with BasicMotions_TRAIN.ts and BasicMotions_TEST.ts",
@@ -342,8 +350,9 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
         search = select_penalties(
             X_train,
             y_train,
-            estimator=ShiftSemiNMF(atom_length=16, **refit),
+            estimator=ShiftSemiNMF(**refit),
             n_components_list=n_components_list,
+            atom_length_list=args.atom_lengths,
             alpha_fractions=[0.02, 0.05, 0.1, 0.2],
             competition_list=[0.0, 0.07],
             max_share_nonzero=args.max_share_nonzero,
