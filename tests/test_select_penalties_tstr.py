@@ -62,10 +62,10 @@ def test_choose_falls_back_to_the_lowest_error_when_none_is_good_enough():
     assert _choose(dense, 0.1, None, "tstr", 0.05) == 1
 
 
-def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
-    results = select_penalties(
-        rhythmic.data,
-        rhythmic.target,
+def _rhythm_search(data):
+    return select_penalties(
+        data.data,
+        data.target,
         estimator=ShiftSemiNMF(**FAST),
         alpha_fractions=[0.02, 0.1, 0.9],
         competition_list=[0.07],
@@ -75,6 +75,10 @@ def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
         cv=2,
         random_state=0,
     )
+
+
+def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
+    results = _rhythm_search(rhythmic)
     assert {"mean_tstr", "std_tstr", "mean_trtr"} <= set(results.columns)
     # At 0.9 of alpha_max some class has no events: nothing to generate it
     # from, so no TSTR, and that candidate is not chosen for one.
@@ -87,18 +91,7 @@ def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
     chosen = results[results["chosen"]].iloc[0]
     assert chosen["mean_tstr"] == results.loc[good, "mean_tstr"].max()
     # The same seed gives the same table.
-    again = select_penalties(
-        rhythmic.data,
-        rhythmic.target,
-        estimator=ShiftSemiNMF(**FAST),
-        alpha_fractions=[0.02, 0.1, 0.9],
-        competition_list=[0.07],
-        max_error=1.0,
-        criterion="tstr",
-        generator="rhythm",
-        cv=2,
-        random_state=0,
-    )
+    again = _rhythm_search(rhythmic)
     pd.testing.assert_frame_equal(results, again)
 
 
