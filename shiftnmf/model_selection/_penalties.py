@@ -146,16 +146,14 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
     there is nothing to draw it from).
     """
     generator, classifier = generation
-    pipe = make_generator(generator, primitives=fitted, random_state=seed)
-    try:
-        # The primitives are fitted already: only the steps after them learn.
-        pipe[1:].fit(fitted.transform(X_train), y_train)
-    except ValueError as exc:
-        _logger.info("select_penalties: no generator from these codes: %s", exc)
+    H = fitted.transform(X_train)
+    y_train = np.asarray(y_train)
+    if any(not H[y_train == c].any() for c in np.unique(y_train)):
         return np.nan, np.nan
-    generated, y_generated = generate(
-        pipe, len(y_train), y=np.asarray(y_train), random_state=seed
-    )
+    pipe = make_generator(generator, primitives=fitted, random_state=seed)
+    # The primitives are fitted already: only the steps after them learn.
+    pipe[1:].fit(H, y_train)
+    generated, y_generated = generate(pipe, len(y_train), y=y_train, random_state=seed)
     return train_synthetic_test_real(
         generated,
         y_generated,
