@@ -85,6 +85,29 @@ def checked_trajectory_list(trajectories):
     return arrays, lengths, dtype
 
 
+def check_trajectories(X):
+    """``X`` as a float 3-D array (lists zero-padded, 2-D as one channel) and
+    the lengths of a list's trajectories (None for an array).
+
+    For functions that take trajectories outside an estimator; raises a
+    ValueError for another shape, no sample or no step, or NaN or infinity.
+    """
+    lengths = None
+    if _is_trajectory_list(X):
+        X, lengths = pad_trajectories(X)
+    X = np.asarray(X, dtype=float)
+    if X.ndim == 2:
+        X = X[:, None, :]
+    if X.ndim != 3 or X.shape[0] == 0 or X.shape[2] == 0:
+        raise ValueError(
+            "X must be (n_samples, n_channels, n_timesteps), (n_samples, "
+            f"n_timesteps) or a list of (n_channels, T_i) arrays; got shape {X.shape}."
+        )
+    if not np.isfinite(X).all():
+        raise ValueError("X holds NaN or infinite values.")
+    return X, lengths
+
+
 def unpad_trajectories(X, lengths):
     """Split a padded 3-D array back into a list of ``(n_channels, T_i)`` arrays.
 

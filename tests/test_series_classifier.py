@@ -54,7 +54,7 @@ def test_classifies_series_by_their_shape():
         (np.zeros((2, 2, 2, 5)), "must be"),
         (np.zeros(5), "must be"),
         (np.zeros((0, 2, 5)), "must be"),
-        (np.full((2, 1, 5), np.nan), "NaN or infinity"),
+        (np.full((2, 1, 5), np.nan), "NaN or infinit"),
         ([np.zeros((2, 5)), np.zeros((3, 5))], "channels"),
         ([np.zeros((2, 5)), np.zeros((2, 0))], "no time steps"),
     ],

@@ -9,7 +9,7 @@ from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from sklearn.svm import SVC
 
 from .._sklearn_compat import HasMethods, Interval, validate_params
-from .._validation import _is_trajectory_list, checked_trajectory_list
+from .._validation import check_trajectories
 
 
 def _resample_series(X, n_points=64):
@@ -28,41 +28,16 @@ def _resample_series(X, n_points=64):
     features : ndarray of shape (n_samples, n_channels * n_points)
         Channel 0's points, then channel 1's, and so on.
     """
-    series = _series_list(X)
-    out = np.empty((len(series), series[0].shape[0], n_points))
-    for n, x in enumerate(series):
-        # Positions on the series' own steps, so that any length maps onto
-        # the same n_points (a series of one step is held constant).
-        position = np.linspace(0.0, x.shape[1] - 1, n_points)
-        low = np.floor(position).astype(np.intp)
-        high = np.minimum(low + 1, x.shape[1] - 1)
-        fraction = position - low
-        out[n] = x[:, low] * (1.0 - fraction) + x[:, high] * fraction
-    return out.reshape(len(series), -1)
-
-
-def _series_list(X):
-    """``X`` as a list of finite float ``(n_channels, T_i)`` arrays."""
-    if _is_trajectory_list(X):
-        arrays = checked_trajectory_list(X)[0]
-        series = [np.asarray(x, dtype=np.float64) for x in arrays]
-    else:
-        X = np.asarray(X, dtype=np.float64)
-        if X.ndim == 2:
-            X = X[:, None, :]
-        if X.ndim != 3 or len(X) == 0 or X.shape[2] == 0:
-            raise ValueError(
-                "X must be (n_samples, n_channels, n_timesteps), (n_samples, "
-                "n_timesteps) or a list of (n_channels, T_i) arrays; got shape "
-                f"{X.shape}."
-            )
-        series = list(X)
-    for i, x in enumerate(series):
-        if x.shape[1] == 0:
-            raise ValueError(f"Series {i} of X has no time steps.")
-        if not np.all(np.isfinite(x)):
-            raise ValueError(f"Series {i} of X contains NaN or infinity.")
-    return series
+    X, lengths = check_trajectories(X)
+    if lengths is None:
+        lengths = np.full(len(X), X.shape[2])
+    if lengths.min() == 0:
+        raise ValueError(f"Series {int(lengths.argmin())} of X has no time steps.")
+    out = np.empty((len(X), X.shape[1], n_points))
+    for n, (x, steps) in enumerate(zip(X, lengths, strict=True)):
+        grid = np.linspace(0.0, steps - 1, n_points)
+        out[n] = [np.interp(grid, np.arange(steps), c[:steps]) for c in x]
+    return out.reshape(len(X), -1)
 
 
 @validate_params(

@@ -17,7 +17,7 @@ from .._sklearn_compat import (
     _safe_indexing,
     validate_params,
 )
-from .._validation import _is_trajectory_list, pad_trajectories
+from .._validation import _is_trajectory_list, check_trajectories
 from ..generation import generate, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..metrics import series_classifier, train_synthetic_test_real
@@ -83,30 +83,13 @@ def alpha_max(X, atom_length):
     >>> alpha_max(100 * X, 3)
     500.0
     """
-    X = _as_trajectories(X)
+    X = check_trajectories(X)[0]
     if not isinstance(atom_length, Integral) or not 1 <= atom_length <= X.shape[2]:
         raise ValueError(
             f"atom_length must be an int from 1 to the series length "
             f"{X.shape[2]}; got {atom_length!r}."
         )
     return primitives.alpha_max(X, atom_length)
-
-
-def _as_trajectories(X):
-    """``X`` as a float 3-D array (lists zero-padded, 2-D as one channel)."""
-    if _is_trajectory_list(X):
-        X, _ = pad_trajectories(X)
-    X = np.asarray(X, dtype=float)
-    if X.ndim == 2:
-        X = X[:, None, :]
-    if X.ndim != 3 or X.shape[0] == 0 or X.shape[2] == 0:
-        raise ValueError(
-            "X must be (n_samples, n_channels, n_timesteps), (n_samples, "
-            f"n_timesteps) or a list of (n_channels, T_i) arrays; got shape {X.shape}."
-        )
-    if not np.isfinite(X).all():
-        raise ValueError("X holds NaN or infinite values.")
-    return X
 
 
 def _seen_by(before, X):
@@ -393,7 +376,7 @@ def select_penalties(
         alpha_fractions,
         competition_list,
     )
-    X_checked = _as_trajectories(X)
+    X_checked = check_trajectories(X)[0]
     if _is_trajectory_list(X):
         X = X_checked
     scales = {L: alpha_max(X_checked, L) for L in {c[1] for c in candidates}}
