@@ -168,6 +168,12 @@ def test_tstr_needs_labels_and_known_options(rhythmic):
     X = rhythmic.data
     with pytest.raises(ValueError, match="criterion='tstr' needs the class labels"):
         select_penalties(X, criterion="tstr", estimator=ShiftSemiNMF(**FAST))
+    # A class of one series cannot be in the training part of every fold.
+    lonely = np.r_[rhythmic.target[:-1], 9]
+    with pytest.raises(
+        ValueError, match=r"split \d has no series of class\(es\) \[9\]"
+    ):
+        select_penalties(X, lonely, criterion="tstr", estimator=ShiftSemiNMF(**FAST))
     for params, name in (
         ({"criterion": "likelihood"}, "criterion"),
         ({"criterion": "tstr", "generator": "gan"}, "generator"),

@@ -344,7 +344,8 @@ def select_penalties(
     ValueError
         If a candidate list is empty or holds values out of range, ``X`` is
         not trajectories (or all zeros), ``cv`` gives fewer than 2 splits, or
-        ``criterion="tstr"`` is given without ``y``.
+        ``criterion="tstr"`` is given without ``y`` or with a class missing
+        from the training part of a split.
     TypeError
         If ``estimator`` holds no ShiftSemiNMF.
 
@@ -392,6 +393,8 @@ def select_penalties(
         generation = (generator, classifier)
     rng = check_random_state(random_state)
     splits = _splits(X, y, cv, rng, stratified=generation is not None)
+    if generation is not None:
+        _check_every_class_trains(y, splits)
     seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
     options = (splits, scales, seeds, generation, n_jobs, verbose)
     measured = _measure_candidates(estimator, X, y, candidates, *options)
@@ -435,6 +438,22 @@ def select_penalties(
     if results["sparse_enough"].any():
         _warn_at_grid_edges(row, candidates)
     return results
+
+
+def _check_every_class_trains(y, splits):
+    """A generator draws only the classes it was fitted on: each split's
+    training part must hold every class."""
+    y = np.asarray(y)
+    classes = np.unique(y)
+    for s, (train, _) in enumerate(splits):
+        missing = np.setdiff1d(classes, y[train])
+        if missing.size:
+            raise ValueError(
+                f"criterion='tstr' needs every class in the training part of every "
+                f"split; split {s + 1} has no series of class(es) "
+                f"{missing[:10].tolist()}. Give each class at least as many series "
+                "as cv has folds, or fewer folds."
+            )
 
 
 def _warn_at_grid_edges(row, candidates):
