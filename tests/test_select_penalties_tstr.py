@@ -15,6 +15,8 @@ pytestmark = pytest.mark.filterwarnings(
     "ignore:The chosen fit.*is poor:shiftnmf.model_selection.PenaltyChoiceWarning",
     "ignore::sklearn.exceptions.ConvergenceWarning",
     "ignore:select_penalties chose an end:shiftnmf.model_selection.GridEdgeWarning",
+    # The class of one series refused below: StratifiedKFold warns of it first.
+    "ignore:The least populated class:UserWarning",
 )
 
 FAST = {"n_components": 4, "atom_length": 16, "max_iter": 60}
