@@ -18,7 +18,8 @@ README asks, the benchmark fits two lower layers, the user's way:
   default). With ``--criterion tstr`` the
   helper chooses among the sparse enough candidates within its error limit
   by the TSTR of the series that ``--generator`` draws from their codes, on
-  its own folds of the training series.
+  its own folds of the training series, with ``--tstr-noise`` with the
+  residuals' noise added to them.
 
 Each is fitted inside ``make_generator(primitives=...)`` (the default
 generator) on the training series, and 20 series per class are generated:
@@ -64,7 +65,8 @@ the archive with series of equal length (such as GunPoint).
 Run from the repository root::
 
     python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
-        [--generator NAME] [--criterion tstr] [--atom-lengths 16,32]
+        [--generator NAME] [--criterion tstr [--tstr-noise]]
+        [--atom-lengths 16,32]
         [--debias-end-weight W] [--debias-path-weight W]
 
 ``--generator`` names the generator of :func:`shiftnmf.make_generator` that
@@ -269,6 +271,12 @@ def main():
         "(default: %(default)s, its default)",
     )
     parser.add_argument(
+        "--tstr-noise",
+        action="store_true",
+        help="with --criterion tstr: the helper judges the series with the "
+        "residuals' noise added (its noise=True)",
+    )
+    parser.add_argument(
         "--atom-lengths",
         type=lambda text: [int(part) for part in text.split(",")],
         default=[16],
@@ -360,6 +368,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             grid_extensions=args.grid_extensions,
             criterion=args.criterion,
             generator=args.generator,
+            noise=args.tstr_noise,
             random_state=seed,
         )
         best = search.attrs["best_params"]

@@ -4,8 +4,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from shiftnmf import ShiftSemiNMF
 from shiftnmf._cli import main
 from shiftnmf.datasets import make_rhythmic_motion
+from shiftnmf.model_selection import select_penalties
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore::sklearn.exceptions.ConvergenceWarning",
@@ -78,6 +80,36 @@ def test_chooses_by_tstr(tmp_path, capsys):
     assert drawn.any()
     chosen = frame[frame["chosen"]].iloc[0]
     assert chosen["mean_tstr"] == frame.loc[drawn, "mean_tstr"].max()
+
+
+@pytest.mark.filterwarnings("ignore:select_penalties chose an end:UserWarning")
+def test_noise_judges_the_series_with_the_residuals_noise(tmp_path, capsys):
+    data = make_rhythmic_motion(n_per_class=6, n_channels=2, random_state=0)
+    path = tmp_path / "data.npz"
+    np.savez(path, X=data.data, y=data.target)
+    table = tmp_path / "penalties.csv"
+    argv = ["select-penalties", str(path), *FAST, "--alpha-fractions", "0.02,0.1"]
+    argv += ["--competition", "0.07", "--criterion", "tstr", "--noise"]
+    assert main([*argv, "--max-error", "1", "--out", str(table)]) == 0
+    assert "generator with the residuals' noise" in capsys.readouterr().out
+    # The same search through the function, with noise=True.
+    expected = select_penalties(
+        data.data,
+        data.target,
+        estimator=ShiftSemiNMF(max_iter=15, random_state=0),
+        n_components_list=[2],
+        atom_length_list=[16],
+        alpha_fractions=[0.02, 0.1],
+        competition_list=[0.07],
+        max_error=1,
+        criterion="tstr",
+        noise=True,
+        cv=2,
+        random_state=0,
+    )
+    np.testing.assert_allclose(
+        pd.read_csv(table)["mean_tstr"], expected["mean_tstr"], rtol=1e-12
+    )
 
 
 def test_tstr_without_labels_is_refused(tmp_path, capsys):

@@ -5,7 +5,7 @@ import pandas as pd
 import pytest
 from sklearn.base import BaseEstimator, ClassifierMixin
 
-from shiftnmf import ShiftSemiNMF, generate, make_generator
+from shiftnmf import ResidualNoise, ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import make_rhythmic_motion
 from shiftnmf.model_selection import select_penalties
 from shiftnmf.model_selection._penalties import _choose
@@ -116,10 +116,11 @@ class _Recorder(ClassifierMixin, BaseEstimator):
         return self.classes_[distance.argmin(axis=1)]
 
 
-def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic):
-    """Recomputed by hand for explicit folds: the generator learns from the
-    training fold only, the classifier from its draws, and it is scored on
-    the held-out fold."""
+@pytest.mark.parametrize("noise", [False, True])
+def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic, noise):
+    """Recomputed by hand for explicit folds: the generator (and with
+    ``noise`` the residuals' noise) learns from the training fold only, the
+    classifier from its draws, and it is scored on the held-out fold."""
     X, y = rhythmic.data, rhythmic.target
     # Folds whose held-out parts are no training part of the other, so
     # that a swap of the two would show.
@@ -137,6 +138,7 @@ def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic):
         criterion="tstr",
         generator="modes",
         classifier=_Recorder(),
+        noise=noise,
         cv=folds,
         random_state=0,
     )
@@ -157,9 +159,19 @@ def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic):
         nmf = ShiftSemiNMF(**FAST, alpha=alpha, competition=0.07,
                            random_state=int(seed)).fit(X[train])  # fmt: skip
         pipe = make_generator("modes", primitives=nmf, random_state=int(seed))
-        pipe[1:].fit(nmf.transform(X[train]), y[train])
-        drawn, y_drawn = generate(pipe, len(train), y=y[train], random_state=int(seed))
+        H = nmf.transform(X[train])
+        pipe[1:].fit(H, y[train])
+        residual_noise = None
+        if noise:
+            residual_noise = ResidualNoise(random_state=int(seed)).fit(
+                X[train] - nmf.inverse_transform(H), y[train]
+            )
+        drawn, y_drawn = generate(
+            pipe, len(train), y=y[train], noise=residual_noise, random_state=int(seed)
+        )
         assert np.abs(drawn).sum() > 0
+        # The classifier was trained on these very series.
+        assert {row.tobytes() for row in drawn.reshape(len(drawn), -1)} in trained
         tstr.append(_Recorder().fit(drawn, y_drawn).score(X[test], y[test]))
         trtr.append(_Recorder().fit(X[train], y[train]).score(X[test], y[test]))
     assert results["mean_tstr"].iloc[0] == pytest.approx(np.mean(tstr))
@@ -180,6 +192,7 @@ def test_tstr_needs_labels_and_known_options(rhythmic):
         ({"criterion": "likelihood"}, "criterion"),
         ({"criterion": "tstr", "generator": "gan"}, "generator"),
         ({"criterion": "tstr", "classifier": "svm"}, "classifier"),
+        ({"criterion": "tstr", "noise": "yes"}, "noise"),
     ):
         with pytest.raises(ValueError, match=name):
             select_penalties(X, rhythmic.target, estimator=ShiftSemiNMF(**FAST),

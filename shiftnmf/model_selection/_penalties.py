@@ -18,7 +18,7 @@ from .._sklearn_compat import (
     validate_params,
 )
 from .._validation import _is_trajectory_list, check_trajectories
-from ..generation import generate, make_generator
+from ..generation import ResidualNoise, generate, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..metrics import series_classifier, train_synthetic_test_real
 from ..primitives import ShiftSemiNMF, reconstruct
@@ -124,11 +124,12 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
     """TSTR and TRTR on the held-out series of a generator on ``fitted``'s codes.
 
     The generator's aligner and sampler are fitted on the codes of the
-    training series, and it draws as many series per class as they hold.
-    Both are NaN when the sampler refuses the codes (a class without events:
-    there is nothing to draw it from).
+    training series, and it draws as many series per class as they hold,
+    with a :class:`ResidualNoise` of the training series' residuals when
+    ``generation`` asks for noise. Both are NaN when the sampler refuses the
+    codes (a class without events: there is nothing to draw it from).
     """
-    generator, classifier = generation
+    generator, classifier, with_noise = generation
     H = fitted.transform(X_train)
     y_train = np.asarray(y_train)
     if any(not H[y_train == c].any() for c in np.unique(y_train)):
@@ -136,7 +137,14 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
     pipe = make_generator(generator, primitives=fitted, random_state=seed)
     # The primitives are fitted already: only the steps after them learn.
     pipe[1:].fit(H, y_train)
-    generated, y_generated = generate(pipe, len(y_train), y=y_train, random_state=seed)
+    noise = None
+    if with_noise:
+        noise = ResidualNoise(random_state=seed).fit(
+            X_train - reconstruct(H, fitted.components_), y_train
+        )
+    generated, y_generated = generate(
+        pipe, len(y_train), y=y_train, noise=noise, random_state=seed
+    )
     return train_synthetic_test_real(
         generated,
         y_generated,
@@ -187,6 +195,7 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
         "criterion": [StrOptions({"error", "tstr"})],
         "generator": [StrOptions(set(GENERATORS))],
         "classifier": [HasMethods(["fit", "predict"]), None],
+        "noise": ["boolean"],
         "cv": ["cv_object"],
         "n_jobs": [Integral, None],
         "random_state": ["random_state"],
@@ -210,6 +219,7 @@ def select_penalties(
     criterion="error",
     generator=DEFAULT_GENERATOR,
     classifier=None,
+    noise=False,
     cv=3,
     n_jobs=None,
     random_state=None,
@@ -313,6 +323,13 @@ def select_penalties(
         The TSTR classifier, trained on generated series (cloned); it takes
         trajectories as the ShiftSemiNMF step sees them. None is
         :func:`~shiftnmf.metrics.series_classifier`.
+    noise : bool, default=False
+        Whether the TSTR criterion's generated series carry the noise of
+        the movement that the primitives leave out: a
+        :class:`~shiftnmf.ResidualNoise` fitted on the training series'
+        residuals, as ``generate(..., noise=...)`` adds it. Series drawn
+        without it judge the primitives' part alone; with it, what a user
+        who generates with noise gets.
     cv : int or cross-validation splitter, default=3
         An int means that many shuffled folds (stratified by class with
         ``criterion="tstr"``).
@@ -390,7 +407,7 @@ def select_penalties(
                 "criterion='tstr' needs the class labels y: the generated series "
                 "are drawn per class."
             )
-        generation = (generator, classifier)
+        generation = (generator, classifier, noise)
     rng = check_random_state(random_state)
     splits = _splits(X, y, cv, rng, stratified=generation is not None)
     if generation is not None:
