@@ -97,6 +97,46 @@ def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
     pd.testing.assert_frame_equal(results, again)
 
 
+def test_a_list_of_generators_is_judged_on_the_same_fits(rhythmic):
+    """Each generator's rows are those of a search with it alone (the fits and
+    seeds are shared), and the choice is made over candidates and generators."""
+    search = {
+        "alpha_fractions": [0.02, 0.1],
+        "competition_list": [0.07],
+        "max_error": 1.0,
+        "criterion": "tstr",
+        "cv": 2,
+        "random_state": 0,
+    }
+    X, y = rhythmic.data, rhythmic.target
+    both = select_penalties(X, y, estimator=ShiftSemiNMF(**FAST),
+                            generator=["rhythm", "blocks"], **search)  # fmt: skip
+    assert both["generator"].tolist() == ["rhythm", "blocks"] * 2
+    for name in ("rhythm", "blocks"):
+        alone = select_penalties(X, y, estimator=ShiftSemiNMF(**FAST),
+                                 generator=name, **search)  # fmt: skip
+        assert (alone["generator"] == name).all()
+        rows = both[both["generator"] == name].reset_index(drop=True)
+        columns = ["alpha", "mean_error", "mean_tstr", "std_tstr", "mean_trtr"]
+        pd.testing.assert_frame_equal(rows[columns], alone[columns])
+    chosen = both[both["chosen"]].iloc[0]
+    assert chosen["mean_tstr"] == both["mean_tstr"].max()
+    assert both.attrs["best_generator"] == chosen["generator"]
+    assert both.attrs["best_params"]["alpha"] == chosen["alpha"]
+
+
+@pytest.mark.parametrize("generator", [[], ["modes", "modes"], ["modes", "gan"]])
+def test_a_bad_list_of_generators_is_refused(rhythmic, generator):
+    with pytest.raises(ValueError, match="generator must be a generator's name"):
+        select_penalties(
+            rhythmic.data,
+            rhythmic.target,
+            criterion="tstr",
+            generator=generator,
+            estimator=ShiftSemiNMF(**FAST),
+        )
+
+
 class _Recorder(ClassifierMixin, BaseEstimator):
     """Nearest class mean on the raw series; keeps what it was trained on."""
 

@@ -102,7 +102,8 @@ def _seen_by(before, X):
 
 def _penalty_fit(estimator, X, y, train, test, params, generation):
     """Held-out ``(relative error, share of non-zero entries, events per series)``,
-    then ``(TSTR, TRTR)`` when ``generation`` is ``(generator, classifier)``."""
+    then ``(TSTR, TRTR)`` of every generator when ``generation`` is
+    ``(generators, classifier, noise)``."""
     model = _fit_on(estimator, X, y, train, params)
     before, fitted = _find_shift_nmf(model)
     X_test = _seen_by(before, _safe_indexing(X, test))
@@ -121,40 +122,44 @@ def _penalty_fit(estimator, X, y, train, test, params, generation):
 
 
 def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
-    """TSTR and TRTR on the held-out series of a generator on ``fitted``'s codes.
+    """TSTR and TRTR on the held-out series of generators on ``fitted``'s codes.
 
-    The generator's aligner and sampler are fitted on the codes of the
+    Every generator's aligner and sampler are fitted on the codes of the
     training series, and it draws as many series per class as they hold,
     with a :class:`ResidualNoise` of the training series' residuals when
-    ``generation`` asks for noise. Both are NaN when the sampler refuses the
-    codes (a class without events: there is nothing to draw it from).
+    ``generation`` asks for noise. Returns ``(TSTR, TRTR)`` of each generator
+    in turn, all NaN when the codes leave a class without events (there is
+    nothing to draw it from).
     """
-    generator, classifier, with_noise = generation
+    generators, classifier, with_noise = generation
     H = fitted.transform(X_train)
     y_train = np.asarray(y_train)
     if any(not H[y_train == c].any() for c in np.unique(y_train)):
-        return np.nan, np.nan
-    pipe = make_generator(generator, primitives=fitted, random_state=seed)
-    # The primitives are fitted already: only the steps after them learn.
-    pipe[1:].fit(H, y_train)
+        return (np.nan, np.nan) * len(generators)
     noise = None
     if with_noise:
         noise = ResidualNoise(random_state=seed).fit(
             X_train - reconstruct(H, fitted.components_), y_train
         )
-    generated, y_generated = generate(
-        pipe, len(y_train), y=y_train, noise=noise, random_state=seed
-    )
-    return train_synthetic_test_real(
-        generated,
-        y_generated,
-        X_train,
-        y_train,
-        X_test,
-        y_test,
-        estimator=series_classifier() if classifier is None else classifier,
-        random_state=seed,
-    )
+    measures = ()
+    for generator in generators:
+        pipe = make_generator(generator, primitives=fitted, random_state=seed)
+        # The primitives are fitted already: only the steps after them learn.
+        pipe[1:].fit(H, y_train)
+        generated, y_generated = generate(
+            pipe, len(y_train), y=y_train, noise=noise, random_state=seed
+        )
+        measures += train_synthetic_test_real(
+            generated,
+            y_generated,
+            X_train,
+            y_train,
+            X_test,
+            y_test,
+            estimator=series_classifier() if classifier is None else classifier,
+            random_state=seed,
+        )
+    return measures
 
 
 def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, comps):
@@ -193,7 +198,7 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
         "max_error": [Number(Real, 0, None, closed="neither")],
         "grid_extensions": [Number(Integral, 0, None, closed="left")],
         "criterion": [StrOptions({"error", "tstr"})],
-        "generator": [StrOptions(set(GENERATORS))],
+        "generator": [StrOptions(set(GENERATORS)), list, tuple],
         "classifier": [HasMethods(["fit", "predict"]), None],
         "noise": ["boolean"],
         "cv": ["cv_object"],
@@ -258,7 +263,11 @@ def select_penalties(
     fit that reconstructs the series well can still generate poorly (codes
     whose events only rebuild a movement together, at their exact times),
     which the error does not see. The folds are stratified by class, so that
-    every class has training series in every split.
+    every class has training series in every split. Given a list of
+    generators, the helper judges each on every candidate's codes (the
+    primitives are fitted once for all) and chooses the generator with the
+    penalties: which one suits the data (cycles, blocks of ongoing activity,
+    writing modes) is then measured too, not guessed.
 
     A :class:`PenaltyChoiceWarning` is given when the chosen fit is sparse but
     poor (relative error above ``max_error``), or when no candidate is sparse
@@ -316,9 +325,11 @@ def select_penalties(
         What chooses among the sparse enough candidates: the held-out
         relative error, or the TSTR of their generated series (see above;
         needs ``y``).
-    generator : str, default="modes"
+    generator : str or list of str, default="modes"
         The generator of :func:`~shiftnmf.make_generator` whose series the
-        TSTR criterion judges (``"rhythm"`` for periodic movements).
+        TSTR criterion judges (``"rhythm"`` for periodic movements,
+        ``"blocks"`` for ongoing activities), or several, among which it
+        chooses too.
     classifier : classifier, default=None
         The TSTR classifier, trained on generated series (cloned); it takes
         trajectories as the ShiftSemiNMF step sees them. None is
@@ -350,10 +361,14 @@ def select_penalties(
         ``criterion="tstr"`` ``mean_tstr``, ``std_tstr`` and ``mean_trtr``
         (the same classifier trained on as many real series), then
         ``sparse_enough`` and ``chosen``; the candidates of the widened grid
-        follow those given. ``results.attrs["widened"]`` lists, per widening, the
+        follow those given. With ``criterion="tstr"`` there is one row per
+        candidate and generator, with a ``generator`` column after
+        ``competition``. ``results.attrs["widened"]`` lists, per widening, the
         ``(column, value)`` pairs added, and ``attrs["best_params"]`` the chosen
         parameters to pass to ShiftSemiNMF (``n_components``, ``atom_length``,
-        ``alpha``, ``competition``), and ``attrs["alpha_max"]`` the
+        ``alpha``, ``competition``), with ``criterion="tstr"``
+        ``attrs["best_generator"]`` the chosen generator's name (for
+        :func:`~shiftnmf.make_generator`), and ``attrs["alpha_max"]`` the
         :func:`alpha_max` of every ``atom_length``.
 
     Raises
@@ -361,8 +376,9 @@ def select_penalties(
     ValueError
         If a candidate list is empty or holds values out of range, ``X`` is
         not trajectories (or all zeros), ``cv`` gives fewer than 2 splits, or
-        ``criterion="tstr"`` is given without ``y`` or with a class missing
-        from the training part of a split.
+        ``criterion="tstr"`` is given without ``y``, with a class missing
+        from the training part of a split, or with ``generator`` an empty
+        list or one holding an unknown name or a name twice.
     TypeError
         If ``estimator`` holds no ShiftSemiNMF.
 
@@ -407,7 +423,7 @@ def select_penalties(
                 "criterion='tstr' needs the class labels y: the generated series "
                 "are drawn per class."
             )
-        generation = (generator, classifier, noise)
+        generation = (_generator_names(generator), classifier, noise)
     rng = check_random_state(random_state)
     splits = _splits(X, y, cv, rng, stratified=generation is not None)
     if generation is not None:
@@ -418,7 +434,13 @@ def select_penalties(
     limits = (max_share_nonzero, max_events_per_series, criterion, max_error)
     widened = []
     while True:
-        results = _penalty_table(candidates, measured, len(splits), scales)
+        results = _penalty_table(
+            candidates,
+            measured,
+            len(splits),
+            scales,
+            None if generation is None else generation[0],
+        )
         best = _choose(results, *limits)
         row = results.iloc[best]
         if len(widened) == grid_extensions or not results["sparse_enough"].any():
@@ -445,6 +467,8 @@ def select_penalties(
         },
         alpha_max=scales,
     )
+    if generation is not None:
+        results.attrs["best_generator"] = row["generator"]
     _warn_penalties(
         row,
         results["sparse_enough"].any(),
@@ -521,8 +545,13 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
             f"fit {done}/{len(tasks)}: K={c[0]}, L={c[1]}, alpha {c[2]:g} of "
             f"alpha_max, competition {c[3]:g}, split {s + 1}/{len(splits)}: "
             f"held-out relative error {output[0]:.3g}, {output[2]:.1f} events "
-            "per series" + ("" if generation is None else f", TSTR {output[3]:.3g}")
+            "per series"
         )
+        if generation is not None:
+            line += ", TSTR " + ", ".join(
+                f"{output[3 + 2 * g]:.3g} ({name})"
+                for g, name in enumerate(generation[0])
+            )
         _logger.info("select_penalties: %s", line)
         if verbose:
             print(f"[select_penalties] {line}", flush=True)
@@ -558,40 +587,43 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     return best
 
 
-def _penalty_table(candidates, measured, n_splits, scales):
+def _penalty_table(candidates, measured, n_splits, scales, generators):
+    """One row per candidate, or per candidate and generator when the
+    measures hold TSTR (``generators`` is then their names)."""
     rows = []
     for c in candidates:
         splits = np.array([measured[c, s] for s in range(n_splits)])
         errors, shares, events = splits[:, :3].T
         k, L, fraction, competition = c
-        row = [
-            k,
-            L,
-            fraction,
-            fraction * scales[L],
-            competition,
-            errors.mean(),
-            errors.std(),
-            shares.mean(),
-            events.mean(),
-        ]
-        if splits.shape[1] > 3:
-            row += [splits[:, 3].mean(), splits[:, 3].std(), splits[:, 4].mean()]
-        rows.append(row)
-    columns = [
-        "n_components",
-        "atom_length",
-        "alpha_fraction",
-        "alpha",
-        "competition",
-        "mean_error",
-        "std_error",
-        "share_nonzero",
-        "events_per_series",
-    ]
-    if len(rows[0]) > len(columns):
+        row = [k, L, fraction, fraction * scales[L], competition]
+        measures = [errors.mean(), errors.std(), shares.mean(), events.mean()]
+        if generators is None:
+            rows.append(row + measures)
+            continue
+        for g, generator in enumerate(generators):
+            tstr, trtr = splits[:, 3 + 2 * g], splits[:, 4 + 2 * g]
+            rows.append(
+                row + [generator] + measures + [tstr.mean(), tstr.std(), trtr.mean()]
+            )
+    columns = ["n_components", "atom_length", "alpha_fraction", "alpha", "competition"]
+    if generators is not None:
+        columns += ["generator"]
+    columns += ["mean_error", "std_error", "share_nonzero", "events_per_series"]
+    if generators is not None:
         columns += ["mean_tstr", "std_tstr", "mean_trtr"]
     return pd.DataFrame(rows, columns=columns)
+
+
+def _generator_names(generator):
+    """The generators the TSTR criterion compares, as a list of known names."""
+    names = [generator] if isinstance(generator, str) else list(generator)
+    unknown = [name for name in names if name not in GENERATORS]
+    if not names or unknown or len(set(names)) < len(names):
+        raise ValueError(
+            "generator must be a generator's name or a list of distinct names, "
+            f"each one of {sorted(GENERATORS)}; got {generator!r}."
+        )
+    return names
 
 
 def _warn_penalties(row, any_sparse, max_error, max_share, max_events):
