@@ -24,7 +24,9 @@ Judges, trained on real movements only:
 
 * :func:`series_classifier` classifies any movement by its series resampled
   to a fixed length (an RBF-SVM on the standardised channels), for data that
-  are not letters;
+  are not letters, and :func:`spectrum_classifier` by the power of each
+  channel in frequency bands, blind to the phase (ongoing and rhythmic
+  movements);
 * :func:`pen_shape_classifier` classifies shapes (nearest neighbours, an RBF
   support-vector classifier or any classifier, on time or arc-length paths);
   :func:`pen_shape_judges` are the four judges of the benchmarks, and
@@ -67,7 +69,7 @@ from ._pen_space import (
 from ._primitives import match_primitives, primitive_similarity
 from ._real_or_generated import discriminative_score, train_synthetic_test_real
 from ._sample_sets import copy_rate, precision_recall, spread_ratio
-from ._series import series_classifier
+from ._series import series_classifier, spectrum_classifier
 
 __all__ = [
     "copy_rate",
@@ -88,6 +90,7 @@ __all__ = [
     "series_classifier",
     "speed_after_end",
     "speed_profiles",
+    "spectrum_classifier",
     "spread_ratio",
     "train_synthetic_test_real",
 ]

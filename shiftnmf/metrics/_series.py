@@ -1,9 +1,10 @@
-"""A classifier of any movement by its series, for data that are not letters."""
+"""Classifiers of any movement by its series, for data that are not letters."""
 
 from numbers import Integral
 
 import numpy as np
 from sklearn.base import clone
+from sklearn.linear_model import LogisticRegression
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from sklearn.svm import SVC
@@ -75,6 +76,8 @@ def series_classifier(estimator=None, *, n_points=64):
 
     See Also
     --------
+    spectrum_classifier : The judge of ongoing and rhythmic movements, by
+        their power spectrum.
     pen_shape_classifier : The judge of letters, by their pen path.
 
     Examples
@@ -90,6 +93,108 @@ def series_classifier(estimator=None, *, n_points=64):
     classifier = SVC() if estimator is None else clone(estimator)
     return make_pipeline(
         FunctionTransformer(_resample_series, kw_args={"n_points": n_points}),
+        StandardScaler(),
+        classifier,
+    )
+
+
+def _band_powers(X, n_bands=8):
+    """Log mean power of every channel in ``n_bands`` equal frequency bands.
+
+    Parameters
+    ----------
+    X : array-like of shape (n_samples, n_channels, n_timesteps)
+        Trajectories (or a list of ``(n_channels, T_i)`` arrays, each
+        transformed over its own length; a 2-D array is one channel).
+    n_bands : int, default=8
+        Bands between 0 and the Nyquist frequency, equal in width as a
+        fraction of it, so that series of different lengths give the same
+        features.
+
+    Returns
+    -------
+    features : ndarray of shape (n_samples, n_channels * n_bands)
+        Channel 0's bands from the lowest, then channel 1's, and so on.
+    """
+    X, lengths = check_trajectories(X)
+    if lengths is None:
+        lengths = np.full(len(X), X.shape[2])
+    # A band needs a frequency bin of its own: T // 2 + 1 >= n_bands.
+    too_short = np.flatnonzero(lengths // 2 + 1 < n_bands)
+    if too_short.size:
+        n = int(too_short[0])
+        raise ValueError(
+            f"Series {n} of X has {int(lengths[n])} time steps, too few for "
+            f"{n_bands} frequency bands (at least {2 * (n_bands - 1)})."
+        )
+    out = np.empty((len(X), X.shape[1], n_bands))
+    for n, (x, steps) in enumerate(zip(X, lengths, strict=True)):
+        power = np.abs(np.fft.rfft(x[:, :steps], axis=-1)) ** 2 / steps
+        bands = np.array_split(np.arange(power.shape[-1]), n_bands)
+        out[n] = np.stack([power[:, band].mean(axis=-1) for band in bands], axis=-1)
+    # The floor keeps a silent band finite; real movements lie far above it.
+    return np.log(out + 1e-12).reshape(len(X), -1)
+
+
+@validate_params(
+    {
+        "estimator": [HasMethods(["fit", "predict"]), None],
+        "n_bands": [Interval(Integral, 1, None, closed="left")],
+    },
+    prefer_skip_nested_validation=True,
+)
+def spectrum_classifier(estimator=None, *, n_bands=8):
+    """A classifier of movements by the power spectrum of their channels.
+
+    The judge of ongoing and rhythmic movements (walking, running, tremor),
+    whose recordings start at any phase: the log mean power of each channel
+    in ``n_bands`` equal bands from 0 to the Nyquist frequency, standardised,
+    is what a classifier takes, so that a series shifted in time is the same
+    series to it, and what it judges is how much each channel moves at each
+    pace. It is blind to the order of events in time, which
+    :func:`series_classifier` sees: judge with both. Train it on real series
+    only.
+
+    Parameters
+    ----------
+    estimator : classifier, default=None
+        What classifies the standardised band powers (cloned); None is a
+        logistic regression, ``LogisticRegression(max_iter=1000)``, which
+        learns from few series.
+    n_bands : int, default=8
+        Frequency bands per channel; every series needs at least
+        ``2 * (n_bands - 1)`` steps.
+
+    Returns
+    -------
+    classifier : sklearn.pipeline.Pipeline
+        The band powers, a ``StandardScaler`` and the classifier; it takes
+        trajectories ``(n_samples, n_channels, n_timesteps)`` or lists of
+        ``(n_channels, T_i)`` arrays.
+
+    See Also
+    --------
+    series_classifier : The judge of movements by their course in time.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.metrics import spectrum_classifier
+    >>> rng = np.random.RandomState(0)
+    >>> t = np.arange(100)
+    >>> def waves(period, n):  # one channel, a random phase each
+    ...     return np.sin(2 * np.pi * (t / period + rng.rand(n, 1)))[:, None, :]
+    >>> X = np.concatenate([waves(20, 10), waves(5, 10)])
+    >>> y = np.repeat(["slow", "fast"], 10)
+    >>> judge = spectrum_classifier().fit(X, y)
+    >>> judge.predict(np.concatenate([waves(20, 2), waves(5, 2)])).tolist()
+    ['slow', 'slow', 'fast', 'fast']
+    """
+    classifier = (
+        LogisticRegression(max_iter=1000) if estimator is None else clone(estimator)
+    )
+    return make_pipeline(
+        FunctionTransformer(_band_powers, kw_args={"n_bands": n_bands}),
         StandardScaler(),
         classifier,
     )
