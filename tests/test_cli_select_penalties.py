@@ -81,6 +81,8 @@ def test_chooses_by_tstr(tmp_path, capsys):
     chosen = frame[frame["chosen"]].iloc[0]
     assert chosen["mean_tstr"] == frame.loc[drawn, "mean_tstr"].max()
     assert "--generative --generator rhythm" in out
+    assert "energy min and max" in out
+    assert frame[["min_energy_ratio", "max_energy_ratio"]].notna().all().all()
 
 
 def test_chooses_the_generator_too(tmp_path, capsys):
@@ -154,6 +156,11 @@ def test_tstr_without_labels_is_refused(tmp_path, capsys):
         (["--criterion", "likelihood"], 2, "invalid choice"),
         (["--criterion", "tstr", "--generator", "gan"], 2, "distinct generators"),
         (["--criterion", "tstr", "--generator", "rhythm,rhythm"], 2, "distinct"),
+        (
+            ["--criterion", "tstr", "--max-energy-deviation", "0"],
+            1,
+            "max_energy_deviation",
+        ),
     ],
 )
 def test_bad_arguments_are_named(npz, capsys, extra, code, message):

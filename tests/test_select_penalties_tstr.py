@@ -7,7 +7,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 
 from shiftnmf import ResidualNoise, ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import make_rhythmic_motion
-from shiftnmf.model_selection import select_penalties
+from shiftnmf.model_selection import PenaltyChoiceWarning, select_penalties
 from shiftnmf.model_selection._penalties import _choose
 
 pytestmark = pytest.mark.filterwarnings(
@@ -64,6 +64,20 @@ def test_choose_falls_back_to_the_lowest_error_when_none_is_good_enough():
     assert _choose(dense, 0.1, None, "tstr", 0.05) == 1
 
 
+def test_choose_passes_over_candidates_that_lose_the_energy():
+    table = _table([0.01, 0.02, 0.03], [0.9, 0.8, 0.7])
+    table["min_energy_ratio"] = [0.5, 0.9, 0.95]
+    table["max_energy_ratio"] = [0.9, 1.1, 1.3]
+    # Candidate 0 loses half the energy of a class, 2 adds 30 % to one.
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2) == 1
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.5) == 0
+    assert _choose(table, 0.1, None, "tstr", 0.05, None) == 0
+    # None within the band: the best TSTR all the same.
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.01) == 0
+    # The error criterion looks at neither.
+    assert _choose(table, 0.1, None, "error", 0.05, 0.2) == 0
+
+
 def _rhythm_search(data):
     return select_penalties(
         data.data,
@@ -90,8 +104,11 @@ def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
     assert results.loc[drawn, "mean_trtr"].min() > 0.5
     good = results["sparse_enough"] & (results["mean_error"] <= 1.0)
     assert good.any()
+    faithful = good & results["min_energy_ratio"].between(0.8, 1.2)
+    faithful &= results["max_energy_ratio"].between(0.8, 1.2)
+    pool = faithful if faithful.any() else good
     chosen = results[results["chosen"]].iloc[0]
-    assert chosen["mean_tstr"] == results.loc[good, "mean_tstr"].max()
+    assert chosen["mean_tstr"] == results.loc[pool, "mean_tstr"].max()
     # The same seed gives the same table.
     again = _rhythm_search(rhythmic)
     pd.testing.assert_frame_equal(results, again)
@@ -193,7 +210,7 @@ def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic, noise):
     assert sorted(t == f for t in trained for f in train_folds).count(True) == 2
     assert sum(not t & real for t in trained) == 2
     seeds = np.random.RandomState(0).randint(np.iinfo(np.int32).max, size=2)
-    tstr, trtr = [], []
+    tstr, trtr, low, high = [], [], [], []
     alpha = results["alpha"].iloc[0]
     for (train, test), seed in zip(folds, seeds, strict=True):
         nmf = ShiftSemiNMF(**FAST, alpha=alpha, competition=0.07,
@@ -212,10 +229,24 @@ def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic, noise):
         assert np.abs(drawn).sum() > 0
         # The classifier was trained on these very series.
         assert {row.tobytes() for row in drawn.reshape(len(drawn), -1)} in trained
+        # The energy: 50 series per class, drawn with the next seed.
+        many = np.repeat(np.unique(y), 50)
+        more, y_more = generate(pipe, len(many), y=many, noise=residual_noise,
+                                random_state=int(seed) + 1)  # fmt: skip
+        ratios = [
+            np.mean(np.sum(more[y_more == c] ** 2, axis=(1, 2)))
+            / np.mean(np.sum(X[train][y[train] == c] ** 2, axis=(1, 2)))
+            for c in np.unique(y)
+        ]
+        low.append(min(ratios))
+        high.append(max(ratios))
         tstr.append(_Recorder().fit(drawn, y_drawn).score(X[test], y[test]))
         trtr.append(_Recorder().fit(X[train], y[train]).score(X[test], y[test]))
     assert results["mean_tstr"].iloc[0] == pytest.approx(np.mean(tstr))
     assert results["mean_trtr"].iloc[0] == pytest.approx(np.mean(trtr))
+    assert results["min_energy_ratio"].iloc[0] == pytest.approx(np.mean(low))
+    assert results["max_energy_ratio"].iloc[0] == pytest.approx(np.mean(high))
+    assert 0 < np.mean(low) <= np.mean(high)
 
 
 def test_tstr_needs_labels_and_known_options(rhythmic):
@@ -233,7 +264,24 @@ def test_tstr_needs_labels_and_known_options(rhythmic):
         ({"criterion": "tstr", "generator": "gan"}, "generator"),
         ({"criterion": "tstr", "classifier": "svm"}, "classifier"),
         ({"criterion": "tstr", "noise": "yes"}, "noise"),
+        ({"criterion": "tstr", "max_energy_deviation": 0}, "max_energy_deviation"),
     ):
         with pytest.raises(ValueError, match=name):
             select_penalties(X, rhythmic.target, estimator=ShiftSemiNMF(**FAST),
                              **params)  # fmt: skip
+
+
+def test_a_choice_off_the_energy_is_warned_of(rhythmic):
+    with pytest.warns(PenaltyChoiceWarning, match="max_energy_deviation=1e-09"):
+        select_penalties(
+            rhythmic.data,
+            rhythmic.target,
+            estimator=ShiftSemiNMF(**FAST),
+            alpha_fractions=[0.05],
+            competition_list=[0.07],
+            max_error=1.0,
+            criterion="tstr",
+            max_energy_deviation=1e-9,
+            cv=2,
+            random_state=0,
+        )

@@ -27,6 +27,11 @@ from ._n_components import _fit_on, _splits
 from ._rules import GridEdgeWarning
 from ._scoring import _find_shift_nmf
 
+# Per generator, TSTR, TRTR and the smallest and largest class energy ratio.
+_PER_GENERATOR = 4
+# Series per class drawn for the energy ratios.
+_ENERGY_DRAWS = 50
+
 # Progress of the searches, for logs, CI and notebooks (logging.INFO).
 _logger = logging.getLogger("shiftnmf.model_selection")
 
@@ -122,25 +127,30 @@ def _penalty_fit(estimator, X, y, train, test, params, generation):
 
 
 def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
-    """TSTR and TRTR on the held-out series of generators on ``fitted``'s codes.
+    """TSTR, TRTR and energy of generators on ``fitted``'s codes.
 
     Every generator's aligner and sampler are fitted on the codes of the
     training series, and it draws as many series per class as they hold,
     with a :class:`ResidualNoise` of the training series' residuals when
-    ``generation`` asks for noise. Returns ``(TSTR, TRTR)`` of each generator
-    in turn, all NaN when the codes leave a class without events (there is
-    nothing to draw it from).
+    ``generation`` asks for noise. Returns, for each generator in turn,
+    ``_PER_GENERATOR`` values: TSTR, TRTR and the smallest and largest over
+    the classes of the generated series' mean energy over the real training
+    series' (over ``_ENERGY_DRAWS`` series per class). All are NaN when the
+    codes leave a class without events (there is nothing to draw it from).
     """
     generators, classifier, with_noise = generation
     H = fitted.transform(X_train)
     y_train = np.asarray(y_train)
-    if any(not H[y_train == c].any() for c in np.unique(y_train)):
-        return (np.nan, np.nan) * len(generators)
+    classes = np.unique(y_train)
+    if any(not H[y_train == c].any() for c in classes):
+        return (np.nan,) * _PER_GENERATOR * len(generators)
     noise = None
     if with_noise:
         noise = ResidualNoise(random_state=seed).fit(
             X_train - reconstruct(H, fitted.components_), y_train
         )
+    real_energy = np.array([_mean_energy(X_train[y_train == c]) for c in classes])
+    many = np.repeat(classes, _ENERGY_DRAWS)
     measures = ()
     for generator in generators:
         pipe = make_generator(generator, primitives=fitted, random_state=seed)
@@ -159,7 +169,20 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
             estimator=series_classifier() if classifier is None else classifier,
             random_state=seed,
         )
+        # A mean over a class's few training series varies by a tenth from
+        # draw to draw: the energy is taken over a larger draw.
+        drawn, y_drawn = generate(pipe, len(many), y=many, noise=noise,
+                                  random_state=seed + 1)  # fmt: skip
+        ratio = [
+            _mean_energy(drawn[y_drawn == c]) / energy
+            for c, energy in zip(classes, real_energy, strict=True)
+        ]
+        measures += (min(ratio), max(ratio))
     return measures
+
+
+def _mean_energy(X):
+    return float(np.mean(np.sum(np.square(X), axis=tuple(range(1, X.ndim)))))
 
 
 def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, comps):
@@ -201,6 +224,7 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
         "generator": [StrOptions(set(GENERATORS)), list, tuple],
         "classifier": [HasMethods(["fit", "predict"]), None],
         "noise": ["boolean"],
+        "max_energy_deviation": [Number(Real, 0, None, closed="neither"), None],
         "cv": ["cv_object"],
         "n_jobs": [Integral, None],
         "random_state": ["random_state"],
@@ -225,6 +249,7 @@ def select_penalties(
     generator=DEFAULT_GENERATOR,
     classifier=None,
     noise=False,
+    max_energy_deviation=0.2,
     cv=3,
     n_jobs=None,
     random_state=None,
@@ -259,7 +284,13 @@ def select_penalties(
     generator refuses the codes (a class without events). Of the sparse enough
     candidates whose mean relative error is at most ``max_error``, the one
     with the highest mean TSTR is chosen (ties: the lower error); when none
-    is that good, the lowest error is chosen, as with ``"error"``. A sparse
+    is that good, the lowest error is chosen, as with ``"error"``. The helper
+    also compares the energy of the generated series with the real ones':
+    per class, the mean energy of series drawn from the training fold's model
+    over that of the fold's real series. Candidates whose ratio lies beyond
+    ``max_energy_deviation`` of 1 for some class (series that lose the
+    movement's energy, or add to it) are passed over for those within it,
+    when there are any; otherwise a warning says so. A sparse
     fit that reconstructs the series well can still generate poorly (codes
     whose events only rebuild a movement together, at their exact times),
     which the error does not see. The folds are stratified by class, so that
@@ -341,6 +372,11 @@ def select_penalties(
         residuals, as ``generate(..., noise=...)`` adds it. Series drawn
         without it judge the primitives' part alone; with it, what a user
         who generates with noise gets.
+    max_energy_deviation : float or None, default=0.2
+        With ``criterion="tstr"``, how far the generated series' mean energy
+        may lie from the real class's, as a fraction of it, in every class,
+        for a candidate to be preferred (see above); None compares no
+        energy.
     cv : int or cross-validation splitter, default=3
         An int means that many shuffled folds (stratified by class with
         ``criterion="tstr"``).
@@ -359,7 +395,9 @@ def select_penalties(
         ``mean_error`` and ``std_error`` (held-out relative error over the
         splits), ``share_nonzero``, ``events_per_series``, with
         ``criterion="tstr"`` ``mean_tstr``, ``std_tstr`` and ``mean_trtr``
-        (the same classifier trained on as many real series), then
+        (the same classifier trained on as many real series),
+        ``min_energy_ratio`` and ``max_energy_ratio`` (the smallest and the
+        largest class's ratio, means over the splits), then
         ``sparse_enough`` and ``chosen``; the candidates of the widened grid
         follow those given. With ``criterion="tstr"`` there is one row per
         candidate and generator, with a ``generator`` column after
@@ -431,7 +469,13 @@ def select_penalties(
     seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
     options = (splits, scales, seeds, generation, n_jobs, verbose)
     measured = _measure_candidates(estimator, X, y, candidates, *options)
-    limits = (max_share_nonzero, max_events_per_series, criterion, max_error)
+    limits = (
+        max_share_nonzero,
+        max_events_per_series,
+        criterion,
+        max_error,
+        max_energy_deviation,
+    )
     widened = []
     while True:
         results = _penalty_table(
@@ -475,6 +519,7 @@ def select_penalties(
         max_error,
         max_share_nonzero,
         max_events_per_series,
+        max_energy_deviation if generation is not None else None,
     )
     if results["sparse_enough"].any():
         _warn_at_grid_edges(row, candidates)
@@ -549,7 +594,7 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
         )
         if generation is not None:
             line += ", TSTR " + ", ".join(
-                f"{output[3 + 2 * g]:.3g} ({name})"
+                f"{output[3 + _PER_GENERATOR * g]:.3g} ({name})"
                 for g, name in enumerate(generation[0])
             )
         _logger.info("select_penalties: %s", line)
@@ -558,13 +603,16 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
     return measured
 
 
-def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_error):
+def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_error,
+            max_energy_deviation=None):  # fmt: skip
     """Mark the sparse enough candidates and the chosen one; return its index.
 
     The lowest mean error among the sparse enough candidates (with
     ``criterion="tstr"``, the highest mean TSTR of those within
-    ``max_error``, if any), or, when none is sparse enough, the sparsest (by
-    share of non-zero entries, then by events).
+    ``max_error``, if any, and of these of those whose class energy ratios
+    lie within ``max_energy_deviation`` of 1, if any), or, when none is
+    sparse enough, the sparsest (by share of non-zero entries, then by
+    events).
     """
     sparse = np.ones(len(results), dtype=bool)
     if max_share_nonzero is not None:
@@ -575,6 +623,15 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     error = results["mean_error"].to_numpy()
     good = sparse & (error <= max_error)
     if criterion == "tstr" and good.any():
+        if max_energy_deviation is not None:
+            faithful = (
+                good
+                & (
+                    (results["min_energy_ratio"] >= 1 - max_energy_deviation)
+                    & (results["max_energy_ratio"] <= 1 + max_energy_deviation)
+                ).to_numpy()
+            )
+            good = faithful if faithful.any() else good
         order = np.lexsort((error, -results["mean_tstr"].to_numpy()))
         best = int(order[good[order]][0])
     elif sparse.any():
@@ -601,16 +658,27 @@ def _penalty_table(candidates, measured, n_splits, scales, generators):
             rows.append(row + measures)
             continue
         for g, generator in enumerate(generators):
-            tstr, trtr = splits[:, 3 + 2 * g], splits[:, 4 + 2 * g]
+            tstr, trtr, low, high = splits[:, 3 + _PER_GENERATOR * g :][
+                :, :_PER_GENERATOR
+            ].T
             rows.append(
-                row + [generator] + measures + [tstr.mean(), tstr.std(), trtr.mean()]
+                row
+                + [generator]
+                + measures
+                + [tstr.mean(), tstr.std(), trtr.mean(), low.mean(), high.mean()]
             )
     columns = ["n_components", "atom_length", "alpha_fraction", "alpha", "competition"]
     if generators is not None:
         columns += ["generator"]
     columns += ["mean_error", "std_error", "share_nonzero", "events_per_series"]
     if generators is not None:
-        columns += ["mean_tstr", "std_tstr", "mean_trtr"]
+        columns += [
+            "mean_tstr",
+            "std_tstr",
+            "mean_trtr",
+            "min_energy_ratio",
+            "max_energy_ratio",
+        ]
     return pd.DataFrame(rows, columns=columns)
 
 
@@ -626,7 +694,8 @@ def _generator_names(generator):
     return names
 
 
-def _warn_penalties(row, any_sparse, max_error, max_share, max_events):
+def _warn_penalties(row, any_sparse, max_error, max_share, max_events,
+                    max_energy_deviation):  # fmt: skip
     chosen = (
         f"K={int(row['n_components'])}, L={int(row['atom_length'])}, alpha "
         f"{row['alpha_fraction']:g} of alpha_max, competition {row['competition']:g}"
@@ -653,6 +722,26 @@ def _warn_penalties(row, any_sparse, max_error, max_share, max_events):
             f"The chosen fit, {chosen}, is poor: its held-out relative error "
             f"{row['mean_error']:.3g} is above max_error={max_error:g}. Try more "
             "or longer primitives, or a looser sparsity target.",
+            PenaltyChoiceWarning,
+            stacklevel=4,
+        )
+    if (
+        max_energy_deviation is not None
+        and not np.isnan(row["mean_tstr"])
+        and not (
+            1 - max_energy_deviation
+            <= row["min_energy_ratio"]
+            <= row["max_energy_ratio"]
+            <= 1 + max_energy_deviation
+        )
+    ):
+        warnings.warn(
+            f"The chosen fit, {chosen}, generates with the {row['generator']} "
+            "generator series whose mean energy per class is "
+            f"{row['min_energy_ratio']:.2f} to {row['max_energy_ratio']:.2f} of the "
+            f"real class's, off by more than max_energy_deviation="
+            f"{max_energy_deviation:g}: no candidate within max_error does "
+            "better. Try other generators, noise=True, or sparser codes.",
             PenaltyChoiceWarning,
             stacklevel=4,
         )
