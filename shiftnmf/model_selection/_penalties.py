@@ -107,8 +107,8 @@ def _seen_by(before, X):
 
 def _penalty_fit(estimator, X, y, train, test, params, generation):
     """Held-out ``(relative error, share of non-zero entries, events per series)``,
-    then ``(TSTR, TRTR)`` of every generator when ``generation`` is
-    ``(generators, classifier, noise)``."""
+    then the TSTR, TRTR and class energy ratios of every generator (see
+    :func:`_tstr`) when ``generation`` is ``(generators, classifier, noise)``."""
     model = _fit_on(estimator, X, y, train, params)
     before, fitted = _find_shift_nmf(model)
     X_test = _seen_by(before, _safe_indexing(X, test))
