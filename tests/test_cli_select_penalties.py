@@ -7,6 +7,7 @@ import pytest
 from shiftnmf import ShiftSemiNMF
 from shiftnmf._cli import main
 from shiftnmf.datasets import make_rhythmic_motion
+from shiftnmf.metrics import spectrum_classifier
 from shiftnmf.model_selection import select_penalties
 
 pytestmark = pytest.mark.filterwarnings(
@@ -112,6 +113,7 @@ def test_noise_judges_the_series_with_the_residuals_noise(tmp_path, capsys):
     table = tmp_path / "penalties.csv"
     argv = ["select-penalties", str(path), *FAST, "--alpha-fractions", "0.02,0.1"]
     argv += ["--competition", "0.07", "--criterion", "tstr", "--noise"]
+    argv += ["--classifier", "spectrum"]
     assert main([*argv, "--max-error", "1", "--out", str(table)]) == 0
     assert "generator with the residuals' noise" in capsys.readouterr().out
     # The same search through the function, with noise=True.
@@ -126,6 +128,7 @@ def test_noise_judges_the_series_with_the_residuals_noise(tmp_path, capsys):
         max_error=1,
         criterion="tstr",
         noise=True,
+        classifier=spectrum_classifier(),
         cv=2,
         random_state=0,
     )
@@ -156,6 +159,7 @@ def test_tstr_without_labels_is_refused(tmp_path, capsys):
         (["--criterion", "likelihood"], 2, "invalid choice"),
         (["--criterion", "tstr", "--generator", "gan"], 2, "distinct generators"),
         (["--criterion", "tstr", "--generator", "rhythm,rhythm"], 2, "distinct"),
+        (["--criterion", "tstr", "--classifier", "knn"], 2, "invalid choice"),
         (
             ["--criterion", "tstr", "--max-energy-deviation", "0"],
             1,

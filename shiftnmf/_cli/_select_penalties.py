@@ -6,6 +6,7 @@ import inspect
 from .. import ShiftSemiNMF
 from .._files import atomic_write
 from ..generation._registry import GENERATORS
+from ..metrics import series_classifier, spectrum_classifier
 from ..model_selection import select_penalties
 from ._common import (
     check_output,
@@ -50,6 +51,10 @@ def _list_of(kind, name):
         return values
 
     return parse
+
+
+# The TSTR classifiers of --classifier.
+_CLASSIFIERS = {"series": series_classifier, "spectrum": spectrum_classifier}
 
 
 def _generators(text):
@@ -176,6 +181,15 @@ def _target_arguments(select):
         f"one of {', '.join(GENERATORS)} (default: {helper['generator'].default})",
     )
     select.add_argument(
+        "--classifier",
+        choices=tuple(_CLASSIFIERS),
+        default="series",
+        help="with --criterion tstr: the TSTR classifier, by the series "
+        "resampled in time, or by the power of each channel in frequency bands, "
+        "blind to the phase (ongoing and rhythmic movements) (default: "
+        "%(default)s)",
+    )
+    select.add_argument(
         "--max-energy-deviation",
         type=float,
         default=helper["max_energy_deviation"].default,
@@ -246,6 +260,7 @@ def _cmd_select_penalties(args):
         generator=args.generator,
         noise=args.noise,
         max_energy_deviation=args.max_energy_deviation,
+        classifier=_CLASSIFIERS[args.classifier](),
         cv=args.cv,
         n_jobs=args.n_jobs,
         random_state=args.random_state,
