@@ -65,10 +65,17 @@ def test_widens_the_grid_past_a_chosen_end(tmp_path, npz, capsys):
     assert pd.read_csv(table)["alpha_fraction"].tolist() == [0.02, 0.1, 0.01]
 
 
-def test_chooses_by_tstr(tmp_path, capsys):
+@pytest.fixture
+def labelled(tmp_path):
+    """Six series per class, as a file, and the data."""
     data = make_rhythmic_motion(n_per_class=6, n_channels=2, random_state=0)
     path = tmp_path / "data.npz"
     np.savez(path, X=data.data, y=data.target)
+    return path, data
+
+
+def test_chooses_by_tstr(tmp_path, labelled, capsys):
+    path, _ = labelled
     table = tmp_path / "penalties.csv"
     argv = ["select-penalties", str(path), *FAST, "--alpha-fractions", "0.02,0.1"]
     argv += ["--competition", "0.07", "--criterion", "tstr", "--generator", "rhythm"]
@@ -86,10 +93,8 @@ def test_chooses_by_tstr(tmp_path, capsys):
     assert frame[["min_energy_ratio", "max_energy_ratio"]].notna().all().all()
 
 
-def test_chooses_the_generator_too(tmp_path, capsys):
-    data = make_rhythmic_motion(n_per_class=6, n_channels=2, random_state=0)
-    path = tmp_path / "data.npz"
-    np.savez(path, X=data.data, y=data.target)
+def test_chooses_the_generator_too(tmp_path, labelled, capsys):
+    path, _ = labelled
     table = tmp_path / "penalties.csv"
     argv = ["select-penalties", str(path), *FAST, "--alpha-fractions", "0.02,0.1"]
     argv += ["--competition", "0.07", "--criterion", "tstr", "--max-error", "1"]
@@ -106,10 +111,8 @@ def test_chooses_the_generator_too(tmp_path, capsys):
 
 
 @pytest.mark.filterwarnings("ignore:select_penalties chose an end:UserWarning")
-def test_noise_judges_the_series_with_the_residuals_noise(tmp_path, capsys):
-    data = make_rhythmic_motion(n_per_class=6, n_channels=2, random_state=0)
-    path = tmp_path / "data.npz"
-    np.savez(path, X=data.data, y=data.target)
+def test_noise_judges_the_series_with_the_residuals_noise(tmp_path, labelled, capsys):
+    path, data = labelled
     table = tmp_path / "penalties.csv"
     argv = ["select-penalties", str(path), *FAST, "--alpha-fractions", "0.02,0.1"]
     argv += ["--competition", "0.07", "--criterion", "tstr", "--noise"]

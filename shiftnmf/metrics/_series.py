@@ -13,6 +13,12 @@ from .._sklearn_compat import HasMethods, Interval, validate_params
 from .._validation import check_trajectories
 
 
+def _series_and_lengths(X):
+    """Checked trajectories, zero-padded, and every series' own length."""
+    X, lengths = check_trajectories(X)
+    return X, np.full(len(X), X.shape[2]) if lengths is None else lengths
+
+
 def _resample_series(X, n_points=64):
     """Every series linearly resampled to ``n_points`` steps, channels side by side.
 
@@ -29,9 +35,7 @@ def _resample_series(X, n_points=64):
     features : ndarray of shape (n_samples, n_channels * n_points)
         Channel 0's points, then channel 1's, and so on.
     """
-    X, lengths = check_trajectories(X)
-    if lengths is None:
-        lengths = np.full(len(X), X.shape[2])
+    X, lengths = _series_and_lengths(X)
     if lengths.min() == 0:
         raise ValueError(f"Series {int(lengths.argmin())} of X has no time steps.")
     out = np.empty((len(X), X.shape[1], n_points))
@@ -116,9 +120,7 @@ def _band_powers(X, n_bands=8):
     features : ndarray of shape (n_samples, n_channels * n_bands)
         Channel 0's bands from the lowest, then channel 1's, and so on.
     """
-    X, lengths = check_trajectories(X)
-    if lengths is None:
-        lengths = np.full(len(X), X.shape[2])
+    X, lengths = _series_and_lengths(X)
     # A band needs a frequency bin of its own: T // 2 + 1 >= n_bands.
     too_short = np.flatnonzero(lengths // 2 + 1 < n_bands)
     if too_short.size:
