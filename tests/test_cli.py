@@ -22,7 +22,11 @@ from shiftnmf import (
 )
 from shiftnmf._cli import main
 from shiftnmf._cli._files_io import load_data, write_trajectories
-from shiftnmf.datasets import fetch_character_trajectories, make_motion_primitives
+from shiftnmf.datasets import (
+    fetch_character_trajectories,
+    make_motion_primitives,
+    make_rhythmic_motion,
+)
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore::sklearn.exceptions.ConvergenceWarning",
@@ -777,6 +781,48 @@ def test_generate_figure_from_a_fitted_model(tmp_path, npz, capsys):
     assert f"figure of their pen paths: {png}" in printed
     assert png.stat().st_size > 0
     assert pd.read_csv(out).columns.tolist()[2:4] == ["x velocity", "y velocity"]
+
+
+@pytest.mark.parametrize(
+    "n_channels, space, expected",
+    [
+        (6, "auto", "channels over time"),
+        (1, "auto", "channels over time"),
+        (2, "velocity", "channels over time"),
+        (2, "auto", "pen paths"),
+    ],
+)
+def test_generate_figure_shows_what_the_channels_are(
+    tmp_path, n_channels, space, expected, capsys
+):
+    """A recording that is not pen velocities (six unnamed channels, or one)
+    is drawn over time: its running sum is no pen path."""
+    data = make_rhythmic_motion(n_per_class=3, n_channels=max(n_channels, 2),
+                                random_state=0)  # fmt: skip
+    path = tmp_path / "data.npz"
+    np.savez(path, X=data.data[:, :n_channels], y=data.target)
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(path), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main([*argv, "-q"]) == 0
+    png = tmp_path / "new.png"
+    argv = ["generate", str(model), "--class", "1", "--n", "2", "--figure", str(png)]
+    assert main([*argv, "--out", str(tmp_path / "new.npz"),
+                 "--figure-space", space]) == 0  # fmt: skip
+    assert f"figure of their {expected}: {png}" in capsys.readouterr().out
+    assert png.stat().st_size > 0
+
+
+def test_generate_pen_figure_of_one_channel_is_refused(tmp_path, capsys):
+    data = make_rhythmic_motion(n_per_class=3, n_channels=2, random_state=0)
+    path = tmp_path / "data.npz"
+    np.savez(path, X=data.data[:, :1], y=data.target)
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(path), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main([*argv, "-q"]) == 0
+    argv = ["generate", str(model), "--class", "1", "--out", str(tmp_path / "n.npz")]
+    argv += ["--figure", str(tmp_path / "n.png"), "--figure-space", "pen"]
+    assert main(argv) == 1
+    assert "use --figure-space velocity" in _error_of(capsys)
 
 
 def test_generate_from_a_writing_mode_pipeline(tmp_path, data):

@@ -4,6 +4,7 @@ import numpy as np
 from sklearn.exceptions import NotFittedError
 
 from .. import check_generative_pipeline, generate
+from ..datasets import character_trajectories_channels
 from ..generation._registry import sampler_names
 from ..persistence import load_model
 from ..plotting import plot_generated_letters
@@ -50,9 +51,19 @@ def add_parser(commands, parents):
     generate.add_argument(
         "--figure",
         metavar="PNG",
-        help="also draw the pen paths here (.png, .pdf or .svg): one letter per "
-        "panel, below a row of real letters of the class when the model holds "
-        "them (models of shiftnmf fit --generative do)",
+        help="also draw the movements here (.png, .pdf or .svg): one per panel, "
+        "below a row of real ones of the class when the model holds them "
+        "(models of shiftnmf fit --generative do)",
+    )
+    generate.add_argument(
+        "--figure-space",
+        choices=("auto", "pen", "velocity"),
+        default="auto",
+        help="what a panel of --figure shows: the pen path that the first two "
+        "channels (x and y velocity) trace, or every channel over time; auto: "
+        "the pen path when the model's first two channels are named x and y "
+        "velocity (Character Trajectories, or two or three unnamed channels), "
+        "else the channels (default: %(default)s)",
     )
     generate.add_argument(
         "--no-noise",
@@ -98,13 +109,30 @@ def _cmd_generate(args):
         examples = getattr(model, "example_trajectories_", None)
         if examples is not None:
             examples = examples[np.asarray(model.example_labels_) == label]
-        save_figure(plot_generated_letters(X, label, examples=examples), args.figure)
-        real = (
-            ""
-            if examples is not None and len(examples)
-            else " (no real letters in MODEL)"
+        names = getattr(model, "channel_names_", None)
+        space = args.figure_space
+        if space == "auto":
+            space = "pen" if _is_pen(names, X.shape[1]) else "velocity"
+        if space == "pen" and X.shape[1] < 2:
+            raise UserError(
+                "--figure-space pen needs the x and y velocity in the first two "
+                f"channels; the model has {X.shape[1]}: use --figure-space velocity."
+            )
+        figure = plot_generated_letters(
+            X, label, examples=examples, space=space, channel_names=names
         )
-        say(args, f"figure of their pen paths{real}: {args.figure}")
+        save_figure(figure, args.figure)
+        real = "" if examples is not None and len(examples) else " (none real in MODEL)"
+        what = "pen paths" if space == "pen" else "channels over time"
+        say(args, f"figure of their {what}{real}: {args.figure}")
+
+
+def _is_pen(channel_names, n_channels):
+    """Whether the first two channels are the pen's x and y velocity."""
+    pen = character_trajectories_channels()[:2]
+    if channel_names is None:
+        return 2 <= n_channels <= 3
+    return [str(name) for name in channel_names[:2]] == pen
 
 
 def _match_label(text, classes):

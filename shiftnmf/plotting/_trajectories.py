@@ -237,28 +237,42 @@ def plot_letter_grid(
         "X": ["array-like"],
         "examples": ["array-like", None],
         "n_cols": [Number(numbers.Integral, 1, None, closed="left")],
+        "space": SPACE,
+        "channel_names": ["array-like", None],
     },
     prefer_skip_nested_validation=True,
 )
-def plot_generated_letters(X, label, *, examples=None, n_cols=5):
-    """Draw generated letters of one class, below real letters of the class.
+def plot_generated_letters(
+    X, label, *, examples=None, n_cols=5, space="pen", channel_names=None
+):
+    """Draw generated movements of one class, below real ones of the class.
 
-    One letter per panel, in pen space: the real ``examples`` (black) in the top
-    row, then the generated letters (blue) row after row. Every panel has the
-    same scale, so sizes can be compared; a red dot marks where the pen starts.
+    One movement per panel: the real ``examples`` (black in pen space) in the
+    top row, then the generated ones row after row. In pen space (letters) a
+    panel is the pen path, with a red dot where the pen starts; in velocity
+    space (any other recording) it is every channel over time, one colour
+    per channel. Every panel has the same scale, so sizes can be compared.
 
     Parameters
     ----------
     X : array-like of shape (n_samples, n_channels, n_timesteps)
-        Generated velocity trajectories (e.g. from :func:`shiftnmf.generate`).
+        Generated trajectories (e.g. from :func:`shiftnmf.generate`).
     label : object
         Their class, for the title.
     examples : array-like of shape (n_examples, n_channels, n_timesteps), \
 default=None
-        Real letters of the class; the first ``n_cols`` are drawn. None or an
-        empty array leaves out the top row.
+        Real movements of the class; the first ``n_cols`` are drawn. None or
+        an empty array leaves out the top row.
     n_cols : int, default=5
         Panels per row.
+    space : {"pen", "velocity"}, default="pen"
+        ``"pen"`` integrates the first two channels (x and y velocity) into
+        the pen's path; ``"velocity"`` draws the channels as they are, for
+        recordings that are not pen velocities (accelerometers, joint angles,
+        positions) or have one channel.
+    channel_names : sequence of str, default=None
+        Legend entries of the channels in velocity space; by default the
+        Character Trajectories names for up to three channels, else numbered.
 
     Returns
     -------
@@ -278,6 +292,9 @@ default=None
     >>> fig = plot_generated_letters(X, "a", examples=X[:2])
     >>> sum(len(ax.lines) for ax in fig.axes)  # a path and a start dot each
     10
+    >>> fig = plot_generated_letters(X, "a", examples=X[:2], space="velocity")
+    >>> sum(len(ax.lines) for ax in fig.axes)  # a line per channel
+    10
     """
     plt = import_pyplot()
     letters = as_trajectories(X)
@@ -286,10 +303,12 @@ default=None
         real = as_trajectories(examples, name="examples")[:n_cols]
     n_cols = min(n_cols, max(len(letters), len(real)))
     n_rows = int(np.ceil(len(letters) / n_cols)) + bool(real)
+    pen = space == "pen"
+    width, height = (1.6, 1.6) if pen else (2.4, 1.4)
     fig, axes = plt.subplots(
         n_rows,
         n_cols,
-        figsize=(1.6 * n_cols + 0.6, 1.6 * n_rows + 0.5),
+        figsize=(width * n_cols + 0.6, height * n_rows + 0.5),
         squeeze=False,
     )
     first = n_cols if real else 0
@@ -297,29 +316,46 @@ default=None
     cells[: len(real)] = [(axes[0, i], x, True) for i, x in enumerate(real)]
     for i, x in enumerate(letters):
         cells[first + i] = (axes.ravel()[first + i], x, False)
-    pens = [pen_path(x) for _, x, _ in cells if x is not None]
-    half = max(np.ptp(pen, axis=1).max() for pen in pens) / 2 * 1.1 or 1.0
+    drawn = [x for _, x, _ in cells if x is not None]
+    if pen:
+        paths = [pen_path(x) for x in drawn]
+        half = max(np.ptp(path, axis=1).max() for path in paths) / 2 * 1.1 or 1.0
+    else:
+        names = channel_labels(drawn[0].shape[0], channel_names)
+        top = max(np.abs(x).max() for x in drawn) * 1.05 or 1.0
     for ax, x, is_real in cells:
         ax.set_xticks([])
         ax.set_yticks([])
-        ax.set_aspect("equal")
         if x is None:
             ax.axis("off")
             continue
-        pen = pen_path(x)
-        centre = (pen.max(axis=1) + pen.min(axis=1)) / 2
-        ax.plot(*pen, color="black" if is_real else "C0", lw=1.2)
-        ax.plot(*pen[:, :1], "o", color="C3", ms=3)
-        ax.set_xlim(centre[0] - half, centre[0] + half)
-        ax.set_ylim(centre[1] - half, centre[1] + half)
+        if pen:
+            _draw_pen(ax, pen_path(x), half, "black" if is_real else "C0")
+        else:
+            for c, (channel, name) in enumerate(zip(x, names, strict=True)):
+                ax.plot(channel, color=f"C{c}", lw=0.8, label=name)
+            ax.set_ylim(-top, top)
     if real:
         axes[0, 0].set_ylabel("real", fontsize=10)
     axes[first // n_cols, 0].set_ylabel("generated", fontsize=10)
+    if not pen:
+        axes[0, 0].legend(fontsize=6, loc="upper right")
+    what = "pen paths" if pen else "channels over time"
     fig.suptitle(
-        f"Class {label}: pen paths"
-        + (" of real letters (top row) and" if real else " of")
-        + f" {len(letters)} generated letters; the red dot is where the pen starts",
+        f"Class {label}: {what}"
+        + (" of real movements (top row) and" if real else " of")
+        + f" {len(letters)} generated ones"
+        + ("; the red dot is where the pen starts" if pen else ""),
         fontsize=9,
     )
     fig.tight_layout()
     return fig
+
+
+def _draw_pen(ax, path, half, color):
+    centre = (path.max(axis=1) + path.min(axis=1)) / 2
+    ax.set_aspect("equal")
+    ax.plot(*path, color=color, lw=1.2)
+    ax.plot(*path[:, :1], "o", color="C3", ms=3)
+    ax.set_xlim(centre[0] - half, centre[0] + half)
+    ax.set_ylim(centre[1] - half, centre[1] + half)
