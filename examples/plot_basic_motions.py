@@ -21,8 +21,8 @@ Unlike letters, these movements are rhythmic, span six channels of different
 units, and differ in scale from one class to the next. This example learns
 primitives with penalties chosen on the data, generates new series of each
 activity (with the default generator, then from blocks of the training
-codes) and judges them as a user would: by a classifier trained on real
-series.
+codes, then with the generator and penalties chosen for generation) and
+judges them as a user would: by a classifier trained on real series.
 """
 
 # %%
@@ -253,4 +253,65 @@ with warnings.catch_warnings():
     ).fit(X_train, y_train)
 spliced, _ = generate(blocks, len(wanted), y=wanted, noise=noise, random_state=0)
 show_and_judge(spliced, "blocks, with noise")
+
+# %%
+# Penalties and generator chosen for generation
+# ---------------------------------------------
+# Which generator suits a recording, and which codes it generates well from,
+# can be measured rather than guessed. With ``criterion="tstr"``,
+# :func:`~shiftnmf.model_selection.select_penalties` fits every candidate
+# once per fold and judges each listed generator on its codes of the
+# training fold: a classifier trained on the series it draws (here with the
+# residuals' noise, ``noise=True``) is scored on the held-out fold, and the
+# energy of what it draws is held against that of the real series. A
+# candidate whose series lose or add more than a fifth of some activity's
+# energy is passed over. With 27 training series per fold the classifier's
+# score is coarse (the same classifier trained on real series scores about
+# 0.56 there); the energy is what tells the generators apart on these dense
+# codes, of which the writing modes keep a third to a half of the energy.
+# The grid is small to keep the example quick, and the helper warns that its
+# choice lies at its ends.
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", ".*primitives have no activations")
+    warnings.filterwarnings("ignore", ".*aligned (spike|event) times settled")
+    warnings.filterwarnings("ignore", ".*did not converge")
+    for_generation = select_penalties(
+        X_train,
+        y_train,
+        estimator=ShiftSemiNMF(atom_length=16),
+        n_components_list=[32, 64],
+        alpha_fractions=[0.005, 0.01],
+        competition_list=[0.0],
+        criterion="tstr",
+        generator=["rhythm", "blocks", "modes"],
+        noise=True,
+        random_state=0,
+    )
+columns = [
+    "n_components", "alpha_fraction", "generator", "mean_error", "mean_tstr",
+    "min_energy_ratio", "max_energy_ratio", "chosen",
+]  # fmt: skip
+print(for_generation[columns].round(3).to_string(index=False))
+name = for_generation.attrs["best_generator"]
+print("chosen:", for_generation.attrs["best_params"], name)
+
+# %%
+# The chosen generator, on the chosen primitives, with their residuals'
+# noise. It need not beat the blocks above, on the codes chosen for their
+# error: over 40 test series a few series decide between them. On a set this
+# small the helper rules out what loses the movement's energy rather than
+# ranking the rest finely.
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", ".*primitives have no activations")
+    warnings.filterwarnings("ignore", ".*did not converge")
+    chosen_nmf = ShiftSemiNMF(random_state=0, **for_generation.attrs["best_params"])
+    chosen_pipe = make_generator(name, primitives=chosen_nmf, random_state=0)
+    chosen_pipe.fit(X_train, y_train)
+chosen_noise = ResidualNoise(random_state=0).fit(
+    X_train - chosen_nmf.inverse_transform(chosen_nmf.transform(X_train)), y_train
+)
+chosen_series, _ = generate(
+    chosen_pipe, len(wanted), y=wanted, noise=chosen_noise, random_state=0
+)
+show_and_judge(chosen_series, f"{name}, chosen, with noise")
 plt.show()
