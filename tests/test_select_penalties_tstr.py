@@ -27,10 +27,16 @@ def rhythmic():
     return make_rhythmic_motion(n_per_class=10, random_state=0)
 
 
-def _table(error, tstr, share=None):
+def _table(error, tstr, share=None, candidates=None):
+    """A results table; every row its own candidate, or ``candidates[i]``'s."""
     error = np.asarray(error, dtype=float)
+    candidates = np.arange(len(error)) if candidates is None else candidates
     return pd.DataFrame(
         {
+            "n_components": np.asarray(candidates) + 1,
+            "atom_length": 16,
+            "alpha_fraction": 0.05,
+            "competition": 0.0,
             "mean_error": error,
             "share_nonzero": np.full(len(error), 0.05) if share is None else share,
             "events_per_series": np.full(len(error), 5.0),
@@ -62,6 +68,20 @@ def test_choose_falls_back_to_the_lowest_error_when_none_is_good_enough():
     # None sparse enough: the sparsest, whatever the criterion.
     dense = _table([0.01, 0.02], [0.9, 0.6], share=np.array([0.3, 0.2]))
     assert _choose(dense, 0.1, None, "tstr", 0.05) == 1
+
+
+def test_a_choice_by_error_or_sparsity_takes_that_candidates_best_generator():
+    # Rows 0-1 and 2-3 are two candidates, each judged with two generators.
+    table = _table([0.3, 0.3, 0.2, 0.2], [0.9, 0.5, 0.4, 0.7], candidates=[0, 0, 1, 1])
+    table["min_energy_ratio"] = [1.0, 1.0, 1.0, 0.5]
+    table["max_energy_ratio"] = 1.0
+    # None within the error limit: candidate 1 by its error; of its two
+    # generators the better TSTR loses half a class's energy.
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2) == 2
+    assert _choose(table, 0.1, None, "tstr", 0.05, None) == 3
+    # None sparse enough: the sparsest candidate, 0, with its better TSTR.
+    dense = table.assign(share_nonzero=[0.3, 0.3, 0.4, 0.4])
+    assert _choose(dense, 0.1, None, "tstr", 0.05, 0.2) == 0
 
 
 def test_choose_passes_over_candidates_that_lose_the_energy():

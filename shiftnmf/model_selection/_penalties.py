@@ -284,7 +284,8 @@ def select_penalties(
     generator refuses the codes (a class without events). Of the sparse enough
     candidates whose mean relative error is at most ``max_error``, the one
     with the highest mean TSTR is chosen (ties: the lower error); when none
-    is that good, the lowest error is chosen, as with ``"error"``. The helper
+    is that good, the lowest error is chosen, as with ``"error"`` (with the
+    generator that the rule below prefers on its codes). The helper
     also compares the energy of the generated series with the real ones':
     per class, the mean energy of series drawn from the training fold's model
     over that of the fold's real series. Candidates whose ratio lies beyond
@@ -612,7 +613,8 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     ``max_error``, if any, and of these of those whose class energy ratios
     lie within ``max_energy_deviation`` of 1, if any), or, when none is
     sparse enough, the sparsest (by share of non-zero entries, then by
-    events).
+    events). With ``criterion="tstr"``, a choice made by error or sparsity
+    takes the generator of that candidate by the same TSTR and energy rule.
     """
     sparse = np.ones(len(results), dtype=bool)
     if max_share_nonzero is not None:
@@ -623,25 +625,37 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     error = results["mean_error"].to_numpy()
     good = sparse & (error <= max_error)
     if criterion == "tstr" and good.any():
-        if max_energy_deviation is not None:
-            faithful = (
-                good
-                & (
-                    (results["min_energy_ratio"] >= 1 - max_energy_deviation)
-                    & (results["max_energy_ratio"] <= 1 + max_energy_deviation)
-                ).to_numpy()
-            )
-            good = faithful if faithful.any() else good
-        order = np.lexsort((error, -results["mean_tstr"].to_numpy()))
-        best = int(order[good[order]][0])
-    elif sparse.any():
-        best = int(np.where(sparse, error, np.inf).argmin())
+        best = _best_generated(results, good, max_energy_deviation)
     else:
-        best = int(
-            np.lexsort((results["events_per_series"], results["share_nonzero"]))[0]
-        )
+        if sparse.any():
+            best = int(np.where(sparse, error, np.inf).argmin())
+        else:
+            best = int(
+                np.lexsort((results["events_per_series"], results["share_nonzero"]))[0]
+            )
+        if criterion == "tstr":
+            penalties = ["n_components", "atom_length", "alpha_fraction", "competition"]
+            same = (results[penalties] == results.iloc[best][penalties]).all(axis=1)
+            best = _best_generated(results, same.to_numpy(), max_energy_deviation)
     results["chosen"] = np.arange(len(results)) == best
     return best
+
+
+def _best_generated(results, among, max_energy_deviation):
+    """Of the rows ``among``, those within the energy band if any, the highest
+    mean TSTR (NaN last), ties to the lower error."""
+    if max_energy_deviation is not None:
+        faithful = (
+            among
+            & (
+                (results["min_energy_ratio"] >= 1 - max_energy_deviation)
+                & (results["max_energy_ratio"] <= 1 + max_energy_deviation)
+            ).to_numpy()
+        )
+        among = faithful if faithful.any() else among
+    tstr = np.nan_to_num(results["mean_tstr"].to_numpy(), nan=-np.inf)
+    order = np.lexsort((results["mean_error"].to_numpy(), -tstr))
+    return int(order[among[order]][0])
 
 
 def _penalty_table(candidates, measured, n_splits, scales, generators):
