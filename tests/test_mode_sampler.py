@@ -41,6 +41,18 @@ def test_event_slots_by_hand():
     )
 
 
+@pytest.mark.parametrize("gap", [15, 16])
+def test_a_flat_minimum_between_two_strokes_splits_them(gap):
+    # Events of one primitive an odd number of steps apart leave two equal
+    # steps at the bottom of the smoothed count: still two slots.
+    H = np.zeros((6, 1, 40))
+    H[:, 0, 5] = 1.0
+    H[:, 0, 5 + gap] = 2.0
+    slots, pattern, _ = writing_modes.event_slots(H, 0, sigma=2.0)
+    assert_allclose(slots.time_mean, [5.0, 5.0 + gap])
+    assert_array_equal(pattern, True)
+
+
 def test_modes_keep_alternative_strokes_apart():
     H, y = _two_modes()
     sampler = WritingModeSampler(n_modes=2, random_state=0).fit(H, y)

@@ -113,9 +113,13 @@ def event_slots(H, mode, sigma):
         counts = np.bincount(time, minlength=n_timesteps).astype(np.float64)
         if sigma > 0:
             counts = gaussian_filter1d(counts, sigma, mode="constant")
-        # A new hill starts at every local minimum and every empty step.
-        falling = np.concatenate([[False], np.diff(counts) < 0])
-        rising = np.concatenate([np.diff(counts) > 0, [False]])
+        # A new hill starts at every local minimum and every empty step. A
+        # minimum may be flat (two equal steps between two events the same
+        # distance away): the slope into a step is the last one that is not 0.
+        slope = np.diff(counts)
+        last = np.maximum.accumulate(np.where(slope != 0, np.arange(len(slope)), -1))
+        falling = np.concatenate([[False], (last >= 0) & (slope[last] < 0)])
+        rising = np.concatenate([slope > 0, [False]])
         hill = np.cumsum((falling & rising) | (counts == 0))[time]
         for h in np.unique(hill):
             on = hill == h
