@@ -78,8 +78,10 @@ def add_parser(commands, parents):
         description="For each combination of the candidates, fit on "
         "cross-validation training folds and report the held-out relative error "
         "and the sparsity of the codes; choose the lowest error among the "
-        "combinations sparse enough (or, with --criterion tstr, the best generator "
-        "among those within --max-error). alpha is searched as a fraction of "
+        "combinations sparse enough (or, with --criterion tstr, the one, with the "
+        "generator, whose generated series teach a classifier best, among those "
+        "within --max-error and, if any, --max-energy-deviation). alpha is "
+        "searched as a fraction of "
         "alpha_max, the weight at which all codes vanish, so the same fractions "
         "suit data of any scale.",
     )
