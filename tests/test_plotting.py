@@ -388,6 +388,26 @@ def test_plot_generated_letters_puts_real_letters_on_top(data):
     assert "top row" not in fig.texts[0].get_text()
 
 
+def test_plot_generated_letters_in_velocity_space_draws_the_channels(data):
+    fig = plot_generated_letters(
+        data.data[:4], 0, examples=data.data[:2], n_cols=2, space="velocity"
+    )
+    n_channels = data.data.shape[1]
+    assert [len(ax.lines) for ax in fig.axes] == [n_channels] * 6
+    assert "channels over time" in fig.texts[0].get_text()
+    # One scale for every panel, so sizes compare.
+    assert len({ax.get_ylim() for ax in fig.axes}) == 1
+    one = plot_generated_letters(data.data[:2, :1], 0, space="velocity")
+    assert [len(ax.lines) for ax in one.axes] == [1, 1]
+    with pytest.raises(ValueError, match="at least 2 channels"):
+        plot_generated_letters(data.data[:2, :1], 0)
+    with pytest.raises(ValueError, match="channel_names must have"):
+        plot_generated_letters(data.data[:2], 0, space="velocity",
+                               channel_names=["only one"])  # fmt: skip
+    with pytest.raises(ValueError, match="space"):
+        plot_generated_letters(data.data[:2], 0, space="frequency")
+
+
 # --- what each function returns ---
 
 
