@@ -224,7 +224,7 @@ def show_and_judge(series, name):
     for ax, activity in zip(axes, classes, strict=True):
         for channel in series[np.flatnonzero(y_generated == activity)[0]]:
             ax.plot(channel, lw=0.8)
-        ax.set_title(f"{activity}: {name}")
+        ax.set_title(f"{activity}: {name}", fontsize=9)
     recognised = judge.score(series, y_generated)
     tstr = classifier().fit(series, y_generated).score(X_test, y_test)
     print(f"{name}: real-trained classifier {recognised:.3f}, TSTR {tstr:.3f}")
@@ -313,5 +313,5 @@ chosen_noise = ResidualNoise(random_state=0).fit(
 chosen_series, _ = generate(
     chosen_pipe, len(wanted), y=wanted, noise=chosen_noise, random_state=0
 )
-show_and_judge(chosen_series, f"{name}, chosen, with noise")
+show_and_judge(chosen_series, f"chosen {name}, with noise")
 plt.show()
