@@ -109,13 +109,14 @@ from shiftnmf.datasets import (  # noqa: E402
     make_rhythmic_motion,
 )
 from shiftnmf.datasets._ts_format import _read_ts  # noqa: E402
-from shiftnmf.generation._registry import DEFAULT_GENERATOR, GENERATORS  # noqa: E402
+from shiftnmf.generation._registry import DEFAULT_GENERATOR  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     match_primitives,
     series_classifier,
     spectrum_classifier,
 )
 from shiftnmf.model_selection import select_penalties  # noqa: E402
+from shiftnmf.model_selection._penalties import _generator_names  # noqa: E402
 from shiftnmf.primitives._convolution import reconstruct  # noqa: E402
 
 # The TSTR classifiers of --helper-classifier.
@@ -264,10 +265,10 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judges, se
 
 
 def _generators(text):
-    names = text.split(",")
-    if any(name not in GENERATORS for name in names):
-        raise argparse.ArgumentTypeError(f"unknown generator in {text!r}")
-    return names
+    try:
+        return _generator_names(text.split(","))
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
 
 
 def main():

@@ -8,6 +8,7 @@ from .._files import atomic_write
 from ..generation._registry import GENERATORS
 from ..metrics import series_classifier, spectrum_classifier
 from ..model_selection import select_penalties
+from ..model_selection._penalties import _generator_names
 from ._common import (
     check_output,
     data_arguments,
@@ -58,14 +59,13 @@ _CLASSIFIERS = {"series": series_classifier, "spectrum": spectrum_classifier}
 
 
 def _generators(text):
-    names = text.split(",")
-    unknown = [name for name in names if name not in GENERATORS]
-    if unknown or len(set(names)) < len(names):
+    try:
+        return _generator_names(text.split(","))
+    except ValueError:
         raise argparse.ArgumentTypeError(
             f"{text!r} is not a comma-separated list of distinct generators, "
             f"each one of {', '.join(GENERATORS)}"
-        )
-    return names
+        ) from None
 
 
 def add_parser(commands, parents):

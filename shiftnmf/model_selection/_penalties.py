@@ -672,9 +672,8 @@ def _penalty_table(candidates, measured, n_splits, scales, generators):
             rows.append(row + measures)
             continue
         for g, generator in enumerate(generators):
-            tstr, trtr, low, high = splits[:, 3 + _PER_GENERATOR * g :][
-                :, :_PER_GENERATOR
-            ].T
+            first = 3 + _PER_GENERATOR * g
+            tstr, trtr, low, high = splits[:, first : first + _PER_GENERATOR].T
             rows.append(
                 row
                 + [generator]
