@@ -38,12 +38,10 @@ import warnings
 
 import matplotlib.pyplot as plt
 import numpy as np
-from sklearn.pipeline import make_pipeline
-from sklearn.preprocessing import FunctionTransformer, StandardScaler
-from sklearn.svm import SVC
 
 from shiftnmf import ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import load_basic_motions
+from shiftnmf.metrics import series_classifier
 from shiftnmf.model_selection import select_penalties
 from shiftnmf.plotting import plot_activations, plot_primitives
 
@@ -156,31 +154,18 @@ for column, activity in enumerate(classes):
 # %%
 # Judged by a classifier trained on real series
 # ---------------------------------------------
-# An RBF-SVM on the series resampled to 64 steps, trained on the 40 real
-# training series, is applied to the real test series and to the generated
-# ones; TSTR trains it on the 40 generated series and tests it on the real
-# test series, beside the same classifier trained on as many real ones. The
-# energy ratio compares the mean sum of squares of generated series with that
-# of the real training series, per activity.
-
-
-def resampled(X, n_steps=64):
-    """Each channel of each series linearly resampled to ``n_steps`` steps."""
-    old, new = np.linspace(0, 1, X.shape[2]), np.linspace(0, 1, n_steps)
-    return np.array([[np.interp(new, old, c) for c in x] for x in X]).reshape(
-        len(X), -1
-    )
-
-
-def classifier():
-    return make_pipeline(FunctionTransformer(resampled), StandardScaler(), SVC())
-
-
-judge = classifier().fit(X_train, y_train)
+# :func:`~shiftnmf.metrics.series_classifier`, an RBF-SVM on the series
+# resampled to 64 steps, trained on the 40 real training series, is applied
+# to the real test series and to the generated ones; TSTR trains it on the 40
+# generated series and tests it on the real test series, beside the same
+# classifier trained on as many real ones. The energy ratio compares the mean
+# sum of squares of generated series with that of the real training series,
+# per activity.
+judge = series_classifier().fit(X_train, y_train)
 print(f"real-trained classifier on real test series: {judge.score(X_test, y_test):.3f}")
 print(f"                        on generated series: "
       f"{judge.score(generated, y_generated):.3f}")  # fmt: skip
-tstr = classifier().fit(generated, y_generated).score(X_test, y_test)
+tstr = series_classifier().fit(generated, y_generated).score(X_test, y_test)
 print(
     f"TSTR {tstr:.3f}, trained on as many real series {judge.score(X_test, y_test):.3f}"
 )
@@ -226,7 +211,7 @@ def show_and_judge(series, name):
             ax.plot(channel, lw=0.8)
         ax.set_title(f"{activity}: {name}", fontsize=9)
     recognised = judge.score(series, y_generated)
-    tstr = classifier().fit(series, y_generated).score(X_test, y_test)
+    tstr = series_classifier().fit(series, y_generated).score(X_test, y_test)
     print(f"{name}: real-trained classifier {recognised:.3f}, TSTR {tstr:.3f}")
     for activity, ratio in energy_ratios(series, y_generated).items():
         print(f"  energy of {activity} over real: {ratio:.2f}")
