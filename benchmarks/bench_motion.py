@@ -19,7 +19,9 @@ README asks, the benchmark fits two lower layers, the user's way:
   helper chooses among the sparse enough candidates within its error limit
   by the TSTR of the series that ``--generator`` draws from their codes, on
   its own folds of the training series, with ``--tstr-noise`` with the
-  residuals' noise added to them.
+  residuals' noise added to them, and with ``--max-recognition-gap G``
+  preferring the candidates whose generated series are recognised within G
+  of the held-out real ones on those folds.
 
 Each is fitted inside ``make_generator(primitives=...)`` (the default
 generator) on the training series, and 20 series per class are generated:
@@ -34,7 +36,9 @@ added by ``generate(..., noise=...)``. Printed per configuration:
   partner (:func:`shiftnmf.metrics.match_primitives`);
 * ``real`` and ``gen``: accuracy of an RBF-SVM trained on the real training
   series (resampled to 64 steps, standardised) on the real test series and
-  on the generated series;
+  on the generated series; ``gen 200``: the same on the second, larger draw
+  of the energy column (on a few dozen series ``gen`` moves by several
+  points from draw to draw);
 * ``TSTR`` and ``TRTR``: accuracy on the real test series of the same
   classifier trained on the generated series, and on as many real ones;
 * ``real s``, ``gen s`` and ``TSTR s``: the same with a second, phase-blind
@@ -69,7 +73,7 @@ Run from the repository root::
 
     python benchmarks/bench_motion.py [--basic-motions DIR] [--ts PREFIX ...]
         [--generator NAME] [--criterion tstr [--tstr-noise]
-        [--helper-classifier spectrum]]
+        [--helper-classifier spectrum] [--max-recognition-gap G]]
         [--atom-lengths 16,32]
         [--debias-end-weight W] [--debias-path-weight W]
 
@@ -198,7 +202,8 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judges, seed,
     if failure is not None:
         print(f"generation failed: {failure}")
         failed = dict.fromkeys(
-            ["gen", "TSTR", "gen s", "TSTR s", "energy", "empty", "phase"], "failed"
+            ["gen", "gen 200", "TSTR", "gen s", "TSTR s", "energy", "empty", "phase"],
+            "failed",
         )
         return {"": {**row, **failed}}
     H_train = nmf.transform(X_train)
@@ -249,6 +254,7 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judges, se
     )
     return {
         "gen": judges[0].score(generated, y_generated),
+        "gen 200": judges[0].score(drawn, y_drawn),
         "TSTR": series_classifier().fit(generated, y_generated).score(X_test, y_test),
         "gen s": judges[1].score(generated, y_generated),
         "TSTR s": spectrum_classifier()
@@ -304,6 +310,14 @@ def main():
         action="store_true",
         help="with --criterion tstr: the helper judges the series with the "
         "residuals' noise added (its noise=True)",
+    )
+    parser.add_argument(
+        "--max-recognition-gap",
+        type=float,
+        default=None,
+        metavar="G",
+        help="with --criterion tstr: the helper's max_recognition_gap "
+        "(default: none, its default)",
     )
     parser.add_argument(
         "--helper-classifier",
@@ -409,6 +423,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             criterion=args.criterion,
             generator=args.generator,
             noise=args.tstr_noise,
+            max_recognition_gap=args.max_recognition_gap,
             classifier=HELPER_CLASSIFIERS[args.helper_classifier](),
             random_state=seed,
         )
@@ -447,7 +462,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             ).items()
         }
     columns = [
-        "error", "nonzero", "events", "sim", "real", "gen", "TSTR", "TRTR",
+        "error", "nonzero", "events", "sim", "real", "gen", "gen 200", "TSTR", "TRTR",
         "real s", "gen s", "TSTR s", "energy", "empty", "phase",
     ]  # fmt: skip
     print(f"{'':18s}" + "".join(f"{c:>13s}" for c in columns))

@@ -89,8 +89,9 @@ def test_chooses_by_tstr(tmp_path, labelled, capsys):
     chosen = frame[frame["chosen"]].iloc[0]
     assert chosen["mean_tstr"] == frame.loc[drawn, "mean_tstr"].max()
     assert "--generative --generator rhythm" in out
-    assert "energy min and max" in out
-    assert frame[["min_energy_ratio", "max_energy_ratio"]].notna().all().all()
+    assert "energy min and max" in out and "recognised:" in out
+    columns = ["min_energy_ratio", "max_energy_ratio", "mean_recognised"]
+    assert frame[columns].notna().all().all()
 
 
 def test_chooses_the_generator_too(tmp_path, labelled, capsys):
@@ -167,6 +168,11 @@ def test_tstr_without_labels_is_refused(tmp_path, capsys):
             ["--criterion", "tstr", "--max-energy-deviation", "0"],
             1,
             "max_energy_deviation",
+        ),
+        (
+            ["--criterion", "tstr", "--max-recognition-gap", "2"],
+            1,
+            "max_recognition_gap",
         ),
     ],
 )

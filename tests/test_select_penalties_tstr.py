@@ -98,6 +98,29 @@ def test_choose_passes_over_candidates_that_lose_the_energy():
     assert _choose(table, 0.1, None, "error", 0.05, 0.2) == 0
 
 
+def test_choose_prefers_series_recognised_as_often_as_real_ones():
+    table = _table([0.01, 0.02, 0.03], [0.9, 0.8, 0.7])
+    table["min_energy_ratio"] = [1.0, 1.0, 0.5]
+    table["max_energy_ratio"] = 1.0
+    table["mean_trtr"] = 0.8
+    # Candidate 0's series are prototypes, recognised more easily than real
+    # ones; 2's as often, but they lose half a class's energy.
+    table["mean_recognised"] = [0.95, 0.83, 0.8]
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.05) == 1
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.2) == 0
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, None) == 0
+    # The energy comes first: within the band, none is within 0.01.
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.01) == 0
+    assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.01) == 2
+    # Recognised far less often than real ones is off the gap too.
+    table["mean_recognised"] = [0.5, 0.6, 0.8]
+    assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.05) == 2
+    # A candidate that generated nothing is never within it.
+    table["mean_recognised"] = [np.nan, 0.6, 0.9]
+    table["mean_trtr"] = [np.nan, 0.8, 0.8]
+    assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.25) == 1
+
+
 def _rhythm_search(data):
     return select_penalties(
         data.data,
@@ -115,7 +138,9 @@ def _rhythm_search(data):
 
 def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
     results = _rhythm_search(rhythmic)
-    assert {"mean_tstr", "std_tstr", "mean_trtr"} <= set(results.columns)
+    assert {"mean_tstr", "std_tstr", "mean_trtr", "mean_recognised"} <= set(
+        results.columns
+    )
     # At 0.9 of alpha_max some class has no events: nothing to generate it
     # from, so no TSTR, and that candidate is not chosen for one.
     drawn = results["mean_tstr"].notna().to_numpy()
@@ -222,15 +247,16 @@ def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic, noise):
     np.testing.assert_array_equal(X, X_before)
     np.testing.assert_array_equal(y, y_before)
     # Per split, one classifier on drawn series, none of them a real one,
-    # and one on exactly the real training fold: never on a held-out series.
+    # and two on exactly the real training fold (TRTR and the judge of the
+    # generated series): never on a held-out series.
     real = {x.tobytes() for x in X}
     trained = [{row.tobytes() for row in t} for t in _Recorder.trained_on]
-    assert len(trained) == 4
+    assert len(trained) == 6
     train_folds = [{X[i].tobytes() for i in train} for train, _ in folds]
-    assert sorted(t == f for t in trained for f in train_folds).count(True) == 2
+    assert sorted(t == f for t in trained for f in train_folds).count(True) == 4
     assert sum(not t & real for t in trained) == 2
     seeds = np.random.RandomState(0).randint(np.iinfo(np.int32).max, size=2)
-    tstr, trtr, low, high = [], [], [], []
+    tstr, trtr, low, high, recognised = [], [], [], [], []
     alpha = results["alpha"].iloc[0]
     for (train, test), seed in zip(folds, seeds, strict=True):
         nmf = ShiftSemiNMF(**FAST, alpha=alpha, competition=0.07,
@@ -262,10 +288,12 @@ def test_tstr_is_that_of_the_generator_on_the_training_fold(rhythmic, noise):
         high.append(max(ratios))
         tstr.append(_Recorder().fit(drawn, y_drawn).score(X[test], y[test]))
         trtr.append(_Recorder().fit(X[train], y[train]).score(X[test], y[test]))
+        recognised.append(_Recorder().fit(X[train], y[train]).score(more, y_more))
     assert results["mean_tstr"].iloc[0] == pytest.approx(np.mean(tstr))
     assert results["mean_trtr"].iloc[0] == pytest.approx(np.mean(trtr))
     assert results["min_energy_ratio"].iloc[0] == pytest.approx(np.mean(low))
     assert results["max_energy_ratio"].iloc[0] == pytest.approx(np.mean(high))
+    assert results["mean_recognised"].iloc[0] == pytest.approx(np.mean(recognised))
     assert 0 < np.mean(low) <= np.mean(high)
 
 
@@ -285,6 +313,8 @@ def test_tstr_needs_labels_and_known_options(rhythmic):
         ({"criterion": "tstr", "classifier": "svm"}, "classifier"),
         ({"criterion": "tstr", "noise": "yes"}, "noise"),
         ({"criterion": "tstr", "max_energy_deviation": 0}, "max_energy_deviation"),
+        ({"criterion": "tstr", "max_recognition_gap": 0}, "max_recognition_gap"),
+        ({"criterion": "tstr", "max_recognition_gap": 1.5}, "max_recognition_gap"),
     ):
         with pytest.raises(ValueError, match=name):
             select_penalties(X, rhythmic.target, estimator=ShiftSemiNMF(**FAST),
@@ -302,6 +332,22 @@ def test_a_choice_off_the_energy_is_warned_of(rhythmic):
             max_error=1.0,
             criterion="tstr",
             max_energy_deviation=1e-9,
+            cv=2,
+            random_state=0,
+        )
+
+
+def test_a_choice_off_the_recognition_is_warned_of(rhythmic):
+    with pytest.warns(PenaltyChoiceWarning, match="max_recognition_gap=1e-09"):
+        select_penalties(
+            rhythmic.data,
+            rhythmic.target,
+            estimator=ShiftSemiNMF(**FAST),
+            alpha_fractions=[0.05],
+            competition_list=[0.07],
+            max_error=1.0,
+            criterion="tstr",
+            max_recognition_gap=1e-9,
             cv=2,
             random_state=0,
         )

@@ -35,6 +35,7 @@ _HEADERS = {
     "mean_trtr": "TRTR",
     "min_energy_ratio": "energy min",
     "max_energy_ratio": "energy max",
+    "mean_recognised": "recognised",
     "sparse_enough": "sparse",
 }
 
@@ -80,7 +81,8 @@ def add_parser(commands, parents):
         "and the sparsity of the codes; choose the lowest error among the "
         "combinations sparse enough (or, with --criterion tstr, the one, with the "
         "generator, whose generated series teach a classifier best, among those "
-        "within --max-error and, if any, --max-energy-deviation). alpha is "
+        "within --max-error and, if any, --max-energy-deviation and "
+        "--max-recognition-gap). alpha is "
         "searched as a fraction of "
         "alpha_max, the weight at which all codes vanish, so the same fractions "
         "suit data of any scale.",
@@ -202,6 +204,16 @@ def _target_arguments(select):
         "%(default)s)",
     )
     select.add_argument(
+        "--max-recognition-gap",
+        type=float,
+        default=helper["max_recognition_gap"].default,
+        metavar="G",
+        help="with --criterion tstr: candidates whose generated series a "
+        "classifier trained on real ones recognises more or less often than "
+        "held-out real series, by more than G, are passed over when others "
+        "are within it (default: no such preference)",
+    )
+    select.add_argument(
         "--noise",
         action="store_true",
         help="with --criterion tstr: add to the generated series the noise of "
@@ -262,6 +274,7 @@ def _cmd_select_penalties(args):
         generator=args.generator,
         noise=args.noise,
         max_energy_deviation=args.max_energy_deviation,
+        max_recognition_gap=args.max_recognition_gap,
         classifier=_CLASSIFIERS[args.classifier](),
         cv=args.cv,
         n_jobs=args.n_jobs,
@@ -291,7 +304,9 @@ def _cmd_select_penalties(args):
             + (" with the residuals' noise" if args.noise else "")
             + "; TRTR: the same classifier trained on as many real series; "
             "energy min and max: the smallest and largest over the classes of "
-            "the generated series' mean energy over the real ones'"
+            "the generated series' mean energy over the real ones'; recognised: "
+            "accuracy on generated series of the classifier trained on the real "
+            "series, to compare with TRTR"
         )
         generative = f" --generative --generator {results.attrs['best_generator']}"
         generative += " --noise" if args.noise else ""

@@ -7,6 +7,7 @@ from numbers import Integral, Real
 import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
+from sklearn.base import clone
 from sklearn.utils import check_random_state
 
 from .. import primitives
@@ -27,9 +28,10 @@ from ._n_components import _fit_on, _splits
 from ._rules import GridEdgeWarning
 from ._scoring import _find_shift_nmf
 
-# Per generator, TSTR, TRTR and the smallest and largest class energy ratio.
-_PER_GENERATOR = 4
-# Series per class drawn for the energy ratios.
+# Per generator, TSTR, TRTR, the smallest and largest class energy ratio and
+# the real-trained classifier's accuracy on generated series.
+_PER_GENERATOR = 5
+# Series per class drawn for the energy ratios and the recognition.
 _ENERGY_DRAWS = 50
 
 # Progress of the searches, for logs, CI and notebooks (logging.INFO).
@@ -133,10 +135,12 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
     training series, and it draws as many series per class as they hold,
     with a :class:`ResidualNoise` of the training series' residuals when
     ``generation`` asks for noise. Returns, for each generator in turn,
-    ``_PER_GENERATOR`` values: TSTR, TRTR and the smallest and largest over
+    ``_PER_GENERATOR`` values: TSTR, TRTR, the smallest and largest over
     the classes of the generated series' mean energy over the real training
-    series' (over ``_ENERGY_DRAWS`` series per class). All are NaN when the
-    codes leave a class without events (there is nothing to draw it from).
+    series' and the accuracy on generated series of the classifier trained
+    on the real training series (both over ``_ENERGY_DRAWS`` series per
+    class). All are NaN when the codes leave a class without events (there
+    is nothing to draw it from).
     """
     generators, classifier, with_noise = generation
     H = fitted.transform(X_train)
@@ -150,6 +154,8 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
             X_train - reconstruct(H, fitted.components_), y_train
         )
     real_energy = np.array([_mean_energy(X_train[y_train == c]) for c in classes])
+    classifier = series_classifier() if classifier is None else classifier
+    judge = clone(classifier).fit(X_train, y_train)
     many = np.repeat(classes, _ENERGY_DRAWS)
     measures = ()
     for generator in generators:
@@ -166,18 +172,19 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
             y_train,
             X_test,
             y_test,
-            estimator=series_classifier() if classifier is None else classifier,
+            estimator=classifier,
             random_state=seed,
         )
         # A mean over a class's few training series varies by a tenth from
-        # draw to draw: the energy is taken over a larger draw.
+        # draw to draw: the energy and the recognition are taken over a
+        # larger draw.
         drawn, y_drawn = generate(pipe, len(many), y=many, noise=noise,
                                   random_state=seed + 1)  # fmt: skip
         ratio = [
             _mean_energy(drawn[y_drawn == c]) / energy
             for c, energy in zip(classes, real_energy, strict=True)
         ]
-        measures += (min(ratio), max(ratio))
+        measures += (min(ratio), max(ratio), judge.score(drawn, y_drawn))
     return measures
 
 
@@ -225,6 +232,7 @@ def _penalty_candidates(estimator, n_components_list, atom_length_list, alphas, 
         "classifier": [HasMethods(["fit", "predict"]), None],
         "noise": ["boolean"],
         "max_energy_deviation": [Number(Real, 0, None, closed="neither"), None],
+        "max_recognition_gap": [Number(Real, 0, 1, closed="right"), None],
         "cv": ["cv_object"],
         "n_jobs": [Integral, None],
         "random_state": ["random_state"],
@@ -250,6 +258,7 @@ def select_penalties(
     classifier=None,
     noise=False,
     max_energy_deviation=0.2,
+    max_recognition_gap=None,
     cv=3,
     n_jobs=None,
     random_state=None,
@@ -291,7 +300,14 @@ def select_penalties(
     over that of the fold's real series. Candidates whose ratio lies beyond
     ``max_energy_deviation`` of 1 for some class (series that lose the
     movement's energy, or add to it) are passed over for those within it,
-    when there are any; otherwise a warning says so. A sparse
+    when there are any; otherwise a warning says so. Of those left, with
+    ``max_recognition_gap``, the helper then prefers the candidates whose
+    generated series a classifier trained on the fold's real series
+    (``classifier``) recognises about as often as the held-out real series
+    (TRTR), within that gap: series recognised much more often than real
+    ones are prototypes that do not vary as the class does, much less often
+    malformed ones (again with a warning when none is); both accuracies are
+    in the table either way. A sparse
     fit that reconstructs the series well can still generate poorly (codes
     whose events only rebuild a movement together, at their exact times),
     which the error does not see. The folds are stratified by class, so that
@@ -378,6 +394,14 @@ def select_penalties(
         may lie from the real class's, as a fraction of it, in every class,
         for a candidate to be preferred (see above); None compares no
         energy.
+    max_recognition_gap : float or None, default=None
+        With ``criterion="tstr"``, how far the accuracy on generated series
+        of a classifier trained on the training fold's real series may lie
+        from its accuracy on the held-out real series, for a candidate to be
+        preferred (see above; 0.05 asks for the recognition of real series
+        within 5 points); None compares no recognition. On a few dozen
+        series both accuracies vary by several points from fold to fold,
+        so the preference is only as sure as they are (see the User Guide).
     cv : int or cross-validation splitter, default=3
         An int means that many shuffled folds (stratified by class with
         ``criterion="tstr"``).
@@ -398,7 +422,9 @@ def select_penalties(
         ``criterion="tstr"`` ``mean_tstr``, ``std_tstr`` and ``mean_trtr``
         (the same classifier trained on as many real series),
         ``min_energy_ratio`` and ``max_energy_ratio`` (the smallest and the
-        largest class's ratio, means over the splits), then
+        largest class's ratio, means over the splits), ``mean_recognised``
+        (the accuracy on generated series of the classifier trained on the
+        real series, to compare with ``mean_trtr``), then
         ``sparse_enough`` and ``chosen``; the candidates of the widened grid
         follow those given. With ``criterion="tstr"`` there is one row per
         candidate and generator, with a ``generator`` column after
@@ -476,6 +502,7 @@ def select_penalties(
         criterion,
         max_error,
         max_energy_deviation,
+        max_recognition_gap,
     )
     widened = []
     while True:
@@ -521,6 +548,7 @@ def select_penalties(
         max_share_nonzero,
         max_events_per_series,
         max_energy_deviation if generation is not None else None,
+        max_recognition_gap if generation is not None else None,
     )
     if results["sparse_enough"].any():
         _warn_at_grid_edges(row, candidates)
@@ -605,13 +633,14 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
 
 
 def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_error,
-            max_energy_deviation=None):  # fmt: skip
+            max_energy_deviation=None, max_recognition_gap=None):  # fmt: skip
     """Mark the sparse enough candidates and the chosen one; return its index.
 
     The lowest mean error among the sparse enough candidates (with
     ``criterion="tstr"``, the highest mean TSTR of those within
-    ``max_error``, if any, and of these of those whose class energy ratios
-    lie within ``max_energy_deviation`` of 1, if any), or, when none is
+    ``max_error``, if any, of these of those whose class energy ratios
+    lie within ``max_energy_deviation`` of 1, if any, and of these of those
+    recognised within ``max_recognition_gap`` of TRTR, if any), or, when none is
     sparse enough, the sparsest (by share of non-zero entries, then by
     events). With ``criterion="tstr"``, a choice made by error or sparsity
     takes the generator of that candidate by the same TSTR and energy rule.
@@ -625,7 +654,7 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     error = results["mean_error"].to_numpy()
     good = sparse & (error <= max_error)
     if criterion == "tstr" and good.any():
-        best = _best_generated(results, good, max_energy_deviation)
+        best = _best_generated(results, good, max_energy_deviation, max_recognition_gap)
     else:
         if sparse.any():
             best = int(np.where(sparse, error, np.inf).argmin())
@@ -636,26 +665,45 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
         if criterion == "tstr":
             penalties = ["n_components", "atom_length", "alpha_fraction", "competition"]
             same = (results[penalties] == results.iloc[best][penalties]).all(axis=1)
-            best = _best_generated(results, same.to_numpy(), max_energy_deviation)
+            best = _best_generated(
+                results, same.to_numpy(), max_energy_deviation, max_recognition_gap
+            )
     results["chosen"] = np.arange(len(results)) == best
     return best
 
 
-def _best_generated(results, among, max_energy_deviation):
-    """Of the rows ``among``, those within the energy band if any, the highest
-    mean TSTR (NaN last), ties to the lower error."""
+def _best_generated(results, among, max_energy_deviation, max_recognition_gap):
+    """Of the rows ``among``, those within the energy band if any, of these
+    those recognised within the gap if any, the highest mean TSTR (NaN
+    last), ties to the lower error."""
     if max_energy_deviation is not None:
-        faithful = (
-            among
-            & (
-                (results["min_energy_ratio"] >= 1 - max_energy_deviation)
-                & (results["max_energy_ratio"] <= 1 + max_energy_deviation)
-            ).to_numpy()
-        )
-        among = faithful if faithful.any() else among
+        among = _if_any(among, _energy_within(results, max_energy_deviation))
+    if max_recognition_gap is not None:
+        among = _if_any(among, _recognised_within(results, max_recognition_gap))
     tstr = np.nan_to_num(results["mean_tstr"].to_numpy(), nan=-np.inf)
     order = np.lexsort((results["mean_error"].to_numpy(), -tstr))
     return int(order[among[order]][0])
+
+
+def _if_any(among, kept):
+    """The rows ``among`` that ``kept`` keeps, or all of them if it keeps none."""
+    kept = among & kept
+    return kept if kept.any() else among
+
+
+def _energy_within(measures, deviation):
+    """Whether the class energy ratios of a table's rows (or of one row) lie
+    within ``deviation`` of 1."""
+    low = np.asarray(measures["min_energy_ratio"], dtype=float)
+    high = np.asarray(measures["max_energy_ratio"], dtype=float)
+    return (low >= 1 - deviation) & (high <= 1 + deviation)
+
+
+def _recognised_within(measures, gap):
+    """Whether generated series are recognised within ``gap`` of held-out real
+    ones; NaN (nothing generated) compares False."""
+    seen = np.asarray(measures["mean_recognised"], dtype=float)
+    return np.abs(seen - np.asarray(measures["mean_trtr"], dtype=float)) <= gap
 
 
 def _penalty_table(candidates, measured, n_splits, scales, generators):
@@ -673,12 +721,13 @@ def _penalty_table(candidates, measured, n_splits, scales, generators):
             continue
         for g, generator in enumerate(generators):
             first = 3 + _PER_GENERATOR * g
-            tstr, trtr, low, high = splits[:, first : first + _PER_GENERATOR].T
+            tstr, trtr, low, high, seen = splits[:, first : first + _PER_GENERATOR].T
             rows.append(
                 row
                 + [generator]
                 + measures
                 + [tstr.mean(), tstr.std(), trtr.mean(), low.mean(), high.mean()]
+                + [seen.mean()]
             )
     columns = ["n_components", "atom_length", "alpha_fraction", "alpha", "competition"]
     if generators is not None:
@@ -691,6 +740,7 @@ def _penalty_table(candidates, measured, n_splits, scales, generators):
             "mean_trtr",
             "min_energy_ratio",
             "max_energy_ratio",
+            "mean_recognised",
         ]
     return pd.DataFrame(rows, columns=columns)
 
@@ -708,7 +758,7 @@ def _generator_names(generator):
 
 
 def _warn_penalties(row, any_sparse, max_error, max_share, max_events,
-                    max_energy_deviation):  # fmt: skip
+                    max_energy_deviation, max_recognition_gap):  # fmt: skip
     chosen = (
         f"K={int(row['n_components'])}, L={int(row['atom_length'])}, alpha "
         f"{row['alpha_fraction']:g} of alpha_max, competition {row['competition']:g}"
@@ -738,15 +788,10 @@ def _warn_penalties(row, any_sparse, max_error, max_share, max_events,
             PenaltyChoiceWarning,
             stacklevel=4,
         )
-    if (
-        max_energy_deviation is not None
-        and not np.isnan(row["mean_tstr"])
-        and not (
-            1 - max_energy_deviation
-            <= row["min_energy_ratio"]
-            <= row["max_energy_ratio"]
-            <= 1 + max_energy_deviation
-        )
+    if "mean_tstr" not in row or np.isnan(row["mean_tstr"]):
+        return
+    if max_energy_deviation is not None and not _energy_within(
+        row, max_energy_deviation
     ):
         warnings.warn(
             f"The chosen fit, {chosen}, generates with the {row['generator']} "
@@ -755,6 +800,25 @@ def _warn_penalties(row, any_sparse, max_error, max_share, max_events,
             f"real class's, off by more than max_energy_deviation="
             f"{max_energy_deviation:g}: no candidate within max_error does "
             "better. Try other generators, noise=True, or sparser codes.",
+            PenaltyChoiceWarning,
+            stacklevel=4,
+        )
+    if max_recognition_gap is not None and not _recognised_within(
+        row, max_recognition_gap
+    ):
+        warnings.warn(
+            f"The chosen fit, {chosen}, generates with the {row['generator']} "
+            "generator series that a classifier trained on real series "
+            f"recognises {row['mean_recognised']:.2f} of the time, against "
+            f"{row['mean_trtr']:.2f} for held-out real series, off by more than "
+            f"max_recognition_gap={max_recognition_gap:g}: no candidate within "
+            "max_error and the energy band does better. "
+            + (
+                "Series recognised more often than real ones vary less than they do"
+                if row["mean_recognised"] > row["mean_trtr"]
+                else "Series recognised less often than real ones are malformed"
+            )
+            + ". Try other generators or noise=True.",
             PenaltyChoiceWarning,
             stacklevel=4,
         )
