@@ -19,9 +19,10 @@ README asks, the benchmark fits two lower layers, the user's way:
   helper chooses among the sparse enough candidates within its error limit
   by the TSTR of the series that ``--generator`` draws from their codes, on
   its own folds of the training series, with ``--tstr-noise`` with the
-  residuals' noise added to them, and with ``--max-recognition-gap G``
-  preferring the candidates whose generated series are recognised within G
-  of the held-out real ones on those folds.
+  residuals' noise added to them, preferring the candidates whose generated
+  series are recognised within ``--max-recognition-gap`` (default 0.05, the
+  helper's; ``none`` switches it off) of the held-out real ones on those
+  folds.
 
 Each is fitted inside ``make_generator(primitives=...)`` (the default
 generator) on the training series, and 20 series per class are generated:
@@ -34,7 +35,8 @@ added by ``generate(..., noise=...)``. Printed per configuration:
   their codes; ``events``: non-zero entries per test series;
 * ``sim``: the smallest similarity of a planted primitive to its learned
   partner (:func:`shiftnmf.metrics.match_primitives`);
-* ``real`` and ``gen``: accuracy of an RBF-SVM trained on the real training
+* ``real`` and ``gen``: accuracy of an RBF-SVM (C = 10,
+  :func:`shiftnmf.metrics.series_classifier`) trained on the real training
   series (resampled to 64 steps, standardised) on the real test series and
   on the generated series; ``gen 200``: the same on the second, larger draw
   of the energy column (on a few dozen series ``gen`` moves by several
@@ -313,11 +315,11 @@ def main():
     )
     parser.add_argument(
         "--max-recognition-gap",
-        type=float,
-        default=None,
+        type=lambda text: None if text == "none" else float(text),
+        default=0.05,
         metavar="G",
-        help="with --criterion tstr: the helper's max_recognition_gap "
-        "(default: none, its default)",
+        help="with --criterion tstr: the helper's max_recognition_gap, 'none' "
+        "for None (default: %(default)s, its default)",
     )
     parser.add_argument(
         "--helper-classifier",

@@ -154,8 +154,8 @@ for column, activity in enumerate(classes):
 # %%
 # Judged by a classifier trained on real series
 # ---------------------------------------------
-# :func:`~shiftnmf.metrics.series_classifier`, an RBF-SVM on the series
-# resampled to 64 steps, trained on the 40 real training series, is applied
+# :func:`~shiftnmf.metrics.series_classifier`, an RBF-SVM (C = 10) on the
+# series resampled to 64 steps, trained on the 40 real training series, is applied
 # to the real test series and to the generated ones; TSTR trains it on the 40
 # generated series and tests it on the real test series, beside the same
 # classifier trained on as many real ones. The energy ratio compares the mean
@@ -250,10 +250,12 @@ show_and_judge(spliced, "blocks, with noise")
 # residuals' noise, ``noise=True``) is scored on the held-out fold, and the
 # energy of what it draws is held against that of the real series. A
 # candidate whose series lose or add more than a fifth of some activity's
-# energy is passed over. With 27 training series per fold the classifier's
-# score is coarse (the same classifier trained on real series scores about
-# 0.56 there); the energy is what tells the generators apart on these dense
-# codes, of which the writing modes keep a third to a half of the energy.
+# energy is passed over, and then one whose series the classifier trained on
+# the fold's real series recognises more than 5 points more or less often
+# than the held-out real series. With 27 training series per fold the
+# classifier's scores are coarse; the energy is what tells the generators
+# apart on these dense codes, of which the writing modes keep a third to a
+# half of the energy.
 # The grid is small to keep the example quick, and the helper warns that its
 # choice lies at its ends.
 with warnings.catch_warnings():
@@ -274,7 +276,8 @@ with warnings.catch_warnings():
     )
 columns = [
     "n_components", "alpha_fraction", "generator", "mean_error", "mean_tstr",
-    "min_energy_ratio", "max_energy_ratio", "chosen",
+    "min_energy_ratio", "max_energy_ratio", "mean_trtr", "mean_recognised",
+    "chosen",
 ]  # fmt: skip
 print(for_generation[columns].round(3).to_string(index=False))
 name = for_generation.attrs["best_generator"]

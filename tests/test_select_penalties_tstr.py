@@ -152,6 +152,9 @@ def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
     faithful = good & results["min_energy_ratio"].between(0.8, 1.2)
     faithful &= results["max_energy_ratio"].between(0.8, 1.2)
     pool = faithful if faithful.any() else good
+    gap = (results["mean_recognised"] - results["mean_trtr"]).abs()
+    realistic = pool & (gap <= 0.05)
+    pool = realistic if realistic.any() else pool
     chosen = results[results["chosen"]].iloc[0]
     assert chosen["mean_tstr"] == results.loc[pool, "mean_tstr"].max()
     # The same seed gives the same table.

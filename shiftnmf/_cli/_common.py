@@ -65,6 +65,18 @@ def _weight(text):
     return value
 
 
+def _fraction_or_none(text):
+    """A number, or None for "none" (the option's rule switched off)."""
+    if text == "none":
+        return None
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is neither a number nor 'none'"
+        ) from None
+
+
 def check_output(path, suffixes, option):
     """Fail before any work when ``path`` cannot be written as one of ``suffixes``."""
     path = Path(path)

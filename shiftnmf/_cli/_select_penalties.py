@@ -10,6 +10,7 @@ from ..metrics import series_classifier, spectrum_classifier
 from ..model_selection import select_penalties
 from ..model_selection._penalties import _generator_names
 from ._common import (
+    _fraction_or_none,
     check_output,
     data_arguments,
     log,
@@ -205,13 +206,14 @@ def _target_arguments(select):
     )
     select.add_argument(
         "--max-recognition-gap",
-        type=float,
+        type=_fraction_or_none,
         default=helper["max_recognition_gap"].default,
         metavar="G",
         help="with --criterion tstr: candidates whose generated series a "
         "classifier trained on real ones recognises more or less often than "
         "held-out real series, by more than G, are passed over when others "
-        "are within it (default: no such preference)",
+        "are within it; 'none' compares no recognition (default: "
+        "%(default)s)",
     )
     select.add_argument(
         "--noise",

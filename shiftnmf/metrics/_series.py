@@ -67,7 +67,9 @@ def series_classifier(estimator=None, *, n_points=64):
     ----------
     estimator : classifier, default=None
         What classifies the standardised series (cloned); None is a
-        support-vector classifier with an RBF kernel, ``SVC()``.
+        support-vector classifier with an RBF kernel and ``C=10``,
+        ``SVC(C=10)``: at scikit-learn's ``C=1`` it under-fits the few dozen
+        series of a small data set (see the User Guide).
     n_points : int, default=64
         Steps per resampled series.
 
@@ -94,7 +96,7 @@ def series_classifier(estimator=None, *, n_points=64):
     >>> float(judge.score(X[1::2], y[1::2])) > 0.5
     True
     """
-    classifier = SVC() if estimator is None else clone(estimator)
+    classifier = SVC(C=10.0) if estimator is None else clone(estimator)
     return make_pipeline(
         FunctionTransformer(_resample_series, kw_args={"n_points": n_points}),
         StandardScaler(),

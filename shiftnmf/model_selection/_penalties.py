@@ -258,7 +258,7 @@ def select_penalties(
     classifier=None,
     noise=False,
     max_energy_deviation=0.2,
-    max_recognition_gap=None,
+    max_recognition_gap=0.05,
     cv=3,
     n_jobs=None,
     random_state=None,
@@ -300,14 +300,13 @@ def select_penalties(
     over that of the fold's real series. Candidates whose ratio lies beyond
     ``max_energy_deviation`` of 1 for some class (series that lose the
     movement's energy, or add to it) are passed over for those within it,
-    when there are any; otherwise a warning says so. Of those left, with
-    ``max_recognition_gap``, the helper then prefers the candidates whose
+    when there are any; otherwise a warning says so. Of those left, the
+    helper then prefers the candidates whose
     generated series a classifier trained on the fold's real series
     (``classifier``) recognises about as often as the held-out real series
-    (TRTR), within that gap: series recognised much more often than real
+    (TRTR), within ``max_recognition_gap``: series recognised much more often than real
     ones are prototypes that do not vary as the class does, much less often
-    malformed ones (again with a warning when none is); both accuracies are
-    in the table either way. A sparse
+    malformed ones (again with a warning when none is). A sparse
     fit that reconstructs the series well can still generate poorly (codes
     whose events only rebuild a movement together, at their exact times),
     which the error does not see. The folds are stratified by class, so that
@@ -394,14 +393,13 @@ def select_penalties(
         may lie from the real class's, as a fraction of it, in every class,
         for a candidate to be preferred (see above); None compares no
         energy.
-    max_recognition_gap : float or None, default=None
+    max_recognition_gap : float or None, default=0.05
         With ``criterion="tstr"``, how far the accuracy on generated series
         of a classifier trained on the training fold's real series may lie
         from its accuracy on the held-out real series, for a candidate to be
-        preferred (see above; 0.05 asks for the recognition of real series
-        within 5 points); None compares no recognition. On a few dozen
-        series both accuracies vary by several points from fold to fold,
-        so the preference is only as sure as they are (see the User Guide).
+        preferred (see above); None compares no recognition. On a few dozen
+        series both accuracies vary by several points from fold to fold, so
+        the preference is only as sure as they are (see the User Guide).
     cv : int or cross-validation splitter, default=3
         An int means that many shuffled folds (stratified by class with
         ``criterion="tstr"``).
