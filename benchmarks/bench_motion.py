@@ -93,6 +93,7 @@ synthetic set.
 """
 
 import argparse
+import inspect
 import sys
 import warnings
 from pathlib import Path
@@ -109,6 +110,7 @@ from shiftnmf import (  # noqa: E402
     generate,
     make_generator,
 )
+from shiftnmf._cli._common import _fraction_or_none  # noqa: E402
 from shiftnmf.datasets import (  # noqa: E402
     DataNotFoundError,
     load_basic_motions,
@@ -315,8 +317,10 @@ def main():
     )
     parser.add_argument(
         "--max-recognition-gap",
-        type=lambda text: None if text == "none" else float(text),
-        default=0.05,
+        type=_fraction_or_none,
+        default=inspect.signature(select_penalties)
+        .parameters["max_recognition_gap"]
+        .default,
         metavar="G",
         help="with --criterion tstr: the helper's max_recognition_gap, 'none' "
         "for None (default: %(default)s, its default)",

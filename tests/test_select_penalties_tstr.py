@@ -324,8 +324,9 @@ def test_tstr_needs_labels_and_known_options(rhythmic):
                              **params)  # fmt: skip
 
 
-def test_a_choice_off_the_energy_is_warned_of(rhythmic):
-    with pytest.warns(PenaltyChoiceWarning, match="max_energy_deviation=1e-09"):
+@pytest.mark.parametrize("limit", ["max_energy_deviation", "max_recognition_gap"])
+def test_a_choice_off_the_energy_or_the_recognition_is_warned_of(rhythmic, limit):
+    with pytest.warns(PenaltyChoiceWarning, match=f"{limit}=1e-09"):
         select_penalties(
             rhythmic.data,
             rhythmic.target,
@@ -334,23 +335,7 @@ def test_a_choice_off_the_energy_is_warned_of(rhythmic):
             competition_list=[0.07],
             max_error=1.0,
             criterion="tstr",
-            max_energy_deviation=1e-9,
             cv=2,
             random_state=0,
-        )
-
-
-def test_a_choice_off_the_recognition_is_warned_of(rhythmic):
-    with pytest.warns(PenaltyChoiceWarning, match="max_recognition_gap=1e-09"):
-        select_penalties(
-            rhythmic.data,
-            rhythmic.target,
-            estimator=ShiftSemiNMF(**FAST),
-            alpha_fractions=[0.05],
-            competition_list=[0.07],
-            max_error=1.0,
-            criterion="tstr",
-            max_recognition_gap=1e-9,
-            cv=2,
-            random_state=0,
+            **{limit: 1e-9},
         )
