@@ -175,3 +175,55 @@ def test_former_spelling_centres_warns_and_is_centers():
     sampler = WritingModeSampler(n_modes=2, random_state=0).fit(H, y)
     with pytest.warns(FutureWarning, match="renamed centers_"):
         assert_array_equal(sampler.centres_, sampler.centers_)
+
+
+def _cut_recordings(n=30, n_timesteps=60, held=True):
+    """Recordings cut while the movement goes on: an event on the first step
+    and one on the last step at which the class has events (``held``), or
+    on them in half the samples only, with a jittered stroke between."""
+    rng = np.random.RandomState(0)
+    H = np.zeros((n, 3, n_timesteps))
+    edged = np.arange(n) if held else np.arange(0, n, 2)
+    H[edged, 0, 0] = rng.uniform(1.0, 2.0, len(edged))
+    H[edged, 2, 44] = rng.uniform(1.0, 2.0, len(edged))
+    H[np.arange(n), 1, 20 + rng.randint(-4, 5, n)] = rng.uniform(1.0, 3.0, n)
+    return H, np.zeros(n, dtype=int)
+
+
+def test_edges_held_by_the_recordings_stay_held():
+    H, y = _cut_recordings()
+    # The joint model shifts a sample's events together, the edge's too.
+    sampler = WritingModeSampler(random_state=0).fit(H, y)
+    assert_array_equal(sampler.window_, [[0, 44]])
+    assert_array_equal(sampler.window_held_, [[True, True]])
+    codes, _ = sampler.sample(200, y=0, random_state=1)
+    # Every drawn sample starts and ends where the recordings do.
+    assert codes[:, :, 0].any(axis=1).all()
+    assert codes[:, :, 44].any(axis=1).all()
+    assert not codes[:, :, 45:].any()
+    # The stroke between keeps its spread of times.
+    stroke = codes[:, 1].argmax(axis=1)
+    assert 1.0 < stroke.std() < 5.0
+
+
+def test_edges_that_half_the_recordings_hold_are_not_held():
+    H, y = _cut_recordings(held=False)
+    sampler = WritingModeSampler(random_state=0).fit(H, y)
+    assert_array_equal(sampler.window_held_, [[False, False]])
+
+
+def test_hold_edges_moves_the_nearest_step_onto_an_empty_edge():
+    codes = np.zeros((3, 2, 10))
+    codes[0, :, 2] = [1.0, 0.5]  # starts late: both events move to step 1
+    codes[0, 0, 7] = 2.0
+    codes[1, 0, [1, 3]] = [1.0, 1.0]  # starts on the edge: unchanged
+    codes[1, 1, 6] = 1.0  # ends early: moves to step 8
+    codes[2, 0, 4] = 1.0  # its class holds no edge: unchanged
+    before = codes.copy()
+    window = np.array([[1, 8], [1, 8], [1, 8]])
+    held = np.array([[True, False], [True, True], [False, False]])
+    writing_modes.hold_edges(codes, window, held)
+    expected = before.copy()
+    expected[0, :, 1], expected[0, :, 2] = [1.0, 0.5], 0.0
+    expected[1, 1, 8], expected[1, 1, 6] = 1.0, 0.0
+    assert_array_equal(codes, expected)

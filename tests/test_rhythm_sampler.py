@@ -199,3 +199,42 @@ def test_autocorrelation_is_the_normalised_overlap_of_each_primitive():
     train[0, 0, 3::7] = 1.0
     r = _cycles.autocorrelations(train, 40, 1.0)[0]
     assert _cycles.class_period(r, 2) == pytest.approx(7.0, abs=0.05)
+
+
+def test_edges_held_by_cut_recordings_stay_held(planted):
+    """Series cut while the movement goes on have an event on the first and
+    on the last step of the window; drawn series keep them, from any phase."""
+    H = planted.activations.copy()
+    first, last = 0, H.shape[-1] - 17
+    H[:, :, last + 1 :] = 0
+    H[:, 0, first] += 1.0
+    H[:, 1, last] += 1.0
+    sampler = RhythmSampler(random_state=0).fit(H, planted.target)
+    assert sampler.periodic_.all()
+    np.testing.assert_array_equal(sampler.window_, [[first, last]] * 3)
+    assert sampler.window_held_.all()
+    for c in range(3):
+        codes, _ = sampler.sample(60, y=c, random_state=2)
+        assert codes[:, :, first].any(axis=1).all()
+        assert codes[:, :, last].any(axis=1).all()
+        # Still from random phases (the first events past the held edge).
+        k = np.flatnonzero(planted.class_primitives[c])[-1]
+        inside = codes[:, :, first + 1 :]
+        phases = _first_events(inside, k, planted.class_periods[c])
+        assert _resultant(phases) < 0.45
+    # The planted series start and end anywhere: no edge is held.
+    assert (
+        not RhythmSampler().fit(planted.activations, planted.target).window_held_.any()
+    )
+
+
+def test_lay_cycles_moves_the_nearest_event_beyond_an_empty_held_edge():
+    rng = np.random.RandomState(0)
+    cycle = (np.array([0]), np.array([0.5]), np.array([0.0]))
+    # One event a period of 10, from phase 0.5: at 5, 15, ..., 95.
+    args = (10.0, 0.0, [cycle], np.zeros(2), (0.0, 100.0))
+    times, _, _ = _cycles.lay_cycles(rng, *args)
+    np.testing.assert_allclose(times, np.arange(5.0, 100.0, 10.0))
+    times, _, _ = _cycles.lay_cycles(rng, *args, held=(True, True))
+    # The event at -5 moves onto 0, the one at 105 onto 100.
+    np.testing.assert_allclose(times, np.r_[0.0, np.arange(5.0, 100.0, 10.0), 100.0])

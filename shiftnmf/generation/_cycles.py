@@ -341,7 +341,7 @@ def class_cycles(events, periods, offsets, window, n_components, width):
     )
 
 
-def lay_cycles(rng, period, start, cycles, spreads, window):
+def lay_cycles(rng, period, start, cycles, spreads, window, held=(False, False)):
     """Events of one new series: drawn whole cycles laid from a start phase.
 
     Parameters
@@ -358,6 +358,10 @@ def lay_cycles(rng, period, start, cycles, spreads, window):
         a fresh draw, and the series scaled by one.
     window : tuple of float
         Events outside the class's window are dropped.
+    held : tuple of bool, default=(False, False)
+        Whether the window's first and last steps hold an event in the
+        class's series: if the laid cycles leave such an edge without one,
+        the nearest event beyond it is moved onto it instead of dropped.
 
     Returns
     -------
@@ -379,4 +383,11 @@ def lay_cycles(rng, period, start, cycles, spreads, window):
     owner = np.repeat(np.arange(len(number)), count)
     times = start + (number[owner] + phases) * period + shift[owner]
     keep = (times >= first - 0.5) & (times < last + 0.5)
+    for edge, beyond, is_held in (
+        (first, times < first - 0.5, held[0]),
+        (last, times >= last + 0.5, held[1]),
+    ):
+        if is_held and beyond.any() and not (keep & (np.abs(times - edge) < 0.5)).any():
+            nearest = np.flatnonzero(beyond)[np.argmin(np.abs(times[beyond] - edge))]
+            times[nearest], keep[nearest] = edge, True
     return times[keep], components[keep], log_amplitudes[keep] + size

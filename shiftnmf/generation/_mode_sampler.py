@@ -68,7 +68,14 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     every slot is drawn on its own, at the time
     :math:`\mathcal N(\mu_j, (\lambda \sigma_j)^2)` with the amplitude
     :math:`\exp \mathcal N(m_j, (\kappa s_j)^2)`. Either way times are rounded
-    to the grid. The User Guide measures the share of near-copies.
+    to the grid. Where nine in ten of a class's samples or more have an
+    event on the first step at which the class has events, or on the last,
+    the recordings were cut while the movement went on (a position, a
+    posture, the pull of gravity), and the lower layer put the cut
+    movement's events there: a drawn sample that leaves such an edge empty
+    has the events of its step nearest the edge moved onto it, so that its
+    first or last steps are not left at zero. The User Guide measures the
+    share of near-copies.
 
     Parameters
     ----------
@@ -145,6 +152,11 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         Named tuple of arrays of shape (n_slots,): ``mode``, ``component``,
         ``presence``, ``time_mean``, ``time_std``, ``log_amplitude_mean``,
         ``log_amplitude_std``.
+    window_ : ndarray of int of shape (n_classes, 2)
+        First and last step at which a class has events.
+    window_held_ : ndarray of bool of shape (n_classes, 2)
+        Whether nine in ten of a class's samples or more have an event on
+        the window's first step, and on its last (see above).
     patterns_ : scipy.sparse.csr_array of shape (n_samples, n_slots)
         The slots of every training sample.
     centers_ : ndarray of shape (n_entries, 2)
@@ -247,8 +259,13 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         # Per entry, the centre its deviation is measured from, and whether
         # it is measured at all.
         origins, measured = [], []
+        self.window_ = np.zeros((n_classes, 2), dtype=np.intp)
+        self.window_held_ = np.zeros((n_classes, 2), dtype=bool)
         for c in range(n_classes):
             members = np.flatnonzero(class_index == c)
+            self.window_[c], self.window_held_[c] = _writing_modes.window_edges(
+                H3, members
+            )
             labels = _writing_modes.cluster_modes(
                 H3[members],
                 self.n_modes,
@@ -382,5 +399,8 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             amplitude,
             (n_samples,) + self._shape,
             self._dtype,
+        )
+        _writing_modes.hold_edges(
+            codes, self.window_[class_index], self.window_held_[class_index]
         )
         return codes, self.classes_[class_index]

@@ -9,7 +9,7 @@ from .._sklearn_compat import Interval, _fit_context
 from . import _cycles
 from ._class_sampling import ClassSamplerMixin
 from ._mode_sampler import WritingModeSampler
-from ._writing_modes import place_events
+from ._writing_modes import place_events, window_edges
 
 
 class RhythmSampler(ClassSamplerMixin, BaseEstimator):
@@ -112,6 +112,13 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         :math:`\sigma_c` and :math:`\sigma_w` of every class.
     window_ : ndarray of shape (n_classes, 2)
         First and last time at which a class has events.
+    window_held_ : ndarray of bool of shape (n_classes, 2)
+        Whether nine in ten of a class's series or more have an event on
+        the window's first step, and on its last: the edges of recordings
+        cut while the movement goes on, where the lower layer places the
+        events of the cut movement. A drawn series of such a class whose
+        laid cycles leave the edge empty gets the nearest event beyond it
+        moved onto it.
     cycle_class_ : ndarray of int of shape (n_cycles,)
         Class index of every whole training cycle.
     cycle_indptr_ : ndarray of int of shape (n_cycles + 1,)
@@ -209,11 +216,12 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         self.log_period_ = np.zeros((n_classes, 2))
         self.spreads_ = np.zeros((n_classes, 2))
         self.window_ = np.zeros((n_classes, 2))
+        self.window_held_ = np.zeros((n_classes, 2), dtype=bool)
         cycles = []
         for c in range(n_classes):
             members = np.flatnonzero(class_index == c)
             series, component, time = np.nonzero(H3[members])
-            self.window_[c] = time.min(), time.max()
+            self.window_[c], self.window_held_[c] = window_edges(H3, members)
             if max_lag < max(self.min_period, 1) + 1:
                 continue
             r = _cycles.autocorrelations(H3[members], max_lag, self.smoothing)
@@ -328,6 +336,7 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
                 cycles[c],
                 self.spreads_[c],
                 self.window_[c],
+                self.window_held_[c],
             )
             sample.append(np.full(len(t), n))
             component.append(k)

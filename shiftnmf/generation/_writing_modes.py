@@ -197,6 +197,51 @@ def independent_events(slots, slot, rng, time_scale, amplitude_scale):
     return time, amplitude
 
 
+def window_edges(H, members):
+    """The first and last step at which the samples ``members`` have events,
+    and whether nine in ten of them or more have one on each of the two.
+
+    Parameters
+    ----------
+    H : ndarray of shape (n_samples, n_components, n_timesteps)
+    members : ndarray of int
+
+    Returns
+    -------
+    window : ndarray of int of shape (2,)
+    held : ndarray of bool of shape (2,)
+    """
+    active = H[members].any(axis=1)
+    steps = np.flatnonzero(active.any(axis=0))
+    window = np.array([steps[0], steps[-1]], dtype=np.intp)
+    return window, active[:, window].mean(axis=0) >= 0.9
+
+
+def hold_edges(codes, window, held):
+    """Move, in every sample whose class holds an edge of its window that the
+    sample leaves empty, the events of its step nearest that edge onto it.
+
+    Parameters
+    ----------
+    codes : ndarray of shape (n_samples, n_components, n_timesteps)
+        Changed in place.
+    window : ndarray of int of shape (n_samples, 2)
+    held : ndarray of bool of shape (n_samples, 2)
+    """
+    active = codes.any(axis=1)
+    rows = np.arange(len(codes))
+    for side in (0, 1):
+        edge = window[:, side]
+        for n in np.flatnonzero(
+            held[:, side] & ~active[rows, edge] & active.any(axis=1)
+        ):
+            steps = np.flatnonzero(active[n])
+            nearest = steps[np.argmin(np.abs(steps - edge[n]))]
+            codes[n, :, edge[n]] += codes[n, :, nearest]
+            codes[n, :, nearest] = 0
+            active[n, nearest], active[n, edge[n]] = False, True
+
+
 def place_events(sample, component, time, amplitude, shape, dtype):
     """Codes of the given shape holding the events, times rounded to the grid.
 
