@@ -197,9 +197,15 @@ def independent_events(slots, slot, rng, time_scale, amplitude_scale):
     return time, amplitude
 
 
+# Share of a class's samples with an event on an edge of its window above
+# which the edge is held: nearly all of them, so that a few recordings that
+# happen to start with a movement do not pin the rest.
+HELD_SHARE = 0.9
+
+
 def window_edges(H, members):
     """The first and last step at which the samples ``members`` have events,
-    and whether nine in ten of them or more have one on each of the two.
+    and whether ``HELD_SHARE`` of them or more have one on each of the two.
 
     Parameters
     ----------
@@ -214,7 +220,7 @@ def window_edges(H, members):
     active = H[members].any(axis=1)
     steps = np.flatnonzero(active.any(axis=0))
     window = np.array([steps[0], steps[-1]], dtype=np.intp)
-    return window, active[:, window].mean(axis=0) >= 0.9
+    return window, active[:, window].mean(axis=0) >= HELD_SHARE
 
 
 def hold_edges(codes, window, held):
