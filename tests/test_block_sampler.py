@@ -214,15 +214,22 @@ def test_make_generator_blocks_generates_every_class():
     assert np.all(pipe[1].offsets_ == 0) and np.all(pipe[1].stretches_ == 1)
 
 
-def test_anchored_blocks_keep_every_event_at_its_time():
+def _two_event_codes():
+    """Primitive 0 early, primitive 1 late, in every series; an event's
+    amplitude names its series."""
     rng = np.random.RandomState(0)
     H = np.zeros((20, 2, 80))
-    for n in range(20):  # primitive 0 early, primitive 1 late, in every series
+    for n in range(20):
         H[n, 0, rng.randint(10, 21)] = 1.0 + n
         H[n, 1, rng.randint(50, 61)] = 1.0 + n
-    y = np.zeros(20, dtype=int)
-    anchored = BlockSampler(block_length=6, random_state=0).fit(H, y)
-    generated, _ = anchored.sample(200)
+    return H, np.zeros(20, dtype=int)
+
+
+def test_anchored_blocks_without_a_neighborhood_keep_every_event_at_its_time():
+    H, y = _two_event_codes()
+    anchored = BlockSampler(block_length=6, neighborhood=0, random_state=0)
+    generated, _ = anchored.fit(H, y).sample(200)
+    assert np.all(anchored.reach_ == 0)
     for g in generated:
         for k, t in zip(*np.nonzero(g), strict=True):
             # The same event, at the same step, in the training series whose
@@ -237,6 +244,55 @@ def test_anchored_blocks_keep_every_event_at_its_time():
     free = BlockSampler(block_length=6, source="random", random_state=0).fit(H, y)
     free, _ = free.sample(200)
     assert np.nonzero(free[:, 0])[1].max() > 30
+
+
+@pytest.mark.parametrize("neighborhood, reach", [(0.25, 2), (0.5, 4), (1.0, 8)])
+def test_anchored_blocks_move_events_by_at_most_their_reach(neighborhood, reach):
+    H, y = _two_event_codes()
+    sampler = BlockSampler(block_length=8, neighborhood=neighborhood, random_state=0)
+    generated, _ = sampler.fit(H, y).sample(300)
+    assert sampler.reach_.tolist() == [reach]
+    moves = []
+    for g in generated:
+        for k, t in zip(*np.nonzero(g), strict=True):
+            # The event of the series its amplitude names, copied from within
+            # the reach of its own step.
+            source = int(round(g[k, t])) - 1
+            moves.append(t - np.flatnonzero(H[source, k])[0])
+    moves = np.array(moves)
+    assert np.abs(moves).max() <= reach
+    # Every move within the reach happens, both ways.
+    assert set(moves.tolist()) == set(range(-reach, reach + 1))
+    # Moved blocks still keep every event's primitive: none lands where the
+    # other primitive's events are.
+    assert set(np.nonzero(generated[:, 0])[1]) <= set(range(10 - reach, 21 + reach))
+    assert set(np.nonzero(generated[:, 1])[1]) <= set(range(50 - reach, 61 + reach))
+
+
+def test_a_moved_block_stays_within_the_window_and_is_never_wrapped():
+    rng = np.random.RandomState(0)
+    for reach in (1, 3, 20):
+        for _ in range(200):
+            starts, lengths, sources = _blocks.block_plan(
+                rng, (5, 84), 8.0, anchored=True, reach=reach
+            )
+            assert (sources >= 5).all() and (sources + lengths <= 85).all()
+            assert (np.abs(sources - starts) <= reach).all()
+    # Reach 0 is the plain anchored plan, draw for draw.
+    a = _blocks.block_plan(np.random.RandomState(1), (0, 99), 6.0, True, 0)
+    b = _blocks.block_plan(np.random.RandomState(1), (0, 99), 6.0, True)
+    for x, z in zip(a, b, strict=True):
+        np.testing.assert_array_equal(x, z)
+    np.testing.assert_array_equal(a[0], a[2])
+
+
+def test_the_neighborhood_is_for_anchored_blocks_only():
+    H, y = _two_event_codes()
+    for source in ("random", "matched"):
+        sampler = BlockSampler(source=source, neighborhood=1.0).fit(H, y)
+        assert np.all(sampler.reach_ == 0)
+    with pytest.raises(ValueError, match="neighborhood"):
+        BlockSampler(neighborhood=-0.1).fit(H, y)
 
 
 def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):

@@ -1,6 +1,6 @@
 """The block model: codes of ongoing activities, as mosaics of training blocks."""
 
-from numbers import Integral
+from numbers import Integral, Real
 
 import numpy as np
 from sklearn.base import BaseEstimator
@@ -30,7 +30,15 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
       given time of a recording then belongs to the class, as in recordings
       locked to a protocol (each one started at the same moment of a task);
       for recordings of a movement that looks alike at every time it costs
-      nothing but variety;
+      nothing but variety. With a ``neighborhood``, every block is copied
+      from a start drawn uniformly within :math:`r = \lfloor`
+      ``neighborhood`` :math:`\cdot B \rfloor` steps of its own instead
+      (the *local block bootstrap* of Paparoditis and Politis, 2002), moved
+      where needed so that the block lies within the window: every event
+      stays within :math:`r` steps of its time, and the new series replay
+      their training series' time course less closely, at the cost of some
+      of the energy that the events of time-locked recordings build
+      together (the User Guide measures both);
     * with ``source="random"`` a random one, from a start drawn uniformly
       over the window, wrapping round it: the *stationary bootstrap* of
       Politis and Romano (1994), applied to the codes, for recordings that
@@ -66,6 +74,13 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         it. None is an eighth of each class's event window (at least 1 step).
     source : {"anchored", "random", "matched"}, default="anchored"
         Where every block is copied from (see above).
+    neighborhood : float, default=0.0
+        With ``source="anchored"``, the half-width of the steps about its
+        own from which every block is copied, as a fraction of the mean block
+        length :math:`B` (rounded down to whole steps, :math:`r`). 0 copies
+        every block from the steps it fills, every event at its time; larger
+        values let the events of a class drift further from the times at
+        which they were recorded.
     context_length : int or None, default=None
         Steps compared before every join with ``source="matched"``; None is
         the mean block length (rounded, at least 1 step).
@@ -83,6 +98,9 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         First and last step at which each class has events.
     block_length_ : ndarray of shape (n_classes,)
         Mean block length :math:`B` of every class, in steps.
+    reach_ : ndarray of int of shape (n_classes,)
+        The most steps :math:`r` by which an anchored block's source start
+        lies from its own, for every class (0 for the other sources).
     series_indptr_ : ndarray of int of shape (n_samples + 1,)
         The events of training series ``n`` are entries
         ``series_indptr_[n]:series_indptr_[n + 1]`` of the three arrays below,
@@ -113,6 +131,9 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     D. N. Politis and J. P. Romano, "The stationary bootstrap", Journal of the
     American Statistical Association 89(428), 1303-1313, 1994.
 
+    E. Paparoditis and D. N. Politis, "Local block bootstrap", Comptes Rendus
+    Mathematique 335(11), 959-962, 2002.
+
     L. Kovar, M. Gleicher and F. Pighin, "Motion graphs", ACM Transactions on
     Graphics 21(3), 473-482, 2002 (SIGGRAPH).
 
@@ -136,6 +157,7 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
     _parameter_constraints: dict = {
         "block_length": [Interval(Integral, 1, None, closed="left"), None],
         "source": [StrOptions({"anchored", "random", "matched"})],
+        "neighborhood": [Interval(Real, 0, None, closed="left")],
         "context_length": [Interval(Integral, 1, None, closed="left"), None],
         "random_state": ["random_state"],
     }
@@ -144,11 +166,13 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         self,
         block_length=None,
         source="anchored",
+        neighborhood=0.0,
         context_length=None,
         random_state=None,
     ):
         self.block_length = block_length
         self.source = source
+        self.neighborhood = neighborhood
         self.context_length = context_length
         self.random_state = random_state
 
@@ -186,6 +210,9 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
             if self.block_length is None
             else np.full(n_classes, float(self.block_length))
         )
+        self.reach_ = np.zeros(n_classes, dtype=np.intp)
+        if self.source == "anchored":
+            self.reach_[:] = np.floor(self.neighborhood * self.block_length_)
         self._shape = H3.shape[1:]
         return self
 
@@ -222,7 +249,9 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         for n, c in enumerate(class_index):
             window = tuple(self.window_[c])
             length = self.block_length_[c]
-            plan = _blocks.block_plan(rng, window, length, self.source != "random")
+            plan = _blocks.block_plan(
+                rng, window, length, self.source != "random", self.reach_[c]
+            )
             members = self._draw_members(np.full(len(plan[0]), c), rng)
             if self.source == "matched":
                 if c not in classes:

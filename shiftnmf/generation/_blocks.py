@@ -3,8 +3,9 @@
 An ongoing activity (standing, running, a game of badminton) has no shape that
 its recordings share. A new series of such a class is a run of blocks of
 geometric length, each copied from a random training series of the class:
-from the steps the block fills (*anchored*, every event at its time), from a
-random start, wrapping round the class's event window (the stationary
+from the steps the block fills or a few steps from them (*anchored*, every
+event at about its time: the local block bootstrap of Paparoditis and Politis,
+2002), from a random start, wrapping round the class's event window (the stationary
 bootstrap of Politis and Romano, 1994), or (*matched*) from the start whose
 codes before it best match the new series' codes before the join, as motion
 graphs join clips where the poses agree (Kovar, Gleicher and Pighin, 2002).
@@ -61,13 +62,17 @@ def series_events(H):
     return indptr, component[order], time[order], amplitude[order]
 
 
-def block_plan(rng, window, mean_length, anchored=False):
+def block_plan(rng, window, mean_length, anchored=False, reach=0):
     """Where each block of one new series lies and where it is copied from.
 
     Block lengths are geometric with mean ``mean_length`` (at least 1 step)
     and the last is cut at the window's end. Unless ``anchored``, every
     source start is uniform over the window, so that each step of a source
-    is as likely to be copied.
+    is as likely to be copied. Anchored with a ``reach``, every source start
+    is the block's own start moved by a uniform draw from ``-reach`` to
+    ``reach`` steps, kept where the whole block lies within the window (the
+    local block bootstrap of Paparoditis and Politis, 2002), so that a block
+    is never wrapped round the window.
 
     Parameters
     ----------
@@ -77,8 +82,12 @@ def block_plan(rng, window, mean_length, anchored=False):
     mean_length : float
         Mean block length in steps, at least 1.
     anchored : bool
-        Copy every block from the steps it fills (sources equal to starts)
+        Copy every block from about the steps it fills (within ``reach``)
         instead of from a uniform start.
+    reach : int, default=0
+        With ``anchored``, the most steps by which a source start may lie
+        from the block's own start; 0 copies every block from the steps it
+        fills.
 
     Returns
     -------
@@ -95,9 +104,13 @@ def block_plan(rng, window, mean_length, anchored=False):
         starts.append(t)
         lengths.append(length)
         t += length
-    starts = np.array(starts)
-    sources = starts if anchored else first + rng.randint(span, size=len(starts))
-    return starts, np.array(lengths), sources
+    starts, lengths = np.array(starts), np.array(lengths)
+    if not anchored:
+        return starts, lengths, first + rng.randint(span, size=len(starts))
+    if reach == 0:
+        return starts, lengths, starts
+    moved = starts + rng.randint(-reach, reach + 1, size=len(starts))
+    return starts, lengths, np.clip(moved, first, last + 1 - lengths)
 
 
 def copy_blocks(events, members, plan, window):
