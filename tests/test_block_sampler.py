@@ -353,3 +353,18 @@ def test_series_shorter_than_the_smoothing_are_sampled(source):
     sampler = BlockSampler(block_length=1, source=source, random_state=0)
     generated, _ = sampler.fit(H, [0] * 6).sample(20)
     assert generated.shape == (20, 2, 5) and generated.any()
+
+
+def test_make_generator_blocks_local_copies_from_a_quarter_block_about():
+    data = make_rhythmic_motion(n_per_class=6, random_state=0)
+    primitives = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+    pipe = make_generator("blocks-local", primitives=primitives, random_state=0)
+    pipe.fit(data.data, data.target)
+    sampler = pipe[-1]
+    assert sampler.source == "anchored" and sampler.neighborhood == 0.25
+    np.testing.assert_array_equal(
+        sampler.reach_, np.floor(0.25 * sampler.block_length_).astype(int)
+    )
+    assert sampler.reach_.min() >= 1  # windows of 100 steps or so: blocks of 12
+    X, labels = generate(pipe, 6, y=np.repeat(np.unique(data.target), 2))
+    assert X.shape == (6,) + data.data.shape[1:] and np.all(np.abs(X).sum(axis=(1, 2)))

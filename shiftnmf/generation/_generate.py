@@ -67,7 +67,8 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
     Parameters
     ----------
     generator : {"modes", "modes-left-out", "paper", "neighborhoods", \
-            "rhythm", "blocks", "blocks-matched"}, default="modes"
+            "rhythm", "blocks", "blocks-local", "blocks-matched"}, \
+            default="modes"
         The timing and generation layers. ``"modes"``: an
         :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
         default. ``"modes-left-out"``: the same with the sampler's spreads
@@ -88,9 +89,13 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         unaligned codes). ``"blocks"``: for ongoing activities (standing,
         running), the same identity aligner and a :class:`BlockSampler`,
         which splices blocks of the training codes of a class at the steps
-        they fill; ``"blocks-matched"``: the same with every block joined
-        where the codes before it match (``source="matched"``), for rhythmic
-        recordings cut at random phases, such as gait.
+        they fill; ``"blocks-local"``: the same with every block copied
+        from within a quarter of a block of its own steps
+        (``neighborhood=0.25``, the local block bootstrap), which replays
+        recordings locked in time less closely at the cost of some of their
+        energy (User Guide); ``"blocks-matched"``: the same with every block
+        joined where the codes before it match (``source="matched"``), for
+        rhythmic recordings cut at random phases, such as gait.
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
         ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for

@@ -96,6 +96,18 @@ def _blocks(random_state):
     )
 
 
+# The local block bootstrap's neighbourhood of "blocks-local", measured in the
+# User Guide: a quarter of a block.
+LOCAL_NEIGHBORHOOD = 0.25
+
+
+def _blocks_local(random_state):
+    return (
+        ActivityAligner(**IDENTITY_ALIGNER),
+        BlockSampler(neighborhood=LOCAL_NEIGHBORHOOD, random_state=random_state),
+    )
+
+
 def _blocks_matched(random_state):
     return (
         ActivityAligner(**IDENTITY_ALIGNER),
@@ -140,6 +152,13 @@ GENERATORS = {
         BlockSampler,
         _blocks,
         "ongoing activities as mosaics of blocks of the training codes",
+    ),
+    "blocks-local": Generator(
+        BlockSampler,
+        _blocks_local,
+        "the same, each block copied from within a quarter of a block of its "
+        "own steps (recordings locked in time: fewer replays of the training "
+        "series, some energy lost at the joins)",
     ),
     "blocks-matched": Generator(
         BlockSampler,
