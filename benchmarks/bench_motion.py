@@ -13,7 +13,8 @@ README asks, the benchmark fits two lower layers, the user's way:
   series (K in 4, 8; L 16, or ``--atom-lengths``; alpha 0.02 to 0.2 of
   ``alpha_max``; competition 0 or 0.07; at most 10 % of the entries
   non-zero, the issue's target, or what ``--max-share-nonzero`` and
-  ``--max-events`` ask; 3 folds; the grid widened past a chosen end up to
+  ``--max-events`` ask; 3 folds, or these drawn ``--cv-repeats`` times
+  over; the grid widened past a chosen end up to
   ``--grid-extensions`` times, by default not at all, as the helper's own
   default). With ``--criterion tstr`` the
   helper chooses among the sparse enough candidates within its error limit
@@ -102,7 +103,10 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from sklearn.model_selection import train_test_split  # noqa: E402
+from sklearn.model_selection import (  # noqa: E402
+    RepeatedStratifiedKFold,
+    train_test_split,
+)
 
 from shiftnmf import (  # noqa: E402
     ResidualNoise,
@@ -303,6 +307,14 @@ def main():
         help="the helper's grid_extensions (default: %(default)s, its default)",
     )
     parser.add_argument(
+        "--cv-repeats",
+        type=int,
+        default=1,
+        metavar="R",
+        help="the helper's 3 stratified folds drawn R times over "
+        "(RepeatedStratifiedKFold; default: %(default)s, the helper's cv=3)",
+    )
+    parser.add_argument(
         "--criterion",
         choices=("error", "tstr"),
         default="error",
@@ -426,6 +438,13 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             max_share_nonzero=args.max_share_nonzero,
             max_events_per_series=args.max_events,
             grid_extensions=args.grid_extensions,
+            cv=(
+                3
+                if args.cv_repeats == 1
+                else RepeatedStratifiedKFold(
+                    n_splits=3, n_repeats=args.cv_repeats, random_state=seed
+                )
+            ),
             criterion=args.criterion,
             generator=args.generator,
             noise=args.tstr_noise,
