@@ -8,7 +8,7 @@ from sklearn.base import BaseEstimator
 from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _blocks
 from ._class_sampling import ClassSamplerMixin
-from ._writing_modes import place_events
+from ._writing_modes import place_events, window_edges
 
 
 class BlockSampler(ClassSamplerMixin, BaseEstimator):
@@ -202,8 +202,7 @@ class BlockSampler(ClassSamplerMixin, BaseEstimator):
         n_classes = len(self.classes_)
         self.window_ = np.zeros((n_classes, 2), dtype=np.intp)
         for c in range(n_classes):
-            time = np.nonzero(H3[class_index == c])[2]
-            self.window_[c] = time.min(), time.max()
+            self.window_[c] = window_edges(H3, np.flatnonzero(class_index == c))[0]
         span = self.window_[:, 1] - self.window_[:, 0] + 1
         self.block_length_ = (
             np.maximum(span / 8.0, 1.0)
