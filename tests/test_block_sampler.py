@@ -291,8 +291,9 @@ def test_the_neighborhood_is_for_anchored_blocks_only():
     for source in ("random", "matched"):
         sampler = BlockSampler(source=source, neighborhood=1.0).fit(H, y)
         assert np.all(sampler.reach_ == 0)
-    with pytest.raises(ValueError, match="neighborhood"):
-        BlockSampler(neighborhood=-0.1).fit(H, y)
+    for bad in (-0.1, np.nan, np.inf, "wide"):
+        with pytest.raises(ValueError, match="neighborhood"):
+            BlockSampler(neighborhood=bad).fit(H, y)
 
 
 def test_dense_codes_of_basic_motions_keep_their_energy(basic_motions_dir):
