@@ -13,8 +13,9 @@ README asks, the benchmark fits two lower layers, the user's way:
   series (K in 4, 8; L 16, or ``--atom-lengths``; alpha 0.02 to 0.2 of
   ``alpha_max``; competition 0 or 0.07; at most 10 % of the entries
   non-zero, the issue's target, or what ``--max-share-nonzero`` and
-  ``--max-events`` ask; 3 folds, or these drawn ``--cv-repeats`` times
-  over; the grid widened past a chosen end up to
+  ``--max-events`` ask; the helper's default folds, 3 drawn twice over
+  with ``--criterion tstr`` on these few series and once otherwise, or 3
+  drawn ``--cv-repeats`` times over; the grid widened past a chosen end up to
   ``--grid-extensions`` times, by default not at all, as the helper's own
   default). With ``--criterion tstr`` the
   helper chooses among the sparse enough candidates within its error limit
@@ -309,10 +310,10 @@ def main():
     parser.add_argument(
         "--cv-repeats",
         type=int,
-        default=1,
+        default=None,
         metavar="R",
         help="the helper's 3 stratified folds drawn R times over "
-        "(RepeatedStratifiedKFold; default: %(default)s, the helper's cv=3)",
+        "(RepeatedStratifiedKFold; default: the helper's default folds)",
     )
     parser.add_argument(
         "--criterion",
@@ -439,8 +440,8 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             max_events_per_series=args.max_events,
             grid_extensions=args.grid_extensions,
             cv=(
-                3
-                if args.cv_repeats == 1
+                None
+                if args.cv_repeats is None
                 else RepeatedStratifiedKFold(
                     n_splits=3, n_repeats=args.cv_repeats, random_state=seed
                 )

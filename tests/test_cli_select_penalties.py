@@ -40,7 +40,7 @@ def test_prints_the_table_and_the_choice(tmp_path, npz, capsys):
     assert frame["alpha_fraction"].tolist() == [0.02, 0.1]
     assert frame["chosen"].sum() == 1
     # Progress: one line per fit on stderr, none with --quiet.
-    assert "2 candidates x 2 folds = 4 fits" in captured.err
+    assert "2 candidates x 2 splits = 4 fits" in captured.err
     assert captured.err.count("shiftnmf: select_penalties: fit ") == 4
     assert main([*argv, "--competition", "0.07", "-q"]) == 0
     assert "select_penalties: fit" not in capsys.readouterr().err
@@ -100,6 +100,16 @@ def test_chooses_by_tstr(tmp_path, labelled, capsys):
     assert "energy min and max" in out and "recognised:" in out
     columns = ["min_energy_ratio", "max_energy_ratio", "mean_recognised"]
     assert frame[columns].notna().all().all()
+
+
+def test_default_folds_are_drawn_twice_for_tstr_on_small_data(labelled, capsys):
+    path, _ = labelled
+    argv = ["select-penalties", str(path), *FAST[:-2], "--alpha-fractions", "0.1"]
+    argv += ["--competition", "0.07", "--max-error", "1", "--generator", "rhythm"]
+    assert main([*argv, "--criterion", "tstr"]) == 0
+    assert "1 candidates x 6 splits = 6 fits" in capsys.readouterr().err
+    assert main(argv) == 0
+    assert "1 candidates x 3 splits = 3 fits" in capsys.readouterr().err
 
 
 def test_chooses_the_generator_too(tmp_path, labelled, capsys):

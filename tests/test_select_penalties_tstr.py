@@ -8,7 +8,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from shiftnmf import ResidualNoise, ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import make_rhythmic_motion
 from shiftnmf.model_selection import PenaltyChoiceWarning, select_penalties
-from shiftnmf.model_selection._penalties import _choose
+from shiftnmf.model_selection._penalties import _choose, default_fold_repeats
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore:.*primitives have no activations:UserWarning",
@@ -339,3 +339,25 @@ def test_a_choice_off_the_energy_or_the_recognition_is_warned_of(rhythmic, limit
             random_state=0,
             **{limit: 1e-9},
         )
+
+
+def test_default_folds_are_drawn_twice_for_generation_on_small_data(rhythmic):
+    """cv=None: 3 folds, twice over for criterion="tstr" on at most 500
+    series (their measures vary by more than the candidates' gaps), once for
+    criterion="error" or on more series; an int is that many folds, once."""
+    assert default_fold_repeats("tstr", 500) == 2
+    assert default_fold_repeats("tstr", 501) == 1
+    assert default_fold_repeats("error", 40) == 1
+    search = {
+        "estimator": ShiftSemiNMF(**FAST),
+        "alpha_fractions": [0.1],
+        "competition_list": [0.07],
+        "max_error": 1.0,
+        "random_state": 0,
+    }
+    X, y = rhythmic.data, rhythmic.target
+    tstr = select_penalties(X, y, criterion="tstr", generator="rhythm", **search)
+    assert tstr.attrs["n_splits"] == 6
+    once = select_penalties(X, y, criterion="tstr", generator="rhythm", cv=3, **search)
+    assert once.attrs["n_splits"] == 3
+    assert select_penalties(X, y, **search).attrs["n_splits"] == 3

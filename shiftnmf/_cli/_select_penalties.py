@@ -8,7 +8,11 @@ from .._files import atomic_write
 from ..generation._registry import GENERATORS
 from ..metrics import series_classifier, spectrum_classifier
 from ..model_selection import select_penalties
-from ..model_selection._penalties import _generator_names
+from ..model_selection._penalties import (
+    _REPEAT_FOLDS_UP_TO,
+    _generator_names,
+    default_fold_repeats,
+)
 from ._common import (
     _fraction_or_none,
     check_output,
@@ -231,7 +235,8 @@ def _fit_arguments(select, defaults):
         "--cv",
         type=positive_int,
         default=helper["cv"].default,
-        help="folds (default: %(default)s)",
+        help="folds (default: 3, drawn twice over with --criterion tstr on at "
+        f"most {_REPEAT_FOLDS_UP_TO} samples)",
     )
     select.add_argument(
         "--n-init",
@@ -254,9 +259,10 @@ def _cmd_select_penalties(args):
         len(args.k) * len(args.atom_length) * len(args.alpha_fractions)
         * len(args.competition)
     )  # fmt: skip
+    splits = args.cv or 3 * default_fold_repeats(args.criterion, len(X))
     log.info(
-        f"select-penalties: {n_candidates} candidates x {args.cv} folds = "
-        f"{n_candidates * args.cv} fits on {len(X)} samples, more if the grid "
+        f"select-penalties: {n_candidates} candidates x {splits} splits = "
+        f"{n_candidates * splits} fits on {len(X)} samples, more if the grid "
         "is widened"
     )
     # A PenaltyChoiceWarning (poor or dense) is printed as a warning line.

@@ -8,6 +8,7 @@ import numpy as np
 import pandas as pd
 from joblib import Parallel, delayed
 from sklearn.base import clone
+from sklearn.model_selection import RepeatedStratifiedKFold
 from sklearn.utils import check_random_state
 
 from .. import primitives
@@ -33,6 +34,11 @@ from ._scoring import _find_shift_nmf
 _PER_GENERATOR = 5
 # Series per class drawn for the energy ratios and the recognition.
 _ENERGY_DRAWS = 50
+# Up to this many series, the default folds for criterion="tstr" are drawn
+# twice over: a fold then holds at most 167 held-out series, on which an
+# accuracy of 0.85 has a binomial spread of 0.03 or more, the size of the
+# gaps between the candidates the helper ranks.
+_REPEAT_FOLDS_UP_TO = 500
 
 # Progress of the searches, for logs, CI and notebooks (logging.INFO).
 _logger = logging.getLogger("shiftnmf.model_selection")
@@ -259,7 +265,7 @@ def select_penalties(
     noise=False,
     max_energy_deviation=0.2,
     max_recognition_gap=0.05,
-    cv=3,
+    cv=None,
     n_jobs=None,
     random_state=None,
     verbose=0,
@@ -400,9 +406,14 @@ def select_penalties(
         preferred (see above); None compares no recognition. On a few dozen
         series both accuracies vary by several points from fold to fold, so
         the preference is only as sure as they are (see the User Guide).
-    cv : int or cross-validation splitter, default=3
+    cv : int, cross-validation splitter or None, default=None
         An int means that many shuffled folds (stratified by class with
-        ``criterion="tstr"``).
+        ``criterion="tstr"``). None means 3 folds; with ``criterion="tstr"``
+        and at most 500 series, these are drawn twice over with new shuffles
+        (``RepeatedStratifiedKFold(n_splits=3, n_repeats=2)``), at twice the
+        fits: on a few hundred series the generation measures vary from fold
+        to fold by more than the gaps between candidates (see the User
+        Guide).
     n_jobs : int, default=None
         Fits run in parallel through joblib (None means 1).
     random_state : int, RandomState instance or None, default=None
@@ -431,8 +442,9 @@ def select_penalties(
         parameters to pass to ShiftSemiNMF (``n_components``, ``atom_length``,
         ``alpha``, ``competition``), with ``criterion="tstr"``
         ``attrs["best_generator"]`` the chosen generator's name (for
-        :func:`~shiftnmf.make_generator`), and ``attrs["alpha_max"]`` the
-        :func:`alpha_max` of every ``atom_length``.
+        :func:`~shiftnmf.make_generator`), ``attrs["alpha_max"]`` the
+        :func:`alpha_max` of every ``atom_length``, and ``attrs["n_splits"]``
+        the number of splits the means are taken over.
 
     Raises
     ------
@@ -488,6 +500,14 @@ def select_penalties(
             )
         generation = (_generator_names(generator), classifier, noise)
     rng = check_random_state(random_state)
+    if cv is None:
+        repeats = default_fold_repeats(criterion, len(X_checked))
+        cv = 3
+        if repeats > 1:
+            seed = rng.randint(np.iinfo(np.int32).max)
+            cv = RepeatedStratifiedKFold(
+                n_splits=3, n_repeats=repeats, random_state=seed
+            )
     splits = _splits(X, y, cv, rng, stratified=generation is not None)
     if generation is not None:
         _check_every_class_trains(y, splits)
@@ -536,6 +556,7 @@ def select_penalties(
             "competition": float(row["competition"]),
         },
         alpha_max=scales,
+        n_splits=len(splits),
     )
     if generation is not None:
         results.attrs["best_generator"] = row["generator"]
@@ -551,6 +572,12 @@ def select_penalties(
     if results["sparse_enough"].any():
         _warn_at_grid_edges(row, candidates)
     return results
+
+
+def default_fold_repeats(criterion, n_series):
+    """How many times the default 3 folds are drawn: twice for
+    ``criterion="tstr"`` on small data sets, once otherwise."""
+    return 2 if criterion == "tstr" and n_series <= _REPEAT_FOLDS_UP_TO else 1
 
 
 def _check_every_class_trains(y, splits):
