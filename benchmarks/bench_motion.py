@@ -45,6 +45,9 @@ added by ``generate(..., noise=...)``. Printed per configuration:
   points from draw to draw);
 * ``TSTR`` and ``TRTR``: accuracy on the real test series of the same
   classifier trained on the generated series, and on as many real ones;
+  ``TSTR 200``: mean and standard deviation of TSTR over the disjoint sets
+  of the training set's size in the draw of ``gen 200`` (one set moves by
+  several points from draw to draw);
 * ``real s``, ``gen s`` and ``TSTR s``: the same with a second, phase-blind
   judge, :func:`shiftnmf.metrics.spectrum_classifier` (a logistic regression
   on the log power of each channel in 8 frequency bands);
@@ -210,10 +213,8 @@ def evaluate(nmf, data, X_train, y_train, X_test, y_test, judges, seed,
     }
     if failure is not None:
         print(f"generation failed: {failure}")
-        failed = dict.fromkeys(
-            ["gen", "gen 200", "TSTR", "gen s", "TSTR s", "energy", "empty", "phase"],
-            "failed",
-        )
+        generated = "gen, gen 200, TSTR, TSTR 200, gen s, TSTR s, energy, empty, phase"
+        failed = dict.fromkeys(generated.split(", "), "failed")
         return {"": {**row, **failed}}
     H_train = nmf.transform(X_train)
     noise = ResidualNoise(random_state=seed).fit(
@@ -261,10 +262,21 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judges, se
         _phase_spread(pipe[0].transform(generated), y_generated)
         / (shared["real_phase"])
     )
+    # The draw's series of each class, dealt into disjoint training-sized sets.
+    order = np.argsort(y_drawn, kind="stable")
+    n_sets = ENERGY_PER_CLASS // n_per_class
+    sets = order.reshape(len(classes), ENERGY_PER_CLASS)[:, : n_sets * n_per_class]
+    tstr = [
+        series_classifier().fit(drawn[part], y_drawn[part]).score(X_test, y_test)
+        for part in sets.reshape(len(classes), n_sets, n_per_class)
+        .transpose(1, 0, 2)
+        .reshape(n_sets, -1)
+    ]
     return {
         "gen": judges[0].score(generated, y_generated),
         "gen 200": judges[0].score(drawn, y_drawn),
         "TSTR": series_classifier().fit(generated, y_generated).score(X_test, y_test),
+        "TSTR 200": f"{np.mean(tstr):.3f}±{np.std(tstr):.3f}",
         "gen s": judges[1].score(generated, y_generated),
         "TSTR s": spectrum_classifier()
         .fit(generated, y_generated)
@@ -488,8 +500,8 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             ).items()
         }
     columns = [
-        "error", "nonzero", "events", "sim", "real", "gen", "gen 200", "TSTR", "TRTR",
-        "real s", "gen s", "TSTR s", "energy", "empty", "phase",
+        "error", "nonzero", "events", "sim", "real", "gen", "gen 200", "TSTR",
+        "TSTR 200", "TRTR", "real s", "gen s", "TSTR s", "energy", "empty", "phase",
     ]  # fmt: skip
     print(f"{'':18s}" + "".join(f"{c:>13s}" for c in columns))
     for name, row in rows.items():
