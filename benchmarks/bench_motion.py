@@ -325,7 +325,7 @@ def main():
         default=None,
         metavar="R",
         help="the helper's 3 stratified folds drawn R times over "
-        "(RepeatedStratifiedKFold; default: the helper's default folds)",
+        "(RepeatedStratifiedKFold; 1: cv=3; default: the helper's default folds)",
     )
     parser.add_argument(
         "--criterion",
@@ -452,8 +452,8 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             max_events_per_series=args.max_events,
             grid_extensions=args.grid_extensions,
             cv=(
-                None
-                if args.cv_repeats is None
+                {None: None, 1: 3}[args.cv_repeats]
+                if args.cv_repeats in (None, 1)
                 else RepeatedStratifiedKFold(
                     n_splits=3, n_repeats=args.cv_repeats, random_state=seed
                 )
