@@ -291,6 +291,13 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judges, se
     }
 
 
+def _helper_cv(repeats, seed):
+    """The helper's folds: its default (None), cv=3 (1), or 3 drawn R times."""
+    if repeats is None or repeats == 1:
+        return None if repeats is None else 3
+    return RepeatedStratifiedKFold(n_splits=3, n_repeats=repeats, random_state=seed)
+
+
 def _generators(text):
     try:
         return _generator_names(text.split(","))
@@ -451,13 +458,7 @@ def run(X_train, y_train, X_test, y_test, n_components_list, args, data):
             max_share_nonzero=args.max_share_nonzero,
             max_events_per_series=args.max_events,
             grid_extensions=args.grid_extensions,
-            cv=(
-                {None: None, 1: 3}[args.cv_repeats]
-                if args.cv_repeats in (None, 1)
-                else RepeatedStratifiedKFold(
-                    n_splits=3, n_repeats=args.cv_repeats, random_state=seed
-                )
-            ),
+            cv=_helper_cv(args.cv_repeats, seed),
             criterion=args.criterion,
             generator=args.generator,
             noise=args.tstr_noise,
