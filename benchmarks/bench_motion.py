@@ -293,8 +293,10 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judges, se
 
 def _helper_cv(repeats, seed):
     """The helper's folds: its default (None), cv=3 (1), or 3 drawn R times."""
-    if repeats is None or repeats == 1:
-        return None if repeats is None else 3
+    if repeats is None:
+        return None
+    if repeats == 1:
+        return 3
     return RepeatedStratifiedKFold(n_splits=3, n_repeats=repeats, random_state=seed)
 
 
