@@ -127,6 +127,10 @@ def test_classes_without_a_period_fall_back_to_writing_modes(planted):
     assert np.count_nonzero(codes, axis=(1, 2)).min() > 0
     # A letter-like class gets one event per primitive, as its samples have.
     assert np.count_nonzero(codes[labels == "a"], axis=2).max() <= 2
+    # Finer slots than letters', and each series' events as its pattern's
+    # centre: recordings other than letters have many events per series.
+    params = sampler.fallback_.get_params()
+    assert params["slot_width"] == 0.5 and params["pattern_shrinkage"] == 0.0
 
 
 def test_periods_beyond_the_searched_range_are_not_periods(planted):
