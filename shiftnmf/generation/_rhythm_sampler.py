@@ -14,8 +14,8 @@ from ._writing_modes import place_events, window_edges
 # The fallback draws recordings that are not letters, whose codes hold many
 # events: slots of the letters' width merge the several events that build
 # one movement into one, and shrinking each series' events halfway to its
-# mode's means blends series that move at different times. On GunPoint
-# (53 events per series) these settings raise TSTR from 0.80 to 0.89.
+# mode's means blends series that move at different times (measured in the
+# User Guide, "Rhythmic movements").
 _FALLBACK = {"slot_width": 0.5, "pattern_shrinkage": 0.0}
 
 
