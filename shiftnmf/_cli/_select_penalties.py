@@ -9,6 +9,7 @@ from ..generation._registry import GENERATORS
 from ..metrics import series_classifier, spectrum_classifier
 from ..model_selection import select_penalties
 from ..model_selection._penalties import (
+    _DEFAULT_FOLDS,
     _REPEAT_FOLDS_UP_TO,
     _generator_names,
     default_fold_repeats,
@@ -235,8 +236,8 @@ def _fit_arguments(select, defaults):
         "--cv",
         type=positive_int,
         default=helper["cv"].default,
-        help="folds (default: 3, drawn twice over with --criterion tstr on at "
-        f"most {_REPEAT_FOLDS_UP_TO} samples)",
+        help=f"folds (default: {_DEFAULT_FOLDS}, drawn twice over with --criterion "
+        f"tstr on at most {_REPEAT_FOLDS_UP_TO} samples)",
     )
     select.add_argument(
         "--n-init",
@@ -259,7 +260,7 @@ def _cmd_select_penalties(args):
         len(args.k) * len(args.atom_length) * len(args.alpha_fractions)
         * len(args.competition)
     )  # fmt: skip
-    splits = args.cv or 3 * default_fold_repeats(args.criterion, len(X))
+    splits = args.cv or _DEFAULT_FOLDS * default_fold_repeats(args.criterion, len(X))
     log.info(
         f"select-penalties: {n_candidates} candidates x {splits} splits = "
         f"{n_candidates * splits} fits on {len(X)} samples, more if the grid "

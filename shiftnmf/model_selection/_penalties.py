@@ -39,6 +39,8 @@ _ENERGY_DRAWS = 50
 # accuracy of 0.85 has a binomial spread of 0.03 or more, the size of the
 # gaps between the candidates the helper ranks.
 _REPEAT_FOLDS_UP_TO = 500
+# Folds of the default cv (drawn once, or twice as above).
+_DEFAULT_FOLDS = 3
 
 # Progress of the searches, for logs, CI and notebooks (logging.INFO).
 _logger = logging.getLogger("shiftnmf.model_selection")
@@ -502,11 +504,11 @@ def select_penalties(
     rng = check_random_state(random_state)
     if cv is None:
         repeats = default_fold_repeats(criterion, len(X_checked))
-        cv = 3
+        cv = _DEFAULT_FOLDS
         if repeats > 1:
             seed = rng.randint(np.iinfo(np.int32).max)
             cv = RepeatedStratifiedKFold(
-                n_splits=3, n_repeats=repeats, random_state=seed
+                n_splits=_DEFAULT_FOLDS, n_repeats=repeats, random_state=seed
             )
     splits = _splits(X, y, cv, rng, stratified=generation is not None)
     if generation is not None:
