@@ -225,6 +225,61 @@ def test_a_single_alignment_does_not_warn(jittered):
     assert aligner.n_iter_ == 1
 
 
+def test_a_class_whose_warps_cycle_is_held_at_the_best_state_of_the_cycle():
+    """Warps that return to an earlier iteration's repeat for ever: hold them."""
+    events = alignment.event_times(np.zeros((4, 1, 6)))
+    class_index = np.array([0, 0, 1, 1])
+    cycles = alignment._Cycles(events, class_index, 2, 1.0, np.float64)
+    scores = {}
+    cycles._own_score = lambda state, rows: scores[float(state[0][rows][0])]
+    # Class 0 visits 1, 2, 3 and is back at 2: its cycle is (2, 3), of which
+    # 3 scores best. Class 1 settles on 5 at the second iteration.
+    scores.update({1.0: 0.0, 2.0: 0.1, 3.0: 0.9, 5.0: 0.0, 6.0: 0.0})
+    ones = np.ones(4)
+    for offsets, expected in (
+        ([1, 1, 6, 6], [1, 1, 6, 6]),
+        ([2, 2, 5, 5], [2, 2, 5, 5]),
+        ([3, 3, 5, 5], [3, 3, 5, 5]),
+        ([2, 2, 5, 5], [3, 3, 5, 5]),
+        ([1, 1, 6, 6], [3, 3, 5, 5]),
+    ):
+        held, stretches = cycles.hold(np.array(offsets, dtype=float), ones)
+        assert_array_equal(held, expected)
+        assert_array_equal(stretches, ones)
+    assert set(cycles.held) == {0, 1}
+
+
+def _periodic_event_trains(seed, n_samples=8, n_timesteps=60):
+    """Two primitives firing in turn at a period of 12-20 steps, random phase."""
+    rng = np.random.RandomState(seed)
+    H = np.zeros((n_samples, 2, n_timesteps))
+    for codes in H:
+        period = rng.uniform(12, 20)
+        phase = rng.uniform(0, period)
+        for k in range(2):
+            t = phase + k * period / 2
+            while t < n_timesteps:
+                codes[k, int(t)] = rng.uniform(0.5, 1.5)
+                t += period * rng.uniform(0.9, 1.1)
+    return H
+
+
+@pytest.mark.parametrize("seed", [34, 76])
+def test_periodic_codes_whose_alignment_cycles_converge(seed):
+    """Here the alternation cycles: before, 1000 iterations never settled it."""
+    H, y = _periodic_event_trains(seed), np.zeros(8, dtype=int)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ConvergenceWarning)
+        aligner = ActivityAligner(max_iter=100).fit(H, y)
+    assert aligner.n_iter_ < 20
+    # The matrices are those of the warps kept.
+    aligned = alignment.warp_codes(
+        alignment.event_times(H), aligner.offsets_, aligner.stretches_, H.dtype
+    )
+    intensity, _, _ = _class_statistics.class_event_statistics(aligned, y, 1)
+    assert_array_equal(intensity, aligner.aligned_intensity_)
+
+
 def test_fit_transform_can_return_the_codes_the_fit_aligned(jittered):
     aligner = ActivityAligner(max_iter=1, fit_transform_codes="fit")
     aligned = aligner.fit_transform(jittered.data, jittered.target)

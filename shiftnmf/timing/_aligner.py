@@ -74,7 +74,12 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
     The warps of each class are then normalised so that their mean is the
     identity (the aligned frame is the class's average time frame), the aligned
     matrices :math:`\hat I, \hat S` are recomputed from the aligned codes, and
-    the two steps alternate until the aligned event times settle.
+    the two steps alternate until the aligned event times settle. A class
+    whose warps come back to those of an earlier iteration is held from then
+    on at the warps of that cycle whose aligned samples agree best with their
+    own templates: on periodic codes the alternation can cycle for ever (a
+    template matches its samples one period apart, and the next one the other
+    way), and more iterations would not end it.
 
     A warped event is moved, whole, to the grid point nearest its aligned time;
     amplitudes landing on the same point add up, and events warped outside the

@@ -362,6 +362,15 @@ def fit_alignment(
     when the events' aligned times moved by at most ``tol`` steps on average
     since the previous iteration.
 
+    A class's templates depend on its own samples only, so once its warps are
+    those of an earlier iteration they repeat from there on. On periodic codes
+    that happens as a cycle of several iterations (a template matches its
+    samples one period apart, then the next template another way), which more
+    iterations do not end: such a class is held, from the iteration its
+    warps repeat, at the warps of the cycle whose aligned samples correlate
+    best with the templates computed from them, and moves no further (a
+    fixed point is a cycle of one iteration, and is held where it is).
+
     Returns
     -------
     offsets, stretches : ndarray of shape (n_samples,)
@@ -376,6 +385,7 @@ def fit_alignment(
     events = event_times(H)
     intensity, scaling, _ = class_event_statistics(H, class_index, n_classes)
     previous_times = events.time
+    cycles = _Cycles(events, class_index, n_classes, template_smoothing, H.dtype)
     for n_iter in range(1, max_iter + 1):
         offsets, stretches, _ = optimize_warps(
             events,
@@ -398,6 +408,7 @@ def fit_alignment(
                 offset_bounds,
                 stretch_bounds,
             )
+        offsets, stretches = cycles.hold(offsets, stretches)
         aligned = warp_codes(events, offsets, stretches, H.dtype)
         intensity, scaling, _ = class_event_statistics(aligned, class_index, n_classes)
         times = warp_times(events, offsets, stretches)
@@ -406,3 +417,53 @@ def fit_alignment(
         if moved <= tol:
             return offsets, stretches, intensity, scaling, aligned, n_iter, True
     return offsets, stretches, intensity, scaling, aligned, max_iter, False
+
+
+class _Cycles:
+    """The warps of every iteration, to hold each class that returns to one."""
+
+    def __init__(self, events, class_index, n_classes, template_smoothing, dtype):
+        self.events = events
+        self.class_index = class_index
+        self.n_classes = n_classes
+        self.template_smoothing = template_smoothing
+        self.dtype = dtype
+        self.members = [np.flatnonzero(class_index == c) for c in range(n_classes)]
+        self.held = {}  # class -> the offsets and stretches of its samples
+        self.history = []  # the (offsets, stretches) of every iteration
+
+    def hold(self, offsets, stretches):
+        """This iteration's warps, with every class that cycles held."""
+        offsets, stretches = offsets.copy(), stretches.copy()
+        for c, rows in enumerate(self.members):
+            if c not in self.held:
+                for start, (past_offsets, past_stretches) in enumerate(self.history):
+                    if np.array_equal(past_offsets[rows], offsets[rows]) and (
+                        np.array_equal(past_stretches[rows], stretches[rows])
+                    ):
+                        best = max(
+                            self.history[start:],
+                            key=lambda state: self._own_score(state, rows),
+                        )
+                        self.held[c] = best[0][rows], best[1][rows]
+                        break
+            if c in self.held:
+                offsets[rows], stretches[rows] = self.held[c]
+        self.history.append((offsets, stretches))
+        return offsets, stretches
+
+    def _own_score(self, state, rows):
+        """Mean correlation of a class's aligned samples with their own templates."""
+        offsets, stretches = state
+        aligned = warp_codes(self.events, offsets, stretches, self.dtype)
+        intensity, _, _ = class_event_statistics(
+            aligned, self.class_index, self.n_classes
+        )
+        score, _ = correlation(
+            self.events,
+            smooth_templates(intensity, self.template_smoothing),
+            self.class_index,
+            self.events.center + offsets,
+            self.events.spread * stretches,
+        )
+        return score[rows].mean()
