@@ -33,6 +33,7 @@ loader's data home, never downloaded.
 import os
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from shiftnmf.datasets import DataNotFoundError, DownloadError, _base
@@ -204,3 +205,21 @@ def basic_motions_folder():
 def basic_motions_dir():
     """Folder holding BasicMotions_TRAIN.ts and BasicMotions_TEST.ts, checked."""
     return basic_motions_folder()
+
+
+@pytest.fixture
+def own_patterns():
+    """Codes of 30 samples in two classes, nearly every one with its own pattern.
+
+    Three movements at jittered times, each built of one or two events of
+    three primitives: dense codes, as recordings other than letters give.
+    """
+    rng = np.random.RandomState(0)
+    H = np.zeros((30, 3, 80))
+    for codes in H:
+        for t in (10, 35, 60):
+            start = t + rng.randint(-3, 4)
+            codes[rng.randint(3), start] = rng.uniform(0.5, 1.5)
+            if rng.rand() < 0.5:
+                codes[rng.randint(3), start + 4] = rng.uniform(0.5, 1.5)
+    return H, np.repeat([0, 1], 15)

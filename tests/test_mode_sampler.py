@@ -1,5 +1,7 @@
 """Tests of WritingModeSampler and the writing-mode kernels."""
 
+import warnings
+
 import numpy as np
 import pytest
 from numpy.testing import assert_allclose, assert_array_equal
@@ -227,3 +229,20 @@ def test_hold_edges_moves_the_nearest_step_onto_an_empty_edge():
     expected[0, :, 1], expected[0, :, 2] = [1.0, 0.5], 0.0
     expected[1, 1, 8], expected[1, 1, 6] = 1.0, 0.0
     assert_array_equal(codes, expected)
+
+
+def test_a_model_that_would_draw_copies_warns(own_patterns):
+    H, y = own_patterns
+    with pytest.warns(UserWarning, match=r"class\(es\) 0, 1: .* copies") as caught:
+        sampler = WritingModeSampler(
+            slot_width=0.5, pattern_shrinkage=0, random_state=0
+        ).fit(H, y)
+    assert caught[0].filename == __file__
+    drawn, labels = sampler.sample(10, y=0, random_state=0)
+    assert all(any(np.array_equal(d, h) for h in H[y == 0]) for d in drawn)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        WritingModeSampler(random_state=0).fit(H, y)
+        WritingModeSampler(
+            slot_width=0.5, pattern_shrinkage=0.25, deviations="leave_one_out"
+        ).fit(H, y)

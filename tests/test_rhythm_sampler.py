@@ -127,10 +127,25 @@ def test_classes_without_a_period_fall_back_to_writing_modes(planted):
     assert np.count_nonzero(codes, axis=(1, 2)).min() > 0
     # A letter-like class gets one event per primitive, as its samples have.
     assert np.count_nonzero(codes[labels == "a"], axis=2).max() <= 2
-    # Finer slots than letters', and each series' events as its pattern's
-    # centre: recordings other than letters have many events per series.
-    params = sampler.fallback_.get_params()
-    assert params["slot_width"] == 0.5 and params["pattern_shrinkage"] == 0.0
+    # Finer slots than letters': recordings other than letters have many
+    # events per series.
+    assert sampler.fallback_.get_params()["slot_width"] == 0.5
+
+
+def test_the_fallback_does_not_replay_series_whose_patterns_are_their_own(
+    own_patterns,
+):
+    """Dense codes, every series with its own pattern: no drawn copies."""
+    H, y = own_patterns
+    sampler = RhythmSampler(random_state=0).fit(H, y)
+    assert not sampler.periodic_.any()
+    assert (sampler.fallback_.residual_std_ > 0).all()
+    drawn, labels = sampler.sample(60, y=np.repeat([0, 1], 30), random_state=0)
+    copies = [
+        any(np.allclose(code, h, atol=1e-6, rtol=0) for h in H[y == label])
+        for code, label in zip(drawn, labels, strict=True)
+    ]
+    assert not any(copies)
 
 
 def test_periods_beyond_the_searched_range_are_not_periods(planted):

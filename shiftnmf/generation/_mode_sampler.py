@@ -327,8 +327,32 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             self.latent_factor_[c], self.residual_std_[c] = (
                 _joint_events.class_deviation_model(latents, leftover, n_entries)
             )
+        self._warn_of_copies(H3, class_index)
         self._shape = H3.shape[1:]
         return self
+
+    def _warn_of_copies(self, H3, class_index):
+        """Warn of the classes whose samples would be drawn as they were."""
+        if self.event_model != "joint":
+            return
+        active = np.count_nonzero(H3, axis=(1, 2)) > 0
+        still = ~self.residual_std_.any(axis=1) & ~self.latent_factor_.any(axis=(1, 2))
+        copied = [
+            str(label)
+            for c, label in enumerate(self.classes_)
+            if still[c] and np.count_nonzero(active & (class_index == c)) >= 2
+        ]
+        if copied:
+            warnings.warn(
+                f"WritingModeSampler learnt no deviation for class(es) "
+                f"{', '.join(copied)}: each pattern there is one sample's, and "
+                f"with pattern_shrinkage={self.pattern_shrinkage:g} and "
+                f"deviations={self.deviations!r} its drawn samples are copies "
+                "of training samples. Set pattern_shrinkage > 0 and "
+                "deviations='leave_one_out'.",
+                UserWarning,
+                stacklevel=4,
+            )
 
     @property
     def centres_(self):

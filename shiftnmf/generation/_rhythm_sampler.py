@@ -14,9 +14,18 @@ from ._writing_modes import place_events, window_edges
 # The fallback draws recordings that are not letters, whose codes hold many
 # events: slots of the letters' width merge the several events that build
 # one movement into one, and shrinking each series' events halfway to its
-# mode's means blends series that move at different times (measured in the
-# User Guide, "Rhythmic movements").
-_FALLBACK = {"slot_width": 0.5, "pattern_shrinkage": 0.0}
+# mode's means blends series that move at different times. Nearly every
+# pattern is then one series', about which in-sample deviations are nil: the
+# spreads are those of a new series, at half its time and a tenth of its
+# amplitude spread, so that a drawn series is not its training series again
+# (measured in the User Guide, "Rhythmic movements").
+_FALLBACK = {
+    "slot_width": 0.5,
+    "pattern_shrinkage": 0.25,
+    "deviations": "leave_one_out",
+    "time_scale": 0.5,
+    "amplitude_scale": 0.1,
+}
 
 
 class RhythmSampler(ClassSamplerMixin, BaseEstimator):
@@ -138,8 +147,10 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         event.
     fallback_ : WritingModeSampler or None
         The sampler of the classes that are not periodic, with
-        ``slot_width=0.5`` and ``pattern_shrinkage=0`` (finer slots than
-        letters need, each series' events kept as its pattern's centre: see
+        ``slot_width=0.5``, ``pattern_shrinkage=0.25``,
+        ``deviations="leave_one_out"``, ``time_scale=0.5`` and
+        ``amplitude_scale=0.1``: finer slots than letters need, each series'
+        events kept close to its own, and the spreads of a new series (see
         the User Guide).
     n_features_in_ : int
         Number of primitives (``n_timesteps`` for 2-D input).
