@@ -233,12 +233,12 @@ def test_hold_edges_moves_the_nearest_step_onto_an_empty_edge():
 
 def test_a_model_that_would_draw_copies_warns(own_patterns):
     H, y = own_patterns
-    with pytest.warns(UserWarning, match=r"class\(es\) 0, 1: .* copies") as caught:
+    with pytest.warns(UserWarning, match="no deviation for any class") as caught:
         sampler = WritingModeSampler(
             slot_width=0.5, pattern_shrinkage=0, random_state=0
         ).fit(H, y)
     assert caught[0].filename == __file__
-    drawn, labels = sampler.sample(10, y=0, random_state=0)
+    drawn, _ = sampler.sample(10, y=0, random_state=0)
     assert all(any(np.array_equal(d, h) for h in H[y == 0]) for d in drawn)
     with warnings.catch_warnings():
         warnings.simplefilter("error")
@@ -246,3 +246,25 @@ def test_a_model_that_would_draw_copies_warns(own_patterns):
         WritingModeSampler(
             slot_width=0.5, pattern_shrinkage=0.25, deviations="leave_one_out"
         ).fit(H, y)
+
+
+def test_a_class_without_deviations_borrows_the_others_spreads(own_patterns):
+    H, y = own_patterns
+    # Class 2: one pattern, held by three samples at other amplitudes.
+    shared = np.repeat(H[:1], 3, axis=0) * np.array([0.8, 1.0, 1.25])[:, None, None]
+    H, y = np.concatenate([H, shared]), np.concatenate([y, [2, 2, 2]])
+    params = {"slot_width": 0.5, "pattern_shrinkage": 0, "random_state": 0}
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        sampler = WritingModeSampler(**params).fit(H, y)
+    alone = WritingModeSampler(**params).fit(H[y == 2], y[y == 2])
+    assert alone.residual_std_[0, 1] > 0
+    for c in (0, 1):
+        assert_allclose(sampler.residual_std_[c], alone.residual_std_[0])
+        assert_allclose(
+            sampler.latent_factor_[c] @ sampler.latent_factor_[c].T,
+            alone.latent_factor_[0] @ alone.latent_factor_[0].T,
+            atol=1e-12,
+        )
+    drawn, _ = sampler.sample(10, y=0, random_state=0)
+    assert not any(any(np.array_equal(d, h) for h in H[y == 0]) for d in drawn)

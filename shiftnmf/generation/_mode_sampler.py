@@ -118,7 +118,12 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         shared deviations and residuals are then drawn: near-copies of it),
         large values give every pattern the mode's slot means. With codes of
         many events most patterns are one sample's, so the default moves
-        each halfway to the mode's means.
+        each halfway to the mode's means. Where every pattern of a class is
+        one sample's, 0 with ``deviations="in_sample"`` leaves no deviation
+        to learn the spreads from (nor, left out, do slots that one sample
+        alone has): the class then takes the spreads pooled over the classes
+        that have some, and :meth:`fit` warns when no class has any, since
+        the drawn samples would be copies of training samples.
     deviations : {"in_sample", "leave_one_out"}, default="in_sample"
         Where the spreads of the deviations are learnt from (``"joint"``
         only): from the centers themselves, which hold the sample and so
@@ -327,32 +332,48 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             self.latent_factor_[c], self.residual_std_[c] = (
                 _joint_events.class_deviation_model(latents, leftover, n_entries)
             )
-        self._warn_of_copies(H3, class_index)
+        self._borrow_deviations(H3, class_index)
         self._shape = H3.shape[1:]
         return self
 
-    def _warn_of_copies(self, H3, class_index):
-        """Warn of the classes whose samples would be drawn as they were."""
+    def _borrow_deviations(self, H3, class_index):
+        """Pooled spreads for the classes whose samples leave none to learn.
+
+        Where every slot or pattern of a class is one sample's, its deviations
+        are nil or not measured, and its samples would be drawn as they were:
+        such a class takes the spreads pooled over the classes that have some,
+        and :meth:`fit` warns when no class has any.
+        """
         if self.event_model != "joint":
             return
         active = np.count_nonzero(H3, axis=(1, 2)) > 0
-        still = ~self.residual_std_.any(axis=1) & ~self.latent_factor_.any(axis=(1, 2))
-        copied = [
-            str(label)
-            for c, label in enumerate(self.classes_)
-            if still[c] and np.count_nonzero(active & (class_index == c)) >= 2
-        ]
-        if copied:
-            warnings.warn(
-                f"WritingModeSampler learnt no deviation for class(es) "
-                f"{', '.join(copied)}: each pattern there is one sample's, and "
-                f"with pattern_shrinkage={self.pattern_shrinkage:g} and "
-                f"deviations={self.deviations!r} its drawn samples are copies "
-                "of training samples. Set pattern_shrinkage > 0 and "
-                "deviations='leave_one_out'.",
-                UserWarning,
-                stacklevel=4,
+        several = np.bincount(class_index[active], minlength=len(self.classes_)) >= 2
+        learnt = self.residual_std_.any(axis=1) | self.latent_factor_.any(axis=(1, 2))
+        still = several & ~learnt
+        if not still.any():
+            return
+        if learnt.any():
+            covariance = np.mean(
+                [factor @ factor.T for factor in self.latent_factor_[learnt]], axis=0
             )
+            eigenvalues, eigenvectors = np.linalg.eigh(covariance)
+            self.latent_factor_[still] = eigenvectors * np.sqrt(
+                np.clip(eigenvalues, 0.0, None)
+            )
+            self.residual_std_[still] = np.sqrt(
+                np.mean(self.residual_std_[learnt] ** 2, axis=0)
+            )
+            return
+        warnings.warn(
+            f"WritingModeSampler learnt no deviation for any class: each slot "
+            f"or pattern is one sample's, and with pattern_shrinkage="
+            f"{self.pattern_shrinkage:g} and deviations={self.deviations!r} its "
+            "drawn samples are copies of training samples. Set "
+            "pattern_shrinkage > 0, deviations='leave_one_out', or a larger "
+            "slot_width.",
+            UserWarning,
+            stacklevel=4,
+        )
 
     @property
     def centres_(self):
