@@ -14,6 +14,7 @@ from .._sklearn_compat import Number, StrOptions, _safe_indexing, validate_param
 from .._validation import _is_trajectory_list, pad_trajectories
 from ..metrics import match_primitives
 from ..primitives import ShiftSemiNMF
+from ._fit_warnings import count_into, recorded, warn_once_each
 from ._rules import _REL_TOL, _elbow_choice, _warn_at_edge
 from ._scoring import _find_shift_nmf, reconstruction_scorer
 
@@ -162,6 +163,8 @@ def select_n_components(
         Fits run in parallel through joblib (None means 1, -1 all cores; a
         ``joblib.parallel_backend`` context, e.g. Dask, is honoured). Leave the
         estimator's own ``n_jobs`` at None so workers use one thread each.
+        Whatever the workers, the warnings of the fits are given once each
+        when the search ends, with the number of fits that gave them.
     random_state : int, RandomState instance or None, default=None
         Seeds the folds and the fits; an int gives the same table every time.
     verbose : int, default=0
@@ -211,7 +214,11 @@ def select_n_components(
     rng = check_random_state(random_state)
     splits = _splits(X, y, cv, rng)
     seeds = rng.randint(np.iinfo(np.int32).max, size=(len(splits), n_init))
-    best = _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose)
+    best, warned = _best_fits(
+        estimator, X, y, candidates, splits, seeds, n_jobs, verbose
+    )
+    # stacklevel 3: past select_n_components and its parameter check.
+    warn_once_each(warned, len(candidates) * seeds.size, "select_n_components", 3)
     results = _results_table(best, candidates, len(splits))
     stability = results["stability"].to_numpy()
     errors = results["mean_error"].to_numpy()
@@ -269,7 +276,8 @@ def _check_candidates(n_components_list):
 
 
 def _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose):
-    """``{(K, split): (objective, held-out error, components)}``, best of the inits.
+    """``{(K, split): (objective, held-out error, components)}``, best of the inits,
+    and the fits' warnings counted (:mod:`._fit_warnings`).
 
     Every fit of every ``K``, split and initialisation runs as one joblib task.
     """
@@ -278,15 +286,24 @@ def _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose):
         (k, s, i) for k in candidates for s in range(len(splits)) for i in range(n_init)
     ]
     outputs = Parallel(n_jobs=n_jobs, return_as="generator")(
-        delayed(_fit_and_score)(
-            estimator, X, y, splits[s][0], splits[s][1], k, int(seeds[s, i])
-        )
+        delayed(recorded)(
+            _fit_and_score,
+            estimator,
+            X,
+            y,
+            splits[s][0],
+            splits[s][1],
+            k,
+            int(seeds[s, i]),
+        )  # fmt: skip
         for k, s, i in tasks
     )
-    best = {}
-    for done, ((k, s, _), (objective, error, components)) in enumerate(
+    best, warned = {}, {}
+    for done, ((k, s, _), (output, records)) in enumerate(
         zip(tasks, outputs, strict=True), start=1
     ):
+        objective, error, components = output
+        count_into(warned, records)
         line = (
             f"fit {done}/{len(tasks)}: K={k}, split {s + 1}/{len(splits)}, "
             f"held-out error {error:.4g}"
@@ -296,7 +313,7 @@ def _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose):
             print(f"[select_n_components] {line}", flush=True)
         if (k, s) not in best or objective < best[k, s][0]:
             best[k, s] = (objective, error, components)
-    return best
+    return best, warned
 
 
 def _results_table(best, candidates, n_splits):

@@ -24,6 +24,7 @@ from ..generation import ResidualNoise, generate, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..metrics import series_classifier, train_synthetic_test_real
 from ..primitives import ShiftSemiNMF, reconstruct
+from ._fit_warnings import count_into, recorded, warn_once_each
 from ._grid import grid_edges, grid_product, widen
 from ._n_components import _fit_on, _splits
 from ._rules import GridEdgeWarning
@@ -417,7 +418,10 @@ def select_penalties(
         to fold by more than the gaps between candidates (see the User
         Guide).
     n_jobs : int, default=None
-        Fits run in parallel through joblib (None means 1).
+        Fits run in parallel through joblib (None means 1). Whatever the
+        workers, the warnings of the fits (one that stopped at ``max_iter``,
+        primitives left unused) are given once each when the search ends,
+        with the number of fits that gave them.
     random_state : int, RandomState instance or None, default=None
         Seeds the folds and the fits.
     verbose : int, default=0
@@ -515,7 +519,8 @@ def select_penalties(
         _check_every_class_trains(y, splits)
     seeds = rng.randint(np.iinfo(np.int32).max, size=len(splits))
     options = (splits, scales, seeds, generation, n_jobs, verbose)
-    measured = _measure_candidates(estimator, X, y, candidates, *options)
+    measured, warned = {}, {}
+    _measure_candidates(estimator, X, y, candidates, *options, measured, warned)
     limits = (
         max_share_nonzero,
         max_events_per_series,
@@ -547,7 +552,7 @@ def select_penalties(
         _logger.info("select_penalties: %s", line)
         if verbose:
             print(f"[select_penalties] {line}", flush=True)
-        measured.update(_measure_candidates(estimator, X, y, new, *options))
+        _measure_candidates(estimator, X, y, new, *options, measured, warned)
         candidates = candidates + new
     results.attrs.update(
         widened=widened,
@@ -562,6 +567,8 @@ def select_penalties(
     )
     if generation is not None:
         results.attrs["best_generator"] = row["generator"]
+    # stacklevel 3: past select_penalties and its parameter check.
+    warn_once_each(warned, len(candidates) * len(splits), "select_penalties", 3)
     _warn_penalties(
         row,
         results["sparse_enough"].any(),
@@ -616,9 +623,10 @@ def _warn_at_grid_edges(row, candidates):
 
 
 def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
-                        generation, n_jobs, verbose):  # fmt: skip
-    """``{(candidate, split): held-out measures}``; split ``s`` fits every
-    candidate with the seed ``seeds[s]``.
+                        generation, n_jobs, verbose, measured, warned):  # fmt: skip
+    """Add ``{(candidate, split): held-out measures}`` to ``measured`` and the
+    fits' warnings to the counts ``warned`` (:mod:`._fit_warnings`); split
+    ``s`` fits every candidate with the seed ``seeds[s]``.
 
     Progress goes to the logger, one line per fit, and to stdout with
     ``verbose``.
@@ -636,12 +644,16 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
         }
 
     outputs = Parallel(n_jobs=n_jobs, return_as="generator")(
-        delayed(_penalty_fit)(estimator, X, y, *splits[s], params(c, s), generation)
+        delayed(recorded)(
+            _penalty_fit, estimator, X, y, *splits[s], params(c, s), generation
+        )
         for c, s in tasks
     )
-    measured = {}
-    for done, ((c, s), output) in enumerate(zip(tasks, outputs, strict=True), 1):
+    for done, ((c, s), (output, records)) in enumerate(
+        zip(tasks, outputs, strict=True), 1
+    ):
         measured[c, s] = output
+        count_into(warned, records)
         line = (
             f"fit {done}/{len(tasks)}: K={c[0]}, L={c[1]}, alpha {c[2]:g} of "
             f"alpha_max, competition {c[3]:g}, split {s + 1}/{len(splits)}: "
@@ -656,7 +668,6 @@ def _measure_candidates(estimator, X, y, candidates, splits, scales, seeds,
         _logger.info("select_penalties: %s", line)
         if verbose:
             print(f"[select_penalties] {line}", flush=True)
-    return measured
 
 
 def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_error,
