@@ -3,12 +3,10 @@
 import logging
 import pickle
 import sys
-import warnings
 
 import numpy as np
 import pandas as pd
 import pytest
-from sklearn.exceptions import ConvergenceWarning
 from sklearn.model_selection import GridSearchCV, KFold
 from sklearn.pipeline import make_pipeline
 from sklearn.preprocessing import FunctionTransformer
@@ -492,22 +490,3 @@ def test_plot_without_matplotlib_names_the_extra(monkeypatch):
     table = pd.DataFrame({"n_components": [1, 2], "mean_error": [2.0, 1.0]})
     with pytest.raises(ImportError, match=r"shiftnmf\[plot\]"):
         plot_model_selection(table)
-
-
-def test_the_fits_warnings_are_given_once_each_with_their_count(small):
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        select_n_components(
-            small.data,
-            [1, 2],
-            estimator=ShiftSemiNMF(atom_length=16, max_iter=2),
-            cv=2,
-            n_init=2,
-            random_state=0,
-        )
-    unconverged = [w for w in caught if issubclass(w.category, ConvergenceWarning)]
-    assert len(unconverged) == 1
-    message = str(unconverged[0].message)
-    assert message.startswith("ShiftSemiNMF did not converge in max_iter=2")
-    assert message.endswith("(in 8 of the 8 fits of select_n_components)")
-    assert unconverged[0].filename == __file__

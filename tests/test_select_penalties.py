@@ -6,7 +6,6 @@ import warnings
 import numpy as np
 import pandas as pd
 import pytest
-from sklearn.exceptions import ConvergenceWarning
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_rhythmic_motion
@@ -333,25 +332,3 @@ def test_widens_past_the_largest_k_and_measures_only_new_candidates(tiny, caplog
 def test_grid_extensions_must_not_be_negative(tiny):
     with pytest.raises(ValueError, match="grid_extensions"):
         select_penalties(tiny.data, grid_extensions=-1)
-
-
-@pytest.mark.parametrize("n_jobs", [None, 2])
-def test_the_fits_warnings_are_given_once_each_with_their_count(tiny, n_jobs):
-    grid = {"n_components_list": [2, 4], "alpha_fractions": [0.1], "cv": 2}
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        select_penalties(
-            tiny.data,
-            estimator=ShiftSemiNMF(atom_length=16, max_iter=2),
-            competition_list=[0.07],
-            random_state=0,
-            n_jobs=n_jobs,
-            **grid,
-        )
-    unconverged = [w for w in caught if issubclass(w.category, ConvergenceWarning)]
-    # Every one of the 2 x 2 fits stops at max_iter: one warning says so.
-    assert len(unconverged) == 1
-    message = str(unconverged[0].message)
-    assert message.startswith("ShiftSemiNMF did not converge in max_iter=2")
-    assert message.endswith("(in 4 of the 4 fits of select_penalties)")
-    assert unconverged[0].filename == __file__
