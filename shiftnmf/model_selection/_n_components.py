@@ -295,7 +295,7 @@ def _best_fits(estimator, X, y, candidates, splits, seeds, n_jobs, verbose):
             splits[s][1],
             k,
             int(seeds[s, i]),
-        )  # fmt: skip
+        )
         for k, s, i in tasks
     )
     best, warned = {}, {}
