@@ -257,3 +257,18 @@ def test_lay_cycles_moves_the_nearest_event_beyond_an_empty_held_edge():
     times, _, _ = _cycles.lay_cycles(rng, *args, held=(True, True))
     # The event at -5 moves onto 0, the one at 105 onto 100.
     np.testing.assert_allclose(times, np.r_[0.0, np.arange(5.0, 100.0, 10.0), 100.0])
+
+
+def test_a_fallback_that_would_draw_copies_says_so_in_terms_of_the_data():
+    # Every series has one event at a time of its own: each slot is one
+    # series', and nothing is left to learn a deviation from.
+    H = np.zeros((10, 2, 60))
+    for i in range(10):
+        H[i, i % 2, 3 + 5 * i] = 1.0 + 0.1 * i
+    y = np.repeat(["a", "b"], 5)
+    with pytest.warns(UserWarning, match=r"not periodic \(a, b\) as copies") as caught:
+        sampler = RhythmSampler(random_state=0).fit(H, y)
+    assert caught[0].filename == __file__
+    assert not any("WritingModeSampler" in str(w.message) for w in caught)
+    drawn, labels = sampler.sample(6, y="a", random_state=0)
+    assert all(any(np.array_equal(d, h) for h in H[y == "a"]) for d in drawn)

@@ -1,5 +1,6 @@
 """The rhythm model: the cycles of periodic classes, laid from a random phase."""
 
+import warnings
 from numbers import Integral, Real
 
 import numpy as np
@@ -151,7 +152,9 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         ``deviations="leave_one_out"``, ``time_scale=0.5`` and
         ``amplitude_scale=0.1``: finer slots than letters need, each series'
         events kept close to its own, and the spreads of a new series (see
-        the User Guide).
+        the User Guide). :meth:`fit` warns when every slot of these classes'
+        events is one series': they are then drawn as copies of their
+        training codes.
     n_features_in_ : int
         Number of primitives (``n_timesteps`` for 2-D input).
 
@@ -280,12 +283,33 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         self._store_cycles(cycles)
         self.fallback_ = None
         if not self.periodic_.all():
-            rest = ~self.periodic_[class_index]
-            self.fallback_ = WritingModeSampler(
-                **_FALLBACK, random_state=self.random_state
-            ).fit(H3[rest], np.asarray(y)[rest])
+            self._fit_fallback(H3, np.asarray(y), ~self.periodic_[class_index])
         self._shape = H3.shape[1:]
         return self
+
+    def _fit_fallback(self, H3, y, rest):
+        """Fit the writing-mode sampler of the classes that are not periodic.
+
+        Its warning that it would draw copies names settings a user of this
+        sampler does not choose; it is given here in terms of the data.
+        """
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            self.fallback_ = WritingModeSampler(
+                **_FALLBACK, random_state=self.random_state
+            ).fit(H3[rest], y[rest])
+        for warning in caught:
+            message = str(warning.message)
+            if message.startswith("WritingModeSampler learnt no deviation"):
+                message = (
+                    "RhythmSampler draws the classes that are not periodic ("
+                    + ", ".join(map(str, self.fallback_.classes_))
+                    + ") as copies of their training codes: every slot of "
+                    "their events is one series', so no deviation is left to "
+                    "learn. More training series of them, or sparser codes "
+                    "(a larger alpha), would give them some."
+                )
+            warnings.warn(message, warning.category, stacklevel=4)
 
     def _store_cycles(self, cycles):
         """The whole cycles of all periodic classes, as flat arrays."""
