@@ -132,7 +132,10 @@ from shiftnmf.metrics import (  # noqa: E402
     spectrum_classifier,
 )
 from shiftnmf.model_selection import select_penalties  # noqa: E402
-from shiftnmf.model_selection._penalties import _generator_names  # noqa: E402
+from shiftnmf.model_selection._penalties import (  # noqa: E402
+    _DEFAULT_FOLDS,
+    _generator_names,
+)
 from shiftnmf.primitives._convolution import reconstruct  # noqa: E402
 
 # The TSTR classifiers of --helper-classifier.
@@ -292,12 +295,14 @@ def _generated(pipe, noise, shared, X_train, y_train, X_test, y_test, judges, se
 
 
 def _helper_cv(repeats, seed):
-    """The helper's folds: its default (None), cv=3 (1), or 3 drawn R times."""
+    """The helper's folds: its default (None), its 3 folds once (1), or R times."""
     if repeats is None:
         return None
     if repeats == 1:
-        return 3
-    return RepeatedStratifiedKFold(n_splits=3, n_repeats=repeats, random_state=seed)
+        return _DEFAULT_FOLDS
+    return RepeatedStratifiedKFold(
+        n_splits=_DEFAULT_FOLDS, n_repeats=repeats, random_state=seed
+    )
 
 
 def _generators(text):

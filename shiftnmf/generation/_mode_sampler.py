@@ -12,6 +12,10 @@ from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _joint_events, _writing_modes
 from ._class_sampling import ClassSamplerMixin
 
+# How fit's warning that it would draw copies begins, for the samplers that
+# fit one inside and say it in their own terms.
+COPIES_WARNING_START = "WritingModeSampler learnt no deviation"
+
 
 class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
     r"""Generate activation codes of a class from a mixture of writing modes.
@@ -365,7 +369,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             )
             return
         warnings.warn(
-            f"WritingModeSampler learnt no deviation for any class: each slot "
+            f"{COPIES_WARNING_START} for any class: each slot "
             f"or pattern is one sample's, and with pattern_shrinkage="
             f"{self.pattern_shrinkage:g} and deviations={self.deviations!r} its "
             "drawn samples are copies of training samples. Set "

@@ -9,7 +9,7 @@ from sklearn.base import BaseEstimator
 from .._sklearn_compat import Interval, _fit_context
 from . import _cycles
 from ._class_sampling import ClassSamplerMixin
-from ._mode_sampler import WritingModeSampler
+from ._mode_sampler import COPIES_WARNING_START, WritingModeSampler
 from ._writing_modes import place_events, window_edges
 
 # The fallback draws recordings that are not letters, whose codes hold many
@@ -300,7 +300,7 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
             ).fit(H3[rest], y[rest])
         for warning in caught:
             message = str(warning.message)
-            if message.startswith("WritingModeSampler learnt no deviation"):
+            if message.startswith(COPIES_WARNING_START):
                 message = (
                     "RhythmSampler draws the classes that are not periodic ("
                     + ", ".join(map(str, self.fallback_.classes_))
