@@ -321,8 +321,8 @@ def select_penalties(
     less well than series that resemble its own training series, so that
     faithful generators are recognised more often than held-out real series
     in the folds (by 7 to 10 points on GunPoint, where the classifier trained
-    on all the training series recognises their generated series within 3
-    points of the real test series; see the User Guide), and TSTR already
+    on all the training series recognises the same generators' series within
+    5 points of the real test series; see the User Guide), and TSTR already
     judges whether the series vary as the class does. A sparse
     fit that reconstructs the series well can still generate poorly (codes
     whose events only rebuild a movement together, at their exact times),
