@@ -688,8 +688,9 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     lie within ``max_energy_deviation`` of 1, if any, and of these of those
     recognised at most ``max_recognition_gap`` less often than TRTR, if any),
     or, when none is sparse enough, the sparsest (by share of non-zero
-    entries, then by events). With ``criterion="tstr"``, a choice made by error or sparsity
-    takes the generator of that candidate by the same TSTR and energy rule.
+    entries, then by events). With ``criterion="tstr"``, a choice made by
+    error or sparsity takes the generator of that candidate by the same TSTR
+    and energy rule.
     """
     sparse = np.ones(len(results), dtype=bool)
     if max_share_nonzero is not None:
