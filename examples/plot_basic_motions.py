@@ -251,8 +251,8 @@ show_and_judge(spliced, "blocks, with noise")
 # energy of what it draws is held against that of the real series. A
 # candidate whose series lose or add more than a fifth of some activity's
 # energy is passed over, and then one whose series the classifier trained on
-# the fold's real series recognises more than 5 points less often than the
-# held-out real series (malformed series). With 27 training series per fold the
+# the fold's real series recognises more than 5 points more or less often
+# than the held-out real series. With 27 training series per fold the
 # classifier's scores are coarse; the energy is what tells the generators
 # apart on these dense codes, of which the writing modes keep a third to a
 # half of the energy.

@@ -1,7 +1,5 @@
 """Tests of select_penalties(criterion="tstr"): penalties chosen for generation."""
 
-import warnings
-
 import numpy as np
 import pandas as pd
 import pytest
@@ -10,11 +8,7 @@ from sklearn.base import BaseEstimator, ClassifierMixin
 from shiftnmf import ResidualNoise, ShiftSemiNMF, generate, make_generator
 from shiftnmf.datasets import make_rhythmic_motion
 from shiftnmf.model_selection import PenaltyChoiceWarning, select_penalties
-from shiftnmf.model_selection._penalties import (
-    _choose,
-    _warn_penalties,
-    default_fold_repeats,
-)
+from shiftnmf.model_selection._penalties import _choose, default_fold_repeats
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore:.*primitives have no activations:UserWarning",
@@ -104,26 +98,24 @@ def test_choose_passes_over_candidates_that_lose_the_energy():
     assert _choose(table, 0.1, None, "error", 0.05, 0.2) == 0
 
 
-def test_choose_passes_over_series_recognised_less_often_than_real_ones():
+def test_choose_prefers_series_recognised_as_often_as_real_ones():
     table = _table([0.01, 0.02, 0.03], [0.9, 0.8, 0.7])
     table["min_energy_ratio"] = [1.0, 1.0, 0.5]
     table["max_energy_ratio"] = 1.0
     table["mean_trtr"] = 0.8
-    # Candidate 0's series are malformed, recognised far less often than real
-    # ones; 1's a little less often; 2's as often, but they lose half a
-    # class's energy.
-    table["mean_recognised"] = [0.6, 0.77, 0.8]
+    # Candidate 0's series are prototypes, recognised more easily than real
+    # ones; 2's as often, but they lose half a class's energy.
+    table["mean_recognised"] = [0.95, 0.83, 0.8]
     assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.05) == 1
-    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.25) == 0
+    assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.2) == 0
     assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, None) == 0
     # The energy comes first: within the band, none is within 0.01.
     assert _choose(table, 0.1, None, "tstr", 0.05, 0.2, 0.01) == 0
     assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.01) == 2
-    # Series recognised more often than real ones are not passed over: the
-    # fold's classifier knows them better than new real series.
-    table["mean_recognised"] = [0.99, 0.6, 0.8]
-    assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.05) == 0
-    # A candidate that generated nothing never passes.
+    # Recognised far less often than real ones is off the gap too.
+    table["mean_recognised"] = [0.5, 0.6, 0.8]
+    assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.05) == 2
+    # A candidate that generated nothing is never within it.
     table["mean_recognised"] = [np.nan, 0.6, 0.9]
     table["mean_trtr"] = [np.nan, 0.8, 0.8]
     assert _choose(table, 0.1, None, "tstr", 0.05, None, 0.25) == 1
@@ -160,8 +152,8 @@ def test_tstr_columns_and_the_choice_follow_the_rule(rhythmic):
     faithful = good & results["min_energy_ratio"].between(0.8, 1.2)
     faithful &= results["max_energy_ratio"].between(0.8, 1.2)
     pool = faithful if faithful.any() else good
-    shortfall = results["mean_trtr"] - results["mean_recognised"]
-    realistic = pool & (shortfall <= 0.05)
+    gap = (results["mean_recognised"] - results["mean_trtr"]).abs()
+    realistic = pool & (gap <= 0.05)
     pool = realistic if realistic.any() else pool
     chosen = results[results["chosen"]].iloc[0]
     assert chosen["mean_tstr"] == results.loc[pool, "mean_tstr"].max()
@@ -332,8 +324,9 @@ def test_tstr_needs_labels_and_known_options(rhythmic):
                              **params)  # fmt: skip
 
 
-def test_a_choice_off_the_energy_is_warned_of(rhythmic):
-    with pytest.warns(PenaltyChoiceWarning, match="max_energy_deviation=1e-09"):
+@pytest.mark.parametrize("limit", ["max_energy_deviation", "max_recognition_gap"])
+def test_a_choice_off_the_energy_or_the_recognition_is_warned_of(rhythmic, limit):
+    with pytest.warns(PenaltyChoiceWarning, match=f"{limit}=1e-09"):
         select_penalties(
             rhythmic.data,
             rhythmic.target,
@@ -344,30 +337,8 @@ def test_a_choice_off_the_energy_is_warned_of(rhythmic):
             criterion="tstr",
             cv=2,
             random_state=0,
-            max_energy_deviation=1e-9,
+            **{limit: 1e-9},
         )
-
-
-@pytest.mark.parametrize(
-    "recognised, warned", [(0.6, True), (0.87, False), (1.0, False)]
-)
-def test_a_choice_recognised_less_often_than_real_series_is_warned_of(
-    recognised, warned
-):
-    row = _table([0.01], [0.9]).iloc[0].copy()
-    row["generator"], row["mean_trtr"], row["mean_recognised"] = (
-        "modes",
-        0.9,
-        recognised,
-    )
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always")
-        _warn_penalties(row, True, 0.05, 0.1, None, None, 0.05)
-    messages = [str(w.message) for w in caught if w.category is PenaltyChoiceWarning]
-    assert bool(messages) == warned
-    if warned:
-        assert "recognises 0.60 of the time, against 0.90" in messages[0]
-        assert "malformed" in messages[0]
 
 
 def test_default_folds_are_drawn_twice_for_generation_on_small_data(rhythmic):

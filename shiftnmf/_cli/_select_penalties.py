@@ -215,9 +215,10 @@ def _target_arguments(select):
         default=helper["max_recognition_gap"].default,
         metavar="G",
         help="with --criterion tstr: candidates whose generated series a "
-        "classifier trained on real ones recognises less often than held-out "
-        "real series, by more than G, are passed over when others are not; "
-        "'none' compares no recognition (default: %(default)s)",
+        "classifier trained on real ones recognises more or less often than "
+        "held-out real series, by more than G, are passed over when others "
+        "are within it; 'none' compares no recognition (default: "
+        "%(default)s)",
     )
     select.add_argument(
         "--noise",

@@ -310,20 +310,12 @@ def select_penalties(
     ``max_energy_deviation`` of 1 for some class (series that lose the
     movement's energy, or add to it) are passed over for those within it,
     when there are any; otherwise a warning says so. Of those left, the
-    helper then passes over the candidates whose generated series a
-    classifier trained on the fold's real series (``classifier``) recognises
-    less often than the held-out real series (TRTR), by more than
-    ``max_recognition_gap``: series that a classifier can learn from but that
-    do not look like their class are malformed, which TSTR does not see
-    (again with a warning when none is left). Series recognised more often
-    than real ones are not passed over: on a few dozen series the fold's
-    classifier, trained on two thirds of them, recognises new real series
-    less well than series that resemble its own training series, so that
-    faithful generators are recognised more often than held-out real series
-    in the folds (by 7 to 10 points on GunPoint, where the classifier trained
-    on all the training series recognises the same generators' series within
-    5 points of the real test series; see the User Guide), and TSTR already
-    judges whether the series vary as the class does. A sparse
+    helper then prefers the candidates whose
+    generated series a classifier trained on the fold's real series
+    (``classifier``) recognises about as often as the held-out real series
+    (TRTR), within ``max_recognition_gap``: series recognised much more often than real
+    ones are prototypes that do not vary as the class does, much less often
+    malformed ones (again with a warning when none is). A sparse
     fit that reconstructs the series well can still generate poorly (codes
     whose events only rebuild a movement together, at their exact times),
     which the error does not see. The folds are stratified by class, so that
@@ -413,7 +405,7 @@ def select_penalties(
     max_recognition_gap : float or None, default=0.05
         With ``criterion="tstr"``, how far the accuracy on generated series
         of a classifier trained on the training fold's real series may lie
-        below its accuracy on the held-out real series, for a candidate to be
+        from its accuracy on the held-out real series, for a candidate to be
         preferred (see above); None compares no recognition. On a few dozen
         series both accuracies vary by several points from fold to fold, so
         the preference is only as sure as they are (see the User Guide).
@@ -686,11 +678,10 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
     ``criterion="tstr"``, the highest mean TSTR of those within
     ``max_error``, if any, of these of those whose class energy ratios
     lie within ``max_energy_deviation`` of 1, if any, and of these of those
-    recognised at most ``max_recognition_gap`` less often than TRTR, if any),
-    or, when none is sparse enough, the sparsest (by share of non-zero
-    entries, then by events). With ``criterion="tstr"``, a choice made by
-    error or sparsity takes the generator of that candidate by the same TSTR
-    and energy rule.
+    recognised within ``max_recognition_gap`` of TRTR, if any), or, when none is
+    sparse enough, the sparsest (by share of non-zero entries, then by
+    events). With ``criterion="tstr"``, a choice made by error or sparsity
+    takes the generator of that candidate by the same TSTR and energy rule.
     """
     sparse = np.ones(len(results), dtype=bool)
     if max_share_nonzero is not None:
@@ -721,12 +712,12 @@ def _choose(results, max_share_nonzero, max_events_per_series, criterion, max_er
 
 def _best_generated(results, among, max_energy_deviation, max_recognition_gap):
     """Of the rows ``among``, those within the energy band if any, of these
-    those recognised at most the gap less often than real series if any, the
-    highest mean TSTR (NaN last), ties to the lower error."""
+    those recognised within the gap if any, the highest mean TSTR (NaN
+    last), ties to the lower error."""
     if max_energy_deviation is not None:
         among = _if_any(among, _energy_within(results, max_energy_deviation))
     if max_recognition_gap is not None:
-        among = _if_any(among, _recognised_enough(results, max_recognition_gap))
+        among = _if_any(among, _recognised_within(results, max_recognition_gap))
     tstr = np.nan_to_num(results["mean_tstr"].to_numpy(), nan=-np.inf)
     order = np.lexsort((results["mean_error"].to_numpy(), -tstr))
     return int(order[among[order]][0])
@@ -746,11 +737,11 @@ def _energy_within(measures, deviation):
     return (low >= 1 - deviation) & (high <= 1 + deviation)
 
 
-def _recognised_enough(measures, gap):
-    """Whether generated series are recognised at most ``gap`` less often than
-    held-out real ones; NaN (nothing generated) compares False."""
+def _recognised_within(measures, gap):
+    """Whether generated series are recognised within ``gap`` of held-out real
+    ones; NaN (nothing generated) compares False."""
     seen = np.asarray(measures["mean_recognised"], dtype=float)
-    return seen >= np.asarray(measures["mean_trtr"], dtype=float) - gap
+    return np.abs(seen - np.asarray(measures["mean_trtr"], dtype=float)) <= gap
 
 
 def _penalty_table(candidates, measured, n_splits, scales, generators):
@@ -850,18 +841,22 @@ def _warn_penalties(row, any_sparse, max_error, max_share, max_events,
             PenaltyChoiceWarning,
             stacklevel=4,
         )
-    if max_recognition_gap is not None and not _recognised_enough(
+    if max_recognition_gap is not None and not _recognised_within(
         row, max_recognition_gap
     ):
         warnings.warn(
             f"The chosen fit, {chosen}, generates with the {row['generator']} "
             "generator series that a classifier trained on real series "
             f"recognises {row['mean_recognised']:.2f} of the time, against "
-            f"{row['mean_trtr']:.2f} for held-out real series, less by more than "
+            f"{row['mean_trtr']:.2f} for held-out real series, off by more than "
             f"max_recognition_gap={max_recognition_gap:g}: no candidate within "
-            "max_error and the energy band does better. Series recognised less "
-            "often than real ones are malformed. Try other generators or "
-            "noise=True.",
+            "max_error and the energy band does better. "
+            + (
+                "Series recognised more often than real ones vary less than they do"
+                if row["mean_recognised"] > row["mean_trtr"]
+                else "Series recognised less often than real ones are malformed"
+            )
+            + ". Try other generators or noise=True.",
             PenaltyChoiceWarning,
             stacklevel=4,
         )
