@@ -24,6 +24,8 @@ slots ascending within a sample.
 
 import numpy as np
 
+from ._psd import psd_factor
+
 
 def _pattern_sums(values, pattern):
     """Each member's values, and the sums and counts it is centred with."""
@@ -166,10 +168,7 @@ def class_deviation_model(latents, leftover, n_entries):
         covariance[:, 1] = stretched[:, 1]
     else:
         covariance[1, :] = covariance[:, 1] = 0.0
-    # Eigen-decomposition rather than Cholesky: the covariance is only
-    # positive semi-definite (one sample, constant deviations, mixed subsets).
-    eigenvalues, eigenvectors = np.linalg.eigh(covariance)
-    latent_factor = eigenvectors * np.sqrt(np.clip(eigenvalues, 0.0, None))
+    latent_factor = psd_factor(covariance)
     time_dof = np.clip(n_entries - np.where(fits_stretch, 2, 1), 0, None).sum()
     amplitude_dof = np.clip(n_entries - 1, 0, None).sum()
     residual_std = np.array(

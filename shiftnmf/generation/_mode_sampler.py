@@ -11,6 +11,7 @@ from sklearn.utils import check_random_state
 from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _joint_events, _writing_modes
 from ._class_sampling import ClassSamplerMixin
+from ._psd import psd_factor
 
 # How fit's warning that it would draw copies begins, for the samplers that
 # fit one inside and say it in their own terms.
@@ -360,10 +361,7 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             covariance = np.mean(
                 [factor @ factor.T for factor in self.latent_factor_[learnt]], axis=0
             )
-            eigenvalues, eigenvectors = np.linalg.eigh(covariance)
-            self.latent_factor_[still] = eigenvectors * np.sqrt(
-                np.clip(eigenvalues, 0.0, None)
-            )
+            self.latent_factor_[still] = psd_factor(covariance)
             self.residual_std_[still] = np.sqrt(
                 np.mean(self.residual_std_[learnt] ** 2, axis=0)
             )

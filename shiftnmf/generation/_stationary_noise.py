@@ -26,6 +26,8 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 from scipy.signal import get_window
 
+from ._psd import psd_factor
+
 
 def envelope(series, n_timesteps, smoothing):
     """Each channel's root mean square at each step, over the series covering it.
@@ -131,20 +133,10 @@ def noise_factors(spectra, segment_length, n_timesteps):
     if n_timesteps % 2 == 0:
         real[-1] = True
     interpolated = 0.5 * (interpolated + interpolated.conj().transpose(0, 2, 1))
-    factors = _square_root(n_timesteps * interpolated)
+    factors = psd_factor(n_timesteps * interpolated)
     # Real matrices get real factors (eigh may give complex eigenvectors).
-    factors[real] = _square_root(n_timesteps * interpolated[real].real)
+    factors[real] = psd_factor(n_timesteps * interpolated[real].real)
     return factors
-
-
-def _square_root(matrices):
-    """``F`` with ``F F^H`` = each non-negative Hermitian matrix of a stack.
-
-    eigh rather than Cholesky: channels that move together (or not at all)
-    make the matrices singular.
-    """
-    eigenvalues, eigenvectors = np.linalg.eigh(matrices)
-    return eigenvectors * np.sqrt(np.maximum(eigenvalues, 0.0))[:, None, :]
 
 
 def draw_noise(factors, n_samples, n_timesteps, rng):
