@@ -1,5 +1,5 @@
 """``shiftnmf fit``: alpha as the weight or relative to the data; the kernel width;
-the end point's weight in the refit."""
+the pen-space weights of the fit and of the refit."""
 
 import joblib
 import numpy as np
@@ -85,18 +85,29 @@ def test_competition_width_bad_values_are_refused(tmp_path, X, capsys, width):
     assert "--competition-width" in capsys.readouterr().err
 
 
-def test_debias_weights_default_and_given(tmp_path, X):
+def test_pen_weights_default_and_given(tmp_path, X):
     plain = fit(tmp_path, X, "plain")
     assert plain.debias_end_weight == plain.debias_path_weight == 0.0
+    assert plain.end_weight == plain.path_weight == 0.0
     pen = fit(
         tmp_path, X, "pen", "--debias-end-weight", "0.03",
         "--debias-path-weight", "0.001",
     )  # fmt: skip
     assert pen.debias_end_weight == 0.03
     assert pen.debias_path_weight == 0.001
+    path = fit(tmp_path, X, "path", "--path-weight", "0.001", "--end-weight", "0.03")
+    assert path.path_weight == 0.001
+    assert path.end_weight == 0.03
+    # The term is in the fit's objective, not only in the refit.
+    assert not np.allclose(path.components_, plain.components_)
 
 
-@pytest.mark.parametrize("option", ["--debias-end-weight", "--debias-path-weight"])
+PEN_OPTIONS = [
+    "--end-weight", "--path-weight", "--debias-end-weight", "--debias-path-weight",
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("option", PEN_OPTIONS)
 @pytest.mark.parametrize("weight", ["-0.1", "nan", "inf", "heavy"])
 def test_debias_weights_bad_values_are_refused(tmp_path, X, capsys, option, weight):
     data = tmp_path / "x.npz"

@@ -144,6 +144,8 @@ def model_from_args(args, n_components, progress):
         competition_width=args.competition_width,
         max_iter=args.max_iter,
         tol=args.tol,
+        end_weight=args.end_weight,
+        path_weight=args.path_weight,
         debias_end_weight=args.debias_end_weight,
         debias_path_weight=args.debias_path_weight,
         random_state=args.random_state,
@@ -227,6 +229,17 @@ def model_arguments(parser, *, with_k):
         ("end", "the pen's end point", 0.03),
         ("path", "the pen path", 0.001),
     ):
+        parser.add_argument(
+            f"--{term}-weight",
+            type=_weight,
+            default=defaults[f"{term}_weight"],
+            metavar="WEIGHT",
+            help=(
+                f"weight of the residual of {what} in the data term of the fit "
+                f"and the encoding, for velocities of a pen or hand, e.g. "
+                f"{example}; fits take more iterations (default: %(default)s)"
+            ),
+        )
         parser.add_argument(
             f"--debias-{term}-weight",
             type=_weight,
