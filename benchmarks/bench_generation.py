@@ -8,10 +8,13 @@ Run from the repository root, with the shared copy of the data::
 
 Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
 ``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
-``--atom-length``, ``--max-iter``, ``--debias``, ``--debias-end-weight``,
-``--debias-path-weight``) on the official UEA training
-split and encodes the training letters; ``--cache`` keeps that fit and the
-alignments (a joblib memory) in a folder outside the repository. Every
+``--atom-length``, ``--max-iter``, ``--debias``, ``--path-weight``,
+``--end-weight``, ``--debias-end-weight``, ``--debias-path-weight``) on the
+official UEA training split and encodes the training letters, with the
+pen-space data term set on the fitted model first if ``--encode-path-weight``
+or ``--encode-end-weight`` is given (the primitives stay those of the fit);
+``--cache`` keeps that fit and the alignments (a joblib memory) in a folder
+outside the repository. Every
 generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
 fitted on those codes, is joined into a Pipeline with the fitted lower layer and
 draws ``--n-per-class`` letters of every class with :func:`shiftnmf.generate`.
@@ -315,6 +318,10 @@ def main(argv=None):
     parser.add_argument("--debias", action="store_true")
     parser.add_argument("--debias-end-weight", type=float, default=None)
     parser.add_argument("--debias-path-weight", type=float, default=None)
+    parser.add_argument("--path-weight", type=float, default=None)
+    parser.add_argument("--end-weight", type=float, default=None)
+    parser.add_argument("--encode-path-weight", type=float, default=None)
+    parser.add_argument("--encode-end-weight", type=float, default=None)
     parser.add_argument("--per-class", action="store_true", help="print per class")
     parser.add_argument(
         "--generators",
@@ -338,7 +345,7 @@ def main(argv=None):
     lower = {"n_components": args.n_components, "random_state": seed}
     for name in (
         "atom_length", "alpha", "competition", "competition_width",
-        "debias_end_weight", "debias_path_weight",
+        "debias_end_weight", "debias_path_weight", "path_weight", "end_weight",
     ):  # fmt: skip
         if getattr(args, name) is not None:
             lower[name] = getattr(args, name)
@@ -362,6 +369,14 @@ def main(argv=None):
         # defaults changed must not be reused.
         every = ShiftSemiNMF(**lower).get_params()
         nmf, codes = memory.cache(_fit_lower)(every, X)
+        encode = {
+            name: getattr(args, f"encode_{name}")
+            for name in ("path_weight", "end_weight")
+            if getattr(args, f"encode_{name}") is not None
+        }
+        if encode:
+            print(f"Encoded with {', '.join(f'{k}={v}' for k, v in encode.items())}")
+            codes = memory.cache(_encode)(nmf.set_params(**encode), X)
         print(
             f"{len(y)} training letters encoded, "
             f"{np.count_nonzero(codes) / len(codes):.1f} events per letter "

@@ -100,6 +100,18 @@ CONFIGS = {
     "w 12, c 0.2": dict(competition_width=12.0),
     "w 16, c 0.2": dict(competition_width=16.0),
     "w 8, c 0.2, end 0.1": dict(end_weight=0.1),
+    # The pen path in the fit (and so in the encoding), on today's kernel and
+    # on wider ones, for fewer events.
+    "w 8, c 0.2, path 1e-3": dict(path_weight=1e-3),
+    "w 8, c 0.2, path 3e-3": dict(path_weight=3e-3),
+    "w 12, c 0.2, path 1e-3": dict(competition_width=12.0, path_weight=1e-3),
+    "w 16, c 0.2, path 3e-3": dict(competition_width=16.0, path_weight=3e-3),
+    "w 16, c 0.4, path 3e-3": dict(
+        competition_width=16.0, competition=0.4, path_weight=3e-3
+    ),
+    "w 20, c 0.3, path 3e-3": dict(
+        competition_width=20.0, competition=0.3, path_weight=3e-3
+    ),
     # Longer primitives, to cover a stroke with one event.
     "w 8, L 40": dict(atom_length=40),
     "w 8, L 48": dict(atom_length=48),
@@ -124,6 +136,11 @@ CONFIGS = {
     "refit path 1e-3, end 0.03": dict(
         encode=dict(debias_path_weight=1e-3, debias_end_weight=0.03)
     ),
+    # The pen path in the encoding only: the events may move, the default
+    # primitives stay.
+    "encode path 1e-3": dict(encode=dict(path_weight=1e-3)),
+    "encode path 3e-3": dict(encode=dict(path_weight=3e-3)),
+    "encode path 1e-2": dict(encode=dict(path_weight=1e-2)),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables

@@ -26,6 +26,7 @@ import numpy as np
 
 from shiftnmf import activations_to_events, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
+from shiftnmf.metrics import end_point_error
 from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_reconstruction
 
@@ -61,15 +62,15 @@ print(events)
 # (dashed); dots mark where an activation starts a primitive.
 
 
-def plot_letter(model, codes, title):
+def plot_letter(model, codes, title, sample=letter, name="a"):
     fig, (left, right) = plt.subplots(
         1, 2, figsize=(11, 4), width_ratios=(2, 1), layout="constrained"
     )
-    plot_reconstruction(model, letter, codes=codes[0], space="velocity", ax=left)
-    plot_reconstruction(model, letter, codes=codes[0], space="pen", ax=right)
+    plot_reconstruction(model, sample, codes=codes[0], space="velocity", ax=left)
+    plot_reconstruction(model, sample, codes=codes[0], space="pen", ax=right)
     events = activations_to_events(codes)
     n_used = events["primitive"].nunique()
-    left.set_title(f'{title}: an "a" from {len(events)} activations of {n_used}')
+    left.set_title(f'{title}: a "{name}" from {len(events)} activations of {n_used}')
     right.set_title("in pen space")
 
 
@@ -102,4 +103,29 @@ plt.show()
 # accelerations, their sum is no place to reach.
 pen = copy.deepcopy(default[0]).set_params(debias_end_weight=0.03)
 plot_letter(pen, pen.transform(letter[None]), "default, debias_end_weight=0.03")
+plt.show()
+
+# %%
+# Pen velocities: the pen path in the encoding
+# --------------------------------------------
+# A slow stroke, such as the end of many a 'v', carries little velocity
+# energy: an event to draw it costs more in L1 than it saves in squared
+# error, so the encoding may leave it out, and the refit cannot bring back
+# an event that was never found. ``path_weight`` weighs the residual of the
+# pen path itself in the encoding, so the events have to follow the drawing.
+# Set on the fitted model, it changes the encoding alone; the primitives stay.
+# Here the 'v' whose default reconstruction ends furthest from the real end
+# point (in units of the letter's rms radius, over all the 'v's). Encoding
+# the held-out test letters of a model fitted on the training ones, 1e-3
+# brings the median end-point error from 0.18 to 0.09 of that radius, and the
+# 'v's recognised by a time-resampled SVM from 86 to 88 % (3e-3: 0.07 and
+# 95 %), at half an event more per letter; fitted with it, the primitives
+# learn the slow strokes too (see the user guide).
+vs = np.flatnonzero(y == "v")
+rebuilt = default[0].inverse_transform(default[0].transform(X[vs]))
+worst = vs[np.argmax(end_point_error(rebuilt, X[vs]))]
+v = X[worst, :, : lengths[worst]]
+plot_letter(default[0], default[0].transform(v[None]), "default", v, "v")
+path = copy.deepcopy(default[0]).set_params(path_weight=1e-3)
+plot_letter(path, path.transform(v[None]), "default, path_weight=1e-3", v, "v")
 plt.show()
