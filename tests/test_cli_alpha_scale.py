@@ -102,6 +102,17 @@ def test_pen_weights_default_and_given(tmp_path, X):
     assert not np.allclose(path.components_, plain.components_)
 
 
+@pytest.mark.parametrize("option", ["--end-weight", "--path-weight"])
+def test_pen_weights_on_a_long_recording_are_an_error(tmp_path, capsys, option):
+    # Long enough to be fitted as tiles, which the pen-space term cannot be.
+    data = tmp_path / "long.npz"
+    np.savez(data, X=np.random.RandomState(0).randn(1, 2, 400))
+    status = main(["fit", str(data), *FAST, option, "0.001", "--out", "m"])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert "error:" in err and "path_weight" in err and "Traceback" not in err
+
+
 PEN_OPTIONS = [
     "--end-weight", "--path-weight", "--debias-end-weight", "--debias-path-weight",
 ]  # fmt: skip

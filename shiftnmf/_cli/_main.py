@@ -69,10 +69,12 @@ def main(argv=None):
     except KeyboardInterrupt:
         print("shiftnmf: interrupted", file=sys.stderr)
         return _EXIT_INTERRUPTED
-    except (UserError, ValueError, OSError, ImportError) as exc:
+    except (UserError, ValueError, NotImplementedError, OSError, ImportError) as exc:
         # ValueError covers invalid estimator parameters and malformed data
-        # (ModelFileError included), OSError missing or unwritable files and
-        # failed downloads. Messages from below (parsers, scipy) may span lines.
+        # (ModelFileError included), NotImplementedError options that the data
+        # cannot take (the pen-space term on long recordings), OSError missing
+        # or unwritable files and failed downloads. Messages from below
+        # (parsers, scipy) may span lines.
         message = " ".join(str(exc).split())
         print(f"shiftnmf {args.command}: error: {message}", file=sys.stderr)
         return _EXIT_ERROR
