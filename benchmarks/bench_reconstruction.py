@@ -54,7 +54,8 @@ every one, about 20 s each on a 2-core machine); ``--per-class`` prints, for
 the first one, every class's recognition by each judge beside that of the
 real test letters of the class, and its median ratios and end-point error.
 A configuration's ``encode`` entry is set on the fitted model before it
-encodes (the fit itself without it). Everything is seeded (``random_state=0``).
+encodes (the fit itself without it). Everything is seeded (``random_state=0``;
+``--random-state`` seeds the fits otherwise).
 """
 
 import argparse
@@ -189,10 +190,10 @@ LEGACY = {
 CONFIGS.update({name: {**FORMER, **params} for name, params in LEGACY.items()})
 
 
-def evaluate(name, params, train, test, judges):
+def evaluate(name, params, train, test, judges, seed=0):
     params = dict(params)
     encode = params.pop("encode", {})
-    model = ShiftSemiNMF(**{"n_components": 20, "random_state": 0, **params})
+    model = ShiftSemiNMF(**{"n_components": 20, "random_state": seed, **params})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         start = time.perf_counter()
@@ -271,6 +272,7 @@ def main(argv=None):
         "--configs", nargs="*", default=["default"], help="names, or 'all'"
     )
     parser.add_argument("--per-class", action="store_true")
+    parser.add_argument("--random-state", type=int, default=0, help="seed of the fits")
     args = parser.parse_args(argv)
     configs = list(CONFIGS) if args.configs == ["all"] else args.configs
     unknown = sorted(set(configs) - set(CONFIGS))
@@ -284,7 +286,10 @@ def main(argv=None):
     for judge in judges.values():
         judge.fit(train.data, train.target)
     real = recognition(judges, test.data, test.target)
-    rows = [evaluate(name, CONFIGS[name], train, test, judges) for name in configs]
+    rows = [
+        evaluate(name, CONFIGS[name], train, test, judges, args.random_state)
+        for name in configs
+    ]
 
     print("Test letters recognised by judges trained on real training letters")
     print(

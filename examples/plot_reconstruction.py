@@ -118,7 +118,7 @@ plt.show()
 # point (in units of the letter's rms radius, over all the 'v's). Encoding
 # the held-out test letters of a model fitted on the training ones, 1e-3
 # brings the median end-point error from 0.18 to 0.09 of that radius, and the
-# 'v's recognised by a time-resampled SVM from 86 to 88 % (3e-3: 0.07 and
+# 'v's recognised by a time-resampled SVM from 86 to 88 % (at 3e-3: 0.07 and
 # 95 %), at half an event more per letter; fitted with it, the primitives
 # learn the slow strokes too (see the user guide).
 vs = np.flatnonzero(y == "v")
