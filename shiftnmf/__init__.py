@@ -9,6 +9,7 @@ from ._position import velocity_to_position
 from ._validation import pad_trajectories, unpad_trajectories
 from .generation import (
     BlockSampler,
+    CopiesWarning,
     IntegrateFireSampler,
     ResidualNoise,
     RhythmSampler,
@@ -25,6 +26,7 @@ __version__ = "0.1.0.dev0"
 __all__ = [
     "ActivityAligner",
     "BlockSampler",
+    "CopiesWarning",
     "IntegrateFireSampler",
     "ResidualNoise",
     "RhythmSampler",

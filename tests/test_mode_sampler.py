@@ -7,7 +7,7 @@ import pytest
 from numpy.testing import assert_allclose, assert_array_equal
 from sklearn.pipeline import make_pipeline
 
-from shiftnmf import ActivityAligner, WritingModeSampler
+from shiftnmf import ActivityAligner, CopiesWarning, WritingModeSampler
 from shiftnmf.datasets import make_activation_timing
 from shiftnmf.generation import _writing_modes as writing_modes
 
@@ -233,7 +233,7 @@ def test_hold_edges_moves_the_nearest_step_onto_an_empty_edge():
 
 def test_a_model_that_would_draw_copies_warns(own_patterns):
     H, y = own_patterns
-    with pytest.warns(UserWarning, match="no deviation for any class") as caught:
+    with pytest.warns(CopiesWarning, match="no deviation for any class") as caught:
         sampler = WritingModeSampler(
             slot_width=0.5, pattern_shrinkage=0, random_state=0
         ).fit(H, y)

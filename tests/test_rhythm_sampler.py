@@ -7,6 +7,7 @@ from scipy.ndimage import gaussian_filter1d
 
 from shiftnmf import (
     ActivityAligner,
+    CopiesWarning,
     RhythmSampler,
     ShiftSemiNMF,
     WritingModeSampler,
@@ -266,7 +267,8 @@ def test_a_fallback_that_would_draw_copies_says_so_in_terms_of_the_data():
     for i in range(10):
         H[i, i % 2, 3 + 5 * i] = 1.0 + 0.1 * i
     y = np.repeat(["a", "b"], 5)
-    with pytest.warns(UserWarning, match=r"not periodic \(a, b\) as copies") as caught:
+    message = r"not periodic \(a, b\) as copies"
+    with pytest.warns(CopiesWarning, match=message) as caught:
         sampler = RhythmSampler(random_state=0).fit(H, y)
     assert caught[0].filename == __file__
     assert not any("WritingModeSampler" in str(w.message) for w in caught)

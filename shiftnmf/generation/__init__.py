@@ -7,9 +7,11 @@ from ._integrate_fire_sampler import IntegrateFireSampler
 from ._mode_sampler import WritingModeSampler
 from ._residual_noise import ResidualNoise
 from ._rhythm_sampler import RhythmSampler
+from ._warnings import CopiesWarning
 
 __all__ = [
     "BlockSampler",
+    "CopiesWarning",
     "IntegrateFireSampler",
     "ResidualNoise",
     "RhythmSampler",

@@ -12,10 +12,7 @@ from .._sklearn_compat import Interval, StrOptions, _fit_context
 from . import _joint_events, _writing_modes
 from ._class_sampling import ClassSamplerMixin
 from ._psd import psd_factor
-
-# How fit's warning that it would draw copies begins, for the samplers that
-# fit one inside and say it in their own terms.
-COPIES_WARNING_START = "WritingModeSampler learnt no deviation"
+from ._warnings import CopiesWarning
 
 
 class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
@@ -127,8 +124,9 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         one sample's, 0 with ``deviations="in_sample"`` leaves no deviation
         to learn the spreads from (nor, left out, do slots that one sample
         alone has): the class then takes the spreads pooled over the classes
-        that have some, and :meth:`fit` warns when no class has any, since
-        the drawn samples would be copies of training samples.
+        that have some, and :meth:`fit` warns (:class:`CopiesWarning`) when
+        no class has any, since the drawn samples would be copies of
+        training samples.
     deviations : {"in_sample", "leave_one_out"}, default="in_sample"
         Where the spreads of the deviations are learnt from (``"joint"``
         only): from the centers themselves, which hold the sample and so
@@ -367,13 +365,13 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
             )
             return
         warnings.warn(
-            f"{COPIES_WARNING_START} for any class: each slot "
+            "WritingModeSampler learnt no deviation for any class: each slot "
             f"or pattern is one sample's, and with pattern_shrinkage="
             f"{self.pattern_shrinkage:g} and deviations={self.deviations!r} its "
             "drawn samples are copies of training samples. Set "
             "pattern_shrinkage > 0, deviations='leave_one_out', or a larger "
             "slot_width.",
-            UserWarning,
+            CopiesWarning,
             stacklevel=4,
         )
 

@@ -9,7 +9,8 @@ from sklearn.base import BaseEstimator
 from .._sklearn_compat import Interval, _fit_context
 from . import _cycles
 from ._class_sampling import ClassSamplerMixin
-from ._mode_sampler import COPIES_WARNING_START, WritingModeSampler
+from ._mode_sampler import WritingModeSampler
+from ._warnings import CopiesWarning
 from ._writing_modes import place_events, window_edges
 
 # The fallback draws recordings that are not letters, whose codes hold many
@@ -152,9 +153,9 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
         ``deviations="leave_one_out"``, ``time_scale=0.5`` and
         ``amplitude_scale=0.1``: finer slots than letters need, each series'
         events kept close to its own, and the spreads of a new series (see
-        the User Guide). :meth:`fit` warns when every slot of these classes'
-        events is one series': they are then drawn as copies of their
-        training codes.
+        the User Guide). :meth:`fit` warns (:class:`CopiesWarning`) when
+        every slot of these classes' events is one series': they are then
+        drawn as copies of their training codes.
     n_features_in_ : int
         Number of primitives (``n_timesteps`` for 2-D input).
 
@@ -300,7 +301,7 @@ class RhythmSampler(ClassSamplerMixin, BaseEstimator):
             ).fit(H3[rest], y[rest])
         for warning in caught:
             message = str(warning.message)
-            if message.startswith(COPIES_WARNING_START):
+            if issubclass(warning.category, CopiesWarning):
                 message = (
                     "RhythmSampler draws the classes that are not periodic ("
                     + ", ".join(map(str, self.fallback_.classes_))
