@@ -1,10 +1,11 @@
 """``shiftnmf fit``: alpha as the weight or relative to the data; the kernel width;
-the pen-space weights of the fit and of the refit."""
+the pen-space weights of the fit and of the refit; the boundary rule."""
 
 import joblib
 import numpy as np
 import pytest
 
+from shiftnmf import ShiftSemiNMF
 from shiftnmf._cli import main
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.model_selection import alpha_max
@@ -127,3 +128,20 @@ def test_debias_weights_bad_values_are_refused(tmp_path, X, capsys, option, weig
         main(["fit", str(data), *FAST, option, weight, "--out", "m"])
     assert info.value.code == 2
     assert option in capsys.readouterr().err
+
+
+def test_boundary_default_and_given(tmp_path, X):
+    assert fit(tmp_path, X, "default").boundary == ShiftSemiNMF().boundary
+    cut = fit(tmp_path, X, "cut", "--boundary", "cut")
+    assert cut.boundary == "cut"
+    assert fit(tmp_path, X, "inside", "--boundary", "inside").boundary == "inside"
+
+
+def test_an_unknown_boundary_is_refused(tmp_path, X, capsys):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    with pytest.raises(SystemExit) as info:
+        main(["fit", str(data), *FAST, "--boundary", "open", "--out", "m"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--boundary" in err and "'inside'" in err and "'cut'" in err

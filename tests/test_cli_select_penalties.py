@@ -1,5 +1,7 @@
 """Tests of ``shiftnmf select-penalties``."""
 
+import functools
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -44,6 +46,27 @@ def test_prints_the_table_and_the_choice(tmp_path, npz, capsys):
     assert captured.err.count("shiftnmf: select_penalties: fit ") == 4
     assert main([*argv, "--competition", "0.07", "-q"]) == 0
     assert "select_penalties: fit" not in capsys.readouterr().err
+
+
+def test_searches_and_suggests_the_boundary_given(npz, capsys, monkeypatch):
+    from shiftnmf._cli import _select_penalties as command
+
+    boundaries = []
+
+    # Wrapped, so that the command still reads the helper's defaults.
+    @functools.wraps(select_penalties)
+    def recording(X, y, *, estimator, **options):
+        boundaries.append(estimator.boundary)
+        return select_penalties(X, y, estimator=estimator, **options)
+
+    monkeypatch.setattr(command, "select_penalties", recording)
+    argv = ["select-penalties", str(npz), *FAST, "--alpha-fractions", "0.1"]
+    argv += ["--competition", "0", "--grid-extensions", "0", "-q"]
+    assert main([*argv, "--boundary", "cut"]) == 0
+    assert "--competition 0 --boundary cut" in capsys.readouterr().out
+    assert main(argv) == 0
+    assert "--boundary" not in capsys.readouterr().out
+    assert boundaries == ["cut", "inside"]
 
 
 def test_warns_when_no_candidate_is_sparse_enough(npz, capsys):

@@ -148,6 +148,7 @@ def model_from_args(args, n_components, progress):
         path_weight=args.path_weight,
         debias_end_weight=args.debias_end_weight,
         debias_path_weight=args.debias_path_weight,
+        boundary=args.boundary,
         random_state=args.random_state,
         # One progress line every 10 iterations keeps a terminal readable.
         verbose=10 if progress else 0,
@@ -250,6 +251,7 @@ def model_arguments(parser, *, with_k):
                 f"of a pen or hand, e.g. {example} (default: %(default)s)"
             ),
         )
+    boundary_argument(parser)
     max_iter_argument(parser)
     parser.add_argument(
         "--tol",
@@ -258,6 +260,21 @@ def model_arguments(parser, *, with_k):
         help="relative objective decrease that stops a fit (default: %(default)s)",
     )
     random_state_argument(parser)
+
+
+def boundary_argument(parser):
+    """Add ``--boundary`` with the estimator's default to ``parser``."""
+    parser.add_argument(
+        "--boundary",
+        choices=("inside", "cut"),
+        default=ShiftSemiNMF().boundary,
+        help=(
+            "where primitives may lie: 'inside' every primitive within its "
+            "sample, which ends at its last non-zero step (movements that stop, "
+            "such as letters); 'cut' primitives may run past the end of the "
+            "array (windows cut from an ongoing movement) (default: %(default)s)"
+        ),
+    )
 
 
 def max_iter_argument(parser):

@@ -16,6 +16,7 @@ from ..model_selection._penalties import (
 )
 from ._common import (
     _fraction_or_none,
+    boundary_argument,
     check_output,
     data_arguments,
     log,
@@ -245,6 +246,7 @@ def _fit_arguments(select, defaults):
         default=defaults["n_init"],
         help="restarts per fit, best kept (default: %(default)s)",
     )
+    boundary_argument(select)
     max_iter_argument(select)
     n_jobs_argument(select)
 
@@ -254,8 +256,9 @@ def _cmd_select_penalties(args):
         check_output(args.out, (".csv",), "--out")
     X, y, _ = load_data_args(args)
     estimator = ShiftSemiNMF(
-        n_init=args.n_init, max_iter=args.max_iter, random_state=args.random_state
-    )
+        n_init=args.n_init, max_iter=args.max_iter, boundary=args.boundary,
+        random_state=args.random_state,
+    )  # fmt: skip
     n_candidates = (
         len(args.k) * len(args.atom_length) * len(args.alpha_fractions)
         * len(args.competition)
@@ -329,7 +332,9 @@ def _cmd_select_penalties(args):
         )
         + f"; fit it with --n-components {best['n_components']} --atom-length "
         f"{best['atom_length']} --alpha {best['alpha']:.4g} --competition "
-        f"{best['competition']:g}{generative}"
+        f"{best['competition']:g}"
+        + (f" --boundary {args.boundary}" if args.boundary != "inside" else "")
+        + generative
     )
     if args.out:
         with atomic_write(args.out) as temporary:

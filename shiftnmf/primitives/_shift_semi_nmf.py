@@ -127,7 +127,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         padding of list input, or any still end of a recording, is not data), so
         a reconstruction stops where the movement does. "cut": a primitive may
         start at any step and is cut off at the end of the padded array, so it
-        can run on past a sample's end.
+        can run on past a sample's end: the rule for windows cut from an
+        ongoing movement.
     n_init : int, default=1
         Number of initialisations (Gaussian-noise primitives, small positive
         noise codes, as in the method; zero codes for long samples fitted as
