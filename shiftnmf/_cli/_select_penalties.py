@@ -333,7 +333,11 @@ def _cmd_select_penalties(args):
         + f"; fit it with --n-components {best['n_components']} --atom-length "
         f"{best['atom_length']} --alpha {best['alpha']:.4g} --competition "
         f"{best['competition']:g}"
-        + (f" --boundary {args.boundary}" if args.boundary != "inside" else "")
+        + (
+            f" --boundary {args.boundary}"
+            if args.boundary != ShiftSemiNMF().boundary
+            else ""
+        )
         + generative
     )
     if args.out:
