@@ -117,6 +117,35 @@ print(
 )
 
 # %%
+# Windows of an ongoing movement
+# ------------------------------
+# These recordings are ten seconds cut out of activities that go on before
+# and after them. With the default ``boundary="inside"`` every primitive lies
+# wholly within its series, so the last steps are explained only by
+# primitives that end there; ``boundary="cut"`` (``--boundary cut`` on the
+# command line) lets a primitive run on past the last step, as the movement
+# did. The same penalties, refitted with it:
+with warnings.catch_warnings():
+    warnings.filterwarnings("ignore", ".*primitives have no activations")
+    cut = ShiftSemiNMF(random_state=0, boundary="cut", **best).fit(X_train)
+rebuilt = {"inside": nmf.inverse_transform(codes_test)}
+rebuilt["cut"] = cut.inverse_transform(cut.transform(X_test))
+for boundary, R in rebuilt.items():
+    residual = np.sum((X_test - R) ** 2, axis=(0, 1))
+    print(
+        f"boundary={boundary!r}: held-out relative error "
+        f"{residual.sum() / np.sum(X_test**2):.3f}; of it, "
+        f"{residual[:10].sum() / residual.sum():.0%} in the first 10 steps and "
+        f"{residual[-10:].sum() / residual.sum():.0%} in the last 10"
+    )
+
+# %%
+# The last steps hold half as much of the error; the first steps gain
+# little, since no primitive can start before the first step. The generated
+# series of the rest of this example come out about as well either way (see
+# the User Guide), so it keeps the default.
+
+# %%
 # Primitives and activations
 # --------------------------
 # Each primitive spans all six channels for 1.6 s; the activations of one
