@@ -194,6 +194,9 @@ def validate_trajectories(estimator, X, *, reset, min_timesteps=1, fitted_layout
     else:
         layout = None
     ndim = np.ndim(X) if isinstance(X, (list, tuple)) else getattr(X, "ndim", None)
+    if ndim is not None and ndim not in (2, 3):
+        # Before validate_data, whose feature count would misread the axes.
+        _wrong_trajectory_ndim(ndim)
     if not reset and ndim in (2, 3):
         fitted_2d = fitted_layout == "2d"
         if fitted_2d and ndim == 3:
@@ -227,16 +230,26 @@ def validate_trajectories(estimator, X, *, reset, min_timesteps=1, fitted_layout
         layout = layout or "3d"
         X3 = X
     else:
-        raise ValueError(
-            f"Expected trajectories of shape (n_samples, n_channels, n_timesteps) "
-            f"or (n_samples, n_timesteps); got an array with ndim={X.ndim}."
-        )
+        _wrong_trajectory_ndim(X.ndim)
     check_min_timesteps(
         np.array([X3.shape[2]]) if lengths is None else lengths,
         min_timesteps,
         listed=lengths is not None,
     )
     return X3, layout, lengths
+
+
+def _wrong_trajectory_ndim(ndim):
+    # "Reshape your data" is the wording scikit-learn's checks expect for 1-D.
+    one_series = (
+        " Reshape your data: X[None, :] is one series of one channel."
+        if ndim == 1
+        else ""
+    )
+    raise ValueError(
+        "Expected trajectories of shape (n_samples, n_channels, n_timesteps) "
+        f"or (n_samples, n_timesteps); got an array with ndim={ndim}.{one_series}"
+    )
 
 
 def check_min_timesteps(lengths, min_timesteps, *, listed):

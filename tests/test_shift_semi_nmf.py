@@ -165,7 +165,7 @@ def test_pickle_round_trip(planted, fitted):
         (np.full((3, 2, 40), np.inf), "infinity"),
         (np.ones((3, 2, 40), dtype=complex), "[Cc]omplex"),
         (np.ones((0, 2, 40)), "0 sample"),
-        (np.ones(40), "2D array"),
+        (np.ones(40), r"ndim=1\. Reshape your data"),
         (np.ones((3, 2, 10)), "atom_length = 16"),
         (np.ones((3, 2, 4, 40)), "ndim=4"),
         ([np.ones((2, 40)), np.ones((2, 10))], r"trajectory 1.*atom_length = 16"),
@@ -175,6 +175,17 @@ def test_pickle_round_trip(planted, fitted):
 def test_bad_input_raises_clear_value_error(X, message):
     with pytest.raises(ValueError, match=message):
         ShiftSemiNMF(n_components=2, atom_length=16, max_iter=2).fit(X)
+
+
+@pytest.mark.parametrize("ndim", [1, 4])
+def test_a_fitted_model_names_the_wrong_ndim_first(ndim):
+    # Not a feature count read from the wrong axis of the array.
+    model = ShiftSemiNMF(n_components=2, atom_length=8, max_iter=2)
+    model.fit(np.random.RandomState(0).rand(3, 2, 30))
+    X = np.ones((1, 3, 2, 30) if ndim == 4 else 30)
+    for method in (model.transform, model.score):
+        with pytest.raises(ValueError, match=f"ndim={ndim}"):
+            method(X)
 
 
 @pytest.mark.parametrize(
