@@ -134,6 +134,11 @@ def test_event_crowding():
     assert event_crowding(np.zeros((1, 2, 5))) == 0.0
     with pytest.raises(ValueError, match="3-D"):
         event_crowding(np.zeros((2, 5)))
+    # A negative or missing code would count as an event.
+    with pytest.raises(ValueError, match="non-negative; its smallest value is -1"):
+        event_crowding(-H)
+    with pytest.raises(ValueError, match="finite"):
+        event_crowding(np.where(H > 0, np.nan, 0.0))
 
 
 def test_intensity_sharpness_rises_when_events_line_up():

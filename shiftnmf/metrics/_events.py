@@ -41,6 +41,12 @@ def event_crowding(H, *, radius=4):
         raise ValueError(
             f"H must be 3-D (n_samples, n_components, n_timesteps); got ndim={H.ndim}."
         )
+    if not np.all(np.isfinite(H)):
+        raise ValueError("H must be finite (no NaN or infinity).")
+    if H.size and H.min() < 0:
+        raise ValueError(
+            f"H must be non-negative; its smallest value is {H.min():.3g}."
+        )
     active = H != 0
     n, _, t = np.nonzero(active)
     if n.size == 0:
