@@ -424,6 +424,8 @@ def main():
     )
     args = parser.parse_args()
     seed = args.seed
+    if args.boundary != ShiftSemiNMF().boundary:
+        print(f"ShiftSemiNMF(boundary={args.boundary!r}) in every fit")
 
     data = make_rhythmic_motion(n_per_class=40, random_state=seed)
     X_train, X_test, y_train, y_test = train_test_split(
