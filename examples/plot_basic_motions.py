@@ -105,7 +105,7 @@ print("chosen:", best)
 # activations and the default sampler of new codes.
 with warnings.catch_warnings():
     warnings.filterwarnings("ignore", ".*primitives have no activations")
-    warnings.filterwarnings("ignore", ".*aligned spike times settled")
+    warnings.filterwarnings("ignore", ".*aligned (spike|event) times settled")
     nmf = ShiftSemiNMF(random_state=0, **best)
     pipe = make_generator(primitives=nmf, random_state=0).fit(X_train, y_train)
 codes_test = nmf.transform(X_test)

@@ -1,5 +1,6 @@
 """Tests of ActivityAligner and its alignment kernels."""
 
+import re
 import warnings
 
 import numpy as np
@@ -210,6 +211,10 @@ def test_convergence_warning_when_max_iter_is_hit(jittered):
     ) as caught:
         aligner = ActivityAligner(max_iter=2).fit(jittered.data, jittered.target)
     assert aligner.n_iter_ == 2
+    # It says by how much the times still moved, against the tolerance.
+    moved = re.search(r"moved by ([0-9.e+-]+) steps on average", str(caught[0].message))
+    assert float(moved.group(1)) > 0.05
+    assert "more than tol=0.05" in str(caught[0].message)
     # The warning points at the caller's line, not inside scikit-learn.
     assert caught[0].filename == __file__
     with pytest.warns(ConvergenceWarning) as caught:

@@ -266,7 +266,7 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
             self.aligned_scaling_,
             aligned,
             self.n_iter_,
-            converged,
+            moved,
         ) = _warping.fit_alignment(
             H3,
             class_index,
@@ -284,10 +284,12 @@ class ActivityAligner(TransformerMixin, BaseEstimator):
         )
         # One iteration is a single alignment (the method's), not a search for
         # a fixed point that was cut short.
-        if not converged and self.tol > 0 and self.max_iter > 1:
+        if moved > self.tol and self.tol > 0 and self.max_iter > 1:
             warnings.warn(
                 f"Maximum number of iterations {self.max_iter} reached before the "
-                "aligned event times settled. Increase max_iter or tol.",
+                f"aligned event times settled: in the last one they moved by "
+                f"{moved:.2g} steps on average, more than tol={self.tol:g}. "
+                "Increase max_iter or tol.",
                 ConvergenceWarning,
                 stacklevel=stacklevel,
             )

@@ -380,13 +380,18 @@ def fit_alignment(
     aligned : ndarray of the shape and dtype of ``H``
         The aligned codes themselves, those the matrices were computed from.
     n_iter : int
-    converged : bool
+    moved : float
+        How far, in steps, the aligned event times moved on average in the
+        last iteration (in the first, from the unaligned times): at most
+        ``tol`` where the iterations settled.
     """
     events = event_times(H)
     intensity, scaling, _ = class_event_statistics(H, class_index, n_classes)
     previous_times = events.time
     cycles = _Cycles(events, class_index, n_classes, template_smoothing, H.dtype)
-    for n_iter in range(1, max_iter + 1):
+    n_iter = 0
+    while n_iter < max_iter:
+        n_iter += 1
         offsets, stretches, _ = optimize_warps(
             events,
             smooth_templates(intensity, template_smoothing),
@@ -415,8 +420,8 @@ def fit_alignment(
         moved = np.abs(times - previous_times).mean() if times.size else 0.0
         previous_times = times
         if moved <= tol:
-            return offsets, stretches, intensity, scaling, aligned, n_iter, True
-    return offsets, stretches, intensity, scaling, aligned, max_iter, False
+            break
+    return offsets, stretches, intensity, scaling, aligned, n_iter, moved
 
 
 class _Cycles:
