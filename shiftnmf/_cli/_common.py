@@ -230,27 +230,26 @@ def model_arguments(parser, *, with_k):
         ("end", "the pen's end point", 0.03),
         ("path", "the pen path", 0.001),
     ):
-        parser.add_argument(
-            f"--{term}-weight",
-            type=_weight,
-            default=defaults[f"{term}_weight"],
-            metavar="WEIGHT",
-            help=(
+        for name, text in (
+            (
+                f"{term}_weight",
                 f"weight of the residual of {what} in the data term of the fit "
                 f"and the encoding, for velocities of a pen or hand, e.g. "
-                f"{example}; fits take more iterations (default: %(default)s)"
+                f"{example}; fits take more iterations",
             ),
-        )
-        parser.add_argument(
-            f"--debias-{term}-weight",
-            type=_weight,
-            default=defaults[f"debias_{term}_weight"],
-            metavar="WEIGHT",
-            help=(
+            (
+                f"debias_{term}_weight",
                 f"weight of {what} in the refit of the amplitudes, for velocities "
-                f"of a pen or hand, e.g. {example} (default: %(default)s)"
+                f"of a pen or hand, e.g. {example}",
             ),
-        )
+        ):
+            parser.add_argument(
+                "--" + name.replace("_", "-"),
+                type=_weight,
+                default=defaults[name],
+                metavar="WEIGHT",
+                help=text + " (default: %(default)s)",
+            )
     boundary_argument(parser)
     max_iter_argument(parser)
     parser.add_argument(
