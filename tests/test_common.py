@@ -19,6 +19,13 @@ pytestmark = pytest.mark.filterwarnings(
 @parametrize_with_checks(
     [
         ShiftSemiNMF(n_components=2, atom_length=2, max_iter=20, random_state=0),
+        ShiftSemiNMF(
+            n_components=2,
+            atom_length=2,
+            max_iter=20,
+            transform_algorithm="active_set",
+            random_state=0,
+        ),  # fmt: skip
         ActivityAligner(grid_size=(3, 3), max_warp_iter=5, max_iter=3),
         *(entry.build(0)[1] for entry in GENERATORS.values()),
         # The block sampler's source that no registered generator uses.

@@ -1,10 +1,11 @@
 """The codes of samples for fixed primitives (``transform``, ``partial_fit``).
 
-Every sample is encoded on its own from zero codes
-(:func:`~shiftnmf.primitives._solver.encode`), then optionally debiased. A
-sample longer than two windows is encoded window by window
-(:mod:`shiftnmf.primitives._long_samples`), in time and memory linear in its
-length; the others in one piece, all together.
+Every sample is encoded on its own from zero codes, by projected-gradient
+steps (:func:`~shiftnmf.primitives._solver.encode`) or by exact solves on
+its events (:func:`~shiftnmf.primitives._active_set.encode`), then
+optionally debiased. A sample longer than two windows is encoded window by
+window (:mod:`shiftnmf.primitives._long_samples`), in time and memory linear
+in its length; the others in one piece, all together.
 """
 
 from dataclasses import replace
@@ -12,7 +13,7 @@ from dataclasses import replace
 import numpy as np
 
 from .._validation import data_lengths
-from . import _solver
+from . import _active_set, _solver
 from ._long_samples import encode_long, window_sizes
 from ._rows import last_starts
 
@@ -21,22 +22,34 @@ from ._rows import last_starts
 _WINDOWS_PER_CALL = 16
 
 
-def encode_in_one_piece(X3, W, terms, last_start, *, max_iter, tol, debias):
+def encode_in_one_piece(
+    X3, W, terms, last_start, *, max_iter, tol, debias, algorithm="gradient"
+):
     """The codes ``(N, K, T)`` of ``X3`` ``(N, D, T)``, every sample in one piece.
 
     ``terms`` are the solver's (their length is taken from ``X3``),
     ``last_start`` as :func:`~shiftnmf.primitives._rows.last_starts` gives it;
     ``max_iter`` and ``tol`` stop each sample's encoding and its debiasing.
+    ``algorithm`` ``"active_set"`` encodes by exact solves where
+    :func:`~shiftnmf.primitives._active_set.applies`, and the samples they
+    leave out by the projected-gradient steps of ``"gradient"``.
     """
     terms = replace(terms, n_timesteps=X3.shape[2])
     options = dict(max_iter=max_iter, tol=tol)
-    H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
+    if algorithm == "active_set" and _active_set.applies(terms, last_start):
+        H, left = _active_set.encode(X3, W, terms, last_start, **options)
+        if left.any():
+            H[left] = _solver.encode(
+                X3[left], W, terms, last_start=last_start[left], **options
+            )[0]
+    else:
+        H, _ = _solver.encode(X3, W, terms, last_start=last_start, **options)
     if debias:
         H = _solver.debias(X3, W, H, terms, **options)
     return H
 
 
-def encode(X3, W, terms, *, width, inside, max_iter, tol, debias):
+def encode(X3, W, terms, *, width, inside, max_iter, tol, debias, algorithm="gradient"):
     """The codes ``(N, K, T)`` of ``X3`` ``(N, D, T)``; long samples in windows.
 
     ``width`` is the competition kernel's, which with the primitives' length
@@ -47,7 +60,7 @@ def encode(X3, W, terms, *, width, inside, max_iter, tol, debias):
     last_start = last_starts(X3, atom_length, inside=inside)
     core, margin = window_sizes(atom_length, width)
     lengths = data_lengths(X3)
-    options = dict(max_iter=max_iter, tol=tol, debias=debias)
+    options = dict(max_iter=max_iter, tol=tol, debias=debias, algorithm=algorithm)
     # Up to two windows' length, windows would cost more than they save.
     long = lengths > 2 * (core + 2 * margin)
     if not long.any():

@@ -141,8 +141,23 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     tol : float, default=1e-4
         :meth:`fit` stops when an iteration lowers the objective by less than
         ``tol`` times its value. 0 runs exactly ``max_iter`` iterations.
+    transform_algorithm : {"gradient", "active_set"}, default="gradient"
+        How :meth:`transform` (and so :meth:`fit_transform`, :meth:`score`
+        and :meth:`partial_fit`) encodes a sample with the primitives fixed.
+        ``"gradient"``: the accelerated projected-gradient steps of the fit's
+        code path, from zero codes. ``"active_set"``: exact solves of the
+        amplitudes on the sample's events, by the DC algorithm and Lawson and
+        Hanson's active-set method, then single events moved a step earlier
+        or later while that lowers the objective (see
+        :ref:`performance`). On Character Trajectories it is several times
+        faster and ends at a lower objective for most letters, at other
+        events than ``"gradient"``: codes, and what is built on them, change.
+        It needs ``boundary="inside"`` and no pen-space term
+        (``path_weight=end_weight=0``); a sample that needs more than 256
+        events is encoded by ``"gradient"``.
     transform_max_iter : int, default=1000
-        Maximum number of code steps per sample in :meth:`transform`.
+        Maximum number of code steps per sample in :meth:`transform`
+        (with ``"active_set"``: iterations and event moves).
     transform_tol : float, default=1e-7
         A sample's encoding stops when a step lowers its own objective by less
         than ``transform_tol`` times its value.
@@ -281,6 +296,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "n_init": [Interval(Integral, 1, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
+        "transform_algorithm": [StrOptions({"gradient", "active_set"})],
         "transform_max_iter": [Interval(Integral, 1, None, closed="left")],
         "transform_tol": [Interval(Real, 0, None, closed="left")],
         "debias": ["boolean"],
@@ -313,6 +329,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         n_init=1,
         max_iter=500,
         tol=1e-4,
+        transform_algorithm="gradient",
         transform_max_iter=1000,
         transform_tol=1e-7,
         debias=True,
@@ -336,6 +353,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_init = n_init
         self.max_iter = max_iter
         self.tol = tol
+        self.transform_algorithm = transform_algorithm
         self.transform_max_iter = transform_max_iter
         self.transform_tol = transform_tol
         self.debias = debias
@@ -396,11 +414,29 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             fitted_layout=None if reset else self._fit_layout,
         )
 
+    def _check_transform_algorithm(self):
+        if self.transform_algorithm != "active_set":
+            return
+        if self.boundary != "inside":
+            raise ValueError(
+                "transform_algorithm='active_set' needs boundary='inside' (every "
+                f"primitive within its sample); got boundary={self.boundary!r}. "
+                "Use transform_algorithm='gradient'."
+            )
+        if self.path_weight or self.end_weight:
+            raise ValueError(
+                "transform_algorithm='active_set' does not handle the pen-space "
+                f"data term; got path_weight={self.path_weight}, end_weight="
+                f"{self.end_weight}. Use transform_algorithm='gradient'."
+            )
+
     def _encoding_options(self):
         """The keywords of :func:`~shiftnmf.primitives._encoding.encode` but debias."""
+        self._check_transform_algorithm()
         return dict(
             width=self._width(), inside=self.boundary == "inside",
             max_iter=self.transform_max_iter, tol=self.transform_tol,
+            algorithm=self.transform_algorithm,
         )  # fmt: skip
 
     def _encode(self, X3, debias=None):
@@ -480,6 +516,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         Returns the :class:`~shiftnmf.primitives._rows.Rows`, the layout and
         the L1 weight (of the samples, not of their tiles).
         """
+        self._check_transform_algorithm()
         if _is_trajectory_list(X):
             arrays, lengths, dtype = checked_trajectory_list(X)
             check_min_timesteps(lengths, self.atom_length, listed=True)
@@ -753,6 +790,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         H = self._encode(X3)
         residual = reconstruct(H, self.components_.astype(X3.dtype, copy=False)) - X3
         return -float(np.mean(np.einsum("ndt,ndt->n", residual, residual)))
+
+    def __setstate__(self, state):
+        # Models saved before transform_algorithm existed encoded by gradient.
+        state.setdefault("transform_algorithm", "gradient")
+        super().__setstate__(state)
 
     def __sklearn_tags__(self):
         tags = super().__sklearn_tags__()

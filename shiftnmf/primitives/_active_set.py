@@ -1,0 +1,546 @@
+"""Encoding with fixed primitives by exact solves on the events' support.
+
+The ``transform_algorithm="active_set"`` of
+:class:`~shiftnmf.ShiftSemiNMF`. With the primitives fixed, one sample's
+objective is a quadratic in its codes ``h`` (``H_n`` flattened over ``(k,
+t)``), ``h >= 0``:
+
+``F(h) = 1/2 ||v||^2 + c0 . h + 1/2 h' Q h``, with ``c0 = linear - A'v`` and
+``Q = A'A + quadratic I + 2 coupling (P - I)``,
+
+where the columns of ``A`` are the primitives at every start, ``P`` the
+competition's kernel ``z(t - t')`` between any two codes (the self-term
+included) and the ``- I`` takes the self-term out again
+(:mod:`shiftnmf.primitives._competition`). With every primitive inside the
+sample (``boundary="inside"``), ``A'A`` between two codes depends only on
+their primitives and their lag, so ``Q`` is read from one small table
+(:func:`hessian_table`).
+
+``P`` is positive semi-definite (the triangular kernel is the
+autocorrelation of a box), so ``F`` is a convex function minus ``coupling
+||h||^2``. The encode minimises it by the DC algorithm (Pham Dinh and Le
+Thi, 1997): each iteration replaces the concave part by its tangent at the
+current codes and solves the convex problem under it exactly, by the primal
+active-set method of Lawson and Hanson warm-started on the current events,
+so ``F`` never increases. Three things make it fast:
+
+- the first iteration, from zero codes (the convex problem in which every
+  code also competes with itself), is solved only until no code's gradient
+  is below ``FIRST_SOLVE_TOLERANCE`` times the most negative one at the
+  start; it has the most events and would otherwise take half the time;
+- codes join the support in batches (:func:`_convex_solve`);
+- each iteration goes on along its step while ``F`` falls (the boosted DC
+  algorithm of Aragón Artacho, Fleming and Vuong, 2018), so that events that
+  the competition is removing reach zero in one iteration rather than
+  decaying over many; where two iterations keep the same events, a Newton
+  step on ``F`` itself over them (if ``Q`` is positive definite there) ends
+  the iterations.
+
+The result is a point where no single code can lower ``F``; with the
+competition such points are not unique, and which one is reached depends on
+the path. At convergence single events are moved one step earlier or later,
+their amplitudes re-solved exactly, while that lowers ``F``; then the
+iterations go on from there. On the 1436 held-out letters this ends at a
+lower ``F`` than the projected-gradient encode for most of them (see
+doc/performance.rst).
+
+Everything is compiled by numba, in float64, one sample at a time; the
+kernels release the GIL, so that threads share the samples.
+"""
+
+import numba
+import numpy as np
+
+from ._competition import kernel_at, kernel_reach
+from ._threads import for_each, shares
+
+# Codes join the support in batches: every local minimum in time of a
+# primitive's gradient that is within this fraction of the most negative.
+# Weaker ones are mostly explained away by the strong ones, and would leave
+# again at the next solve; after a batch that kept none of its codes, the
+# next takes fewer (the next fraction), and after the last, one at a time.
+BATCH_FRACTIONS = (0.5, 0.8, 0.95)
+# The boosted step goes on at most this many times the DC step's length:
+# far enough for a decaying event to reach zero.
+BOOST = 16.0
+# See the module docstring. Over the 1436 held-out letters, 0.05 took 0.7
+# times the time of 0.01, but ended 0.1 % higher in F, and 8 % higher than
+# the gradient encode for one of the 40 samples of the tests' synthetic set;
+# a complete first solve (0) took 2.8 times as long.
+FIRST_SOLVE_TOLERANCE = 0.01
+# The most events of a sample: a solve costs about the cube of them. A
+# sample that needs more is left to the projected-gradient encode.
+MAX_EVENTS = 256
+
+
+def hessian_table(W, coupling, width):
+    """``M``'s entries by primitive pair and lag: ``(K, K, 2R + 1)``, float64.
+
+    ``table[k1, k2, R + dt]`` is the entry between code ``(k1, t)`` and code
+    ``(k2, t + dt)`` of ``A'A + 2 coupling P`` (``R`` the largest lag at
+    which either couples two codes); ``M = Q + 2 coupling I`` also adds
+    ``quadratic`` on the diagonal, which the kernels add themselves.
+    """
+    W = np.asarray(W, dtype=np.float64)
+    K, _, L = W.shape
+    reach = max(L - 1, kernel_reach(width) if coupling > 0 else 0)
+    table = np.zeros((K, K, 2 * reach + 1))
+    for dt in range(-(L - 1), L):
+        # sum over channels and u of W[k1, d, u] W[k2, d, u - dt]
+        lo, hi = max(0, dt), min(L, L + dt)
+        table[:, :, reach + dt] = np.einsum(
+            "adu,bdu->ab", W[:, :, lo:hi], W[:, :, lo - dt : hi - dt]
+        )
+    if coupling > 0:
+        for dt in range(-kernel_reach(width), kernel_reach(width) + 1):
+            table[:, :, reach + dt] += 2 * coupling * kernel_at(dt, width)
+    return table, reach
+
+
+@numba.njit(nogil=True, cache=True)
+def _correlations(v, W, last, b):
+    """``b[k, t] = (A'v)[k, t]`` for the starts ``t <= last`` of one sample."""
+    K, D, L = W.shape
+    b[:, :] = 0.0
+    for k in range(K):
+        for d in range(D):
+            for lag in range(L):
+                w = W[k, d, lag]
+                for t in range(last + 1):
+                    b[k, t] += w * v[d, t + lag]
+
+
+@numba.njit(nogil=True, cache=True)
+def _entry(table, reach, k1, t1, k2, t2):
+    dt = t2 - t1
+    if dt < -reach or dt > reach:
+        return 0.0
+    return table[k1, k2, reach + dt]
+
+
+@numba.njit(nogil=True, cache=True)
+def _solve(table, reach, sk, st, n, diagonal, rhs, matrix, out):
+    """Solve ``(M_SS + diagonal I) out = rhs`` by Cholesky; False if not
+    positive definite. ``matrix`` is ``(cap, cap)`` scratch."""
+    for i in range(n):
+        for j in range(i + 1):
+            matrix[i, j] = _entry(table, reach, sk[i], st[i], sk[j], st[j])
+        matrix[i, i] += diagonal
+    for j in range(n):
+        s = matrix[j, j]
+        for p in range(j):
+            s -= matrix[j, p] * matrix[j, p]
+        if not s > 0.0:
+            return False
+        root = np.sqrt(s)
+        matrix[j, j] = root
+        for i in range(j + 1, n):
+            s = matrix[i, j]
+            for p in range(j):
+                s -= matrix[i, p] * matrix[j, p]
+            matrix[i, j] = s / root
+    for i in range(n):
+        s = rhs[i]
+        for p in range(i):
+            s -= matrix[i, p] * out[p]
+        out[i] = s / matrix[i, i]
+    for i in range(n - 1, -1, -1):
+        s = out[i]
+        for p in range(i + 1, n):
+            s -= matrix[p, i] * out[p]
+        out[i] = s / matrix[i, i]
+    return True
+
+
+@numba.njit(nogil=True, cache=True)
+def _objective(table, reach, sk, st, sv, n, c0, quadratic, coupling, half_vv):
+    """``F`` of the codes ``sv`` on the support ``(sk, st)``."""
+    f = half_vv
+    for i in range(n):
+        f += c0[sk[i], st[i]] * sv[i]
+        f += 0.5 * (quadratic - 2 * coupling) * sv[i] * sv[i]
+        for j in range(n):
+            f += 0.5 * sv[i] * sv[j] * _entry(table, reach, sk[i], st[i], sk[j], st[j])
+    return f
+
+
+@numba.njit(nogil=True, cache=True)
+def _remove_below(sk, st, sv, n, h, floor):
+    """Drop the support's codes at or below ``floor``; returns its new size."""
+    kept = 0
+    for i in range(n):
+        if sv[i] > floor:
+            sk[kept], st[kept], sv[kept] = sk[i], st[i], sv[i]
+            kept += 1
+        else:
+            h[sk[i], st[i]] = 0.0
+    return kept
+
+
+@numba.njit(nogil=True, cache=True)
+def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, loose):
+    """Minimise ``c . h + 1/2 h' M h`` over ``h >= 0`` (Lawson and Hanson),
+    warm-started on the support ``(sk, st)`` with values ``sv`` (mirrored in
+    the dense ``h``), until no zero code's gradient is below ``loose`` times
+    the most negative one at the start (0: below zero, to rounding). Returns
+    the support's new size, -1 when it would outgrow the arrays, -2 when
+    ``M`` is not positive definite on it."""
+    K = c.shape[0]
+    cap = sk.size
+    matrix, rhs, z = work
+    scale = 1.0
+    for k in range(K):
+        for t in range(last + 1):
+            scale = max(scale, abs(c[k, t]))
+    newest = -1  # the support's last addition, until a solve keeps it
+    before = -1  # the support's size before the last additions (-1: none yet)
+    first_best = 0.0
+    fails = 0  # batches in a row that kept none of their codes
+    while True:
+        while n > 0:
+            for i in range(n):
+                rhs[i] = -c[sk[i], st[i]]
+            if not _solve(table, reach, sk, st, n, quadratic, rhs, matrix, z):
+                return -2
+            positive = True
+            for i in range(n):
+                if z[i] <= 0.0:
+                    positive = False
+            if positive:
+                for i in range(n):
+                    sv[i] = z[i]
+                    h[sk[i], st[i]] = z[i]
+                break
+            if newest == n - 1 and z[n - 1] <= 0.0:
+                # Rounding: the code that violated the conditions most would
+                # not turn positive. Nothing is left to gain.
+                h[sk[n - 1], st[n - 1]] = 0.0
+                return n - 1
+            # Codes that joined at zero and would turn negative leave again;
+            # the others step back to where the first of them reaches zero.
+            dropped = False
+            for i in range(n):
+                if sv[i] == 0.0 and z[i] <= 0.0:
+                    sv[i] = -1.0
+                    dropped = True
+            if dropped:
+                n = _remove_below(sk, st, sv, n, h, 0.0)
+                continue
+            a = 1.0
+            for i in range(n):
+                if z[i] <= 0.0:
+                    a = min(a, sv[i] / (sv[i] - z[i]))
+            for i in range(n):
+                sv[i] += a * (z[i] - sv[i])
+                if z[i] <= 0.0 and sv[i] <= 1e-14 * scale:
+                    sv[i] = 0.0
+                h[sk[i], st[i]] = sv[i]
+            n = _remove_below(sk, st, sv, n, h, 1e-14 * scale)
+            newest = -1
+        # The gradient c + M h at the codes that are zero.
+        for k in range(K):
+            for t in range(last + 1):
+                g[k, t] = c[k, t] + quadratic * h[k, t]
+        for i in range(n):
+            for k in range(K):
+                for dt in range(max(-reach, -st[i]), min(reach, last - st[i]) + 1):
+                    g[k, st[i] + dt] += sv[i] * table[sk[i], k, reach + dt]
+        # Codes join in a batch (see BATCH_FRACTIONS), one solve for them all;
+        # after batches that kept none of them, only the most negative joins,
+        # as in Lawson and Hanson's method, which keeps it.
+        fails = 0 if n > before else fails + 1
+        batch = fails < len(BATCH_FRACTIONS)
+        before = n
+        threshold = -1e-12 * scale
+        best, best_k, best_t = threshold, -1, -1
+        for k in range(K):
+            for t in range(last + 1):
+                if h[k, t] == 0.0 and g[k, t] < best:
+                    best, best_k, best_t = g[k, t], k, t
+        if first_best == 0.0:
+            first_best = best
+        if best_k >= 0 and best > loose * first_best:
+            return n
+        if batch and best_k >= 0:
+            strong = BATCH_FRACTIONS[fails] * best
+            for k in range(K):
+                for t in range(last + 1):
+                    gt = g[k, t]
+                    if h[k, t] != 0.0 or not gt <= strong:
+                        continue
+                    if (t > 0 and g[k, t - 1] < gt) or (t < last and g[k, t + 1] <= gt):
+                        continue
+                    if n == cap:
+                        return -1
+                    sk[n], st[n], sv[n] = k, t, 0.0
+                    n += 1
+        if best_k < 0:
+            return n
+        if not batch:
+            if n == cap:
+                return -1
+            sk[n], st[n], sv[n] = best_k, best_t, 0.0
+            n += 1
+            newest = n - 1
+
+
+@numba.njit(nogil=True, cache=True)
+def _newton(table, reach, c0, sk, st, n, quadratic, coupling, work, out):
+    """The stationary point of ``F`` on the support, if ``Q`` is positive
+    definite there and the point is positive; else False."""
+    matrix, rhs, _ = work
+    for i in range(n):
+        rhs[i] = -c0[sk[i], st[i]]
+    if not _solve(table, reach, sk, st, n, quadratic - 2 * coupling, rhs, matrix, out):
+        return False
+    for i in range(n):
+        if out[i] <= 0.0:
+            return False
+    return True
+
+
+@numba.njit(nogil=True, cache=True)
+def _stationary_value(c0, sk, st, z, n, half_vv):
+    # At a stationary point on the support, c0 . z + 1/2 z'Qz = 1/2 c0 . z.
+    f = half_vv
+    for i in range(n):
+        f += 0.5 * c0[sk[i], st[i]] * z[i]
+    return f
+
+
+@numba.njit(nogil=True, cache=True)
+def _best_shift(table, reach, c0, last, sk, st, n, quadratic, coupling, h,
+                half_vv, work, trial_t, z, best_z):  # fmt: skip
+    """The event and step (-1 or +1) whose move gives the lowest ``F`` with
+    the amplitudes re-solved, with that ``F`` (``inf`` for none)."""
+    best_f, best_i, best_dt = np.inf, -1, 0
+    for i in range(n):
+        for dt in (-1, 1):
+            t2 = st[i] + dt
+            if t2 < 0 or t2 > last or h[sk[i], t2] != 0.0:
+                continue
+            for j in range(n):
+                trial_t[j] = st[j]
+            trial_t[i] = t2
+            if not _newton(
+                table, reach, c0, sk, trial_t, n, quadratic, coupling, work, z
+            ):
+                continue
+            f = _stationary_value(c0, sk, trial_t, z, n, half_vv)
+            if f < best_f:
+                best_f, best_i, best_dt = f, i, dt
+                for j in range(n):
+                    best_z[j] = z[j]
+    return best_f, best_i, best_dt
+
+
+@numba.njit(nogil=True, cache=True)
+def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
+                   tol, max_iter, out_k, out_t, out_v, counts):  # fmt: skip
+    """Encode every sample of ``V`` ``(N, D, T)`` (see the module docstring).
+
+    Sample ``n``'s events go to ``out_k[n], out_t[n], out_v[n]`` (``(N,
+    cap)``) and their number to ``counts[n]``; a negative count marks a
+    sample left to the caller: its events outgrew ``cap`` (-1), or its convex
+    problem was not positive definite (-2: primitives that repeat one
+    another). The iterations stop when one lowers ``F`` by at most ``tol``
+    times its value and no move lowers it more, or after ``max_iter`` of
+    them (DC steps and moves).
+    """
+    N, D, T = V.shape
+    K = W.shape[0]
+    cap = out_k.shape[1]
+    b = np.zeros((K, T))
+    c0 = np.zeros((K, T))
+    c = np.zeros((K, T))
+    g = np.zeros((K, T))
+    h = np.zeros((K, T))
+    sk = np.zeros(cap, np.int64)
+    st = np.zeros(cap, np.int64)
+    sv = np.zeros(cap)
+    previous_k = np.zeros(cap, np.int64)
+    previous_t = np.zeros(cap, np.int64)
+    trial_t = np.zeros(cap, np.int64)
+    z, best_z = np.zeros(cap), np.zeros(cap)
+    xd = np.zeros((K, T))
+    xk, xt = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
+    trial_v = np.zeros(cap)
+    work = (np.zeros((cap, cap)), np.zeros(cap), np.zeros(cap))
+    for s in range(N):
+        last = last_start[s]
+        v = V[s]
+        half_vv = 0.0
+        for d in range(D):
+            for t in range(T):
+                half_vv += 0.5 * v[d, t] * v[d, t]
+        _correlations(v, W, last, b)
+        for k in range(K):
+            for t in range(last + 1):
+                c0[k, t] = linear - b[k, t]
+        h[:, :] = 0.0
+        xd[:, :] = 0.0
+        n, n_previous = 0, -1
+        f_old = half_vv
+        iterations = 0
+        while iterations < max_iter:
+            iterations += 1
+            # The concave part's tangent at the current codes.
+            for k in range(K):
+                for t in range(last + 1):
+                    c[k, t] = c0[k, t] - 2 * coupling * h[k, t]
+            n_x = n
+            for i in range(n):
+                xk[i], xt[i] = sk[i], st[i]
+                xd[sk[i], st[i]] = sv[i]
+            n = _convex_solve(
+                table,
+                reach,
+                c,
+                last,
+                quadratic,
+                sk,
+                st,
+                sv,
+                n,
+                h,
+                g,
+                work,
+                FIRST_SOLVE_TOLERANCE if iterations == 1 else 0.0,
+            )
+            if n < 0:
+                break
+            f = _objective(
+                table, reach, sk, st, sv, n, c0, quadratic, coupling, half_vv
+            )
+            # Boosted DCA: go on along the step while F falls, at most to
+            # where a code reaches zero.
+            lam = BOOST
+            for i in range(n):
+                d = sv[i] - xd[sk[i], st[i]]
+                if d < 0.0:
+                    lam = min(lam, sv[i] / -d)
+            if lam > 0.0:
+                for i in range(n):
+                    trial_v[i] = max(sv[i] + lam * (sv[i] - xd[sk[i], st[i]]), 0.0)
+                f_boost = _objective(
+                    table, reach, sk, st, trial_v, n, c0, quadratic, coupling, half_vv
+                )
+                if f_boost < f:
+                    f = f_boost
+                    for i in range(n):
+                        sv[i] = trial_v[i]
+                        h[sk[i], st[i]] = sv[i]
+                    n = _remove_below(sk, st, sv, n, h, 0.0)
+            for i in range(n_x):
+                xd[xk[i], xt[i]] = 0.0
+            same = n == n_previous
+            for i in range(n):
+                if not same:
+                    break
+                same = sk[i] == previous_k[i] and st[i] == previous_t[i]
+            if same and _newton(
+                table, reach, c0, sk, st, n, quadratic, coupling, work, z
+            ):
+                f_newton = _stationary_value(c0, sk, st, z, n, half_vv)
+                if f_newton <= f:
+                    f = f_newton
+                    for i in range(n):
+                        sv[i] = z[i]
+                        h[sk[i], st[i]] = z[i]
+            for i in range(n):
+                previous_k[i], previous_t[i] = sk[i], st[i]
+            n_previous = n
+            if f_old - f > tol * abs(f):
+                f_old = f
+                continue
+            f_old = min(f, f_old)
+            # Converged: move single events by one step while that lowers F,
+            # then check the conditions on all codes again.
+            moved = False
+            while iterations < max_iter:
+                iterations += 1
+                f_move, i, dt = _best_shift(
+                    table,
+                    reach,
+                    c0,
+                    last,
+                    sk,
+                    st,
+                    n,
+                    quadratic,
+                    coupling,
+                    h,
+                    half_vv,
+                    work,
+                    trial_t,
+                    z,
+                    best_z,
+                )
+                if not f_old - f_move > tol * abs(f_move):
+                    break
+                h[sk[i], st[i]] = 0.0
+                st[i] += dt
+                for j in range(n):
+                    sv[j] = best_z[j]
+                    h[sk[j], st[j]] = sv[j]
+                f_old = f_move
+                moved = True
+            if not moved:
+                break
+            n_previous = -1
+        counts[s] = n
+        for i in range(max(n, 0)):
+            out_k[s, i], out_t[s, i], out_v[s, i] = sk[i], st[i], sv[i]
+
+
+def applies(terms, last_start):
+    """Whether the active-set encode solves the problem of ``terms``: every
+    primitive inside its sample (``last_start`` given), no pen-space data
+    term, and penalties whose convex part is convex."""
+    weights = terms.weights()
+    return (
+        last_start is not None
+        and not terms.pen_space
+        and weights.quadratic >= 0
+        and weights.coupling >= 0
+    )
+
+
+def encode(V, W, terms, last_start, *, max_iter, tol):
+    """The codes ``(N, K, T)`` of ``V`` ``(N, D, T)`` and a mask of the samples
+    left out (all zero in the codes), which need more than ``MAX_EVENTS``
+    events or whose primitives repeat one another.
+
+    ``terms.n_jobs`` threads share the samples; each sample's codes depend on
+    it alone. A primitive may not run past the end of ``V`` (the windows of
+    a long sample, whose ``last_start`` lies beyond them, hold theirs in).
+    """
+    N, _, T = V.shape
+    K, _, L = W.shape
+    weights = terms.weights()
+    table, reach = hessian_table(W, weights.coupling, weights.width)
+    V64 = np.ascontiguousarray(V, dtype=np.float64)
+    W64 = np.ascontiguousarray(W, dtype=np.float64)
+    last_start = np.minimum(np.asarray(last_start, dtype=np.int64), T - L)
+    cap = min(MAX_EVENTS, K * T)
+    out_k = np.zeros((N, cap), np.int64)
+    out_t = np.zeros((N, cap), np.int64)
+    out_v = np.zeros((N, cap))
+    counts = np.zeros(N, np.int64)
+
+    def encode_share(part):
+        rows = slice(*part)
+        encode_samples(
+            V64[rows], W64, last_start[rows], table, reach, weights.linear,
+            weights.quadratic, weights.coupling, tol, max_iter, out_k[rows],
+            out_t[rows], out_v[rows], counts[rows],
+        )  # fmt: skip
+
+    parts = shares(N, terms.n_jobs)
+    for_each(encode_share, parts, len(parts))
+    H = np.zeros((N, K, T), V.dtype)
+    solved = counts >= 0
+    events = np.arange(cap) < np.maximum(counts, 0)[:, None]
+    samples = np.broadcast_to(np.arange(N)[:, None], events.shape)
+    H[samples[events], out_k[events], out_t[events]] = out_v[events]
+    return H, ~solved

@@ -1,0 +1,160 @@
+"""The active-set encode (``transform_algorithm="active_set"``): exact solves on
+the events' support, checked against the objective's own optimality conditions
+and against the projected-gradient encode."""
+
+import pickle
+
+import numpy as np
+import pytest
+
+from shiftnmf import ShiftSemiNMF
+from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.primitives import _active_set, _solver
+from shiftnmf.primitives._competition import triangular_kernel
+from shiftnmf.primitives._convolution import reconstruct
+
+
+@pytest.fixture(scope="module")
+def data():
+    return make_motion_primitives(n_samples=40, noise=0.02, random_state=0)
+
+
+@pytest.fixture(scope="module")
+def model(data):
+    return ShiftSemiNMF(n_components=4, atom_length=16, random_state=0).fit(data.data)
+
+
+def encode(model, X, algorithm, debias=False):
+    return model.set_params(transform_algorithm=algorithm, debias=debias).transform(X)
+
+
+def objective(model, X, H):
+    """F of every sample, from the estimator's own evaluation of the codes."""
+    Hk = np.ascontiguousarray(H.transpose(1, 0, 2))
+    return _solver.evaluate(X, Hk, model.components_, model._terms(X)).f
+
+
+def gradient(model, v, h):
+    """dF/dH ``(K, T)`` of one sample from first principles: the data term's
+    correlation with the primitives, the L1 weight and the competition's
+    ``2 (z * s - h)``."""
+    W = model.components_
+    K, D, L = W.shape
+    T = v.shape[1]
+    residual = reconstruct(h[None], W)[0] - v
+    G = np.zeros((K, T))
+    for t in range(T - L + 1):
+        G[:, t] = np.einsum("kdl,dl->k", W, residual[:, t : t + L])
+    z = triangular_kernel(model.competition_width)
+    smoothed = np.convolve(h.sum(axis=0), z, mode="same")
+    return G + model.alpha_ + 2 * model.competition * (smoothed - h)
+
+
+def test_no_single_code_can_lower_the_objective(model, data):
+    X = data.data[:10]
+    H = encode(model, X, "active_set")
+    last = X.shape[2] - model.atom_length
+    for n in range(len(X)):
+        g = gradient(model, X[n], H[n])[:, : last + 1]
+        h = H[n][:, : last + 1]
+        scale = np.abs(g[h == 0]).max()
+        assert g[h == 0].min() >= -1e-9 * scale  # no zero code wants to grow
+        assert np.abs(g[h > 0]).max() <= 1e-4 * scale  # stationary on the events
+
+
+def test_the_objective_is_no_higher_than_the_gradient_encode(model, data):
+    X = data.data
+    exact = objective(model, X, encode(model, X, "active_set"))
+    steps = objective(model, X, encode(model, X, "gradient"))
+    assert exact.mean() <= steps.mean() * (1 + 1e-4)
+    # Not a copy of the gradient encode's codes: both reach their own points.
+    assert not np.allclose(exact, steps)
+
+
+def test_planted_events_are_recovered():
+    data = make_motion_primitives(n_samples=30, noise=0.0, random_state=3)
+    model = ShiftSemiNMF(
+        n_components=4, atom_length=16, transform_algorithm="active_set",
+        random_state=0,
+    ).fit(data.data)  # fmt: skip
+    R = model.inverse_transform(model.transform(data.data))
+    error = np.sum((R - data.data) ** 2) / np.sum(data.data**2)
+    assert error < 0.05
+
+
+def test_codes_depend_on_the_sample_alone(model, data):
+    X = data.data[:12]
+    H = encode(model, X, "active_set", debias=True)
+    np.testing.assert_array_equal(encode(model, X[5:6], "active_set", True), H[5:6])
+    np.testing.assert_array_equal(encode(model, X[::-1], "active_set", True), H[::-1])
+    two = model.set_params(n_jobs=2).transform(X)
+    model.set_params(n_jobs=None)
+    np.testing.assert_array_equal(two, H)
+
+
+def test_float32_codes_stay_float32(model, data):
+    X = data.data[:6]
+    H64 = encode(model, X, "active_set")
+    H32 = encode(model, X.astype(np.float32), "active_set")
+    assert H32.dtype == np.float32
+    np.testing.assert_array_equal(H32 > 0, H64 > 0)
+    np.testing.assert_allclose(H32, H64, rtol=1e-3, atol=1e-4)
+
+
+def test_samples_with_too_many_events_are_left_to_the_gradient_encode(
+    model, data, monkeypatch
+):
+    X = data.data[:4]
+    steps = encode(model, X, "gradient")
+    monkeypatch.setattr(_active_set, "MAX_EVENTS", 1)
+    np.testing.assert_array_equal(encode(model, X, "active_set"), steps)
+
+
+def test_the_caller_s_data_is_not_changed(model, data):
+    X = data.data[:5].copy()
+    before = X.copy()
+    encode(model, X, "active_set", debias=True)
+    np.testing.assert_array_equal(X, before)
+
+
+@pytest.mark.parametrize(
+    "setting, message",
+    [
+        ({"boundary": "cut"}, "needs boundary='inside'"),
+        ({"path_weight": 1e-3}, "pen-space"),
+        ({"end_weight": 0.1}, "pen-space"),
+    ],
+)
+def test_what_it_cannot_solve_is_a_value_error(data, setting, message):
+    model = ShiftSemiNMF(
+        n_components=2, atom_length=16, max_iter=5,
+        transform_algorithm="active_set", **setting,
+    )  # fmt: skip
+    with pytest.raises(ValueError, match=message):
+        model.fit(data.data[:5])
+
+
+def test_models_saved_before_the_parameter_load(model):
+    state = model.__getstate__()
+    del state["transform_algorithm"]
+    old = pickle.loads(pickle.dumps(model))
+    old.__dict__.clear()
+    old.__setstate__(state)
+    assert old.transform_algorithm == "gradient"
+    assert old.transform(np.zeros((1, 2, 100))).shape == (1, 4, 100)
+
+
+def test_long_samples_are_encoded_window_by_window(model):
+    from shiftnmf.primitives._long_samples import window_sizes
+
+    core, margin = window_sizes(model.atom_length, model.competition_width)
+    long = make_motion_primitives(
+        n_samples=1, n_timesteps=2 * (core + 2 * margin) + 200, n_events=60,
+        random_state=0,
+    ).data  # fmt: skip
+    errors = {}
+    for algorithm in ("gradient", "active_set"):
+        R = model.inverse_transform(encode(model, long, algorithm, debias=True))
+        errors[algorithm] = np.sum((R - long) ** 2) / np.sum(long**2)
+    assert errors["active_set"] <= 1.1 * errors["gradient"]
+    assert errors["active_set"] < 0.05
