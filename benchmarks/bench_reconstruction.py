@@ -142,6 +142,8 @@ CONFIGS = {
     "encode path 1e-3": dict(encode=dict(path_weight=1e-3)),
     "encode path 3e-3": dict(encode=dict(path_weight=3e-3)),
     "encode path 1e-2": dict(encode=dict(path_weight=1e-2)),
+    # The default fit, encoded by exact solves on the events.
+    "encode active set": dict(encode=dict(transform_algorithm="active_set")),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables

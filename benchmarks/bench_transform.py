@@ -8,8 +8,11 @@ alternate round after round between this checkout and another one
 * ``transform`` of the 1436 test letters (with debiasing, the default);
 * the same with ``debias=False``: the encode alone.
 
-It prints every run's seconds and the median over rounds of the baseline's
-time over this checkout's, then compares the two checkouts' codes: the mean
+``--algorithm`` sets this checkout's ``transform_algorithm`` and
+``--baseline-algorithm`` the baseline's (both ``"gradient"`` by default), so
+that ``--baseline . --algorithm active_set`` compares the two encodes of one
+tree. It prints every run's seconds and the median over rounds of the
+baseline's time over this checkout's, then compares the two checkouts' codes: the mean
 objective ``F`` per letter of the encode (penalties included), the mean
 squared error ``1/2 ||V - R||^2`` per letter after debiasing, the share of
 letters whose events differ and the largest difference of a code. Last, the
@@ -46,12 +49,14 @@ def load_split(data_home, subset):
     return X
 
 
-def worker(repo, folder, data_home, tag):
+def worker(repo, folder, data_home, tag, algorithm):
     """Time the transforms in this process with the library of ``repo``."""
     sys.path.insert(0, str(repo))
     X = load_split(data_home, "test")
     with open(Path(folder) / "model.pkl", "rb") as file:
         model = pickle.load(file)
+    if algorithm != "gradient":  # a baseline from before the parameter has none
+        model.set_params(transform_algorithm=algorithm)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         model.transform(X[:50])  # compile, or load the cached kernels
@@ -65,10 +70,10 @@ def worker(repo, folder, data_home, tag):
     print(json.dumps(times))
 
 
-def run(repo, folder, data_home, tag):
+def run(repo, folder, data_home, tag, algorithm):
     done = subprocess.run(
         [sys.executable, __file__, "--worker", str(repo), "--folder", str(folder),
-         "--data-home", str(data_home), "--tag", tag],
+         "--data-home", str(data_home), "--tag", tag, "--algorithm", algorithm],
         capture_output=True, text=True, check=True, cwd=repo,
     )  # fmt: skip
     return json.loads(done.stdout.strip().splitlines()[-1])
@@ -114,12 +119,16 @@ def main():
     parser.add_argument("--baseline", type=Path, help="checkout to compare with")
     parser.add_argument("--data-home", type=Path, default=None)
     parser.add_argument("--rounds", type=int, default=3)
+    algorithms = ("gradient", "active_set")
+    parser.add_argument("--algorithm", choices=algorithms, default="gradient")
+    parser.add_argument("--baseline-algorithm", choices=algorithms, default="gradient")
     parser.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--tag", help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.worker is not None:
-        worker(args.worker, args.folder, args.data_home.resolve(), args.tag)
+        worker(args.worker, args.folder, args.data_home.resolve(), args.tag,
+               args.algorithm)  # fmt: skip
         return
     if args.baseline is None:
         parser.error("--baseline is required")
@@ -133,6 +142,7 @@ def main():
         model.fit(load_split(data_home, "train"))
     X = load_split(data_home, "test")
     trees = {"here": HERE, "base": args.baseline.resolve()}
+    algorithm = {"here": args.algorithm, "base": args.baseline_algorithm}
     times = {tag: [] for tag in trees}
     with tempfile.TemporaryDirectory(prefix="bench-transform-") as folder:
         with open(Path(folder) / "model.pkl", "wb") as file:
@@ -141,7 +151,7 @@ def main():
         for number in range(1, args.rounds + 1):
             order = ("base", "here") if number % 2 else ("here", "base")
             for tag in order:
-                seconds = run(trees[tag], folder, data_home, tag)
+                seconds = run(trees[tag], folder, data_home, tag, algorithm[tag])
                 times[tag].append(seconds)
                 print(
                     f"{number:5d} {tag:>5} {seconds['transform']:11.2f} "
