@@ -1,5 +1,6 @@
 """``shiftnmf fit``: alpha as the weight or relative to the data; the kernel width;
-the pen-space weights of the fit and of the refit; the boundary rule."""
+the pen-space weights of the fit and of the refit; the boundary rule; the
+encode of the saved model."""
 
 import joblib
 import numpy as np
@@ -145,3 +146,20 @@ def test_an_unknown_boundary_is_refused(tmp_path, X, capsys):
     assert info.value.code == 2
     err = capsys.readouterr().err
     assert "--boundary" in err and "'inside'" in err and "'cut'" in err
+
+
+def test_transform_algorithm_default_and_given(tmp_path, X):
+    default = fit(tmp_path, X, "default")
+    assert default.transform_algorithm == ShiftSemiNMF().transform_algorithm
+    exact = fit(tmp_path, X, "exact", "--transform-algorithm", "active_set")
+    assert exact.transform_algorithm == "active_set"
+    assert exact.transform(X).shape == default.transform(X).shape
+
+
+def test_active_set_with_a_cut_boundary_is_a_one_line_error(tmp_path, X, capsys):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    argv = ["--boundary", "cut", "--transform-algorithm", "active_set"]
+    assert main(["fit", str(data), *FAST, *argv, "--out", "m"]) == 1
+    err = capsys.readouterr().err
+    assert "error:" in err and "boundary='inside'" in err and "Traceback" not in err

@@ -149,6 +149,7 @@ def model_from_args(args, n_components, progress):
         debias_end_weight=args.debias_end_weight,
         debias_path_weight=args.debias_path_weight,
         boundary=args.boundary,
+        transform_algorithm=args.transform_algorithm,
         random_state=args.random_state,
         # One progress line every 10 iterations keeps a terminal readable.
         verbose=10 if progress else 0,
@@ -251,6 +252,17 @@ def model_arguments(parser, *, with_k):
                 help=text + " (default: %(default)s)",
             )
     boundary_argument(parser)
+    parser.add_argument(
+        "--transform-algorithm",
+        choices=("gradient", "active_set"),
+        default=defaults["transform_algorithm"],
+        help=(
+            "how the saved model encodes data: 'gradient' projected-gradient "
+            "steps, 'active_set' exact solves on the events, faster, for "
+            "--boundary inside without the pen-space weights (default: "
+            "%(default)s)"
+        ),
+    )
     max_iter_argument(parser)
     parser.add_argument(
         "--tol",
