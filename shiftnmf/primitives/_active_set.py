@@ -51,6 +51,7 @@ kernels release the GIL, so that threads share the samples.
 import numba
 import numpy as np
 
+from ._cholesky import factor_and_solve
 from ._competition import kernel_at, kernel_reach
 from ._threads import for_each, shares
 
@@ -59,7 +60,7 @@ from ._threads import for_each, shares
 # Weaker ones are mostly explained away by the strong ones, and would leave
 # again at the next solve; after a batch that kept none of its codes, the
 # next takes fewer (the next fraction), and after the last, one at a time.
-BATCH_FRACTIONS = (0.5, 0.8, 0.95)
+BATCH_FRACTIONS = (0.7, 0.9)
 # The boosted step goes on at most this many times the DC step's length:
 # far enough for a decaying event to reach zero.
 BOOST = 16.0
@@ -119,37 +120,16 @@ def _entry(table, reach, k1, t1, k2, t2):
 
 
 @numba.njit(nogil=True, cache=True)
-def _solve(table, reach, sk, st, n, diagonal, rhs, matrix, out):
-    """Solve ``(M_SS + diagonal I) out = rhs`` by Cholesky; False if not
-    positive definite. ``matrix`` is ``(cap, cap)`` scratch."""
-    for i in range(n):
+def _solve(table, reach, sk, st, n, diagonal, rhs, matrix, out, start=0):
+    """Solve ``(M_SS + diagonal I) out = rhs``; False if not positive
+    definite. ``matrix`` is ``(cap, cap)`` scratch whose first ``start`` rows
+    already hold the factor of the support's first ``start`` codes (see
+    :func:`~shiftnmf.primitives._cholesky.factor_and_solve`)."""
+    for i in range(start, n):
         for j in range(i + 1):
             matrix[i, j] = _entry(table, reach, sk[i], st[i], sk[j], st[j])
         matrix[i, i] += diagonal
-    for j in range(n):
-        s = matrix[j, j]
-        for p in range(j):
-            s -= matrix[j, p] * matrix[j, p]
-        if not s > 0.0:
-            return False
-        root = np.sqrt(s)
-        matrix[j, j] = root
-        for i in range(j + 1, n):
-            s = matrix[i, j]
-            for p in range(j):
-                s -= matrix[i, p] * matrix[j, p]
-            matrix[i, j] = s / root
-    for i in range(n):
-        s = rhs[i]
-        for p in range(i):
-            s -= matrix[i, p] * out[p]
-        out[i] = s / matrix[i, i]
-    for i in range(n - 1, -1, -1):
-        s = out[i]
-        for p in range(i + 1, n):
-            s -= matrix[p, i] * out[p]
-        out[i] = s / matrix[i, i]
-    return True
+    return factor_and_solve(matrix, n, rhs, out, start)
 
 
 @numba.njit(nogil=True, cache=True)
@@ -166,15 +146,17 @@ def _objective(table, reach, sk, st, sv, n, c0, quadratic, coupling, half_vv):
 
 @numba.njit(nogil=True, cache=True)
 def _remove_below(sk, st, sv, n, h, floor):
-    """Drop the support's codes at or below ``floor``; returns its new size."""
-    kept = 0
+    """Drop the support's codes at or below ``floor``; returns its new size
+    and the position of the first code dropped (``n`` for none)."""
+    kept, first = 0, n
     for i in range(n):
         if sv[i] > floor:
             sk[kept], st[kept], sv[kept] = sk[i], st[i], sv[i]
             kept += 1
         else:
             h[sk[i], st[i]] = 0.0
-    return kept
+            first = min(first, i)
+    return kept, first
 
 
 @numba.njit(nogil=True, cache=True)
@@ -196,12 +178,14 @@ def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, l
     before = -1  # the support's size before the last additions (-1: none yet)
     first_best = 0.0
     fails = 0  # batches in a row that kept none of their codes
+    factored = 0  # rows of the work matrix that hold the support's factor
     while True:
         while n > 0:
             for i in range(n):
                 rhs[i] = -c[sk[i], st[i]]
-            if not _solve(table, reach, sk, st, n, quadratic, rhs, matrix, z):
+            if not _solve(table, reach, sk, st, n, quadratic, rhs, matrix, z, factored):
                 return -2
+            factored = n
             positive = True
             for i in range(n):
                 if z[i] <= 0.0:
@@ -224,7 +208,8 @@ def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, l
                     sv[i] = -1.0
                     dropped = True
             if dropped:
-                n = _remove_below(sk, st, sv, n, h, 0.0)
+                n, first = _remove_below(sk, st, sv, n, h, 0.0)
+                factored = min(factored, first)
                 continue
             a = 1.0
             for i in range(n):
@@ -235,7 +220,8 @@ def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, l
                 if z[i] <= 0.0 and sv[i] <= 1e-14 * scale:
                     sv[i] = 0.0
                 h[sk[i], st[i]] = sv[i]
-            n = _remove_below(sk, st, sv, n, h, 1e-14 * scale)
+            n, first = _remove_below(sk, st, sv, n, h, 1e-14 * scale)
+            factored = min(factored, first)
             newest = -1
         # The gradient c + M h at the codes that are zero.
         for k in range(K):
@@ -430,7 +416,7 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
                     for i in range(n):
                         sv[i] = trial_v[i]
                         h[sk[i], st[i]] = sv[i]
-                    n = _remove_below(sk, st, sv, n, h, 0.0)
+                    n = _remove_below(sk, st, sv, n, h, 0.0)[0]
             for i in range(n_x):
                 xd[xk[i], xt[i]] = 0.0
             same = n == n_previous
