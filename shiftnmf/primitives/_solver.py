@@ -40,6 +40,7 @@ from threadpoolctl import threadpool_limits
 
 from .._unit_norm import unit_normalize
 from .._validation import data_lengths
+from ._amplitudes import plain_amplitudes
 from ._code_step import (
     Before,
     Constraints,
@@ -913,10 +914,13 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
     r"""The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
 
     Each sample's columns are its events' primitives, shifted and truncated to
-    the series (eq. 2); Lawson and Hanson's active-set method
-    (:func:`scipy.optimize.nnls`) solves the sample exactly, in float64. The
-    pen-space terms of :mod:`~shiftnmf.primitives._pen_term` are more rows of
-    the same problem, times the root of their weight: the end-point term
+    the series (eq. 2); Lawson and Hanson's active-set method solves the
+    sample exactly, in float64: compiled, on the normal equations, for the
+    plain data term (:func:`~shiftnmf.primitives._amplitudes.plain_amplitudes`),
+    and by :func:`scipy.optimize.nnls` on the columns where the pen-space
+    terms add rows or the columns are linearly dependent. The pen-space terms
+    of :mod:`~shiftnmf.primitives._pen_term` are more rows of the same
+    problem, times the root of their weight: the end-point term
     (``end_weight``) ``D`` rows, each column's sum over time and the data's;
     the pen-path term (``path_weight``) ``D * T_n`` rows, the columns' and the
     data's running sums over the sample's own ``T_n`` steps. ``n_jobs``
@@ -926,16 +930,15 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
     L = W.shape[2]
     refit = np.zeros(H.shape, V.dtype)
     W64 = W.astype(np.float64)
+    V64 = np.ascontiguousarray(V, dtype=np.float64)
     channels, lags = np.arange(D)[None, :, None], np.arange(L)[None, None, :]
     samples, ks, ts = np.nonzero(H)  # sample by sample
     bounds = np.searchsorted(samples, np.arange(N + 1))
     lengths = data_lengths(V) if path_weight else None
 
-    def refit_share(part):
-        for n in range(*part):
-            k, t = ks[bounds[n] : bounds[n + 1]], ts[bounds[n] : bounds[n + 1]]
-            if k.size == 0:
-                continue
+    def refit_sample(n):
+        k, t = ks[bounds[n] : bounds[n + 1]], ts[bounds[n] : bounds[n + 1]]
+        if k.size:
             # Room for whole primitives past the end, which the truncation drops.
             columns = np.zeros((k.size, D, T + L))
             columns[
@@ -954,6 +957,21 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
                 rows.append(root * paths.reshape(k.size, D * steps).T)
                 targets.append(root * np.cumsum(data[:, :steps], axis=1).reshape(-1))
             refit[n, k, t] = nnls(np.vstack(rows), np.concatenate(targets))[0]
+
+    def refit_share(part):
+        first, stop = part
+        left = range(first, stop)
+        if not (end_weight or path_weight):
+            lo, hi = bounds[first], bounds[stop]
+            values = np.zeros(hi - lo)
+            solved = plain_amplitudes(
+                V64[first:stop], W64, ks[lo:hi], ts[lo:hi],
+                bounds[first : stop + 1] - lo, values,
+            )  # fmt: skip
+            refit[samples[lo:hi], ks[lo:hi], ts[lo:hi]] = values
+            left = first + np.flatnonzero(~solved)
+        for n in left:
+            refit_sample(n)
 
     parts = shares(N, n_jobs)
     for_each(refit_share, parts, len(parts))
