@@ -149,8 +149,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         amplitudes on the sample's events, by the DC algorithm and Lawson and
         Hanson's active-set method, then single events moved a step earlier
         or later while that lowers the objective (see
-        :ref:`performance`). On Character Trajectories it is several times
-        faster and ends at a lower objective for most letters, at other
+        :ref:`performance`). On Character Trajectories it encodes 2-3 times
+        as fast and ends at a lower objective for most letters, at other
         events than ``"gradient"``: codes, and what is built on them, change.
         It needs ``boundary="inside"`` and no pen-space term
         (``path_weight=end_weight=0``); a sample that needs more than 256
