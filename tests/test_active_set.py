@@ -92,6 +92,13 @@ def test_codes_depend_on_the_sample_alone(model, data):
     np.testing.assert_array_equal(two, H)
 
 
+def test_codes_do_not_depend_on_the_blocks_of_samples(model, data, monkeypatch):
+    X = data.data[:10]
+    H = encode(model, X, "active_set")
+    monkeypatch.setattr(_active_set, "_BLOCK", 3)
+    np.testing.assert_array_equal(encode(model, X, "active_set"), H)
+
+
 def test_float32_codes_stay_float32(model, data):
     X = data.data[:6]
     H64 = encode(model, X, "active_set")

@@ -72,6 +72,9 @@ FIRST_SOLVE_TOLERANCE = 0.01
 # The most events of a sample: a solve costs about the cube of them. A
 # sample that needs more is left to the projected-gradient encode.
 MAX_EVENTS = 256
+# Samples per call of the compiled encode, each with MAX_EVENTS entries of
+# scratch for its events: 6 MB a block.
+_BLOCK = 1024
 
 
 def hessian_table(W, coupling, width):
@@ -509,24 +512,25 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
     W64 = np.ascontiguousarray(W, dtype=np.float64)
     last_start = np.minimum(np.asarray(last_start, dtype=np.int64), T - L)
     cap = min(MAX_EVENTS, K * T)
-    out_k = np.zeros((N, cap), np.int64)
-    out_t = np.zeros((N, cap), np.int64)
-    out_v = np.zeros((N, cap))
-    counts = np.zeros(N, np.int64)
+    H = np.zeros((N, K, T), V.dtype)
+    solved = np.ones(N, bool)
 
     def encode_share(part):
-        rows = slice(*part)
-        encode_samples(
-            V64[rows], W64, last_start[rows], table, reach, weights.linear,
-            weights.quadratic, weights.coupling, tol, max_iter, out_k[rows],
-            out_t[rows], out_v[rows], counts[rows],
-        )  # fmt: skip
+        # Blocks bound the events' scratch (cap entries per sample).
+        for first in range(part[0], part[1], _BLOCK):
+            rows = slice(first, min(first + _BLOCK, part[1]))
+            n = rows.stop - rows.start
+            out_k, out_t = np.zeros((n, cap), np.int64), np.zeros((n, cap), np.int64)
+            out_v, counts = np.zeros((n, cap)), np.zeros(n, np.int64)
+            encode_samples(
+                V64[rows], W64, last_start[rows], table, reach, weights.linear,
+                weights.quadratic, weights.coupling, tol, max_iter, out_k, out_t,
+                out_v, counts,
+            )  # fmt: skip
+            row, slot = np.nonzero(np.arange(cap) < np.maximum(counts, 0)[:, None])
+            H[first + row, out_k[row, slot], out_t[row, slot]] = out_v[row, slot]
+            solved[rows] = counts >= 0
 
     parts = shares(N, terms.n_jobs)
     for_each(encode_share, parts, len(parts))
-    H = np.zeros((N, K, T), V.dtype)
-    solved = counts >= 0
-    events = np.arange(cap) < np.maximum(counts, 0)[:, None]
-    samples = np.broadcast_to(np.arange(N)[:, None], events.shape)
-    H[samples[events], out_k[events], out_t[events]] = out_v[events]
     return H, ~solved
