@@ -12,7 +12,8 @@ Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
 ``--end-weight``, ``--debias-end-weight``, ``--debias-path-weight``) on the
 official UEA training split and encodes the training letters, with the
 pen-space data term set on the fitted model first if ``--encode-path-weight``
-or ``--encode-end-weight`` is given (the primitives stay those of the fit);
+or ``--encode-end-weight`` is given, and its encoder if
+``--encode-transform-algorithm`` is (the primitives stay those of the fit);
 ``--cache`` keeps that fit and the alignments (a joblib memory) in a folder
 outside the repository. Every
 generator of :func:`shiftnmf.make_generator` then gets its aligner and sampler
@@ -322,6 +323,10 @@ def main(argv=None):
     parser.add_argument("--end-weight", type=float, default=None)
     parser.add_argument("--encode-path-weight", type=float, default=None)
     parser.add_argument("--encode-end-weight", type=float, default=None)
+    parser.add_argument(
+        "--encode-transform-algorithm", choices=("gradient", "active_set"),
+        default=None, help="how the fitted lower layer encodes the letters",
+    )  # fmt: skip
     parser.add_argument("--per-class", action="store_true", help="print per class")
     parser.add_argument(
         "--generators",
@@ -371,7 +376,7 @@ def main(argv=None):
         nmf, codes = memory.cache(_fit_lower)(every, X)
         encode = {
             name: getattr(args, f"encode_{name}")
-            for name in ("path_weight", "end_weight")
+            for name in ("path_weight", "end_weight", "transform_algorithm")
             if getattr(args, f"encode_{name}") is not None
         }
         if encode:
