@@ -165,3 +165,8 @@ def test_long_samples_are_encoded_window_by_window(model):
         errors[algorithm] = np.sum((R - long) ** 2) / np.sum(long**2)
     assert errors["active_set"] <= 1.1 * errors["gradient"]
     assert errors["active_set"] < 0.05
+
+
+def test_an_unknown_algorithm_is_refused(data):
+    with pytest.raises(ValueError, match="transform_algorithm"):
+        ShiftSemiNMF(n_components=2, transform_algorithm="fast").fit(data.data[:5])

@@ -163,3 +163,13 @@ def test_active_set_with_a_cut_boundary_is_a_one_line_error(tmp_path, X, capsys)
     assert main(["fit", str(data), *FAST, *argv, "--out", "m"]) == 1
     err = capsys.readouterr().err
     assert "error:" in err and "boundary='inside'" in err and "Traceback" not in err
+
+
+def test_an_unknown_transform_algorithm_is_refused(tmp_path, X, capsys):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    with pytest.raises(SystemExit) as info:
+        main(["fit", str(data), *FAST, "--transform-algorithm", "fast", "--out", "m"])
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert "--transform-algorithm" in err and "'active_set'" in err

@@ -27,7 +27,8 @@ so ``F`` never increases. Three things make it fast:
 - the first iteration, from zero codes (the convex problem in which every
   code also competes with itself), is solved only until no code's gradient
   is below ``FIRST_SOLVE_TOLERANCE`` times the most negative one at the
-  start; it has the most events and would otherwise take half the time;
+  start: it has the most events, and solved completely it would take most
+  of the time;
 - codes join the support in batches (:func:`_convex_solve`);
 - each iteration goes on along its step while ``F`` falls (the boosted DC
   algorithm of Aragón Artacho, Fleming and Vuong, 2018), so that events that
@@ -82,8 +83,9 @@ def hessian_table(W, coupling, width):
 
     ``table[k1, k2, R + dt]`` is the entry between code ``(k1, t)`` and code
     ``(k2, t + dt)`` of ``A'A + 2 coupling P`` (``R`` the largest lag at
-    which either couples two codes); ``M = Q + 2 coupling I`` also adds
-    ``quadratic`` on the diagonal, which the kernels add themselves.
+    which either couples two codes). The kernels add the diagonal
+    themselves: ``quadratic`` for the convex part's ``M``, ``quadratic - 2
+    coupling`` for ``Q``.
     """
     W = np.asarray(W, dtype=np.float64)
     K, _, L = W.shape
