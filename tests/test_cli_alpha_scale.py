@@ -138,14 +138,21 @@ def test_boundary_default_and_given(tmp_path, X):
     assert fit(tmp_path, X, "inside", "--boundary", "inside").boundary == "inside"
 
 
-def test_an_unknown_boundary_is_refused(tmp_path, X, capsys):
+@pytest.mark.parametrize(
+    "option, value, choices",
+    [
+        ("--boundary", "open", ("'inside'", "'cut'")),
+        ("--transform-algorithm", "fast", ("'gradient'", "'active_set'")),
+    ],
+)
+def test_an_unknown_choice_is_refused(tmp_path, X, capsys, option, value, choices):
     data = tmp_path / "x.npz"
     np.savez(data, X=X)
     with pytest.raises(SystemExit) as info:
-        main(["fit", str(data), *FAST, "--boundary", "open", "--out", "m"])
+        main(["fit", str(data), *FAST, option, value, "--out", "m"])
     assert info.value.code == 2
     err = capsys.readouterr().err
-    assert "--boundary" in err and "'inside'" in err and "'cut'" in err
+    assert option in err and all(choice in err for choice in choices)
 
 
 def test_transform_algorithm_default_and_given(tmp_path, X):
@@ -163,13 +170,3 @@ def test_active_set_with_a_cut_boundary_is_a_one_line_error(tmp_path, X, capsys)
     assert main(["fit", str(data), *FAST, *argv, "--out", "m"]) == 1
     err = capsys.readouterr().err
     assert "error:" in err and "boundary='inside'" in err and "Traceback" not in err
-
-
-def test_an_unknown_transform_algorithm_is_refused(tmp_path, X, capsys):
-    data = tmp_path / "x.npz"
-    np.savez(data, X=X)
-    with pytest.raises(SystemExit) as info:
-        main(["fit", str(data), *FAST, "--transform-algorithm", "fast", "--out", "m"])
-    assert info.value.code == 2
-    err = capsys.readouterr().err
-    assert "--transform-algorithm" in err and "'active_set'" in err
