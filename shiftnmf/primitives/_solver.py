@@ -945,7 +945,7 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
                 np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags
             ] = W64[k]
             columns = columns[:, :, :T]
-            data = V[n].astype(np.float64)
+            data = V64[n]
             rows, targets = [columns.reshape(k.size, D * T).T], [data.reshape(-1)]
             if end_weight:
                 root = np.sqrt(end_weight)
