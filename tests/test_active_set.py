@@ -170,3 +170,19 @@ def test_long_samples_are_encoded_window_by_window(model):
 def test_an_unknown_algorithm_is_refused(data):
     with pytest.raises(ValueError, match="transform_algorithm"):
         ShiftSemiNMF(n_components=2, transform_algorithm="fast").fit(data.data[:5])
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (lambda X: np.where(np.arange(X.shape[2]) == 5, np.nan, X), "NaN"),
+        (lambda X: np.where(np.arange(X.shape[2]) == 5, np.inf, X), "infinity"),
+        (lambda X: np.concatenate([X, X[:, :1]], axis=1), "channel|features"),
+        (lambda X: X[:, :, :10], "atom_length|fewer"),
+    ],
+    ids=["nan", "inf", "channels", "too short"],
+)
+def test_bad_input_is_refused_before_the_encode(model, data, change, message):
+    model.set_params(transform_algorithm="active_set")
+    with pytest.raises(ValueError, match=message):
+        model.transform(change(data.data[:3]))
