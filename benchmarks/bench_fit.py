@@ -17,6 +17,10 @@ Run::
     python benchmarks/bench_fit.py --sizes 300 --n-components 40 --transform-size 0
     python benchmarks/bench_fit.py --sizes 2858 --competition 0.07 \
         --competition-width method    # the former default kernel
+    python benchmarks/bench_fit.py --sizes 2858 --init subsample
+
+With ``--init subsample`` the iterations are those of the fit of all letters
+after the start, and ``s/iter`` is the whole fit's time over them.
 """
 
 import argparse
@@ -70,6 +74,8 @@ def main():
     parser.add_argument("--dtype", choices=["float64", "float32"], default="float64")
     parser.add_argument("--n-jobs", type=int, default=None)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--init", choices=["noise", "subsample"], default="noise")
+    parser.add_argument("--init-size", type=int, default=None)
     parser.add_argument("--competition", type=float, default=None)
     parser.add_argument(
         "--competition-width",
@@ -109,6 +115,8 @@ def main():
             atom_length=args.atom_length,
             max_iter=args.max_iter,
             n_jobs=args.n_jobs,
+            init=args.init,
+            init_size=args.init_size,
             random_state=args.seed,
             **kernel,
         )

@@ -144,6 +144,11 @@ CONFIGS = {
     "encode path 1e-2": dict(encode=dict(path_weight=1e-2)),
     # The default fit, encoded by exact solves on the events.
     "encode active set": dict(encode=dict(transform_algorithm="active_set")),
+    # The fit started from primitives learnt on a tenth of the letters.
+    "init subsample": dict(init="subsample"),
+    "init subsample, encode active set": dict(
+        init="subsample", encode=dict(transform_algorithm="active_set")
+    ),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables

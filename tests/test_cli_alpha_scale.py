@@ -143,6 +143,9 @@ def test_boundary_default_and_given(tmp_path, X):
     [
         ("--boundary", "open", ("'inside'", "'cut'")),
         ("--transform-algorithm", "fast", ("'gradient'", "'active_set'")),
+        ("--init", "zeros", ("'noise'", "'subsample'")),
+        ("--init-size", "0", ("--init-size",)),
+        ("--init-size", "a tenth", ("--init-size",)),
     ],
 )
 def test_an_unknown_choice_is_refused(tmp_path, X, capsys, option, value, choices):
@@ -161,6 +164,16 @@ def test_transform_algorithm_default_and_given(tmp_path, X):
     exact = fit(tmp_path, X, "exact", "--transform-algorithm", "active_set")
     assert exact.transform_algorithm == "active_set"
     assert exact.transform(X).shape == default.transform(X).shape
+
+
+def test_init_default_and_given(tmp_path, X):
+    default = fit(tmp_path, X, "default")
+    assert (default.init, default.init_size) == ("noise", None)
+    argv = ("--init", "subsample", "--init-size", "5")
+    start = fit(tmp_path, X, "subsample", *argv)
+    assert (start.init, start.init_size) == ("subsample", 5)
+    # Twelve samples, five in the subset: not the noise start.
+    assert not np.array_equal(start.components_, default.components_)
 
 
 def test_active_set_with_a_cut_boundary_is_a_one_line_error(tmp_path, X, capsys):

@@ -26,6 +26,14 @@ pytestmark = pytest.mark.filterwarnings(
             transform_algorithm="active_set",
             random_state=0,
         ),  # fmt: skip
+        ShiftSemiNMF(
+            n_components=2,
+            atom_length=2,
+            max_iter=20,
+            init="subsample",
+            init_size=5,
+            random_state=0,
+        ),  # fmt: skip
         ActivityAligner(grid_size=(3, 3), max_warp_iter=5, max_iter=3),
         *(entry.build(0)[1] for entry in GENERATORS.values()),
         # The block sampler's source that no registered generator uses.

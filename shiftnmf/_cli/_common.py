@@ -150,6 +150,8 @@ def model_from_args(args, n_components, progress):
         debias_path_weight=args.debias_path_weight,
         boundary=args.boundary,
         transform_algorithm=args.transform_algorithm,
+        init=args.init,
+        init_size=args.init_size,
         random_state=args.random_state,
         # One progress line every 10 iterations keeps a terminal readable.
         verbose=10 if progress else 0,
@@ -261,6 +263,27 @@ def model_arguments(parser, *, with_k):
             "steps, 'active_set' exact solves on the events, faster, for "
             "--boundary inside without the pen-space weights (default: "
             "%(default)s)"
+        ),
+    )
+    parser.add_argument(
+        "--init",
+        choices=("noise", "subsample"),
+        default=defaults["init"],
+        help=(
+            "how a fit starts: 'noise' the method's noise primitives and codes; "
+            "'subsample' a fit of a random subset of the samples, then every "
+            "other sample encoded exactly with its primitives, about twice as "
+            "fast on many samples (default: %(default)s)"
+        ),
+    )
+    parser.add_argument(
+        "--init-size",
+        type=positive_int,
+        default=defaults["init_size"],
+        metavar="N",
+        help=(
+            "samples the 'subsample' start fits on (default: a tenth of them, "
+            "at least 100)"
         ),
     )
     max_iter_argument(parser)

@@ -129,6 +129,23 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         start at any step and is cut off at the end of the padded array, so it
         can run on past a sample's end: the rule for windows cut from an
         ongoing movement.
+    init : {"noise", "subsample"}, default="noise"
+        How each initialisation of :meth:`fit` starts. "noise": the method's
+        start, Gaussian-noise primitives and small noise codes at every entry
+        (zero codes for long samples fitted as tiles, see :ref:`scaling`).
+        "subsample": the same start on a random subset of ``init_size``
+        samples, fitted to its end; then every other sample is encoded with
+        the primitives found there (by the exact solves of
+        ``transform_algorithm="active_set"`` where they apply, see
+        :ref:`performance`), and the fit of all samples starts from those
+        primitives and codes. On Character Trajectories it fits about twice
+        as fast, at a lower objective: the costly part of a fit, pruning the
+        codes from noise to a few events, is done on the subset alone. Long
+        samples fitted as tiles, and data of no more than ``init_size``
+        samples, start as "noise".
+    init_size : int or None, default=None
+        Number of samples the "subsample" start fits on; None: a tenth of
+        the samples, at least 100. Unused with ``init="noise"``.
     n_init : int, default=1
         Number of initialisations (Gaussian-noise primitives, small positive
         noise codes, as in the method; zero codes for long samples fitted as
@@ -228,10 +245,12 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         for :meth:`partial_fit`). :meth:`transform` and :meth:`score` encode
         with it, not with a weight of their own data.
     n_iter_ : int
-        Outer iterations run by :meth:`fit` (in the kept initialisation).
+        Outer iterations run by :meth:`fit` (in the kept initialisation;
+        with ``init="subsample"``, those on all samples after the start).
     objective_ : ndarray of shape ``(n_iter_ + 1,)``
         The objective ``F`` at the initialisation and after every iteration
-        (of the kept initialisation).
+        (of the kept initialisation; with ``init="subsample"``, of all
+        samples from the start on).
     reconstruction_err_ : float
         ``||V - R||_F`` for the training data at the end of fitting (set by
         :meth:`fit`, as are ``n_iter_`` and ``objective_``).
@@ -293,6 +312,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "path_weight": [Interval(Real, 0, None, closed="left")],
         "end_weight": [Interval(Real, 0, None, closed="left")],
         "boundary": [StrOptions({"inside", "cut"})],
+        "init": [StrOptions({"noise", "subsample"})],
+        "init_size": [Interval(Integral, 1, None, closed="left"), None],
         "n_init": [Interval(Integral, 1, None, closed="left")],
         "max_iter": [Interval(Integral, 1, None, closed="left")],
         "tol": [Interval(Real, 0, None, closed="left")],
@@ -326,6 +347,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         path_weight=0.0,
         end_weight=0.0,
         boundary="inside",
+        init="noise",
+        init_size=None,
         n_init=1,
         max_iter=500,
         tol=1e-4,
@@ -350,6 +373,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.path_weight = path_weight
         self.end_weight = end_weight
         self.boundary = boundary
+        self.init = init
+        self.init_size = init_size
         self.n_init = n_init
         self.max_iter = max_iter
         self.tol = tol
@@ -535,7 +560,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             rows, self._terms(rows.V, alpha), self.n_components,
             check_random_state(self.random_state), n_init=self.n_init,
             max_iter=self.max_iter, tol=self.tol, reseed=self.reseed,
-            verbose=self.verbose,
+            verbose=self.verbose, init=self.init, init_size=self.init_size,
+            encoding=dict(max_iter=self.transform_max_iter, tol=self.transform_tol),
         )  # fmt: skip
         converged = len(objective) >= 2 and (
             objective[-2] - objective[-1] <= self.tol * abs(objective[-2])
@@ -597,8 +623,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         initialises the primitives like :meth:`fit` (from ``random_state``),
         unless they were fitted already; with ``alpha_scale="max"`` it also
         sets ``alpha_`` from its batch, which later batches keep. Batches may
-        have different lengths but the same channels. ``max_iter``, ``tol``
-        and ``n_init`` apply to :meth:`fit` only.
+        have different lengths but the same channels. ``max_iter``, ``tol``,
+        ``init``, ``init_size`` and ``n_init`` apply to :meth:`fit` only.
 
         A dask array is one batch whose chunks (along the samples) are encoded
         and summarised where dask runs them, e.g. on the workers of a
@@ -792,8 +818,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         return -float(np.mean(np.einsum("ndt,ndt->n", residual, residual)))
 
     def __setstate__(self, state):
-        # Models saved before transform_algorithm existed encoded by gradient.
+        # Models saved before these parameters existed encoded by gradient
+        # and started from noise.
         state.setdefault("transform_algorithm", "gradient")
+        state.setdefault("init", "noise")
+        state.setdefault("init_size", None)
         super().__setstate__(state)
 
     def __sklearn_tags__(self):
