@@ -307,27 +307,43 @@ def _stationary_value(c0, sk, st, z, n, half_vv):
 
 @numba.njit(nogil=True, cache=True)
 def _best_shift(table, reach, c0, last, sk, st, n, quadratic, coupling, h,
-                half_vv, work, trial_t, z, best_z):  # fmt: skip
+                half_vv, work, ok, ot, z, best_z):  # fmt: skip
     """The event and step (-1 or +1) whose move gives the lowest ``F`` with
-    the amplitudes re-solved, with that ``F`` (``inf`` for none)."""
+    the amplitudes re-solved, with that ``F`` (``inf`` for none). ``ok`` and
+    ``ot`` are scratch for a reordered support."""
+    matrix, rhs, _ = work
+    diagonal = quadratic - 2 * coupling
     best_f, best_i, best_dt = np.inf, -1, 0
     for i in range(n):
+        # The moving event last: the factor of the others serves both moves.
+        for a in range(n - 1):
+            j = a if a < i else a + 1
+            ok[a], ot[a], rhs[a] = sk[j], st[j], -c0[sk[j], st[j]]
+        factored = False
         for dt in (-1, 1):
             t2 = st[i] + dt
             if t2 < 0 or t2 > last or h[sk[i], t2] != 0.0:
                 continue
-            for j in range(n):
-                trial_t[j] = st[j]
-            trial_t[i] = t2
-            if not _newton(
-                table, reach, c0, sk, trial_t, n, quadratic, coupling, work, z
-            ):
+            if not factored:
+                if not _solve(table, reach, ok, ot, n - 1, diagonal, rhs, matrix, z):
+                    break
+                factored = True
+            for a in range(n - 1):
+                matrix[n - 1, a] = _entry(table, reach, sk[i], t2, ok[a], ot[a])
+            matrix[n - 1, n - 1] = _entry(table, reach, sk[i], t2, sk[i], t2) + diagonal
+            rhs[n - 1] = -c0[sk[i], t2]
+            if not factor_and_solve(matrix, n, rhs, z, n - 1):
                 continue
-            f = _stationary_value(c0, sk, trial_t, z, n, half_vv)
-            if f < best_f:
+            # At a stationary point on the support, F = |v|^2/2 + c0 . z / 2.
+            f, positive = half_vv, True
+            for a in range(n):
+                f -= 0.5 * rhs[a] * z[a]
+                positive = positive and z[a] > 0.0
+            if positive and f < best_f:
                 best_f, best_i, best_dt = f, i, dt
-                for j in range(n):
-                    best_z[j] = z[j]
+                for a in range(n - 1):
+                    best_z[a if a < i else a + 1] = z[a]
+                best_z[i] = z[n - 1]
     return best_f, best_i, best_dt
 
 
@@ -357,7 +373,7 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
     sv = np.zeros(cap)
     previous_k = np.zeros(cap, np.int64)
     previous_t = np.zeros(cap, np.int64)
-    trial_t = np.zeros(cap, np.int64)
+    ok, ot = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
     z, best_z = np.zeros(cap), np.zeros(cap)
     xd = np.zeros((K, T))
     xk, xt = np.zeros(cap, np.int64), np.zeros(cap, np.int64)
@@ -469,7 +485,8 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
                     h,
                     half_vv,
                     work,
-                    trial_t,
+                    ok,
+                    ot,
                     z,
                     best_z,
                 )
