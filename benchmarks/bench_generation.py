@@ -316,6 +316,10 @@ def main(argv=None):
     parser.add_argument("--competition", type=float, default=None)
     parser.add_argument("--competition-width", type=int, default=None)
     parser.add_argument("--max-iter", type=int, default=None)
+    parser.add_argument(
+        "--init", choices=("noise", "subsample"), default=None,
+        help="how the lower layer's fit starts",
+    )  # fmt: skip
     parser.add_argument("--debias", action="store_true")
     parser.add_argument("--debias-end-weight", type=float, default=None)
     parser.add_argument("--debias-path-weight", type=float, default=None)
@@ -351,6 +355,7 @@ def main(argv=None):
     for name in (
         "atom_length", "alpha", "competition", "competition_width",
         "debias_end_weight", "debias_path_weight", "path_weight", "end_weight",
+        "init",
     ):  # fmt: skip
         if getattr(args, name) is not None:
             lower[name] = getattr(args, name)

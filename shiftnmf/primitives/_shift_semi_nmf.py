@@ -138,7 +138,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         the primitives found there (by the exact solves of
         ``transform_algorithm="active_set"`` where they apply, see
         :ref:`performance`), and the fit of all samples starts from those
-        primitives and codes. On Character Trajectories it fits about twice
+        primitives and codes. On Character Trajectories it fits about 3 times
         as fast, at a lower objective: the costly part of a fit, pruning the
         codes from noise to a few events, is done on the subset alone. Long
         samples fitted as tiles, and data of no more than ``init_size``
@@ -166,8 +166,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         amplitudes on the sample's events, by the DC algorithm and Lawson and
         Hanson's active-set method, then single events moved a step earlier
         or later while that lowers the objective (see
-        :ref:`performance`). On Character Trajectories it encodes 2-3 times
-        as fast and ends at a lower objective for most letters, at other
+        :ref:`performance`). On Character Trajectories it encodes about 5
+        times as fast and ends at a lower objective for most letters, at other
         events than ``"gradient"``: codes, and what is built on them, change.
         It needs ``boundary="inside"`` and no pen-space term
         (``path_weight=end_weight=0``); a sample that needs more than 256
