@@ -12,6 +12,8 @@ Run from the repository root::
 
     python benchmarks/bench_threads.py \\
         --data-home ../shared/data/character_trajectories/uea --rounds 3
+    python benchmarks/bench_threads.py --init subsample \\
+        --transform-algorithm active_set --data-home ... # the faster options
 """
 
 import argparse
@@ -29,7 +31,12 @@ def main():
     parser.add_argument("--data-home", required=True)
     parser.add_argument("--rounds", type=int, default=3)
     parser.add_argument("--n-jobs", type=int, default=2)
+    parser.add_argument("--init", choices=("noise", "subsample"), default="noise")
+    parser.add_argument(
+        "--transform-algorithm", choices=("gradient", "active_set"), default="gradient"
+    )
     args = parser.parse_args()
+    options = dict(init=args.init, transform_algorithm=args.transform_algorithm)
 
     def split(subset):
         return fetch_character_trajectories(
@@ -40,7 +47,9 @@ def main():
     X_train, X_test = split("train"), split("test")
     # The short warm-up fit leaves primitives unused and does not converge.
     warnings.simplefilter("ignore", UserWarning)
-    warm = ShiftSemiNMF(n_components=20, max_iter=2, random_state=0)
+    warm = ShiftSemiNMF(
+        n_components=20, max_iter=2, random_state=0, init_size=20, **options
+    )
     warm.fit(X_train[:50]).transform(X_test[:50])
     jobs = (1, args.n_jobs)
     seconds = {(task, n): [] for task in ("fit", "transform") for n in jobs}
@@ -48,7 +57,9 @@ def main():
     print(f"{'round':>5} {'n_jobs':>6} {'fit s':>8} {'transform s':>12}")
     for round_ in range(args.rounds):
         for n_jobs in jobs:
-            model = ShiftSemiNMF(n_components=20, random_state=0, n_jobs=n_jobs)
+            model = ShiftSemiNMF(
+                n_components=20, random_state=0, n_jobs=n_jobs, **options
+            )
             start = time.perf_counter()
             model.fit(X_train)
             fitted = time.perf_counter()

@@ -272,8 +272,8 @@ def model_arguments(parser, *, with_k):
         help=(
             "how a fit starts: 'noise' the method's noise primitives and codes; "
             "'subsample' a fit of a random subset of the samples, then every "
-            "other sample encoded exactly with its primitives, about twice as "
-            "fast on many samples (default: %(default)s)"
+            "other sample encoded exactly with its primitives, about 3 times "
+            "as fast on many samples (default: %(default)s)"
         ),
     )
     parser.add_argument(
