@@ -175,6 +175,7 @@ def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, l
     K = c.shape[0]
     cap = sk.size
     matrix, rhs, z = work
+    row_min = np.empty(K)
     scale = 1.0
     for k in range(K):
         for t in range(last + 1):
@@ -242,18 +243,34 @@ def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, l
                 gk = g[k, first : first + size]
                 for j in range(size):
                     gk[j] += sv[i] * column[j]
+        # The support's codes are not candidates: their gradient is zero to
+        # rounding, and written as zero it needs no test of h in the scans.
+        for i in range(n):
+            g[sk[i], st[i]] = 0.0
         # Codes join in a batch (see BATCH_FRACTIONS), one solve for them all;
         # after batches that kept none of them, only the most negative joins,
         # as in Lawson and Hanson's method, which keeps it.
         fails = 0 if n > before else fails + 1
         batch = fails < len(BATCH_FRACTIONS)
         before = n
-        threshold = -1e-12 * scale
-        best, best_k, best_t = threshold, -1, -1
+        # Each primitive's smallest gradient first, in a loop without
+        # branches (twice as fast as tracking the position): the batch visits
+        # only the primitives whose smallest is strong enough.
+        best, best_k = -1e-12 * scale, -1
         for k in range(K):
+            gk = g[k, : last + 1]
+            smallest = 0.0
             for t in range(last + 1):
-                if h[k, t] == 0.0 and g[k, t] < best:
-                    best, best_k, best_t = g[k, t], k, t
+                smallest = gk[t] if gk[t] < smallest else smallest
+            row_min[k] = smallest
+            if smallest < best:
+                best, best_k = smallest, k
+        best_t = -1
+        if best_k >= 0:
+            for t in range(last + 1):
+                if g[best_k, t] == best:
+                    best_t = t
+                    break
         if first_best == 0.0:
             first_best = best
         if best_k >= 0 and best > loose * first_best:
@@ -261,6 +278,8 @@ def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, l
         if batch and best_k >= 0:
             strong = BATCH_FRACTIONS[fails] * best
             for k in range(K):
+                if not row_min[k] <= strong:
+                    continue
                 for t in range(last + 1):
                     gt = g[k, t]
                     if h[k, t] != 0.0 or not gt <= strong:
