@@ -151,3 +151,15 @@ def test_models_saved_before_the_start_existed_load_with_the_noise_start(fitted)
     loaded = pickle.loads(pickle.dumps(fitted))
     loaded.__setstate__(state)
     assert loaded.init == "noise" and loaded.init_size is None
+
+
+def test_verbose_says_the_start_and_prints_the_fit_of_all_samples(planted, capsys):
+    model(init="subsample", init_size=40, max_iter=4, tol=0.0, verbose=2).fit(
+        planted.data
+    )
+    lines = capsys.readouterr().out.splitlines()
+    assert lines[0] == "Subsample start: 40 of 300 samples"
+    assert [line.split(":")[0] for line in lines[1:]] == [
+        "Iteration    2",
+        "Iteration    4",
+    ]
