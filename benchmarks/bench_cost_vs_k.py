@@ -88,6 +88,12 @@ def parse_args():
         help="ShiftSemiNMF() or the paper preset's lower layer; default default",
     )
     parser.add_argument(
+        "--init",
+        choices=("noise", "subsample"),
+        default="noise",
+        help="how every fit starts (ShiftSemiNMF's init); default noise",
+    )
+    parser.add_argument(
         "--data-home",
         default=None,
         help="data folder for the loader; default: SHIFTNMF_DATA",
@@ -108,7 +114,8 @@ def main():
     name = "ShiftSemiNMF defaults" if args.preset == "default" else "paper preset"
     print(
         f"{name}, {args.n_letters or 'all'} letters per class, "
-        f"max_iter={args.max_iter}, tol={args.tol:g}, seed={args.seed}"
+        f"max_iter={args.max_iter}, tol={args.tol:g}, init={args.init}, "
+        f"seed={args.seed}"
     )
     print(
         f"{'|C|':>4} {'N':>5} {'K':>3} {'F/N':>8} {'rel. error':>10} "
@@ -128,6 +135,7 @@ def main():
                 n_components=n_components,
                 max_iter=args.max_iter,
                 tol=args.tol,
+                init=args.init,
                 random_state=args.seed,
             )
             start = time.perf_counter()
