@@ -145,6 +145,11 @@ def test_bad_start_parameters_are_refused(planted, params, match):
         model(**params).fit(planted.data[:10])
 
 
+def test_a_bool_init_size_is_refused(planted):
+    with pytest.raises(TypeError, match="init_size must be an int or None"):
+        model(init="subsample", init_size=True).fit(planted.data[:10])
+
+
 def test_models_saved_before_the_start_existed_load_with_the_noise_start(fitted):
     state = fitted.__getstate__()
     del state["init"], state["init_size"]

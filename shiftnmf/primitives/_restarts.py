@@ -67,7 +67,10 @@ def subsample_size(init_size, n_samples):
     of ``n_samples`` and at least ``_MIN_SUBSAMPLE``."""
     if init_size is None:
         return max(-(-n_samples // 10), _MIN_SUBSAMPLE)
-    return init_size
+    # A bool is an int to the parameter check, but no number of samples.
+    if isinstance(init_size, (bool, np.bool_)):
+        raise TypeError(f"init_size must be an int or None; got {init_size!r}.")
+    return int(init_size)
 
 
 def _subsample_start(rows, terms, n_components, rng, size, options, encoding):
