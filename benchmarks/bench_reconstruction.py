@@ -228,7 +228,10 @@ def evaluate(name, params, train, test, judges, seed=0):
         pr=strict_precision_recall(R_train, train.target, test),
         disc=discrimination(V, R, y, paired=True),
         fit=fit_time,
-        per_iter=fit_time / model.n_iter_,
+        # The subsample start's iterations are only those on all letters.
+        per_iter=float("nan")
+        if model.init == "subsample"
+        else fit_time / model.n_iter_,
     )
 
 
