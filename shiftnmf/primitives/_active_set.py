@@ -165,17 +165,19 @@ def _remove_below(sk, st, sv, n, h, floor):
 
 
 @numba.njit(nogil=True, cache=True)
-def _convex_solve(table, reach, c, last, quadratic, sk, st, sv, n, h, g, work, loose):
+def _convex_solve(
+    table, reach, c, last, quadratic, sk, st, sv, n, h, g, row_min, work, loose
+):
     """Minimise ``c . h + 1/2 h' M h`` over ``h >= 0`` (Lawson and Hanson),
     warm-started on the support ``(sk, st)`` with values ``sv`` (mirrored in
     the dense ``h``), until no zero code's gradient is below ``loose`` times
-    the most negative one at the start (0: below zero, to rounding). Returns
+    the most negative one at the start (0: below zero, to rounding);
+    ``row_min`` ``(K,)`` is scratch. Returns
     the support's new size, -1 when it would outgrow the arrays, -2 when
     ``M`` is not positive definite on it."""
     K = c.shape[0]
     cap = sk.size
     matrix, rhs, z = work
-    row_min = np.empty(K)
     scale = 1.0
     for k in range(K):
         for t in range(last + 1):
@@ -387,6 +389,7 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
     c = np.zeros((K, T))
     g = np.zeros((K, T))
     h = np.zeros((K, T))
+    row_min = np.zeros(K)
     sk = np.zeros(cap, np.int64)
     st = np.zeros(cap, np.int64)
     sv = np.zeros(cap)
@@ -436,6 +439,7 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
                 n,
                 h,
                 g,
+                row_min,
                 work,
                 FIRST_SOLVE_TOLERANCE if iterations == 1 else 0.0,
             )
