@@ -168,3 +168,33 @@ def test_verbose_says_the_start_and_prints_the_fit_of_all_samples(planted, capsy
         "Iteration    2",
         "Iteration    4",
     ]
+
+
+STEP_5 = np.arange(1000) == 5
+
+
+@pytest.mark.parametrize(
+    "spoil, error, match",
+    [
+        (lambda X: np.where(STEP_5[: X.shape[2]], np.nan, X), ValueError, "NaN"),
+        (lambda X: np.where(STEP_5[: X.shape[2]], np.inf, X), ValueError, "nfinity"),
+        (lambda X: X[:, :, :10], ValueError, "atom_length"),
+        (lambda X: X[:, 0, 0], ValueError, "dim"),
+    ],
+    ids=["nan", "inf", "shorter than a primitive", "1-D"],
+)
+def test_bad_data_is_refused_before_the_start(planted, spoil, error, match):
+    X = spoil(planted.data[:60].copy())
+    with pytest.raises(error, match=match):
+        model(init="subsample", init_size=20).fit(X)
+
+
+def test_the_data_passed_is_not_modified(planted):
+    X = planted.data[:60].copy()
+    model(init="subsample", init_size=20, max_iter=5, tol=0.0).fit(X)
+    np.testing.assert_array_equal(X, planted.data[:60])
+
+
+def test_data_of_other_channels_is_refused_after_the_start(planted, fitted):
+    with pytest.raises(ValueError, match="channel"):
+        fitted.transform(np.concatenate([planted.data[:5]] * 2, axis=1)[:, :3])
