@@ -71,6 +71,39 @@ def test_the_objective_is_no_higher_than_the_gradient_encode(model, data):
     assert not np.allclose(exact, steps)
 
 
+def test_without_competition_the_codes_are_the_global_minimum(data):
+    # Without the competition F is convex, so the encode stops without moving
+    # events; its codes must then be the minimum that an independent bounded
+    # quasi-Newton solve of the same F finds.
+    from scipy.optimize import minimize
+
+    model = ShiftSemiNMF(n_components=4, atom_length=16, competition=0.0,
+                         random_state=0).fit(data.data)  # fmt: skip
+    X = data.data[:4]
+    H = encode(model, X, "active_set")
+    K, T = H.shape[1:]
+    last = T - model.atom_length
+    bounds = [(0, None) if t <= last else (0, 0) for k in range(K) for t in range(T)]
+    for n in range(len(X)):
+
+        def f_and_grad(flat, v=X[n]):
+            h = flat.reshape(K, T)
+            residual = reconstruct(h[None], model.components_)[0] - v
+            f = 0.5 * np.sum(residual**2) + model.alpha_ * h.sum()
+            g = gradient(model, v, h)
+            g[:, last + 1 :] = 0.0
+            return f, g.ravel()
+
+        ours = f_and_grad(H[n].ravel())[0]
+        assert np.isclose(ours, objective(model, X[n : n + 1], H[n : n + 1])[0])
+        reference = minimize(
+            f_and_grad, np.zeros(K * T), jac=True, method="L-BFGS-B",
+            bounds=bounds, options=dict(maxiter=5000, ftol=1e-15, gtol=1e-12),
+        )  # fmt: skip
+        assert ours <= reference.fun * (1 + 1e-9)
+        assert np.allclose(H[n], reference.x.reshape(K, T), atol=1e-4 * H[n].max())
+
+
 def test_planted_events_are_recovered():
     data = make_motion_primitives(n_samples=30, noise=0.0, random_state=3)
     model = ShiftSemiNMF(

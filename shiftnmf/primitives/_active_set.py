@@ -490,6 +490,11 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
                 f_old = f
                 continue
             f_old = min(f, f_old)
+            if coupling == 0.0:
+                # Without the competition F is convex and this is its
+                # minimum: no move can lower it, and the n solves of a
+                # sweep of moves would only confirm that.
+                break
             # Converged: move single events by one step while that lowers F,
             # then check the conditions on all codes again.
             moved = False
