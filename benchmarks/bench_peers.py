@@ -166,8 +166,8 @@ def evaluate(V, W, H, alpha, boundary):
 
 def run_method(name, python, problem, workdir, timeout):
     """Run one runner; returns (result dict, None) or (None, why)."""
-    problem_path = workdir / f"problem_{name}.npz"
-    result_path = workdir / f"result_{name}.npz"
+    problem_path = workdir / f"problem_{name}_{problem.get('init', '')}.npz"
+    result_path = workdir / f"result_{name}_{problem.get('init', '')}.npz"
     np.savez(problem_path, **problem)
     env = dict(os.environ, **dict.fromkeys(THREAD_VARIABLES, "1"))
     if name == "shiftnmf":  # the same shiftnmf as the one imported here
@@ -243,6 +243,21 @@ def main():
         help="shiftnmf: stop when an iteration lowers F by less than tol * F",
     )
     parser.add_argument(
+        "--init",
+        nargs="+",
+        choices=["noise", "subsample"],
+        default=["noise"],
+        help="shiftnmf's starts, each run in turn: the method's noise codes, or "
+        "the steps of ShiftSemiNMF(init='subsample') from the same W0",
+    )
+    parser.add_argument(
+        "--init-size",
+        type=int,
+        default=0,
+        help="samples of the subsample start (0: the estimator's default, a "
+        "tenth and at least 100)",
+    )
+    parser.add_argument(
         "--sporco-max-iter",
         type=int,
         default=300,
@@ -299,47 +314,54 @@ def main():
     else:
         workdir = Path(tempfile.mkdtemp(prefix="bench_peers_"))
     results, skipped = {}, {}
+    ours = {"noise": "shiftnmf", "subsample": "shiftnmf, subsample"}
     try:
-        methods = [("shiftnmf", sys.executable, None)]
+        methods = []
+        for init in args.init:
+            start = dict(init=init, init_size=args.init_size)
+            methods.append((ours[init], "shiftnmf", sys.executable, None, start))
         for name in peers:
             python, why = peer_python(name, getattr(args, f"{name}_python"))
-            methods.append((name, python, why))
-        for name, python, why in methods:
+            methods.append((name, name, python, why, {}))
+        for label, name, python, why, extra in methods:
             if why is not None:
-                skipped[name] = why
-                print(f"{name}: {why}", flush=True)
+                skipped[label] = why
+                print(f"{label}: {why}", flush=True)
                 continue
-            print(f"running {name} ({python}) ...", flush=True)
-            problem = dict(common, **settings[name])
+            print(f"running {label} ({python}) ...", flush=True)
+            problem = dict(common, **settings[name], **extra)
             result, why = run_method(name, python, problem, workdir, args.timeout)
             if why is not None:
-                skipped[name] = why
-                print(f"{name}: {why}", flush=True)
+                skipped[label] = why
+                print(f"{label}: {why}", flush=True)
             else:
-                results[name] = result
+                result["boundary"] = BOUNDARY[name]
+                results[label] = result
     finally:
         if not args.workdir:
             shutil.rmtree(workdir, ignore_errors=True)
 
     # One evaluator for everyone: own boundary model and shiftnmf's model.
-    for name, result in results.items():
-        result["eval"] = evaluate(V, result["W"], result["H"], alpha, BOUNDARY[name])
-        result["eval_linear"] = evaluate(V, result["W"], result["H"], alpha, "linear")
+    for result in results.values():
+        W, H = result["W"], result["H"]
+        result["eval"] = evaluate(V, W, H, alpha, result["boundary"])
+        result["eval_linear"] = evaluate(V, W, H, alpha, "linear")
 
     print()
+    width = max(len(ours[init]) for init in args.init)
     header = (
-        f"{'method':<10} {'seconds':>9} {'iters':>6} {'s/iter':>8} "
+        f"{'method':<{width}} {'seconds':>9} {'iters':>6} {'s/iter':>8} "
         f"{'peak MB':>8} {'objective':>12} {'rel err':>8} {'events':>7}"
     )
     print(header)
     print("-" * len(header))
-    for name in ["shiftnmf", *peers]:
+    for name in [*(ours[init] for init in args.init), *peers]:
         if name not in results:
-            print(f"{name:<10} {skipped.get(name, 'skipped')}")
+            print(f"{name:<{width}} {skipped.get(name, 'skipped')}")
             continue
         r, e = results[name], results[name]["eval"]
         print(
-            f"{name:<10} {r['seconds']:9.2f} {r['n_iter']:6d} "
+            f"{name:<{width}} {r['seconds']:9.2f} {r['n_iter']:6d} "
             f"{r['seconds'] / max(r['n_iter'], 1):8.4f} {r['peak_rss_mb']:8.0f} "
             f"{e['objective']:12.2f} {e['rel_err']:8.4f} {e['events']:7.2f}"
         )
@@ -359,6 +381,13 @@ def main():
         f"  shiftnmf: _solver.fit, competition 0, max_iter {args.max_iter}, "
         f"tol {args.tol}; linear model truncated to T; unit-norm primitives"
     )
+    if "subsample" in args.init:
+        size = results.get(ours["subsample"], {}).get("info", {}).get("init_size")
+        print(
+            f"  shiftnmf, subsample: the same, after a fit of {size} random "
+            "letters (same max_iter, tol) and the active-set encode of the "
+            "others (primitives inside T); its time includes both"
+        )
     if "sporco" in peers:
         print(
             f"  sporco: ConvBPDNDictLearn(admm, pgm), lmbda = alpha, NonNegCoef, "
@@ -383,7 +412,7 @@ def main():
         own = r["own_objective"]
         pad_name = " " * (len(name) + 2)
         print(
-            f"    {name}: F({BOUNDARY[name]}) = {e['objective']:.8g}, "
+            f"    {name}: F({r['boundary']}) = {e['objective']:.8g}, "
             f"F(linear, shiftnmf's model) = {el['objective']:.8g} "
             f"(difference {e['objective'] - el['objective']:.2g}); "
             f"code mass in the last L - 1 positions {tail:.3g}; "
@@ -402,31 +431,33 @@ def main():
         )
 
     print()
-    ours = results.get("shiftnmf")
     ran = [name for name in peers if name in results]
-    if ours is None or not ran:
+    mine = [ours[init] for init in args.init if ours[init] in results]
+    if not mine or not ran:
         print("key line: needs shiftnmf and at least one peer")
         return
     ran.sort(key=lambda name: results[name]["seconds"])
     for i, name in enumerate(ran):
         target = results[name]["eval"]["objective"]
         peer_time = results[name]["seconds"]
-        reached = time_to_reach(ours["trace_t"], ours["trace_f"], target)
         label = "key line" if i == 0 else "also"
         what = "fastest peer" if i == 0 else "peer"
-        if reached is None:
-            print(
-                f"{label}: {what} {name} stops at F = {target:.6g} after "
-                f"{peer_time:.2f} s; shiftnmf never reached it (its final F = "
-                f"{ours['eval']['objective']:.6g} after {ours['seconds']:.2f} s)"
-            )
-        else:
-            print(
-                f"{label}: {what} {name} stops at F = {target:.6g} after "
-                f"{peer_time:.2f} s; shiftnmf first reaches it after "
-                f"{reached:.2f} s; ratio {name}/shiftnmf = "
-                f"{peer_time / max(reached, 1e-9):.1f}"
-            )
+        print(
+            f"{label}: {what} {name} stops at F = {target:.6g} after {peer_time:.2f} s;"
+        )
+        for us in mine:
+            r = results[us]
+            reached = time_to_reach(r["trace_t"], r["trace_f"], target)
+            if reached is None:
+                print(
+                    f"  {us} never reached it (its final F = "
+                    f"{r['eval']['objective']:.6g} after {r['seconds']:.2f} s)"
+                )
+            else:
+                print(
+                    f"  {us} first reaches it after {reached:.2f} s; ratio "
+                    f"{name}/{us} = {peer_time / max(reached, 1e-9):.1f}"
+                )
 
 
 if __name__ == "__main__":
