@@ -258,6 +258,13 @@ def main():
         "tenth and at least 100)",
     )
     parser.add_argument(
+        "--subsample-tol",
+        type=float,
+        default=1e-4,
+        help="tol of the subsample start's run, both its fits (default: the "
+        "estimator's); --tol applies to the noise start",
+    )
+    parser.add_argument(
         "--sporco-max-iter",
         type=int,
         default=300,
@@ -319,6 +326,8 @@ def main():
         methods = []
         for init in args.init:
             start = dict(init=init, init_size=args.init_size)
+            if init == "subsample":
+                start["tol"] = args.subsample_tol
             methods.append((ours[init], "shiftnmf", sys.executable, None, start))
         for name in peers:
             python, why = peer_python(name, getattr(args, f"{name}_python"))
@@ -329,7 +338,7 @@ def main():
                 print(f"{label}: {why}", flush=True)
                 continue
             print(f"running {label} ({python}) ...", flush=True)
-            problem = dict(common, **settings[name], **extra)
+            problem = dict(common, **{**settings[name], **extra})
             result, why = run_method(name, python, problem, workdir, args.timeout)
             if why is not None:
                 skipped[label] = why
@@ -384,9 +393,10 @@ def main():
     if "subsample" in args.init:
         size = results.get(ours["subsample"], {}).get("info", {}).get("init_size")
         print(
-            f"  shiftnmf, subsample: the same, after a fit of {size} random "
-            "letters (same max_iter, tol) and the active-set encode of the "
-            "others (primitives inside T); its time includes both"
+            f"  shiftnmf, subsample: ShiftSemiNMF(init='subsample', "
+            f"tol={args.subsample_tol}): a fit of {size} random letters, the "
+            "active-set encode of the others (primitives inside T), then the "
+            "fit of all; its time includes all three"
         )
     if "sporco" in peers:
         print(
