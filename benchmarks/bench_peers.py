@@ -27,9 +27,12 @@ with NumPy >= 2.3.) Then run, from the repository root::
     .venv/bin/python benchmarks/bench_peers.py --n-samples 100 \\
         --max-iter 300 --alphacsc-max-iter 2          # a check, ~2.5 min
     .venv/bin/python benchmarks/bench_peers.py --data synthetic --peers sporco
+    .venv/bin/python benchmarks/bench_peers.py --peers sporco \
+        --init noise subsample     # both starts of shiftnmf, in turn
 
-Measured on 2858 letters (one core): shiftnmf 64 s (500 iterations), sporco
-590 s (300 iterations; 675 s with the objective evaluations its trace needs);
+Measured on 2858 letters (one core): shiftnmf 72 s (500 iterations) from the
+noise start, 8 s from the subsample start (to its own ``tol``), sporco 618 s
+(300 iterations; 690 s with the objective evaluations its trace needs);
 alphacsc, extrapolated from N = 100 and 300, ~15-20 min per iteration (2), so
 ``--peers sporco`` skips it there. ``--timeout`` bounds each method.
 
