@@ -125,11 +125,15 @@ def test_codes_depend_on_the_sample_alone(model, data):
     np.testing.assert_array_equal(two, H)
 
 
-def test_codes_do_not_depend_on_the_blocks_of_samples(model, data, monkeypatch):
+@pytest.mark.parametrize("n_jobs", [None, 2])
+def test_codes_do_not_depend_on_the_chunks_of_samples(model, data, monkeypatch, n_jobs):
     X = data.data[:10]
     H = encode(model, X, "active_set")
-    monkeypatch.setattr(_active_set, "_BLOCK", 3)
-    np.testing.assert_array_equal(encode(model, X, "active_set"), H)
+    # Chunks of 3 samples, handed to two threads as each finishes.
+    monkeypatch.setattr(_active_set, "_CHUNK", 3)
+    chunked = encode(model.set_params(n_jobs=n_jobs), X, "active_set")
+    model.set_params(n_jobs=None)
+    np.testing.assert_array_equal(chunked, H)
 
 
 def test_float32_codes_stay_float32(model, data):

@@ -54,7 +54,7 @@ import numpy as np
 
 from ._cholesky import factor_and_solve
 from ._competition import kernel_at, kernel_reach
-from ._threads import for_each, shares
+from ._threads import for_each_chunk, n_threads
 
 # Codes join the support in batches: every local minimum in time of a
 # primitive's gradient that is within this fraction of the most negative.
@@ -74,8 +74,10 @@ FIRST_SOLVE_TOLERANCE = 0.01
 # sample that needs more is left to the projected-gradient encode.
 MAX_EVENTS = 256
 # Samples per call of the compiled encode, each with MAX_EVENTS entries of
-# scratch for its events: 6 MB a block.
-_BLOCK = 1024
+# scratch for its events (200 kB a chunk). Threads take chunks one at a time
+# as they finish: the letters come sorted by class, and the second half of
+# the 1436 test letters took 1.11 times as long as the first.
+_CHUNK = 32
 
 
 def hessian_table(W, coupling, width):
@@ -568,22 +570,18 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
     H = np.zeros((N, K, T), V.dtype)
     solved = np.ones(N, bool)
 
-    def encode_share(part):
-        # Blocks bound the events' scratch (cap entries per sample).
-        for first in range(part[0], part[1], _BLOCK):
-            rows = slice(first, min(first + _BLOCK, part[1]))
-            n = rows.stop - rows.start
-            out_k, out_t = np.zeros((n, cap), np.int64), np.zeros((n, cap), np.int64)
-            out_v, counts = np.zeros((n, cap)), np.zeros(n, np.int64)
-            encode_samples(
-                V64[rows], W64, last_start[rows], table, reach, weights.linear,
-                weights.quadratic, weights.coupling, tol, max_iter, out_k, out_t,
-                out_v, counts,
-            )  # fmt: skip
-            row, slot = np.nonzero(np.arange(cap) < np.maximum(counts, 0)[:, None])
-            H[first + row, out_k[row, slot], out_t[row, slot]] = out_v[row, slot]
-            solved[rows] = counts >= 0
+    def encode_chunk(first, stop):
+        n = stop - first
+        out_k, out_t = np.zeros((n, cap), np.int64), np.zeros((n, cap), np.int64)
+        out_v, counts = np.zeros((n, cap)), np.zeros(n, np.int64)
+        encode_samples(
+            V64[first:stop], W64, last_start[first:stop], table, reach,
+            weights.linear, weights.quadratic, weights.coupling, tol, max_iter,
+            out_k, out_t, out_v, counts,
+        )  # fmt: skip
+        row, slot = np.nonzero(np.arange(cap) < np.maximum(counts, 0)[:, None])
+        H[first + row, out_k[row, slot], out_t[row, slot]] = out_v[row, slot]
+        solved[first:stop] = counts >= 0
 
-    parts = shares(N, terms.n_jobs)
-    for_each(encode_share, parts, len(parts))
+    for_each_chunk(encode_chunk, N, _CHUNK, n_threads(terms.n_jobs))
     return H, ~solved

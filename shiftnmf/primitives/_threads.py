@@ -6,6 +6,7 @@ matrix products release the GIL, so threads share the work without copies.
 """
 
 import os
+import threading
 from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
@@ -49,6 +50,33 @@ def for_each(function, items, n_threads):
     function(items[0])
     for future in pending:
         future.result()
+
+
+def for_each_chunk(function, n_items, chunk, n_threads):
+    """``function(start, stop)`` for the consecutive ranges of ``chunk`` of
+    ``n_items`` items, each handed to the next of ``n_threads`` threads that
+    is free.
+
+    Unlike one contiguous share per thread, this keeps the threads busy
+    where the items' costs drift along them, as in data sorted by class.
+    """
+    starts = range(0, n_items, chunk)
+    if n_threads <= 1 or len(starts) <= 1:
+        for start in starts:
+            function(start, min(start + chunk, n_items))
+        return
+    queue, lock = iter(starts), threading.Lock()
+
+    def work(_):
+        while True:
+            with lock:
+                start = next(queue, None)
+            if start is None:
+                return
+            function(start, min(start + chunk, n_items))
+
+    workers = min(n_threads, len(starts))
+    for_each(work, list(range(workers)), workers)
 
 
 def shares(n_samples, n_jobs):
