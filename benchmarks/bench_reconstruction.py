@@ -41,7 +41,10 @@ where a measure has a real reference):
   shapes and on time-resampled shapes with the speed profile (paired: each
   class split in halves, so that no real letter meets its own
   reconstruction); 0 means indistinguishable, 0.5 always told apart (real:
-  the real training against the real test letters);
+  the real training against the real test letters). Which half of a class
+  stays real, and the folds, are drawn at random: ``--disc-splits N`` gives
+  the mean over ``random_state`` 0 to N - 1 and prints each configuration's
+  range (one split moves the score by about 0.02 either way);
 * ``fit s`` and ``s/iter``: fitting time and time per iteration.
 
 Run from the repository root, with the shared copy of the data::
@@ -197,7 +200,7 @@ LEGACY = {
 CONFIGS.update({name: {**FORMER, **params} for name, params in LEGACY.items()})
 
 
-def evaluate(name, params, train, test, judges, seed=0):
+def evaluate(name, params, train, test, judges, seed=0, disc_splits=1):
     params = dict(params)
     encode = params.pop("encode", {})
     model = ShiftSemiNMF(**{"n_components": 20, "random_state": seed, **params})
@@ -226,7 +229,7 @@ def evaluate(name, params, train, test, judges, seed=0):
         duration=class_medians(duration_ratio(R, V), y),
         length=class_medians(path_length_ratio(R, V), y),
         pr=strict_precision_recall(R_train, train.target, test),
-        disc=discrimination(V, R, y, paired=True),
+        disc=discrimination(V, R, y, paired=True, splits=disc_splits),
         fit=fit_time,
         # The subsample start's iterations are only those on all letters.
         per_iter=float("nan")
@@ -247,19 +250,28 @@ def strict_precision_recall(X, y, test):
     )
 
 
-def discrimination(real, other, y, *, y_other=None, paired=False):
-    """Discriminative scores on arc-length shapes and on time shapes and speeds."""
-    return tuple(
-        discriminative_score(
-            real,
-            other,
-            features=features,
-            paired=paired,
-            y_real=y,
-            y_generated=y if y_other is None else y_other,
-        )
-        for features in ("arc", "time+speed")
+def discrimination(real, other, y, *, y_other=None, paired=False, splits=1):
+    """Discriminative scores on arc-length shapes and on time shapes and
+    speeds, each the mean over ``splits`` random splits, then each one's
+    scores over the splits."""
+    scores = np.array(
+        [
+            [
+                discriminative_score(
+                    real,
+                    other,
+                    features=features,
+                    paired=paired,
+                    y_real=y,
+                    y_generated=y if y_other is None else y_other,
+                    random_state=split,
+                )
+                for split in range(splits)
+            ]
+            for features in ("arc", "time+speed")
+        ]
     )
+    return (*scores.mean(axis=1), scores)
 
 
 def _furthest_from_one(medians, classes):
@@ -283,6 +295,12 @@ def main(argv=None):
     )
     parser.add_argument("--per-class", action="store_true")
     parser.add_argument("--random-state", type=int, default=0, help="seed of the fits")
+    parser.add_argument(
+        "--disc-splits",
+        type=int,
+        default=1,
+        help="random splits the discriminative scores are averaged over",
+    )
     args = parser.parse_args(argv)
     configs = list(CONFIGS) if args.configs == ["all"] else args.configs
     unknown = sorted(set(configs) - set(CONFIGS))
@@ -297,7 +315,15 @@ def main(argv=None):
         judge.fit(train.data, train.target)
     real = recognition(judges, test.data, test.target)
     rows = [
-        evaluate(name, CONFIGS[name], train, test, judges, args.random_state)
+        evaluate(
+            name,
+            CONFIGS[name],
+            train,
+            test,
+            judges,
+            args.random_state,
+            args.disc_splits,
+        )  # fmt: skip
         for name in configs
     ]
 
@@ -311,7 +337,10 @@ def main(argv=None):
         print(_recognition_line(row["name"], row["recognition"], classes))
 
     real_pr = strict_precision_recall(train.data, train.target, test)
-    real_disc = discrimination(test.data, train.data, test.target, y_other=train.target)
+    real_disc = discrimination(
+        test.data, train.data, test.target, y_other=train.target,
+        splits=args.disc_splits,
+    )  # fmt: skip
     print(
         f"\n{'configuration':<22} {'events':>6} {'crowd':>5} {'vel err':>7} "
         f"{'pos err':>7} {'after':>5} {'end med':>7} {'end p90':>7} "
@@ -333,6 +362,18 @@ def main(argv=None):
             f"{row['pr'][0]:4.2f} {row['pr'][1]:6.2f} {row['disc'][0]:8.3f} "
             f"{row['disc'][1]:8.3f} {row['fit']:5.1f} {row['per_iter']:6.3f}"
         )
+    if args.disc_splits > 1:
+        print(
+            f"\ndiscriminative scores over {args.disc_splits} splits "
+            "(random_state 0 to N - 1; arc, then time+speed):"
+        )
+        for name, disc in [("real letters", real_disc)] + [
+            (row["name"], row["disc"]) for row in rows
+        ]:
+            print(
+                f"{name:<22} "
+                + "   ".join(" ".join(f"{x:.3f}" for x in part) for part in disc[2])
+            )
     if args.per_class:
         first = rows[0]
         print(
