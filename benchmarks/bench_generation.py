@@ -46,7 +46,9 @@ faster than 0.1 % of its peak speed, nothing trimmed):
 * **disc arc, disc t+s**: :func:`~shiftnmf.metrics.discriminative_score`
   against the real test letters, as many of each class, on arc-length pen
   shapes and on time-resampled shapes with the speed profile (0:
-  indistinguishable, 0.5: always told apart);
+  indistinguishable, 0.5: always told apart); ``--disc-splits N`` gives the
+  mean over ``random_state`` 0 to N - 1 (which real letters are drawn to
+  match the generated ones, and the folds), and prints each row's scores;
 * **TSTR, TRTR**: :func:`~shiftnmf.metrics.train_synthetic_test_real`: the
   time 3-NN trained on the generated letters only, and on as many real
   training letters per class, each tested on the real test letters;
@@ -133,8 +135,9 @@ def _align(aligner, codes, y):
 class Judges:
     """The four judges and the per-class references, all from real letters."""
 
-    def __init__(self, train, test):
+    def __init__(self, train, test, disc_splits=1):
         self.train, self.test = train, test
+        self.disc_splits = disc_splits
         self.classes = np.unique(train.target)
         self.judges = pen_shape_judges()
         for judge in self.judges.values():
@@ -177,13 +180,18 @@ class Judges:
                 f"{np.median(medians):4.2f} {self.classes[worst]} {medians[worst]:4.2f}"
             )
         for name, features in (("disc arc", "arc"), ("disc t+s", "time+speed")):
-            row[name] = discriminative_score(
-                self.test.data,
-                V,
-                features=features,
-                y_real=self.test.target,
-                y_generated=labels,
-            )
+            splits = [
+                discriminative_score(
+                    self.test.data,
+                    V,
+                    features=features,
+                    y_real=self.test.target,
+                    y_generated=labels,
+                    random_state=split,
+                )
+                for split in range(self.disc_splits)
+            ]
+            row[name], row[f"{name} splits"] = float(np.mean(splits)), splits
         row["TSTR"], row["TRTR"] = train_synthetic_test_real(
             V,
             labels,
@@ -333,6 +341,12 @@ def main(argv=None):
     )  # fmt: skip
     parser.add_argument("--per-class", action="store_true", help="print per class")
     parser.add_argument(
+        "--disc-splits",
+        type=int,
+        default=1,
+        help="random splits the discriminative scores are averaged over",
+    )
+    parser.add_argument(
         "--generators",
         nargs="+",
         default=list(GENERATORS) + list(MODE_VARIANTS),
@@ -367,7 +381,7 @@ def main(argv=None):
     train = fetch_character_trajectories(data_home=args.data_home, subset="train")
     test = fetch_character_trajectories(data_home=args.data_home, subset="test")
     X, y = train.data, train.target
-    judges = Judges(train, test)
+    judges = Judges(train, test, args.disc_splits)
     print(
         f"Lower layer: ShiftSemiNMF({', '.join(f'{k}={v}' for k, v in lower.items())})"
     )
@@ -491,6 +505,17 @@ def _print_tables(rows, judges, *, per_class):
                 f" {extra['no align']:8.3f} {extra['shuffled']:8.3f} {extra['ms']:9.2f}"
             )
         print(line)
+    if judges.disc_splits > 1:
+        print(
+            f"\ndiscriminative scores over {judges.disc_splits} splits "
+            "(random_state 0 to N - 1; arc, then time+speed):"
+        )
+        for name, _, row, _ in rows:
+            parts = (row["disc arc splits"], row["disc t+s splits"])
+            print(
+                f"{name:24s} "
+                + "   ".join(" ".join(f"{x:.3f}" for x in part) for part in parts)
+            )
     if per_class:
         for judge in judges.judges:
             print(f"\nRecognised per class ({judge})")
