@@ -703,15 +703,21 @@ def _kernel_arrays(V, *others):
 
 def _initial_state(V, W, H, terms, last_start, tiles):
     """The :class:`State` of the codes ``H`` (None: all zero) cut at ``last_start``."""
-    Hk = None if H is None else codes_major(_cut_codes(H, last_start))
+    Hk = None if H is None else _cut_codes_major(H, last_start)
     return evaluate(V, Hk, W, terms, tiles)
 
 
-def _cut_codes(H, last_start):
-    """``H`` ``(N, K, T)`` with the codes after each sample's ``last_start`` zeroed."""
+def _cut_codes_major(H, last_start):
+    """:func:`codes_major` of ``H`` ``(N, K, T)`` with the codes after each
+    sample's ``last_start`` zeroed."""
     if last_start is None:
-        return H
-    return np.where(np.arange(H.shape[2]) <= last_start[:, None, None], H, 0)
+        return codes_major(H)
+    # One pass into zeroed memory: a cut copy, then its transposed copy, took
+    # 0.3 s for the 1422 letters' noise codes, a tenth of that.
+    Hk = np.zeros((H.shape[1], H.shape[0], H.shape[2]), H.dtype)
+    keep = np.arange(H.shape[2]) <= last_start[:, None]
+    np.copyto(Hk, H.transpose(1, 0, 2), where=keep[None])
+    return Hk
 
 
 def _fit(
@@ -826,7 +832,7 @@ def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
         V,
         np.zeros((K, n_samples, T), V.dtype)
         if H0 is None
-        else codes_major(_cut_codes(H0, last_start)),
+        else _cut_codes_major(H0, last_start),
         W,
         terms,
     )
