@@ -364,6 +364,8 @@ def main(argv=None):
         help="skip timing the default generator on all 2858 letters",
     )
     args = parser.parse_args(argv)
+    if args.disc_splits < 1:
+        parser.error(f"--disc-splits must be at least 1; got {args.disc_splits}")
     seed = args.random_state
     lower = {"n_components": args.n_components, "random_state": seed}
     for name in (

@@ -297,6 +297,8 @@ def main():
         "--workdir", default=None, help="keep the problem and result files here"
     )
     args = parser.parse_args()
+    if args.init_size < 0:
+        parser.error(f"--init-size must be 0 (the default) or more: {args.init_size}")
     peers = ["sporco", "alphacsc"] if args.peers is None else args.peers
     K, L, alpha = args.n_components, args.atom_length, args.alpha
 

@@ -302,6 +302,8 @@ def main(argv=None):
         help="random splits the discriminative scores are averaged over",
     )
     args = parser.parse_args(argv)
+    if args.disc_splits < 1:
+        parser.error(f"--disc-splits must be at least 1; got {args.disc_splits}")
     configs = list(CONFIGS) if args.configs == ["all"] else args.configs
     unknown = sorted(set(configs) - set(CONFIGS))
     if unknown:
