@@ -5,7 +5,8 @@ and 2858 letters of Character Trajectories (the shared copy when present, else
 synthetic data of the same shape) and prints seconds per iteration, iterations to
 convergence, total fit time, peak memory, final objective, relative
 reconstruction error ||V - R||^2 / ||V||^2, events per letter, and the time to
-encode 1436 letters (the size of the test split) with the primitives fixed.
+encode 1436 letters (the size of the test split) with the primitives fixed, by
+``--transform-algorithm``'s encode.
 Peak memory (the NumPy arrays, by tracemalloc) is measured in a second fit,
 since tracing slows a fit down about twice.
 
@@ -17,7 +18,8 @@ Run::
     python benchmarks/bench_fit.py --sizes 300 --n-components 40 --transform-size 0
     python benchmarks/bench_fit.py --sizes 2858 --competition 0.07 \
         --competition-width method    # the former default kernel
-    python benchmarks/bench_fit.py --sizes 2858 --init subsample
+    python benchmarks/bench_fit.py --sizes 2858 --init subsample \
+        --transform-algorithm active_set    # the faster options
 
 With ``--init subsample`` the iterations are those of the fit of all letters
 after the start, and ``s/iter`` is the whole fit's time over them.
@@ -76,6 +78,9 @@ def main():
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--init", choices=["noise", "subsample"], default="noise")
     parser.add_argument("--init-size", type=int, default=None)
+    parser.add_argument(
+        "--transform-algorithm", choices=["gradient", "active_set"], default="gradient"
+    )
     parser.add_argument("--competition", type=float, default=None)
     parser.add_argument(
         "--competition-width",
@@ -117,6 +122,7 @@ def main():
             n_jobs=args.n_jobs,
             init=args.init,
             init_size=args.init_size,
+            transform_algorithm=args.transform_algorithm,
             random_state=args.seed,
             **kernel,
         )
