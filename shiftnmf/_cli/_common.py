@@ -254,28 +254,29 @@ def model_arguments(parser, *, with_k):
                 help=text + " (default: %(default)s)",
             )
     boundary_argument(parser)
-    parser.add_argument(
-        "--transform-algorithm",
-        choices=("gradient", "active_set"),
-        default=defaults["transform_algorithm"],
-        help=(
+    for name, choices, text in (
+        (
+            "transform_algorithm",
+            ("gradient", "active_set"),
             "how the saved model encodes data: 'gradient' projected-gradient "
             "steps, 'active_set' exact solves on the events, faster, for "
-            "--boundary inside without the pen-space weights (default: "
-            "%(default)s)"
+            "--boundary inside without the pen-space weights",
         ),
-    )
-    parser.add_argument(
-        "--init",
-        choices=("noise", "subsample"),
-        default=defaults["init"],
-        help=(
+        (
+            "init",
+            ("noise", "subsample"),
             "how a fit starts: 'noise' the method's noise primitives and codes; "
             "'subsample' a fit of a random subset of the samples, then every "
             "other sample encoded exactly with its primitives, about 3 times "
-            "as fast on many samples (default: %(default)s)"
+            "as fast on many samples",
         ),
-    )
+    ):
+        parser.add_argument(
+            "--" + name.replace("_", "-"),
+            choices=choices,
+            default=defaults[name],
+            help=text + " (default: %(default)s)",
+        )
     parser.add_argument(
         "--init-size",
         type=positive_int,
