@@ -104,6 +104,24 @@ def test_copy_rate_separates_replays_from_new_samples():
     assert copy_rate(new, train, test) < 0.15
 
 
+def test_copy_rate_of_new_real_samples_matches_the_order_statistics():
+    # Train, test and "generated" samples from one distribution: the threshold
+    # is an order statistic of the n test distances, which a new sample's
+    # distance falls below with probability (q (n - 1) + 1) / (n + 1) on
+    # average, not q.
+    rng = np.random.default_rng(6)
+    n, repeats, quantile = 71, 400, 0.05
+    rates = [
+        copy_rate(*(rng.standard_normal((size, 4)) for size in (200, 60, n)))
+        for _ in range(repeats)
+    ]
+    expected = (quantile * (n - 1) + 1) / (n + 1)
+    # The threshold varies from draw to draw: the mean of 400 rates has a
+    # standard error of about 0.0015 here.
+    assert np.mean(rates) == pytest.approx(expected, abs=0.004)
+    assert abs(np.mean(rates) - quantile) > 0.008
+
+
 def test_spread_ratio():
     rng = np.random.default_rng(5)
     real = rng.standard_normal((100, 4))

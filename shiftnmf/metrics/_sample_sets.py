@@ -122,8 +122,12 @@ def copy_rate(generated, train, test, *, quantile=0.05):
 
     A generated sample is a near-copy when it is closer to its nearest training
     sample than a fraction ``1 - quantile`` of new real samples (``test``) are
-    to theirs. New handwriting itself scores about ``quantile``; a model that
-    replays its training letters scores near 1.
+    to theirs. The ``test`` samples themselves score ``quantile`` by
+    construction; a further new real sample scores a little more, since the
+    threshold is estimated from ``n = len(test)`` distances: about
+    ``(quantile * (n - 1) + 1) / (n + 1)``, 0.063 for 71 test samples and
+    ``quantile=0.05``. A model that replays its training samples scores
+    near 1.
 
     Parameters
     ----------
