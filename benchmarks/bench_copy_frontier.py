@@ -70,7 +70,12 @@ from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.metrics import copy_rate, pen_shapes, precision_recall, spread_ratio
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_generation import MODE_VARIANTS, _align, _fit_lower  # noqa: E402
+from bench_generation import (  # noqa: E402
+    MODE_VARIANTS,
+    _align,
+    _fit_lower,
+    held_out_copies,
+)
 
 
 def _neighbours(letters):
@@ -168,27 +173,6 @@ def score(generated, labels, train, y_train, reference, y_reference):
         copies.append(copy_rate(mine, train[y_train == c], real))
         spread.append(spread_ratio(mine, real))
     return precision, recall, float(np.mean(copies)), float(np.mean(spread))
-
-
-def held_out_copies(train, y_train, test, y_test, quantile=0.05):
-    """Near-copies of every real test letter against the other test letters.
-
-    Each letter is judged with the threshold that :func:`copy_rate` takes from
-    the other test letters of its class: what new handwriting scores against
-    a reference of the test set's size.
-    """
-    rates = []
-    for c in np.unique(y_test):
-        nearest = cdist(test[y_test == c], train[y_train == c]).min(axis=1)
-        rates.append(
-            np.mean(
-                [
-                    nearest[j] < np.quantile(np.delete(nearest, j), quantile)
-                    for j in range(len(nearest))
-                ]
-            )
-        )
-    return float(np.mean(rates))
 
 
 def main(argv=None):

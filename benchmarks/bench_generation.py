@@ -61,7 +61,10 @@ The first rows are references: real letters (recognition of the real test
 letters; the other measures of the real training letters, held against the
 real test letters as generated letters are), and training letters encoded and
 reconstructed by the lower layer (what any generator made of these
-primitives can at best reach). ``--per-class`` adds every judge's
+primitives can at best reach). Below the table, the near-copies of new real
+letters: each real test letter judged against the other test letters of its
+class, above the measure's quantile of 0.05 (see ``bench_copy_frontier.py``).
+``--per-class`` adds every judge's
 recognition of every class. ``--dependencies`` first prints how the events of
 a training letter depend on each other in the default sampler's modes (slot
 times and log amplitudes: correlations between slots, the share of their
@@ -80,6 +83,7 @@ from pathlib import Path
 
 import joblib
 import numpy as np
+from scipy.spatial.distance import cdist
 from sklearn.base import clone
 from sklearn.pipeline import Pipeline
 
@@ -130,6 +134,27 @@ def _fit_lower(params, X):
 def _align(aligner, codes, y):
     aligned = aligner.fit_transform(codes, y)
     return aligner, aligned
+
+
+def held_out_copies(train, y_train, test, y_test, quantile=0.05):
+    """Near-copies of every real test letter against the other test letters.
+
+    Each letter is judged with the threshold that :func:`copy_rate` takes from
+    the other test letters of its class: what new handwriting scores against
+    a reference of the test set's size.
+    """
+    rates = []
+    for c in np.unique(y_test):
+        nearest = cdist(test[y_test == c], train[y_train == c]).min(axis=1)
+        rates.append(
+            np.mean(
+                [
+                    nearest[j] < np.quantile(np.delete(nearest, j), quantile)
+                    for j in range(len(nearest))
+                ]
+            )
+        )
+    return float(np.mean(rates))
 
 
 class Judges:
@@ -507,6 +532,13 @@ def _print_tables(rows, judges, *, per_class):
                 f" {extra['no align']:8.3f} {extra['shuffled']:8.3f} {extra['ms']:9.2f}"
             )
         print(line)
+    new_real = held_out_copies(
+        judges.train_shapes, judges.train.target, judges.test_shapes, judges.test.target
+    )
+    print(
+        "(copies of the real letters: the training letters are their own; each "
+        f"real test letter judged against the other test letters: {new_real:.3f})"
+    )
     if judges.disc_splits > 1:
         print(
             f"\ndiscriminative scores over {judges.disc_splits} splits "
