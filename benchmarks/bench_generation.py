@@ -9,7 +9,8 @@ Run from the repository root, with the shared copy of the data::
 Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
 ``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
 ``--atom-length``, ``--max-iter``, ``--debias``, ``--path-weight``,
-``--end-weight``, ``--debias-end-weight``, ``--debias-path-weight``) on the
+``--end-weight``, ``--debias-end-weight``, ``--debias-path-weight``,
+``--slow-speed``) on the
 official UEA training split and encodes the training letters, with the
 pen-space data term set on the fitted model first if ``--encode-path-weight``
 or ``--encode-end-weight`` is given, and its encoder if
@@ -358,6 +359,7 @@ def main(argv=None):
     parser.add_argument("--debias-path-weight", type=float, default=None)
     parser.add_argument("--path-weight", type=float, default=None)
     parser.add_argument("--end-weight", type=float, default=None)
+    parser.add_argument("--slow-speed", type=float, default=None)
     parser.add_argument("--encode-path-weight", type=float, default=None)
     parser.add_argument("--encode-end-weight", type=float, default=None)
     parser.add_argument(
@@ -396,7 +398,7 @@ def main(argv=None):
     for name in (
         "atom_length", "alpha", "competition", "competition_width",
         "debias_end_weight", "debias_path_weight", "path_weight", "end_weight",
-        "init",
+        "init", "slow_speed",
     ):  # fmt: skip
         if getattr(args, name) is not None:
             lower[name] = getattr(args, name)

@@ -145,6 +145,15 @@ CONFIGS = {
     "encode path 1e-3": dict(encode=dict(path_weight=1e-3)),
     "encode path 3e-3": dict(encode=dict(path_weight=3e-3)),
     "encode path 1e-2": dict(encode=dict(path_weight=1e-2)),
+    # A lower L1 weight where the pen moves slowly (slow_speed), in the fit
+    # and the encoding, at other thresholds and floors, and in the encoding
+    # alone.
+    "slow 0.3": dict(slow_speed=0.3),
+    "slow 0.2": dict(slow_speed=0.2),
+    "slow 0.5": dict(slow_speed=0.5),
+    "slow 0.3, floor 0.5": dict(slow_speed=0.3, slow_floor=0.5),
+    "slow 0.3, floor 0.05": dict(slow_speed=0.3, slow_floor=0.05),
+    "encode slow 0.3": dict(encode=dict(slow_speed=0.3)),
     # The default fit, encoded by exact solves on the events.
     "encode active set": dict(encode=dict(transform_algorithm="active_set")),
     # The fit started from primitives learnt on a tenth of the letters.

@@ -183,3 +183,41 @@ def test_active_set_with_a_cut_boundary_is_a_one_line_error(tmp_path, X, capsys)
     assert main(["fit", str(data), *FAST, *argv, "--out", "m"]) == 1
     err = capsys.readouterr().err
     assert "error:" in err and "boundary='inside'" in err and "Traceback" not in err
+
+
+def test_slow_speed_default_given_and_none(tmp_path, X):
+    plain = fit(tmp_path, X, "plain")
+    assert plain.slow_speed is None and plain.slow_floor == ShiftSemiNMF().slow_floor
+    slow = fit(tmp_path, X, "slow", "--slow-speed", "0.3", "--slow-floor", "0.1")
+    assert slow.slow_speed == 0.3 and slow.slow_floor == 0.1
+    assert fit(tmp_path, X, "none", "--slow-speed", "none").slow_speed is None
+
+
+@pytest.mark.parametrize(
+    "option, value",
+    [
+        ("--slow-speed", "0"),
+        ("--slow-speed", "-0.3"),
+        ("--slow-speed", "nan"),
+        ("--slow-speed", "fast"),
+        ("--slow-floor", "0"),
+        ("--slow-floor", "1.5"),
+        ("--slow-floor", "nan"),
+    ],
+)
+def test_slow_speed_bad_values_are_refused(tmp_path, X, capsys, option, value):
+    data = tmp_path / "x.npz"
+    np.savez(data, X=X)
+    with pytest.raises(SystemExit) as info:
+        main(["fit", str(data), *FAST, option, value, "--out", "m"])
+    assert info.value.code == 2
+    assert option in capsys.readouterr().err
+
+
+def test_slow_speed_on_a_long_recording_is_an_error(tmp_path, capsys):
+    data = tmp_path / "long.npz"
+    np.savez(data, X=np.random.RandomState(0).randn(1, 2, 400))
+    status = main(["fit", str(data), *FAST, "--slow-speed", "0.3", "--out", "m"])
+    assert status == 1
+    err = capsys.readouterr().err
+    assert "error:" in err and "slow_speed" in err and "Traceback" not in err

@@ -65,6 +65,32 @@ def _weight(text):
     return value
 
 
+def _speed_or_none(text):
+    """A relative speed > 0, or None for "none" (a uniform L1 weight)."""
+    if text == "none":
+        return None
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is neither a number nor 'none'"
+        ) from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
+    return value
+
+
+def _floor(text):
+    """A fraction in (0, 1]."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be in (0, 1]")
+    return value
+
+
 def _fraction_or_none(text):
     """A number, or None for "none" (the option's rule switched off)."""
     if text == "none":
@@ -148,6 +174,8 @@ def model_from_args(args, n_components, progress):
         path_weight=args.path_weight,
         debias_end_weight=args.debias_end_weight,
         debias_path_weight=args.debias_path_weight,
+        slow_speed=args.slow_speed,
+        slow_floor=args.slow_floor,
         boundary=args.boundary,
         transform_algorithm=args.transform_algorithm,
         init=args.init,
@@ -253,6 +281,27 @@ def model_arguments(parser, *, with_k):
                 metavar="WEIGHT",
                 help=text + " (default: %(default)s)",
             )
+    parser.add_argument(
+        "--slow-speed",
+        type=_speed_or_none,
+        default=defaults["slow_speed"],
+        metavar="SPEED",
+        help=(
+            "lower the L1 weight where a sample moves slower than this fraction "
+            "of its peak speed, so that slow strokes keep their events, e.g. "
+            "0.3; 'none' for the method's uniform weight (default: none)"
+        ),
+    )
+    parser.add_argument(
+        "--slow-floor",
+        type=_floor,
+        default=defaults["slow_floor"],
+        metavar="FRACTION",
+        help=(
+            "the lowest fraction of the L1 weight that --slow-speed leaves "
+            "(default: %(default)s)"
+        ),
+    )
     boundary_argument(parser)
     for name, choices, text in (
         (

@@ -5,7 +5,9 @@ The ``transform_algorithm="active_set"`` of
 objective is a quadratic in its codes ``h`` (``H_n`` flattened over ``(k,
 t)``), ``h >= 0``:
 
-``F(h) = 1/2 ||v||^2 + c0 . h + 1/2 h' Q h``, with ``c0 = linear - A'v`` and
+``F(h) = 1/2 ||v||^2 + c0 . h + 1/2 h' Q h``, with ``c0 = linear - A'v``
+(the L1 weight ``linear`` of each step lowered where the sample moves slowly,
+with ``slow_speed``) and
 ``Q = A'A + quadratic I + 2 coupling (P - I)``,
 
 where the columns of ``A`` are the primitives at every start, ``P`` the
@@ -371,9 +373,12 @@ def _best_shift(table, reach, c0, last, sk, st, n, quadratic, coupling, h,
 
 
 @numba.njit(nogil=True, cache=True)
-def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
-                   tol, max_iter, out_k, out_t, out_v, counts):  # fmt: skip
+def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
+                   coupling, tol, max_iter, out_k, out_t, out_v, counts):  # fmt: skip
     """Encode every sample of ``V`` ``(N, D, T)`` (see the module docstring).
+
+    ``field`` ``(N, T)`` adds to the L1 weight ``linear`` of every code at
+    each step (``slow_speed``), or is a ``(0, 0)`` array for none.
 
     Sample ``n``'s events go to ``out_k[n], out_t[n], out_v[n]`` (``(N,
     cap)``) and their number to ``counts[n]``; a negative count marks a
@@ -414,6 +419,8 @@ def encode_samples(V, W, last_start, table, reach, linear, quadratic, coupling,
         for k in range(K):
             for t in range(last + 1):
                 c0[k, t] = linear - b[k, t]
+                if field.shape[0]:
+                    c0[k, t] += field[s, t]
         h[:, :] = 0.0
         xd[:, :] = 0.0
         n, n_previous = 0, -1
@@ -569,6 +576,9 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
     cap = min(MAX_EVENTS, K * T)
     H = np.zeros((N, K, T), V.dtype)
     solved = np.ones(N, bool)
+    field = terms.slow_field(V64)
+    if field is None:
+        field = np.zeros((0, 0))
 
     def encode_chunk(first, stop):
         n = stop - first
@@ -576,8 +586,8 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
         out_v, counts = np.zeros((n, cap)), np.zeros(n, np.int64)
         encode_samples(
             V64[first:stop], W64, last_start[first:stop], table, reach,
-            weights.linear, weights.quadratic, weights.coupling, tol, max_iter,
-            out_k, out_t, out_v, counts,
+            weights.linear, field[first:stop], weights.quadratic,
+            weights.coupling, tol, max_iter, out_k, out_t, out_v, counts,
         )  # fmt: skip
         row, slot = np.nonzero(np.arange(cap) < np.maximum(counts, 0)[:, None])
         H[first + row, out_k[row, slot], out_t[row, slot]] = out_v[row, slot]

@@ -72,6 +72,13 @@ def encode(X3, W, terms, *, width, inside, max_iter, tol, debias, algorithm="gra
             "end_weight) does not support: it couples the whole sample. Set "
             "both to 0 for long recordings."
         )
+    if terms.slow_speed:
+        raise NotImplementedError(
+            f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
+            "in windows, which slow_speed does not support: the L1 weight is "
+            "relative to the whole sample's peak speed. Set slow_speed=None "
+            "for long recordings."
+        )
     H = np.zeros((X3.shape[0], W.shape[0], X3.shape[2]), X3.dtype)
     short = np.flatnonzero(~long)
     if short.size:

@@ -53,8 +53,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             \Bigl(\sum_{s \le t} (V - R)_{nds}\Bigr)^2
         + \tfrac{\beta_e}2 \sum_{n,d} \Bigl(\sum_t (V - R)_{ndt}\Bigr)^2,
 
-    over each sample's own ``T_n`` steps; with both weights 0 (the default)
-    the objective is the method's. It is minimised by alternating projected
+    over each sample's own ``T_n`` steps, and ``slow_speed`` may lower
+    :math:`\alpha` where a sample moves slowly; with both weights 0 and
+    ``slow_speed=None`` (the defaults) the objective is the method's. It is
+    minimised by alternating projected
     gradient steps on ``H`` (clipped at 0, per-sample step sizes found by
     backtracking) and gradient steps on
     ``W`` through the normalisation. The primitives being short, the
@@ -121,6 +123,22 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         fitted as tiles or encoded in windows (see :ref:`scaling`) raise
         ``NotImplementedError`` when either weight is non-zero: the term
         couples the whole sample.
+    slow_speed : float or None, default=None
+        Lowers the L1 weight where a sample moves slowly, so that slow strokes
+        (the final hook of a 'v', a pen slowing into a stop) keep the event
+        that draws them: an event starting at step ``t`` pays ``alpha``
+        times ``clip(m_t / (slow_speed * m_peak), slow_floor, 1)``, where
+        ``m_t`` is the mean norm over channels (the speed, for velocity
+        data) of the sample over the ``atom_length`` steps the primitive
+        covers and ``m_peak`` the sample's largest norm. 0.3 lowers it
+        under 30 % of the peak speed. It applies to :meth:`fit` and
+        :meth:`transform` alike, not to debiasing, which drops the L1 term.
+        None: the method's uniform weight. Samples long enough to be fitted
+        as tiles or encoded in windows (see :ref:`scaling`) raise
+        ``NotImplementedError``: their peak speed is the whole sample's.
+    slow_floor : float, default=0.2
+        The lowest fraction of ``alpha`` that ``slow_speed`` leaves, where
+        the sample is still or nearly so. Unused with ``slow_speed=None``.
     boundary : {"inside", "cut"}, default="inside"
         Where primitives may be placed. "inside": every primitive lies wholly
         within its sample, which ends at its last non-zero step (the zero
@@ -311,6 +329,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "competition_width": [Interval(Real, 1, None, closed="left"), None],
         "path_weight": [Interval(Real, 0, None, closed="left")],
         "end_weight": [Interval(Real, 0, None, closed="left")],
+        "slow_speed": [Interval(Real, 0, None, closed="neither"), None],
+        "slow_floor": [Interval(Real, 0, 1, closed="right")],
         "boundary": [StrOptions({"inside", "cut"})],
         "init": [StrOptions({"noise", "subsample"})],
         "init_size": [Interval(Integral, 1, None, closed="left"), None],
@@ -346,6 +366,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         competition_width=8.0,
         path_weight=0.0,
         end_weight=0.0,
+        slow_speed=None,
+        slow_floor=0.2,
         boundary="inside",
         init="noise",
         init_size=None,
@@ -372,6 +394,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.competition_width = competition_width
         self.path_weight = path_weight
         self.end_weight = end_weight
+        self.slow_speed = slow_speed
+        self.slow_floor = slow_floor
         self.boundary = boundary
         self.init = init
         self.init_size = init_size
@@ -428,6 +452,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             end_weight=self.end_weight,
             debias_end_weight=self.debias_end_weight,
             debias_path_weight=self.debias_path_weight,
+            slow_speed=0.0 if self.slow_speed is None else self.slow_speed,
+            slow_floor=self.slow_floor,
         )
 
     def _validate(self, X, *, reset):
@@ -823,6 +849,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         state.setdefault("transform_algorithm", "gradient")
         state.setdefault("init", "noise")
         state.setdefault("init_size", None)
+        state.setdefault("slow_speed", None)
+        state.setdefault("slow_floor", 0.2)
         super().__setstate__(state)
 
     def __sklearn_tags__(self):

@@ -65,6 +65,7 @@ from ._convolution import (
 )
 from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_values
 from ._penalties import L1, Competition, combine, values
+from ._slow_strokes import slow_field
 from ._threads import for_each, shares
 from ._tiles import (
     dense_rows_dropped,
@@ -109,12 +110,16 @@ class Terms:
     # debiased()).
     debias_end_weight: float = 0.0
     debias_path_weight: float = 0.0
+    # The relative speed below which the L1 weight is lowered, and the lowest
+    # fraction of it (see _slow_strokes); 0: a uniform L1 weight.
+    slow_speed: float = 0.0
+    slow_floor: float = 1.0
 
     @classmethod
     def build(
         cls, n_timesteps, atom_length, alpha, competition, width, n_jobs,
         path_weight=0.0, end_weight=0.0, debias_end_weight=0.0,
-        debias_path_weight=0.0,
+        debias_path_weight=0.0, slow_speed=0.0, slow_floor=1.0,
     ):  # fmt: skip
         """The terms of the model: L1 of weight ``alpha`` and the competition
         of weight ``competition`` and kernel ``width``."""
@@ -127,11 +132,21 @@ class Terms:
             end_weight=float(end_weight),
             debias_end_weight=float(debias_end_weight),
             debias_path_weight=float(debias_path_weight),
+            slow_speed=float(slow_speed),
+            slow_floor=float(slow_floor),
         )
 
     def weights(self, field=None):
         """The penalties' :class:`~._penalties.Weights` (``field`` None: none)."""
         return combine(self.penalties, field)
+
+    def slow_field(self, V):
+        """The L1 weight's change ``(N, T)`` over the slow parts of ``V``
+        (:mod:`~._slow_strokes`), or None with a uniform L1 weight."""
+        if self.slow_speed == 0:
+            return None
+        alpha = self.weights().linear
+        return slow_field(V, self.atom_length, alpha, self.slow_speed, self.slow_floor)
 
     @property
     def reach(self):
@@ -139,8 +154,9 @@ class Terms:
         return max((penalty.reach for penalty in self.penalties), default=0)
 
     def debiased(self):
-        """The terms debiasing refits under: the penalties it drops left out,
-        and ``debias_end_weight`` and ``debias_path_weight`` added to the end
+        """The terms debiasing refits under: the penalties it drops left out
+        (the L1 weight's change over slow parts with the L1 term), and
+        ``debias_end_weight`` and ``debias_path_weight`` added to the end
         point's and the pen path's weights."""
         kept = (penalty.debiased() for penalty in self.penalties)
         return replace(
@@ -150,6 +166,7 @@ class Terms:
             path_weight=self.path_weight + self.debias_path_weight,
             debias_end_weight=0.0,
             debias_path_weight=0.0,
+            slow_speed=0.0,
         )
 
     @property
@@ -219,6 +236,9 @@ def evaluate(V, Hk, W, terms, tiles=None):
     E = residual(V, events, W, terms.n_jobs)
     if tiles is None:
         pen = np.zeros(V.shape[0]) if Hk is None else values(Hk, terms.weights())
+        field = None if Hk is None else terms.slow_field(V)
+        if field is not None:
+            pen += np.einsum("nt,knt->n", field, Hk, dtype=np.float64)
         return State(events, K, E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
@@ -668,6 +688,12 @@ def fit(
             "The pen-space data term (path_weight, end_weight) is not supported "
             "for samples fitted as tiles; set both to 0 to fit long recordings."
         )
+    if tiles is not None and terms.slow_speed:
+        raise NotImplementedError(
+            "slow_speed is not supported for samples fitted as tiles: the L1 "
+            "weight is relative to each sample's peak speed, and tiles see a "
+            "part of their sample. Set slow_speed=None to fit long recordings."
+        )
     V, W, H = _kernel_arrays(V, W, H)
     # Threads share the blocks of samples (see _threads); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
@@ -724,6 +750,7 @@ def _fit(
     V, W, first, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
 ):  # fmt: skip
     previous = state = first.pop()
+    field = terms.slow_field(V)
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
     # None while the codes are all zero (their primitives' gradient is too).
@@ -734,8 +761,9 @@ def _fit(
     for n_iter in range(1, max_iter + 1):
         if tiles is None:
             new, momentum, step, _, _ = momentum_codes_step(
-                V, state, previous, momentum, W, step, terms, last_start=last_start
-            )
+                V, state, previous, momentum, W, step, terms, last_start=last_start,
+                field=field,
+            )  # fmt: skip
         else:
             new, momentum, step = tiled_codes_step(
                 V, state, previous, momentum, W, step, terms, last_start, tiles
@@ -840,7 +868,8 @@ def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
     step = np.full(n_samples, 1.0 / codes_lipschitz(W, terms))
     momentum = np.ones(n_samples)
     # The samples still stepped, taken anew only when some finish.
-    active = (V, support, last_start)
+    field = terms.slow_field(V)
+    active = (V, support, last_start, field)
     for _ in range(max_iter):
         plain = momentum == 1.0  # this step has no extrapolation
         new, momentum, step, restart, moved = momentum_codes_step(
@@ -863,6 +892,7 @@ def _encode(V, W, terms, max_iter, tol, H0, support, last_start):
                 V[rows],
                 None if support is None else support[:, rows],
                 None if last_start is None else last_start[rows],
+                None if field is None else field[rows],
             )
         if rows.size == 0:
             break

@@ -1,0 +1,199 @@
+"""``slow_speed``: a lower L1 weight where a sample moves slowly.
+
+The weight's scale is checked against its definition written out step by
+step, the objective of a fit against the equations, and the behaviour it is
+for: a small, slow event that the uniform weight leaves out is kept.
+"""
+
+import copy
+
+import numpy as np
+import pytest
+
+from shiftnmf import ShiftSemiNMF
+from shiftnmf.datasets import make_motion_primitives
+from shiftnmf.primitives._slow_strokes import slow_field
+from shiftnmf.primitives._solver import debias
+
+from ._reference import competition as reference_competition
+from ._reference import reconstruct as reference_reconstruct
+
+L = 16
+
+
+@pytest.fixture(scope="module")
+def planted():
+    return make_motion_primitives(
+        n_samples=40, n_components=3, n_timesteps=120, atom_length=L,
+        n_events=3, random_state=0,
+    )  # fmt: skip
+
+
+@pytest.fixture(scope="module")
+def fitted(planted):
+    model = ShiftSemiNMF(
+        n_components=3, atom_length=L, slow_speed=0.3, random_state=0,
+        fit_transform_codes="fit",
+    )  # fmt: skip
+    return model, model.fit_transform(planted.data)
+
+
+def reference_scale(V, atom_length, slow_speed, slow_floor):
+    """``g[n, t]`` of the definition, one sample and step at a time."""
+    N, _, T = V.shape
+    g = np.ones((N, T))
+    for n in range(N):
+        speed = [np.linalg.norm(V[n, :, t]) for t in range(T)]
+        peak = max(speed)
+        if peak == 0:
+            continue
+        for t in range(T):
+            mean = sum(speed[t : t + atom_length]) / atom_length
+            g[n, t] = min(1.0, max(slow_floor, mean / (slow_speed * peak)))
+    return g
+
+
+def test_the_field_is_the_definition_written_out():
+    rng = np.random.default_rng(0)
+    V = rng.standard_normal((3, 2, 40)) * np.linspace(1, 0.01, 40)
+    V[2] = 0  # a sample that never moves keeps the uniform weight
+    before = V.copy()
+    field = slow_field(V, 8, 0.6, 0.3, 0.2)
+    np.testing.assert_allclose(field, 0.6 * (reference_scale(V, 8, 0.3, 0.2) - 1))
+    np.testing.assert_array_equal(V, before)
+    assert field.dtype == np.float64
+    assert slow_field(V.astype(np.float32), 8, 0.6, 0.3, 0.2).dtype == np.float64
+    # The weight falls with the speed and stops at the floor.
+    assert field[0, 0] == 0 and field[0, -1] == pytest.approx(0.6 * (0.2 - 1))
+    np.testing.assert_array_equal(field[2], 0)
+
+
+def test_the_fit_minimises_the_weighted_objective(planted, fitted):
+    model, H = fitted
+    objective = model.objective_
+    assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
+    V = planted.data
+    R = reference_reconstruct(H, model.components_)
+    scale = reference_scale(V, L, 0.3, 0.2)
+    F = (
+        0.5 * np.sum((V - R) ** 2)
+        + model.alpha_ * np.einsum("nt,nkt->", scale, H)
+        + model.competition * reference_competition(H, model._width())
+    )
+    assert objective[-1] == pytest.approx(F, rel=1e-9)
+    # Some events lie where the weight is lowered, so F is not the uniform one.
+    uniform = F + model.alpha_ * np.einsum("nt,nkt->", 1 - scale, H)
+    assert uniform > F * (1 + 1e-6)
+
+
+def test_a_small_slow_event_is_kept(fitted):
+    model = fitted[0]
+    W = model.components_
+    V = np.zeros((1, W.shape[1], 120))
+    V[0, :, 10 : 10 + L] += 3.0 * W[0]
+    V[0, :, 70 : 70 + L] += 0.2 * W[1]  # below alpha = 0.6: not worth an event
+    late = slice(62, 79)
+    uniform = copy.deepcopy(model).set_params(slow_speed=None)
+    assert not uniform.transform(V)[0, :, late].any()
+    codes = model.transform(V)[0]
+    assert codes[1, late].max() > 0.1
+    assert codes[0, 5:16].max() > 2.5
+
+
+def test_debiasing_drops_the_lowered_weight(planted, fitted):
+    model = fitted[0]
+    V = planted.data[:5].astype(np.float64)
+    W = model.components_.astype(np.float64)
+    H = model.transform(V)
+    terms = model._terms(V)
+    uniform = ShiftSemiNMF(atom_length=L)._terms(V)
+    options = dict(max_iter=1000, tol=1e-12)
+    np.testing.assert_allclose(
+        debias(V, W, H, terms, **options), debias(V, W, H, uniform, **options)
+    )
+
+
+def test_results_do_not_depend_on_n_jobs(planted, fitted):
+    model = fitted[0]
+    one = model.transform(planted.data)
+    two = model.set_params(n_jobs=2).transform(planted.data)
+    model.set_params(n_jobs=None)
+    np.testing.assert_array_equal(one, two)
+
+
+def test_the_exact_encode_finds_the_weighted_minimum(planted):
+    # Without the competition F is convex: the active-set encode's codes must
+    # be the minimum of the weighted objective that an independent bounded
+    # quasi-Newton solve finds.
+    from scipy.optimize import minimize
+
+    model = ShiftSemiNMF(
+        n_components=3, atom_length=L, competition=0.0, slow_speed=0.3,
+        transform_algorithm="active_set", debias=False, random_state=0,
+    ).fit(planted.data)  # fmt: skip
+    X = planted.data[:3]
+    H = model.transform(X)
+    W = model.components_
+    K, T = H.shape[1:]
+    last = T - L
+    bounds = [(0, None) if t <= last else (0, 0) for k in range(K) for t in range(T)]
+    weight = model.alpha_ * reference_scale(X, L, 0.3, 0.2)
+    assert H.any() and (weight < model.alpha_ * 0.99).any()
+    for n in range(len(X)):
+
+        def f_and_grad(flat, v=X[n], w=weight[n]):
+            h = flat.reshape(K, T)
+            residual = reference_reconstruct(h[None], W)[0] - v
+            g = np.zeros((K, T))
+            for t in range(last + 1):
+                g[:, t] = np.einsum("kdl,dl->k", W, residual[:, t : t + L]) + w[t]
+            return 0.5 * np.sum(residual**2) + np.sum(w * h), g.ravel()
+
+        ours = f_and_grad(H[n].ravel())[0]
+        reference = minimize(
+            f_and_grad, np.zeros(K * T), jac=True, method="L-BFGS-B",
+            bounds=bounds, options=dict(maxiter=5000, ftol=1e-15, gtol=1e-12),
+        )  # fmt: skip
+        assert ours <= reference.fun * (1 + 1e-9)
+        np.testing.assert_allclose(
+            H[n], reference.x.reshape(K, T), atol=1e-4 * H[n].max()
+        )
+
+
+def test_the_exact_encode_keeps_the_small_slow_event(fitted):
+    model = copy.deepcopy(fitted[0]).set_params(transform_algorithm="active_set")
+    W = model.components_
+    V = np.zeros((1, W.shape[1], 120))
+    V[0, :, 10 : 10 + L] += 3.0 * W[0]
+    V[0, :, 70 : 70 + L] += 0.2 * W[1]
+    assert model.transform(V)[0, 1, 62:79].max() > 0.1
+    assert not model.set_params(slow_speed=None).transform(V)[0, :, 62:79].any()
+
+
+def test_it_is_refused_where_it_does_not_apply(planted, fitted):
+    model = fitted[0]
+    long = np.tile(planted.data[:1], (1, 1, 60))  # fitted as tiles, encoded in windows
+    with pytest.raises(NotImplementedError, match="slow_speed"):
+        model.transform(long)
+    with pytest.raises(NotImplementedError, match="slow_speed"):
+        ShiftSemiNMF(n_components=2, atom_length=L, slow_speed=0.3, max_iter=2).fit(
+            long
+        )
+
+
+@pytest.mark.parametrize(
+    "params",
+    [
+        {"slow_speed": 0.0},
+        {"slow_speed": -0.3},
+        {"slow_speed": np.nan},
+        {"slow_floor": 0.0},
+        {"slow_floor": 1.5},
+        {"slow_floor": np.nan},
+    ],
+)
+def test_bad_values_raise_value_error(planted, params):
+    with pytest.raises(ValueError):
+        ShiftSemiNMF(**{"atom_length": L, "slow_speed": 0.3, **params}).fit(
+            planted.data[:5]
+        )
