@@ -154,6 +154,7 @@ CONFIGS = {
     "slow 0.3, floor 0.5": dict(slow_speed=0.3, slow_floor=0.5),
     "slow 0.3, floor 0.05": dict(slow_speed=0.3, slow_floor=0.05),
     "encode slow 0.3": dict(encode=dict(slow_speed=0.3)),
+    "slow 0.3, refit end 0.03": dict(slow_speed=0.3, debias_end_weight=0.03),
     # The default fit, encoded by exact solves on the events.
     "encode active set": dict(encode=dict(transform_algorithm="active_set")),
     # The fit started from primitives learnt on a tenth of the letters.
