@@ -39,68 +39,40 @@ positive_int = _int_at_least(1)
 non_negative_int = _int_at_least(0)
 
 
-def _competition_width(text):
-    """A width in steps (at least 1), or None (the method's ``2 L``) for "method"."""
-    if text == "method":
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is neither a number of steps nor 'method'"
-        ) from None
-    if not value >= 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be at least 1")
-    return value
+def _number(valid, requirement, *, word=None, noun="a number"):
+    """A parser of a number that ``valid`` accepts, or of ``word`` (then None).
+
+    ``requirement`` ends the error "... must be ..." of a refused number.
+    """
+
+    def parse(text):
+        if word is not None and text == word:
+            return None
+        try:
+            value = float(text)
+        except ValueError:
+            expected = f"neither {noun} nor {word!r}" if word else f"not {noun}"
+            raise argparse.ArgumentTypeError(f"{text!r} is {expected}") from None
+        if not valid(value):
+            raise argparse.ArgumentTypeError(f"{text!r} must be {requirement}")
+        return value
+
+    return parse
 
 
-def _weight(text):
-    """A finite weight >= 0."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0 <= value < float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number >= 0")
-    return value
-
-
-def _speed_or_none(text):
-    """A relative speed > 0, or None for "none" (a uniform L1 weight)."""
-    if text == "none":
-        return None
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is neither a number nor 'none'"
-        ) from None
-    if not 0 < value < float("inf"):
-        raise argparse.ArgumentTypeError(f"{text!r} must be a finite number > 0")
-    return value
-
-
-def _floor(text):
-    """A fraction in (0, 1]."""
-    try:
-        value = float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-    if not 0 < value <= 1:
-        raise argparse.ArgumentTypeError(f"{text!r} must be in (0, 1]")
-    return value
-
-
-def _fraction_or_none(text):
-    """A number, or None for "none" (the option's rule switched off)."""
-    if text == "none":
-        return None
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"{text!r} is neither a number nor 'none'"
-        ) from None
+_INF = float("inf")
+# A width in steps, or None (the method's 2 L) for "method".
+_competition_width = _number(
+    lambda v: v >= 1, "at least 1", word="method", noun="a number of steps"
+)
+# A weight of the data term or of the refit.
+_weight = _number(lambda v: 0 <= v < _INF, "a finite number >= 0")
+# slow_speed, or None (the method's uniform L1 weight) for "none".
+_speed_or_none = _number(lambda v: 0 < v < _INF, "a finite number > 0", word="none")
+_floor = _number(lambda v: 0 < v <= 1, "in (0, 1]")
+# A number, or None for "none" (the option's rule switched off); the
+# estimator checks its range.
+_fraction_or_none = _number(lambda v: True, "", word="none")
 
 
 def check_output(path, suffixes, option):
