@@ -62,18 +62,17 @@ from pathlib import Path
 import joblib
 import numpy as np
 from scipy.spatial.distance import cdist
-from sklearn.base import clone
 from sklearn.pipeline import Pipeline
 
-from shiftnmf import ShiftSemiNMF, generate, make_generator
+from shiftnmf import ShiftSemiNMF, generate
 from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.metrics import copy_rate, pen_shapes, precision_recall, spread_ratio
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_generation import (  # noqa: E402
     MODE_VARIANTS,
-    _align,
     _fit_lower,
+    fitted_generator,
     held_out_copies,
 )
 
@@ -247,18 +246,13 @@ def main(argv=None):
             every = ShiftSemiNMF(n_components=20, random_state=seed).get_params()
             nmf, codes = memory.cache(_fit_lower)(every, X)
             for generator in args.generators:
-                template = make_generator(
-                    "modes" if generator in MODE_VARIANTS else generator,
-                    primitives=nmf,
-                    random_state=seed,
-                )
-                template[2].set_params(**MODE_VARIANTS.get(generator, {}))
                 with warnings.catch_warnings():
                     # The aligner's iterations end before tol, as in
                     # bench_generation.py; the codes are used as they are.
                     warnings.simplefilter("ignore")
-                    aligner, aligned = memory.cache(_align)(template[1], codes, y)
-                sampler = clone(template[2]).fit(aligned, y)
+                    aligner, _, sampler = fitted_generator(
+                        generator, nmf, codes, y, seed, memory
+                    )
                 pipe = Pipeline(
                     [("primitives", nmf), ("aligner", aligner), ("sampler", sampler)]
                 )

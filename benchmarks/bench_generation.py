@@ -137,6 +137,18 @@ def _align(aligner, codes, y):
     return aligner, aligned
 
 
+def fitted_generator(generator, nmf, codes, y, seed, memory):
+    """The fitted aligner, the aligned codes and the fitted sampler of a row."""
+    template = make_generator(
+        "modes" if generator in MODE_VARIANTS else generator,
+        primitives=nmf,
+        random_state=seed,
+    )
+    template[2].set_params(**MODE_VARIANTS.get(generator, {}))
+    aligner, aligned = memory.cache(_align)(template[1], codes, y)
+    return aligner, aligned, clone(template[2]).fit(aligned, y)
+
+
 def held_out_copies(train, y_train, test, y_test, quantile=0.05):
     """Near-copies of every real test letter against the other test letters.
 
@@ -452,14 +464,9 @@ def main(argv=None):
             ),
         ]
         for generator in args.generators:
-            template = make_generator(
-                "modes" if generator in MODE_VARIANTS else generator,
-                primitives=nmf,
-                random_state=seed,
+            aligner, aligned, sampler = fitted_generator(
+                generator, nmf, codes, y, seed, memory
             )
-            template[2].set_params(**MODE_VARIANTS.get(generator, {}))
-            aligner, aligned = memory.cache(_align)(template[1], codes, y)
-            sampler = clone(template[2]).fit(aligned, y)
             if args.dependencies and generator == "modes":
                 _dependencies(sampler, aligned, seed)
             pipe = Pipeline(

@@ -120,13 +120,20 @@ PEN_OPTIONS = [
 ]  # fmt: skip
 
 
-@pytest.mark.parametrize("option", PEN_OPTIONS)
-@pytest.mark.parametrize("weight", ["-0.1", "nan", "inf", "heavy"])
-def test_debias_weights_bad_values_are_refused(tmp_path, X, capsys, option, weight):
+BAD_VALUES = [
+    *((option, weight) for option in PEN_OPTIONS
+      for weight in ("-0.1", "nan", "inf", "heavy")),
+    *(("--slow-speed", value) for value in ("0", "-0.3", "nan", "inf", "fast")),
+    *(("--slow-floor", value) for value in ("0", "1.5", "nan", "low")),
+]  # fmt: skip
+
+
+@pytest.mark.parametrize("option, value", BAD_VALUES)
+def test_bad_weights_and_speeds_are_refused(tmp_path, X, capsys, option, value):
     data = tmp_path / "x.npz"
     np.savez(data, X=X)
     with pytest.raises(SystemExit) as info:
-        main(["fit", str(data), *FAST, option, weight, "--out", "m"])
+        main(["fit", str(data), *FAST, option, value, "--out", "m"])
     assert info.value.code == 2
     assert option in capsys.readouterr().err
 
@@ -191,27 +198,6 @@ def test_slow_speed_default_given_and_none(tmp_path, X):
     slow = fit(tmp_path, X, "slow", "--slow-speed", "0.3", "--slow-floor", "0.1")
     assert slow.slow_speed == 0.3 and slow.slow_floor == 0.1
     assert fit(tmp_path, X, "none", "--slow-speed", "none").slow_speed is None
-
-
-@pytest.mark.parametrize(
-    "option, value",
-    [
-        ("--slow-speed", "0"),
-        ("--slow-speed", "-0.3"),
-        ("--slow-speed", "nan"),
-        ("--slow-speed", "fast"),
-        ("--slow-floor", "0"),
-        ("--slow-floor", "1.5"),
-        ("--slow-floor", "nan"),
-    ],
-)
-def test_slow_speed_bad_values_are_refused(tmp_path, X, capsys, option, value):
-    data = tmp_path / "x.npz"
-    np.savez(data, X=X)
-    with pytest.raises(SystemExit) as info:
-        main(["fit", str(data), *FAST, option, value, "--out", "m"])
-    assert info.value.code == 2
-    assert option in capsys.readouterr().err
 
 
 def test_slow_speed_on_a_long_recording_is_an_error(tmp_path, capsys):
