@@ -155,6 +155,15 @@ CONFIGS = {
     "slow 0.3, floor 0.05": dict(slow_speed=0.3, slow_floor=0.05),
     "encode slow 0.3": dict(encode=dict(slow_speed=0.3)),
     "slow 0.3, refit end 0.03": dict(slow_speed=0.3, debias_end_weight=0.03),
+    # Wider competition kernels (fewer events) with the slow strokes kept.
+    "w 12, slow 0.3": dict(competition_width=12.0, slow_speed=0.3),
+    "w 16, slow 0.3": dict(competition_width=16.0, slow_speed=0.3),
+    "w 16, slow 0.3, floor 0.05": dict(
+        competition_width=16.0, slow_speed=0.3, slow_floor=0.05
+    ),
+    "w 16, c 0.4, slow 0.3": dict(
+        competition_width=16.0, competition=0.4, slow_speed=0.3
+    ),
     # The default fit, encoded by exact solves on the events.
     "encode active set": dict(encode=dict(transform_algorithm="active_set")),
     # The fit started from primitives learnt on a tenth of the letters.
