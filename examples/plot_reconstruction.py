@@ -26,7 +26,7 @@ import numpy as np
 
 from shiftnmf import activations_to_events, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
-from shiftnmf.metrics import end_point_error
+from shiftnmf.metrics import duration_ratio, end_point_error
 from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_reconstruction
 
@@ -128,4 +128,25 @@ v = X[worst, :, : lengths[worst]]
 plot_letter(default[0], default[0].transform(v[None]), "default", v, "v")
 path = copy.deepcopy(default[0]).set_params(path_weight=1e-3)
 plot_letter(path, path.transform(v[None]), "default, path_weight=1e-3", v, "v")
+plt.show()
+
+# %%
+# Pen velocities: a lower L1 weight where the pen is slow
+# -------------------------------------------------------
+# ``slow_speed`` keeps the data term of eq. 1 and lowers the L1 weight
+# instead, where the letter moves slower than a fraction of its peak speed
+# (here 30 %): a slow stroke is then worth an event. Set on the fitted model,
+# it too changes the encoding alone. Here the 'v' whose default
+# reconstruction stops moving soonest, against the real letter's moving
+# duration (:func:`~shiftnmf.metrics.duration_ratio`): the default leaves
+# out its slow ending, after step 70, and the lower weight gives it two small
+# events, so that the pen keeps moving as long as the real one. On the held-out
+# test letters it brings the 'v's recognised by the time-resampled judges
+# from 86-88 % to 99 %, for 0.2 more events per letter, and leaves the end
+# point's error as it is (see the user guide).
+slow = copy.deepcopy(default[0]).set_params(slow_speed=0.3)
+shortest = vs[np.argmin(duration_ratio(rebuilt, X[vs]))]
+hook = X[shortest, :, : lengths[shortest]]
+plot_letter(default[0], default[0].transform(hook[None]), "default", hook, "v")
+plot_letter(slow, slow.transform(hook[None]), "default, slow_speed=0.3", hook, "v")
 plt.show()
