@@ -72,6 +72,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_generation import (  # noqa: E402
     MODE_VARIANTS,
     _fit_lower,
+    drawing_arguments,
     fitted_generator,
     held_out_copies,
 )
@@ -176,10 +177,7 @@ def score(generated, labels, train, y_train, reference, y_reference):
 
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--data-home", default=None, help="folder of the data set")
-    parser.add_argument("--cache", default=None, help="joblib cache folder")
-    parser.add_argument("--n-per-class", type=int, default=30)
-    parser.add_argument("--random-state", type=int, default=0)
+    drawing_arguments(parser)
     parser.add_argument(
         "--generators",
         nargs="*",

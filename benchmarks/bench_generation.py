@@ -350,12 +350,18 @@ def _draw(pipe, labels, seed):
     return V, drawn, (time.perf_counter() - start) / len(labels) * 1e3
 
 
-def main(argv=None):
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+def drawing_arguments(parser):
+    """The data, cache, draws per class and seed: the options of every
+    benchmark that draws letters from a fitted lower layer."""
     parser.add_argument("--data-home", default=None, help="folder of the data set")
     parser.add_argument("--cache", default=None, help="joblib cache folder")
     parser.add_argument("--n-per-class", type=int, default=30)
     parser.add_argument("--random-state", type=int, default=0)
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    drawing_arguments(parser)
     parser.add_argument("--n-components", type=int, default=20)
     parser.add_argument("--atom-length", type=int, default=None)
     parser.add_argument("--alpha", type=float, default=None)
