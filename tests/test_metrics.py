@@ -6,6 +6,7 @@ from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.metrics import (
     copy_rate,
     discriminative_score,
+    discriminative_score_by_part,
     duration_ratio,
     end_point_error,
     event_crowding,
@@ -297,6 +298,7 @@ def test_ratios_against_the_original_or_the_class_median():
         lambda X: end_point_error(X, np.ones((1, 2, 5))),
         lambda X: duration_ratio(np.ones((1, 2, 5)), X),
         lambda X: discriminative_score(X, X),
+        lambda X: discriminative_score_by_part(X, np.ones((3, 2, 5))),
     ],
 )
 def test_bad_trajectories_are_refused_by_name(function):
@@ -375,6 +377,67 @@ def test_discriminative_score_is_seeded_and_checks_its_input():
         discriminative_score(X[:3], X[3:6])
     with pytest.raises(ValueError, match="2-D array"):
         discriminative_score(X, X, features=lambda X: np.ones(len(X)))
+
+
+def _shaky(X, steps):
+    """X with a tremor over the given steps of every (always moving) sample."""
+    shaky = X.copy()
+    shaky[:, :, steps] += 0.5 * np.sin(2 * np.pi * np.arange(X.shape[2])[steps] / 12)
+    return shaky
+
+
+def test_discriminative_score_by_part_finds_where_the_movements_differ():
+    X, y = _classes(100, 5)
+    assert np.all(np.hypot(X[:, 0], X[:, 1]) > 0)  # every step is moving
+    half = np.random.default_rng(1).permutation(len(y))
+    a, b = half[:200], half[200:]
+    same = discriminative_score_by_part(X[a], X[b], y_real=y[a], y_generated=y[b])
+    assert same.shape == (3,) and np.all(same < 0.1)
+    T = X.shape[2]
+    for third, steps in enumerate(
+        [slice(0, T // 3), slice(T // 3, 2 * T // 3), slice(2 * T // 3, T)]
+    ):
+        scores = discriminative_score_by_part(
+            X[a], _shaky(X[b], steps), y_real=y[a], y_generated=y[b]
+        )
+        assert scores[third] > 0.3
+        assert np.all(np.delete(scores, third) < 0.15)
+    # Two parts: the tremor over the last third lies in the second half.
+    halves = discriminative_score_by_part(
+        X[a], _shaky(X[b], slice(2 * T // 3, T)), n_parts=2,
+        y_real=y[a], y_generated=y[b],
+    )  # fmt: skip
+    assert halves[0] < 0.15 and halves[1] > 0.3
+
+
+def test_discriminative_score_by_part_is_seeded_and_checks_its_input():
+    X, y = _classes(40, 6)
+    other = _shaky(X, slice(60, 100))
+    X_before, other_before = X.copy(), other.copy()
+    first = discriminative_score_by_part(X, other, random_state=3)
+    np.testing.assert_array_equal(
+        discriminative_score_by_part(X, other, random_state=3), first
+    )
+    # A RandomState seeds every part alike, as its first draw's integer does.
+    np.testing.assert_array_equal(
+        discriminative_score_by_part(
+            X, other, random_state=np.random.RandomState(3)
+        ),
+        discriminative_score_by_part(
+            X, other,
+            random_state=np.random.RandomState(3).randint(np.iinfo(np.int32).max),
+        ),
+    )  # fmt: skip
+    np.testing.assert_array_equal(X, X_before)
+    np.testing.assert_array_equal(other, other_before)
+    with pytest.raises(ValueError, match="at least 2 \\* n_parts points"):
+        discriminative_score_by_part(X, other, n_parts=5, n_points=9)
+    with pytest.raises(ValueError, match="n_parts"):
+        discriminative_score_by_part(X, other, n_parts=0)
+    with pytest.raises(ValueError, match="of generated contains NaN"):
+        discriminative_score_by_part(X, np.full_like(X, np.nan))
+    with pytest.raises(ValueError, match="same classes"):
+        discriminative_score_by_part(X, X, y_real=y, y_generated=np.zeros_like(y))
 
 
 def test_copying_generator_scores_high_on_near_copies():

@@ -35,7 +35,9 @@ Judges, trained on real movements only:
 Real against generated:
 
 * :func:`discriminative_score` is TimeGAN's post-hoc discriminator: how well a
-  cross-validated classifier tells generated samples from real ones;
+  cross-validated classifier tells generated samples from real ones, and
+  :func:`discriminative_score_by_part` the same for each stretch of the
+  movement (its start, middle and end): where they give themselves away;
 * :func:`train_synthetic_test_real` is the accuracy on real letters of a
   classifier trained on generated ones only, beside the same trained on as
   many real ones;
@@ -67,13 +69,18 @@ from ._pen_space import (
     speed_profiles,
 )
 from ._primitives import match_primitives, primitive_similarity
-from ._real_or_generated import discriminative_score, train_synthetic_test_real
+from ._real_or_generated import (
+    discriminative_score,
+    discriminative_score_by_part,
+    train_synthetic_test_real,
+)
 from ._sample_sets import copy_rate, precision_recall, spread_ratio
 from ._series import series_classifier, spectrum_classifier
 
 __all__ = [
     "copy_rate",
     "discriminative_score",
+    "discriminative_score_by_part",
     "duration_ratio",
     "end_point_error",
     "event_crowding",

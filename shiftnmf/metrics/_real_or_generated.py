@@ -20,7 +20,7 @@ from .._sklearn_compat import (
 )
 from .._validation import check_labels
 from ._judges import pen_shape_classifier
-from ._pen_space import pen_shapes, speed_profiles
+from ._pen_space import check_velocities, pen_shapes, speed_profiles
 
 
 def _time_and_speed(X):
@@ -172,6 +172,15 @@ def discriminative_score(
     """
     F_real = _features(features, real, "real")
     F_generated = _features(features, generated, "generated")
+    return _score(
+        F_real, F_generated, y_real, y_generated, paired=paired, cv=cv,
+        estimator=estimator, random_state=random_state,
+    )  # fmt: skip
+
+
+def _score(F_real, F_generated, y_real, y_generated, *, paired, cv, estimator,
+           random_state):  # fmt: skip
+    """:func:`discriminative_score` of the feature rows of each set."""
     if F_real.shape[1] != F_generated.shape[1]:
         raise ValueError(
             f"The features of real have {F_real.shape[1]} columns and those of "
@@ -214,6 +223,133 @@ def discriminative_score(
         estimator = make_pipeline(StandardScaler(), SVC())
     accuracy = cross_val_score(clone(estimator), F, source, cv=list(folds)).mean()
     return float(abs(accuracy - 0.5))
+
+
+def _local_parts(X, n_parts, n_points):
+    """Each part's features: its stretch of the time-resampled path, less the
+    stretch's own mean point, then the speed along it, as ``(n, columns)``."""
+    shapes = pen_shapes(X, n_points=n_points).reshape(len(X), 2, n_points)
+    speeds = speed_profiles(X, n_points=n_points)
+    parts = []
+    for points in np.array_split(np.arange(n_points), n_parts):
+        stretch = shapes[:, :, points]
+        stretch = stretch - stretch.mean(axis=2, keepdims=True)
+        parts.append(np.hstack([stretch.reshape(len(X), -1), speeds[:, points]]))
+    return parts
+
+
+@validate_params(
+    {
+        "real": ["array-like", list],
+        "generated": ["array-like", list],
+        "n_parts": [Interval(Integral, 1, None, closed="left")],
+        "n_points": [Interval(Integral, 2, None, closed="left")],
+        "estimator": [HasMethods(["fit", "predict"]), None],
+        "cv": [Interval(Integral, 2, None, closed="left")],
+        "paired": ["boolean"],
+        "y_real": ["array-like", None],
+        "y_generated": ["array-like", None],
+        "random_state": ["random_state"],
+    },
+    prefer_skip_nested_validation=True,
+)
+def discriminative_score_by_part(
+    real,
+    generated,
+    *,
+    n_parts=3,
+    n_points=48,
+    estimator=None,
+    cv=5,
+    paired=False,
+    y_real=None,
+    y_generated=None,
+    random_state=0,
+):
+    """Where in the movement a classifier tells generated letters from real ones.
+
+    :func:`discriminative_score` says *whether* generated letters can be told
+    from real ones; this says *when* in the movement they give themselves
+    away. The moving part of every letter is cut into ``n_parts`` consecutive
+    stretches of equal duration, and each stretch is scored on its own: the
+    classifier sees the stretch of the time-resampled pen path
+    (:func:`pen_shapes`), less its own mean point, and the speed along it
+    (:func:`speed_profiles`). A stretch's score thus depends on how the pen
+    moves there, not on where earlier stretches left it. Every stretch is
+    scored on the same balanced sets and folds.
+
+    Parameters
+    ----------
+    real : array-like of shape (n_real, n_channels, n_timesteps), or list of \
+            (n_channels, T_i) arrays
+        Real velocity trajectories.
+    generated : array-like of shape (n_generated, n_channels, n_timesteps), \
+            or list of (n_channels, T_i) arrays
+        Generated (or reconstructed) trajectories.
+    n_parts : int, default=3
+        Stretches of the moving part: 3 gives its start, middle and end.
+    n_points : int, default=48
+        Points of the resampled path and speed over the whole moving part,
+        shared out among the stretches. At least two per stretch.
+    estimator, cv, paired, y_real, y_generated, random_state
+        As in :func:`discriminative_score`.
+
+    Returns
+    -------
+    scores : ndarray of shape (n_parts,)
+        ``|accuracy - 0.5|`` of each stretch, from the first to the last.
+
+    Raises
+    ------
+    ValueError
+        If a stretch would hold fewer than two points, and as
+        :func:`discriminative_score`.
+
+    See Also
+    --------
+    discriminative_score : The score of the whole movement.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from shiftnmf.datasets import make_motion_primitives
+    >>> from shiftnmf.metrics import discriminative_score_by_part
+    >>> data = make_motion_primitives(n_samples=200, n_classes=4, random_state=0)
+    >>> X, y = data.data, data.target
+    >>> shaky = X[100:].copy()
+    >>> shaky[:, :, 70:] += 0.2 * np.sin(np.arange(30))  # a tremor at the end
+    >>> scores = discriminative_score_by_part(
+    ...     X[:100], shaky, y_real=y[:100], y_generated=y[100:]
+    ... )
+    >>> bool(scores[0] < 0.1 and scores[2] > 0.3)
+    True
+
+    The start of the shaky movements is told from the real ones no better
+    than chance, their end almost always.
+    """
+    if n_points < 2 * n_parts:
+        raise ValueError(
+            f"n_parts={n_parts} stretches of n_points={n_points} points would "
+            "hold fewer than two points each; give at least 2 * n_parts points."
+        )
+    parts_real = _local_parts(check_velocities(real, "real"), n_parts, n_points)
+    parts_generated = _local_parts(
+        check_velocities(generated, "generated"), n_parts, n_points
+    )
+    # One seed for every stretch, so that all are scored on the same halves
+    # and folds even when random_state is a RandomState that each draw moves.
+    seed = (
+        random_state
+        if isinstance(random_state, Integral)
+        else check_random_state(random_state).randint(np.iinfo(np.int32).max)
+    )
+    options = dict(paired=paired, cv=cv, estimator=estimator, random_state=seed)
+    return np.array(
+        [
+            _score(F_real, F_generated, y_real, y_generated, **options)
+            for F_real, F_generated in zip(parts_real, parts_generated, strict=True)
+        ]
+    )
 
 
 @validate_params(
