@@ -50,6 +50,9 @@ faster than 0.1 % of its peak speed, nothing trimmed):
   indistinguishable, 0.5: always told apart); ``--disc-splits N`` gives the
   mean over ``random_state`` 0 to N - 1 (which real letters are drawn to
   match the generated ones, and the folds), and prints each row's scores;
+  below the tables, :func:`~shiftnmf.metrics.discriminative_score_by_part`
+  gives the same discriminator for the start, middle and end of the
+  movement, each third on its own path and speed;
 * **TSTR, TRTR**: :func:`~shiftnmf.metrics.train_synthetic_test_real`: the
   time 3-NN trained on the generated letters only, and on as many real
   training letters per class, each tested on the real test letters;
@@ -97,6 +100,7 @@ from shiftnmf.generation._registry import LEFT_OUT_SAMPLER  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     copy_rate,
     discriminative_score,
+    discriminative_score_by_part,
     duration_ratio,
     path_length_ratio,
     pen_shape_judges,
@@ -230,6 +234,19 @@ class Judges:
                 for split in range(self.disc_splits)
             ]
             row[name], row[f"{name} splits"] = float(np.mean(splits)), splits
+        row["disc parts"] = np.mean(
+            [
+                discriminative_score_by_part(
+                    self.test.data,
+                    V,
+                    y_real=self.test.target,
+                    y_generated=labels,
+                    random_state=split,
+                )
+                for split in range(self.disc_splits)
+            ],
+            axis=0,
+        )
         row["TSTR"], row["TRTR"] = train_synthetic_test_real(
             V,
             labels,
@@ -554,6 +571,13 @@ def _print_tables(rows, judges, *, per_class):
         "(copies of the real letters: the training letters are their own; each "
         f"real test letter judged against the other test letters: {new_real:.3f})"
     )
+    print(
+        "\nWhere the letters are told apart: discriminative_score_by_part of the "
+        "start, middle and end\n(each third of the movement on its own path and "
+        "speed)"
+    )
+    for name, _, row, _ in rows:
+        print(f"{name:24s} " + " ".join(f"{x:6.3f}" for x in row["disc parts"]))
     if judges.disc_splits > 1:
         print(
             f"\ndiscriminative scores over {judges.disc_splits} splits "
