@@ -44,7 +44,11 @@ where a measure has a real reference):
   the real training against the real test letters). Which half of a class
   stays real, and the folds, are drawn at random: ``--disc-splits N`` gives
   the mean over ``random_state`` 0 to N - 1 and prints each configuration's
-  range (one split moves the score by about 0.02 either way);
+  range (one split moves the score by about 0.02 either way). Below the
+  table, :func:`~shiftnmf.metrics.discriminative_score_by_part` gives the
+  same discriminator for the start, middle and end of the movement, each
+  third on its own path and speed: where the reconstructions give themselves
+  away;
 * ``fit s`` and ``s/iter``: fitting time and time per iteration.
 
 Run from the repository root, with the shared copy of the data::
@@ -75,6 +79,7 @@ from shiftnmf import ShiftSemiNMF, velocity_to_position  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     discriminative_score,
+    discriminative_score_by_part,
     duration_ratio,
     end_point_error,
     event_crowding,
@@ -166,6 +171,9 @@ CONFIGS = {
     ),
     # The default fit, encoded by exact solves on the events.
     "encode active set": dict(encode=dict(transform_algorithm="active_set")),
+    # Primitives that may run past a letter's last moving step, cut there.
+    "open end": dict(boundary="open_end"),
+    "encode open end": dict(encode=dict(boundary="open_end")),
     # The fit started from primitives learnt on a tenth of the letters.
     "init subsample": dict(init="subsample"),
     "init subsample, encode active set": dict(
@@ -219,6 +227,17 @@ LEGACY = {
 CONFIGS.update({name: {**FORMER, **params} for name, params in LEGACY.items()})
 
 
+def reconstruction(model, H, letters):
+    """The reconstruction of ``letters`` from their codes ``H``, cut at each
+    letter's end where the primitives may run past it
+    (``boundary="open_end"``): the recording ends there, and so does what it
+    is compared with."""
+    R = model.inverse_transform(H)
+    if model.boundary == "open_end":
+        R *= np.arange(R.shape[2]) < np.asarray(letters.lengths)[:, None, None]
+    return R
+
+
 def evaluate(name, params, train, test, judges, seed=0, disc_splits=1):
     params = dict(params)
     encode = params.pop("encode", {})
@@ -230,10 +249,10 @@ def evaluate(name, params, train, test, judges, seed=0, disc_splits=1):
         fit_time = time.perf_counter() - start
     model.set_params(**encode)
     H = model.transform(test.data)
-    R = model.inverse_transform(H)
+    R = reconstruction(model, H, test)
     V, y = test.data, test.target
     P, P_hat = velocity_to_position(V), velocity_to_position(R)
-    R_train = model.inverse_transform(model.transform(train.data))
+    R_train = reconstruction(model, model.transform(train.data), train)
     end = end_point_error(R, V)
     return dict(
         name=name,
@@ -272,7 +291,8 @@ def strict_precision_recall(X, y, test):
 def discrimination(real, other, y, *, y_other=None, paired=False, splits=1):
     """Discriminative scores on arc-length shapes and on time shapes and
     speeds, each the mean over ``splits`` random splits, then each one's
-    scores over the splits."""
+    scores over the splits, then the mean scores of the start, middle and
+    end of the movement."""
     scores = np.array(
         [
             [
@@ -290,7 +310,21 @@ def discrimination(real, other, y, *, y_other=None, paired=False, splits=1):
             for features in ("arc", "time+speed")
         ]
     )
-    return (*scores.mean(axis=1), scores)
+    parts = np.mean(
+        [
+            discriminative_score_by_part(
+                real,
+                other,
+                paired=paired,
+                y_real=y,
+                y_generated=y if y_other is None else y_other,
+                random_state=split,
+            )
+            for split in range(splits)
+        ],
+        axis=0,
+    )
+    return (*scores.mean(axis=1), scores, parts)
 
 
 def _furthest_from_one(medians, classes):
@@ -395,6 +429,15 @@ def main(argv=None):
                 f"{name:<22} "
                 + "   ".join(" ".join(f"{x:.3f}" for x in part) for part in disc[2])
             )
+    print(
+        "\nWhere the letters are told apart: discriminative_score_by_part of the "
+        "start, middle and end\n(each third of the movement on its own path and "
+        "speed)"
+    )
+    for name, disc in [("real letters", real_disc)] + [
+        (row["name"], row["disc"]) for row in rows
+    ]:
+        print(f"{name:<22} " + " ".join(f"{x:6.3f}" for x in disc[3]))
     if args.per_class:
         first = rows[0]
         print(

@@ -56,14 +56,21 @@ def pen_term(E, path, end, lengths):
     return 0.5 * total
 
 
-def objective(V, H, W, alpha, lam, width, path=0.0, end=0.0, lengths=None):
+def objective(
+    V, H, W, alpha, lam, width, path=0.0, end=0.0, lengths=None, cut_at=None
+):  # fmt: skip
     """F of the method for raw (unnormalised) primitives W.
 
     ``path`` and ``end`` weigh the pen path's and the end point's residual
     (:func:`pen_term`; ``lengths`` None: every sample's whole length).
+    ``cut_at`` ``(N,)`` leaves out each sample's residual from that step on
+    (``boundary="cut"``: a sample ends there); None keeps all of it.
     """
     W_hat = W / np.sqrt((W**2).sum(axis=(1, 2)))[:, None, None]
     E = V - reconstruct(H, W_hat)
+    if cut_at is not None:
+        for n, stop in enumerate(cut_at):
+            E[n, :, stop:] = 0.0
     if lengths is None:
         lengths = np.full(V.shape[0], V.shape[2])
     return (

@@ -143,12 +143,14 @@ def test_boundary_default_and_given(tmp_path, X):
     cut = fit(tmp_path, X, "cut", "--boundary", "cut")
     assert cut.boundary == "cut"
     assert fit(tmp_path, X, "inside", "--boundary", "inside").boundary == "inside"
+    open_end = fit(tmp_path, X, "open_end", "--boundary", "open_end")
+    assert open_end.boundary == "open_end"
 
 
 @pytest.mark.parametrize(
     "option, value, choices",
     [
-        ("--boundary", "open", ("'inside'", "'cut'")),
+        ("--boundary", "open", ("'inside'", "'open_end'", "'cut'")),
         ("--transform-algorithm", "fast", ("'gradient'", "'active_set'")),
         ("--init", "zeros", ("'noise'", "'subsample'")),
         ("--init-size", "0", ("--init-size",)),

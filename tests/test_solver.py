@@ -69,6 +69,63 @@ def test_primitives_gradient_through_normalization_matches_finite_differences(pr
         np.testing.assert_allclose(G[idx], numeric, rtol=1e-6, atol=1e-8)
 
 
+@pytest.fixture
+def cut_problem(problem):
+    """The problem with sample 0 ending at step 12, cut at its own end."""
+    V, W, H, _ = problem
+    V = V.copy()
+    V[0, :, 12:] = 0.0
+    terms = _solver.Terms.build(18, 5, ALPHA, LAM, WIDTH, None, cut_at_end=True)
+    return V, W, H, terms
+
+
+def _cut_objective(V, H, W):
+    return reference_objective(V, H, W, ALPHA, LAM, WIDTH, cut_at=[12, 18])
+
+
+def test_cut_objective_and_gradients_leave_out_what_lies_past_an_end(cut_problem):
+    V, W, H, terms = cut_problem
+    np.testing.assert_array_equal(terms.data_ends(V), [12, 18])
+    W_unit, state = _state(V, W, H, terms)
+    np.testing.assert_allclose(state.f.sum(), _cut_objective(V, H, W), rtol=1e-10)
+    uncut = reference_objective(V, H, W, ALPHA, LAM, WIDTH)
+    assert not np.isclose(state.f.sum(), uncut, rtol=1e-3)
+    G_codes = samples_major(codes_gradient(state, W_unit, terms))
+    norms = np.sqrt((W**2).sum(axis=(1, 2)))
+    G_primitives = _solver.tangent(_solver.primitives_gradient(state, terms), W_unit)
+    G_primitives /= norms[:, None, None]
+    eps = 1e-6
+    # Codes of sample 0 that draw only past its end, partly past it, before it.
+    for idx in [(0, 0, 14), (0, 1, 10), (0, 2, 3), (1, 0, 14)]:
+        Hp, Hm = H.copy(), H.copy()
+        Hp[idx] += eps
+        Hm[idx] -= eps
+        numeric = (_cut_objective(V, Hp, W) - _cut_objective(V, Hm, W)) / (2 * eps)
+        np.testing.assert_allclose(G_codes[idx], numeric, rtol=1e-6, atol=1e-8)
+    for idx in [(0, 0, 0), (1, 1, 4), (2, 0, 2), (2, 1, 3)]:
+        Wp, Wm = W.copy(), W.copy()
+        Wp[idx] += eps
+        Wm[idx] -= eps
+        numeric = (_cut_objective(V, H, Wp) - _cut_objective(V, H, Wm)) / (2 * eps)
+        np.testing.assert_allclose(G_primitives[idx], numeric, rtol=1e-6, atol=1e-8)
+
+
+def test_cut_code_steps_lower_the_cut_objective(cut_problem):
+    V, W, H, terms = cut_problem
+    W_unit, state = _state(V, W, H, terms)
+    step = np.full(V.shape[0], 0.05)
+    momentum = np.ones(V.shape[0])
+    f = [state.f.sum()]
+    for _ in range(5):
+        state, momentum, step, _, _ = _solver.momentum_codes_step(
+            V, state, state, momentum, W_unit, step, terms
+        )
+        H_now = samples_major(state_codes(state))
+        f.append(_cut_objective(V, H_now, W_unit))
+        np.testing.assert_allclose(state.f.sum(), f[-1], rtol=1e-10)
+    assert np.all(np.diff(f) <= 1e-12 * abs(f[0])) and f[-1] < f[0]
+
+
 def test_radial_gradient_is_zero():
     # Scaling a primitive does not change F, so the gradient has no radial part.
     rng = np.random.default_rng(3)

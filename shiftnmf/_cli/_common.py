@@ -322,13 +322,15 @@ def boundary_argument(parser):
     """Add ``--boundary`` with the estimator's default to ``parser``."""
     parser.add_argument(
         "--boundary",
-        choices=("inside", "cut"),
+        choices=("inside", "open_end", "cut"),
         default=ShiftSemiNMF().boundary,
         help=(
             "where primitives may lie: 'inside' every primitive within its "
             "sample, which ends at its last non-zero step (movements that stop, "
-            "such as letters); 'cut' primitives may run past the end of the "
-            "array (windows cut from an ongoing movement) (default: %(default)s)"
+            "such as letters); 'open_end' primitives may run past each "
+            "sample's end and are cut there (recordings cut from an ongoing "
+            "movement); 'cut' the paper's rule, past the end of the padded "
+            "array, whose padding counts as data (default: %(default)s)"
         ),
     )
 

@@ -57,11 +57,14 @@ class Constraints(NamedTuple):
     """Where codes may be non-zero.
 
     ``support`` is a ``(K, N, T)`` mask, or a ``(0, 0, 0)`` array for none; no
-    code of sample ``n`` may become non-zero after ``last_start[n]``.
+    code of sample ``n`` may become non-zero after ``last_start[n]``. Sample
+    ``n``'s residual is cut at its step ``end[n]`` (``T``: none; see
+    :func:`~shiftnmf.primitives._convolution.sample_residual`).
     """
 
     support: np.ndarray
     last_start: np.ndarray
+    end: np.ndarray
 
 
 class Scratch(NamedTuple):
@@ -343,7 +346,9 @@ def _clear_union(u, scratch):
 
 
 @_inlined
-def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scratch):
+def _backtrack(
+    V_n, end, W, count, f_base, step, n, penalty, data_term, search, scratch
+):  # fmt: skip
     """Halve sample ``n``'s step until the sufficient-decrease condition holds.
 
     ``step[n]`` is updated (grown when the first try is accepted). Returns
@@ -367,7 +372,7 @@ def _backtrack(V_n, W, count, f_base, step, n, penalty, data_term, search, scrat
             total[ts[c]] += h
             linear += h
             square += h * h
-        sample_residual(ks, ts, hs, np.int64(0), count, W, V_n, E1)
+        sample_residual(ks, ts, hs, np.int64(0), count, W, V_n, E1, end)
         rec1 = _half_square(E1[:, :T])
         rec1 += sample_pen_term(data_term, E1[:, :T], n)
         pen1 = sample_value(penalty, total, linear, square, smoothed)
@@ -451,8 +456,9 @@ def code_step(
         count = _candidates(n, u, G, W, penalty, constraints, scratch)
         _clear_union(u, scratch)
         accepted, rec1, pen1 = _backtrack(
-            V[n], W, count, f_base, step, n, penalty, data_term, search, scratch
-        )
+            V[n], constraints.end[n], W, count, f_base, step, n, penalty, data_term,
+            search, scratch,
+        )  # fmt: skip
         moved[n] = accepted
         restart[n] = accepted and rec1 + pen1 > rec[n] + pen[n]
         keep_new = accepted and not restart[n]

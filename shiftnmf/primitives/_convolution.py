@@ -183,20 +183,23 @@ def _threads_for(events, E, atom_length, n_jobs):
     return n_jobs if work > _WORK_FOR_THREADS else 1
 
 
-def residual(V, events, W, n_jobs=None):
+def residual(V, events, W, n_jobs=None, ends=None):
     """``R - V`` for the codes of ``events``, in one pass over memory.
 
-    ``n_jobs`` threads each take a share of the samples (the result is the
-    same).
+    ``ends`` ``(N,)`` cuts each sample at its own end (the residual is zero
+    from there on; None: at ``T``). ``n_jobs`` threads each take a share of
+    the samples (the result is the same).
     """
     E = np.empty_like(V)
     W = W.astype(V.dtype, copy=False)
+    if ends is None:
+        ends = np.full(V.shape[0], V.shape[2], dtype=np.int64)
 
     def spread_share(part):
         first, stop = part
         _spread(
             events.k, events.t, events.value, events.start[first : stop + 1], W,
-            V[first:stop], E[first:stop],
+            V[first:stop], E[first:stop], ends[first:stop],
         )  # fmt: skip
 
     parts = shares(V.shape[0], _threads_for(events, V, W.shape[2], n_jobs))
@@ -217,11 +220,15 @@ def copy_into(out, source):
 
 
 @numba.njit(nogil=True, cache=True)
-def sample_residual(k, t, value, start, stop, W, V_n, out):
-    """``out = R_n - V_n`` from the events ``start:stop`` of one sample.
+def sample_residual(k, t, value, start, stop, W, V_n, out, end):
+    """``out = R_n - V_n`` from the events ``start:stop`` of one sample, cut
+    at its step ``end`` (``T`` for none).
 
     ``V_n`` is ``(D, T)`` and ``out`` ``(D, T + L)`` (see :func:`spread_sample`):
     past ``T`` it holds the parts of the windows that run beyond the series.
+    Between ``end`` and ``T`` it is zero: a sample cut at its own end
+    (``boundary="open_end"``) has no data there, and what its primitives draw
+    there is no error.
     """
     D, T = V_n.shape
     for d in range(D):
@@ -229,15 +236,19 @@ def sample_residual(k, t, value, start, stop, W, V_n, out):
             out[d, j] = -V_n[d, j]
         out[d, T:] = 0
     spread_sample(k, t, value, start, stop, W, out)
+    for d in range(D):
+        for j in range(end, T):
+            out[d, j] = 0
 
 
 @numba.njit(nogil=True, cache=True)
-def _spread(k, t, value, start, W, V, R):
-    """``R[n] = R_n - V[n]`` for every sample, cut at ``T`` (see sample_residual)."""
+def _spread(k, t, value, start, W, V, R, ends):
+    """``R[n] = R_n - V[n]`` for every sample, cut at ``ends[n]`` (see
+    sample_residual)."""
     N, D, T = R.shape
     out = np.empty((D, T + W.shape[2]), R.dtype)
     for n in range(N):
-        sample_residual(k, t, value, start[n], start[n + 1], W, V[n], out)
+        sample_residual(k, t, value, start[n], start[n + 1], W, V[n], out, ends[n])
         copy_into(R[n], out)
 
 

@@ -88,8 +88,11 @@ def encode(X3, W, terms, *, width, inside, max_iter, tol, debias, algorithm="gra
         )  # fmt: skip
 
     # A window's sums are not the sample's end point or path: its refit
-    # leaves them out.
-    in_windows = replace(terms, debias_end_weight=0.0, debias_path_weight=0.0)
+    # leaves them out. And it may end in a still stretch of its sample, which
+    # is data: windows are cut at the end of their array.
+    in_windows = replace(
+        terms, debias_end_weight=0.0, debias_path_weight=0.0, cut_at_end=False
+    )
 
     def encode_windows(windows, last_start):
         return encode_in_one_piece(windows, W, in_windows, last_start, **options)

@@ -273,6 +273,13 @@ def batch_stats(X3, W, terms, **options):
     does with ``terms`` and ``options`` (its keywords but ``debias``), without
     debiasing, as the fit's codes are; ``terms`` give the end point's weight.
     """
+    if terms.data_ends(X3) is not None:
+        raise NotImplementedError(
+            "partial_fit does not support boundary='open_end' for samples that end "
+            "before the others (zero padding, or a list of series of different "
+            "lengths): its running summary of the codes' products cuts every "
+            "sample at the end of the array. Use fit, or series of one length."
+        )
     H = _encoding.encode(X3, W, terms, debias=False, **options)
     return BatchStats.of(X3, find_events(codes_major(H)), W, terms.end_weight)
 

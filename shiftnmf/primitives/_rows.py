@@ -75,12 +75,15 @@ def sample_codes(H, tiles, shape):
     return codes
 
 
-def reconstruction_error(rows, events, W):
+def reconstruction_error(rows, events, W, ends=None):
     """``||V - R||`` of the samples, from the :class:`Events` of the codes of
-    their :class:`Rows` (in :func:`find_events`'s order)."""
+    their :class:`Rows` (in :func:`find_events`'s order), each cut at its
+    step ``ends[n]`` (None: at the end of the rows)."""
     if rows.tiles is None:
         V = rows.V
         W = np.ascontiguousarray(W, dtype=V.dtype)
-        residual = convolve(events, W, V.shape[0], V.shape[2]) - V
-        return float(np.sqrt(np.sum(residual * residual)))
+        E = convolve(events, W, V.shape[0], V.shape[2]) - V
+        if ends is not None:
+            E *= np.arange(V.shape[2]) < ends[:, None, None]
+        return float(np.sqrt(np.sum(E * E)))
     return _tiles.reconstruction_error(rows.V, events, W, rows.tiles)

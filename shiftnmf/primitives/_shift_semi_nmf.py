@@ -139,14 +139,24 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     slow_floor : float, default=0.2
         The lowest fraction of ``alpha`` that ``slow_speed`` leaves, where
         the sample is still or nearly so. Unused with ``slow_speed=None``.
-    boundary : {"inside", "cut"}, default="inside"
+    boundary : {"inside", "open_end", "cut"}, default="inside"
         Where primitives may be placed. "inside": every primitive lies wholly
         within its sample, which ends at its last non-zero step (the zero
         padding of list input, or any still end of a recording, is not data), so
-        a reconstruction stops where the movement does. "cut": a primitive may
-        start at any step and is cut off at the end of the padded array, so it
-        can run on past a sample's end: the rule for windows cut from an
-        ongoing movement.
+        a reconstruction stops where the movement does. "open_end": a
+        primitive may start at any step before a sample's end and run on past
+        it, and is cut off there: what it draws past the end is no error, and
+        the zero padding of a shorter sample is not taken for data. The rule
+        for recordings cut from an ongoing movement, of one length or of
+        many. :meth:`inverse_transform` draws the primitives whole; cut each
+        reconstruction at its sample's end
+        (:func:`~shiftnmf.unpad_trajectories`). Samples fitted as tiles or
+        encoded in windows (see :ref:`scaling`) are cut at the end of the
+        array instead, and :meth:`partial_fit` refuses samples that end
+        before it. "cut": the paper's eq. 2, a primitive may start at any
+        step and is cut off at the end of the padded array, whose zero
+        padding counts as data: for series of one length, the same as
+        "open_end".
     init : {"noise", "subsample"}, default="noise"
         How each initialisation of :meth:`fit` starts. "noise": the method's
         start, Gaussian-noise primitives and small noise codes at every entry
@@ -331,7 +341,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         "end_weight": [Interval(Real, 0, None, closed="left")],
         "slow_speed": [Interval(Real, 0, None, closed="neither"), None],
         "slow_floor": [Interval(Real, 0, 1, closed="right")],
-        "boundary": [StrOptions({"inside", "cut"})],
+        "boundary": [StrOptions({"inside", "open_end", "cut"})],
         "init": [StrOptions({"noise", "subsample"})],
         "init_size": [Interval(Integral, 1, None, closed="left"), None],
         "n_init": [Interval(Integral, 1, None, closed="left")],
@@ -454,6 +464,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             debias_path_weight=self.debias_path_weight,
             slow_speed=0.0 if self.slow_speed is None else self.slow_speed,
             slow_floor=self.slow_floor,
+            cut_at_end=self.boundary == "open_end",
         )
 
     def _validate(self, X, *, reset):
@@ -613,7 +624,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        self.reconstruction_err_ = _rows.reconstruction_error(rows, codes, W)
+        self.reconstruction_err_ = _rows.reconstruction_error(
+            rows, codes, W, self._terms(rows.V, alpha).data_ends(rows.V)
+        )
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
         self.__dict__.pop("n_steps_", None)
@@ -841,6 +854,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         X3, _, _ = self._validate(X, reset=False)
         H = self._encode(X3)
         residual = reconstruct(H, self.components_.astype(X3.dtype, copy=False)) - X3
+        ends = self._terms(X3).data_ends(X3)
+        if ends is not None:  # "open_end": nothing past a sample's end is error
+            residual *= np.arange(X3.shape[2]) < ends[:, None, None]
         return -float(np.mean(np.einsum("ndt,ndt->n", residual, residual)))
 
     def __setstate__(self, state):

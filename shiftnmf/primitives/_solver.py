@@ -114,12 +114,15 @@ class Terms:
     # fraction of it (see _slow_strokes); 0: a uniform L1 weight.
     slow_speed: float = 0.0
     slow_floor: float = 1.0
+    # Whether each sample's residual is cut at its last non-zero step
+    # (boundary="open_end"), rather than at the end of the rows' array.
+    cut_at_end: bool = False
 
     @classmethod
     def build(
         cls, n_timesteps, atom_length, alpha, competition, width, n_jobs,
         path_weight=0.0, end_weight=0.0, debias_end_weight=0.0,
-        debias_path_weight=0.0, slow_speed=0.0, slow_floor=1.0,
+        debias_path_weight=0.0, slow_speed=0.0, slow_floor=1.0, cut_at_end=False,
     ):  # fmt: skip
         """The terms of the model: L1 of weight ``alpha`` and the competition
         of weight ``competition`` and kernel ``width``."""
@@ -134,6 +137,7 @@ class Terms:
             debias_path_weight=float(debias_path_weight),
             slow_speed=float(slow_speed),
             slow_floor=float(slow_floor),
+            cut_at_end=bool(cut_at_end),
         )
 
     def weights(self, field=None):
@@ -147,6 +151,15 @@ class Terms:
             return None
         alpha = self.weights().linear
         return slow_field(V, self.atom_length, alpha, self.slow_speed, self.slow_floor)
+
+    def data_ends(self, V):
+        """The step ``(N,)`` at which each sample of ``V`` is cut: its last
+        non-zero step plus one with ``cut_at_end``; None where every sample
+        runs to the end of the array, or without ``cut_at_end``."""
+        if not self.cut_at_end:
+            return None
+        ends = data_lengths(V).astype(np.int64)
+        return None if np.all(ends == V.shape[2]) else ends
 
     @property
     def reach(self):
@@ -233,7 +246,7 @@ def evaluate(V, Hk, W, terms, tiles=None):
     """
     K = W.shape[0]
     events = no_events(V.shape[0], V.dtype) if Hk is None else find_events(Hk)
-    E = residual(V, events, W, terms.n_jobs)
+    E = residual(V, events, W, terms.n_jobs, terms.data_ends(V))
     if tiles is None:
         pen = np.zeros(V.shape[0]) if Hk is None else values(Hk, terms.weights())
         field = None if Hk is None else terms.slow_field(V)
@@ -366,6 +379,13 @@ def _mapped(size, dtype):
     return np.frombuffer(mmap.mmap(-1, nbytes, flags=flags), dtype)
 
 
+def _or_full(ends, n_samples, n_timesteps):
+    """``ends``, or every sample's end at ``n_timesteps`` where it is None."""
+    if ends is None:
+        return np.full(n_samples, n_timesteps, dtype=np.int64)
+    return ends
+
+
 def momentum_codes_step(
     V, state, previous, momentum, W, step, terms, support=None, last_start=None,
     field=None,
@@ -408,6 +428,7 @@ def momentum_codes_step(
         if support is None
         else np.ascontiguousarray(support),
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
+        _or_full(terms.data_ends(V), N, T),
     )
     penalty = terms.weights(field)
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
@@ -563,7 +584,7 @@ def primitives_step(V, state, W, mu, terms, tiles=None):
     rec_old = _squared_error(state.E, state.rec, tiles)
 
     def data_term(W1):
-        E1 = residual(V, state.events, W1, terms.n_jobs)
+        E1 = residual(V, state.events, W1, terms.n_jobs, terms.data_ends(V))
         if tiles is not None:
             fold(E1, V, tiles)
         rec1 = None if tiles is not None else data_terms(E1, V, terms)
@@ -694,6 +715,10 @@ def fit(
             "weight is relative to each sample's peak speed, and tiles see a "
             "part of their sample. Set slow_speed=None to fit long recordings."
         )
+    if tiles is not None:
+        # A tile's row may end in a still stretch of its sample, which is
+        # data: every row, short samples' too, is cut at the array's end.
+        terms = replace(terms, cut_at_end=False)
     V, W, H = _kernel_arrays(V, W, H)
     # Threads share the blocks of samples (see _threads); BLAS in each block
     # stays single-threaded, since its small products gain nothing from more.
@@ -781,7 +806,9 @@ def _fit(
             mu = _first_primitive_step(state, V.shape[2], terms, _FROM_ZERO_REACH)
         W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
-            previous.E = residual(V, previous.events, W, terms.n_jobs)
+            previous.E = residual(
+                V, previous.events, W, terms.n_jobs, terms.data_ends(V)
+            )
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = dead_primitives(state.events, W.shape[0])
             if dead.any():
@@ -928,10 +955,14 @@ def debias(V, W, H, terms, *, max_iter, tol):
         return _refit_on_support(V, W, H, plain, max_iter, tol)
     weights = dict(end_weight=plain.end_weight, path_weight=plain.path_weight)
     few = np.count_nonzero(H, axis=(1, 2)) <= _EXACT_EVENTS
+    ends = terms.data_ends(V)
     if few.all():  # no copies of the codes where every sample is solved exactly
-        return exact_amplitudes(V, W, H, terms.n_jobs, **weights)
+        return exact_amplitudes(V, W, H, terms.n_jobs, ends=ends, **weights)
     refit = np.empty_like(H)
-    refit[few] = exact_amplitudes(V[few], W, H[few], terms.n_jobs, **weights)
+    refit[few] = exact_amplitudes(
+        V[few], W, H[few], terms.n_jobs, ends=None if ends is None else ends[few],
+        **weights,
+    )  # fmt: skip
     refit[~few] = _refit_on_support(V[~few], W, H[~few], plain, max_iter, tol)
     return refit
 
@@ -946,7 +977,9 @@ def _refit_on_support(V, W, H, plain, max_iter, tol):
     return encode(V, W, plain, max_iter=max_iter, tol=tol, H0=H, support=H > 0)[0]
 
 
-def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
+def exact_amplitudes(
+    V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0, ends=None
+):  # fmt: skip
     r"""The non-negative least-squares amplitudes of the events of ``H`` ``(N, K, T)``.
 
     Each sample's columns are its events' primitives, shifted and truncated to
@@ -960,7 +993,9 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
     (``end_weight``) ``D`` rows, each column's sum over time and the data's;
     the pen-path term (``path_weight``) ``D * T_n`` rows, the columns' and the
     data's running sums over the sample's own ``T_n`` steps. ``n_jobs``
-    threads share the samples. Returns the refitted codes, of ``V``'s dtype.
+    threads share the samples. ``ends`` ``(N,)`` cuts each sample's columns
+    and data at its own end (None: at ``T``). Returns the refitted codes, of
+    ``V``'s dtype.
     """
     N, D, T = V.shape
     L = W.shape[2]
@@ -980,9 +1015,10 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
             columns[
                 np.arange(k.size)[:, None, None], channels, t[:, None, None] + lags
             ] = W64[k]
-            columns = columns[:, :, :T]
-            data = V64[n]
-            rows, targets = [columns.reshape(k.size, D * T).T], [data.reshape(-1)]
+            stop = T if ends is None else ends[n]
+            columns = columns[:, :, :stop]
+            data = V64[n, :, :stop]
+            rows, targets = [columns.reshape(k.size, -1).T], [data.reshape(-1)]
             if end_weight:
                 root = np.sqrt(end_weight)
                 rows.append(root * columns.sum(axis=2).T)
@@ -997,7 +1033,7 @@ def exact_amplitudes(V, W, H, n_jobs=None, *, end_weight=0.0, path_weight=0.0):
     def refit_share(part):
         first, stop = part
         left = range(first, stop)
-        if not (end_weight or path_weight):
+        if not (end_weight or path_weight or ends is not None):
             lo, hi = bounds[first], bounds[stop]
             values = np.zeros(hi - lo)
             solved = plain_amplitudes(
