@@ -421,6 +421,11 @@ def momentum_codes_step(
     moved = np.empty(N, dtype=bool)
     restart = np.empty(N, dtype=bool)
     W = W.astype(dtype, copy=False)
+    ends = terms.data_ends(V)
+    if last_start is None and ends is not None:
+        # A code from a sample's end on draws nothing it is measured on: it
+        # only costs, and the step need not look for candidates there.
+        last_start = ends - 1
     constraints = Constraints(
         # C order, as every other array, so that one compiled code step serves
         # all calls (a support taken for some samples is in any layout).
@@ -428,7 +433,7 @@ def momentum_codes_step(
         if support is None
         else np.ascontiguousarray(support),
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
-        _or_full(terms.data_ends(V), N, T),
+        _or_full(ends, N, T),
     )
     penalty = terms.weights(field)
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
