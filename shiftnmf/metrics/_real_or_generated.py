@@ -67,17 +67,23 @@ def _balanced_halves(y_real, y_generated, paired, rng):
     return np.concatenate(keep_real), np.concatenate(keep_generated)
 
 
+# The parameters of the discriminator that both scores share.
+_DISCRIMINATOR_PARAMS = {
+    "real": ["array-like", list],
+    "generated": ["array-like", list],
+    "estimator": [HasMethods(["fit", "predict"]), None],
+    "cv": [Interval(Integral, 2, None, closed="left")],
+    "paired": ["boolean"],
+    "y_real": ["array-like", None],
+    "y_generated": ["array-like", None],
+    "random_state": ["random_state"],
+}
+
+
 @validate_params(
     {
-        "real": ["array-like", list],
-        "generated": ["array-like", list],
+        **_DISCRIMINATOR_PARAMS,
         "features": [StrOptions(set(_FEATURES)), callable],
-        "estimator": [HasMethods(["fit", "predict"]), None],
-        "cv": [Interval(Integral, 2, None, closed="left")],
-        "paired": ["boolean"],
-        "y_real": ["array-like", None],
-        "y_generated": ["array-like", None],
-        "random_state": ["random_state"],
     },
     prefer_skip_nested_validation=True,
 )
@@ -240,16 +246,9 @@ def _local_parts(X, n_parts, n_points):
 
 @validate_params(
     {
-        "real": ["array-like", list],
-        "generated": ["array-like", list],
+        **_DISCRIMINATOR_PARAMS,
         "n_parts": [Interval(Integral, 1, None, closed="left")],
         "n_points": [Interval(Integral, 2, None, closed="left")],
-        "estimator": [HasMethods(["fit", "predict"]), None],
-        "cv": [Interval(Integral, 2, None, closed="left")],
-        "paired": ["boolean"],
-        "y_real": ["array-like", None],
-        "y_generated": ["array-like", None],
-        "random_state": ["random_state"],
     },
     prefer_skip_nested_validation=True,
 )
