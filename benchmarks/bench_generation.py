@@ -395,6 +395,10 @@ def main(argv=None):
     parser.add_argument("--path-weight", type=float, default=None)
     parser.add_argument("--end-weight", type=float, default=None)
     parser.add_argument("--slow-speed", type=float, default=None)
+    parser.add_argument(
+        "--boundary", choices=("inside", "open_end", "cut"), default=None,
+        help="where the lower layer's primitives may lie",
+    )  # fmt: skip
     parser.add_argument("--encode-path-weight", type=float, default=None)
     parser.add_argument("--encode-end-weight", type=float, default=None)
     parser.add_argument(
@@ -433,7 +437,7 @@ def main(argv=None):
     for name in (
         "atom_length", "alpha", "competition", "competition_width",
         "debias_end_weight", "debias_path_weight", "path_weight", "end_weight",
-        "init", "slow_speed",
+        "init", "slow_speed", "boundary",
     ):  # fmt: skip
         if getattr(args, name) is not None:
             lower[name] = getattr(args, name)
@@ -472,6 +476,10 @@ def main(argv=None):
         )
         labels = np.repeat(judges.classes, args.n_per_class)
         reconstructed = nmf.inverse_transform(codes)
+        if nmf.boundary == "open_end":
+            # Cut at each letter's recorded end, as bench_reconstruction does;
+            # generated letters have none, and are drawn whole.
+            reconstructed *= np.arange(X.shape[2]) < train.lengths[:, None, None]
         rows = [
             (
                 "real letters",
