@@ -150,3 +150,48 @@ hook = X[shortest, :, : lengths[shortest]]
 plot_letter(default[0], default[0].transform(hook[None]), "default", hook, "v")
 plot_letter(slow, slow.transform(hook[None]), "default, slow_speed=0.3", hook, "v")
 plt.show()
+
+# %%
+# The end of a recording: primitives that run on past it
+# ------------------------------------------------------
+# The letters were cut out of the tablet's stream where the pen force fell
+# below a threshold, while the pen was still moving: every one of them ends on
+# about ten steps of constant velocity, then drops to zero. Kept inside the
+# letter, the last primitives have to come to rest by its last step, and the
+# reconstruction slows down too early. ``boundary="open_end"`` lets them run on
+# past the letter's end and cuts them there, so the reconstruction keeps the
+# real pen's speed to the end; :func:`~shiftnmf.metrics.discriminative_score_by_part`
+# finds that the ends are where reconstructed letters are told from real ones,
+# and on the held-out letters this lowers the end's score from 0.19 to 0.11 (see
+# the user guide). Set on the fitted model, it changes the encoding alone. Here
+# the 'a' whose default reconstruction is slowest over its last ten steps,
+# against the real letter; it is encoded with its padding, so that what the
+# primitives draw past its end can be shown too.
+open_end = copy.deepcopy(default[0]).set_params(boundary="open_end")
+a_s = np.flatnonzero(y == "a")
+rebuilt = default[0].inverse_transform(default[0].transform(X[a_s]))
+deficit = [
+    np.mean(np.hypot(*X[n, :2, lengths[n] - 10 : lengths[n]]))
+    - np.mean(np.hypot(*R[:2, lengths[n] - 10 : lengths[n]]))
+    for n, R in zip(a_s, rebuilt, strict=True)
+]
+slowest = a_s[np.argmax(deficit)]
+padded = X[slowest][None]
+end = lengths[slowest]
+drawn = {
+    "inside (default)": default[0].inverse_transform(default[0].transform(padded)),
+    "open_end, past the end": open_end.inverse_transform(open_end.transform(padded)),
+}
+fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
+steps = np.arange(end - 45, min(end + 20, padded.shape[2]))
+ax.plot(steps, np.hypot(*padded[0][:2, steps]), "k", lw=2, label="real letter")
+for (label, R), style in zip(drawn.items(), ("C0", "C1:"), strict=True):
+    ax.plot(steps, np.hypot(*R[0][:2, steps]), style, label=label)
+cut = drawn["open_end, past the end"][0][:2, steps] * (steps < end)
+ax.plot(steps, np.hypot(*cut), "C1", label="open_end, cut at the end")
+ax.axvline(end - 0.5, color="grey", lw=0.8)
+ax.set_xlabel("step")
+ax.set_ylabel("pen speed")
+ax.set_title('the end of the "a": its speed, real and reconstructed')
+ax.legend(fontsize=8)
+plt.show()
