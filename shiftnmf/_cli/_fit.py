@@ -114,7 +114,7 @@ def _cmd_fit(args):
             saved.example_trajectories_ = X[keep]
             saved.example_labels_ = np.asarray(y)[keep]
             if args.noise:
-                residual = X - model.inverse_transform(model.transform(X))
+                residual = model._residual(X, model.transform(X))
                 saved.residual_noise_ = ResidualNoise(
                     random_state=args.random_state
                 ).fit(residual, y)

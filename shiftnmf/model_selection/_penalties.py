@@ -23,7 +23,7 @@ from .._validation import _is_trajectory_list, check_trajectories
 from ..generation import ResidualNoise, generate, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..metrics import series_classifier, train_synthetic_test_real
-from ..primitives import ShiftSemiNMF, reconstruct
+from ..primitives import ShiftSemiNMF
 from ._fit_warnings import count_into, recorded, warn_once_each
 from ._grid import grid_edges, grid_product, widen
 from ._n_components import _fit_on, _splits
@@ -124,7 +124,7 @@ def _penalty_fit(estimator, X, y, train, test, params, generation):
     before, fitted = _find_shift_nmf(model)
     X_test = _seen_by(before, _safe_indexing(X, test))
     H = fitted.transform(X_test)
-    residual = X_test - reconstruct(H, fitted.components_)
+    residual = fitted._residual(X_test, H)
     error = float(np.sum(residual**2) / np.sum(X_test**2))
     nonzero = np.count_nonzero(H)
     measures = (error, nonzero / H.size, nonzero / len(H))
@@ -160,7 +160,7 @@ def _tstr(fitted, generation, X_train, y_train, X_test, y_test, seed):
     noise = None
     if with_noise:
         noise = ResidualNoise(random_state=seed).fit(
-            X_train - reconstruct(H, fitted.components_), y_train
+            fitted._residual(X_train, H), y_train
         )
     real_energy = np.array([_mean_energy(X_train[y_train == c]) for c in classes])
     classifier = series_classifier() if classifier is None else classifier

@@ -852,12 +852,17 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         """
         check_is_fitted(self)
         X3, _, _ = self._validate(X, reset=False)
-        H = self._encode(X3)
-        residual = reconstruct(H, self.components_.astype(X3.dtype, copy=False)) - X3
-        ends = self._terms(X3).data_ends(X3)
-        if ends is not None:  # "open_end": nothing past a sample's end is error
-            residual *= np.arange(X3.shape[2]) < ends[:, None, None]
+        residual = self._residual(X3, self._encode(X3))
         return -float(np.mean(np.einsum("ndt,ndt->n", residual, residual)))
+
+    def _residual(self, X3, H):
+        """``X3 - R`` of the codes ``H``, zero past each sample's end with
+        ``boundary="open_end"`` (what the primitives draw there is no error)."""
+        residual = X3 - reconstruct(H, self.components_.astype(X3.dtype, copy=False))
+        ends = self._terms(X3).data_ends(X3)
+        if ends is not None:
+            residual *= np.arange(X3.shape[2]) < ends[:, None, None]
+        return residual
 
     def __setstate__(self, state):
         # Models saved before these parameters existed encoded by gradient
