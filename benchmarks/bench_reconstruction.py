@@ -174,6 +174,10 @@ CONFIGS = {
     # Primitives that may run past a letter's last moving step, cut there.
     "open end": dict(boundary="open_end"),
     "encode open end": dict(encode=dict(boundary="open_end")),
+    "open end, slow 0.3": dict(boundary="open_end", slow_speed=0.3),
+    "open end, slow 0.3, refit end 0.03": dict(
+        boundary="open_end", slow_speed=0.3, debias_end_weight=0.03
+    ),
     # The fit started from primitives learnt on a tenth of the letters.
     "init subsample": dict(init="subsample"),
     "init subsample, encode active set": dict(
