@@ -165,6 +165,7 @@ def test_the_caller_s_data_is_not_changed(model, data):
     "setting, message",
     [
         ({"boundary": "cut"}, "needs boundary='inside'"),
+        ({"boundary": "open_end"}, "needs boundary='inside'"),
         ({"path_weight": 1e-3}, "pen-space"),
         ({"end_weight": 0.1}, "pen-space"),
     ],

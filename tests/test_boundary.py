@@ -105,6 +105,18 @@ def test_open_end_codes_do_not_depend_on_the_padding(ragged):
     np.testing.assert_allclose(model.score(series), expected, rtol=1e-10)
 
 
+def test_open_end_fits_from_the_subsample_start(ragged):
+    # The start's exact encode keeps primitives inside, so with open ends it
+    # encodes the samples outside the subset by gradient steps instead.
+    series, _ = ragged
+    model = _fit(series, boundary="open_end", init="subsample", init_size=10)
+    objective = model.objective_
+    assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
+    assert model.score(series) > -np.mean(
+        np.sum(pad_trajectories(series)[0] ** 2, axis=(1, 2))
+    )
+
+
 def test_partial_fit_refuses_open_end_series_of_other_lengths(ragged):
     series, _ = ragged
     model = ShiftSemiNMF(n_components=3, atom_length=L, boundary="open_end")
