@@ -150,10 +150,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         for recordings cut from an ongoing movement, of one length or of
         many. :meth:`inverse_transform` draws the primitives whole; cut each
         reconstruction at its sample's end
-        (:func:`~shiftnmf.unpad_trajectories`). Samples fitted as tiles or
-        encoded in windows (see :ref:`scaling`) are cut at the end of the
-        array instead, and :meth:`partial_fit` refuses samples that end
-        before it. "cut": the paper's eq. 2, a primitive may start at any
+        (:func:`~shiftnmf.unpad_trajectories`). Samples encoded in windows,
+        and every sample of a fit that holds one long enough to be fitted as
+        tiles (see :ref:`scaling`), are cut at the end of the array instead;
+        :meth:`partial_fit` refuses samples that end before it. "cut": the paper's eq. 2, a primitive may start at any
         step and is cut off at the end of the padded array, whose zero
         padding counts as data: for series of one length, the same as
         "open_end".
