@@ -117,6 +117,14 @@ def test_open_end_fits_from_the_subsample_start(ragged):
     )
 
 
+def test_a_fit_with_a_tiled_recording_cuts_at_the_array_end(ragged):
+    series, _ = ragged
+    long = make_motion_primitives(n_samples=1, n_timesteps=600, random_state=1)
+    data = series + [long.data[0]]
+    fits = {b: _fit(data, boundary=b) for b in ("open_end", "cut")}
+    np.testing.assert_array_equal(fits["open_end"].components_, fits["cut"].components_)
+
+
 def test_partial_fit_refuses_open_end_series_of_other_lengths(ragged):
     series, _ = ragged
     model = ShiftSemiNMF(n_components=3, atom_length=L, boundary="open_end")
