@@ -153,10 +153,10 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         (:func:`~shiftnmf.unpad_trajectories`). Samples encoded in windows,
         and every sample of a fit that holds one long enough to be fitted as
         tiles (see :ref:`scaling`), are cut at the end of the array instead;
-        :meth:`partial_fit` refuses samples that end before it. "cut": the paper's eq. 2, a primitive may start at any
-        step and is cut off at the end of the padded array, whose zero
-        padding counts as data: for series of one length, the same as
-        "open_end".
+        :meth:`partial_fit` refuses samples that end before it. "cut": the
+        paper's eq. 2, a primitive may start at any step and is cut off at
+        the end of the padded array, whose zero padding counts as data: for
+        series of one length, the same as "open_end".
     init : {"noise", "subsample"}, default="noise"
         How each initialisation of :meth:`fit` starts. "noise": the method's
         start, Gaussian-noise primitives and small noise codes at every entry
