@@ -183,6 +183,21 @@ def _threads_for(events, E, atom_length, n_jobs):
     return n_jobs if work > _WORK_FOR_THREADS else 1
 
 
+def sample_ends(ends, n_samples, n_timesteps):
+    """``ends`` ``(N,)`` int64, or every sample's end at ``n_timesteps`` for None."""
+    if ends is None:
+        return np.full(n_samples, n_timesteps, dtype=np.int64)
+    return ends
+
+
+def cut_at_ends(E, ends):
+    """Zero ``E`` ``(N, D, T)`` from each sample's step ``ends[n]`` on, in place
+    (None: nothing), and return it."""
+    if ends is not None:
+        E *= np.arange(E.shape[2]) < ends[:, None, None]
+    return E
+
+
 def residual(V, events, W, n_jobs=None, ends=None):
     """``R - V`` for the codes of ``events``, in one pass over memory.
 
@@ -192,8 +207,7 @@ def residual(V, events, W, n_jobs=None, ends=None):
     """
     E = np.empty_like(V)
     W = W.astype(V.dtype, copy=False)
-    if ends is None:
-        ends = np.full(V.shape[0], V.shape[2], dtype=np.int64)
+    ends = sample_ends(ends, V.shape[0], V.shape[2])
 
     def spread_share(part):
         first, stop = part

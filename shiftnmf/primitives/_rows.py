@@ -12,7 +12,7 @@ import numpy as np
 
 from .._validation import data_lengths
 from . import _tiles
-from ._convolution import convolve
+from ._convolution import convolve, cut_at_ends
 
 
 class Rows(NamedTuple):
@@ -82,8 +82,6 @@ def reconstruction_error(rows, events, W, ends=None):
     if rows.tiles is None:
         V = rows.V
         W = np.ascontiguousarray(W, dtype=V.dtype)
-        E = convolve(events, W, V.shape[0], V.shape[2]) - V
-        if ends is not None:
-            E *= np.arange(V.shape[2]) < ends[:, None, None]
+        E = cut_at_ends(convolve(events, W, V.shape[0], V.shape[2]) - V, ends)
         return float(np.sqrt(np.sum(E * E)))
     return _tiles.reconstruction_error(rows.V, events, W, rows.tiles)

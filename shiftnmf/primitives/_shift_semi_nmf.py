@@ -17,7 +17,7 @@ from .._validation import (
     validate_trajectories,
 )
 from . import _alpha_max, _dask, _encoding, _online, _restarts, _rows, _solver
-from ._convolution import dense_codes, reconstruct
+from ._convolution import cut_at_ends, dense_codes, reconstruct
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -859,10 +859,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         """``X3 - R`` of the codes ``H``, zero past each sample's end with
         ``boundary="open_end"`` (what the primitives draw there is no error)."""
         residual = X3 - reconstruct(H, self.components_.astype(X3.dtype, copy=False))
-        ends = self._terms(X3).data_ends(X3)
-        if ends is not None:
-            residual *= np.arange(X3.shape[2]) < ends[:, None, None]
-        return residual
+        return cut_at_ends(residual, self._terms(X3).data_ends(X3))
 
     def __setstate__(self, state):
         # Models saved before these parameters existed encoded by gradient

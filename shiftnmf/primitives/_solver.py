@@ -60,6 +60,7 @@ from ._convolution import (
     event_samples,
     find_events,
     residual,
+    sample_ends,
     slice_events,
     take_events,
 )
@@ -379,13 +380,6 @@ def _mapped(size, dtype):
     return np.frombuffer(mmap.mmap(-1, nbytes, flags=flags), dtype)
 
 
-def _or_full(ends, n_samples, n_timesteps):
-    """``ends``, or every sample's end at ``n_timesteps`` where it is None."""
-    if ends is None:
-        return np.full(n_samples, n_timesteps, dtype=np.int64)
-    return ends
-
-
 def momentum_codes_step(
     V, state, previous, momentum, W, step, terms, support=None, last_start=None,
     field=None,
@@ -433,7 +427,7 @@ def momentum_codes_step(
         if support is None
         else np.ascontiguousarray(support),
         np.full(N, T - 1, dtype=np.int64) if last_start is None else last_start,
-        _or_full(ends, N, T),
+        sample_ends(ends, N, T),
     )
     penalty = terms.weights(field)
     search = Search(_MAX_BACKTRACKS, _GROW, 16 * float(np.finfo(dtype).eps))
