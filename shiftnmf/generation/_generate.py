@@ -143,7 +143,11 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
     them back through every step before
     it, in reverse (``pipeline[:-1].inverse_transform``): the aligner's
     identity map from the aligned frame and the primitives'
-    convolution (:meth:`ShiftSemiNMF.inverse_transform`).
+    convolution (:meth:`ShiftSemiNMF.inverse_transform`). Each trajectory
+    is zero from the step its movement ends at on
+    (:meth:`ShiftSemiNMF.movement_ends`): with ``boundary="open_end"``,
+    where its last primitive was cut in the training samples it closed, and
+    otherwise after its last primitive.
 
     Parameters
     ----------
@@ -172,8 +176,8 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
     -------
     trajectories : ndarray of shape (n_samples, n_channels, n_timesteps)
         New trajectories, as long as the training codes (``(n_samples,
-        n_timesteps)`` if the ShiftSemiNMF was fitted on 2-D input). Velocity
-        data trails off to zero after the last primitive; see
+        n_timesteps)`` if the ShiftSemiNMF was fitted on 2-D input), zero
+        after the movement's end; see
         :func:`velocity_to_position` for the pen path.
     labels : ndarray of shape (n_samples,)
         Class of each trajectory.
@@ -214,7 +218,7 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
             f"noise must be a fitted ResidualNoise or None; got {type(noise).__name__}."
         )
     codes, labels = sampler.sample(n_samples, y=y, random_state=random_state)
-    trajectories = pipeline[:-1].inverse_transform(codes)
+    trajectories = _decode(pipeline.steps[:-1], codes)
     if noise is not None:
         check_is_fitted(noise)
         missing = np.setdiff1d(labels, noise.classes_)
@@ -237,6 +241,29 @@ def generate(pipeline, n_samples=1, *, y=None, noise=None, random_state=None):
             )
         trajectories = trajectories + drawn
     return trajectories, labels
+
+
+def _decode(steps, codes):
+    """Trajectories of sampled ``codes`` through ``steps`` in reverse, each
+    ended where its movement does (:meth:`ShiftSemiNMF.movement_ends`)."""
+    nmf = max(i for i, (_, step) in enumerate(steps) if isinstance(step, ShiftSemiNMF))
+    for _, step in reversed(steps[nmf + 1 :]):
+        codes = _inverse(step, codes)
+    lower = steps[nmf][1]
+    trajectories = lower.inverse_transform(codes)
+    ends = lower.movement_ends(codes)
+    trajectories *= np.arange(trajectories.shape[-1]) < ends.reshape(
+        (-1,) + (1,) * (trajectories.ndim - 1)
+    )
+    for _, step in reversed(steps[:nmf]):
+        trajectories = _inverse(step, trajectories)
+    return trajectories
+
+
+def _inverse(step, X):
+    if step is None or (isinstance(step, str) and step == "passthrough"):
+        return X
+    return step.inverse_transform(X)
 
 
 def _noise_seed(random_state):

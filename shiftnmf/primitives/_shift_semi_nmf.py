@@ -18,6 +18,7 @@ from .._validation import (
 )
 from . import _alpha_max, _dask, _encoding, _online, _restarts, _rows, _solver
 from ._convolution import cut_at_ends, dense_codes, reconstruct
+from ._movement_ends import end_overhang, movement_ends
 
 
 class ShiftSemiNMF(TransformerMixin, BaseEstimator):
@@ -282,6 +283,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     reconstruction_err_ : float
         ``||V - R||_F`` for the training data at the end of fitting (set by
         :meth:`fit`, as are ``n_iter_`` and ``objective_``).
+    end_overhang_ : ndarray of shape (n_components,)
+        With ``boundary="open_end"``, for each primitive, the median number of
+        steps it ran past the end of the training samples whose last event it
+        was (the median over all samples for a primitive that closed none);
+        :meth:`movement_ends` ends new codes with it. Zero for the other
+        boundaries, and where every training sample runs to the end of the
+        array (series of one length, tiles, :meth:`partial_fit`).
     n_reseeded_ : int
         How often a primitive that had lost all its activations was re-seeded
         from the largest residual window (by :meth:`fit`, or over all
@@ -624,8 +632,13 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         self.n_iter_ = n_iter
         self.objective_ = np.asarray(objective)
         self.n_reseeded_ = n_reseeded
-        self.reconstruction_err_ = _rows.reconstruction_error(
-            rows, codes, W, self._terms(rows.V, alpha).data_ends(rows.V)
+        ends = self._terms(rows.V, alpha).data_ends(rows.V)
+        self.reconstruction_err_ = _rows.reconstruction_error(rows, codes, W, ends)
+        # Tiles end at the array's end, and so does every sample of their fit.
+        self.end_overhang_ = (
+            np.zeros(self.n_components, dtype=np.int64)
+            if ends is None or rows.tiles is not None
+            else end_overhang(codes, ends, self.atom_length, self.n_components)
         )
         self._fit_layout = layout
         # A later partial_fit starts afresh from these primitives.
@@ -714,6 +727,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             self.alpha_ = alpha
             self.n_reseeded_ = 0
             self._fit_layout = layout
+        # Batches run to the array's end (ragged ones with boundary="inside",
+        # whose primitives end within them).
+        self.end_overhang_ = np.zeros(self.n_components, dtype=np.int64)
         stats = getattr(self, "_online_stats", None)
         if stats is None:
             stats = _online.OnlineStats.empty(
@@ -812,6 +828,54 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         check_is_fitted(self)
         if _dask.is_dask_array(X):
             return _dask.inverse_transform(self, X, self._fit_layout)
+        H = self._check_codes(X)
+        R = reconstruct(H, self.components_.astype(H.dtype, copy=False))
+        return R[:, 0, :] if self._fit_layout == "2d" else R
+
+    def movement_ends(self, X):
+        """The step at which each movement coded by activations X ends.
+
+        With ``boundary="open_end"`` and training samples of different
+        lengths, a sample's last primitive may run past its end and be cut
+        there, and codes that no sample gave (drawn by a sampler, see
+        :func:`~shiftnmf.generate`) carry no end. A movement then ends
+        ``end_overhang_[k]`` steps before its last event's primitive ``k``
+        does: where the training samples that primitive closed ended, on
+        their median. Otherwise ``end_overhang_`` is zero and a movement
+        ends with its last primitive, as :meth:`inverse_transform` draws it.
+
+        Parameters
+        ----------
+        X : array-like of shape (n_samples, n_components, n_timesteps)
+            Non-negative activations. A 2-D array is accepted when
+            ``n_components == 1``.
+
+        Returns
+        -------
+        ends : ndarray of shape (n_samples,)
+            The first step after each movement (at most ``n_timesteps``; 0
+            for codes without events). Zero a trajectory from there on to
+            end it.
+
+        Examples
+        --------
+        >>> import numpy as np
+        >>> from shiftnmf import ShiftSemiNMF
+        >>> from shiftnmf.datasets import make_motion_primitives
+        >>> data = make_motion_primitives(n_samples=30, random_state=0)
+        >>> model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
+        >>> codes = model.fit_transform(data.data)
+        >>> ends = model.movement_ends(codes)
+        >>> bool(np.all(ends <= codes.shape[2]))
+        True
+        """
+        check_is_fitted(self)
+        H = self._check_codes(X)
+        return movement_ends(H, self.end_overhang_, self.atom_length)
+
+    def _check_codes(self, X):
+        """Activations X as a checked ``(n_samples, n_components, n_timesteps)``
+        array."""
         H = check_array(
             X, allow_nd=True, dtype=[np.float64, np.float32], input_name="activations"
         )
@@ -826,8 +890,7 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
             raise ValueError(
                 f"Activations must be >= 0; smallest value found is {H.min():.3g}."
             )
-        R = reconstruct(H, self.components_.astype(H.dtype, copy=False))
-        return R[:, 0, :] if self._fit_layout == "2d" else R
+        return H
 
     def score(self, X, y=None):
         """Negative mean per-sample squared reconstruction error (higher is better).
@@ -869,6 +932,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         state.setdefault("init_size", None)
         state.setdefault("slow_speed", None)
         state.setdefault("slow_floor", 0.2)
+        if "components_" in state:
+            state.setdefault(
+                "end_overhang_",
+                np.zeros(state["components_"].shape[0], dtype=np.int64),
+            )
         super().__setstate__(state)
 
     def __sklearn_tags__(self):
