@@ -151,9 +151,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         for recordings cut from an ongoing movement, of one length or of
         many. :meth:`inverse_transform` draws the primitives whole; cut each
         reconstruction at its sample's end
-        (:func:`~shiftnmf.unpad_trajectories`). Samples encoded in windows,
-        and every sample of a fit that holds one long enough to be fitted as
-        tiles (see :ref:`scaling`), are cut at the end of the array instead;
+        (:func:`~shiftnmf.unpad_trajectories`), and codes that no sample
+        gave at :meth:`movement_ends`, as :func:`~shiftnmf.generate` does.
+        Samples encoded in windows, and every sample of a fit that holds one
+        long enough to be fitted as tiles (see :ref:`scaling`), are cut at
+        the end of the array instead;
         :meth:`partial_fit` refuses samples that end before it. "cut": the
         paper's eq. 2, a primitive may start at any step and is cut off at
         the end of the padded array, whose zero padding counts as data: for
