@@ -316,6 +316,20 @@ def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
 
 
 @pytest.mark.parametrize(
+    "extra, boundary",
+    [([], "cut"), (["--boundary", "open_end"], "open_end")],
+)
+def test_fit_generative_keeps_the_options_given(tmp_path, npz, extra, boundary):
+    # The paper's lower layer cuts at the array's end, unless asked otherwise.
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main([*argv, "--generator", "paper", *extra, "-q"]) == 0
+    fitted = joblib.load(model)
+    assert fitted[0].boundary == boundary
+    assert fitted[0].debias is False
+
+
+@pytest.mark.parametrize(
     "generator, sampler",
     [
         (None, WritingModeSampler),

@@ -5,6 +5,7 @@ import numpy as np
 from ..generation import ResidualNoise, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..persistence import check_can_save, save_model
+from ..primitives import ShiftSemiNMF
 from ._common import (
     UserError,
     data_arguments,
@@ -58,7 +59,8 @@ def add_parser(commands, parents):
         choices=tuple(GENERATORS),
         default=DEFAULT_GENERATOR,
         help=f"with --generative: {generators} (default: %(default)s; see "
-        "shiftnmf.make_generator)",
+        "shiftnmf.make_generator); the primitives' options left at their "
+        "defaults take the generator's own",
     )
     fit.add_argument(
         "--noise",
@@ -85,10 +87,13 @@ def _cmd_fit(args):
     model.set_params(alpha_scale=args.alpha_scale)
     if args.generative:
         # The generator's own lower-layer settings (the paper's: no debiasing,
-        # no re-seeding, ...); the command line still sets K and the penalties.
+        # no re-seeding, ...) where the command line left the estimator's
+        # default; K and every option given otherwise are the user's.
+        defaults = ShiftSemiNMF().get_params()
+        given = model.get_params()
         preset = GENERATORS[args.generator].primitives()
         preset.pop("n_components", None)
-        model.set_params(**preset)
+        model.set_params(**{k: v for k, v in preset.items() if given[k] == defaults[k]})
     log.info(
         f"fit: {model.n_components} primitives of length {model.atom_length} on "
         f"{len(X)} samples, at most {model.max_iter} iterations"
