@@ -123,6 +123,7 @@ MODE_VARIANTS = {
         event_model="independent", time_scale=1.0, amplitude_scale=1.0
     ),
     "modes n_modes 5": dict(n_modes=5),
+    "modes, amplitude 0.3": dict(amplitude_scale=0.3),
     "left out, shrink 1": {**LEFT_OUT_SAMPLER, "pattern_shrinkage": 1.0},
     "left out, shrink 4": {**LEFT_OUT_SAMPLER, "pattern_shrinkage": 4.0},
     "left out, amplitude 0.5": {**LEFT_OUT_SAMPLER, "amplitude_scale": 0.5},
@@ -478,8 +479,16 @@ def main(argv=None):
         reconstructed = nmf.inverse_transform(codes)
         if nmf.boundary == "open_end":
             # Cut at each letter's recorded end, as bench_reconstruction does;
-            # generated letters have none, and are drawn whole.
+            # generated letters have none, and end where generate() ends them.
             reconstructed *= np.arange(X.shape[2]) < train.lengths[:, None, None]
+            miss = nmf.movement_ends(codes) - train.lengths
+            size = np.abs(miss)
+            print(
+                "Ends of the training letters from their codes (movement_ends) "
+                f"against the recorded ones: median |miss| {np.median(size):.0f} "
+                f"steps, 90th percentile {np.percentile(size, 90):.0f}, mean "
+                f"{miss.mean():+.1f}"
+            )
         rows = [
             (
                 "real letters",
