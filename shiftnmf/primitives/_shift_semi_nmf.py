@@ -861,15 +861,15 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
 
         Examples
         --------
-        >>> import numpy as np
         >>> from shiftnmf import ShiftSemiNMF
         >>> from shiftnmf.datasets import make_motion_primitives
         >>> data = make_motion_primitives(n_samples=30, random_state=0)
-        >>> model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0)
-        >>> codes = model.fit_transform(data.data)
-        >>> ends = model.movement_ends(codes)
-        >>> bool(np.all(ends <= codes.shape[2]))
-        True
+        >>> series = [x[:, : 60 + n] for n, x in enumerate(data.data)]
+        >>> model = ShiftSemiNMF(n_components=4, atom_length=16,
+        ...                      boundary="open_end", random_state=0)
+        >>> codes = model.fit_transform(series)
+        >>> model.end_overhang_.shape, model.movement_ends(codes).shape
+        ((4,), (30,))
         """
         check_is_fitted(self)
         H = self._check_codes(X)
