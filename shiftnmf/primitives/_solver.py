@@ -581,9 +581,10 @@ def primitives_step(V, state, W, mu, terms, tiles=None):
     """
     G = tangent(primitives_gradient(state, terms, V), W)
     rec_old = _squared_error(state.E, state.rec, tiles)
+    ends = terms.data_ends(V)  # once, not at every trial of the step
 
     def data_term(W1):
-        E1 = residual(V, state.events, W1, terms.n_jobs, terms.data_ends(V))
+        E1 = residual(V, state.events, W1, terms.n_jobs, ends)
         if tiles is not None:
             fold(E1, V, tiles)
         rec1 = None if tiles is not None else data_terms(E1, V, terms)
@@ -775,6 +776,7 @@ def _fit(
 ):  # fmt: skip
     previous = state = first.pop()
     field = terms.slow_field(V)
+    ends = terms.data_ends(V)
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
     # None while the codes are all zero (their primitives' gradient is too).
@@ -805,9 +807,7 @@ def _fit(
             mu = _first_primitive_step(state, V.shape[2], terms, _FROM_ZERO_REACH)
         W, state, mu = primitives_step(V, state, W, mu, terms, tiles)
         if tiles is None:
-            previous.E = residual(
-                V, previous.events, W, terms.n_jobs, terms.data_ends(V)
-            )
+            previous.E = residual(V, previous.events, W, terms.n_jobs, ends)
         if reseed_interval and n_iter % reseed_interval == 0:
             dead = dead_primitives(state.events, W.shape[0])
             if dead.any():
