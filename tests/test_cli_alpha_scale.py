@@ -10,6 +10,7 @@ from shiftnmf import ShiftSemiNMF
 from shiftnmf._cli import main
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.model_selection import alpha_max
+from shiftnmf.primitives import _tiles
 
 pytestmark = pytest.mark.filterwarnings(
     "ignore::sklearn.exceptions.ConvergenceWarning",
@@ -202,10 +203,10 @@ def test_slow_speed_default_given_and_none(tmp_path, X):
     assert fit(tmp_path, X, "none", "--slow-speed", "none").slow_speed is None
 
 
-def test_slow_speed_on_a_long_recording_is_an_error(tmp_path, capsys):
-    data = tmp_path / "long.npz"
-    np.savez(data, X=np.random.RandomState(0).randn(1, 2, 400))
-    status = main(["fit", str(data), *FAST, "--slow-speed", "0.3", "--out", "m"])
-    assert status == 1
-    err = capsys.readouterr().err
-    assert "error:" in err and "slow_speed" in err and "Traceback" not in err
+def test_slow_speed_fits_a_long_recording(tmp_path):
+    long = np.random.RandomState(0).randn(1, 2, 400)
+    model = fit(tmp_path, long, "long", "--slow-speed", "0.3")
+    # Fitted as tiles, whose weight is measured against the recording's peak.
+    assert _tiles.plan(np.array([400]), 8, model._width()) is not None
+    assert model.slow_speed == 0.3 and np.isfinite(model.objective_[-1])
+    assert model.transform(long).shape == (1, 2, 400)

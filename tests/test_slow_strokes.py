@@ -12,7 +12,11 @@ import pytest
 
 from shiftnmf import ShiftSemiNMF
 from shiftnmf.datasets import make_motion_primitives
-from shiftnmf.primitives._slow_strokes import slow_field
+from shiftnmf.primitives import _tiles
+from shiftnmf.primitives._encoding import encode_in_one_piece
+from shiftnmf.primitives._long_samples import window_sizes
+from shiftnmf.primitives._rows import last_starts
+from shiftnmf.primitives._slow_strokes import row_peaks, slow_field
 from shiftnmf.primitives._solver import debias
 
 from ._reference import competition as reference_competition
@@ -66,6 +70,25 @@ def test_the_field_is_the_definition_written_out():
     # The weight falls with the speed and stops at the floor.
     assert field[0, 0] == 0 and field[0, -1] == pytest.approx(0.6 * (0.2 - 1))
     np.testing.assert_array_equal(field[2], 0)
+    # Against a peak twice the sample's own, as for a part of a longer sample:
+    # the same field with a slow speed twice as high.
+    peak = 2 * np.linalg.norm(V, axis=1).max(axis=1)
+    np.testing.assert_allclose(
+        slow_field(V, 8, 0.6, 0.3, 0.2, peak), slow_field(V, 8, 0.6, 0.6, 0.2)
+    )
+
+
+def test_rows_share_their_samples_peak():
+    rng = np.random.default_rng(1)
+    V = rng.standard_normal((5, 2, 30))
+    V[3] *= 5
+    sample = np.array([0, 1, 0, 1, 2])
+    own = np.linalg.norm(V, axis=1).max(axis=1)
+    expected = [max(own[0], own[2]), max(own[1], own[3])]
+    np.testing.assert_allclose(
+        row_peaks(V, sample),
+        [expected[0], expected[1], expected[0], expected[1], own[4]],
+    )
 
 
 def test_the_fit_minimises_the_weighted_objective(planted, fitted):
@@ -170,15 +193,78 @@ def test_the_exact_encode_keeps_the_small_slow_event(fitted):
     assert not model.set_params(slow_speed=None).transform(V)[0, :, 62:79].any()
 
 
-def test_it_is_refused_where_it_does_not_apply(planted, fitted):
-    model = fitted[0]
-    long = np.tile(planted.data[:1], (1, 1, 60))  # fitted as tiles, encoded in windows
-    with pytest.raises(NotImplementedError, match="slow_speed"):
-        model.transform(long)
-    with pytest.raises(NotImplementedError, match="slow_speed"):
-        ShiftSemiNMF(n_components=2, atom_length=L, slow_speed=0.3, max_iter=2).fit(
-            long
+@pytest.fixture(scope="module")
+def loud_then_quiet():
+    """One long recording whose first fifth moves four times as fast as the rest.
+
+    Its later tiles and windows do not hold its peak speed: measured against
+    their own, their slow parts would be others.
+    """
+    d = make_motion_primitives(
+        n_samples=1, n_components=3, n_timesteps=4000, atom_length=L,
+        n_events=160, noise=0.01, random_state=1,
+    )  # fmt: skip
+    V = d.data.copy()
+    V[:, :, :800] *= 4.0
+    return V
+
+
+def test_a_recording_fitted_as_tiles_minimises_the_whole_samples_objective(
+    loud_then_quiet,
+):
+    V = loud_then_quiet
+    assert _tiles.plan(np.array([V.shape[2]]), L, 2.0 * L) is not None
+    model = ShiftSemiNMF(
+        n_components=3, atom_length=L, slow_speed=0.3, max_iter=30, tol=0,
+        random_state=0, fit_transform_codes="fit",
+    )  # fmt: skip
+    H = model.fit_transform(V)
+    objective = model.objective_
+    assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
+    R = reference_reconstruct(H, model.components_)
+    scale = reference_scale(V, L, 0.3, 0.2)
+    F = (
+        0.5 * np.sum((V - R) ** 2)
+        + model.alpha_ * np.einsum("nt,nkt->", scale, H)
+        + model.competition * reference_competition(H, model._width())
+    )
+    assert objective[-1] == pytest.approx(F, rel=1e-9)
+    # Events lie where only the whole sample's peak lowers the weight.
+    quiet = np.zeros_like(scale, dtype=bool)
+    quiet[:, 1000:] = True
+    assert (H.sum(axis=1) * (scale < 0.99) * quiet).sum() > 0
+
+
+def test_a_recording_encoded_in_windows_weighs_as_in_one_piece(loud_then_quiet):
+    V = loud_then_quiet
+    letters = make_motion_primitives(
+        n_samples=40, n_components=3, atom_length=L, noise=0.01, random_state=1
+    ).data
+    model = ShiftSemiNMF(
+        n_components=3, atom_length=L, slow_speed=0.3, debias=False, random_state=0
+    ).fit(letters)
+    core, margin = window_sizes(L, model._width())
+    assert V.shape[2] > 2 * (core + 2 * margin)  # so transform uses windows
+    H = model.transform(V)
+    whole = encode_in_one_piece(
+        V, model.components_, model._terms(V), last_starts(V, L, inside=True),
+        max_iter=model.transform_max_iter, tol=model.transform_tol, debias=False,
+    )  # fmt: skip
+
+    def weighted_objective(codes):
+        R = reference_reconstruct(codes, model.components_)
+        scale = reference_scale(V, L, 0.3, 0.2)
+        return (
+            0.5 * np.sum((V - R) ** 2)
+            + model.alpha_ * np.einsum("nt,nkt->", scale, codes)
+            + model.competition * reference_competition(codes, model._width())
         )
+
+    assert weighted_objective(H) < 1.002 * weighted_objective(whole)
+    quiet = slice(1500, None)  # windows that never see the loud part
+    np.testing.assert_allclose(
+        H[0, :, quiet].sum(), whole[0, :, quiet].sum(), rtol=1e-3
+    )
 
 
 @pytest.mark.parametrize(

@@ -172,11 +172,16 @@ def test_pass_data_is_the_sample_less_the_neighbours(layout):
         np.testing.assert_allclose(data, expected, atol=1e-12)
 
 
-def test_a_tiled_code_step_keeps_its_state_exact(layout):
+@pytest.mark.parametrize("slow_speed", [0.0, 0.3])
+def test_a_tiled_code_step_keeps_its_state_exact(layout, slow_speed):
     """After both passes, E and pen are those of the new codes, from scratch."""
     X, _, tiles, last_start, W, H_rows = layout
     V = _tiles.tile_rows(X, tiles, X.dtype)
-    terms = _solver.Terms.build(tiles.n_timesteps, L, 0.3, 0.2, WIDTH, None)
+    terms = _solver.Terms.build(
+        tiles.n_timesteps, L, 0.3, 0.2, WIDTH, None, slow_speed=slow_speed,
+        slow_floor=0.2,
+    )  # fmt: skip
+    slow = terms.slow_field(V, tiles)
     previous = _solver.evaluate(V, codes_major(H_rows), W, terms, tiles)
     rng = np.random.default_rng(1)
     H_now = random_row_codes(tiles, last_start, 3, rng)
@@ -186,12 +191,13 @@ def test_a_tiled_code_step_keeps_its_state_exact(layout):
     # Taken first: the step brings the state's residual up to date in place.
     before = _solver._objective(state, tiles)
     new, _, _ = _solver.tiled_codes_step(
-        V, state, previous, momentum, W, step, terms, last_start, tiles
+        V, state, previous, momentum, W, step, terms, last_start, tiles, slow
     )
     codes = codes_major(dense_codes(new.events, 3, V.shape[2]))
     fresh = _solver.evaluate(V, codes, W, terms, tiles)
     np.testing.assert_allclose(new.E, fresh.E, atol=1e-12)
     assert new.pen.sum() == pytest.approx(fresh.pen.sum(), rel=1e-12)
+    np.testing.assert_allclose(new.own, fresh.own, rtol=1e-12, atol=1e-12)
     assert _solver._objective(new, tiles) < before
 
 

@@ -16,6 +16,7 @@ from .._validation import data_lengths
 from . import _active_set, _solver
 from ._long_samples import encode_long, window_sizes
 from ._rows import last_starts
+from ._slow_strokes import speeds
 
 # Windows of a long sample encoded per solver call (see _long_samples): enough
 # to amortise the per-call overhead, few enough to bound the working memory.
@@ -72,13 +73,6 @@ def encode(X3, W, terms, *, width, inside, max_iter, tol, debias, algorithm="gra
             "end_weight) does not support: it couples the whole sample. Set "
             "both to 0 for long recordings."
         )
-    if terms.slow_speed:
-        raise NotImplementedError(
-            f"Samples longer than {2 * (core + 2 * margin)} steps are encoded "
-            "in windows, which slow_speed does not support: the L1 weight is "
-            "relative to the whole sample's peak speed. Set slow_speed=None "
-            "for long recordings."
-        )
     H = np.zeros((X3.shape[0], W.shape[0], X3.shape[2]), X3.dtype)
     short = np.flatnonzero(~long)
     if short.size:
@@ -94,14 +88,26 @@ def encode(X3, W, terms, *, width, inside, max_iter, tol, debias, algorithm="gra
         terms, debias_end_weight=0.0, debias_path_weight=0.0, cut_at_end=False
     )
 
-    def encode_windows(windows, last_start):
-        return encode_in_one_piece(windows, W, in_windows, last_start, **options)
-
     for n in np.flatnonzero(long):
+        sample_terms = in_windows
+        if terms.slow_speed:
+            # The slow parts of a window are those of its sample: measured
+            # against the sample's peak speed, which the window may not hold.
+            peak = float(speeds(X3[n : n + 1]).max())
+            sample_terms = replace(in_windows, slow_peak=peak)
         encode_long(
             X3[n, :, : lengths[n]], H[n, :, : lengths[n]], core, margin,
-            encode_windows,
+            _windows_encoder(W, sample_terms, options),
             last_start=None if last_start is None else last_start[n],
             group=_WINDOWS_PER_CALL,
         )  # fmt: skip
     return H
+
+
+def _windows_encoder(W, terms, options):
+    """:func:`~._long_samples.encode_long`'s ``encode``: windows in one piece."""
+
+    def encode(windows, last_start):
+        return encode_in_one_piece(windows, W, terms, last_start, **options)
+
+    return encode

@@ -135,8 +135,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         under 30 % of the peak speed. It applies to :meth:`fit` and
         :meth:`transform` alike, not to debiasing, which drops the L1 term.
         None: the method's uniform weight. Samples long enough to be fitted
-        as tiles or encoded in windows (see :ref:`scaling`) raise
-        ``NotImplementedError``: their peak speed is the whole sample's.
+        as tiles or encoded in windows (see :ref:`scaling`) are weighed
+        against the whole sample's peak speed, as in one piece.
     slow_floor : float, default=0.2
         The lowest fraction of ``alpha`` that ``slow_speed`` leaves, where
         the sample is still or nearly so. Unused with ``slow_speed=None``.

@@ -66,7 +66,7 @@ from ._convolution import (
 )
 from ._pen_term import DataTerm, curvature_factor, effective_residual, pen_values
 from ._penalties import L1, Competition, combine, values
-from ._slow_strokes import slow_field
+from ._slow_strokes import row_peaks, slow_field
 from ._threads import for_each, shares
 from ._tiles import (
     dense_rows_dropped,
@@ -115,6 +115,9 @@ class Terms:
     # fraction of it (see _slow_strokes); 0: a uniform L1 weight.
     slow_speed: float = 0.0
     slow_floor: float = 1.0
+    # The peak speed slow_speed is relative to, where the samples are windows
+    # of one longer sample; 0: each sample's own.
+    slow_peak: float = 0.0
     # Whether each sample's residual is cut at its last non-zero step
     # (boundary="open_end"), rather than at the end of the rows' array.
     cut_at_end: bool = False
@@ -145,13 +148,24 @@ class Terms:
         """The penalties' :class:`~._penalties.Weights` (``field`` None: none)."""
         return combine(self.penalties, field)
 
-    def slow_field(self, V):
+    def slow_field(self, V, tiles=None):
         """The L1 weight's change ``(N, T)`` over the slow parts of ``V``
-        (:mod:`~._slow_strokes`), or None with a uniform L1 weight."""
+        (:mod:`~._slow_strokes`), or None with a uniform L1 weight.
+
+        With :class:`~._tiles.Tiles`, ``V`` holds their rows, each measured
+        against its whole sample's peak speed.
+        """
         if self.slow_speed == 0:
             return None
+        peak = None
+        if tiles is not None:
+            peak = row_peaks(V, tiles.sample)
+        elif self.slow_peak:
+            peak = np.full(V.shape[0], self.slow_peak)
         alpha = self.weights().linear
-        return slow_field(V, self.atom_length, alpha, self.slow_speed, self.slow_floor)
+        return slow_field(
+            V, self.atom_length, alpha, self.slow_speed, self.slow_floor, peak
+        )
 
     def data_ends(self, V):
         """The step ``(N,)`` at which each sample of ``V`` is cut: its last
@@ -256,7 +270,11 @@ def evaluate(V, Hk, W, terms, tiles=None):
         return State(events, K, E, data_terms(E, V, terms), pen)
     fold(E, V, tiles)
     parts = row_penalties(events, tiles, terms)
-    return State(events, K, E, None, parts.own + 0.5 * parts.cross, parts.own)
+    own = parts.own
+    field = None if Hk is None else terms.slow_field(V, tiles)
+    if field is not None:
+        own = own + field_term(events, field)
+    return State(events, K, E, None, own + 0.5 * parts.cross, own)
 
 
 def no_events(n_samples, dtype):
@@ -474,13 +492,17 @@ def momentum_codes_step(
     return new, momentum, step, restart, moved
 
 
-def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, tiles):
+def tiled_codes_step(
+    V, state, previous, momentum, W, step, terms, last_start, tiles, slow=None
+):  # fmt: skip
     """A code step of every row of ``tiles``, in their two passes.
 
     In its pass a tile is stepped as a sample whose data are its span of the
     sample less the fixed neighbours' reconstruction, with its competition
     with their codes as a ``field``; the shared halos of the residual are
     brought up to date after each pass (:mod:`shiftnmf.primitives._tiles`).
+    ``slow`` ``(n_rows, T)`` is the rows' own linear penalty
+    (:meth:`Terms.slow_field`; None: none), part of each row's own penalty.
     ``previous.E`` is not used: the previous codes' residual is recomputed
     against each pass's data. So ``state.E`` is brought up to date in place
     and becomes the new state's: the codes before it need none.
@@ -503,6 +525,7 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
             slice_events(state.events, rows), K, E[rows], half_squared_norms(E[rows]),
             own[rows] + parts.cross,
         )  # fmt: skip
+        field = parts.field if slow is None else parts.field + slow[rows]
         data = pass_data(V[rows], now.E, now.events, W, inner.start)
         before = slice_events(previous.events, rows)
         # Rows that restart their momentum do not read the codes before (the
@@ -515,7 +538,7 @@ def tiled_codes_step(V, state, previous, momentum, W, step, terms, last_start, t
         )
         new, momentum[rows], step[rows], _, _ = momentum_codes_step(
             data, now, State(before, K, E_before, None, None), momentum[rows], W,
-            step[rows], terms, last_start=last_start[rows], field=parts.field,
+            step[rows], terms, last_start=last_start[rows], field=field,
         )  # fmt: skip
         del now, data, E_before
         E[rows] = new.E
@@ -709,12 +732,6 @@ def fit(
             "The pen-space data term (path_weight, end_weight) is not supported "
             "for samples fitted as tiles; set both to 0 to fit long recordings."
         )
-    if tiles is not None and terms.slow_speed:
-        raise NotImplementedError(
-            "slow_speed is not supported for samples fitted as tiles: the L1 "
-            "weight is relative to each sample's peak speed, and tiles see a "
-            "part of their sample. Set slow_speed=None to fit long recordings."
-        )
     if tiles is not None:
         # A tile's row may end in a still stretch of its sample, which is
         # data: every row, short samples' too, is cut at the array's end.
@@ -775,7 +792,7 @@ def _fit(
     V, W, first, terms, max_iter, tol, last_start, reseed_interval, callback, tiles
 ):  # fmt: skip
     previous = state = first.pop()
-    field = terms.slow_field(V)
+    field = terms.slow_field(V, tiles)
     ends = terms.data_ends(V)
     momentum = np.ones(V.shape[0])
     step = np.full(V.shape[0], 1.0 / codes_lipschitz(W, terms))
@@ -792,8 +809,9 @@ def _fit(
             )  # fmt: skip
         else:
             new, momentum, step = tiled_codes_step(
-                V, state, previous, momentum, W, step, terms, last_start, tiles
-            )
+                V, state, previous, momentum, W, step, terms, last_start, tiles,
+                field,
+            )  # fmt: skip
         previous, state = state, new
         del new  # its residual goes once the primitives move
         if tiles is not None:
