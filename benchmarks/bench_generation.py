@@ -6,11 +6,13 @@ Run from the repository root, with the shared copy of the data::
         --data-home ../shared/data/character_trajectories/uea \
         --cache /tmp/shiftnmf_bench_cache --dependencies
 
-Fits the lower layer (``ShiftSemiNMF``, its parameters from the command line:
+Fits the lower layer (``ShiftSemiNMF``: that of the default generator,
+``make_generator()``, or with ``--lower-layer estimator`` the estimator's
+defaults, either with the parameters given on the command line instead:
 ``--n-components``, ``--alpha``, ``--competition``, ``--competition-width``,
 ``--atom-length``, ``--max-iter``, ``--debias``, ``--path-weight``,
 ``--end-weight``, ``--debias-end-weight``, ``--debias-path-weight``,
-``--slow-speed``) on the
+``--slow-speed``, ``--boundary``) on the
 official UEA training split and encodes the training letters, with the
 pen-space data term set on the fitted model first if ``--encode-path-weight``
 or ``--encode-end-weight`` is given, and its encoder if
@@ -95,7 +97,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from shiftnmf import ShiftSemiNMF, generate, make_generator  # noqa: E402
 from shiftnmf.datasets import fetch_character_trajectories  # noqa: E402
-from shiftnmf.generation import _writing_modes  # noqa: E402
+from shiftnmf.generation import _registry, _writing_modes  # noqa: E402
 from shiftnmf.generation._registry import LEFT_OUT_SAMPLER  # noqa: E402
 from shiftnmf.metrics import (  # noqa: E402
     copy_rate,
@@ -123,7 +125,7 @@ MODE_VARIANTS = {
         event_model="independent", time_scale=1.0, amplitude_scale=1.0
     ),
     "modes n_modes 5": dict(n_modes=5),
-    "modes, amplitude 0.3": dict(amplitude_scale=0.3),
+    "modes, amplitude 0.5": dict(amplitude_scale=0.5),
     "left out, shrink 1": {**LEFT_OUT_SAMPLER, "pattern_shrinkage": 1.0},
     "left out, shrink 4": {**LEFT_OUT_SAMPLER, "pattern_shrinkage": 4.0},
     "left out, amplitude 0.5": {**LEFT_OUT_SAMPLER, "amplitude_scale": 0.5},
@@ -380,6 +382,12 @@ def drawing_arguments(parser):
 def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     drawing_arguments(parser)
+    parser.add_argument(
+        "--lower-layer", choices=("generator", "estimator"), default="generator",
+        help="the lower layer's defaults: the default generator's lower layer "
+        "(make_generator()) or ShiftSemiNMF's own; the options below replace "
+        "them (default: %(default)s)",
+    )  # fmt: skip
     parser.add_argument("--n-components", type=int, default=20)
     parser.add_argument("--atom-length", type=int, default=None)
     parser.add_argument("--alpha", type=float, default=None)
@@ -434,7 +442,10 @@ def main(argv=None):
     if args.disc_splits < 1:
         parser.error(f"--disc-splits must be at least 1; got {args.disc_splits}")
     seed = args.random_state
-    lower = {"n_components": args.n_components, "random_state": seed}
+    lower = {}
+    if args.lower_layer == "generator":
+        lower.update(_registry.GENERATORS[_registry.DEFAULT_GENERATOR].primitives())
+    lower.update(n_components=args.n_components, random_state=seed)
     for name in (
         "atom_length", "alpha", "competition", "competition_width",
         "debias_end_weight", "debias_path_weight", "path_weight", "end_weight",

@@ -24,7 +24,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from shiftnmf import activations_to_events, make_generator
+from shiftnmf import ShiftSemiNMF, activations_to_events, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.metrics import duration_ratio, end_point_error
 from shiftnmf.persistence import fit_or_load
@@ -79,15 +79,15 @@ plot_letter(model, codes, "paper")
 # %%
 # The library's default lower layer
 # ---------------------------------
-# ``ShiftSemiNMF(n_components=20)`` with its defaults (the lower layer of
-# ``make_generator()``) keeps every primitive inside its letter and debiases
+# ``ShiftSemiNMF(n_components=20)`` with its defaults keeps every primitive
+# inside its letter and debiases
 # the amplitudes of the events it finds (see :doc:`/paper`). Its competition
 # kernel is narrow (8 steps against the paper's 64), so successive strokes do
 # not compete: the letter takes about twice as many events, two or so per
 # stroke, and its pen path, the slow parts included, follows the real one
 # more closely.
-default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
-plot_letter(default[0], default[0].transform(letter[None]), "default")
+default = fit_or_load(ShiftSemiNMF(n_components=20, random_state=0), X, cache=cache)
+plot_letter(default, default.transform(letter[None]), "default")
 plt.show()
 
 # %%
@@ -101,7 +101,7 @@ plt.show()
 # letter's size at the same recognition (see the user guide); it is off by
 # default because for signals that are not velocities of a position, such as
 # accelerations, their sum is no place to reach.
-pen = copy.deepcopy(default[0]).set_params(debias_end_weight=0.03)
+pen = copy.deepcopy(default).set_params(debias_end_weight=0.03)
 plot_letter(pen, pen.transform(letter[None]), "default, debias_end_weight=0.03")
 plt.show()
 
@@ -122,11 +122,11 @@ plt.show()
 # 95 %), at half an event more per letter; fitted with it, the primitives
 # learn the slow strokes too (see the user guide).
 vs = np.flatnonzero(y == "v")
-rebuilt = default[0].inverse_transform(default[0].transform(X[vs]))
+rebuilt = default.inverse_transform(default.transform(X[vs]))
 worst = vs[np.argmax(end_point_error(rebuilt, X[vs]))]
 v = X[worst, :, : lengths[worst]]
-plot_letter(default[0], default[0].transform(v[None]), "default", v, "v")
-path = copy.deepcopy(default[0]).set_params(path_weight=1e-3)
+plot_letter(default, default.transform(v[None]), "default", v, "v")
+path = copy.deepcopy(default).set_params(path_weight=1e-3)
 plot_letter(path, path.transform(v[None]), "default, path_weight=1e-3", v, "v")
 plt.show()
 
@@ -144,10 +144,10 @@ plt.show()
 # test letters it brings the 'v's recognised by the time-resampled judges
 # from 86-88 % to 99 %, for 0.2 more events per letter, and leaves the end
 # point's error as it is (see the user guide).
-slow = copy.deepcopy(default[0]).set_params(slow_speed=0.3)
+slow = copy.deepcopy(default).set_params(slow_speed=0.3)
 shortest = vs[np.argmin(duration_ratio(rebuilt, X[vs]))]
 hook = X[shortest, :, : lengths[shortest]]
-plot_letter(default[0], default[0].transform(hook[None]), "default", hook, "v")
+plot_letter(default, default.transform(hook[None]), "default", hook, "v")
 plot_letter(slow, slow.transform(hook[None]), "default, slow_speed=0.3", hook, "v")
 plt.show()
 
@@ -167,9 +167,9 @@ plt.show()
 # the 'a' whose default reconstruction is slowest over its last ten steps,
 # against the real letter; it is encoded with its padding, so that what the
 # primitives draw past its end can be shown too.
-open_end = copy.deepcopy(default[0]).set_params(boundary="open_end")
+open_end = copy.deepcopy(default).set_params(boundary="open_end")
 a_s = np.flatnonzero(y == "a")
-rebuilt = default[0].inverse_transform(default[0].transform(X[a_s]))
+rebuilt = default.inverse_transform(default.transform(X[a_s]))
 deficit = [
     np.mean(np.hypot(*X[n, :2, lengths[n] - 10 : lengths[n]]))
     - np.mean(np.hypot(*R[:2, lengths[n] - 10 : lengths[n]]))
@@ -179,7 +179,7 @@ slowest = a_s[np.argmax(deficit)]
 padded = X[slowest][None]
 end = lengths[slowest]
 drawn = {
-    "inside (default)": default[0].inverse_transform(default[0].transform(padded)),
+    "inside (default)": default.inverse_transform(default.transform(padded)),
     "open_end, past the end": open_end.inverse_transform(open_end.transform(padded)),
 }
 fig, ax = plt.subplots(figsize=(8, 3.5), layout="constrained")
@@ -195,3 +195,15 @@ ax.set_ylabel("pen speed")
 ax.set_title('the end of the "a": its speed, real and reconstructed')
 ax.legend(fontsize=8)
 plt.show()
+
+# %%
+# The default generator's lower layer
+# ------------------------------------
+# ``make_generator()`` fits its primitives with three of these options
+# together: ``boundary="open_end"``, ``slow_speed=0.3`` and
+# ``debias_end_weight=0.03``, each for a part of the letter that the
+# defaults lose (its end, its slow strokes, its end point). Its generated
+# letters then end as real ones do and keep their slow hooks (see the user
+# guide, "Where the letters give themselves away"); ``generate`` cuts each
+# one where its codes say the movement ends
+# (:meth:`~shiftnmf.ShiftSemiNMF.movement_ends`).

@@ -188,9 +188,20 @@ def data_arguments(parser):
     )
 
 
+class _Given(argparse.Action):
+    """Stores an option's value and adds its name to ``given``: the
+    estimator's options typed on the command line, which a preset (such as a
+    generator's lower layer) leaves as typed, at their default or not."""
+
+    def __call__(self, parser, namespace, values, option_string=None):
+        setattr(namespace, self.dest, values)
+        namespace.given = getattr(namespace, "given", frozenset()) | {self.dest}
+
+
 def model_arguments(parser, *, with_k):
     # The estimator's own defaults, so that the command and the class agree.
     defaults = ShiftSemiNMF().get_params()
+    parser.set_defaults(given=frozenset())
     if with_k:
         parser.add_argument(
             "--n-components",
@@ -202,6 +213,7 @@ def model_arguments(parser, *, with_k):
         )
     parser.add_argument(
         "--atom-length",
+        action=_Given,
         type=positive_int,
         default=defaults["atom_length"],
         metavar="L",
@@ -209,18 +221,21 @@ def model_arguments(parser, *, with_k):
     )
     parser.add_argument(
         "--alpha",
+        action=_Given,
         type=float,
         default=defaults["alpha"],
         help="L1 weight on the activations (default: %(default)s)",
     )
     parser.add_argument(
         "--competition",
+        action=_Given,
         type=float,
         default=defaults["competition"],
         help="weight of the local competition penalty (default: %(default)s)",
     )
     parser.add_argument(
         "--competition-width",
+        action=_Given,
         type=_competition_width,
         default=defaults["competition_width"],
         metavar="W",
@@ -248,6 +263,7 @@ def model_arguments(parser, *, with_k):
         ):
             parser.add_argument(
                 "--" + name.replace("_", "-"),
+                action=_Given,
                 type=_weight,
                 default=defaults[name],
                 metavar="WEIGHT",
@@ -255,6 +271,7 @@ def model_arguments(parser, *, with_k):
             )
     parser.add_argument(
         "--slow-speed",
+        action=_Given,
         type=_speed_or_none,
         default=defaults["slow_speed"],
         metavar="SPEED",
@@ -266,6 +283,7 @@ def model_arguments(parser, *, with_k):
     )
     parser.add_argument(
         "--slow-floor",
+        action=_Given,
         type=_floor,
         default=defaults["slow_floor"],
         metavar="FRACTION",
@@ -294,12 +312,14 @@ def model_arguments(parser, *, with_k):
     ):
         parser.add_argument(
             "--" + name.replace("_", "-"),
+            action=_Given,
             choices=choices,
             default=defaults[name],
             help=text + " (default: %(default)s)",
         )
     parser.add_argument(
         "--init-size",
+        action=_Given,
         type=positive_int,
         default=defaults["init_size"],
         metavar="N",
@@ -311,6 +331,7 @@ def model_arguments(parser, *, with_k):
     max_iter_argument(parser)
     parser.add_argument(
         "--tol",
+        action=_Given,
         type=float,
         default=defaults["tol"],
         help="relative objective decrease that stops a fit (default: %(default)s)",
@@ -322,6 +343,7 @@ def boundary_argument(parser):
     """Add ``--boundary`` with the estimator's default to ``parser``."""
     parser.add_argument(
         "--boundary",
+        action=_Given,
         choices=("inside", "open_end", "cut"),
         default=ShiftSemiNMF().boundary,
         help=(
@@ -339,6 +361,7 @@ def max_iter_argument(parser):
     """Add ``--max-iter`` with the estimator's default to ``parser``."""
     parser.add_argument(
         "--max-iter",
+        action=_Given,
         type=positive_int,
         default=ShiftSemiNMF().max_iter,
         help="maximum iterations of a fit (default: %(default)s)",

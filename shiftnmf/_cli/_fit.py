@@ -5,7 +5,6 @@ import numpy as np
 from ..generation import ResidualNoise, make_generator
 from ..generation._registry import DEFAULT_GENERATOR, GENERATORS
 from ..persistence import check_can_save, save_model
-from ..primitives import ShiftSemiNMF
 from ._common import (
     UserError,
     data_arguments,
@@ -59,8 +58,8 @@ def add_parser(commands, parents):
         choices=tuple(GENERATORS),
         default=DEFAULT_GENERATOR,
         help=f"with --generative: {generators} (default: %(default)s; see "
-        "shiftnmf.make_generator); the primitives' options left at their "
-        "defaults take the generator's own",
+        "shiftnmf.make_generator); the primitives' options not given take the "
+        "generator's own",
     )
     fit.add_argument(
         "--noise",
@@ -87,13 +86,11 @@ def _cmd_fit(args):
     model.set_params(alpha_scale=args.alpha_scale)
     if args.generative:
         # The generator's own lower-layer settings (the paper's: no debiasing,
-        # no re-seeding, ...) where the command line left the estimator's
-        # default; K and every option given otherwise are the user's.
-        defaults = ShiftSemiNMF().get_params()
-        given = model.get_params()
+        # no re-seeding, ...) for the options not typed; K and every option
+        # typed are the user's.
         preset = GENERATORS[args.generator].primitives()
         preset.pop("n_components", None)
-        model.set_params(**{k: v for k, v in preset.items() if given[k] == defaults[k]})
+        model.set_params(**{k: v for k, v in preset.items() if k not in args.given})
     log.info(
         f"fit: {model.n_components} primitives of length {model.atom_length} on "
         f"{len(X)} samples, at most {model.max_iter} iterations"

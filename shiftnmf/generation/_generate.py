@@ -70,8 +70,9 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
             "rhythm", "blocks", "blocks-local", "blocks-matched"}, \
             default="modes"
         The timing and generation layers. ``"modes"``: an
-        :class:`ActivityAligner` and a :class:`WritingModeSampler`, the
-        default. ``"modes-left-out"``: the same with the sampler's spreads
+        :class:`ActivityAligner` and a :class:`WritingModeSampler` whose
+        amplitudes deviate at 0.3 of their spread (``amplitude_scale=0.3``),
+        the default. ``"modes-left-out"``: the same with the sampler's spreads
         learnt from every sample's deviations from its centre computed
         without it (``deviations="leave_one_out"``, ``pattern_shrinkage=2``,
         ``amplitude_scale=0.1``): on Character Trajectories far fewer
@@ -98,9 +99,14 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         rhythmic recordings cut at random phases, such as gait.
     primitives : ShiftSemiNMF or None, default=None
         The lower layer, used as given (not copied); None is
-        ``ShiftSemiNMF(n_components=20, random_state=random_state)``, and for
-        ``"paper"`` the same in the paper's configuration (no debiasing,
-        ``boundary="cut"``, no re-seeding, ``fit_transform_codes="fit"``).
+        ``ShiftSemiNMF(n_components=20, random_state=random_state)``. For
+        ``"modes"`` it is the same with primitives that may run past a
+        movement's end, a lower L1 weight on slow strokes and the end point
+        weighed in the refit (``boundary="open_end"``, ``slow_speed=0.3``,
+        ``debias_end_weight=0.03``), so that generated letters keep their
+        slow hooks and end as real ones do; for ``"paper"`` it is in the
+        paper's configuration (no debiasing, ``boundary="cut"``, no
+        re-seeding, ``fit_transform_codes="fit"``).
     random_state : int, RandomState instance or None, default=None
         Seed of the default lower layer and of the sampler.
 

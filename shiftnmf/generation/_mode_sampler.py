@@ -106,7 +106,8 @@ class WritingModeSampler(ClassSamplerMixin, BaseEstimator):
         strokes and quickly deform it; drawn jointly, most of their spread is
         the letter's overall size, but what each slot draws on its own still
         changes the relative length of the strokes, hence half of it by
-        default (with ``deviations="leave_one_out"``, whose spreads are
+        default (``make_generator()`` takes 0.3, measured on letters from its
+        lower layer; with ``deviations="leave_one_out"``, whose spreads are
         larger, a tenth suits letters).
     event_model : {"joint", "independent"}, default="joint"
         How the times and amplitudes of a pattern's slots are drawn: together,

@@ -35,8 +35,25 @@ class Generator(NamedTuple):
     primitives: Callable = lambda: {"n_components": 20}
 
 
+#: The lower layer of ``"modes"``: primitives that may run past a letter's
+#: end, slow strokes kept and the refit's end point weighed (User Guide,
+#: writing modes: every class recognised 0.90 or more by the time judges).
+MODES_PRIMITIVES = {
+    "n_components": 20,
+    "boundary": "open_end",
+    "slow_speed": 0.3,
+    "debias_end_weight": 0.03,
+}
+
+#: The :class:`WritingModeSampler` of ``"modes"``: the amplitudes' own
+#: deviations at 0.3 of their spread, measured on that layer.
+MODES_SAMPLER = {"amplitude_scale": 0.3}
+
+
 def _modes(random_state):
-    return ActivityAligner(), WritingModeSampler(random_state=random_state)
+    return ActivityAligner(), WritingModeSampler(
+        random_state=random_state, **MODES_SAMPLER
+    )
 
 
 #: The :class:`WritingModeSampler` of ``"modes-left-out"``: spreads learnt
@@ -122,7 +139,11 @@ def _neighborhoods(random_state):
 #: The generators by name; the first is the default.
 GENERATORS = {
     "modes": Generator(
-        WritingModeSampler, _modes, "the writing-mode sampler", holds=(Slots,)
+        WritingModeSampler,
+        _modes,
+        "the writing-mode sampler",
+        holds=(Slots,),
+        primitives=lambda: dict(MODES_PRIMITIVES),
     ),
     "modes-left-out": Generator(
         WritingModeSampler,
