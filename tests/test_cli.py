@@ -316,17 +316,32 @@ def test_generate_needs_a_pipeline_with_a_sampler(tmp_path, npz, capsys):
 
 
 @pytest.mark.parametrize(
-    "extra, boundary",
-    [([], "cut"), (["--boundary", "open_end"], "open_end")],
+    "generator, extra, expected",
+    [
+        ("paper", [], {"boundary": "cut", "debias": False}),
+        ("paper", ["--boundary", "open_end"], {"boundary": "open_end"}),
+        # Typed at the estimator's default, an option is still the user's.
+        ("paper", ["--boundary", "inside"], {"boundary": "inside", "debias": False}),
+        (
+            "modes",
+            [],
+            {"boundary": "open_end", "slow_speed": 0.3, "debias_end_weight": 0.03},
+        ),
+        (
+            "modes",
+            ["--slow-speed", "none", "--boundary", "inside"],
+            {"boundary": "inside", "slow_speed": None, "debias_end_weight": 0.03},
+        ),
+    ],
 )
-def test_fit_generative_keeps_the_options_given(tmp_path, npz, extra, boundary):
-    # The paper's lower layer cuts at the array's end, unless asked otherwise.
+def test_fit_generative_keeps_the_options_given(
+    tmp_path, npz, generator, extra, expected
+):
     model = tmp_path / "pipe.joblib"
     argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
-    assert main([*argv, "--generator", "paper", *extra, "-q"]) == 0
-    fitted = joblib.load(model)
-    assert fitted[0].boundary == boundary
-    assert fitted[0].debias is False
+    assert main([*argv, "--generator", generator, *extra, "-q"]) == 0
+    params = joblib.load(model)[0].get_params()
+    assert {name: params[name] for name in expected} == expected
 
 
 @pytest.mark.parametrize(

@@ -38,6 +38,24 @@ def test_every_generator_builds_its_sampler(name):
         assert type_name(cls) in TRUSTED_TYPES
 
 
+def test_the_default_generator_draws_ends_and_fits_long_recordings():
+    pipe = make_generator(random_state=0)
+    nmf = pipe[0]
+    params = nmf.get_params()
+    layer = {"boundary": "open_end", "slow_speed": 0.3, "debias_end_weight": 0.03}
+    assert {name: params[name] for name in layer} == layer
+    assert pipe[-1].amplitude_scale == 0.3
+    # A recording long enough to be fitted as tiles and encoded in windows.
+    d = make_motion_primitives(
+        n_samples=2, n_components=2, n_timesteps=3000, atom_length=8,
+        n_events=60, random_state=0,
+    )  # fmt: skip
+    nmf.set_params(n_components=2, atom_length=8, max_iter=5)
+    pipe.fit(d.data, np.array(["a", "b"]))
+    drawn, labels = generate(pipe, 2, y=["a", "b"], random_state=0)
+    assert drawn.shape == (2, 2, 3000) and list(labels) == ["a", "b"]
+
+
 def test_make_generator_takes_exactly_the_registered_names():
     assert type(make_generator()[-1]) is GENERATORS[DEFAULT_GENERATOR].sampler
     with pytest.raises(ValueError, match="'generator' parameter") as info:
