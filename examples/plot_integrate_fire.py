@@ -26,7 +26,7 @@ import os
 import matplotlib.pyplot as plt
 import numpy as np
 
-from shiftnmf import make_generator
+from shiftnmf import generate, make_generator
 from shiftnmf.datasets import fetch_character_trajectories
 from shiftnmf.persistence import fit_or_load
 from shiftnmf.plotting import plot_integrate_fire, plot_trajectories
@@ -65,11 +65,12 @@ print(
 # Beside it, an "a" from the library's default generator
 # (``make_generator()``: its own lower layer, the default aligner and the
 # writing-mode sampler), which draws the events of one way of writing the
-# class instead of running neurons on the class-wide intensity.
+# class instead of running neurons on the class-wide intensity; its
+# primitives may run past a letter's end, and :func:`~shiftnmf.generate`
+# ends the letter where its codes say the movement does.
 generated = paper[:-1].inverse_transform(simulation.codes)
 default = fit_or_load(make_generator(random_state=0), X, y, cache=cache)
-default_codes, _ = default[-1].sample(1, y="a", random_state=0)
-from_modes = default[:-1].inverse_transform(default_codes)
+from_modes, _ = generate(default, 1, y="a", random_state=0)
 real = np.flatnonzero(y == "a")[:1]
 fig, axes = plt.subplots(1, 3, figsize=(10, 3.5), layout="constrained")
 plot_trajectories(X[real], ax=axes[0], color="black")
