@@ -77,8 +77,9 @@ times and log amplitudes: correlations between slots, the share of their
 deviations common to a letter, the share explained by the slot pattern), each
 beside the same figure with every slot's values shuffled over its letters.
 The last line times the default generator's aligner and sampler fitted on all
-the letters (training and test, encoded by the fitted lower layer) and the
-drawing of 1000 letters; ``--no-timing`` skips it.
+the letters (training and test, encoded by the fitted lower layer), the
+drawing of 1000 letters, and the whole pipeline fitted on all the letters,
+its lower layer (the one above, unfitted) included; ``--no-timing`` skips it.
 """
 
 import argparse
@@ -364,6 +365,15 @@ def _time_default_generator(nmf, codes, y, seed):
     return fitted_aligner, fitted, time.perf_counter() - start
 
 
+def _time_whole_fit(nmf, letters, y, seed):
+    """Seconds to fit the whole default generator on ``letters``, its lower
+    layer (an unfitted copy of ``nmf``) included."""
+    pipe = make_generator(primitives=clone(nmf), random_state=seed)
+    start = time.perf_counter()
+    pipe.fit(letters, y)
+    return time.perf_counter() - start
+
+
 def _draw(pipe, labels, seed):
     start = time.perf_counter()
     V, drawn = generate(pipe, len(labels), y=labels, random_state=seed)
@@ -556,11 +566,19 @@ def main(argv=None):
             aligner_s, fit_s, draw_s = _time_default_generator(
                 nmf, all_codes, all_y, seed
             )
+            letters = np.concatenate(
+                [
+                    np.pad(x, ((0, 0), (0, 0), (0, length - x.shape[-1])))
+                    for x in (X, test.data)
+                ]
+            )
+            whole_s = _time_whole_fit(nmf, letters, all_y, seed)
             print(
                 f"\nDefault generator on all {len(all_y)} letters: aligner and "
                 f"sampler fitted in {fit_s:.1f} s (aligner {aligner_s:.1f} s, "
                 f"sampler {fit_s - aligner_s:.1f} s); 1000 letters drawn in "
-                f"{draw_s:.2f} s"
+                f"{draw_s:.2f} s; the whole pipeline, its lower layer fitted "
+                f"and encoding the letters, fitted in {whole_s:.1f} s"
             )
 
 
