@@ -235,6 +235,23 @@ def test_a_recording_fitted_as_tiles_minimises_the_whole_samples_objective(
     assert (H.sum(axis=1) * (scale < 0.99) * quiet).sum() > 0
 
 
+def test_a_tiled_fit_does_not_depend_on_threads_and_runs_in_float32(
+    loud_then_quiet,
+):
+    V = loud_then_quiet[:, :, :2000]
+    options = dict(
+        n_components=3, atom_length=L, slow_speed=0.3, max_iter=10, tol=0,
+        random_state=0,
+    )  # fmt: skip
+    one = ShiftSemiNMF(**options).fit(V)
+    two = ShiftSemiNMF(n_jobs=2, **options).fit(V)
+    np.testing.assert_array_equal(one.components_, two.components_)
+    np.testing.assert_array_equal(one.objective_, two.objective_)
+    single = ShiftSemiNMF(**options).fit(V.astype(np.float32))
+    assert single.components_.dtype == np.float32
+    assert single.objective_[-1] == pytest.approx(one.objective_[-1], rel=1e-3)
+
+
 def test_a_recording_encoded_in_windows_weighs_as_in_one_piece(loud_then_quiet):
     V = loud_then_quiet
     letters = make_motion_primitives(
