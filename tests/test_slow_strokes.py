@@ -57,6 +57,18 @@ def reference_scale(V, atom_length, slow_speed, slow_floor):
     return g
 
 
+def weighted_objective(V, H, model):
+    """F of codes ``H`` of ``V`` under ``model``'s terms, from the equations,
+    with ``slow_speed=0.3`` and ``slow_floor=0.2``."""
+    R = reference_reconstruct(H, model.components_)
+    scale = reference_scale(V, L, 0.3, 0.2)
+    return (
+        0.5 * np.sum((V - R) ** 2)
+        + model.alpha_ * np.einsum("nt,nkt->", scale, H)
+        + model.competition * reference_competition(H, model._width())
+    )
+
+
 def test_the_field_is_the_definition_written_out():
     rng = np.random.default_rng(0)
     V = rng.standard_normal((3, 2, 40)) * np.linspace(1, 0.01, 40)
@@ -96,14 +108,9 @@ def test_the_fit_minimises_the_weighted_objective(planted, fitted):
     objective = model.objective_
     assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
     V = planted.data
-    R = reference_reconstruct(H, model.components_)
-    scale = reference_scale(V, L, 0.3, 0.2)
-    F = (
-        0.5 * np.sum((V - R) ** 2)
-        + model.alpha_ * np.einsum("nt,nkt->", scale, H)
-        + model.competition * reference_competition(H, model._width())
-    )
+    F = weighted_objective(V, H, model)
     assert objective[-1] == pytest.approx(F, rel=1e-9)
+    scale = reference_scale(V, L, 0.3, 0.2)
     # Some events lie where the weight is lowered, so F is not the uniform one.
     uniform = F + model.alpha_ * np.einsum("nt,nkt->", 1 - scale, H)
     assert uniform > F * (1 + 1e-6)
@@ -221,14 +228,8 @@ def test_a_recording_fitted_as_tiles_minimises_the_whole_samples_objective(
     H = model.fit_transform(V)
     objective = model.objective_
     assert np.all(np.diff(objective) <= 1e-10 * np.abs(objective[:-1]))
-    R = reference_reconstruct(H, model.components_)
+    assert objective[-1] == pytest.approx(weighted_objective(V, H, model), rel=1e-9)
     scale = reference_scale(V, L, 0.3, 0.2)
-    F = (
-        0.5 * np.sum((V - R) ** 2)
-        + model.alpha_ * np.einsum("nt,nkt->", scale, H)
-        + model.competition * reference_competition(H, model._width())
-    )
-    assert objective[-1] == pytest.approx(F, rel=1e-9)
     # Events lie where only the whole sample's peak lowers the weight.
     quiet = np.zeros_like(scale, dtype=bool)
     quiet[:, 1000:] = True
@@ -268,16 +269,8 @@ def test_a_recording_encoded_in_windows_weighs_as_in_one_piece(loud_then_quiet):
         max_iter=model.transform_max_iter, tol=model.transform_tol, debias=False,
     )  # fmt: skip
 
-    def weighted_objective(codes):
-        R = reference_reconstruct(codes, model.components_)
-        scale = reference_scale(V, L, 0.3, 0.2)
-        return (
-            0.5 * np.sum((V - R) ** 2)
-            + model.alpha_ * np.einsum("nt,nkt->", scale, codes)
-            + model.competition * reference_competition(codes, model._width())
-        )
-
-    assert weighted_objective(H) < 1.002 * weighted_objective(whole)
+    ours, in_one_piece = (weighted_objective(V, c, model) for c in (H, whole))
+    assert ours < 1.002 * in_one_piece
     quiet = slice(1500, None)  # windows that never see the loud part
     np.testing.assert_allclose(
         H[0, :, quiet].sum(), whole[0, :, quiet].sum(), rtol=1e-3
