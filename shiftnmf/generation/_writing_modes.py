@@ -11,6 +11,7 @@ from typing import NamedTuple
 
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
+from scipy.spatial.distance import cdist
 from sklearn.cluster import KMeans
 
 
@@ -63,8 +64,9 @@ def cluster_modes(H, n_modes, min_mode_size, sigma, random_state):
             break
         keep = np.delete(np.arange(len(centers)), sizes.argmin())
         centers = centers[keep]
-        distance = ((features[:, None, :] - centers[None]) ** 2).sum(axis=-1)
-        labels = distance.argmin(axis=1)
+        # Pair by pair in C: the broadcast difference of every sample to
+        # every centre took a third of the sampler's fit on the letters.
+        labels = cdist(features, centers, "sqeuclidean").argmin(axis=1)
         sizes = np.bincount(labels, minlength=len(centers))
         centers = centers[sizes > 0]
         labels = np.unique(labels, return_inverse=True)[1]
