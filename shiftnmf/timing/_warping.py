@@ -127,7 +127,7 @@ def warp_codes(events, offsets, stretches, dtype):
     return aligned
 
 
-def correlation(events, templates, template_index, position, scale):
+def correlation(events, templates, template_index, position, scale, active=None):
     """Normalised cross-correlation of each sample with its template, and gradient.
 
     The warped binary event train of sample ``n`` is a sum of unit impulses at
@@ -144,6 +144,9 @@ def correlation(events, templates, template_index, position, scale):
         Template each sample is compared with.
     position, scale : ndarray of shape (n_samples,)
         :math:`m_n` and :math:`\\beta_n`.
+    active : ndarray of bool of shape (n_samples,) or None
+        The samples to score (None: all); the others get a score and
+        gradient of 0.
 
     Returns
     -------
@@ -158,13 +161,15 @@ def correlation(events, templates, template_index, position, scale):
     padded[:, :, 1:-1] = templates
     padded = padded.reshape(-1)
 
-    s = events.sample
-    z = events.standardized_time
+    s, z, component = events.sample, events.standardized_time, events.component
+    if active is not None:
+        keep = active[s]
+        s, z, component = s[keep], z[keep], component[keep]
     tau = position[s] + scale[s] * z
     clipped = np.clip(tau, -1.0, n_timesteps)
     left = np.minimum(np.floor(clipped).astype(np.intp), n_timesteps - 1)
     frac = clipped - left
-    row = (template_index[s] * n_components + events.component) * (n_timesteps + 2)
+    row = (template_index[s] * n_components + component) * (n_timesteps + 2)
     low = padded[row + left + 1]
     high = padded[row + left + 2]
     slope = high - low
@@ -287,8 +292,9 @@ def optimize_warps(
         direction = np.zeros_like(gradient)
         np.divide(gradient, norm[:, None], out=direction, where=active[:, None])
         trial = np.clip(params + step[:, None] * direction, lower, upper)
+        # Only the samples still stepping: the others' steps are settled.
         trial_score, trial_gradient = correlation(
-            events, templates, template_index, *trial.T
+            events, templates, template_index, *trial.T, active=active
         )
         accept = active & (trial_score > score)
         params[accept] = trial[accept]
