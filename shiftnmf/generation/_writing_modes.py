@@ -14,6 +14,8 @@ from scipy.ndimage import gaussian_filter1d
 from scipy.spatial.distance import cdist
 from sklearn.cluster import KMeans
 
+from .._codes_grid import summed_codes
+
 
 class Slots(NamedTuple):
     """The slots of every mode, flattened; slots of one mode are contiguous."""
@@ -267,7 +269,5 @@ def place_events(sample, component, time, amplitude, shape, dtype):
     -------
     codes : ndarray of the given shape and dtype
     """
-    codes = np.zeros(shape, dtype=dtype)
     grid = np.clip(np.floor(time + 0.5), 0, shape[2] - 1).astype(np.intp)
-    np.add.at(codes, (sample, component, grid), amplitude)
-    return codes
+    return summed_codes(sample, component, grid, amplitude, shape, dtype)

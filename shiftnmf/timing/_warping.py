@@ -30,6 +30,7 @@ import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
 from .._class_statistics import class_event_statistics
+from .._codes_grid import summed_codes
 
 
 class EventTimes(NamedTuple):
@@ -120,11 +121,11 @@ def warp_codes(events, offsets, stretches, dtype):
     -------
     aligned : ndarray of shape ``events.shape`` and the given dtype
     """
-    aligned = np.zeros(events.shape, dtype=dtype)
     grid = np.floor(warp_times(events, offsets, stretches) + 0.5)
     grid = np.clip(grid, 0, events.shape[2] - 1).astype(np.intp)
-    np.add.at(aligned, (events.sample, events.component, grid), events.amplitude)
-    return aligned
+    return summed_codes(
+        events.sample, events.component, grid, events.amplitude, events.shape, dtype
+    )
 
 
 def correlation(events, templates, template_index, position, scale, active=None):
