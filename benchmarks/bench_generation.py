@@ -375,9 +375,11 @@ def _time_whole_fit(nmf, letters, y, seed):
 
 
 def _draw(pipe, labels, seed):
-    # One letter first, untimed: a session's first draw loads or compiles the
-    # kernels, which the time per letter is not to count.
-    generate(pipe, 1, y=labels[:1], random_state=seed)
+    # The same draw first, untimed: a session's first draw loads or compiles
+    # the kernels and first touches its arrays' memory (0.29 against 0.06 ms
+    # per letter for the first row after one untimed letter only), which the
+    # time per letter is not to count.
+    generate(pipe, len(labels), y=labels, random_state=seed)
     start = time.perf_counter()
     V, drawn = generate(pipe, len(labels), y=labels, random_state=seed)
     return V, drawn, (time.perf_counter() - start) / len(labels) * 1e3
