@@ -2,6 +2,7 @@
 
 import functools
 
+import joblib
 import numpy as np
 import pandas as pd
 import pytest
@@ -152,6 +153,32 @@ def test_chooses_the_generator_too(tmp_path, labelled, capsys):
     assert chosen["mean_tstr"] == frame["mean_tstr"].max()
     assert f"generator {chosen['generator']}; fit it with" in out
     assert f"--generative --generator {chosen['generator']}" in out
+
+
+@pytest.mark.parametrize("generator", ["modes", "paper"])
+def test_the_suggested_fit_keeps_the_searched_layer_against_the_preset(
+    tmp_path, labelled, capsys, generator
+):
+    # fit --generative takes the options not typed from the generator's
+    # preset ("modes": an open-end layer for letters), which the search did
+    # not use: the suggestion types them at the search's values.
+    path, _ = labelled
+    argv = ["select-penalties", str(path), *FAST, "--alpha-fractions", "0.1"]
+    argv += ["--competition", "0.07", "--criterion", "tstr", "--max-error", "1"]
+    assert main([*argv, "--generator", generator, "-q"]) == 0
+    out = capsys.readouterr().out
+    suggestion = out.split("; fit it with ")[1].splitlines()[0].split()
+    model = tmp_path / "model.joblib"
+    fit = ["fit", str(path), *suggestion, "--max-iter", "15", "--out", str(model)]
+    assert main([*fit, "-q"]) == 0
+    params = joblib.load(model)[0].get_params()
+    searched = ShiftSemiNMF().get_params()
+    for name in ("boundary", "slow_speed", "debias_end_weight", "competition_width"):
+        assert params[name] == searched[name], name
+    if generator == "paper":
+        # Options without a flag stay the preset's, and the command says so.
+        assert params["debias"] is False
+        assert "also takes debias, reseed, fit_transform_codes" in out
 
 
 @pytest.mark.filterwarnings("ignore:select_penalties chose an end:UserWarning")

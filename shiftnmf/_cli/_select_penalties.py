@@ -303,7 +303,7 @@ def _cmd_select_penalties(args):
         "unexplained, sum ||V - R||^2 / sum ||V||^2, mean and std over the folds; "
         "non-zero share and events/series: of the held-out codes"
     )
-    generative = ""
+    generative, generator = "", None
     if args.criterion == "tstr":
         generators = (
             f"the {args.generator[0]} generator"
@@ -320,8 +320,10 @@ def _cmd_select_penalties(args):
             "accuracy on generated series of the classifier trained on the real "
             "series, to compare with TRTR"
         )
-        generative = f" --generative --generator {results.attrs['best_generator']}"
+        generator = results.attrs["best_generator"]
+        generative = f" --generative --generator {generator}"
         generative += " --noise" if args.noise else ""
+    kept, unkept = _searched_options(args.boundary, generator)
     print(
         f"chosen: K = {best['n_components']}, L = {best['atom_length']}, alpha = "
         f"{best['alpha']:.4g}, competition = {best['competition']:g}"
@@ -332,14 +334,52 @@ def _cmd_select_penalties(args):
         )
         + f"; fit it with --n-components {best['n_components']} --atom-length "
         f"{best['atom_length']} --alpha {best['alpha']:.4g} --competition "
-        f"{best['competition']:g}"
-        + (
-            f" --boundary {args.boundary}"
-            if args.boundary != ShiftSemiNMF().boundary
-            else ""
-        )
-        + generative
+        f"{best['competition']:g}" + kept + generative
     )
+    if unkept:
+        print(
+            f"note: `shiftnmf fit --generative --generator {generator}` also "
+            f"takes {', '.join(unkept)} from that generator's lower layer, which "
+            "the search left at the estimator's defaults"
+        )
     if args.out:
         with atomic_write(args.out) as temporary:
             results.to_csv(temporary, index=False)
+
+
+# The lower layer's options that the suggested fit command can type, with how
+# each value is written on the command line.
+_TYPED = {
+    "boundary": str,
+    "slow_speed": lambda value: "none" if value is None else f"{value:g}",
+    "debias_end_weight": lambda value: f"{value:g}",
+    "debias_path_weight": lambda value: f"{value:g}",
+    "competition_width": lambda value: "method" if value is None else f"{value:g}",
+}
+
+
+def _searched_options(boundary, generator):
+    """The options that keep the searched lower layer in the suggested fit
+    command, as text, and the generator's preset options it cannot type.
+
+    ``fit --generative`` takes the options not typed from the generator's
+    preset (``"modes"``: an open-end layer for letters), which the search did
+    not use: every option the preset names is typed at the search's value.
+    """
+    searched = ShiftSemiNMF(boundary=boundary).get_params()
+    names = {"boundary"} if boundary != ShiftSemiNMF().boundary else set()
+    unkept = []
+    if generator is not None:
+        preset = GENERATORS[generator].primitives()
+        for name in preset:
+            if name in ("n_components", "alpha", "competition", "atom_length"):
+                continue  # typed with the chosen values
+            if name in _TYPED:
+                names.add(name)
+            else:
+                unkept.append(name)
+    text = "".join(
+        f" --{name.replace('_', '-')} {_TYPED[name](searched[name])}"
+        for name in sorted(names)
+    )
+    return text, unkept
