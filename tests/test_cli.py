@@ -344,6 +344,20 @@ def test_fit_generative_keeps_the_options_given(
     assert {name: params[name] for name in expected} == expected
 
 
+def test_fit_generative_says_which_preset_options_it_took(tmp_path, npz, capsys):
+    model = tmp_path / "pipe.joblib"
+    argv = ["fit", str(npz), "-k", "2", *FAST, "--generative", "--out", str(model)]
+    assert main(argv) == 0
+    err = capsys.readouterr().err
+    assert (
+        "the modes generator's lower layer: boundary='open_end', slow_speed=0.3, "
+        "debias_end_weight=0.03" in err
+    )
+    typed = ["--boundary", "inside", "--slow-speed", "none", "--debias-end-weight", "0"]
+    assert main([*argv, *typed]) == 0
+    assert "generator's lower layer" not in capsys.readouterr().err
+
+
 @pytest.mark.parametrize(
     "generator, sampler",
     [

@@ -90,12 +90,20 @@ def _cmd_fit(args):
         # typed are the user's.
         preset = GENERATORS[args.generator].primitives()
         preset.pop("n_components", None)
-        model.set_params(**{k: v for k, v in preset.items() if k not in args.given})
+        taken = {k: v for k, v in preset.items() if k not in args.given}
+        model.set_params(**taken)
     log.info(
         f"fit: {model.n_components} primitives of length {model.atom_length} on "
         f"{len(X)} samples, at most {model.max_iter} iterations"
         + (f", then the {args.generator} generator" if args.generative else "")
     )
+    if args.generative and taken:
+        # Said, not silent: "modes"' layer suits velocities (letters) only.
+        log.info(
+            f"fit: the {args.generator} generator's lower layer: "
+            + ", ".join(f"{k}={v!r}" for k, v in taken.items())
+            + " (type an option to set it otherwise)"
+        )
     saved = model
     with progress_to_stderr(shows_progress(args)):
         if args.generative:

@@ -104,7 +104,11 @@ def make_generator(generator=DEFAULT_GENERATOR, *, primitives=None, random_state
         movement's end, a lower L1 weight on slow strokes and the end point
         weighed in the refit (``boundary="open_end"``, ``slow_speed=0.3``,
         ``debias_end_weight=0.03``), so that generated letters keep their
-        slow hooks and end as real ones do; for ``"paper"`` it is in the
+        slow hooks and end as real ones do. That layer is for velocities of
+        a pen, hand or end effector, whose running sum is a position: for
+        other recordings (accelerations, joint angles) pass your own, such
+        as the one :func:`~shiftnmf.model_selection.select_penalties`
+        chooses. For ``"paper"`` it is in the
         paper's configuration (no debiasing, ``boundary="cut"``, no
         re-seeding, ``fit_transform_codes="fit"``).
     random_state : int, RandomState instance or None, default=None

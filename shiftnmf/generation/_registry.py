@@ -141,7 +141,8 @@ GENERATORS = {
     "modes": Generator(
         WritingModeSampler,
         _modes,
-        "the writing-mode sampler",
+        "the writing-mode sampler, on a lower layer for pen, hand or "
+        "end-effector velocities",
         holds=(Slots,),
         primitives=lambda: dict(MODES_PRIMITIVES),
     ),
