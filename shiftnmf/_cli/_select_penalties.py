@@ -347,13 +347,12 @@ def _cmd_select_penalties(args):
             results.to_csv(temporary, index=False)
 
 
-# The lower layer's options that the suggested fit command can type, with how
-# each value is written on the command line.
+# The options of the generators' lower-layer presets that the suggested fit
+# command can type, with how each value is written on the command line.
 _TYPED = {
     "boundary": str,
     "slow_speed": lambda value: "none" if value is None else f"{value:g}",
     "debias_end_weight": lambda value: f"{value:g}",
-    "debias_path_weight": lambda value: f"{value:g}",
     "competition_width": lambda value: "method" if value is None else f"{value:g}",
 }
 
