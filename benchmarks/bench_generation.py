@@ -71,7 +71,10 @@ primitives can at best reach). Below the table, the near-copies of new real
 letters: each real test letter judged against the other test letters of its
 class, above the measure's quantile of 0.05 (see ``bench_copy_frontier.py``).
 ``--per-class`` adds every judge's
-recognition of every class. ``--dependencies`` first prints how the events of
+recognition of every class, and ``--confusions`` what each judge reads the
+letters of the classes it recognises below 0.9 as, row by row (the real
+letters' row too: a class the judge confuses in real letters is one it
+confuses in generated ones). ``--dependencies`` first prints how the events of
 a training letter depend on each other in the default sampler's modes (slot
 times and log amplitudes: correlations between slots, the share of their
 deviations common to a letter, the share explained by the slot pattern), each
@@ -86,6 +89,7 @@ import argparse
 import sys
 import tempfile
 import time
+from collections import Counter
 from pathlib import Path
 
 import joblib
@@ -444,6 +448,12 @@ def main(argv=None):
         help="rows to draw (default: all)",
     )
     parser.add_argument(
+        "--confusions",
+        action="store_true",
+        help="print what each judge reads the letters of the classes it "
+        "recognises below 0.9 as",
+    )
+    parser.add_argument(
         "--dependencies",
         action="store_true",
         help="print how the events of the training letters depend on each other",
@@ -515,6 +525,11 @@ def main(argv=None):
                 f"steps, 90th percentile {np.percentile(size, 90):.0f}, mean "
                 f"{miss.mean():+.1f}"
             )
+        # Each row's letters and labels, for --confusions.
+        letters = {
+            "real letters": (test.data, test.target),
+            "reconstructed training": (reconstructed, y),
+        }
         rows = [
             (
                 "real letters",
@@ -539,6 +554,7 @@ def main(argv=None):
                 [("primitives", nmf), ("aligner", aligner), ("sampler", sampler)]
             )
             V, drawn, ms = _draw(pipe, labels, seed)
+            letters[generator] = V, drawn
             recognised = judges.recognition(V, drawn)
             row = judges.score(V, drawn)
             # Ablations: the sampler fitted on unaligned codes, and on aligned
@@ -556,6 +572,8 @@ def main(argv=None):
                 extra[name] = judges.recognition(V, drawn)["time SVM"][0]
             rows.append((generator, recognised, row, extra))
         _print_tables(rows, judges, per_class=args.per_class)
+        if args.confusions:
+            _print_confusions(rows, letters, judges)
         if not args.no_timing:
             # The cost of the default generator on every letter (training and
             # test), the lower layer fitted above only encoding them.
@@ -647,6 +665,29 @@ def _print_tables(rows, judges, *, per_class):
             for name, recognised, _, _ in rows:
                 shares = recognised[judge][1]
                 print(f"{name:24s} " + " ".join(f"{v:4.2f}" for v in shares))
+
+
+def _print_confusions(rows, letters, judges, below=0.9):
+    """What each judge reads the letters of every class it recognises below
+    ``below`` as, row by row."""
+    classes = judges.classes
+    for judge, model in judges.judges.items():
+        print(f"\nRead as, for the classes recognised below {below:g} ({judge})")
+        shown = 0
+        for name, recognised, _, _ in rows:
+            V, labels = letters[name]
+            weak = classes[recognised[judge][1] < below]
+            if not weak.size:
+                continue
+            shown += 1
+            read = model.predict(V)
+            parts = []
+            for c in weak:
+                counts = Counter(read[labels == c]).most_common()
+                parts.append(f"{c}: " + ", ".join(f"{k} {n}" for k, n in counts))
+            print(f"{name:24s} " + " | ".join(parts))
+        if not shown:
+            print("(every class of every row at or above it)")
 
 
 if __name__ == "__main__":
