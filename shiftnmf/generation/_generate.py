@@ -11,6 +11,7 @@ from sklearn.utils.validation import check_is_fitted
 
 from .._sklearn_compat import StrOptions, validate_params
 from ..primitives import ShiftSemiNMF
+from ..primitives._convolution import cut_at_ends
 from ._registry import DEFAULT_GENERATOR, GENERATORS, RENAMED, sampler_names
 from ._residual_noise import ResidualNoise
 
@@ -260,11 +261,8 @@ def _decode(steps, codes):
     for _, step in reversed(steps[nmf + 1 :]):
         codes = _inverse(step, codes)
     lower = steps[nmf][1]
-    trajectories = lower.inverse_transform(codes)
     ends = lower.movement_ends(codes)
-    trajectories *= np.arange(trajectories.shape[-1]) < ends.reshape(
-        (-1,) + (1,) * (trajectories.ndim - 1)
-    )
+    trajectories = cut_at_ends(lower.inverse_transform(codes), ends)
     for _, step in reversed(steps[:nmf]):
         trajectories = _inverse(step, trajectories)
     return trajectories

@@ -191,10 +191,10 @@ def sample_ends(ends, n_samples, n_timesteps):
 
 
 def cut_at_ends(E, ends):
-    """Zero ``E`` ``(N, D, T)`` from each sample's step ``ends[n]`` on, in place
-    (None: nothing), and return it."""
+    """Zero ``E`` ``(N, ..., T)`` from each sample's step ``ends[n]`` on, in
+    place (None: nothing), and return it."""
     if ends is not None:
-        E *= np.arange(E.shape[2]) < ends[:, None, None]
+        E *= np.arange(E.shape[-1]) < ends.reshape((-1,) + (1,) * (E.ndim - 1))
     return E
 
 
