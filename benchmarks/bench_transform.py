@@ -1,7 +1,8 @@
 """Cost of ``transform`` with the primitives fixed, side by side with a baseline.
 
-Fits ``ShiftSemiNMF(n_components=20)`` (the defaults otherwise, one thread) on
-the 1422 letters of the UEA training split, then, in separate processes that
+Fits ``ShiftSemiNMF(n_components=20)`` (the defaults otherwise, one thread;
+``--lower-layer generator``: the default generator's lower layer, with codes
+up to each letter's end) on the 1422 letters of the UEA training split, then, in separate processes that
 alternate round after round between this checkout and another one
 (``--baseline``, e.g. the main branch), loads that model and times
 
@@ -122,6 +123,11 @@ def main():
     algorithms = ("gradient", "active_set")
     parser.add_argument("--algorithm", choices=algorithms, default="gradient")
     parser.add_argument("--baseline-algorithm", choices=algorithms, default="gradient")
+    parser.add_argument(
+        "--lower-layer", choices=("estimator", "generator"), default="estimator",
+        help="ShiftSemiNMF's defaults or the default generator's lower layer "
+        "(make_generator()) (default: %(default)s)",
+    )  # fmt: skip
     parser.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--tag", help=argparse.SUPPRESS)
@@ -135,10 +141,15 @@ def main():
     data_home = args.data_home.resolve()
     sys.path.insert(0, str(HERE))
     from shiftnmf import ShiftSemiNMF
+    from shiftnmf.generation import _registry
 
+    params = {}
+    if args.lower_layer == "generator":
+        params = _registry.GENERATORS[_registry.DEFAULT_GENERATOR].primitives()
+        print(f"Lower layer: {', '.join(f'{k}={v}' for k, v in params.items())}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        model = ShiftSemiNMF(n_components=20, random_state=0)
+        model = ShiftSemiNMF(**{"n_components": 20, **params, "random_state": 0})
         model.fit(load_split(data_home, "train"))
     X = load_split(data_home, "test")
     trees = {"here": HERE, "base": args.baseline.resolve()}

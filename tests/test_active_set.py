@@ -8,6 +8,7 @@ import numpy as np
 import pytest
 
 from shiftnmf import ShiftSemiNMF
+from shiftnmf._validation import data_lengths
 from shiftnmf.datasets import make_motion_primitives
 from shiftnmf.primitives import _active_set, _solver
 from shiftnmf.primitives._competition import triangular_kernel
@@ -164,8 +165,6 @@ def test_the_caller_s_data_is_not_changed(model, data):
 @pytest.mark.parametrize(
     "setting, message",
     [
-        ({"boundary": "cut"}, "needs boundary='inside'"),
-        ({"boundary": "open_end"}, "needs boundary='inside'"),
         ({"path_weight": 1e-3}, "pen-space"),
         ({"end_weight": 0.1}, "pen-space"),
     ],
@@ -224,3 +223,154 @@ def test_bad_input_is_refused_before_the_encode(model, data, change, message):
     model.set_params(transform_algorithm="active_set")
     with pytest.raises(ValueError, match=message):
         model.transform(change(data.data[:3]))
+
+
+# Where codes may start up to the end (boundary "open_end" or "cut"), the
+# primitives of the last codes are cut by the end: A'A differs from the table
+# there, and the encode takes that off (cut_tails).
+
+
+@pytest.fixture(scope="module")
+def ragged(data):
+    """The synthetic trajectories, each ending 0 to 39 steps before the array."""
+    X = data.data.copy()
+    rng = np.random.RandomState(0)
+    for n in range(len(X)):
+        X[n, :, X.shape[2] - rng.randint(0, 40) :] = 0.0
+    return X
+
+
+@pytest.fixture(scope="module", params=["open_end", "cut"])
+def open_model(request, ragged):
+    return ShiftSemiNMF(
+        n_components=4, atom_length=16, boundary=request.param, random_state=0
+    ).fit(ragged)
+
+
+def open_gradient(model, v, h):
+    """dF/dH ``(K, T)`` of one sample from first principles, its residual cut
+    at its end (``open_end``: its last non-zero step, ``cut``: the array's)."""
+    W = model.components_
+    K, D, L = W.shape
+    T = v.shape[1]
+    end = T if model.boundary == "cut" else data_lengths(v[None])[0]
+    residual = reconstruct(h[None], W)[0] - v
+    residual[:, end:] = 0.0
+    padded = np.concatenate([residual, np.zeros((D, L))], axis=1)
+    G = np.stack([np.einsum("kdl,dl->k", W, padded[:, t : t + L]) for t in range(T)])
+    z = triangular_kernel(model.competition_width)
+    smoothed = np.convolve(h.sum(axis=0), z, mode="same")
+    return G.T + model.alpha_ + 2 * model.competition * (smoothed - h), end
+
+
+def test_the_tails_are_the_products_the_end_cuts_off():
+    W = np.random.RandomState(0).normal(size=(3, 2, 5))
+    tails = _active_set.cut_tails(W)
+    for k1, k2, u1, u2 in [(0, 1, 2, 4), (2, 2, 1, 1), (1, 0, 4, 0), (0, 0, 0, 0)]:
+        n = min(5 - u1, 5 - u2)
+        expected = np.sum(W[k1, :, u1 : u1 + n] * W[k2, :, u2 : u2 + n])
+        assert np.isclose(tails[k1, k2, u1, u2], expected)
+
+
+def test_the_matrix_near_the_end_is_that_of_the_cut_primitives():
+    # Every entry of A'A between two codes, from the explicit columns of A
+    # (each primitive placed at its start and cut at the sample's end).
+    W = np.random.RandomState(1).normal(size=(2, 3, 6))
+    T, end = 20, 17
+    table, reach = _active_set.hessian_table(W, 0.0, 1.0)
+    gram = (table, reach, _active_set.cut_tails(W), end)
+
+    def column(k, t):
+        a = np.zeros((3, T + 6))
+        a[:, t : t + 6] = W[k]
+        return a[:, :end].ravel()
+
+    for k1, t1, k2, t2 in [
+        (0, 16, 1, 14),
+        (1, 12, 1, 12),
+        (0, 5, 1, 8),
+        (1, 11, 0, 16),
+    ]:
+        expected = column(k1, t1) @ column(k2, t2)
+        assert np.isclose(_active_set._entry(gram, k1, t1, k2, t2), expected)
+
+
+def test_open_codes_no_single_code_can_lower_the_objective(open_model, ragged):
+    X = ragged[:10]
+    H = encode(open_model, X, "active_set")
+    cut = 0  # events whose primitive the end cuts
+    for n in range(len(X)):
+        g, end = open_gradient(open_model, X[n], H[n])
+        g, h = g[:, :end], H[n][:, :end]
+        assert not H[n][:, end:].any()  # no code starts after the data
+        scale = np.abs(g[h == 0]).max()
+        assert g[h == 0].min() >= -1e-9 * scale
+        assert np.abs(g[h > 0]).max() <= 1e-4 * scale
+        cut += np.count_nonzero(h[:, end - open_model.atom_length + 1 :])
+    if open_model.boundary == "open_end":
+        assert cut > 0  # the case is tested
+
+
+@pytest.mark.parametrize("slow_speed", [None, 0.3])
+def test_open_codes_are_no_worse_than_the_gradient_encode(
+    open_model, ragged, slow_speed
+):
+    X = ragged
+    open_model.set_params(slow_speed=slow_speed)
+    exact = objective(open_model, X, encode(open_model, X, "active_set"))
+    steps = objective(open_model, X, encode(open_model, X, "gradient"))
+    open_model.set_params(slow_speed=None)
+    assert exact.mean() <= steps.mean() * (1 + 1e-4)
+    assert not np.allclose(exact, steps)
+
+
+def test_open_codes_without_competition_are_the_global_minimum(ragged):
+    from scipy.optimize import minimize
+
+    model = ShiftSemiNMF(n_components=4, atom_length=16, competition=0.0,
+                         boundary="open_end", random_state=0).fit(ragged)  # fmt: skip
+    X = ragged[:4]
+    H = encode(model, X, "active_set")
+    K, T = H.shape[1:]
+    for n in range(len(X)):
+        end = data_lengths(X[n : n + 1])[0]
+        bounds = [(0, None) if t < end else (0, 0) for k in range(K) for t in range(T)]
+
+        def f_and_grad(flat, v=X[n], end=end):
+            h = flat.reshape(K, T)
+            residual = reconstruct(h[None], model.components_)[0] - v
+            residual[:, end:] = 0.0
+            f = 0.5 * np.sum(residual**2) + model.alpha_ * h.sum()
+            g = open_gradient(model, v, h)[0]
+            g[:, end:] = 0.0
+            return f, g.ravel()
+
+        ours = f_and_grad(H[n].ravel())[0]
+        assert np.isclose(ours, objective(model, X[n : n + 1], H[n : n + 1])[0])
+        reference = minimize(
+            f_and_grad, np.zeros(K * T), jac=True, method="L-BFGS-B",
+            bounds=bounds, options=dict(maxiter=5000, ftol=1e-15, gtol=1e-12),
+        )  # fmt: skip
+        assert ours <= reference.fun * (1 + 1e-9)
+        assert np.allclose(H[n], reference.x.reshape(K, T), atol=1e-4 * H[n].max())
+
+
+def test_open_long_samples_are_encoded_window_by_window():
+    from shiftnmf.primitives._long_samples import window_sizes
+
+    train = make_motion_primitives(n_samples=40, noise=0.02, random_state=0).data
+    model = ShiftSemiNMF(
+        n_components=4, atom_length=16, boundary="open_end", slow_speed=0.3,
+        random_state=0,
+    ).fit(train)  # fmt: skip
+    core, margin = window_sizes(model.atom_length, model.competition_width)
+    long = make_motion_primitives(
+        n_samples=1, n_timesteps=2 * (core + 2 * margin) + 200, n_events=60,
+        random_state=0,
+    ).data  # fmt: skip
+    errors = {}
+    for algorithm in ("gradient", "active_set"):
+        R = model.inverse_transform(encode(model, long, algorithm, debias=True))
+        errors[algorithm] = np.sum((R - long) ** 2) / np.sum(long**2)
+    assert errors["active_set"] <= 1.1 * errors["gradient"]
+    assert errors["active_set"] < 0.05

@@ -84,13 +84,24 @@ def test_the_other_samples_start_from_their_exact_codes(planted):
     assert np.all(H[subset] >= 0) and np.all((H[subset] > 0).any(axis=(1, 2)))
 
 
-def test_settings_the_exact_encode_does_not_take_start_by_gradient(planted):
-    # boundary="cut" lets primitives run past the end, which the exact
-    # solves do not model: the other samples are encoded by gradient steps.
+def test_primitives_cut_at_the_end_start_from_exact_codes_too(planted):
+    # boundary="cut" lets primitives run past the end; the exact solves take
+    # off what lies beyond it.
     H, subset, encoder = start(planted, boundary="cut")
+    encoder.set_params(transform_algorithm="active_set")
     np.testing.assert_array_equal(H[~subset], encoder.transform(planted.data[~subset]))
     cut = model(init="subsample", init_size=40, boundary="cut").fit(planted.data)
     objective = cut.objective_
+    assert np.all(np.diff(objective) <= 1e-9 * objective[:-1])
+
+
+def test_settings_the_exact_encode_does_not_take_start_by_gradient(planted):
+    # The pen-space term couples every code of a sample: the other samples
+    # are encoded by gradient steps.
+    H, subset, encoder = start(planted, path_weight=1e-3)
+    np.testing.assert_array_equal(H[~subset], encoder.transform(planted.data[~subset]))
+    pen = model(init="subsample", init_size=40, path_weight=1e-3).fit(planted.data)
+    objective = pen.objective_
     assert np.all(np.diff(objective) <= 1e-9 * objective[:-1])
 
 

@@ -16,7 +16,11 @@ included) and the ``- I`` takes the self-term out again
 (:mod:`shiftnmf.primitives._competition`). With every primitive inside the
 sample (``boundary="inside"``), ``A'A`` between two codes depends only on
 their primitives and their lag, so ``Q`` is read from one small table
-(:func:`hessian_table`).
+(:func:`hessian_table`). Where codes may start up to the sample's end
+(``"open_end"``, ``"cut"``), the end cuts the primitives of the last ``L -
+1`` starts: between two of them ``A'A`` loses the products beyond the end,
+read from a second table by how far each primitive runs past it
+(:func:`cut_tails`).
 
 ``P`` is positive semi-definite (the triangular kernel is the
 autocorrelation of a box), so ``F`` is a convex function minus ``coupling
@@ -108,48 +112,90 @@ def hessian_table(W, coupling, width):
 
 
 @numba.njit(nogil=True, cache=True)
-def _correlations(v, W, last, b):
-    """``b[k, t] = (A'v)[k, t]`` for the starts ``t <= last`` of one sample."""
+def _correlations(v, W, last, end, b):
+    """``b[k, t] = (A'v)[k, t]`` for the starts ``t <= last`` of one sample
+    whose data end at step ``end``."""
     K, D, L = W.shape
     b[:, :] = 0.0
     for k in range(K):
         for d in range(D):
             for lag in range(L):
                 w = W[k, d, lag]
-                for t in range(last + 1):
+                for t in range(min(last, end - 1 - lag) + 1):
                     b[k, t] += w * v[d, t + lag]
 
 
+def cut_tails(W):
+    """The primitives' products beyond a sample's end: ``(K, K, L, L)``, float64.
+
+    ``tails[k1, k2, u1, u2]`` is the sum over channels and ``j >= 0`` of
+    ``W[k1, d, u1 + j] W[k2, d, u2 + j]``: what ``A'A`` between codes ``(k1,
+    t1)`` and ``(k2, t2)`` loses where the sample ends at ``t1 + u1 = t2 +
+    u2``, both primitives cut there. Suffix sums along the diagonals.
+    """
+    W = np.asarray(W, dtype=np.float64)
+    K, _, L = W.shape
+    tails = np.zeros((K, K, L + 1, L + 1))
+    for u1 in range(L - 1, -1, -1):
+        for u2 in range(L - 1, -1, -1):
+            tails[:, :, u1, u2] = (
+                W[:, :, u1] @ W[:, :, u2].T + tails[:, :, u1 + 1, u2 + 1]
+            )
+    return np.ascontiguousarray(tails[:, :, :L, :L])
+
+
 @numba.njit(nogil=True, cache=True)
-def _entry(table, reach, k1, t1, k2, t2):
+def _entry(gram, k1, t1, k2, t2):
+    table, reach, tails, end = gram
     dt = t2 - t1
     if dt < -reach or dt > reach:
         return 0.0
-    return table[k1, k2, reach + dt]
+    value = table[k1, k2, reach + dt]
+    u1, u2 = end - t1, end - t2
+    cut = tails.shape[2]
+    if u1 < cut and u2 < cut:
+        value -= tails[k1, k2, u1, u2]
+    return value
 
 
 @numba.njit(nogil=True, cache=True)
-def _solve(table, reach, sk, st, n, diagonal, rhs, matrix, out, start=0):
+def _cut_gradient(gram, sk, st, sv, n, last, g):
+    """Take from the gradient ``g`` what the table counts beyond the sample's
+    end, for the support's codes whose primitive the end cuts."""
+    _, _, tails, end = gram
+    cut = tails.shape[2]
+    first = max(end - cut + 1, 0)
+    for i in range(n):
+        u1 = end - st[i]
+        if u1 >= cut:
+            continue
+        for k in range(g.shape[0]):
+            for t in range(first, last + 1):
+                g[k, t] -= sv[i] * tails[sk[i], k, u1, end - t]
+
+
+@numba.njit(nogil=True, cache=True)
+def _solve(gram, sk, st, n, diagonal, rhs, matrix, out, start=0):
     """Solve ``(M_SS + diagonal I) out = rhs``; False if not positive
     definite. ``matrix`` is ``(cap, cap)`` scratch whose first ``start`` rows
     already hold the factor of the support's first ``start`` codes (see
     :func:`~shiftnmf.primitives._cholesky.factor_and_solve`)."""
     for i in range(start, n):
         for j in range(i + 1):
-            matrix[i, j] = _entry(table, reach, sk[i], st[i], sk[j], st[j])
+            matrix[i, j] = _entry(gram, sk[i], st[i], sk[j], st[j])
         matrix[i, i] += diagonal
     return factor_and_solve(matrix, n, rhs, out, start)
 
 
 @numba.njit(nogil=True, cache=True)
-def _objective(table, reach, sk, st, sv, n, c0, quadratic, coupling, half_vv):
+def _objective(gram, sk, st, sv, n, c0, quadratic, coupling, half_vv):
     """``F`` of the codes ``sv`` on the support ``(sk, st)``."""
     f = half_vv
     for i in range(n):
         f += c0[sk[i], st[i]] * sv[i]
         f += 0.5 * (quadratic - 2 * coupling) * sv[i] * sv[i]
         for j in range(n):
-            f += 0.5 * sv[i] * sv[j] * _entry(table, reach, sk[i], st[i], sk[j], st[j])
+            f += 0.5 * sv[i] * sv[j] * _entry(gram, sk[i], st[i], sk[j], st[j])
     return f
 
 
@@ -169,9 +215,7 @@ def _remove_below(sk, st, sv, n, h, floor):
 
 
 @numba.njit(nogil=True, cache=True)
-def _convex_solve(
-    table, reach, c, last, quadratic, sk, st, sv, n, h, g, row_min, work, loose
-):
+def _convex_solve(gram, c, last, quadratic, sk, st, sv, n, h, g, row_min, work, loose):
     """Minimise ``c . h + 1/2 h' M h`` over ``h >= 0`` (Lawson and Hanson),
     warm-started on the support ``(sk, st)`` with values ``sv`` (mirrored in
     the dense ``h``), until no zero code's gradient is below ``loose`` times
@@ -179,6 +223,7 @@ def _convex_solve(
     ``row_min`` ``(K,)`` is scratch. Returns
     the support's new size, -1 when it would outgrow the arrays, -2 when
     ``M`` is not positive definite on it."""
+    table, reach, _, _ = gram
     K = c.shape[0]
     cap = sk.size
     matrix, rhs, z = work
@@ -195,7 +240,7 @@ def _convex_solve(
         while n > 0:
             for i in range(n):
                 rhs[i] = -c[sk[i], st[i]]
-            if not _solve(table, reach, sk, st, n, quadratic, rhs, matrix, z, factored):
+            if not _solve(gram, sk, st, n, quadratic, rhs, matrix, z, factored):
                 return -2
             factored = n
             positive = True
@@ -249,6 +294,7 @@ def _convex_solve(
                 gk = g[k, first : first + size]
                 for j in range(size):
                     gk[j] += sv[i] * column[j]
+        _cut_gradient(gram, sk, st, sv, n, last, g)
         # The support's codes are not candidates: their gradient is zero to
         # rounding, and written as zero it needs no test of h in the scans.
         for i in range(n):
@@ -307,13 +353,13 @@ def _convex_solve(
 
 
 @numba.njit(nogil=True, cache=True)
-def _newton(table, reach, c0, sk, st, n, quadratic, coupling, work, out):
+def _newton(gram, c0, sk, st, n, quadratic, coupling, work, out):
     """The stationary point of ``F`` on the support, if ``Q`` is positive
     definite there and the point is positive; else False."""
     matrix, rhs, _ = work
     for i in range(n):
         rhs[i] = -c0[sk[i], st[i]]
-    if not _solve(table, reach, sk, st, n, quadratic - 2 * coupling, rhs, matrix, out):
+    if not _solve(gram, sk, st, n, quadratic - 2 * coupling, rhs, matrix, out):
         return False
     for i in range(n):
         if out[i] <= 0.0:
@@ -331,7 +377,7 @@ def _stationary_value(c0, sk, st, z, n, half_vv):
 
 
 @numba.njit(nogil=True, cache=True)
-def _best_shift(table, reach, c0, last, sk, st, n, quadratic, coupling, h,
+def _best_shift(gram, c0, last, sk, st, n, quadratic, coupling, h,
                 half_vv, work, ok, ot, z, best_z):  # fmt: skip
     """The event and step (-1 or +1) whose move gives the lowest ``F`` with
     the amplitudes re-solved, with that ``F`` (``inf`` for none). ``ok`` and
@@ -350,12 +396,12 @@ def _best_shift(table, reach, c0, last, sk, st, n, quadratic, coupling, h,
             if t2 < 0 or t2 > last or h[sk[i], t2] != 0.0:
                 continue
             if not factored:
-                if not _solve(table, reach, ok, ot, n - 1, diagonal, rhs, matrix, z):
+                if not _solve(gram, ok, ot, n - 1, diagonal, rhs, matrix, z):
                     break
                 factored = True
             for a in range(n - 1):
-                matrix[n - 1, a] = _entry(table, reach, sk[i], t2, ok[a], ot[a])
-            matrix[n - 1, n - 1] = _entry(table, reach, sk[i], t2, sk[i], t2) + diagonal
+                matrix[n - 1, a] = _entry(gram, sk[i], t2, ok[a], ot[a])
+            matrix[n - 1, n - 1] = _entry(gram, sk[i], t2, sk[i], t2) + diagonal
             rhs[n - 1] = -c0[sk[i], t2]
             if not factor_and_solve(matrix, n, rhs, z, n - 1):
                 continue
@@ -373,12 +419,17 @@ def _best_shift(table, reach, c0, last, sk, st, n, quadratic, coupling, h,
 
 
 @numba.njit(nogil=True, cache=True)
-def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
-                   coupling, tol, max_iter, out_k, out_t, out_v, counts):  # fmt: skip
+def encode_samples(V, W, last_start, ends, table, reach, tails, linear, field,
+                   quadratic, coupling, tol, max_iter, out_k, out_t, out_v,
+                   counts):  # fmt: skip
     """Encode every sample of ``V`` ``(N, D, T)`` (see the module docstring).
 
-    ``field`` ``(N, T)`` adds to the L1 weight ``linear`` of every code at
-    each step (``slow_speed``), or is a ``(0, 0)`` array for none.
+    Sample ``n``'s codes start at most at ``last_start[n]`` and its data term
+    is cut at its step ``ends[n]``; ``table`` and ``reach`` are
+    :func:`hessian_table`'s, ``tails`` :func:`cut_tails`' (a ``(K, K, 0, 0)``
+    array where no primitive runs past its sample's end). ``field`` ``(N,
+    T)`` adds to the L1 weight ``linear`` of every code at each step
+    (``slow_speed``), or is a ``(0, 0)`` array for none.
 
     Sample ``n``'s events go to ``out_k[n], out_t[n], out_v[n]`` (``(N,
     cap)``) and their number to ``counts[n]``; a negative count marks a
@@ -410,12 +461,13 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
     work = (np.zeros((cap, cap)), np.zeros(cap), np.zeros(cap))
     for s in range(N):
         last = last_start[s]
+        gram = (table, reach, tails, ends[s])
         v = V[s]
         half_vv = 0.0
         for d in range(D):
             for t in range(T):
                 half_vv += 0.5 * v[d, t] * v[d, t]
-        _correlations(v, W, last, b)
+        _correlations(v, W, last, ends[s], b)
         for k in range(K):
             for t in range(last + 1):
                 c0[k, t] = linear - b[k, t]
@@ -437,8 +489,7 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
                 xk[i], xt[i] = sk[i], st[i]
                 xd[sk[i], st[i]] = sv[i]
             n = _convex_solve(
-                table,
-                reach,
+                gram,
                 c,
                 last,
                 quadratic,
@@ -454,9 +505,7 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
             )
             if n < 0:
                 break
-            f = _objective(
-                table, reach, sk, st, sv, n, c0, quadratic, coupling, half_vv
-            )
+            f = _objective(gram, sk, st, sv, n, c0, quadratic, coupling, half_vv)
             # Boosted DCA: go on along the step while F falls, at most to
             # where a code reaches zero.
             lam = BOOST
@@ -468,7 +517,7 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
                 for i in range(n):
                     trial_v[i] = max(sv[i] + lam * (sv[i] - xd[sk[i], st[i]]), 0.0)
                 f_boost = _objective(
-                    table, reach, sk, st, trial_v, n, c0, quadratic, coupling, half_vv
+                    gram, sk, st, trial_v, n, c0, quadratic, coupling, half_vv
                 )
                 if f_boost < f:
                     f = f_boost
@@ -483,9 +532,7 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
                 if not same:
                     break
                 same = sk[i] == previous_k[i] and st[i] == previous_t[i]
-            if same and _newton(
-                table, reach, c0, sk, st, n, quadratic, coupling, work, z
-            ):
+            if same and _newton(gram, c0, sk, st, n, quadratic, coupling, work, z):
                 f_newton = _stationary_value(c0, sk, st, z, n, half_vv)
                 if f_newton <= f:
                     f = f_newton
@@ -510,8 +557,7 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
             while iterations < max_iter:
                 iterations += 1
                 f_move, i, dt = _best_shift(
-                    table,
-                    reach,
+                    gram,
                     c0,
                     last,
                     sk,
@@ -544,17 +590,11 @@ def encode_samples(V, W, last_start, table, reach, linear, field, quadratic,
             out_k[s, i], out_t[s, i], out_v[s, i] = sk[i], st[i], sv[i]
 
 
-def applies(terms, last_start):
-    """Whether the active-set encode solves the problem of ``terms``: every
-    primitive inside its sample (``last_start`` given), no pen-space data
-    term, and penalties whose convex part is convex."""
+def applies(terms):
+    """Whether the active-set encode solves the problem of ``terms``: no
+    pen-space data term, and penalties whose convex part is convex."""
     weights = terms.weights()
-    return (
-        last_start is not None
-        and not terms.pen_space
-        and weights.quadratic >= 0
-        and weights.coupling >= 0
-    )
+    return not terms.pen_space and weights.quadratic >= 0 and weights.coupling >= 0
 
 
 def encode(V, W, terms, last_start, *, max_iter, tol):
@@ -563,8 +603,11 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
     events or whose primitives repeat one another.
 
     ``terms.n_jobs`` threads share the samples; each sample's codes depend on
-    it alone. A primitive may not run past the end of ``V`` (the windows of
-    a long sample, whose ``last_start`` lies beyond them, hold theirs in).
+    it alone. With ``last_start`` (``boundary="inside"``) a primitive may not
+    run past the end of ``V`` (the windows of a long sample, whose
+    ``last_start`` lies beyond them, hold theirs in); without it, codes start
+    up to each sample's end (:meth:`~._solver.Terms.data_ends`, else the
+    end of ``V``), which cuts their primitives.
     """
     N, _, T = V.shape
     K, _, L = W.shape
@@ -572,7 +615,13 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
     table, reach = hessian_table(W, weights.coupling, weights.width)
     V64 = np.ascontiguousarray(V, dtype=np.float64)
     W64 = np.ascontiguousarray(W, dtype=np.float64)
-    last_start = np.minimum(np.asarray(last_start, dtype=np.int64), T - L)
+    ends = terms.data_ends(V64)
+    ends = np.full(N, T, np.int64) if ends is None else ends
+    if last_start is None:
+        last_start, tails = ends - 1, cut_tails(W64)
+    else:
+        last_start = np.minimum(np.asarray(last_start, dtype=np.int64), T - L)
+        tails = np.zeros((K, K, 0, 0))
     cap = min(MAX_EVENTS, K * T)
     H = np.zeros((N, K, T), V.dtype)
     solved = np.ones(N, bool)
@@ -585,8 +634,8 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
         out_k, out_t = np.zeros((n, cap), np.int64), np.zeros((n, cap), np.int64)
         out_v, counts = np.zeros((n, cap)), np.zeros(n, np.int64)
         encode_samples(
-            V64[first:stop], W64, last_start[first:stop], table, reach,
-            weights.linear, field[first:stop], weights.quadratic,
+            V64[first:stop], W64, last_start[first:stop], ends[first:stop],
+            table, reach, tails, weights.linear, field[first:stop], weights.quadratic,
             weights.coupling, tol, max_iter, out_k, out_t, out_v, counts,
         )  # fmt: skip
         row, slot = np.nonzero(np.arange(cap) < np.maximum(counts, 0)[:, None])

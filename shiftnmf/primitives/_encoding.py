@@ -37,7 +37,7 @@ def encode_in_one_piece(
     """
     terms = replace(terms, n_timesteps=X3.shape[2])
     options = dict(max_iter=max_iter, tol=tol)
-    if algorithm == "active_set" and _active_set.applies(terms, last_start):
+    if algorithm == "active_set" and _active_set.applies(terms):
         H, left = _active_set.encode(X3, W, terms, last_start, **options)
         if left.any():
             H[left] = _solver.encode(

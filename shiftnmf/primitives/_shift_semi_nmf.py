@@ -200,9 +200,8 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         :ref:`performance`). On Character Trajectories it encodes about 5
         times as fast and ends at a lower objective for most letters, at other
         events than ``"gradient"``: codes, and what is built on them, change.
-        It needs ``boundary="inside"`` and no pen-space term
-        (``path_weight=end_weight=0``); a sample that needs more than 256
-        events is encoded by ``"gradient"``.
+        It needs no pen-space term (``path_weight=end_weight=0``); a sample
+        that needs more than 256 events is encoded by ``"gradient"``.
     transform_max_iter : int, default=1000
         Maximum number of code steps per sample in :meth:`transform`
         (with ``"active_set"``: iterations and event moves).
@@ -489,12 +488,6 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     def _check_transform_algorithm(self):
         if self.transform_algorithm != "active_set":
             return
-        if self.boundary != "inside":
-            raise ValueError(
-                "transform_algorithm='active_set' needs boundary='inside' (every "
-                f"primitive within its sample); got boundary={self.boundary!r}. "
-                "Use transform_algorithm='gradient'."
-            )
         if self.path_weight or self.end_weight:
             raise ValueError(
                 "transform_algorithm='active_set' does not handle the pen-space "
