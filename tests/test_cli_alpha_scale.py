@@ -186,13 +186,21 @@ def test_init_default_and_given(tmp_path, X):
     assert not np.array_equal(start.components_, default.components_)
 
 
-def test_active_set_with_a_cut_boundary_is_a_one_line_error(tmp_path, X, capsys):
+def test_active_set_with_a_cut_boundary_fits(tmp_path, X):
+    argv = ["--boundary", "cut", "--transform-algorithm", "active_set"]
+    model = fit(tmp_path, X, "cut", *argv)
+    assert model.boundary == "cut" and model.transform_algorithm == "active_set"
+
+
+def test_active_set_with_a_pen_space_term_is_a_one_line_error(tmp_path, X, capsys):
     data = tmp_path / "x.npz"
     np.savez(data, X=X)
-    argv = ["--boundary", "cut", "--transform-algorithm", "active_set"]
-    assert main(["fit", str(data), *FAST, *argv, "--out", "m"]) == 1
+    argv = ["--path-weight", "0.001", "--transform-algorithm", "active_set"]
+    out = tmp_path / "m.joblib"
+    assert main(["fit", str(data), *FAST, *argv, "--out", str(out)]) == 1
     err = capsys.readouterr().err
-    assert "error:" in err and "boundary='inside'" in err and "Traceback" not in err
+    assert "error:" in err and "pen-space" in err and "Traceback" not in err
+    assert not out.exists()
 
 
 def test_slow_speed_default_given_and_none(tmp_path, X):

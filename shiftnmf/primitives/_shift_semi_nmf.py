@@ -198,10 +198,14 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         Hanson's active-set method, then single events moved a step earlier
         or later while that lowers the objective (see
         :ref:`performance`). On Character Trajectories it encodes about 5
-        times as fast and ends at a lower objective for most letters, at other
-        events than ``"gradient"``: codes, and what is built on them, change.
-        It needs no pen-space term (``path_weight=end_weight=0``); a sample
-        that needs more than 256 events is encoded by ``"gradient"``.
+        times as fast (about 2 times with ``boundary="open_end"``) and ends
+        at a lower objective for most letters, at other events than
+        ``"gradient"``: codes, and what is built on them, change. Where
+        codes may start up to the end (``"open_end"``, ``"cut"``) it holds
+        a table of ``n_components**2 * atom_length**2`` numbers (3.3 MB for
+        the defaults). It needs no pen-space term
+        (``path_weight=end_weight=0``); a sample that needs more than 256
+        events is encoded by ``"gradient"``.
     transform_max_iter : int, default=1000
         Maximum number of code steps per sample in :meth:`transform`
         (with ``"active_set"``: iterations and event moves).
