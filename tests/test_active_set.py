@@ -374,3 +374,19 @@ def test_open_long_samples_are_encoded_window_by_window():
         errors[algorithm] = np.sum((R - long) ** 2) / np.sum(long**2)
     assert errors["active_set"] <= 1.1 * errors["gradient"]
     assert errors["active_set"] < 0.05
+
+
+def test_open_codes_do_not_depend_on_threads_or_neighbours(open_model, ragged):
+    X = ragged[:10]
+    H = encode(open_model, X, "active_set")
+    two = encode(open_model.set_params(n_jobs=2), X[::-1], "active_set")[::-1]
+    open_model.set_params(n_jobs=None)
+    np.testing.assert_array_equal(two, H)
+    # A still sample has no codes; one that moves for a few steps, fewer
+    # than a primitive's length, has codes only before its end.
+    still = X[:3].copy()
+    still[0] = 0.0
+    still[1, :, 10:] = 0.0
+    H = encode(open_model, still, "active_set")
+    assert not H[0].any()
+    assert H[1].any() and not H[1][:, 10:].any()
