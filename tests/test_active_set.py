@@ -25,6 +25,28 @@ def model(data):
     return ShiftSemiNMF(n_components=4, atom_length=16, random_state=0).fit(data.data)
 
 
+# Where codes may start up to the end (boundary "open_end" or "cut"), the
+# primitives of the last codes are cut by the end: A'A differs from the table
+# there, and the encode takes that off (cut_tails).
+
+
+@pytest.fixture(scope="module")
+def ragged(data):
+    """The synthetic trajectories, each ending 0 to 39 steps before the array."""
+    X = data.data.copy()
+    rng = np.random.RandomState(0)
+    for n in range(len(X)):
+        X[n, :, X.shape[2] - rng.randint(0, 40) :] = 0.0
+    return X
+
+
+@pytest.fixture(scope="module", params=["open_end", "cut"])
+def open_model(request, ragged):
+    return ShiftSemiNMF(
+        n_components=4, atom_length=16, boundary=request.param, random_state=0
+    ).fit(ragged)
+
+
 def encode(model, X, algorithm, debias=False):
     return model.set_params(transform_algorithm=algorithm, debias=debias).transform(X)
 
@@ -36,31 +58,42 @@ def objective(model, X, H):
 
 
 def gradient(model, v, h):
-    """dF/dH ``(K, T)`` of one sample from first principles: the data term's
-    correlation with the primitives, the L1 weight and the competition's
-    ``2 (z * s - h)``."""
+    """dF/dH ``(K, T)`` of one sample from first principles, and the last step
+    a code may start at: the data term's correlation with the primitives (the
+    residual cut at the sample's end with ``boundary="open_end"``), the L1
+    weight and the competition's ``2 (z * s - h)``."""
     W = model.components_
     K, D, L = W.shape
     T = v.shape[1]
+    length = data_lengths(v[None])[0]
+    end = length if model.boundary == "open_end" else T
+    last = {"inside": length - L, "open_end": length - 1, "cut": T - 1}
     residual = reconstruct(h[None], W)[0] - v
-    G = np.zeros((K, T))
-    for t in range(T - L + 1):
-        G[:, t] = np.einsum("kdl,dl->k", W, residual[:, t : t + L])
+    residual[:, end:] = 0.0
+    padded = np.concatenate([residual, np.zeros((D, L))], axis=1)
+    G = np.stack([np.einsum("kdl,dl->k", W, padded[:, t : t + L]) for t in range(T)])
     z = triangular_kernel(model.competition_width)
     smoothed = np.convolve(h.sum(axis=0), z, mode="same")
-    return G + model.alpha_ + 2 * model.competition * (smoothed - h)
+    return G.T + model.alpha_ + 2 * model.competition * (smoothed - h), last[
+        model.boundary
+    ]
+
+
+def assert_no_single_code_can_lower_the_objective(model, X, H):
+    for n in range(len(X)):
+        g, last = gradient(model, X[n], H[n])
+        assert not H[n][:, last + 1 :].any()  # no code starts after the last start
+        g, h = g[:, : last + 1], H[n][:, : last + 1]
+        scale = np.abs(g[h == 0]).max()
+        assert g[h == 0].min() >= -1e-9 * scale  # no zero code wants to grow
+        assert np.abs(g[h > 0]).max() <= 1e-4 * scale  # stationary on the events
 
 
 def test_no_single_code_can_lower_the_objective(model, data):
     X = data.data[:10]
-    H = encode(model, X, "active_set")
-    last = X.shape[2] - model.atom_length
-    for n in range(len(X)):
-        g = gradient(model, X[n], H[n])[:, : last + 1]
-        h = H[n][:, : last + 1]
-        scale = np.abs(g[h == 0]).max()
-        assert g[h == 0].min() >= -1e-9 * scale  # no zero code wants to grow
-        assert np.abs(g[h > 0]).max() <= 1e-4 * scale  # stationary on the events
+    assert_no_single_code_can_lower_the_objective(
+        model, X, encode(model, X, "active_set")
+    )
 
 
 def test_the_objective_is_no_higher_than_the_gradient_encode(model, data):
@@ -72,26 +105,34 @@ def test_the_objective_is_no_higher_than_the_gradient_encode(model, data):
     assert not np.allclose(exact, steps)
 
 
-def test_without_competition_the_codes_are_the_global_minimum(data):
+@pytest.mark.parametrize("boundary", ["inside", "open_end"])
+def test_without_competition_the_codes_are_the_global_minimum(ragged, boundary):
     # Without the competition F is convex, so the encode stops without moving
     # events; its codes must then be the minimum that an independent bounded
     # quasi-Newton solve of the same F finds.
     from scipy.optimize import minimize
 
     model = ShiftSemiNMF(n_components=4, atom_length=16, competition=0.0,
-                         random_state=0).fit(data.data)  # fmt: skip
-    X = data.data[:4]
+                         boundary=boundary, random_state=0).fit(ragged)  # fmt: skip
+    X = ragged[[0, 5, 6, 8]]
     H = encode(model, X, "active_set")
     K, T = H.shape[1:]
-    last = T - model.atom_length
-    bounds = [(0, None) if t <= last else (0, 0) for k in range(K) for t in range(T)]
+    if boundary == "open_end":  # events whose primitive the end cuts are tested
+        n, _, t = np.nonzero(H)
+        assert np.any(t > data_lengths(X)[n] - model.atom_length)
     for n in range(len(X)):
+        last = gradient(model, X[n], H[n])[1]
+        bounds = [
+            (0, None) if t <= last else (0, 0) for k in range(K) for t in range(T)
+        ]
 
-        def f_and_grad(flat, v=X[n]):
+        def f_and_grad(flat, v=X[n], last=last):
             h = flat.reshape(K, T)
             residual = reconstruct(h[None], model.components_)[0] - v
+            if boundary == "open_end":
+                residual[:, last + 1 :] = 0.0
             f = 0.5 * np.sum(residual**2) + model.alpha_ * h.sum()
-            g = gradient(model, v, h)
+            g = gradient(model, v, h)[0]
             g[:, last + 1 :] = 0.0
             return f, g.ravel()
 
@@ -188,9 +229,14 @@ def test_models_saved_before_the_parameter_load(model):
     assert old.transform(np.zeros((1, 2, 100))).shape == (1, 4, 100)
 
 
-def test_long_samples_are_encoded_window_by_window(model):
+@pytest.mark.parametrize(
+    "params", [{}, {"boundary": "open_end", "slow_speed": 0.3}], ids=["inside", "open"]
+)
+def test_long_samples_are_encoded_window_by_window(data, params):
     from shiftnmf.primitives._long_samples import window_sizes
 
+    model = ShiftSemiNMF(n_components=4, atom_length=16, random_state=0, **params)
+    model.fit(data.data)
     core, margin = window_sizes(model.atom_length, model.competition_width)
     long = make_motion_primitives(
         n_samples=1, n_timesteps=2 * (core + 2 * margin) + 200, n_events=60,
@@ -223,44 +269,6 @@ def test_bad_input_is_refused_before_the_encode(model, data, change, message):
     model.set_params(transform_algorithm="active_set")
     with pytest.raises(ValueError, match=message):
         model.transform(change(data.data[:3]))
-
-
-# Where codes may start up to the end (boundary "open_end" or "cut"), the
-# primitives of the last codes are cut by the end: A'A differs from the table
-# there, and the encode takes that off (cut_tails).
-
-
-@pytest.fixture(scope="module")
-def ragged(data):
-    """The synthetic trajectories, each ending 0 to 39 steps before the array."""
-    X = data.data.copy()
-    rng = np.random.RandomState(0)
-    for n in range(len(X)):
-        X[n, :, X.shape[2] - rng.randint(0, 40) :] = 0.0
-    return X
-
-
-@pytest.fixture(scope="module", params=["open_end", "cut"])
-def open_model(request, ragged):
-    return ShiftSemiNMF(
-        n_components=4, atom_length=16, boundary=request.param, random_state=0
-    ).fit(ragged)
-
-
-def open_gradient(model, v, h):
-    """dF/dH ``(K, T)`` of one sample from first principles, its residual cut
-    at its end (``open_end``: its last non-zero step, ``cut``: the array's)."""
-    W = model.components_
-    K, D, L = W.shape
-    T = v.shape[1]
-    end = T if model.boundary == "cut" else data_lengths(v[None])[0]
-    residual = reconstruct(h[None], W)[0] - v
-    residual[:, end:] = 0.0
-    padded = np.concatenate([residual, np.zeros((D, L))], axis=1)
-    G = np.stack([np.einsum("kdl,dl->k", W, padded[:, t : t + L]) for t in range(T)])
-    z = triangular_kernel(model.competition_width)
-    smoothed = np.convolve(h.sum(axis=0), z, mode="same")
-    return G.T + model.alpha_ + 2 * model.competition * (smoothed - h), end
 
 
 def test_the_tails_are_the_products_the_end_cuts_off():
@@ -298,17 +306,11 @@ def test_the_matrix_near_the_end_is_that_of_the_cut_primitives():
 def test_open_codes_no_single_code_can_lower_the_objective(open_model, ragged):
     X = ragged[:10]
     H = encode(open_model, X, "active_set")
-    cut = 0  # events whose primitive the end cuts
-    for n in range(len(X)):
-        g, end = open_gradient(open_model, X[n], H[n])
-        g, h = g[:, :end], H[n][:, :end]
-        assert not H[n][:, end:].any()  # no code starts after the data
-        scale = np.abs(g[h == 0]).max()
-        assert g[h == 0].min() >= -1e-9 * scale
-        assert np.abs(g[h > 0]).max() <= 1e-4 * scale
-        cut += np.count_nonzero(h[:, end - open_model.atom_length + 1 :])
+    assert_no_single_code_can_lower_the_objective(open_model, X, H)
     if open_model.boundary == "open_end":
-        assert cut > 0  # the case is tested
+        # Some events lie where the end cuts their primitive: the case is tested.
+        n, _, t = np.nonzero(H)
+        assert np.any(t > data_lengths(X)[n] - open_model.atom_length)
 
 
 @pytest.mark.parametrize("slow_speed", [None, 0.3])
@@ -322,58 +324,6 @@ def test_open_codes_are_no_worse_than_the_gradient_encode(
     open_model.set_params(slow_speed=None)
     assert exact.mean() <= steps.mean() * (1 + 1e-4)
     assert not np.allclose(exact, steps)
-
-
-def test_open_codes_without_competition_are_the_global_minimum(ragged):
-    from scipy.optimize import minimize
-
-    model = ShiftSemiNMF(n_components=4, atom_length=16, competition=0.0,
-                         boundary="open_end", random_state=0).fit(ragged)  # fmt: skip
-    X = ragged[:4]
-    H = encode(model, X, "active_set")
-    K, T = H.shape[1:]
-    for n in range(len(X)):
-        end = data_lengths(X[n : n + 1])[0]
-        bounds = [(0, None) if t < end else (0, 0) for k in range(K) for t in range(T)]
-
-        def f_and_grad(flat, v=X[n], end=end):
-            h = flat.reshape(K, T)
-            residual = reconstruct(h[None], model.components_)[0] - v
-            residual[:, end:] = 0.0
-            f = 0.5 * np.sum(residual**2) + model.alpha_ * h.sum()
-            g = open_gradient(model, v, h)[0]
-            g[:, end:] = 0.0
-            return f, g.ravel()
-
-        ours = f_and_grad(H[n].ravel())[0]
-        assert np.isclose(ours, objective(model, X[n : n + 1], H[n : n + 1])[0])
-        reference = minimize(
-            f_and_grad, np.zeros(K * T), jac=True, method="L-BFGS-B",
-            bounds=bounds, options=dict(maxiter=5000, ftol=1e-15, gtol=1e-12),
-        )  # fmt: skip
-        assert ours <= reference.fun * (1 + 1e-9)
-        assert np.allclose(H[n], reference.x.reshape(K, T), atol=1e-4 * H[n].max())
-
-
-def test_open_long_samples_are_encoded_window_by_window():
-    from shiftnmf.primitives._long_samples import window_sizes
-
-    train = make_motion_primitives(n_samples=40, noise=0.02, random_state=0).data
-    model = ShiftSemiNMF(
-        n_components=4, atom_length=16, boundary="open_end", slow_speed=0.3,
-        random_state=0,
-    ).fit(train)  # fmt: skip
-    core, margin = window_sizes(model.atom_length, model.competition_width)
-    long = make_motion_primitives(
-        n_samples=1, n_timesteps=2 * (core + 2 * margin) + 200, n_events=60,
-        random_state=0,
-    ).data  # fmt: skip
-    errors = {}
-    for algorithm in ("gradient", "active_set"):
-        R = model.inverse_transform(encode(model, long, algorithm, debias=True))
-        errors[algorithm] = np.sum((R - long) ** 2) / np.sum(long**2)
-    assert errors["active_set"] <= 1.1 * errors["gradient"]
-    assert errors["active_set"] < 0.05
 
 
 def test_open_codes_do_not_depend_on_threads_or_neighbours(open_model, ragged):
