@@ -298,8 +298,8 @@ def model_arguments(parser, *, with_k):
             "transform_algorithm",
             ("gradient", "active_set"),
             "how the saved model encodes data: 'gradient' projected-gradient "
-            "steps, 'active_set' exact solves on the events, faster, for "
-            "--boundary inside without the pen-space weights",
+            "steps, 'active_set' exact solves on the events, faster, "
+            "without the pen-space weights",
         ),
         (
             "init",
