@@ -2,7 +2,8 @@
 
 Fits ``ShiftSemiNMF(n_components=20)`` (the defaults otherwise, one thread;
 ``--lower-layer generator``: the default generator's lower layer, with codes
-up to each letter's end) on the 1422 letters of the UEA training split,
+up to each letter's end; ``--end-weight``: with the end point's term) on the
+1422 letters of the UEA training split,
 then, in separate processes that alternate round after round between this
 checkout and another one (``--baseline``, e.g. the main branch), loads that
 model and times
@@ -94,7 +95,8 @@ def compare(model, X, here, base):
         return state.f
 
     result = {}
-    labels = {"encode": "F", "transform": "1/2 ||V - R||^2"}
+    end = " + the end point's term" if model.end_weight else ""
+    labels = {"encode": "F", "transform": f"1/2 ||V - R||^2{end}"}
     for name, the_terms in (("encode", terms), ("transform", terms.debiased())):
         f_here, f_base = (
             objective(here[name], the_terms),
@@ -129,6 +131,10 @@ def main():
         help="ShiftSemiNMF's defaults or the default generator's lower layer "
         "(make_generator()) (default: %(default)s)",
     )  # fmt: skip
+    parser.add_argument(
+        "--end-weight", type=float, default=None,
+        help="the lower layer's end_weight (default: the layer's own)",
+    )  # fmt: skip
     parser.add_argument("--worker", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--folder", type=Path, help=argparse.SUPPRESS)
     parser.add_argument("--tag", help=argparse.SUPPRESS)
@@ -147,6 +153,9 @@ def main():
     params = {}
     if args.lower_layer == "generator":
         params = _registry.GENERATORS[_registry.DEFAULT_GENERATOR].primitives()
+    if args.end_weight is not None:
+        params["end_weight"] = args.end_weight
+    if params:
         print(f"Lower layer: {', '.join(f'{k}={v}' for k, v in params.items())}")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")

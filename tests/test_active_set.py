@@ -2,6 +2,7 @@
 the events' support, checked against the objective's own optimality conditions
 and against the projected-gradient encode."""
 
+import copy
 import pickle
 
 import numpy as np
@@ -60,8 +61,9 @@ def objective(model, X, H):
 def gradient(model, v, h):
     """dF/dH ``(K, T)`` of one sample from first principles, and the last step
     a code may start at: the data term's correlation with the primitives (the
-    residual cut at the sample's end with ``boundary="open_end"``), the L1
-    weight and the competition's ``2 (z * s - h)``."""
+    residual cut at the sample's end with ``boundary="open_end"``) and with
+    ``end_weight`` times the residual's end point, the L1 weight and the
+    competition's ``2 (z * s - h)``."""
     W = model.components_
     K, D, L = W.shape
     T = v.shape[1]
@@ -72,6 +74,9 @@ def gradient(model, v, h):
     residual[:, end:] = 0.0
     padded = np.concatenate([residual, np.zeros((D, L))], axis=1)
     G = np.stack([np.einsum("kdl,dl->k", W, padded[:, t : t + L]) for t in range(T)])
+    # The end point's term: each code's primitive, cut at the end, summed.
+    sums = np.stack([W[:, :, : max(end - t, 0)].sum(axis=2) for t in range(T)])
+    G += model.end_weight * sums @ residual.sum(axis=1)
     z = triangular_kernel(model.competition_width)
     smoothed = np.convolve(h.sum(axis=0), z, mode="same")
     return G.T + model.alpha_ + 2 * model.competition * (smoothed - h), last[
@@ -105,15 +110,19 @@ def test_the_objective_is_no_higher_than_the_gradient_encode(model, data):
     assert not np.allclose(exact, steps)
 
 
+@pytest.mark.parametrize("end_weight", [0.0, 0.1])
 @pytest.mark.parametrize("boundary", ["inside", "open_end"])
-def test_without_competition_the_codes_are_the_global_minimum(ragged, boundary):
+def test_without_competition_the_codes_are_the_global_minimum(
+    ragged, boundary, end_weight
+):
     # Without the competition F is convex, so the encode stops without moving
     # events; its codes must then be the minimum that an independent bounded
     # quasi-Newton solve of the same F finds.
     from scipy.optimize import minimize
 
     model = ShiftSemiNMF(n_components=4, atom_length=16, competition=0.0,
-                         boundary=boundary, random_state=0).fit(ragged)  # fmt: skip
+                         boundary=boundary, end_weight=end_weight,
+                         random_state=0).fit(ragged)  # fmt: skip
     X = ragged[[0, 5, 6, 8]]
     H = encode(model, X, "active_set")
     K, T = H.shape[1:]
@@ -132,6 +141,7 @@ def test_without_competition_the_codes_are_the_global_minimum(ragged, boundary):
             if boundary == "open_end":
                 residual[:, last + 1 :] = 0.0
             f = 0.5 * np.sum(residual**2) + model.alpha_ * h.sum()
+            f += 0.5 * model.end_weight * np.sum(residual.sum(axis=1) ** 2)
             g = gradient(model, v, h)[0]
             g[:, last + 1 :] = 0.0
             return f, g.ravel()
@@ -206,8 +216,7 @@ def test_the_caller_s_data_is_not_changed(model, data):
 @pytest.mark.parametrize(
     "setting, message",
     [
-        ({"path_weight": 1e-3}, "pen-space"),
-        ({"end_weight": 0.1}, "pen-space"),
+        ({"path_weight": 1e-3}, "pen-path"),
     ],
 )
 def test_what_it_cannot_solve_is_a_value_error(data, setting, message):
@@ -286,7 +295,14 @@ def test_the_matrix_near_the_end_is_that_of_the_cut_primitives():
     W = np.random.RandomState(1).normal(size=(2, 3, 6))
     T, end = 20, 17
     table, reach = _active_set.hessian_table(W, 0.0, 1.0)
-    gram = (table, reach, _active_set.cut_tails(W), end)
+    gram = (
+        table,
+        reach,
+        _active_set.cut_tails(W),
+        end,
+        _active_set.column_sums(W),
+        0.0,
+    )
 
     def column(k, t):
         a = np.zeros((3, T + 6))
@@ -340,3 +356,34 @@ def test_open_codes_do_not_depend_on_threads_or_neighbours(open_model, ragged):
     H = encode(open_model, still, "active_set")
     assert not H[0].any()
     assert H[1].any() and not H[1][:, 10:].any()
+
+
+# The end point's term (end_weight) couples every code of a sample with every
+# other through the end point of their reconstruction.
+
+
+@pytest.fixture(scope="module", params=["inside", "open_end"])
+def end_model(request, ragged):
+    return ShiftSemiNMF(
+        n_components=4, atom_length=16, boundary=request.param, end_weight=0.1,
+        random_state=0,
+    ).fit(ragged)  # fmt: skip
+
+
+def test_end_point_codes_no_single_code_can_lower_the_objective(end_model, ragged):
+    X = ragged[:10]
+    H = encode(end_model, X, "active_set")
+    assert_no_single_code_can_lower_the_objective(end_model, X, H)
+    # The term is in the objective: without it the codes would be others.
+    plain = encode(copy.deepcopy(end_model).set_params(end_weight=0.0), X, "active_set")
+    assert not np.array_equal(H > 0, plain > 0)
+
+
+def test_end_point_codes_are_no_worse_than_the_gradient_encode(end_model, ragged):
+    exact = objective(end_model, ragged, encode(end_model, ragged, "active_set"))
+    steps = objective(end_model, ragged, encode(end_model, ragged, "gradient"))
+    # Coupled through the end point, the codes of a sample have more local
+    # minima, and each encode reaches its own: one of these 40 samples ends
+    # 5 % higher by the exact solves (inside); over all, they end no higher.
+    assert np.mean(exact <= steps * (1 + 1e-9)) >= 0.5
+    assert exact.mean() <= steps.mean() * (1 + 1e-3)

@@ -192,14 +192,14 @@ def test_active_set_with_a_cut_boundary_fits(tmp_path, X):
     assert model.boundary == "cut" and model.transform_algorithm == "active_set"
 
 
-def test_active_set_with_a_pen_space_term_is_a_one_line_error(tmp_path, X, capsys):
+def test_active_set_with_a_pen_path_term_is_a_one_line_error(tmp_path, X, capsys):
     data = tmp_path / "x.npz"
     np.savez(data, X=X)
     argv = ["--path-weight", "0.001", "--transform-algorithm", "active_set"]
     out = tmp_path / "m.joblib"
     assert main(["fit", str(data), *FAST, *argv, "--out", str(out)]) == 1
     err = capsys.readouterr().err
-    assert "error:" in err and "pen-space" in err and "Traceback" not in err
+    assert "error:" in err and "pen-path" in err and "Traceback" not in err
     assert not out.exists()
 
 

@@ -96,7 +96,7 @@ def test_primitives_cut_at_the_end_start_from_exact_codes_too(planted):
 
 
 def test_settings_the_exact_encode_does_not_take_start_by_gradient(planted):
-    # The pen-space term couples every code of a sample: the other samples
+    # The pen-path term couples every code of a sample: the other samples
     # are encoded by gradient steps.
     H, subset, encoder = start(planted, path_weight=1e-3)
     np.testing.assert_array_equal(H[~subset], encoder.transform(planted.data[~subset]))

@@ -144,13 +144,36 @@ def cut_tails(W):
     return np.ascontiguousarray(tails[:, :, :L, :L])
 
 
+def column_sums(W):
+    """``sums[k, d, u]``: the sum of ``W[k, d, :u]`` for ``u`` in ``0..L``,
+    ``(K, D, L + 1)``, float64: what a code of primitive ``k`` that starts
+    ``u`` steps before the sample's end adds to the end point (``L``: all)."""
+    W = np.asarray(W, dtype=np.float64)
+    sums = np.zeros(W.shape[:2] + (W.shape[2] + 1,))
+    np.cumsum(W, axis=2, out=sums[:, :, 1:])
+    return sums
+
+
+@numba.njit(nogil=True, cache=True)
+def _end_column(gram, k, t, d):
+    """Channel ``d`` of what code ``(k, t)``'s primitive adds to the end point."""
+    _, _, _, end, sums, _ = gram
+    return sums[k, d, min(end - t, sums.shape[2] - 1)]
+
+
 @numba.njit(nogil=True, cache=True)
 def _entry(gram, k1, t1, k2, t2):
-    table, reach, tails, end = gram
+    table, reach, tails, end, sums, end_weight = gram
+    value = 0.0
+    if end_weight != 0.0:
+        for d in range(sums.shape[1]):
+            value += (
+                end_weight * _end_column(gram, k1, t1, d) * _end_column(gram, k2, t2, d)
+            )
     dt = t2 - t1
     if dt < -reach or dt > reach:
-        return 0.0
-    value = table[k1, k2, reach + dt]
+        return value
+    value += table[k1, k2, reach + dt]
     u1, u2 = end - t1, end - t2
     cut = tails.shape[2]
     if u1 < cut and u2 < cut:
@@ -159,10 +182,27 @@ def _entry(gram, k1, t1, k2, t2):
 
 
 @numba.njit(nogil=True, cache=True)
+def _end_gradient(gram, sk, st, sv, n, last, g):
+    """Add to the gradient ``g`` the end-point term's part from the support's
+    codes: every code couples with every other through the end point of
+    their reconstruction, one channel at a time."""
+    _, _, _, _, sums, end_weight = gram
+    if end_weight == 0.0:
+        return
+    for d in range(sums.shape[1]):
+        point = 0.0
+        for i in range(n):
+            point += sv[i] * _end_column(gram, sk[i], st[i], d)
+        for k in range(g.shape[0]):
+            for t in range(last + 1):
+                g[k, t] += end_weight * _end_column(gram, k, t, d) * point
+
+
+@numba.njit(nogil=True, cache=True)
 def _cut_gradient(gram, sk, st, sv, n, last, g):
     """Take from the gradient ``g`` what the table counts beyond the sample's
     end, for the support's codes whose primitive the end cuts."""
-    _, _, tails, end = gram
+    _, _, tails, end, _, _ = gram
     cut = tails.shape[2]
     first = max(end - cut + 1, 0)
     for i in range(n):
@@ -223,7 +263,7 @@ def _convex_solve(gram, c, last, quadratic, sk, st, sv, n, h, g, row_min, work, 
     ``row_min`` ``(K,)`` is scratch. Returns
     the support's new size, -1 when it would outgrow the arrays, -2 when
     ``M`` is not positive definite on it."""
-    table, reach, _, _ = gram
+    table, reach = gram[0], gram[1]
     K = c.shape[0]
     cap = sk.size
     matrix, rhs, z = work
@@ -295,6 +335,7 @@ def _convex_solve(gram, c, last, quadratic, sk, st, sv, n, h, g, row_min, work, 
                 for j in range(size):
                     gk[j] += sv[i] * column[j]
         _cut_gradient(gram, sk, st, sv, n, last, g)
+        _end_gradient(gram, sk, st, sv, n, last, g)
         # The support's codes are not candidates: their gradient is zero to
         # rounding, and written as zero it needs no test of h in the scans.
         for i in range(n):
@@ -419,9 +460,9 @@ def _best_shift(gram, c0, last, sk, st, n, quadratic, coupling, h,
 
 
 @numba.njit(nogil=True, cache=True)
-def encode_samples(V, W, last_start, ends, table, reach, tails, linear, field,
-                   quadratic, coupling, tol, max_iter, out_k, out_t, out_v,
-                   counts):  # fmt: skip
+def encode_samples(V, W, last_start, ends, table, reach, tails, sums, end_weight,
+                   linear, field, quadratic, coupling, tol, max_iter, out_k,
+                   out_t, out_v, counts):  # fmt: skip
     """Encode every sample of ``V`` ``(N, D, T)`` (see the module docstring).
 
     Sample ``n``'s codes start at most at ``last_start[n]`` and its data term
@@ -461,7 +502,7 @@ def encode_samples(V, W, last_start, ends, table, reach, tails, linear, field,
     work = (np.zeros((cap, cap)), np.zeros(cap), np.zeros(cap))
     for s in range(N):
         last = last_start[s]
-        gram = (table, reach, tails, ends[s])
+        gram = (table, reach, tails, ends[s], sums, end_weight)
         v = V[s]
         half_vv = 0.0
         for d in range(D):
@@ -473,6 +514,16 @@ def encode_samples(V, W, last_start, ends, table, reach, tails, linear, field,
                 c0[k, t] = linear - b[k, t]
                 if field.shape[0]:
                     c0[k, t] += field[s, t]
+        if end_weight != 0.0:
+            # The end point's term, end_weight/2 |sum_t (R - V)|^2 per channel.
+            for d in range(D):
+                point = 0.0
+                for t in range(ends[s]):
+                    point += v[d, t]
+                half_vv += 0.5 * end_weight * point * point
+                for k in range(K):
+                    for t in range(last + 1):
+                        c0[k, t] -= end_weight * _end_column(gram, k, t, d) * point
         h[:, :] = 0.0
         xd[:, :] = 0.0
         n, n_previous = 0, -1
@@ -592,9 +643,10 @@ def encode_samples(V, W, last_start, ends, table, reach, tails, linear, field,
 
 def applies(terms):
     """Whether the active-set encode solves the problem of ``terms``: no
-    pen-space data term, and penalties whose convex part is convex."""
+    pen-path term (the end point's is taken), and penalties whose convex part
+    is convex."""
     weights = terms.weights()
-    return not terms.pen_space and weights.quadratic >= 0 and weights.coupling >= 0
+    return terms.path_weight == 0 and weights.quadratic >= 0 and weights.coupling >= 0
 
 
 def encode(V, W, terms, last_start, *, max_iter, tol):
@@ -622,6 +674,7 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
     else:
         last_start = np.minimum(np.asarray(last_start, dtype=np.int64), T - L)
         tails = np.zeros((K, K, 0, 0))
+    sums = column_sums(W64)
     cap = min(MAX_EVENTS, K * T)
     H = np.zeros((N, K, T), V.dtype)
     solved = np.ones(N, bool)
@@ -635,8 +688,9 @@ def encode(V, W, terms, last_start, *, max_iter, tol):
         out_v, counts = np.zeros((n, cap)), np.zeros(n, np.int64)
         encode_samples(
             V64[first:stop], W64, last_start[first:stop], ends[first:stop],
-            table, reach, tails, weights.linear, field[first:stop], weights.quadratic,
-            weights.coupling, tol, max_iter, out_k, out_t, out_v, counts,
+            table, reach, tails, sums, terms.end_weight, weights.linear,
+            field[first:stop], weights.quadratic, weights.coupling, tol,
+            max_iter, out_k, out_t, out_v, counts,
         )  # fmt: skip
         row, slot = np.nonzero(np.arange(cap) < np.maximum(counts, 0)[:, None])
         H[first + row, out_k[row, slot], out_t[row, slot]] = out_v[row, slot]

@@ -203,9 +203,9 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
         ``"gradient"``: codes, and what is built on them, change. Where
         codes may start up to the end (``"open_end"``, ``"cut"``) it holds
         a table of ``n_components**2 * atom_length**2`` numbers (3.3 MB for
-        the defaults). It needs no pen-space term
-        (``path_weight=end_weight=0``); a sample that needs more than 256
-        events is encoded by ``"gradient"``.
+        the defaults). It takes the end point's term (``end_weight``) but
+        not the pen path's (``path_weight=0``); a sample that needs more
+        than 256 events is encoded by ``"gradient"``.
     transform_max_iter : int, default=1000
         Maximum number of code steps per sample in :meth:`transform`
         (with ``"active_set"``: iterations and event moves).
@@ -492,11 +492,11 @@ class ShiftSemiNMF(TransformerMixin, BaseEstimator):
     def _check_transform_algorithm(self):
         if self.transform_algorithm != "active_set":
             return
-        if self.path_weight or self.end_weight:
+        if self.path_weight:
             raise ValueError(
-                "transform_algorithm='active_set' does not handle the pen-space "
-                f"data term; got path_weight={self.path_weight}, end_weight="
-                f"{self.end_weight}. Use transform_algorithm='gradient'."
+                "transform_algorithm='active_set' does not handle the pen-path "
+                f"term; got path_weight={self.path_weight}. Use "
+                "transform_algorithm='gradient'."
             )
 
     def _encoding_options(self):
