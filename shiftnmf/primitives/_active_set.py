@@ -21,6 +21,11 @@ their primitives and their lag, so ``Q`` is read from one small table
 1`` starts: between two of them ``A'A`` loses the products beyond the end,
 read from a second table by how far each primitive runs past it
 (:func:`cut_tails`).
+The end point's term of the data (``end_weight``, see
+:mod:`~shiftnmf.primitives._pen_term`) adds ``end_weight`` times ``s s'``
+to ``A'A`` and ``- end_weight s' (sum_t v)`` to ``c0``, ``s`` the
+primitives' sums over time (:func:`column_sums`): every code couples with
+every other, through the end point alone.
 
 ``P`` is positive semi-definite (the triangular kernel is the
 autocorrelation of a box), so ``F`` is a convex function minus ``coupling
