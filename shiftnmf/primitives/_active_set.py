@@ -22,10 +22,10 @@ their primitives and their lag, so ``Q`` is read from one small table
 read from a second table by how far each primitive runs past it
 (:func:`cut_tails`).
 The end point's term of the data (``end_weight``, see
-:mod:`~shiftnmf.primitives._pen_term`) adds ``end_weight`` times ``s s'``
-to ``A'A`` and ``- end_weight s' (sum_t v)`` to ``c0``, ``s`` the
-primitives' sums over time (:func:`column_sums`): every code couples with
-every other, through the end point alone.
+:mod:`~shiftnmf.primitives._pen_term`) adds ``end_weight sum_d s_d s_d'`` to
+``A'A`` and ``- end_weight sum_d s_d sum_t v[d, t]`` to ``c0``, ``s_d`` the
+codes' primitives summed over time in channel ``d`` (:func:`column_sums`):
+every code couples with every other, through the end point alone.
 
 ``P`` is positive semi-definite (the triangular kernel is the
 autocorrelation of a box), so ``F`` is a convex function minus ``coupling
