@@ -183,6 +183,14 @@ CONFIGS = {
     "init subsample, encode active set": dict(
         init="subsample", encode=dict(transform_algorithm="active_set")
     ),
+    # The end point's term with the faster start and the exact encode, which
+    # both take it.
+    "end 0.1, init subsample": dict(end_weight=0.1, init="subsample"),
+    "end 0.1, init subsample, encode active set": dict(
+        end_weight=0.1,
+        init="subsample",
+        encode=dict(transform_algorithm="active_set"),
+    ),
 }
 # The configurations tried while choosing the former defaults, each on the
 # former kernel (w = 2L, competition 0.07) unless it names its own: the tables
