@@ -299,7 +299,7 @@ def model_arguments(parser, *, with_k):
             ("gradient", "active_set"),
             "how the saved model encodes data: 'gradient' projected-gradient "
             "steps, 'active_set' exact solves on the events, faster, "
-            "without the pen-space weights",
+            "without --path-weight",
         ),
         (
             "init",

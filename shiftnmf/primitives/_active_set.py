@@ -21,6 +21,7 @@ their primitives and their lag, so ``Q`` is read from one small table
 1`` starts: between two of them ``A'A`` loses the products beyond the end,
 read from a second table by how far each primitive runs past it
 (:func:`cut_tails`).
+
 The end point's term of the data (``end_weight``, see
 :mod:`~shiftnmf.primitives._pen_term`) adds ``end_weight sum_d s_d s_d'`` to
 ``A'A`` and ``- end_weight sum_d s_d sum_t v[d, t]`` to ``c0``, ``s_d`` the
@@ -473,9 +474,11 @@ def encode_samples(V, W, last_start, ends, table, reach, tails, sums, end_weight
     Sample ``n``'s codes start at most at ``last_start[n]`` and its data term
     is cut at its step ``ends[n]``; ``table`` and ``reach`` are
     :func:`hessian_table`'s, ``tails`` :func:`cut_tails`' (a ``(K, K, 0, 0)``
-    array where no primitive runs past its sample's end). ``field`` ``(N,
-    T)`` adds to the L1 weight ``linear`` of every code at each step
-    (``slow_speed``), or is a ``(0, 0)`` array for none.
+    array where no primitive runs past its sample's end), ``sums``
+    :func:`column_sums`', which the end point's term of weight
+    ``end_weight`` (0: none) reads. ``field`` ``(N, T)`` adds to the L1
+    weight ``linear`` of every code at each step (``slow_speed``), or is a
+    ``(0, 0)`` array for none.
 
     Sample ``n``'s events go to ``out_k[n], out_t[n], out_v[n]`` (``(N,
     cap)``) and their number to ``counts[n]``; a negative count marks a
