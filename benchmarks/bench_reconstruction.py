@@ -49,7 +49,9 @@ where a measure has a real reference):
   same discriminator for the start, middle and end of the movement, each
   third on its own path and speed: where the reconstructions give themselves
   away;
-* ``fit s`` and ``s/iter``: fitting time and time per iteration.
+* ``fit s`` and ``s/iter``: fitting time and time per iteration, after a
+  short fit of the same configuration on 60 letters that compiles (or loads)
+  every kernel it uses, so that no row pays for the others.
 
 Run from the repository root, with the shared copy of the data::
 
@@ -72,6 +74,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from sklearn.base import clone
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -256,6 +259,9 @@ def evaluate(name, params, train, test, judges, seed=0, disc_splits=1):
     model = ShiftSemiNMF(**{"n_components": 20, "random_state": seed, **params})
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
+        # A subsample start of 20 of the 60 letters takes the start's path.
+        warm = clone(model).set_params(max_iter=2, init_size=20)
+        warm.fit(train.data[:60]).set_params(**encode).transform(train.data[:60])
         start = time.perf_counter()
         model.fit(train.data)
         fit_time = time.perf_counter() - start
