@@ -1,7 +1,8 @@
 """The fit's two starts side by side: ``init="noise"`` against ``"subsample"``.
 
-Fits the default model (K = 20, one thread unless ``--n-jobs``) on the
-letters of Character Trajectories (all 2858 unless ``--n-samples``), from
+Fits the default model (K = 20, one thread unless ``--n-jobs``; with
+``--end-weight``, the end point's term added) on the letters of Character
+Trajectories (all 2858 unless ``--n-samples``), from
 each start in turn in one process, for ``--rounds`` rounds, after a warm-up
 that compiles (or loads) every kernel both starts use. Prints each fit's
 time, iterations (for the subsample start: those on all letters after the
@@ -31,8 +32,9 @@ STARTS = ("noise", "subsample")
 
 def fit(X, init, args, seed):
     model = ShiftSemiNMF(
-        init=init, init_size=args.init_size, n_jobs=args.n_jobs, random_state=seed
-    )
+        init=init, init_size=args.init_size, n_jobs=args.n_jobs,
+        end_weight=args.end_weight, random_state=seed,
+    )  # fmt: skip
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
         start = time.perf_counter()
@@ -47,6 +49,7 @@ def main(argv=None):
     parser.add_argument("--init-size", type=int, default=None)
     parser.add_argument("--n-jobs", type=int, default=None)
     parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--end-weight", type=float, default=0.0)
     parser.add_argument(
         "--seeds", action="store_true", help="a new random_state every round"
     )
@@ -56,11 +59,15 @@ def main(argv=None):
         data_home=args.data_home, download_if_missing=False, return_X_y=True
     )
     X = X[np.random.default_rng(0).permutation(len(X))][: args.n_samples]
-    warm = ShiftSemiNMF(max_iter=3, init="subsample", init_size=20, random_state=0)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", ConvergenceWarning)
-        warm.fit(X[:60])
-    print(f"{len(X)} letters, one fit from each start per round")
+        for init in STARTS:
+            ShiftSemiNMF(
+                max_iter=3, init=init, init_size=20, end_weight=args.end_weight,
+                random_state=0,
+            ).fit(X[:60])  # fmt: skip
+    end = f", end_weight={args.end_weight}" if args.end_weight else ""
+    print(f"{len(X)} letters{end}, one fit from each start per round")
     print(f"{'round':>5} {'init':>9} {'fit s':>7} {'iters':>5} {'F/N':>9}")
     times = {init: [] for init in STARTS}
     finals = {init: [] for init in STARTS}
