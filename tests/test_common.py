@@ -26,6 +26,16 @@ pytestmark = pytest.mark.filterwarnings(
             transform_algorithm="active_set",
             random_state=0,
         ),  # fmt: skip
+        # The exact encode's cut primitives and end point's term.
+        ShiftSemiNMF(
+            n_components=2,
+            atom_length=2,
+            max_iter=20,
+            boundary="open_end",
+            end_weight=0.1,
+            transform_algorithm="active_set",
+            random_state=0,
+        ),  # fmt: skip
         ShiftSemiNMF(
             n_components=2,
             atom_length=2,
