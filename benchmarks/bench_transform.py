@@ -3,10 +3,9 @@
 Fits ``ShiftSemiNMF(n_components=20)`` (the defaults otherwise, one thread;
 ``--lower-layer generator``: the default generator's lower layer, with codes
 up to each letter's end; ``--end-weight``: with the end point's term) on the
-1422 letters of the UEA training split,
-then, in separate processes that alternate round after round between this
-checkout and another one (``--baseline``, e.g. the main branch), loads that
-model and times
+1422 letters of the UEA training split, then, in separate processes that
+alternate round after round between this checkout and another one
+(``--baseline``, e.g. the main branch), loads that model and times
 
 * ``transform`` of the 1436 test letters (with debiasing, the default);
 * the same with ``debias=False``: the encode alone.
