@@ -84,6 +84,7 @@ def _cmd_fit(args):
     X, y, channel_names = load_data_args(args)
     model = model_from_args(args, args.n_components, shows_progress(args))
     model.set_params(alpha_scale=args.alpha_scale)
+    taken = {}  # the generator's preset options the fit takes
     if args.generative:
         # The generator's own lower-layer settings (the paper's: no debiasing,
         # no re-seeding, ...) for the options not typed; K and every option
@@ -97,7 +98,7 @@ def _cmd_fit(args):
         f"{len(X)} samples, at most {model.max_iter} iterations"
         + (f", then the {args.generator} generator" if args.generative else "")
     )
-    if args.generative and taken:
+    if taken:
         # Said, not silent: "modes"' layer suits velocities (letters) only.
         log.info(
             f"fit: the {args.generator} generator's lower layer: "
